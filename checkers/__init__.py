@@ -1,0 +1,1 @@
+"""Checkers explore and report: campaigns, traces and the command-line tools."""

@@ -1,0 +1,128 @@
+"""Per-configuration runs and their aggregation into the metrics of SPEC §8.
+
+An *engine* turns an iterable of configurations into a stream of
+:class:`ConfigResult`, in the order given.  The plain engine here, ``simulate``, runs the
+reference simulator once per configuration; faster engines (the explicit-state explorer)
+register in :data:`ENGINES` and must produce the same results, configuration by
+configuration.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Iterator
+
+from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE, LossOfSeparation, Run, simulate
+from models.lattice import Lattice
+from models.state import Scenario
+from models.traffic import Configuration
+from resolvers.base import Resolver
+
+__all__ = ["ConfigResult", "Tally", "run_configuration", "simulate_engine", "ENGINES", "register_engine"]
+
+
+@dataclass(frozen=True)
+class ConfigResult:
+    """The outcome of one configuration under one resolver (SPEC §8).
+
+    ``run`` is the full run when the engine has it (needed to write a trace); an engine
+    that does not keep runs leaves it ``None`` and traces are re-simulated on demand.
+    """
+
+    configuration: Configuration
+    outcome: str
+    subkind: str | None
+    flown: tuple[int, ...]
+    los: LossOfSeparation | None
+    seconds: float
+    run: Run | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def index(self) -> int | None:
+        return self.configuration.index
+
+    @property
+    def violation(self) -> str | None:
+        """The trace kind of this result: loss_of_separation, livelock, fuel_emergency or None."""
+        if self.outcome == LOSS_OF_SEPARATION:
+            return LOSS_OF_SEPARATION
+        if self.outcome == FUEL_EMERGENCY:
+            return LIVELOCK if self.subkind == LIVELOCK else FUEL_EMERGENCY
+        return None
+
+
+def run_configuration(lattice: Lattice, configuration: Configuration, resolver: Resolver, *, fuel: int) -> ConfigResult:
+    """Simulate one configuration with the canonical priorities and classify it."""
+    scenario = Scenario.of(lattice, configuration)
+    start = time.perf_counter()
+    run = simulate(scenario, resolver.policy(scenario), fuel=fuel)
+    seconds = time.perf_counter() - start
+    return ConfigResult(configuration, run.outcome, run.subkind, run.flown, run.los, seconds, run)
+
+
+def simulate_engine(
+    *, lattice: Lattice, configurations: Iterable[Configuration], resolver: Resolver, fuel: int
+) -> Iterator[ConfigResult]:
+    """The reference engine: one :func:`models.dynamics.simulate` per configuration."""
+    for conf in configurations:
+        yield run_configuration(lattice, conf, resolver, fuel=fuel)
+
+
+Engine = Callable[..., Iterator[ConfigResult]]
+#: name -> (engine, one-line description).  Engines are keyword-only callables with the
+#: signature of :func:`simulate_engine`.
+ENGINES: dict[str, tuple[Engine, str]] = {
+    "simulate": (simulate_engine, "reference simulator, one run per configuration"),
+}
+
+
+def register_engine(name: str, engine: Engine, description: str) -> None:
+    ENGINES[name] = (engine, description)
+
+
+class Tally:
+    """Running totals of SPEC §8 metrics over a stream of results.
+
+    Invariants: ``safe + loss_of_separation + fuel_emergency == configurations`` and
+    ``livelock + late == fuel_emergency``.  Inefficiency is pooled over every aircraft of
+    every configuration that did not lose separation: ``Σ flown / dist`` over their count.
+    """
+
+    def __init__(self, lattice: Lattice) -> None:
+        self.lattice = lattice
+        self.configurations = 0
+        self.outcomes = {SAFE: 0, LOSS_OF_SEPARATION: 0, FUEL_EMERGENCY: 0, LIVELOCK: 0, LATE: 0}
+        self._ratio_sum = 0.0
+        self._ratio_count = 0
+        self.compute_seconds = 0.0
+
+    def add(self, result: ConfigResult) -> None:
+        self.configurations += 1
+        self.outcomes[result.outcome] += 1
+        if result.outcome == FUEL_EMERGENCY:
+            self.outcomes[result.subkind] += 1
+        if result.outcome != LOSS_OF_SEPARATION:
+            for plan, flown in zip(result.configuration.plans, result.flown):
+                self._ratio_sum += flown / self.lattice.dist(plan.origin, plan.destination)
+                self._ratio_count += 1
+        self.compute_seconds += result.seconds
+
+    @property
+    def violations(self) -> int:
+        return self.outcomes[LOSS_OF_SEPARATION] + self.outcomes[FUEL_EMERGENCY]
+
+    @property
+    def inefficiency(self) -> float | None:
+        return self._ratio_sum / self._ratio_count if self._ratio_count else None
+
+    def metrics(self) -> dict:
+        n = self.configurations
+        return {
+            "configurations": n,
+            "outcomes": dict(self.outcomes),
+            "p_loss_of_separation": self.outcomes[LOSS_OF_SEPARATION] / n if n else 0.0,
+            "p_fuel_emergency": self.outcomes[FUEL_EMERGENCY] / n if n else 0.0,
+            "inefficiency": self.inefficiency,
+            "compute_seconds_mean": self.compute_seconds / n if n else 0.0,
+        }

@@ -1,0 +1,247 @@
+"""``check-safety``: check every traffic configuration for loss of separation and fuel emergency."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE
+from models.errors import OptionError
+from models.lattice import parse_lattice
+from models.traffic import ConfigurationSpace
+from resolvers.registry import RESOLVERS, make_resolver
+from resolvers.rules import load_rules
+
+from .campaign import ENGINES, Tally, run_configuration
+from .cliutil import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int, progress
+from .traces import los_json, run_to_trace, trace_filename, write_trace
+
+__all__ = ["main", "build_parser", "record_json"]
+
+DESCRIPTION = """\
+Check every traffic configuration of N aircraft on a lattice airspace for loss of
+separation and fuel emergency, under one conflict resolver (SPEC §2-§8).
+
+Each configuration is flown from t = 0 (one edge per step, no holds) until every aircraft
+has landed, two lose separation (same vertex, or a swap along an edge), or the fuel runs
+out.  Fuel emergencies are split into livelock (the collective state repeats) and late.
+"""
+
+EPILOG = """\
+exit status: 0 no violation, 1 a loss of separation or fuel emergency was found,
+2 usage or input error.
+
+examples:
+  check-safety --n 3
+  check-safety --n 4 --json --results n4.jsonl --traces traces/
+  check-safety --n 6 --sample 2000 --seed 1
+  check-safety --n 3 --rules my-rules.toml --lattice para:5x4
+"""
+
+
+def build_parser() -> Parser:
+    import argparse
+
+    p = Parser(
+        prog="check-safety",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--n", type=positive_int, default=3, metavar="N", help="number of aircraft (default 3)")
+    p.add_argument(
+        "--lattice",
+        default="hex:2",
+        metavar="SPEC",
+        help="hex:R, para:WxH or a JSON vertex file (default hex:2, the paper's 19 vertices)",
+    )
+    p.add_argument(
+        "--resolver",
+        default="implicit",
+        metavar="NAME",
+        help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit)",
+    )
+    p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON) for the implicit resolver")
+    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
+    p.add_argument(
+        "--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length in edges (default 4)"
+    )
+    p.add_argument(
+        "--engine",
+        default="simulate",
+        metavar="NAME",
+        help=f"how to check: {', '.join(sorted(ENGINES))} (default simulate)",
+    )
+    p.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
+    p.add_argument("--results", metavar="FILE.jsonl", help="write one JSON record per configuration")
+    p.add_argument("--traces", metavar="DIR", help="write counterexample traces (aam-trace/1) into DIR")
+    p.add_argument(
+        "--max-traces",
+        type=nonnegative_int,
+        default=5,
+        metavar="K",
+        help="traces per violation kind (loss_of_separation, livelock, fuel_emergency); default 5",
+    )
+    p.add_argument("--sample", type=positive_int, metavar="K", help="check K configurations drawn without replacement")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of --sample (default 0)")
+    prog = p.add_mutually_exclusive_group()
+    prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress")
+    prog.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
+    return p
+
+
+def record_json(result, lattice) -> dict:
+    """One ``--results`` line (JSON Lines record) for a :class:`ConfigResult`."""
+    conf = result.configuration
+    return {
+        "index": conf.index,
+        "aircraft": [
+            {"origin": list(lattice.coords[p.origin]), "destination": list(lattice.coords[p.destination]), "priority": k}
+            for k, p in enumerate(conf.plans)
+        ],
+        "outcome": result.outcome,
+        "subkind": result.subkind,
+        "flown": list(result.flown),
+        "los": None if result.los is None else los_json(lattice, result.los),
+    }
+
+
+def _format_summary(summary: dict, sample: str) -> str:
+    o = summary["outcomes"]
+    n = summary["configurations"]
+
+    def pct(k: int) -> str:
+        return f"{100 * k / n:8.3f} %" if n else ""
+
+    ineff = summary["inefficiency"]
+    lines = [
+        f"check-safety: {summary['resolver']} resolver on {summary['lattice']} ({summary['vertices']} vertices), "
+        f"N={summary['n']}, fuel {summary['fuel']}, minimum plan length {summary['min_len']}",
+        f"  configurations       {n:>10,}  ({sample})",
+        f"  safe                 {o[SAFE]:>10,}  {pct(o[SAFE])}",
+        f"  loss of separation   {o[LOSS_OF_SEPARATION]:>10,}  {pct(o[LOSS_OF_SEPARATION])}",
+        f"  fuel emergency       {o[FUEL_EMERGENCY]:>10,}  {pct(o[FUEL_EMERGENCY])}"
+        f"  (livelock {o[LIVELOCK]:,}, late {o[LATE]:,})",
+        f"  mean inefficiency    {ineff:>10.4f}" if ineff is not None else "  mean inefficiency           n/a",
+        f"  compute / config     {1000 * summary['compute_seconds_mean']:>10.3f} ms",
+        f"  elapsed              {summary['elapsed_seconds']:>10.2f} s",
+    ]
+    if summary.get("traces"):
+        lines.append(f"  traces written       {len(summary['traces']):>10}  ({summary['traces_dir']})")
+    if o[LOSS_OF_SEPARATION] or o[FUEL_EMERGENCY]:
+        first = summary.get("first_violation")
+        lines.append(f"VIOLATION: {o[LOSS_OF_SEPARATION]:,} loss of separation, {o[FUEL_EMERGENCY]:,} fuel emergency"
+                     + (f"; first at configuration {first}" if first is not None else ""))
+    else:
+        lines.append("HOLDS: no loss of separation and no fuel emergency in any configuration checked")
+    return "\n".join(lines)
+
+
+def _main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    started = time.perf_counter()
+    lattice = parse_lattice(args.lattice)
+    space = ConfigurationSpace(lattice, args.n, min_len=args.min_len)
+    if args.engine not in ENGINES:
+        raise OptionError(f"unknown engine {args.engine!r} (available: {', '.join(sorted(ENGINES))})")
+    options = {}
+    if args.rules is not None:
+        options["rules"] = load_rules(args.rules)
+    resolver = make_resolver(args.resolver, **options)
+    if args.sample is not None:
+        indices = space.sample_indices(args.sample, args.seed)
+        configurations = (space.unrank(i) for i in indices)
+        total, sample_text = len(indices), f"sample of {len(indices):,} of {len(space):,}, seed {args.seed}"
+    else:
+        configurations, total, sample_text = iter(space), len(space), "exhaustive"
+    results_file = _open_output(args.results)
+    traces_dir = _traces_dir(args.traces)
+
+    show = args.progress if args.progress is not None else (
+        sys.stderr.isatty() and not (args.json and not sys.stdout.isatty())
+    )
+    engine = ENGINES[args.engine][0]
+    tally = Tally(lattice)
+    written: list[str] = []
+    per_kind: dict[str, int] = {}
+    first_violation = None
+    rules_doc = resolver.describe()
+    interrupted = False
+    try:
+        stream = engine(lattice=lattice, configurations=configurations, resolver=resolver, fuel=args.fuel)
+        for result in progress(stream, total=total, enabled=show, desc=f"N={args.n} {args.resolver}"):
+            tally.add(result)
+            if results_file is not None:
+                results_file.write(json.dumps(record_json(result, lattice)) + "\n")
+            kind = result.violation
+            if kind is None:
+                continue
+            if first_violation is None:
+                first_violation = result.index
+            if traces_dir is not None and per_kind.get(kind, 0) < args.max_traces:
+                per_kind[kind] = per_kind.get(kind, 0) + 1
+                run = result.run or run_configuration(lattice, result.configuration, resolver, fuel=args.fuel).run
+                trace = run_to_trace(run, resolver=args.resolver, rules=rules_doc, min_len=args.min_len)
+                path = traces_dir / trace_filename(kind, result.index)
+                write_trace(path, trace)
+                written.append(str(path))
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if results_file is not None:
+            results_file.close()
+
+    summary = {
+        "lattice": lattice.spec,
+        "n": args.n,
+        "resolver": args.resolver,
+        "fuel": args.fuel,
+        "min_len": args.min_len,
+        **tally.metrics(),
+        "elapsed_seconds": time.perf_counter() - started,
+        "vertices": lattice.size,
+        "engine": args.engine,
+        "rules": rules_doc.get("name") if isinstance(rules_doc, dict) else None,
+        "space": len(space),
+        "sample": None if args.sample is None else {"k": args.sample, "seed": args.seed},
+        "first_violation": first_violation,
+        "traces": written,
+        "traces_dir": None if traces_dir is None else str(traces_dir),
+        "complete": not interrupted,
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(_format_summary(summary, sample_text))
+    if interrupted:
+        print(f"check-safety: interrupted after {tally.configurations:,} of {total:,} configurations", file=sys.stderr)
+        return 130
+    return EXIT_VIOLATION if tally.violations else EXIT_HOLDS
+
+
+def _open_output(path: str | None):
+    if path is None:
+        return None
+    try:
+        return open(path, "w", buffering=1)
+    except OSError as exc:
+        raise OptionError(f"cannot write --results {path}: {exc.strerror}") from None
+
+
+def _traces_dir(path: str | None) -> Path | None:
+    if path is None:
+        return None
+    d = Path(path)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OptionError(f"cannot create --traces directory {path}: {exc.strerror}") from None
+    return d
+
+
+main = entry_point("check-safety", _main)
+
+if __name__ == "__main__":
+    sys.exit(main())

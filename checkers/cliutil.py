@@ -1,0 +1,70 @@
+"""What every command shares: one-line errors, exit codes, progress on stderr."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Callable, Iterable, Iterator, TypeVar
+
+from models.errors import AAMError
+
+__all__ = ["EXIT_HOLDS", "EXIT_VIOLATION", "EXIT_USAGE", "Parser", "entry_point", "progress", "positive_int"]
+
+#: Model-checker convention.
+EXIT_HOLDS = 0
+EXIT_VIOLATION = 1
+EXIT_USAGE = 2
+
+T = TypeVar("T")
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line on stderr and exit status 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} must be ≥ 1")
+    return value
+
+
+def nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} must be ≥ 0")
+    return value
+
+
+def entry_point(prog: str, main: Callable[[list[str] | None], int]) -> Callable[[list[str] | None], int]:
+    """Wrap ``main`` so that bad input is one line and exit 2, never a traceback."""
+
+    def run(argv: list[str] | None = None) -> int:
+        try:
+            return main(argv)
+        except AAMError as exc:
+            print(f"{prog}: error: {exc}", file=sys.stderr)
+            return EXIT_USAGE
+        except BrokenPipeError:  # e.g. `check-safety --json | head -1`
+            return EXIT_HOLDS
+
+    run.__doc__ = main.__doc__
+    return run
+
+
+def progress(items: Iterable[T], *, total: int | None, enabled: bool, desc: str) -> Iterator[T]:
+    """``items`` with a progress bar (rate, remaining time) on stderr when ``enabled``."""
+    if not enabled:
+        return iter(items)
+    from tqdm import tqdm
+
+    return iter(tqdm(items, total=total, desc=desc, unit="cfg", file=sys.stderr, smoothing=0.1, mininterval=0.5))

@@ -1,0 +1,218 @@
+"""Counterexample traces, format ``aam-trace/1`` (SPEC §9): build, write, read, replay.
+
+A trace holds everything needed to replay a run: the lattice (spec and vertices), the
+resolver and its rule table, fuel, the configuration with priorities, every time step's
+position and heading per aircraft (``null`` once landed; an aircraft is shown at its
+destination at its landing time) and the violation.  Replaying means simulating the
+configuration again with the executable resolver and requiring every step and the
+violation to be identical.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION, Run, simulate
+from models.errors import AAMError, TraceError
+from models.lattice import Lattice, parse_lattice
+from models.state import Scenario
+from models.traffic import Configuration, FlightPlan
+
+__all__ = ["FORMAT", "run_to_trace", "write_trace", "load_trace", "Trace", "replay", "trace_filename"]
+
+FORMAT = "aam-trace/1"
+
+
+def _xy(lattice: Lattice, v: int | None) -> list[int] | None:
+    return None if v is None else list(lattice.coords[v])
+
+
+def los_json(lattice: Lattice, los) -> dict:
+    """The loss-of-separation record shared by traces and ``--results`` lines."""
+    out: dict[str, Any] = {"t": los.t, "aircraft": list(los.aircraft), "kind": los.kind}
+    if los.kind == "vertex":
+        out["vertex"] = _xy(lattice, los.vertex)
+    else:
+        out["edge"] = [_xy(lattice, los.edge[0]), _xy(lattice, los.edge[1])]
+    return out
+
+
+def violation_json(run: Run) -> dict | None:
+    """The ``violation`` object of a trace for ``run`` (None for a safe run)."""
+    lat = run.scenario.lattice
+    if run.outcome == LOSS_OF_SEPARATION:
+        v = los_json(lat, run.los)
+        v["conflict"] = v.pop("kind")
+        v = {"kind": LOSS_OF_SEPARATION, **v}
+        v["all"] = [los_json(lat, x) for x in run.losses]
+        return v
+    if run.outcome == FUEL_EMERGENCY:
+        if run.subkind == LIVELOCK:
+            return {
+                "kind": LIVELOCK,
+                "t": run.end_t,
+                "cycle_start": run.cycle_start,
+                "aircraft": list(run.states[run.end_t].airborne),
+            }
+        state = run.states[min(run.fuel, run.end_t)]
+        return {
+            "kind": FUEL_EMERGENCY,
+            "subkind": run.subkind,
+            "t": run.fuel,
+            "aircraft": list(state.airborne),
+            "continuation_end": run.end_t,
+        }
+    return None
+
+
+def run_to_trace(run: Run, *, resolver: str, rules: dict | None, min_len: int | None = None) -> dict:
+    """The ``aam-trace/1`` document of a run."""
+    sc = run.scenario
+    lat = sc.lattice
+    return {
+        "format": FORMAT,
+        "lattice": lat.spec,
+        "vertices": [list(c) for c in lat.coords],
+        "resolver": resolver,
+        "rules": rules,
+        "fuel": run.fuel,
+        "min_len": min_len,
+        "index": sc.configuration.index,
+        "outcome": run.outcome,
+        "subkind": run.subkind,
+        "aircraft": [
+            {"id": k, "origin": _xy(lat, p.origin), "destination": _xy(lat, p.destination), "priority": sc.priorities[k]}
+            for k, p in enumerate(sc.configuration.plans)
+        ],
+        "steps": [
+            {"t": t, "positions": [_xy(lat, v) for v in pos], "headings": list(heads)}
+            for t, (pos, heads) in enumerate(zip(run.arrivals, run.arrival_headings))
+        ],
+        "violation": violation_json(run),
+    }
+
+
+def trace_filename(kind: str, index: int | None, priorities: tuple[int, ...] | None = None) -> str:
+    name = f"{kind}-{index:08d}" if index is not None else kind
+    if priorities is not None and list(priorities) != sorted(priorities):
+        name += "-p" + "".join(map(str, priorities))
+    return name + ".json"
+
+
+def write_trace(path: str | Path, trace: dict) -> Path:
+    path = Path(path)
+    path.write_text(json.dumps(trace, indent=1) + "\n")
+    return path
+
+
+@dataclass(frozen=True)
+class Trace:
+    """A parsed trace: the document plus the objects needed to replay it."""
+
+    document: dict
+    lattice: Lattice
+    scenario: Scenario
+    fuel: int
+
+
+def _need(doc: dict, key: str, kind: type | tuple[type, ...], source: str):
+    if key not in doc:
+        raise TraceError(f"{source}: missing key {key!r}")
+    val = doc[key]
+    if not isinstance(val, kind) or isinstance(val, bool):
+        raise TraceError(f"{source}: key {key!r} has the wrong type ({type(val).__name__})")
+    return val
+
+
+def parse_trace(doc: Any, *, source: str = "trace") -> Trace:
+    """Validate a trace document; :class:`TraceError` names the first problem."""
+    if not isinstance(doc, dict):
+        raise TraceError(f"{source}: a trace must be a JSON object")
+    if doc.get("format") != FORMAT:
+        raise TraceError(f"{source}: format is {doc.get('format')!r}, expected {FORMAT!r}")
+    spec = _need(doc, "lattice", str, source)
+    try:
+        if "vertices" in doc:
+            lattice = Lattice(spec, tuple(tuple(v) if isinstance(v, list) else v for v in doc["vertices"]))
+        else:
+            lattice = parse_lattice(spec)
+    except AAMError as exc:
+        raise TraceError(f"{source}: bad lattice: {exc}") from None
+    fuel = _need(doc, "fuel", int, source)
+    if fuel < 1:
+        raise TraceError(f"{source}: fuel must be ≥ 1")
+    aircraft = _need(doc, "aircraft", list, source)
+    if not aircraft:
+        raise TraceError(f"{source}: no aircraft")
+    plans, prios = [], []
+    for k, a in enumerate(aircraft):
+        if not isinstance(a, dict):
+            raise TraceError(f"{source}: aircraft {k} is not an object")
+        try:
+            o, d = _need(a, "origin", list, source), _need(a, "destination", list, source)
+            plans.append(FlightPlan(lattice.vertex(*o), lattice.vertex(*d)))
+        except (AAMError, TypeError) as exc:
+            raise TraceError(f"{source}: aircraft {k}: {exc}") from None
+        prios.append(a.get("priority", k))
+    try:
+        configuration = Configuration(tuple(plans), doc.get("index"))
+        scenario = Scenario.of(lattice, configuration, prios)
+    except (AAMError, ValueError) as exc:
+        raise TraceError(f"{source}: {exc}") from None
+    steps = _need(doc, "steps", list, source)
+    for s in steps:
+        if not isinstance(s, dict) or not isinstance(s.get("positions"), list) or not isinstance(s.get("headings"), list):
+            raise TraceError(f"{source}: every step needs 'positions' and 'headings' lists")
+    _need(doc, "resolver", str, source)
+    return Trace(doc, lattice, scenario, fuel)
+
+
+def load_trace(path: str | Path) -> Trace:
+    """Read and validate a trace file (:class:`TraceError` on any problem)."""
+    try:
+        doc = json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise TraceError(f"cannot read trace {path}: {exc.strerror}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise TraceError(f"trace {path} is not valid JSON: {exc}") from None
+    return parse_trace(doc, source=str(path))
+
+
+def replay(trace: Trace) -> list[str]:
+    """Re-run the trace with its executable resolver; the differences, first ones first.
+
+    An empty list means the trace reproduces exactly: the same steps, positions,
+    headings and violation.
+    """
+    from resolvers.registry import make_resolver
+    from resolvers.rules import RightOfWay
+
+    doc = trace.document
+    options = {}
+    if doc.get("rules") is not None:
+        try:
+            options["rules"] = RightOfWay.from_dict(doc["rules"], source="trace rules")
+        except AAMError as exc:
+            raise TraceError(str(exc)) from None
+    try:
+        resolver = make_resolver(doc["resolver"], **options)
+    except AAMError as exc:
+        raise TraceError(f"trace resolver: {exc}") from None
+    run = simulate(trace.scenario, resolver.policy(trace.scenario), fuel=trace.fuel)
+    fresh = run_to_trace(run, resolver=doc["resolver"], rules=doc.get("rules"), min_len=doc.get("min_len"))
+    problems = []
+    if len(fresh["steps"]) != len(doc["steps"]):
+        problems.append(f"the trace has {len(doc['steps'])} steps, the replay {len(fresh['steps'])}")
+    for mine, theirs in zip(fresh["steps"], doc["steps"]):
+        for key in ("t", "positions", "headings"):
+            if mine[key] != theirs.get(key):
+                problems.append(f"step t={mine['t']}: {key} differ: trace {theirs.get(key)}, replay {mine[key]}")
+                break
+        if problems:
+            break
+    if fresh["violation"] != doc.get("violation"):
+        problems.append(f"violation differs: trace {doc.get('violation')}, replay {fresh['violation']}")
+    return problems

@@ -1,0 +1,240 @@
+"""Common dynamics: one synchronous step, separation, landing, fuel and outcomes (SPEC §3, §8).
+
+This module is the *reference* path: small, readable and used by every encoding's tests
+as the ground truth.  Nothing here knows a resolver; a resolver is reached only through a
+:data:`Policy`, a function from state to moves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from .errors import InvalidMoveError
+from .lattice import NO_VERTEX
+from .state import Moves, Scenario, State, initial_state
+
+__all__ = [
+    "Policy",
+    "LossOfSeparation",
+    "StepResult",
+    "Run",
+    "step",
+    "separation_losses",
+    "pair_conflict",
+    "simulate",
+    "SAFE",
+    "LOSS_OF_SEPARATION",
+    "FUEL_EMERGENCY",
+    "LIVELOCK",
+    "LATE",
+    "OUTCOMES",
+]
+
+SAFE = "safe"
+LOSS_OF_SEPARATION = "loss_of_separation"
+FUEL_EMERGENCY = "fuel_emergency"
+LIVELOCK = "livelock"
+LATE = "late"
+OUTCOMES = (SAFE, LOSS_OF_SEPARATION, FUEL_EMERGENCY)
+
+#: Decides every airborne aircraft's move from the current state.
+Policy = Callable[[State], Moves]
+
+
+@dataclass(frozen=True, order=True)
+class LossOfSeparation:
+    """A loss of separation in step ``t-1 → t`` between aircraft ``i < j``.
+
+    ``kind`` is ``"vertex"`` (both at ``vertex`` at time ``t``) or ``"edge"`` (they swapped
+    along ``edge``, given as ``(i's start, j's start)``).  The field order makes the
+    natural ordering the reporting order of SPEC §3: smallest pair, vertex before edge.
+    """
+
+    t: int
+    aircraft: tuple[int, int]
+    kind: str
+    vertex: int | None = None
+    edge: tuple[int, int] | None = None
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """Where everyone is at ``t+1`` before landing, who lands, and what went wrong."""
+
+    arrived: tuple[int | None, ...]
+    headings: tuple[int | None, ...]
+    landed: tuple[int, ...]
+    losses: tuple[LossOfSeparation, ...]
+    state: State  # after landing: the collective state at t+1
+
+
+def pair_conflict(p_i: int, u_i: int, p_j: int, u_j: int) -> str | None:
+    """The conflict between moves ``p_i → u_i`` and ``p_j → u_j``, if any.
+
+    ``"vertex"`` when both arrive at the same vertex, ``"edge"`` when they swap, else
+    ``None``.  A move that leaves the lattice (:data:`NO_VERTEX`) conflicts with nothing.
+    This one predicate is the separation rule of SPEC §3 and the conflict geometry that
+    the implicit and collaborative resolvers reason with.
+    """
+    if u_i == NO_VERTEX or u_j == NO_VERTEX:
+        return None
+    if u_i == u_j:
+        return "vertex"
+    if u_i == p_j and u_j == p_i:
+        return "edge"
+    return None
+
+
+def separation_losses(
+    before: tuple[int | None, ...], after: tuple[int | None, ...], t: int
+) -> tuple[LossOfSeparation, ...]:
+    """Every vertex and swap conflict of one step, in reporting order.
+
+    Following (entering the vertex another just left) and rotations are legal: only equal
+    arrival vertices and exchanged positions count.  Complexity :math:`O(N^2)`.
+    """
+    out = []
+    n = len(after)
+    for i in range(n):
+        if after[i] is None:
+            continue
+        for j in range(i + 1, n):
+            if after[j] is None:
+                continue
+            kind = pair_conflict(before[i], after[i], before[j], after[j])
+            if kind == "vertex":
+                out.append(LossOfSeparation(t, (i, j), "vertex", vertex=after[i]))
+            elif kind == "edge":
+                out.append(LossOfSeparation(t, (i, j), "edge", edge=(before[i], before[j])))
+    return tuple(out)
+
+
+def step(scenario: Scenario, state: State, moves: Moves, t: int) -> StepResult:
+    """Apply one synchronous step ``t → t+1``.
+
+    Raises
+    ------
+    InvalidMoveError
+        If an airborne aircraft has no move, a landed one has one, or a move leaves the
+        lattice (a resolver bug: there are no holds and no exits).
+    """
+    nbrs = scenario.lattice.neighbours
+    dests = scenario.destinations
+    arrived: list[int | None] = []
+    headings: list[int | None] = []
+    for k, (p, d) in enumerate(zip(state.positions, moves)):
+        if p is None:
+            if d is not None:
+                raise InvalidMoveError(f"aircraft {k} has landed but was given move {d}")
+            arrived.append(None)
+            headings.append(None)
+            continue
+        if d is None or not 0 <= d < 6 or nbrs[p * 6 + d] == NO_VERTEX:
+            raise InvalidMoveError(
+                f"aircraft {k} at {scenario.lattice.coords[p]} was given move {d}, "
+                "which is not a lattice edge"
+            )
+        arrived.append(nbrs[p * 6 + d])
+        headings.append(d)
+    arrived_t = tuple(arrived)
+    losses = separation_losses(state.positions, arrived_t, t + 1)
+    landed = tuple(k for k, v in enumerate(arrived_t) if v is not None and v == dests[k])
+    positions = list(arrived_t)
+    heads = list(headings)
+    for k in landed:
+        positions[k] = None
+        heads[k] = None
+    return StepResult(arrived_t, tuple(headings), landed, losses, State(tuple(positions), tuple(heads)))
+
+
+@dataclass(frozen=True)
+class Run:
+    """The whole story of one scenario, fuel-free continuation included.
+
+    ``states[t]`` is the collective state at time ``t`` (after landing).  The run stops at
+    the first loss of separation, when everyone has landed, or when a collective state
+    repeats (``cycle_start`` is the earlier time of the repeated state, and
+    ``states[-1] == states[cycle_start]``).  ``landed_at[k]`` is aircraft ``k``'s landing
+    time.  ``arrivals[t]`` holds positions at ``t`` *before* removal, so a trace can show
+    an aircraft at its destination at its landing time.
+    """
+
+    scenario: Scenario
+    fuel: int
+    outcome: str
+    subkind: str | None
+    flown: tuple[int, ...]
+    landed_at: tuple[int | None, ...]
+    los: LossOfSeparation | None
+    losses: tuple[LossOfSeparation, ...]
+    states: tuple[State, ...]
+    arrivals: tuple[tuple[int | None, ...], ...]
+    arrival_headings: tuple[tuple[int | None, ...], ...]
+    cycle_start: int | None
+    end_t: int
+
+
+def simulate(scenario: Scenario, policy: Policy, *, fuel: int) -> Run:
+    """Run ``policy`` from the initial state and classify the outcome (SPEC §3, §8).
+
+    The run continues past ``fuel`` without fuel until it lands everyone, loses separation
+    or repeats a collective state, which splits fuel emergencies into ``livelock`` and
+    ``late``.  It always terminates: the collective state space is finite.
+    """
+    n = scenario.n
+    state = initial_state(scenario)
+    states = [state]
+    arrivals = [state.positions]
+    arrival_headings = [state.headings]
+    seen = {state: 0}
+    landed_at: list[int | None] = [None] * n
+    t = 0
+    los = None
+    losses: tuple[LossOfSeparation, ...] = ()
+    cycle_start = None
+    while not state.all_landed:
+        result = step(scenario, state, policy(state), t)
+        t += 1
+        states.append(result.state)
+        arrivals.append(result.arrived)
+        arrival_headings.append(result.headings)
+        if result.losses:
+            losses = result.losses
+            los = losses[0]
+            break
+        for k in result.landed:
+            landed_at[k] = t
+        state = result.state
+        if state.all_landed:
+            break
+        if state in seen:
+            cycle_start = seen[state]
+            break
+        seen[state] = t
+    if los is not None and los.t <= fuel:
+        outcome, subkind = LOSS_OF_SEPARATION, None
+    elif los is None and cycle_start is None and all(x is not None and x <= fuel for x in landed_at):
+        outcome, subkind = SAFE, None
+    else:
+        outcome = FUEL_EMERGENCY
+        subkind = LIVELOCK if cycle_start is not None else LATE
+    if outcome == LOSS_OF_SEPARATION:
+        flown = tuple(x if x is not None else los.t for x in landed_at)
+    else:
+        flown = tuple(x if x is not None and x <= fuel else fuel for x in landed_at)
+    return Run(
+        scenario=scenario,
+        fuel=fuel,
+        outcome=outcome,
+        subkind=subkind,
+        flown=flown,
+        landed_at=tuple(landed_at),
+        los=los,
+        losses=losses,
+        states=tuple(states),
+        arrivals=tuple(arrivals),
+        arrival_headings=tuple(arrival_headings),
+        cycle_start=cycle_start,
+        end_t=t,
+    )

@@ -1,0 +1,187 @@
+"""Flight plans and traffic configurations in canonical order (SPEC §2).
+
+A configuration of ``N`` aircraft is a set of ``N`` flight plans with pairwise distinct
+origins.  Plans are sorted by ``(origin id, destination id)``; configurations are ordered
+as ``itertools.combinations`` over that sorted list, keeping those with distinct origins.
+Because plans that share an origin are contiguous in the sorted list, the configurations
+are exactly "pick N distinct origin groups in increasing order, one plan from each", which
+lets us count, enumerate and *unrank* without ever touching the rejected combinations.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Iterator, Sequence
+
+from .errors import ConfigurationError
+from .lattice import Lattice
+
+__all__ = ["FlightPlan", "Configuration", "ConfigurationSpace", "flight_plans"]
+
+
+@dataclass(frozen=True, order=True)
+class FlightPlan:
+    """``origin → destination`` as vertex ids; ordering is the canonical one."""
+
+    origin: int
+    destination: int
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """``N`` flight plans in canonical order; aircraft ``k`` flies ``plans[k]``.
+
+    ``index`` is the configuration's position in the canonical enumeration of its
+    :class:`ConfigurationSpace`, or ``None`` for a configuration built by hand.
+    """
+
+    plans: tuple[FlightPlan, ...]
+    index: int | None = None
+
+    def __post_init__(self) -> None:
+        origins = [p.origin for p in self.plans]
+        if len(set(origins)) != len(origins):
+            raise ConfigurationError("two aircraft of a configuration share an origin")
+
+    @property
+    def n(self) -> int:
+        return len(self.plans)
+
+    @property
+    def origins(self) -> tuple[int, ...]:
+        return tuple(p.origin for p in self.plans)
+
+    @property
+    def destinations(self) -> tuple[int, ...]:
+        return tuple(p.destination for p in self.plans)
+
+    @classmethod
+    def from_coords(
+        cls, lattice: Lattice, pairs: Sequence[tuple[Sequence[int], Sequence[int]]]
+    ) -> "Configuration":
+        """Build from ``[((q, r), (q, r)), ...]`` in the order given (not re-sorted).
+
+        Hand-written scenarios keep the order (and hence the priorities) their author chose.
+        """
+        return cls(
+            tuple(FlightPlan(lattice.vertex(*o), lattice.vertex(*d)) for o, d in pairs)
+        )
+
+
+def flight_plans(lattice: Lattice, min_len: int) -> tuple[FlightPlan, ...]:
+    """Every plan with ``dist(origin, destination) ≥ min_len``, in canonical order.
+
+    Complexity :math:`O(V^2)`.
+    """
+    if min_len < 1:
+        raise ConfigurationError(f"minimum plan length must be ≥ 1, got {min_len}")
+    n = lattice.size
+    return tuple(
+        FlightPlan(o, d) for o in range(n) for d in range(n) if lattice.dist(o, d) >= min_len
+    )
+
+
+class ConfigurationSpace:
+    """All configurations of ``n`` aircraft on ``lattice`` with plans of length ≥ ``min_len``.
+
+    Iterating yields them in canonical order with their ``index`` set.  ``len()`` and
+    :meth:`unrank` are computed from group sizes (dynamic programming over origin
+    groups), so sampling a huge space costs nothing per unsampled configuration.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``n < 1`` or the lattice has fewer than ``n`` origins with a plan.
+    """
+
+    def __init__(self, lattice: Lattice, n: int, *, min_len: int = 4) -> None:
+        self.lattice = lattice
+        self.n = n
+        self.min_len = min_len
+        self.plans = flight_plans(lattice, min_len)
+        groups: dict[int, list[FlightPlan]] = {}
+        for p in self.plans:
+            groups.setdefault(p.origin, []).append(p)
+        self.groups: tuple[tuple[FlightPlan, ...], ...] = tuple(tuple(g) for g in groups.values())
+        if n < 1:
+            raise ConfigurationError(f"N must be ≥ 1, got {n}")
+        if n > len(self.groups):
+            raise ConfigurationError(
+                f"N={n} is larger than lattice {lattice.spec} allows: only "
+                f"{len(self.groups)} vertices have a plan of length ≥ {min_len}"
+            )
+
+    @cached_property
+    def _completions(self) -> list[list[int]]:
+        # ways[k][g]: configurations of k more aircraft drawn from groups g, g+1, ...
+        G = len(self.groups)
+        ways = [[0] * (G + 1) for _ in range(self.n + 1)]
+        for g in range(G + 1):
+            ways[0][g] = 1
+        for k in range(1, self.n + 1):
+            for g in range(G - 1, -1, -1):
+                ways[k][g] = ways[k][g + 1] + len(self.groups[g]) * ways[k - 1][g + 1]
+        return ways
+
+    def __len__(self) -> int:
+        return self._completions[self.n][0]
+
+    @property
+    def count(self) -> int:
+        return len(self)
+
+    def __iter__(self) -> Iterator[Configuration]:
+        groups = self.groups
+        G = len(groups)
+        n = self.n
+        chosen: list[FlightPlan] = []
+        index = 0
+
+        def rec(g0: int, k: int) -> Iterator[Configuration]:
+            nonlocal index
+            if k == 0:
+                yield Configuration(tuple(chosen), index)
+                index += 1
+                return
+            for g in range(g0, G - k + 1):
+                for plan in groups[g]:
+                    chosen.append(plan)
+                    yield from rec(g + 1, k - 1)
+                    chosen.pop()
+
+        return rec(0, n)
+
+    def unrank(self, index: int) -> Configuration:
+        """The configuration at canonical position ``index``.  Complexity :math:`O(N·G)`."""
+        total = len(self)
+        if not 0 <= index < total:
+            raise ConfigurationError(f"configuration index {index} is out of range 0..{total - 1}")
+        ways = self._completions
+        rest = index
+        chosen: list[FlightPlan] = []
+        g = 0
+        for k in range(self.n, 0, -1):
+            while True:
+                block = ways[k - 1][g + 1]
+                group = self.groups[g]
+                if rest < block * len(group):
+                    chosen.append(group[rest // block])
+                    rest %= block
+                    g += 1
+                    break
+                rest -= block * len(group)
+                g += 1
+        return Configuration(tuple(chosen), index)
+
+    def sample_indices(self, k: int, seed: int) -> list[int]:
+        """``sorted(random.Random(seed).sample(range(count), k))`` (SPEC §2)."""
+        total = len(self)
+        if not 1 <= k <= total:
+            raise ConfigurationError(f"sample size must be in 1..{total}, got {k}")
+        return sorted(random.Random(seed).sample(range(total), k))
+
+    def sample(self, k: int, seed: int) -> Iterator[Configuration]:
+        """A reproducible sample of ``k`` configurations, in canonical order."""
+        return (self.unrank(i) for i in self.sample_indices(k, seed))

@@ -1,0 +1,35 @@
+"""The abstract resolver: a policy factory plus a description for traces."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+from models.dynamics import Policy
+from models.state import Moves, Scenario, State
+
+__all__ = ["Resolver"]
+
+
+class Resolver(ABC):
+    """Decides every airborne aircraft's next edge.
+
+    Subclasses implement :meth:`decide`; :meth:`policy` may be overridden to precompute
+    per-scenario tables (or, for a planner, the whole plan) once per run.
+    Invariant: a resolver is deterministic — the same scenario and state give the same
+    moves — which is what makes a repeated collective state a livelock.
+    """
+
+    name: ClassVar[str] = "abstract"
+
+    @abstractmethod
+    def decide(self, scenario: Scenario, state: State) -> Moves:
+        """One direction per airborne aircraft, ``None`` for landed ones."""
+
+    def policy(self, scenario: Scenario) -> Policy:
+        """The resolver bound to one scenario (a function of the state only)."""
+        return lambda state: self.decide(scenario, state)
+
+    def describe(self) -> dict | None:
+        """What a trace records under ``"rules"``: enough to rebuild this resolver."""
+        return None

@@ -1,0 +1,83 @@
+"""One registry of resolvers, by name (the pySMT factory pattern).
+
+Entries name a module and a class, imported on first use, so that a resolver whose
+optional dependency is missing (say the MIP solver) costs nothing until asked for and
+then fails with a one-line :class:`ResolverError` instead of an ImportError.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Any
+
+from models.errors import ResolverError
+
+from .base import Resolver
+
+__all__ = ["register", "make_resolver", "available", "resolver_names", "RESOLVERS"]
+
+
+@dataclass(frozen=True)
+class Entry:
+    name: str
+    target: str  # "module:Class"
+    description: str
+    requires: tuple[str, ...] = ()
+
+
+RESOLVERS: dict[str, Entry] = {}
+
+
+def register(name: str, target: str, *, description: str, requires: tuple[str, ...] = ()) -> None:
+    """Register ``target`` (``"module:Class"``) under ``name``; later entries replace earlier."""
+    RESOLVERS[name] = Entry(name, target, description, requires)
+
+
+def resolver_names() -> list[str]:
+    """Every registered name, whether or not its dependencies are installed."""
+    return sorted(RESOLVERS)
+
+
+def available() -> list[str]:
+    """Names whose required modules import on this machine."""
+    out = []
+    for name, entry in sorted(RESOLVERS.items()):
+        try:
+            for mod in entry.requires:
+                importlib.import_module(mod)
+        except ImportError:
+            continue
+        out.append(name)
+    return out
+
+
+def make_resolver(name: str, **options: Any) -> Resolver:
+    """Build the resolver registered as ``name`` with keyword ``options``.
+
+    Raises
+    ------
+    ResolverError
+        For an unknown name or a missing optional dependency.
+    """
+    try:
+        entry = RESOLVERS[name]
+    except KeyError:
+        raise ResolverError(
+            f"unknown resolver {name!r} (available: {', '.join(resolver_names())})"
+        ) from None
+    for mod in entry.requires:
+        try:
+            importlib.import_module(mod)
+        except ImportError:
+            raise ResolverError(f"resolver {name!r} needs the Python package {mod!r}, which is not installed") from None
+    module_name, cls_name = entry.target.split(":")
+    cls = getattr(importlib.import_module(module_name), cls_name)
+    return cls(**options)
+
+
+register(
+    "implicit",
+    "resolvers.implicit:ImplicitResolver",
+    description="DAA right-of-way rules, no communication (SPEC §5); --rules FILE varies the table",
+)

@@ -1,0 +1,233 @@
+"""The right-of-way rules of the implicit resolver, as data (SPEC §5).
+
+:class:`RightOfWay` is the single source of truth: the Python resolver, the explorer (via
+the resolver) and the Z3 encoding all read it, and a rules file is parsed into it.
+
+File format (TOML or JSON, the same keys; every section optional, missing ones default)::
+
+    name = "my-variant"
+
+    [angles]                 # angle of conflict θ (degrees) -> action; a missing angle stands on
+    60  = "give_way"
+    120 = "give_way"
+    180 = "head_on"          # give way iff ownship's heading is in [head_on].give_way_headings
+    240 = "stand_on"
+    300 = "stand_on"
+
+    [head_on]
+    give_way_headings = [180, 240, 300]   # absolute headings, degrees CCW from East
+    reference = "nominal"                 # or "heading": judge by the last-flown heading
+
+    [manoeuvre]              # turns in degrees relative to the nominal direction;
+    give_way_turn = -60      # negative is right (clockwise), positive left
+    rechoice = [-120, 60, 120]
+    fallback = [-120, 60, 120, 180, 0]
+
+θ is the intruder's nominal direction relative to ownship's, counter-clockwise:
+``θ = 60·((a_j − a_i) mod 6)``.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Mapping
+
+from models.errors import RulesError
+
+__all__ = ["GIVE_WAY", "STAND_ON", "HEAD_ON", "ACTIONS", "RightOfWay", "DEFAULT_RULES", "load_rules"]
+
+GIVE_WAY = "give_way"
+STAND_ON = "stand_on"
+HEAD_ON = "head_on"
+ACTIONS = (GIVE_WAY, STAND_ON, HEAD_ON)
+CONFLICT_ANGLES = (60, 120, 180, 240, 300)
+REFERENCES = ("nominal", "heading")
+
+
+@dataclass(frozen=True)
+class RightOfWay:
+    """A right-of-way rule set.
+
+    Attributes
+    ----------
+    actions : tuple of (angle, action)
+        One action per angle of conflict, sorted by angle; absent angles stand on.
+    head_on_give_way : frozenset of int
+        Absolute headings (direction indices 0..5) with which ownship gives way in a
+        ``head_on`` case.
+    head_on_reference : str
+        ``"nominal"``: the heading is ownship's nominal direction ``a_i`` (SPEC default);
+        ``"heading"``: its last-flown heading ``h_i``.
+    give_way_turn : int
+        The first-order give-way move, in 60° steps relative to ``a_i`` (-1 is right 60°).
+    rechoice : tuple of int
+        Alternatives tried, in order, when the give-way move is blocked (60° steps).
+    fallback : tuple of int
+        Last resort when nothing is conflict-free and ``m1`` leaves the lattice.
+    """
+
+    actions: tuple[tuple[int, str], ...] = ((60, GIVE_WAY), (120, GIVE_WAY), (180, HEAD_ON), (240, STAND_ON), (300, STAND_ON))
+    head_on_give_way: frozenset[int] = frozenset({3, 4, 5})
+    head_on_reference: str = "nominal"
+    give_way_turn: int = -1
+    rechoice: tuple[int, ...] = (-2, 1, 2)
+    fallback: tuple[int, ...] = (-2, 1, 2, 3, 0)
+    name: str = "paper-default"
+    _by_step: tuple[str, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        by = [STAND_ON] * 6
+        for angle, action in self.actions:
+            by[(angle // 60) % 6] = action
+        object.__setattr__(self, "_by_step", tuple(by))
+
+    def action(self, theta_steps: int) -> str:
+        """The table's action for an angle of ``60·theta_steps`` degrees."""
+        return self._by_step[theta_steps % 6]
+
+    def gives_way(self, ownship: int, intruder: int, ownship_heading: int | None = None) -> bool:
+        """Whether ownship (nominal direction ``ownship``) gives way to ``intruder``.
+
+        ``ownship_heading`` is only read when ``head_on_reference == "heading"``.
+        """
+        action = self._by_step[(intruder - ownship) % 6]
+        if action == GIVE_WAY:
+            return True
+        if action == HEAD_ON:
+            ref = ownship if self.head_on_reference == "nominal" or ownship_heading is None else ownship_heading
+            return ref in self.head_on_give_way
+        return False
+
+    def with_(self, **changes: Any) -> "RightOfWay":
+        """A copy with some fields changed (for mutants and variants)."""
+        return replace(self, **changes)
+
+    # -- (de)serialisation --------------------------------------------------------
+    def to_dict(self) -> dict:
+        """The rules-file form (degrees), as written into traces."""
+        return {
+            "name": self.name,
+            "angles": {str(a): act for a, act in self.actions},
+            "head_on": {
+                "give_way_headings": sorted(60 * d for d in self.head_on_give_way),
+                "reference": self.head_on_reference,
+            },
+            "manoeuvre": {
+                "give_way_turn": 60 * self.give_way_turn,
+                "rechoice": [60 * s for s in self.rechoice],
+                "fallback": [60 * s for s in self.fallback],
+            },
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, source: str = "rules") -> "RightOfWay":
+        """Parse the rules-file form; :class:`RulesError` names the first problem."""
+        if not isinstance(data, Mapping):
+            raise RulesError(f"{source}: a rules table must be an object/table, not {type(data).__name__}")
+        _no_unknown(data, {"name", "angles", "head_on", "manoeuvre", "description"}, source)
+        default = DEFAULT_RULES
+        kwargs: dict[str, Any] = {}
+        if "name" in data:
+            if not isinstance(data["name"], str):
+                raise RulesError(f"{source}: name must be a string")
+            kwargs["name"] = data["name"]
+        elif source != "rules":
+            kwargs["name"] = Path(source).stem
+        if "angles" in data:
+            angles = data["angles"]
+            if not isinstance(angles, Mapping):
+                raise RulesError(f"{source}: [angles] must map angles in degrees to actions")
+            acts = []
+            for key, act in angles.items():
+                try:
+                    angle = int(str(key))
+                except ValueError:
+                    raise RulesError(f"{source}: angle {key!r} is not an integer number of degrees") from None
+                if angle not in CONFLICT_ANGLES:
+                    raise RulesError(
+                        f"{source}: angle {angle} is not an angle of conflict (expected one of 60, 120, 180, 240, 300)"
+                    )
+                if act not in ACTIONS:
+                    raise RulesError(
+                        f"{source}: action {act!r} for angle {angle} is not one of give_way, stand_on, head_on"
+                    )
+                acts.append((angle, act))
+            if len({a for a, _ in acts}) != len(acts):
+                raise RulesError(f"{source}: an angle is listed twice")
+            kwargs["actions"] = tuple(sorted(acts))
+        if "head_on" in data:
+            ho = data["head_on"]
+            if not isinstance(ho, Mapping):
+                raise RulesError(f"{source}: [head_on] must be a table")
+            _no_unknown(ho, {"give_way_headings", "reference"}, source, "[head_on]")
+            if "give_way_headings" in ho:
+                kwargs["head_on_give_way"] = frozenset(
+                    _degrees_list(ho["give_way_headings"], source, "head_on.give_way_headings", absolute=True)
+                )
+            if "reference" in ho:
+                if ho["reference"] not in REFERENCES:
+                    raise RulesError(f"{source}: head_on.reference must be 'nominal' or 'heading'")
+                kwargs["head_on_reference"] = ho["reference"]
+        if "manoeuvre" in data:
+            mv = data["manoeuvre"]
+            if not isinstance(mv, Mapping):
+                raise RulesError(f"{source}: [manoeuvre] must be a table")
+            _no_unknown(mv, {"give_way_turn", "rechoice", "fallback"}, source, "[manoeuvre]")
+            if "give_way_turn" in mv:
+                (kwargs["give_way_turn"],) = _degrees_list([mv["give_way_turn"]], source, "manoeuvre.give_way_turn")
+                if kwargs["give_way_turn"] == 0:
+                    raise RulesError(f"{source}: manoeuvre.give_way_turn must be a turn, not 0")
+            for key in ("rechoice", "fallback"):
+                if key in mv:
+                    kwargs[key] = tuple(_degrees_list(mv[key], source, f"manoeuvre.{key}"))
+            if not kwargs.get("fallback", default.fallback):
+                raise RulesError(f"{source}: manoeuvre.fallback must not be empty")
+        return replace(default, **kwargs)
+
+
+def _no_unknown(data: Mapping, allowed: set[str], source: str, where: str = "the top level") -> None:
+    unknown = sorted(set(map(str, data)) - allowed)
+    if unknown:
+        raise RulesError(f"{source}: unknown key {unknown[0]!r} in {where} (allowed: {', '.join(sorted(allowed))})")
+
+
+def _degrees_list(values: Any, source: str, what: str, *, absolute: bool = False) -> list[int]:
+    if not isinstance(values, list):
+        raise RulesError(f"{source}: {what} must be a list of angles in degrees")
+    out = []
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, int) or v % 60:
+            raise RulesError(f"{source}: {what}: {v!r} is not a multiple of 60 degrees")
+        if absolute and not 0 <= v < 360:
+            raise RulesError(f"{source}: {what}: {v} must be in 0..300")
+        if not absolute and not -180 <= v <= 180:
+            raise RulesError(f"{source}: {what}: {v} must be in -180..180")
+        out.append((v // 60) % 6 if absolute else v // 60)
+    return out
+
+
+DEFAULT_RULES = RightOfWay()
+
+
+def load_rules(path: str | Path | None) -> RightOfWay:
+    """Read a TOML (``.toml``) or JSON rules file; ``None`` gives :data:`DEFAULT_RULES`."""
+    if path is None:
+        return DEFAULT_RULES
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RulesError(f"cannot read rules file {path}: {exc.strerror if isinstance(exc, OSError) else exc}") from None
+    try:
+        if p.suffix.lower() == ".toml":
+            data = tomllib.loads(text)
+        else:
+            data = json.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise RulesError(f"rules file {path} is not valid TOML: {exc}") from None
+    except json.JSONDecodeError as exc:
+        raise RulesError(f"rules file {path} is not valid JSON: {exc}") from None
+    return RightOfWay.from_dict(data, source=str(path))
