@@ -8,7 +8,7 @@ from typing import Callable, Iterable, Iterator, TypeVar
 
 from models.errors import AAMError
 
-__all__ = ["EXIT_HOLDS", "EXIT_VIOLATION", "EXIT_USAGE", "Parser", "entry_point", "progress", "positive_int"]
+__all__ = ["EXIT_HOLDS", "EXIT_VIOLATION", "EXIT_USAGE", "Parser", "entry_point", "progress", "progress_bar", "positive_int"]
 
 #: Model-checker convention.
 EXIT_HOLDS = 0
@@ -67,4 +67,29 @@ def progress(items: Iterable[T], *, total: int | None, enabled: bool, desc: str)
         return iter(items)
     from tqdm import tqdm
 
-    return iter(tqdm(items, total=total, desc=desc, unit="cfg", file=sys.stderr, smoothing=0.1, mininterval=0.5))
+    return iter(tqdm(items, total=total, desc=desc, **_BAR))
+
+
+# One look for every bar: configurations per second and remaining time, on stderr.
+_BAR = {"unit": "cfg", "file": sys.stderr, "smoothing": 0.1, "mininterval": 0.5}
+
+
+class _NoBar:
+    def update(self, n: int = 1) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def progress_bar(*, total: int | None, initial: int = 0, enabled: bool, desc: str):
+    """A manually updated bar (``update(n)``, ``close()``); ``initial`` counts work already done.
+
+    For runs whose items arrive in batches or partly from a store, where wrapping an
+    iterator with :func:`progress` would misstate the rate.
+    """
+    if not enabled:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, desc=desc, **_BAR)

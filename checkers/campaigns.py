@@ -1,0 +1,317 @@
+"""Campaigns: run many configurations on local cores or a Dask cluster, resumably.
+
+A campaign is a :class:`Job` (lattice, N, fuel, resolver, engine: everything a worker
+needs, picklable) plus a list of configuration indices.  It is cut into chunks of
+indices; an :class:`Executor` runs chunks (in this process, on a local process pool, or
+on a Dask distributed cluster) and hands them back in whatever order they finish.
+:func:`run_campaign` writes every finished chunk to the :class:`~checkers.store.ResultStore`
+at once (so a killed run loses only chunks in flight) and yields results in canonical
+index order, so the output is the same byte for byte whatever the workers.
+
+Complexity: the main process holds at most ``window`` chunks of results at a time,
+plus those finished early and waiting for their turn.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from collections import deque
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Callable, Iterable, Iterator, Protocol, Sequence
+
+from models.errors import OptionError
+from models.lattice import Lattice
+from models.traffic import ConfigurationSpace
+from resolvers.base import Resolver
+
+from .campaign import ENGINES, ConfigResult
+from .cliutil import progress_bar
+from .store import ResultStore
+
+__all__ = [
+    "Job",
+    "Executor",
+    "InlineExecutor",
+    "LocalExecutor",
+    "DaskExecutor",
+    "make_executor",
+    "local_cores",
+    "run_chunk",
+    "run_campaign",
+    "default_chunk_size",
+]
+
+#: Below this many configurations a pool costs more than it saves: run in-process.
+INLINE_BELOW = 3000
+
+
+@dataclass(frozen=True)
+class Job:
+    """What every chunk of one campaign shares.
+
+    The lattice travels as its vertex list (a worker on another host cannot read a
+    lattice file), the resolver as a pickled object and the engine as a function
+    (pickled by reference), so a worker needs nothing but this value.
+    """
+
+    lattice_spec: str
+    vertices: tuple[tuple[int, int], ...]
+    n: int
+    min_len: int
+    fuel: int
+    resolver_name: str
+    resolver: Resolver = field(compare=False)
+    engine_name: str = "simulate"
+    engine: Callable = field(default=None, compare=False)
+
+    @classmethod
+    def of(
+        cls, *, lattice: Lattice, n: int, min_len: int, fuel: int, resolver_name: str, resolver: Resolver,
+        engine: str = "simulate",
+    ) -> "Job":
+        if engine not in ENGINES:
+            raise OptionError(f"unknown engine {engine!r} (available: {', '.join(sorted(ENGINES))})")
+        return cls(lattice.spec, tuple(lattice.coords), n, min_len, fuel, resolver_name, resolver, engine,
+                   ENGINES[engine][0])
+
+    def describe(self) -> dict:
+        """The parameters that determine every result: the store's campaign identity."""
+        return {
+            "vertices": [list(c) for c in self.vertices],
+            "n": self.n,
+            "min_len": self.min_len,
+            "fuel": self.fuel,
+            "resolver": self.resolver_name,
+            "rules": self.resolver.describe(),
+            "engine": self.engine_name,
+        }
+
+    @cached_property
+    def key(self) -> str:
+        """A stable digest of :meth:`describe` (same on every host and Python)."""
+        text = json.dumps(self.describe(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+# -- the worker side ---------------------------------------------------------------
+_CONTEXT: dict[str, tuple[Lattice, ConfigurationSpace]] = {}
+
+
+def _context(job: Job) -> tuple[Lattice, ConfigurationSpace]:
+    # Built once per worker process (lattice tables cost O(V^2)), reused by every chunk.
+    ctx = _CONTEXT.get(job.key)
+    if ctx is None:
+        lattice = Lattice(job.lattice_spec, job.vertices)
+        ctx = _CONTEXT[job.key] = (lattice, ConfigurationSpace(lattice, job.n, min_len=job.min_len))
+    return ctx
+
+
+def run_chunk(job: Job, indices: Sequence[int]) -> list[ConfigResult]:
+    """Run the configurations ``indices`` of ``job``; results in the order given.
+
+    Runs are dropped (``run=None``): they are large, and a trace is re-simulated on demand.
+    """
+    lattice, space = _context(job)
+    confs = [space.unrank(i) for i in indices]
+    stream = job.engine(lattice=lattice, configurations=confs, resolver=job.resolver, fuel=job.fuel)
+    return [replace(r, run=None) for r in stream]
+
+
+# -- executors ----------------------------------------------------------------------
+Task = tuple[int, Sequence[int]]  # (chunk number, indices)
+
+
+class Executor(Protocol):
+    """Runs :func:`run_chunk` over tasks; yields ``(chunk number, results)`` as they finish."""
+
+    workers: int
+
+    def map_unordered(self, job: Job, tasks: Iterable[Task]) -> Iterator[tuple[int, list[ConfigResult]]]: ...
+
+    def close(self) -> None: ...
+
+
+class InlineExecutor:
+    """Chunks run one after the other in this process (tests, small runs, profiling)."""
+
+    workers = 1
+
+    def map_unordered(self, job: Job, tasks: Iterable[Task]) -> Iterator[tuple[int, list[ConfigResult]]]:
+        for no, indices in tasks:
+            yield no, run_chunk(job, indices)
+
+    def close(self) -> None:
+        pass
+
+
+def _windowed(submit, wait_one, tasks: Iterable[Task], window: int):
+    """Keep at most ``window`` tasks in flight; yield results as they complete.
+
+    ``submit(task) -> handle``; ``wait_one(handles) -> (handle, result)`` removes and
+    returns one finished handle.  Shared by the process-pool and Dask executors.
+    """
+    it = iter(tasks)
+    inflight: dict = {}
+    for task in it:
+        inflight[submit(task)] = task[0]
+        if len(inflight) >= window:
+            break
+    while inflight:
+        handle, result = wait_one(inflight)
+        no = inflight.pop(handle)
+        nxt = next(it, None)
+        if nxt is not None:
+            inflight[submit(nxt)] = nxt[0]
+        yield no, result
+
+
+class LocalExecutor:
+    """A process pool on the local cores (fork start: workers inherit loaded modules)."""
+
+    def __init__(self, *, workers: int) -> None:
+        import concurrent.futures as cf
+        import multiprocessing
+
+        self.workers = workers
+        self._pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"))
+
+    def map_unordered(self, job: Job, tasks: Iterable[Task]) -> Iterator[tuple[int, list[ConfigResult]]]:
+        import concurrent.futures as cf
+
+        def wait_one(inflight):
+            done, _ = cf.wait(list(inflight), return_when=cf.FIRST_COMPLETED)
+            fut = min(done, key=inflight.__getitem__)  # deterministic pick among finished ones
+            return fut, fut.result()
+
+        return _windowed(lambda t: self._pool.submit(run_chunk, job, t[1]), wait_one, tasks, 4 * self.workers)
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
+
+class DaskExecutor:
+    """The same chunks on a Dask distributed cluster (``tcp://HOST:PORT``)."""
+
+    def __init__(self, *, address: str) -> None:
+        try:
+            from distributed import Client
+        except ImportError:  # pragma: no cover - dask is a declared dependency
+            raise OptionError("--scheduler needs the Python package 'distributed' (pip install 'dask[distributed]')") from None
+        try:
+            self._client = Client(address, timeout=10)
+        except (OSError, TimeoutError) as exc:
+            raise OptionError(f"cannot connect to Dask scheduler {address}: {exc}") from None
+        self.workers = max(1, sum(self._client.nthreads().values()))
+
+    def map_unordered(self, job: Job, tasks: Iterable[Task]) -> Iterator[tuple[int, list[ConfigResult]]]:
+        from distributed import wait
+
+        client = self._client
+        # One copy of the job on the cluster, not one per chunk.
+        job_f = client.scatter(job, broadcast=True, hash=False)
+
+        def submit(task):
+            return client.submit(run_chunk, job_f, list(task[1]), pure=False)
+
+        def wait_one(inflight):
+            done = wait(list(inflight), return_when="FIRST_COMPLETED").done
+            fut = min(done, key=inflight.__getitem__)
+            return fut, fut.result()
+
+        return _windowed(submit, wait_one, tasks, 4 * self.workers)
+
+    def close(self) -> None:
+        self._client.close()
+
+
+def local_cores() -> int:
+    """Cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def make_executor(*, workers: int | None = None, scheduler: str | None = None, total: int = 0) -> Executor:
+    """The executor for the command-line options ``--workers`` / ``--scheduler``.
+
+    ``scheduler`` wins; otherwise ``workers`` processes (default: the local cores), run
+    in-process when there is one worker or fewer than :data:`INLINE_BELOW` configurations.
+    """
+    if scheduler is not None:
+        if workers is not None:
+            raise OptionError("--workers and --scheduler are exclusive: the cluster decides its workers")
+        return DaskExecutor(address=scheduler)
+    k = local_cores() if workers is None else workers
+    if k <= 1 or total < INLINE_BELOW:
+        return InlineExecutor()
+    return LocalExecutor(workers=k)
+
+
+def default_chunk_size(total: int, workers: int) -> int:
+    """About 16 chunks per worker, each of 50..2000 configurations (a chunk is a commit)."""
+    return max(50, min(2000, math.ceil(total / (16 * max(1, workers)))))
+
+
+def _chunks(indices: Sequence[int], size: int) -> list[Sequence[int]]:
+    return [indices[k : k + size] for k in range(0, len(indices), size)]
+
+
+def run_campaign(
+    job: Job,
+    indices: Sequence[int],
+    *,
+    executor: Executor | None = None,
+    store: ResultStore | None = None,
+    chunk_size: int | None = None,
+    show_progress: bool = False,
+    desc: str = "",
+) -> Iterator[ConfigResult]:
+    """Every result of ``indices`` (ascending), in that order, computing only what is new.
+
+    Results already in ``store`` for this job are read back, not recomputed; every
+    freshly computed chunk is committed to ``store`` as soon as it arrives.  The
+    progress bar (rate, remaining time) counts stored results as already done.  The
+    caller owns ``executor`` (and closes it); without one, chunks run in-process.
+    """
+    own = executor is None  # a caller's executor outlives this campaign
+    executor = executor or InlineExecutor()
+    size = chunk_size or default_chunk_size(len(indices), executor.workers)
+    space = _context(job)[1]
+    session = None
+    plans: list[tuple[int, Sequence[int], list[int]]] = []
+    done_total = 0
+    for no, chunk in enumerate(_chunks(indices, size)):
+        have = store.done_in(job, chunk[0], chunk[-1]) if store is not None else set()
+        missing = [i for i in chunk if i not in have]
+        done_total += len(chunk) - len(missing)
+        plans.append((no, chunk, missing))
+    if store is not None:
+        session = store.begin_session(job, planned=len(indices), already=done_total)
+    bar = progress_bar(total=len(indices), initial=done_total, enabled=show_progress, desc=desc)
+    arrivals = executor.map_unordered(job, ((no, m) for no, _, m in plans if m))
+    early: dict[int, list[ConfigResult]] = {}
+    try:
+        for no, chunk, missing in plans:
+            while missing and no not in early:
+                got_no, results = next(arrivals)
+                if store is not None:
+                    store.add(job, results, session=session)
+                bar.update(len(results))
+                early[got_no] = results
+            fresh = early.pop(no, [])
+            if len(missing) == len(chunk):
+                yield from fresh
+                continue
+            stored = store.load(job, space, chunk[0], chunk[-1], wanted=set(chunk) - set(missing))
+            yield from sorted(stored + fresh, key=lambda r: r.index)
+    finally:
+        bar.close()
+        if own:
+            executor.close()
+        if store is not None and session is not None:
+            store.end_session(session)
