@@ -81,3 +81,13 @@ register(
     "resolvers.implicit:ImplicitResolver",
     description="DAA right-of-way rules, no communication (SPEC §5); --rules FILE varies the table",
 )
+register(
+    "collaborative",
+    "resolvers.collaborative:CollaborativeResolver",
+    description="Collaborative Airspace Allocation: lexicographically best conflict-free joint move, with backtracking (SPEC §6)",
+)
+register(
+    "collaborative-greedy",
+    "resolvers.collaborative:CollaborativeGreedyResolver",
+    description="the negotiation round without backtracking: serial allocation in priority order (SPEC §6 variant)",
+)

@@ -1,0 +1,194 @@
+"""The collaborative resolver: one negotiation round per step (SPEC §6).
+
+Every aircraft ranks its in-lattice moves by (distance to its destination after the move,
+turn from its nominal direction, right before left); the round allocates next-step
+resources (the vertex reached and the edge flown) in the agreed priority order.
+
+* ``collaborative``: the lexicographically best conflict-free joint move — aircraft claim
+  in priority order and an aircraft left with no free option makes the one above it
+  concede to its next free option (chronological backtracking).  Because the claims are
+  tried in rank order, depth first, the first complete allocation found *is* the
+  lexicographic minimum of the rank vector taken in priority order.
+* ``collaborative-greedy``: the same round without backtracking — plain serial
+  allocation, an aircraft with no free option keeping its first option.  It is also
+  the fallback of ``collaborative`` when no conflict-free joint move exists; the
+  decision records that it fell back, and the dynamics then record the loss of
+  separation.
+
+Collisions are :func:`models.dynamics.pair_conflict` (same vertex, or a swap; the same
+edge in the same direction needs the same start vertex, which two airborne aircraft
+never share).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from models.dynamics import Policy, pair_conflict
+from models.lattice import NO_VERTEX, Lattice
+from models.navigation import nav_table, turn_key
+from models.state import Moves, Scenario, State
+
+from .base import Resolver
+
+__all__ = [
+    "CollaborativeDecision",
+    "ranked_options",
+    "collaborative_decision",
+    "CollaborativeResolver",
+    "CollaborativeGreedyResolver",
+]
+
+#: One option: (direction, vertex reached).
+Option = tuple[int, int]
+
+
+@dataclass(frozen=True)
+class CollaborativeDecision:
+    """The result of one negotiation round, per aircraft (``None`` if landed).
+
+    ``ranks[k]`` is the rank (0 = nominal) of the option aircraft ``k`` got;
+    ``conflict_free`` says whether the joint move has no colliding pair; ``fallback`` is
+    true when the round with backtracking found no conflict-free joint move and used
+    serial allocation instead; ``claims`` counts option claims tried (the work done).
+    """
+
+    options: tuple[tuple[Option, ...] | None, ...]
+    ranks: tuple[int | None, ...]
+    moves: Moves
+    conflict_free: bool
+    fallback: bool
+    claims: int
+
+
+def ranked_options(lattice: Lattice, p: int, nominal: int, dest: int) -> tuple[Option, ...]:
+    """In-lattice moves from ``p`` ranked by (distance to ``dest`` after, turn from ``nominal``).
+
+    The turn key is :func:`models.navigation.turn_key` (magnitude, right before left), so
+    the nominal move is first.  Memoised per lattice; :math:`O(1)` after the first call.
+    """
+    table = lattice.cache.setdefault("collaborative_options", {})
+    key = (p * 6 + nominal) * lattice.size + dest
+    opts = table.get(key)
+    if opts is None:
+        nbrs = lattice.neighbours
+        cands = [(d, nbrs[p * 6 + d]) for d in range(6) if nbrs[p * 6 + d] != NO_VERTEX]
+        cands.sort(key=lambda du: (lattice.dist(du[1], dest), turn_key(nominal, du[0])))
+        opts = table[key] = tuple(cands)
+    return opts
+
+
+def _collides(p: int, u: int, pos: list[int], claimed: list[int], others: list[int]) -> bool:
+    return any(pair_conflict(p, u, pos[j], claimed[j]) for j in others)
+
+
+def _serial(order: list[int], pos: list[int], opts: dict[int, tuple[Option, ...]]) -> tuple[dict[int, int], int]:
+    """Serial allocation in ``order``; no free option keeps the first.  Returns (ranks, claims)."""
+    claimed = [NO_VERTEX] * len(pos)
+    done: list[int] = []
+    ranks: dict[int, int] = {}
+    claims = 0
+    for k in order:
+        rank = 0
+        for r, (_, u) in enumerate(opts[k]):
+            claims += 1
+            if not _collides(pos[k], u, pos, claimed, done):
+                rank = r
+                break
+        ranks[k] = rank
+        claimed[k] = opts[k][rank][1]
+        done.append(k)
+    return ranks, claims
+
+
+def _backtracking(order: list[int], pos: list[int], opts: dict[int, tuple[Option, ...]]) -> tuple[dict[int, int] | None, int]:
+    """Depth-first claims in ``order``: the lexicographically first conflict-free ranks.
+
+    Worst case :math:`O(6^N)` claims; in practice a handful, since most rounds have no
+    conflict and the first claim of each aircraft stands.
+    """
+    claimed = [NO_VERTEX] * len(pos)
+    ranks: dict[int, int] = {}
+    claims = 0
+
+    def claim(level: int) -> bool:
+        nonlocal claims
+        if level == len(order):
+            return True
+        k = order[level]
+        above = order[:level]
+        for r, (_, u) in enumerate(opts[k]):
+            claims += 1
+            if _collides(pos[k], u, pos, claimed, above):
+                continue
+            claimed[k], ranks[k] = u, r
+            if claim(level + 1):
+                return True
+        claimed[k] = NO_VERTEX  # concede: the aircraft above moves to its next option
+        return False
+
+    return (ranks if claim(0) else None), claims
+
+
+def collaborative_decision(scenario: Scenario, state: State, *, backtracking: bool = True) -> CollaborativeDecision:
+    """One negotiation round (SPEC §6) for every airborne aircraft.
+
+    Parameters
+    ----------
+    scenario, state
+        Who flies where, with the agreed priorities ``scenario.priorities`` (0 highest).
+    backtracking
+        ``True`` for the lexicographically best conflict-free joint move (falling back to
+        serial allocation when none exists), ``False`` for serial allocation only.
+    """
+    lat = scenario.lattice
+    nav = nav_table(lat)
+    V = lat.size
+    dests = scenario.destinations
+    pos = list(state.positions)
+    n = len(pos)
+    air = [k for k in range(n) if pos[k] is not None]
+    opts = {k: ranked_options(lat, pos[k], nav[(pos[k] * 6 + state.headings[k]) * V + dests[k]], dests[k]) for k in air}
+    order = sorted(air, key=lambda k: scenario.priorities[k])
+    fallback = False
+    ranks: dict[int, int] | None = None
+    claims = 0
+    if backtracking:
+        ranks, claims = _backtracking(order, pos, opts)
+        fallback = ranks is None
+    if ranks is None:
+        ranks, more = _serial(order, pos, opts)
+        claims += more
+    targets = {k: opts[k][ranks[k]][1] for k in air}
+    conflict_free = not fallback and not any(
+        pair_conflict(pos[i], targets[i], pos[j], targets[j]) for x, i in enumerate(air) for j in air[x + 1 :]
+    )
+    return CollaborativeDecision(
+        options=tuple(opts.get(k) for k in range(n)),
+        ranks=tuple(ranks.get(k) for k in range(n)),
+        moves=tuple(opts[k][ranks[k]][0] if k in ranks else None for k in range(n)),
+        conflict_free=conflict_free,
+        fallback=fallback,
+        claims=claims,
+    )
+
+
+class CollaborativeResolver(Resolver):
+    """Collaborative Airspace Allocation with backtracking (SPEC §6)."""
+
+    name = "collaborative"
+    backtracking = True
+
+    def decide(self, scenario: Scenario, state: State) -> Moves:
+        return collaborative_decision(scenario, state, backtracking=self.backtracking).moves
+
+    def policy(self, scenario: Scenario) -> Policy:
+        backtracking = self.backtracking
+        return lambda state: collaborative_decision(scenario, state, backtracking=backtracking).moves
+
+
+class CollaborativeGreedyResolver(CollaborativeResolver):
+    """The round without backtracking: serial allocation in priority order (SPEC §6 variant)."""
+
+    name = "collaborative-greedy"
+    backtracking = False
