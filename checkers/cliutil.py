@@ -51,6 +51,8 @@ def entry_point(prog: str, main: Callable[[list[str] | None], int]) -> Callable[
     def run(argv: list[str] | None = None) -> int:
         try:
             return main(argv)
+        except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
+            return exc.code if isinstance(exc.code, int) else EXIT_USAGE
         except AAMError as exc:
             print(f"{prog}: error: {exc}", file=sys.stderr)
             return EXIT_USAGE

@@ -1,0 +1,128 @@
+import json
+import re
+import random
+import subprocess
+import sys
+
+import pytest
+
+from checkers.cli import main
+from checkers.traces import load_trace, replay
+
+SUMMARY_KEYS = {
+    "lattice", "n", "resolver", "fuel", "min_len", "configurations", "outcomes",
+    "p_loss_of_separation", "p_fuel_emergency", "inefficiency", "compute_seconds_mean", "elapsed_seconds",
+}
+
+ALL_STAND_ON = '[angles]\n60 = "stand_on"\n120 = "stand_on"\n180 = "stand_on"\n'
+
+
+def run_json(capsys, *argv):
+    code = main(["--json", "--no-progress", *argv])
+    out = capsys.readouterr().out
+    return code, json.loads(out)
+
+
+def test_n2_holds_with_exact_summary(capsys):
+    code, s = run_json(capsys, "--n", "2")
+    assert code == 0
+    assert SUMMARY_KEYS <= set(s)
+    assert (s["lattice"], s["n"], s["resolver"], s["fuel"], s["min_len"]) == ("hex:2", 2, "implicit", 20, 4)
+    assert s["configurations"] == 1_050
+    assert s["outcomes"] == {"safe": 1_050, "loss_of_separation": 0, "fuel_emergency": 0, "livelock": 0, "late": 0}
+    assert s["p_loss_of_separation"] == 0.0 and s["p_fuel_emergency"] == 0.0
+    assert 1.0 < s["inefficiency"] < 1.1
+
+
+def test_violation_exit_1_with_results_and_replayable_traces(tmp_path, capsys):
+    rules = tmp_path / "stand-on.toml"
+    rules.write_text(ALL_STAND_ON)
+    results, traces = tmp_path / "r.jsonl", tmp_path / "traces"
+    code, s = run_json(
+        capsys, "--n", "2", "--rules", str(rules), "--results", str(results), "--traces", str(traces), "--max-traces", "2"
+    )
+    assert code == 1
+    o = s["outcomes"]
+    assert o["loss_of_separation"] > 0
+    assert o["safe"] + o["loss_of_separation"] + o["fuel_emergency"] == s["configurations"] == 1_050
+    assert o["livelock"] + o["late"] == o["fuel_emergency"]
+    assert s["p_loss_of_separation"] == pytest.approx(o["loss_of_separation"] / 1_050)
+    records = [json.loads(line) for line in results.read_text().splitlines()]
+    assert [r["index"] for r in records] == list(range(1_050))
+    losses = [r for r in records if r["outcome"] == "loss_of_separation"]
+    assert len(losses) == o["loss_of_separation"]
+    first = losses[0]
+    assert first["los"]["kind"] in ("vertex", "edge") and len(first["los"]["aircraft"]) == 2
+    assert set(first) == {"index", "aircraft", "outcome", "subkind", "flown", "los"}
+    files = sorted(traces.iterdir())
+    assert len(files) == 2 and files[0].name == f"loss_of_separation-{first['index']:08d}.json"
+    for f in files:
+        trace = load_trace(f)
+        assert trace.document["rules"]["name"] == "stand-on"
+        assert trace.document["violation"]["kind"] == "loss_of_separation"
+        assert replay(trace) == []
+
+
+def test_sample_keeps_canonical_indices(tmp_path, capsys):
+    results = tmp_path / "r.jsonl"
+    code, s = run_json(capsys, "--n", "4", "--sample", "40", "--seed", "3", "--results", str(results))
+    assert s["configurations"] == 40 and s["sample"] == {"k": 40, "seed": 3}
+    idx = [json.loads(line)["index"] for line in results.read_text().splitlines()]
+    assert idx == sorted(random.Random(3).sample(range(122_415), 40))
+
+
+def test_other_lattice_fuel_and_min_len(capsys):
+    code, s = run_json(capsys, "--n", "2", "--lattice", "para:4x3", "--fuel", "6", "--min-len", "3")
+    assert s["lattice"] == "para:4x3" and s["fuel"] == 6 and s["min_len"] == 3
+    assert s["configurations"] > 0 and code in (0, 1)
+    assert code == (1 if s["outcomes"]["loss_of_separation"] + s["outcomes"]["fuel_emergency"] else 0)
+
+
+def test_readable_summary(capsys):
+    assert main(["--n", "1", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"configurations +48 +\(exhaustive\)", out) and "HOLDS" in out
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["--lattice", "hexagon:2"], "unknown lattice"),
+        (["--n", "0"], "must be ≥ 1"),
+        (["--n", "13"], "larger than lattice hex:2 allows"),
+        (["--fuel", "0"], "must be ≥ 1"),
+        (["--fuel", "-3"], "must be ≥ 1"),
+        (["--min-len", "0"], "must be ≥ 1"),
+        (["--resolver", "telepathic"], "unknown resolver 'telepathic'"),
+        (["--engine", "quantum"], "unknown engine 'quantum'"),
+        (["--n", "2", "--sample", "5000"], "sample size must be in 1..1050"),
+        (["--n", "two"], "not an integer"),
+        (["--rules", "/no/such/file.toml"], "cannot read rules file"),
+        (["--results", "/no/such/dir/r.jsonl"], "cannot write --results"),
+        (["--bogus"], "unrecognized arguments"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(capsys, argv, words):
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 2
+    assert words in err
+    assert len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err
+
+
+def test_malformed_rules_file_via_the_installed_command(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[angles]\n60 = "swerve"\n')
+    proc = subprocess.run(
+        [sys.executable, "-m", "checkers", "--rules", str(bad)], capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "swerve" in proc.stderr
+    assert proc.stdout == ""
+
+
+def test_help_explains(capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    assert "exit status" in out and "--sample" in out and "--traces" in out
