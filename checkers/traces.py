@@ -6,6 +6,11 @@ position and heading per aircraft (``null`` once landed; an aircraft is shown at
 destination at its landing time) and the violation.  Replaying means simulating the
 configuration again with the executable resolver and requiring every step and the
 violation to be identical.
+
+A run that starts from a state other than the initial one (a property test's drawn
+state, a solver's state) carries an optional ``"start"`` key,
+``{"positions": [[q, r] | null, ...], "headings": [h | null, ...]}``; replay then
+starts there instead of at the origins.  Traces without it are unchanged.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from typing import Any
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION, Run, simulate
 from models.errors import AAMError, TraceError
 from models.lattice import Lattice, parse_lattice
-from models.state import Scenario
+from models.state import Scenario, State, initial_state
 from models.traffic import Configuration, FlightPlan
 
 __all__ = ["FORMAT", "run_to_trace", "write_trace", "load_trace", "Trace", "replay", "trace_filename"]
@@ -69,9 +74,13 @@ def violation_json(run: Run) -> dict | None:
 
 
 def run_to_trace(run: Run, *, resolver: str, rules: dict | None, min_len: int | None = None) -> dict:
-    """The ``aam-trace/1`` document of a run."""
+    """The ``aam-trace/1`` document of a run (with ``"start"`` if it did not start at t = 0)."""
     sc = run.scenario
     lat = sc.lattice
+    start = run.states[0]
+    extra = {} if start == initial_state(sc) else {
+        "start": {"positions": [_xy(lat, v) for v in start.positions], "headings": list(start.headings)}
+    }
     return {
         "format": FORMAT,
         "lattice": lat.spec,
@@ -92,6 +101,7 @@ def run_to_trace(run: Run, *, resolver: str, rules: dict | None, min_len: int | 
             for t, (pos, heads) in enumerate(zip(run.arrivals, run.arrival_headings))
         ],
         "violation": violation_json(run),
+        **extra,
     }
 
 
@@ -116,6 +126,7 @@ class Trace:
     lattice: Lattice
     scenario: Scenario
     fuel: int
+    start: State | None = None
 
 
 def _need(doc: dict, key: str, kind: type | tuple[type, ...], source: str):
@@ -167,7 +178,31 @@ def parse_trace(doc: Any, *, source: str = "trace") -> Trace:
         if not isinstance(s, dict) or not isinstance(s.get("positions"), list) or not isinstance(s.get("headings"), list):
             raise TraceError(f"{source}: every step needs 'positions' and 'headings' lists")
     _need(doc, "resolver", str, source)
-    return Trace(doc, lattice, scenario, fuel)
+    start = _parse_start(doc["start"], lattice, len(plans), source) if doc.get("start") is not None else None
+    return Trace(doc, lattice, scenario, fuel, start)
+
+
+def _parse_start(start: Any, lattice: Lattice, n: int, source: str) -> State:
+    """The optional ``"start"`` state: one position (or null) and heading per aircraft."""
+    if not isinstance(start, dict):
+        raise TraceError(f"{source}: 'start' must be an object with 'positions' and 'headings'")
+    pos, heads = start.get("positions"), start.get("headings")
+    if not isinstance(pos, list) or not isinstance(heads, list) or len(pos) != n or len(heads) != n:
+        raise TraceError(f"{source}: 'start' needs 'positions' and 'headings' lists of {n} entries")
+    positions: list[int | None] = []
+    for k, (p, h) in enumerate(zip(pos, heads)):
+        if (p is None) != (h is None):
+            raise TraceError(f"{source}: start of aircraft {k}: position and heading must both be null or both set")
+        if p is None:
+            positions.append(None)
+            continue
+        if isinstance(h, bool) or not isinstance(h, int) or not 0 <= h < 6:
+            raise TraceError(f"{source}: start of aircraft {k}: heading {h!r} is not a direction 0..5")
+        try:
+            positions.append(lattice.vertex(*p))
+        except (AAMError, TypeError) as exc:
+            raise TraceError(f"{source}: start of aircraft {k}: {exc}") from None
+    return State(tuple(positions), tuple(heads))
 
 
 def load_trace(path: str | Path) -> Trace:
@@ -201,7 +236,7 @@ def replay(trace: Trace) -> list[str]:
         resolver = make_resolver(doc["resolver"], **options)
     except AAMError as exc:
         raise TraceError(f"trace resolver: {exc}") from None
-    run = simulate(trace.scenario, resolver.policy(trace.scenario), fuel=trace.fuel)
+    run = simulate(trace.scenario, resolver.policy(trace.scenario), fuel=trace.fuel, start=trace.start)
     fresh = run_to_trace(run, resolver=doc["resolver"], rules=doc.get("rules"), min_len=doc.get("min_len"))
     problems = []
     if len(fresh["steps"]) != len(doc["steps"]):

@@ -175,20 +175,24 @@ class Run:
     end_t: int
 
 
-def simulate(scenario: Scenario, policy: Policy, *, fuel: int) -> Run:
+def simulate(scenario: Scenario, policy: Policy, *, fuel: int, start: State | None = None) -> Run:
     """Run ``policy`` from the initial state and classify the outcome (SPEC §3, §8).
 
     The run continues past ``fuel`` without fuel until it lands everyone, loses separation
     or repeats a collective state, which splits fuel emergencies into ``livelock`` and
     ``late``.  It always terminates: the collective state space is finite.
+
+    ``start`` replaces the initial state (it is then time 0 of the run, with ``fuel``
+    still to fly): property tests and traces start from arbitrary states this way.
+    Aircraft already landed in ``start`` count as landed at time 0 (``flown`` 0).
     """
     n = scenario.n
-    state = initial_state(scenario)
+    state = initial_state(scenario) if start is None else start
     states = [state]
     arrivals = [state.positions]
     arrival_headings = [state.headings]
     seen = {state: 0}
-    landed_at: list[int | None] = [None] * n
+    landed_at: list[int | None] = [None if p is not None else 0 for p in state.positions]
     t = 0
     los = None
     losses: tuple[LossOfSeparation, ...] = ()
