@@ -8,6 +8,7 @@ then fails with a one-line :class:`ResolverError` instead of an ImportError.
 from __future__ import annotations
 
 import importlib
+import inspect
 from dataclasses import dataclass
 from typing import Any
 
@@ -73,6 +74,11 @@ def make_resolver(name: str, **options: Any) -> Resolver:
             raise ResolverError(f"resolver {name!r} needs the Python package {mod!r}, which is not installed") from None
     module_name, cls_name = entry.target.split(":")
     cls = getattr(importlib.import_module(module_name), cls_name)
+    params = inspect.signature(cls).parameters
+    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+    for key in options:
+        if key not in params and not takes_any:
+            raise ResolverError(f"resolver {name!r} does not take the option {key!r}")
     return cls(**options)
 
 

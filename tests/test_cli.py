@@ -126,3 +126,11 @@ def test_help_explains(capsys):
     assert main(["--help"]) == 0
     out = capsys.readouterr().out
     assert "exit status" in out and "--sample" in out and "--traces" in out
+
+
+def test_rules_only_for_resolvers_that_read_them(tmp_path, capsys):
+    rules = tmp_path / "r.toml"
+    rules.write_text(ALL_STAND_ON)
+    assert main(["--resolver", "collaborative", "--rules", str(rules)]) == 2
+    err = capsys.readouterr().err
+    assert "does not take the option 'rules'" in err and len(err.strip().splitlines()) == 1
