@@ -15,7 +15,8 @@ from resolvers.registry import RESOLVERS, make_resolver
 from resolvers.rules import load_rules
 
 from .campaign import ENGINES, Tally, run_configuration
-from .cliutil import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int, progress
+from .campaigns import Job, make_executor, run_campaign
+from .cliutil import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int
 from .traces import los_json, run_to_trace, trace_filename, write_trace
 
 __all__ = ["main", "build_parser", "record_json"]
@@ -38,6 +39,8 @@ examples:
   check-safety --n 4 --json --results n4.jsonl --traces traces/
   check-safety --n 6 --sample 2000 --seed 1
   check-safety --n 3 --rules my-rules.toml --lattice para:5x4
+  check-safety --n 5 --store n5.sqlite          # kill it and run it again: it resumes
+  check-safety --n 6 --scheduler tcp://10.0.0.5:8786
 """
 
 
@@ -86,6 +89,15 @@ def build_parser() -> Parser:
     )
     p.add_argument("--sample", type=positive_int, metavar="K", help="check K configurations drawn without replacement")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of --sample (default 0)")
+    p.add_argument(
+        "--workers", type=positive_int, metavar="K", help="local worker processes (default: every local core)"
+    )
+    p.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler instead of local cores"
+    )
+    p.add_argument(
+        "--store", metavar="FILE", help="SQLite file the results are written to as they arrive; rerun to resume"
+    )
     prog = p.add_mutually_exclusive_group()
     prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress")
     prog.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
@@ -152,17 +164,19 @@ def _main(argv: list[str] | None = None) -> int:
     resolver = make_resolver(args.resolver, **options)
     if args.sample is not None:
         indices = space.sample_indices(args.sample, args.seed)
-        configurations = (space.unrank(i) for i in indices)
         total, sample_text = len(indices), f"sample of {len(indices):,} of {len(space):,}, seed {args.seed}"
     else:
-        configurations, total, sample_text = iter(space), len(space), "exhaustive"
+        indices, total, sample_text = range(len(space)), len(space), "exhaustive"
+    job = Job.of(lattice=lattice, n=args.n, min_len=args.min_len, fuel=args.fuel, resolver_name=args.resolver,
+                 resolver=resolver, engine=args.engine)
     results_file = _open_output(args.results)
     traces_dir = _traces_dir(args.traces)
+    store = _open_store(args.store)
+    executor = make_executor(workers=args.workers, scheduler=args.scheduler, total=total)
 
     show = args.progress if args.progress is not None else (
         sys.stderr.isatty() and not (args.json and not sys.stdout.isatty())
     )
-    engine = ENGINES[args.engine][0]
     tally = Tally(lattice)
     written: list[str] = []
     per_kind: dict[str, int] = {}
@@ -170,8 +184,9 @@ def _main(argv: list[str] | None = None) -> int:
     rules_doc = resolver.describe()
     interrupted = False
     try:
-        stream = engine(lattice=lattice, configurations=configurations, resolver=resolver, fuel=args.fuel)
-        for result in progress(stream, total=total, enabled=show, desc=f"N={args.n} {args.resolver}"):
+        stream = run_campaign(job, indices, executor=executor, store=store, show_progress=show,
+                              desc=f"N={args.n} {args.resolver}")
+        for result in stream:
             tally.add(result)
             if results_file is not None:
                 results_file.write(json.dumps(record_json(result, lattice)) + "\n")
@@ -192,6 +207,9 @@ def _main(argv: list[str] | None = None) -> int:
     finally:
         if results_file is not None:
             results_file.close()
+        executor.close()
+        if store is not None:
+            store.close()
 
     summary = {
         "lattice": lattice.spec,
@@ -228,6 +246,14 @@ def _open_output(path: str | None):
         return open(path, "w", buffering=1)
     except OSError as exc:
         raise OptionError(f"cannot write --results {path}: {exc.strerror}") from None
+
+
+def _open_store(path: str | None):
+    if path is None:
+        return None
+    from .store import ResultStore
+
+    return ResultStore(path)
 
 
 def _traces_dir(path: str | None) -> Path | None:
