@@ -1,0 +1,456 @@
+"""Z3 terms for the lattice world and the implicit rules (SPEC §1, §3, §4, §5).
+
+One symbolic transition relation, built from the same data the Python resolver reads:
+
+* positions are pairs of integer terms ``(q, r)`` (axial coordinates) in every geometry;
+  a :class:`Geometry` says which points exist (:class:`LatticeGeometry`, a finite lattice
+  of :mod:`models.lattice`; :class:`PlaneGeometry`, the unbounded plane) and what the
+  distance is;
+* navigation (SPEC §4) is ``D*`` computed from that distance, with the turn preference
+  taken from :func:`models.navigation.turn_key`; the heading at ``t = 0`` is read from
+  :func:`models.navigation.initial_table` (only bounded models need it);
+* the right-of-way decision (SPEC §5) reads a :class:`resolvers.rules.RightOfWay`:
+  its per-angle actions, head-on heading set and reference, give-way turn, re-choice and
+  fallback lists — so a mutant of any of those fields is encoded too;
+* one synchronous step (SPEC §3) with landing and the vertex / swap separation predicates.
+
+Directions are integer terms in ``0..5``; rotations and offsets are small ``If`` chains
+over the six values rather than ``mod`` so that every term stays linear.  Everything is
+built once per (geometry, rules, N) and is :math:`O(N^2)` terms per step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable, NamedTuple, Sequence
+
+import z3
+
+from models.lattice import DIRECTIONS, Lattice
+from models.navigation import initial_table, turn_key
+from resolvers.rules import GIVE_WAY, HEAD_ON, RightOfWay
+
+__all__ = [
+    "Pos",
+    "Geometry",
+    "PlaneGeometry",
+    "LatticeGeometry",
+    "SymState",
+    "SymDecision",
+    "SymStep",
+    "select",
+    "rotate",
+    "neighbour",
+    "same",
+    "hex_norm",
+    "nav",
+    "gives_way",
+    "decide",
+    "transition",
+    "fresh_state",
+    "initial_plan_constraint",
+]
+
+
+class Pos(NamedTuple):
+    """A symbolic point ``(q, r)`` in axial coordinates."""
+
+    q: z3.ArithRef
+    r: z3.ArithRef
+
+
+def select(index: z3.ArithRef, values: Sequence) -> z3.ExprRef:
+    """``values[index]`` for a term ``index`` known to lie in ``0..len(values)-1``.
+
+    An ``If`` chain (the last value is the default), :math:`O(len(values))` terms.
+    """
+    out = values[-1]
+    out = out if isinstance(out, z3.ExprRef) else z3.IntVal(out)
+    for i in range(len(values) - 2, -1, -1):
+        v = values[i]
+        out = z3.If(index == i, v if isinstance(v, z3.ExprRef) else z3.IntVal(v), out)
+    return out
+
+
+def rotate(d: z3.ArithRef, steps: int) -> z3.ArithRef:
+    """Direction ``d`` turned by ``steps`` × 60° (positive left), without ``mod``."""
+    return select(d, [(v + steps) % 6 for v in range(6)])
+
+
+def neighbour(p: Pos, d: z3.ArithRef | int) -> Pos:
+    """The point one edge from ``p`` in direction ``d`` (a term or a concrete index)."""
+    if isinstance(d, int):
+        dq, dr = DIRECTIONS[d]
+        return Pos(p.q + dq, p.r + dr)
+    return Pos(p.q + select(d, [o[0] for o in DIRECTIONS]), p.r + select(d, [o[1] for o in DIRECTIONS]))
+
+
+def same(a: Pos, b: Pos) -> z3.BoolRef:
+    return z3.And(a.q == b.q, a.r == b.r)
+
+
+def _abs(x: z3.ArithRef) -> z3.ArithRef:
+    return z3.If(x >= 0, x, -x)
+
+
+def _max(*xs: z3.ArithRef) -> z3.ArithRef:
+    out = xs[0]
+    for x in xs[1:]:
+        out = z3.If(x > out, x, out)
+    return out
+
+
+def hex_norm(dq: z3.ArithRef, dr: z3.ArithRef) -> z3.ArithRef:
+    """Hex distance of an axial offset: ``max(|dq|, |dr|, |dq + dr|)``."""
+    return _max(_abs(dq), _abs(dr), _abs(dq + dr))
+
+
+class Geometry:
+    """Which points exist and how far apart they are."""
+
+    name: str = "abstract"
+
+    def inside(self, p: Pos) -> z3.BoolRef:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def dist(self, a: Pos, b: Pos) -> z3.ArithRef:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+class PlaneGeometry(Geometry):
+    """The unbounded triangular lattice ``Z²``: every point exists, hex distance."""
+
+    name = "unbounded plane"
+
+    def inside(self, p: Pos) -> z3.BoolRef:
+        return z3.BoolVal(True)
+
+    def dist(self, a: Pos, b: Pos) -> z3.ArithRef:
+        return hex_norm(b.q - a.q, b.r - a.r)
+
+
+class LatticeGeometry(Geometry):
+    """A finite lattice of :mod:`models.lattice`: its vertices, its graph distance.
+
+    Membership is a disjunction of row intervals (one per maximal run of ``q`` in a row).
+    When the graph distance equals the hex distance for every pair (convex shapes such as
+    ``hex:R`` and ``para:WxH``) the distance is the symbolic hex norm; otherwise (holes,
+    concave shapes) it is a lookup in the lattice's own distance table, :math:`O(V^2)`.
+    """
+
+    def __init__(self, lattice: Lattice) -> None:
+        self.lattice = lattice
+        self.name = lattice.spec
+        rows: dict[int, list[int]] = {}
+        for q, r in lattice.coords:
+            rows.setdefault(r, []).append(q)
+        self._runs: list[tuple[int, int, int]] = []  # (r, q_lo, q_hi)
+        for r, qs in sorted(rows.items()):
+            qs.sort()
+            lo = prev = qs[0]
+            for q in qs[1:]:
+                if q != prev + 1:
+                    self._runs.append((r, lo, prev))
+                    lo = q
+                prev = q
+            self._runs.append((r, lo, prev))
+        V = lattice.size
+        self.convex = all(
+            lattice.distances[u * V + v] == _hex_int(lattice.coords[u], lattice.coords[v])
+            for u in range(V)
+            for v in range(V)
+        )
+
+    def inside(self, p: Pos) -> z3.BoolRef:
+        return z3.Or([z3.And(p.r == r, p.q >= lo, p.q <= hi) for r, lo, hi in self._runs])
+
+    def dist(self, a: Pos, b: Pos) -> z3.ArithRef:
+        if self.convex:
+            return hex_norm(b.q - a.q, b.r - a.r)
+        lat = self.lattice
+        V = lat.size
+        # Outside points never reach here through D* (it is guarded by inside), so the
+        # chain's default value is irrelevant.
+        out: z3.ArithRef = z3.IntVal(0)
+        for u in range(V - 1, -1, -1):
+            row: z3.ArithRef = z3.IntVal(0)
+            for v in range(V - 1, -1, -1):
+                row = z3.If(same(b, const_pos(lat.coords[v])), lat.distances[u * V + v], row)
+            out = z3.If(same(a, const_pos(lat.coords[u])), row, out)
+        return out
+
+
+def _hex_int(a: tuple[int, int], b: tuple[int, int]) -> int:
+    dq, dr = b[0] - a[0], b[1] - a[1]
+    return max(abs(dq), abs(dr), abs(dq + dr))
+
+
+def const_pos(c: tuple[int, int]) -> Pos:
+    return Pos(z3.IntVal(c[0]), z3.IntVal(c[1]))
+
+
+# -- navigation (SPEC §4) -------------------------------------------------------------
+
+#: For each heading, the six directions in nav's order of preference (keep, then the
+#: smallest turn, right before left) — read from the Python definition, not retyped.
+_PREFERENCE = tuple(tuple(sorted(range(6), key=lambda d, h=h: turn_key(h, d))) for h in range(6))
+
+
+def nav(geometry: Geometry, p: Pos, h: z3.ArithRef, dest: Pos) -> z3.ArithRef:
+    """``nav(p, h, dest)`` for an aircraft with a heading (rule 2 of SPEC §4).
+
+    Meaningful when ``p ≠ dest`` (then ``D*`` is never empty on a connected lattice).
+    """
+    here = geometry.dist(p, dest)
+    closer = []
+    for d in range(6):
+        w = neighbour(p, d)
+        closer.append(z3.And(geometry.inside(w), geometry.dist(w, dest) == here - 1))
+    per_heading = []
+    for order in _PREFERENCE:
+        out: z3.ArithRef = z3.IntVal(order[-1])
+        for d in reversed(order[:-1]):
+            out = z3.If(closer[d], d, out)
+        per_heading.append(out)
+    return select(h, per_heading)
+
+
+def initial_plan_constraint(
+    lattice: Lattice, plans: Iterable, origin: Pos, dest: Pos, heading: z3.ArithRef
+) -> z3.BoolRef:
+    """``(origin, dest)`` is one of ``plans`` and ``heading`` its first nominal move.
+
+    The first move comes from :func:`models.navigation.initial_table` (the bearing rule
+    with its exact ties), so the SMT initial states are exactly the simulator's.
+    """
+    init = initial_table(lattice)
+    V = lattice.size
+    cases = []
+    for plan in plans:
+        o, d = lattice.coords[plan.origin], lattice.coords[plan.destination]
+        cases.append(
+            z3.And(
+                origin.q == o[0], origin.r == o[1], dest.q == d[0], dest.r == d[1],
+                heading == init[plan.origin * V + plan.destination],
+            )
+        )
+    return z3.Or(cases)
+
+
+# -- states ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SymState:
+    """A symbolic collective state: per aircraft airborne flag, position, heading.
+
+    ``dests`` are the destinations (fixed during a run).  ``airborne[k]`` may be a Python
+    ``True`` for models where everyone is airborne (the pairwise proof).
+    """
+
+    airborne: tuple[z3.BoolRef, ...]
+    positions: tuple[Pos, ...]
+    headings: tuple[z3.ArithRef, ...]
+    dests: tuple[Pos, ...]
+
+    @property
+    def n(self) -> int:
+        return len(self.positions)
+
+    def well_formed(self, geometry: Geometry) -> z3.BoolRef:
+        """Invariants of :class:`models.state.State`: in the lattice, headings 0..5, not at
+        the destination, airborne aircraft at distinct vertices."""
+        parts = []
+        for k in range(self.n):
+            p, h, d = self.positions[k], self.headings[k], self.dests[k]
+            parts += [geometry.inside(d), h >= 0, h <= 5]
+            parts.append(z3.Implies(self.airborne[k], z3.And(geometry.inside(p), z3.Not(same(p, d)))))
+            for j in range(k + 1, self.n):
+                parts.append(
+                    z3.Implies(z3.And(self.airborne[k], self.airborne[j]), z3.Not(same(p, self.positions[j])))
+                )
+        return z3.And(parts)
+
+    def equals(self, other: "SymState") -> z3.BoolRef:
+        """Same collective state (SPEC §5): same airborne set, same ``(p, h)`` for those."""
+        parts = []
+        for k in range(self.n):
+            a, b = self.airborne[k], other.airborne[k]
+            parts.append(a == b)
+            parts.append(
+                z3.Implies(a, z3.And(same(self.positions[k], other.positions[k]), self.headings[k] == other.headings[k]))
+            )
+        return z3.And(parts)
+
+
+def fresh_state(prefix: str, dests: Sequence[Pos], *, airborne: bool | None = None) -> SymState:
+    """A state of fresh variables named ``{prefix}_q3`` etc.; ``airborne=True`` fixes the flags."""
+    n = len(dests)
+    air = tuple(
+        z3.BoolVal(True) if airborne else z3.Bool(f"{prefix}_air{k}") for k in range(n)
+    )
+    pos = tuple(Pos(z3.Int(f"{prefix}_q{k}"), z3.Int(f"{prefix}_r{k}")) for k in range(n))
+    heads = tuple(z3.Int(f"{prefix}_h{k}") for k in range(n))
+    return SymState(air, pos, heads, tuple(dests))
+
+
+# -- the implicit decision (SPEC §5) ----------------------------------------------------
+
+
+def gives_way(rules: RightOfWay, a_own: z3.ArithRef, a_intruder: z3.ArithRef, h_own: z3.ArithRef) -> z3.BoolRef:
+    """Whether ownship gives way by the table alone (θ from the nominal directions).
+
+    Mirrors :meth:`RightOfWay.gives_way`: every angle step ``s`` whose action is
+    ``give_way``, or ``head_on`` with the reference heading in the head-on set.
+    """
+    ref = a_own if rules.head_on_reference == "nominal" else h_own
+    cases = []
+    for s in range(6):
+        action = rules.action(s)
+        at_angle = a_intruder == rotate(a_own, s)
+        if action == GIVE_WAY:
+            cases.append(at_angle)
+        elif action == HEAD_ON:
+            cases.append(z3.And(at_angle, z3.Or([ref == d for d in sorted(rules.head_on_give_way)] or [z3.BoolVal(False)])))
+    return z3.Or(cases) if cases else z3.BoolVal(False)
+
+
+def _conflict(p_i: Pos, u_i: Pos, p_j: Pos, u_j: Pos) -> tuple[z3.BoolRef, z3.BoolRef]:
+    """(vertex, swap) conflict of moves ``p_i → u_i`` and ``p_j → u_j`` (both in the lattice)."""
+    return same(u_i, u_j), z3.And(same(u_i, p_j), same(u_j, p_i))
+
+
+@dataclass(frozen=True)
+class SymDecision:
+    """Every intermediate of the symbolic decision, as in :class:`ImplicitDecision`."""
+
+    nominal: tuple[z3.ArithRef, ...]
+    conflict: dict  # (i, j) -> BoolRef, i < j, nominal moves conflict (both airborne)
+    gives: dict  # (i, j) -> BoolRef, i gives way to j in their conflict (ordered pairs)
+    give_way: tuple[z3.BoolRef, ...]  # membership in G
+    first_order: tuple[z3.ArithRef, ...]
+    moves: tuple[z3.ArithRef, ...]
+
+
+def decide(
+    geometry: Geometry,
+    rules: RightOfWay,
+    state: SymState,
+    *,
+    priorities: Sequence[int] | None = None,
+    nominal: Sequence[z3.ArithRef] | None = None,
+) -> SymDecision:
+    """The implicit decision of every aircraft, as :func:`resolvers.implicit.implicit_decision`.
+
+    ``nominal`` may be given to decide from chosen nominal directions (the conformance
+    test does so); by default it is ``nav`` of each aircraft.  ``priorities[k]`` is
+    aircraft ``k``'s rank (0 highest; default ``k``).  Complexity :math:`O(N^2)` terms.
+    """
+    n = state.n
+    prio = tuple(range(n)) if priorities is None else tuple(priorities)
+    air, pos, heads = state.airborne, state.positions, state.headings
+    a = tuple(nominal) if nominal is not None else tuple(
+        nav(geometry, pos[k], heads[k], state.dests[k]) for k in range(n)
+    )
+    target = [neighbour(pos[k], a[k]) for k in range(n)]
+
+    conflict, gives = {}, {}
+    for i in range(n):
+        for j in range(i + 1, n):
+            vertex, swap = _conflict(pos[i], target[i], pos[j], target[j])
+            c = z3.And(air[i], air[j], z3.Or(vertex, swap))
+            conflict[i, j] = c
+            gives[i, j] = z3.And(c, gives_way(rules, a[i], a[j], heads[i]))
+            gives[j, i] = z3.And(c, gives_way(rules, a[j], a[i], heads[j]))
+    G = tuple(z3.Or([gives[i, j] for j in range(n) if j != i] or [z3.BoolVal(False)]) for i in range(n))
+
+    turned = [rotate(a[k], rules.give_way_turn) for k in range(n)]
+    m1 = tuple(z3.If(G[k], turned[k], a[k]) for k in range(n))
+    m1_target = [neighbour(pos[k], m1[k]) for k in range(n)]
+    m1_inside = [geometry.inside(m1_target[k]) for k in range(n)]
+
+    def clashes(i: int, u: Pos, judges: Iterable[tuple[int, z3.BoolRef]]) -> z3.BoolRef:
+        # pair_conflict against each judge's m1; off-lattice moves conflict with nothing.
+        terms = []
+        for j, counts in judges:
+            vertex, swap = _conflict(pos[i], u, pos[j], m1_target[j])
+            terms.append(z3.And(counts, air[j], m1_inside[j], z3.Or(vertex, swap)))
+        return z3.Or(terms) if terms else z3.BoolVal(False)
+
+    moves = []
+    for i in range(n):
+        others = [(j, z3.BoolVal(True)) for j in range(n) if j != i]
+        binding = [(j, z3.Or(z3.Not(G[j]), z3.BoolVal(prio[j] < prio[i]))) for j in range(n) if j != i]
+        keep = z3.And(m1_inside[i], z3.Not(clashes(i, m1_target[i], binding)))
+        # Built inside out: the fallback chain, then "m1 if in the lattice", then re-choices.
+        chain: z3.ArithRef = m1[i]  # no fallback in the lattice: m1 (off-lattice, flagged invalid)
+        for s in reversed(rules.fallback):
+            d = rotate(a[i], s)
+            chain = z3.If(geometry.inside(neighbour(pos[i], d)), d, chain)
+        chain = z3.If(m1_inside[i], m1[i], chain)
+        for s in reversed(rules.rechoice):
+            d = rotate(a[i], s)
+            u = neighbour(pos[i], d)
+            chain = z3.If(z3.And(geometry.inside(u), z3.Not(clashes(i, u, others))), d, chain)
+        moves.append(z3.If(z3.Not(G[i]), a[i], z3.If(keep, m1[i], chain)))
+    return SymDecision(a, conflict, gives, G, m1, tuple(moves))
+
+
+# -- one step (SPEC §3) ---------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SymStep:
+    """One synchronous step: where everyone arrives, who lands, what went wrong."""
+
+    decision: SymDecision
+    arrived: tuple[Pos, ...]
+    landed: tuple[z3.BoolRef, ...]
+    vertex_loss: dict  # (i, j) -> BoolRef
+    edge_loss: dict  # (i, j) -> BoolRef
+    invalid: tuple[z3.BoolRef, ...]  # airborne and the final move leaves the lattice
+
+    @property
+    def any_loss(self) -> z3.BoolRef:
+        return z3.Or(list(self.vertex_loss.values()) + list(self.edge_loss.values()) or [z3.BoolVal(False)])
+
+    @property
+    def any_invalid(self) -> z3.BoolRef:
+        return z3.Or(list(self.invalid) or [z3.BoolVal(False)])
+
+    def successor_constraint(self, state: SymState, nxt: SymState) -> z3.BoolRef:
+        """``nxt`` is the state after landing.  Landed aircraft keep their old values
+        (they are ignored by :meth:`SymState.equals` and every predicate)."""
+        parts = []
+        for k in range(state.n):
+            go = z3.And(state.airborne[k], z3.Not(self.landed[k]))
+            parts.append(nxt.airborne[k] == go)
+            kept = Pos(
+                z3.If(go, self.arrived[k].q, state.positions[k].q),
+                z3.If(go, self.arrived[k].r, state.positions[k].r),
+            )
+            parts.append(same(nxt.positions[k], kept))
+            parts.append(nxt.headings[k] == z3.If(go, self.decision.moves[k], state.headings[k]))
+        return z3.And(parts)
+
+
+def transition(
+    geometry: Geometry, rules: RightOfWay, state: SymState, *, priorities: Sequence[int] | None = None,
+    nominal: Sequence[z3.ArithRef] | None = None,
+) -> SymStep:
+    """Decide and move everybody one edge; separation is judged on the arrival vertices
+    (a landing aircraft counts), exactly as :func:`models.dynamics.step`."""
+    dec = decide(geometry, rules, state, priorities=priorities, nominal=nominal)
+    n = state.n
+    air, pos = state.airborne, state.positions
+    arrived = tuple(neighbour(pos[k], dec.moves[k]) for k in range(n))
+    landed = tuple(z3.And(air[k], same(arrived[k], state.dests[k])) for k in range(n))
+    vloss, eloss = {}, {}
+    for i in range(n):
+        for j in range(i + 1, n):
+            both = z3.And(air[i], air[j])
+            vertex, swap = _conflict(pos[i], arrived[i], pos[j], arrived[j])
+            vloss[i, j] = z3.And(both, vertex)
+            eloss[i, j] = z3.And(both, swap)
+    invalid = tuple(z3.And(air[k], z3.Not(geometry.inside(arrived[k]))) for k in range(n))
+    return SymStep(dec, arrived, landed, vloss, eloss, invalid)
