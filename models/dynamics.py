@@ -23,6 +23,7 @@ __all__ = [
     "separation_losses",
     "pair_conflict",
     "simulate",
+    "classify",
     "SAFE",
     "LOSS_OF_SEPARATION",
     "FUEL_EMERGENCY",
@@ -175,6 +176,30 @@ class Run:
     end_t: int
 
 
+def classify(
+    *, landed_at: "list[int | None] | tuple[int | None, ...]", los: LossOfSeparation | None, cycle_start: int | None, fuel: int
+) -> tuple[str, str | None, tuple[int, ...]]:
+    """Outcome, subkind and ``flown`` of a fuel-free run (SPEC §3, §8).
+
+    ``landed_at`` holds landing times (``None``: never landed); ``los`` the first loss of
+    separation, if the run ended with one; ``cycle_start`` the time of the repeated state,
+    if it ended in a cycle.  Fuel is applied here only, so an explorer that stores
+    steps-to-outcome per state classifies with the same rule.  Complexity :math:`O(N)`.
+    """
+    if los is not None and los.t <= fuel:
+        outcome, subkind = LOSS_OF_SEPARATION, None
+    elif los is None and cycle_start is None and all(x is not None and x <= fuel for x in landed_at):
+        outcome, subkind = SAFE, None
+    else:
+        outcome = FUEL_EMERGENCY
+        subkind = LIVELOCK if cycle_start is not None else LATE
+    if outcome == LOSS_OF_SEPARATION:
+        flown = tuple(x if x is not None else los.t for x in landed_at)
+    else:
+        flown = tuple(x if x is not None and x <= fuel else fuel for x in landed_at)
+    return outcome, subkind, flown
+
+
 def simulate(scenario: Scenario, policy: Policy, *, fuel: int, start: State | None = None) -> Run:
     """Run ``policy`` from the initial state and classify the outcome (SPEC §3, §8).
 
@@ -216,17 +241,7 @@ def simulate(scenario: Scenario, policy: Policy, *, fuel: int, start: State | No
             cycle_start = seen[state]
             break
         seen[state] = t
-    if los is not None and los.t <= fuel:
-        outcome, subkind = LOSS_OF_SEPARATION, None
-    elif los is None and cycle_start is None and all(x is not None and x <= fuel for x in landed_at):
-        outcome, subkind = SAFE, None
-    else:
-        outcome = FUEL_EMERGENCY
-        subkind = LIVELOCK if cycle_start is not None else LATE
-    if outcome == LOSS_OF_SEPARATION:
-        flown = tuple(x if x is not None else los.t for x in landed_at)
-    else:
-        flown = tuple(x if x is not None and x <= fuel else fuel for x in landed_at)
+    outcome, subkind, flown = classify(landed_at=landed_at, los=los, cycle_start=cycle_start, fuel=fuel)
     return Run(
         scenario=scenario,
         fuel=fuel,
