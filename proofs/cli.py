@@ -1,0 +1,109 @@
+"""``prove-pairwise``: Z3 proves the pairwise implicit rules safe (or refutes them)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from checkers.cliutil import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point
+from checkers.traces import run_to_trace, write_trace
+from models.errors import OptionError
+from models.lattice import parse_lattice
+from resolvers.rules import load_rules
+
+from .pairwise import COUNTEREXAMPLE, PROVED, PairwiseResult, counterexample_run, prove_pairwise, trace_lattice
+
+__all__ = ["main", "build_parser", "EXIT_UNKNOWN"]
+
+#: The solver could not decide (``unknown`` or timeout): neither proved nor refuted.
+EXIT_UNKNOWN = 3
+
+DESCRIPTION = """\
+Prove with Z3 that the implicit right-of-way rules keep any two aircraft separated.
+
+For every state of two airborne aircraft at distinct vertices (any positions, headings
+and destinations, reachable or not) two obligations are checked:
+  separation  the next step has no vertex or swap conflict and both moves are edges;
+  give_way    in every conflict of nominal moves exactly one aircraft gives way.
+The rules are read from the same table as the executable resolver.
+"""
+
+EPILOG = """\
+exit status: 0 proved, 1 counterexample found (written as a replayable trace with
+--trace-out), 2 usage or input error, 3 the solver answered unknown or timed out.
+
+examples:
+  prove-pairwise
+  prove-pairwise --unbounded
+  prove-pairwise --lattice para:5x4 --rules my-rules.toml --trace-out cex.json
+"""
+
+
+def build_parser() -> Parser:
+    p = Parser(
+        prog="prove-pairwise",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--lattice", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
+    where.add_argument("--unbounded", action="store_true", help="the unbounded plane (integer coordinates, no boundary)")
+    p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON); default the paper's table")
+    p.add_argument("--timeout", type=float, default=120.0, metavar="S", help="solver time limit per obligation, seconds (default 120)")
+    p.add_argument("--fuel", type=int, default=20, metavar="F", help="fuel of the counterexample trace's run (default 20)")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--trace-out", metavar="FILE", help="write the counterexample as an aam-trace/1 trace")
+    return p
+
+
+def _format(result: PairwiseResult) -> str:
+    lines = [
+        f"prove-pairwise: rules {result.rules.name!r} on {result.geometry}: every state of two airborne "
+        "aircraft at distinct vertices, any headings and destinations"
+    ]
+    for o in result.obligations:
+        lines.append(f"  {o.status:<14} {o.name:<10} {o.description}  ({o.seconds:.2f} s)")
+        if o.counterexample is not None:
+            for k, (p, h, d) in enumerate(zip(o.counterexample.positions, o.counterexample.headings, o.counterexample.dests)):
+                lines.append(f"      aircraft {k} (priority {k}): at {list(p)}, heading {60 * h}°, destination {list(d)}")
+        if o.reason:
+            lines.append(f"      solver: {o.reason}")
+    verdict = {PROVED: "proved", COUNTEREXAMPLE: "counterexample"}.get(result.status, "unknown")
+    lines.append(f"{verdict} (solver time {result.seconds:.2f} s)")
+    return "\n".join(lines)
+
+
+def _main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.timeout <= 0:
+        raise OptionError(f"--timeout must be > 0, got {args.timeout}")
+    if args.fuel < 1:
+        raise OptionError(f"--fuel must be ≥ 1, got {args.fuel}")
+    rules = load_rules(args.rules)
+    lattice = None if args.unbounded else parse_lattice(args.lattice or "hex:2")
+    result = prove_pairwise(lattice=lattice, rules=rules, timeout=args.timeout)
+    trace_path = None
+    cex = next((o for o in result.obligations if o.counterexample is not None), None)
+    if cex is not None and args.trace_out:
+        lat = lattice if lattice is not None else trace_lattice(cex.counterexample)
+        run = counterexample_run(cex.counterexample, lattice=lat, rules=rules, fuel=args.fuel)
+        trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict())
+        trace["property"] = {"obligation": cex.name, "claim": cex.description, "geometry": result.geometry}
+        trace_path = str(write_trace(args.trace_out, trace))
+    if args.json:
+        print(json.dumps({**result.to_json(), "trace": trace_path}))
+    else:
+        print(_format(result))
+        if trace_path:
+            print(f"counterexample trace written to {trace_path} (replay: check-trace {trace_path})")
+    if result.status == PROVED:
+        return EXIT_HOLDS
+    return EXIT_VIOLATION if result.status == COUNTEREXAMPLE else EXIT_UNKNOWN
+
+
+main = entry_point("prove-pairwise", _main)
+
+if __name__ == "__main__":
+    sys.exit(main())
