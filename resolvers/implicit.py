@@ -26,6 +26,8 @@ class ImplicitDecision:
 
     ``conflicts`` lists the pairs ``(i, j)``, ``i < j``, whose nominal moves conflict;
     ``give_way`` is the set ``G``; ``first_order`` is ``m1``; ``moves`` the final moves.
+    ``lookahead_conflicts`` (rules with ``lookahead = 2`` only) lists the pairs whose
+    coming moves are free but whose second nominal moves conflict.
     """
 
     nominal: tuple[int | None, ...]
@@ -33,6 +35,7 @@ class ImplicitDecision:
     give_way: frozenset[int]
     first_order: tuple[int | None, ...]
     moves: Moves
+    lookahead_conflicts: tuple[tuple[int, int], ...] = ()
 
 
 def implicit_decision(scenario: Scenario, state: State, rules: RightOfWay = DEFAULT_RULES) -> ImplicitDecision:
@@ -65,6 +68,8 @@ def implicit_decision(scenario: Scenario, state: State, rules: RightOfWay = DEFA
                     give.add(i)
                 if rules.gives_way(nominal[j], nominal[i], heads[j]):
                     give.add(j)
+
+    ahead = _second_step_conflicts(scenario, state, nominal, target, set(conflicts), rules, give) if rules.lookahead > 1 else ()
 
     m1: list[int | None] = list(nominal)
     m1_target = list(target)
@@ -99,7 +104,51 @@ def implicit_decision(scenario: Scenario, state: State, rules: RightOfWay = DEFA
         give_way=frozenset(give),
         first_order=tuple(m1),
         moves=tuple(final),
+        lookahead_conflicts=ahead,
     )
+
+
+def _second_step_conflicts(
+    scenario: Scenario,
+    state: State,
+    nominal: list[int | None],
+    target: list[int],
+    now: set[tuple[int, int]],
+    rules: RightOfWay,
+    give: set[int],
+) -> tuple[tuple[int, int], ...]:
+    """Pairs not in conflict ``now`` whose second nominal moves conflict; adds to ``give``.
+
+    Each aircraft's second move is its nominal move from ``target`` with heading
+    ``nominal`` (an aircraft whose target is its destination lands and has none).  The
+    table is read at the angle of the second moves, the head-on reference being the
+    second move (``"nominal"``) or the first one, its heading by then (``"heading"``).
+    Complexity :math:`O(N^2)`.
+    """
+    lat = scenario.lattice
+    nav = nav_table(lat)
+    nbrs = lat.neighbours
+    V = lat.size
+    dests = scenario.destinations
+    second: dict[int, tuple[int, int]] = {}
+    for k, a in enumerate(nominal):
+        if a is not None and target[k] != dests[k]:
+            b = nav[(target[k] * 6 + a) * V + dests[k]]
+            second[k] = (b, nbrs[target[k] * 6 + b])
+    out = []
+    ids = sorted(second)
+    for x, i in enumerate(ids):
+        for j in ids[x + 1 :]:
+            if (i, j) in now:
+                continue
+            (b_i, u_i), (b_j, u_j) = second[i], second[j]
+            if pair_conflict(target[i], u_i, target[j], u_j):
+                out.append((i, j))
+                if rules.gives_way(b_i, b_j, nominal[i]):
+                    give.add(i)
+                if rules.gives_way(b_j, b_i, nominal[j]):
+                    give.add(j)
+    return tuple(out)
 
 
 class ImplicitResolver(Resolver):

@@ -6,6 +6,7 @@ the resolver) and the Z3 encoding all read it, and a rules file is parsed into i
 File format (TOML or JSON, the same keys; every section optional, missing ones default)::
 
     name = "my-variant"
+    lookahead = 1            # 2: conflicts of the second nominal moves also give way now
 
     [angles]                 # angle of conflict θ (degrees) -> action; a missing angle stands on
     60  = "give_way"
@@ -67,6 +68,12 @@ class RightOfWay:
         Alternatives tried, in order, when the give-way move is blocked (60° steps).
     fallback : tuple of int
         Last resort when nothing is conflict-free and ``m1`` leaves the lattice.
+    lookahead : int
+        ``1`` (SPEC §5, default): only conflicts of the coming nominal moves count.
+        ``2``: a pair whose coming moves do not conflict but whose *second* nominal moves
+        do (each flying its nominal move now, then its nominal move from there) is also
+        judged by the table, at the angle of those second moves; the aircraft that gives
+        way turns now.  Read by :mod:`resolvers.implicit` only.
     """
 
     actions: tuple[tuple[int, str], ...] = ((60, GIVE_WAY), (120, GIVE_WAY), (180, HEAD_ON), (240, STAND_ON), (300, STAND_ON))
@@ -76,6 +83,7 @@ class RightOfWay:
     rechoice: tuple[int, ...] = (-2, 1, 2)
     fallback: tuple[int, ...] = (-2, 1, 2, 3, 0)
     name: str = "paper-default"
+    lookahead: int = 1
     _by_step: tuple[str, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -107,9 +115,15 @@ class RightOfWay:
 
     # -- (de)serialisation --------------------------------------------------------
     def to_dict(self) -> dict:
-        """The rules-file form (degrees), as written into traces."""
+        """The rules-file form (degrees), as written into traces.
+
+        ``lookahead`` appears only when it is not the default 1, so that default rule
+        documents (and traces written before the field existed) are unchanged.
+        """
+        extra = {} if self.lookahead == 1 else {"lookahead": self.lookahead}
         return {
             "name": self.name,
+            **extra,
             "angles": {str(a): act for a, act in self.actions},
             "head_on": {
                 "give_way_headings": sorted(60 * d for d in self.head_on_give_way),
@@ -127,7 +141,7 @@ class RightOfWay:
         """Parse the rules-file form; :class:`RulesError` names the first problem."""
         if not isinstance(data, Mapping):
             raise RulesError(f"{source}: a rules table must be an object/table, not {type(data).__name__}")
-        _no_unknown(data, {"name", "angles", "head_on", "manoeuvre", "description"}, source)
+        _no_unknown(data, {"name", "angles", "head_on", "manoeuvre", "description", "lookahead"}, source)
         default = DEFAULT_RULES
         kwargs: dict[str, Any] = {}
         if "name" in data:
@@ -136,6 +150,10 @@ class RightOfWay:
             kwargs["name"] = data["name"]
         elif source != "rules":
             kwargs["name"] = Path(source).stem
+        if "lookahead" in data:
+            if data["lookahead"] not in (1, 2) or isinstance(data["lookahead"], bool):
+                raise RulesError(f"{source}: lookahead must be 1 or 2, not {data['lookahead']!r}")
+            kwargs["lookahead"] = data["lookahead"]
         if "angles" in data:
             angles = data["angles"]
             if not isinstance(angles, Mapping):
