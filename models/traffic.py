@@ -175,6 +175,30 @@ class ConfigurationSpace:
                 g += 1
         return Configuration(tuple(chosen), index)
 
+    def rank(self, plans: Sequence[FlightPlan]) -> int:
+        """The canonical index of a configuration given by its plans (inverse of
+        :meth:`unrank`).  Complexity :math:`O(N·G)`.
+
+        Raises
+        ------
+        ConfigurationError
+            If the plans are not ``n`` plans of this space in canonical order.
+        """
+        plans = tuple(plans)
+        where = {plan: (g, i) for g, group in enumerate(self.groups) for i, plan in enumerate(group)}
+        if len(plans) != self.n or any(p not in where for p in plans) or list(plans) != sorted(plans):
+            raise ConfigurationError(f"{plans} is not a configuration of this space in canonical order")
+        ways = self._completions
+        index, g = 0, 0
+        for k, plan in zip(range(self.n, 0, -1), plans):
+            gc, i = where[plan]
+            if gc < g:
+                raise ConfigurationError("two plans of a configuration share an origin")
+            index += sum(len(self.groups[x]) * ways[k - 1][x + 1] for x in range(g, gc))
+            index += i * ways[k - 1][gc + 1]
+            g = gc + 1
+        return index
+
     def sample_indices(self, k: int, seed: int) -> list[int]:
         """``sorted(random.Random(seed).sample(range(count), k))`` (SPEC §2)."""
         total = len(self)
