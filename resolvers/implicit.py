@@ -155,9 +155,23 @@ class ImplicitResolver(Resolver):
     """DAA right-of-way rules (SPEC §5), parameterised by a :class:`RightOfWay` table."""
 
     name = "implicit"
+    #: The decision reads only airborne (position, heading, destination) and relative
+    #: priorities, so the explorer may share states between configurations.
+    canonical_states = True
 
     def __init__(self, *, rules: RightOfWay = DEFAULT_RULES) -> None:
         self.rules = rules
+
+    def batch(self, lattice):
+        """The vectorised decision for the explorer's fast path, or ``None`` if unsupported.
+
+        :class:`~resolvers.implicit_batch.ImplicitBatch` implements one-step conflicts only.
+        """
+        if self.rules.lookahead != 1:
+            return None
+        from .implicit_batch import ImplicitBatch  # numpy only when the fast path is used
+
+        return ImplicitBatch(lattice, self.rules)
 
     def decide(self, scenario: Scenario, state: State) -> Moves:
         return implicit_decision(scenario, state, self.rules).moves
