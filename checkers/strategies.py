@@ -69,7 +69,9 @@ __all__ = [
 ]
 
 LatticeArg = "Lattice | SearchStrategy[Lattice]"
-IntArg = "int | SearchStrategy[int]"
+#: How many aircraft: an int, a ``(min, max)`` pair / ``range`` (shrinks best: hypothesis
+#: deletes whole aircraft), or any strategy of ints.
+CountArg = "int | tuple[int, int] | range | SearchStrategy[int]"
 
 
 # -- lattices -------------------------------------------------------------------------
@@ -205,12 +207,34 @@ def _fixed_lattice(lattice, what: str) -> Lattice:
     return lattice
 
 
-def _int_strategy(n) -> SearchStrategy[int]:
+def _bounds(n) -> tuple[int, int] | None:
+    """``(lo, hi)`` for an int, pair or range; ``None`` for a strategy."""
     if isinstance(n, SearchStrategy):
-        return n
+        return None
     if isinstance(n, int) and not isinstance(n, bool):
-        return st.just(n)
-    raise TypeError(f"expected an int or a strategy of ints, got {type(n).__name__}")
+        return n, n
+    if isinstance(n, range) and n.step == 1 and len(n):
+        return n.start, n.stop - 1
+    if isinstance(n, tuple) and len(n) == 2 and all(isinstance(x, int) for x in n) and n[0] <= n[1]:
+        return n
+    raise TypeError(f"expected an int, a (min, max) pair, a range or a strategy of ints, got {n!r}")
+
+
+def _aircraft_lists(draw, element: SearchStrategy, n, available: int, key) -> list:
+    """Draw the per-aircraft list, unique by ``key``, of a size given by ``n``.
+
+    With bounds the size is the list's own (so shrinking deletes aircraft); with a
+    strategy the size is drawn first.  Sizes above ``available`` are clipped (bounds) or
+    rejected (strategy).
+    """
+    bounds = _bounds(n)
+    if bounds is None:
+        lo = hi = draw(n)
+    else:
+        lo, hi = bounds[0], min(bounds[1], available)
+    if not 1 <= lo <= hi or lo > available:
+        reject()
+    return draw(st.lists(element, min_size=lo, max_size=hi, unique_by=key))
 
 
 # -- plans and configurations ---------------------------------------------------------
@@ -233,24 +257,22 @@ def flight_plans(lattice: Lattice, *, min_len: int = 4) -> SearchStrategy[Flight
 @st.composite
 def _configuration(draw, lattice: Lattice, n, min_len: int) -> Configuration:
     groups = plan_groups(lattice, min_len)
-    k = draw(_int_strategy(n))
-    if not 1 <= k <= len(groups):
-        reject()  # only reachable when n is a strategy: an int n is checked up front
-    chosen = draw(st.lists(st.integers(0, len(groups) - 1), min_size=k, max_size=k, unique=True))
-    plans = [groups[g][draw(st.integers(0, len(groups[g]) - 1))] for g in chosen]
+    plan = st.integers(0, len(groups) - 1).flatmap(lambda g: st.sampled_from(groups[g]))
+    plans = _aircraft_lists(draw, plan, n, len(groups), lambda p: p.origin)
     # Canonical order (SPEC §2): aircraft k is the k-th plan by (origin id, destination id).
     return Configuration(tuple(sorted(plans)))
 
 
-def configurations(lattice: Lattice, n: IntArg = 2, *, min_len: int = 4) -> SearchStrategy[Configuration]:
+def configurations(lattice: Lattice, n: CountArg = 2, *, min_len: int = 4) -> SearchStrategy[Configuration]:
     """A valid configuration of ``n`` aircraft (SPEC §2), plans in canonical order.
 
     Parameters
     ----------
     lattice : Lattice
-    n : int or strategy of int
-        Number of aircraft.  With a strategy (``st.integers(1, 4)``) failures shrink to
-        fewer aircraft; draws above what the lattice allows are rejected.
+    n : int, (min, max), range or strategy of int
+        Number of aircraft.  A pair such as ``(1, 4)`` shrinks best (hypothesis deletes
+        aircraft; the maximum is clipped to what the lattice allows); a strategy
+        (``st.integers(1, 4)``) also works, its draws above the lattice's limit rejected.
     min_len : int
         Minimum plan length (SPEC default 4).
 
@@ -264,7 +286,8 @@ def configurations(lattice: Lattice, n: IntArg = 2, *, min_len: int = 4) -> Sear
         If an int ``n`` exceeds the number of origins with a plan.
     """
     lat = _fixed_lattice(lattice, "configurations")
-    if isinstance(n, int) and not 1 <= n <= len(plan_groups(lat, min_len)):
+    bounds = _bounds(n)
+    if bounds is not None and not 1 <= bounds[0] <= len(plan_groups(lat, min_len)):
         raise ConfigurationError(
             f"N={n} is impossible on {lat.spec}: {len(plan_groups(lat, min_len))} vertices have a plan of length ≥ {min_len}"
         )
@@ -278,7 +301,7 @@ def _priorities(n: int, any_order: bool) -> SearchStrategy[tuple[int, ...]]:
 
 
 def scenarios(
-    lattice=None, n: IntArg = 2, *, min_len: int = 4, any_priorities: bool = False
+    lattice=None, n: CountArg = 2, *, min_len: int = 4, any_priorities: bool = False
 ) -> SearchStrategy[Scenario]:
     """A :class:`Scenario`: a lattice (fixed or drawn), a configuration and priorities.
 
@@ -298,7 +321,7 @@ def scenarios(
 
 # -- states ---------------------------------------------------------------------------
 def states(
-    lattice=None, n: IntArg = 2, *, any_priorities: bool = False
+    lattice=None, n: CountArg = 2, *, any_priorities: bool = False
 ) -> SearchStrategy[tuple[Scenario, State]]:
     """An arbitrary airborne state and the scenario it is read in: ``(Scenario, State)``.
 
@@ -310,27 +333,22 @@ def states(
     in canonical order, so ``priorities`` default to ``k`` as in SPEC §2, and a trace
     written from the state starts there (``"start"``, see :mod:`checkers.traces`).
 
-    Draws above ``lattice.size`` aircraft are rejected.  Shrinks towards fewer aircraft,
-    low vertex ids and heading 0 (East).
+    ``n`` is as in :func:`configurations` (the limit is ``lattice.size`` aircraft).
+    Shrinks towards fewer aircraft, low vertex ids and heading 0 (East).
     """
     lats = _lattice_strategy(lattices(min_len=1) if lattice is None else lattice)
 
     @st.composite
     def draw_state(draw) -> tuple[Scenario, State]:
         lat = draw(lats)
-        k = draw(_int_strategy(n))
-        if not 1 <= k <= lat.size:
-            reject()
         V = lat.size
         if V == 1:
             reject()
-        positions = draw(st.lists(st.integers(0, V - 1), min_size=k, max_size=k, unique=True))
-        aircraft = []
-        for p in positions:
-            # Destination drawn as an offset so it is never the position itself.
-            dest = (p + draw(st.integers(1, V - 1))) % V
-            aircraft.append((FlightPlan(p, dest), draw(st.integers(0, 5))))
-        aircraft.sort(key=lambda a: a[0])
+        # (position, destination offset, heading); the offset keeps dest != position.
+        one = st.tuples(st.integers(0, V - 1), st.integers(1, V - 1), st.integers(0, 5))
+        drawn = _aircraft_lists(draw, one, n, V, lambda a: a[0])
+        aircraft = sorted((FlightPlan(p, (p + off) % V), h) for p, off, h in drawn)
+        k = len(aircraft)
         conf = Configuration(tuple(plan for plan, _ in aircraft))
         scenario = Scenario.of(lat, conf, draw(_priorities(k, any_priorities)))
         state = State(tuple(p.origin for p, _ in aircraft), tuple(h for _, h in aircraft))
@@ -342,7 +360,7 @@ def states(
 def reachable_states(
     resolver: Resolver,
     lattice=None,
-    n: IntArg = 2,
+    n: CountArg = 2,
     *,
     min_len: int = 4,
     fuel: int = 20,

@@ -79,7 +79,8 @@ class Lattice:
     """
 
     spec: str
-    coords: tuple[Coord, ...]
+    # Not in the repr: a V-long coordinate dump buries hypothesis's falsifying examples.
+    coords: tuple[Coord, ...] = field(repr=False)
     _index: dict[Coord, int] = field(init=False, repr=False)
     #: ``neighbours[v * 6 + d]``: id of the vertex one step from ``v`` in direction ``d``,
     #: or :data:`NO_VERTEX`.
@@ -110,6 +111,10 @@ class Lattice:
 
     def __len__(self) -> int:
         return len(self.coords)
+
+    def _repr_pretty_(self, printer, cycle: bool) -> None:
+        # IPython/hypothesis pretty-printer hook: the spec, not V coordinate pairs.
+        printer.text(repr(self))
 
     @property
     def size(self) -> int:
