@@ -50,7 +50,7 @@ from models.errors import ConfigurationError, LatticeError
 from models.dynamics import simulate
 from models.lattice import Lattice, hex_lattice, para_lattice
 from models.state import Scenario, State
-from models.traffic import Configuration, FlightPlan
+from models.traffic import Configuration, ConfigurationSpace, FlightPlan
 from resolvers.base import Resolver
 from resolvers.rules import DEFAULT_RULES, GIVE_WAY, HEAD_ON, STAND_ON, RightOfWay
 
@@ -260,7 +260,13 @@ def _configuration(draw, lattice: Lattice, n, min_len: int) -> Configuration:
     plan = st.integers(0, len(groups) - 1).flatmap(lambda g: st.sampled_from(groups[g]))
     plans = _aircraft_lists(draw, plan, n, len(groups), lambda p: p.origin)
     # Canonical order (SPEC §2): aircraft k is the k-th plan by (origin id, destination id).
-    return Configuration(tuple(sorted(plans)))
+    ordered = tuple(sorted(plans))
+    return Configuration(ordered, _space(lattice, len(ordered), min_len).rank(ordered))
+
+
+@lru_cache(maxsize=256)
+def _space(lattice: Lattice, n: int, min_len: int) -> ConfigurationSpace:
+    return ConfigurationSpace(lattice, n, min_len=min_len)
 
 
 def configurations(lattice: Lattice, n: CountArg = 2, *, min_len: int = 4) -> SearchStrategy[Configuration]:
@@ -276,9 +282,9 @@ def configurations(lattice: Lattice, n: CountArg = 2, *, min_len: int = 4) -> Se
     min_len : int
         Minimum plan length (SPEC default 4).
 
-    The drawn configuration's ``index`` is ``None``: it was not enumerated (use
-    :class:`~models.traffic.ConfigurationSpace` for canonical indices).  Shrinks towards
-    fewer aircraft and lower origin and destination ids.
+    The drawn configuration's ``index`` is its canonical index (SPEC §2), so a failure
+    can be found again with ``check-safety``; it is written into traces.  Shrinks
+    towards fewer aircraft and lower origin and destination ids.
 
     Raises
     ------
