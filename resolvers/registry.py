@@ -97,3 +97,14 @@ register(
     "resolvers.collaborative:CollaborativeGreedyResolver",
     description="the negotiation round without backtracking: serial allocation in priority order (SPEC §6 variant)",
 )
+register(
+    "strategic",
+    "resolvers.strategic:StrategicResolver",
+    description="time-expanded MIP over the whole scenario, minimum sum of landing times (SPEC §7); --solver cbc|highs",
+    requires=("pulp",),
+)
+register(
+    "collaborative-dynamic",
+    "resolvers.dynamic_priority:DynamicPriorityResolver",
+    description="collaborative round with dynamic priorities: most accumulated deviation first, ties by fixed priority",
+)
