@@ -49,9 +49,9 @@ class Outcome:
 class Stats:
     """Work counters, in the model checkers' sense.
 
-    ``generated`` counts states produced by the scenarios' steps, duplicates included
-    (the sum of run lengths, initial states included); ``distinct`` the states actually
-    expanded, each once.  Their ratio is the saving of the shared visited set.
+    ``generated`` counts the non-terminal states along the scenarios' runs, duplicates
+    included (the sum of run lengths); ``distinct`` the states actually expanded, each
+    once (terminal states, "all landed" and collisions, are not counted).  Their ratio is the saving of the shared visited set.
     """
 
     generated: int = 0
@@ -108,7 +108,7 @@ class Explorer:
             )
         tr = succ[0] if succ else None
         self.memo[key] = tr
-        self.stats.distinct += 1
+        self.stats.distinct += tr is not None
         return tr
 
     def outcome(self, scenario: Scenario, *, fuel: int) -> Outcome:
@@ -122,10 +122,10 @@ class Explorer:
         los = None
         cycle_start = None
         while True:
-            self.stats.generated += 1
             tr = self._transition(key)
             if tr is None:  # all landed
                 break
+            self.stats.generated += 1
             t += 1
             if isinstance(tr.target, Collision):
                 los = min(_in_aircraft(x, slots, t) for x in tr.target.losses)

@@ -1,0 +1,98 @@
+"""The ``explicit`` engine of ``check-safety``: the explorer behind the engine interface.
+
+Chooses the fast path (:mod:`checkers.fast_explorer`) when the resolver offers a batch
+decision and the states fit a packed key, else the generic explorer
+(:class:`checkers.explorer.Explorer` over :func:`models.system.system_for`).  Either way
+it yields one :class:`~checkers.campaign.ConfigResult` per configuration, in the order
+given, equal to the reference engine's; ``stats`` (if given) receives the explorer's
+counters.
+"""
+
+from __future__ import annotations
+
+import time
+from itertools import permutations
+from typing import Iterable, Iterator, Sequence
+
+import numpy as np
+
+from models.dynamics import classify
+from models.lattice import Lattice
+from models.state import Scenario
+from models.system import system_for
+from models.traffic import Configuration
+
+from .campaign import ConfigResult
+from .explorer import Explorer, Stats
+from .fast_explorer import explore_arrays, key_layout
+
+__all__ = ["explicit_engine", "explore_scenarios", "all_priority_orders", "fast_batch"]
+
+
+def fast_batch(lattice: Lattice, resolver, n: int):
+    """The resolver's vectorised decision if the fast path applies, else ``None``."""
+    make = getattr(resolver, "batch", None)
+    if make is None or lattice.size >= 128 or key_layout(lattice.size, n) is None:
+        return None
+    return make(lattice)
+
+
+def explore_scenarios(
+    lattice: Lattice, scenarios: Sequence[Scenario], resolver, *, fuel: int, stats: Stats | None = None
+) -> list[tuple[str, str | None, tuple[int, ...], object]]:
+    """``(outcome, subkind, flown, los)`` per scenario (all of the same ``N``)."""
+    if not scenarios:
+        return []
+    n = scenarios[0].n
+    batch = fast_batch(lattice, resolver, n)
+    out = []
+    if batch is None:
+        explorer = Explorer(system_for(lattice, resolver))
+        for o in explorer.explore(scenarios, fuel=fuel):
+            out.append((o.outcome, o.subkind, o.flown, o.los))
+        work = explorer.stats
+    else:
+        origins = np.array([sc.origins for sc in scenarios], dtype=np.int64)
+        dests = np.array([sc.destinations for sc in scenarios], dtype=np.int64)
+        slots = np.argsort(np.array([sc.priorities for sc in scenarios], dtype=np.int64), axis=1, kind="stable")
+        res = explore_arrays(lattice, batch, origins, dests, slots)
+        landed = res.landed_at.tolist()
+        cyc = res.cycle_start.tolist()
+        for c in range(len(scenarios)):
+            outcome, subkind, flown = classify(
+                landed_at=[None if x < 0 else x for x in landed[c]],
+                los=res.los[c],
+                cycle_start=None if cyc[c] < 0 else cyc[c],
+                fuel=fuel,
+            )
+            out.append((outcome, subkind, flown, res.los[c]))
+        work = res.stats
+    if stats is not None:
+        stats.generated += work.generated
+        stats.distinct += work.distinct
+        stats.seconds += work.seconds
+        stats.extra["path"] = "generic" if batch is None else "vectorised"
+    return out
+
+
+def explicit_engine(
+    *,
+    lattice: Lattice,
+    configurations: Iterable[Configuration],
+    resolver,
+    fuel: int,
+    stats: Stats | None = None,
+) -> Iterator[ConfigResult]:
+    """The engine: every configuration with its canonical priorities, explored together."""
+    confs = list(configurations)
+    start = time.perf_counter()
+    results = explore_scenarios(lattice, [Scenario.of(lattice, c) for c in confs], resolver, fuel=fuel, stats=stats)
+    # The explorer's time spread evenly: shared states make per-configuration time moot.
+    each = (time.perf_counter() - start) / len(confs) if confs else 0.0
+    for conf, (outcome, subkind, flown, los) in zip(confs, results):
+        yield ConfigResult(conf, outcome, subkind, flown, los, each)
+
+
+def all_priority_orders(n: int) -> list[tuple[int, ...]]:
+    """Every priority assignment of ``n`` aircraft, the canonical one first."""
+    return [tuple(p) for p in permutations(range(n))]

@@ -1,0 +1,233 @@
+"""The explorer's fast path: all scenarios stepped together over packed integer states.
+
+Same semantics as :class:`checkers.explorer.Explorer` (its reference, and a test pins
+them together scenario by scenario), for a resolver that offers a vectorised decision
+(``resolver.batch(lattice)``, e.g. :class:`resolvers.implicit_batch.ImplicitBatch`).
+
+* A state is the canonical key of :class:`models.system.CanonicalSystem` packed into one
+  integer: slot ``k`` (priority order) holds ``((p·6 + h)·V + dest) + 1`` (0 = empty) in
+  a mixed-radix number.  When ``N`` slots do not fit in 63 bits the key is two exact
+  52-bit halves held as one ``complex128`` (NumPy sorts complex numbers
+  lexicographically, so ``unique``/``searchsorted`` work unchanged).
+* Every step, the current keys of the scenarios still running are made unique, looked
+  up in the visited set (one sorted array per level of discovery) and only the unseen
+  ones are expanded — once, as one batch.  Outcomes are then read per scenario.
+* Fuel is not in the state: landing times, the loss of separation and the cycle are
+  recorded, and the fuel applied at the end.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from models.dynamics import LossOfSeparation, separation_losses
+from models.lattice import NO_VERTEX, Lattice
+from models.navigation import initial_table
+
+from .explorer import Stats
+
+__all__ = ["FastResult", "explore_arrays", "key_layout"]
+
+
+@dataclass
+class FastResult:
+    """Per-scenario outcome arrays (aircraft order), fuel not yet applied.
+
+    ``landed_at[c, k]`` (-1: not landed), ``los_t[c]`` (-1: none), ``los[c]`` the first
+    :class:`LossOfSeparation` for scenarios that lost separation (else ``None``),
+    ``cycle_start[c]`` (-1: no cycle) and ``end_t[c]``.
+    """
+
+    landed_at: np.ndarray
+    los_t: np.ndarray
+    los: list
+    cycle_start: np.ndarray
+    end_t: np.ndarray
+    stats: Stats
+
+
+def key_layout(V: int, n: int) -> tuple[int, int] | None:
+    """``(radix, slots in the low word)`` of the packed key, or ``None`` if it cannot fit."""
+    radix = 6 * V * V + 1
+    if n * math.log2(radix) < 63:
+        return radix, n
+    low = (n + 1) // 2
+    if low * math.log2(radix) < 52:
+        return radix, low
+    return None
+
+
+class _Packer:
+    def __init__(self, V: int, n: int) -> None:
+        layout = key_layout(V, n)
+        if layout is None:
+            raise ValueError(f"{n} aircraft on {V} vertices do not fit a packed key")
+        self.V, self.n = V, n
+        self.radix, self.low = layout
+        self.complex = self.low < n
+        self.powers = np.array([self.radix ** (k if k < self.low else k - self.low) for k in range(n)], dtype=np.int64)
+
+    def pack(self, P: np.ndarray, H: np.ndarray, D: np.ndarray) -> np.ndarray:
+        alive = P >= 0
+        code = np.where(alive, (P.astype(np.int64) * 6 + H) * self.V + D + 1, 0) * self.powers
+        lo = code[:, : self.low].sum(axis=1)
+        if not self.complex:
+            return lo
+        hi = code[:, self.low :].sum(axis=1)
+        return lo.astype(np.float64) + 1j * hi.astype(np.float64)
+
+
+def _compact(rows: np.ndarray, keep: np.ndarray, fill: int) -> np.ndarray:
+    """Each row's kept entries moved left in order, the rest set to ``fill``."""
+    order = np.argsort(~keep, axis=1, kind="stable")
+    out = np.take_along_axis(rows, order, axis=1)
+    out[~np.take_along_axis(keep, order, axis=1)] = fill
+    return out
+
+
+class _Visited:
+    """The visited set: one sorted key array per level, values in growing flat arrays."""
+
+    def __init__(self, n: int, complex_keys: bool) -> None:
+        self.levels: list[tuple[np.ndarray, int]] = []  # (sorted keys, first global id)
+        self.size = 0
+        self.n = n
+        self.succ_key: list[np.ndarray] = []
+        self.chunks: dict[str, list[np.ndarray]] = {"P": [], "H": [], "D": [], "landed": [], "los": [], "key": []}
+        self.flat: dict[str, np.ndarray] = {}
+
+    def lookup(self, keys: np.ndarray) -> np.ndarray:
+        """Global ids of sorted unique ``keys`` (-1 where unseen)."""
+        gid = np.full(keys.shape[0], -1, dtype=np.int64)
+        for level, first in self.levels:
+            pos = np.searchsorted(level, keys)
+            pos[pos == level.shape[0]] = 0
+            hit = (level[pos] == keys) & (gid < 0)
+            gid[hit] = first + pos[hit]
+        return gid
+
+    def add(self, keys: np.ndarray, **values: np.ndarray) -> None:
+        self.levels.append((keys, self.size))
+        self.size += keys.shape[0]
+        for name, arr in values.items():
+            self.chunks[name].append(arr)
+        self.flat = {name: np.concatenate(parts) for name, parts in self.chunks.items()}
+
+
+def explore_arrays(
+    lattice: Lattice, batch, origins: np.ndarray, dests: np.ndarray, slots: np.ndarray
+) -> FastResult:
+    """Explore ``C`` scenarios given as ``(C, N)`` arrays (aircraft order).
+
+    ``slots[c]`` lists scenario ``c``'s aircraft in priority order (``argsort`` of its
+    priorities).  Complexity: one batched expansion per distinct state, plus
+    :math:`O(C·T)` array work for ``C`` scenarios of run length up to ``T``.
+    """
+    start = time.perf_counter()
+    V = lattice.size
+    C, N = origins.shape
+    packer = _Packer(V, N)
+    init = np.asarray(initial_table(lattice), dtype=np.int64)
+    nbrs = np.asarray(lattice.neighbours + (NO_VERTEX,) * 6, dtype=np.int64)
+    slotmap = slots.astype(np.int64)
+    P = np.take_along_axis(origins.astype(np.int64), slotmap, axis=1)
+    D = np.take_along_axis(dests.astype(np.int64), slotmap, axis=1)
+    H = init[P * V + D]
+    key = packer.pack(P, H, D)
+    visited = _Visited(N, packer.complex)
+    landed_at = np.full((C, N), -1, dtype=np.int64)
+    los_t = np.full(C, -1, dtype=np.int64)
+    cycle_start = np.full(C, -1, dtype=np.int64)
+    end_t = np.zeros(C, dtype=np.int64)
+    los_rows: dict[int, tuple] = {}
+    history = [key.copy()]
+    active = np.arange(C)
+    stats = Stats()
+    t = 0
+    rows = np.arange(N)
+    while active.size:
+        stats.generated += active.size
+        k = key[active]
+        uq, first, inv = np.unique(k, return_index=True, return_inverse=True)
+        gid = visited.lookup(uq)
+        new = np.flatnonzero(gid < 0)
+        if new.size:
+            src = active[first[new]]
+            _expand(batch, nbrs, packer, visited, uq[new], P[src], H[src], D[src])
+            gid[new] = visited.lookup(uq[new])
+            stats.distinct += new.size
+        g = gid[inv.ravel()]
+        f = visited.flat
+        t += 1
+        lost = f["los"][g]
+        if lost.any():
+            idx = active[lost]
+            los_t[idx] = t
+            end_t[idx] = t
+            for c in idx.tolist():
+                los_rows[c] = (P[c].copy(), H[c].copy(), D[c].copy(), slotmap[c].copy())
+        go = ~lost
+        act = active[go]
+        g = g[go]
+        bits = f["landed"][g]
+        landing = ((bits[:, None] >> rows[None, :]) & 1).astype(bool)
+        sm = slotmap[act]
+        cs, ks = np.nonzero(landing)
+        landed_at[act[cs], sm[cs, ks]] = t
+        slotmap[act] = _compact(sm, (sm >= 0) & ~landing, -1)
+        P[act], H[act], D[act] = f["P"][g], f["H"][g], f["D"][g]
+        key[act] = f["key"][g]
+        done = P[act, 0] < 0
+        cyc = np.full(act.size, -1, dtype=np.int64)
+        kk = key[act]
+        for s in range(len(history) - 1, -1, -1):
+            cyc = np.where(history[s][act] == kk, s, cyc)
+        cyc[done] = -1
+        cycle_start[act] = cyc
+        finished = done | (cyc >= 0)
+        end_t[act[finished]] = t
+        hist = history[-1].copy()
+        hist[act] = kk
+        history.append(hist)
+        active = act[~finished]
+    los = [None] * C
+    for c, (p, h, d, sm) in los_rows.items():
+        los[c] = _first_loss(batch, nbrs, N, p, h, d, sm, int(los_t[c]))
+    stats.seconds = time.perf_counter() - start
+    return FastResult(landed_at, los_t, los, cycle_start, end_t, stats)
+
+
+def _expand(batch, nbrs, packer, visited: _Visited, keys, P, H, D) -> None:
+    """Expand unseen states: successor rows and key, landed-slot bits, loss flag."""
+    alive = P >= 0
+    moves = batch.moves(P, H, D)
+    arrived = np.where(alive, nbrs[np.where(alive, P, packer.V) * 6 + moves], -1)
+    n = P.shape[1]
+    both = alive[:, :, None] & alive[:, None, :] & ~np.eye(n, dtype=bool)[None]
+    vertex = arrived[:, :, None] == arrived[:, None, :]
+    swap = (arrived[:, :, None] == P[:, None, :]) & (arrived[:, None, :] == P[:, :, None])
+    lost = ((vertex | swap) & both).any(axis=(1, 2))
+    landing = alive & (arrived == D)
+    keep = alive & ~landing
+    # int8 rows: the visited set holds every distinct state (V < 128 is checked upstream).
+    P2 = _compact(arrived, keep, -1).astype(np.int8)
+    H2 = _compact(moves, keep, 0).astype(np.int8)
+    D2 = _compact(D, keep, 0).astype(np.int8)
+    bits = (landing.astype(np.int64) << np.arange(n)[None, :]).sum(axis=1)
+    visited.add(keys, P=P2, H=H2, D=D2, landed=bits, los=lost, key=packer.pack(P2, H2, D2))
+
+
+def _first_loss(batch, nbrs, n, p, h, d, sm, t) -> LossOfSeparation:
+    """The reported loss, in aircraft ids, via :func:`models.dynamics.separation_losses`."""
+    moves = batch.moves(p[None], h[None], d[None])[0]
+    before: list[int | None] = [None] * n
+    after: list[int | None] = [None] * n
+    for s in range(n):
+        if p[s] >= 0:
+            before[sm[s]] = int(p[s])
+            after[sm[s]] = int(nbrs[p[s] * 6 + moves[s]])
+    return separation_losses(tuple(before), tuple(after), t)[0]
