@@ -1,0 +1,179 @@
+"""The ready-made properties: hold where they should, fail with readable, replayable traces."""
+
+import json
+
+import pytest
+from hypothesis import find, given, settings
+
+from checkers.properties import (
+    Conflict,
+    PropertyFailure,
+    assert_exactly_one_gives_way,
+    assert_keeps_separation,
+    assert_moves_are_edges,
+    assert_no_livelock_within,
+    assert_safe,
+)
+from checkers.strategies import configurations, rule_tables, states
+from checkers.traces import load_trace, parse_trace, replay
+from models.lattice import hex_lattice
+from models.state import Scenario, State
+from models.traffic import Configuration
+from resolvers.base import Resolver
+from resolvers.implicit import ImplicitResolver
+from resolvers.rules import DEFAULT_RULES, GIVE_WAY, STAND_ON
+
+H2 = hex_lattice(2)
+DEFAULT = ImplicitResolver()
+NO_HEAD_ON_RULES = DEFAULT_RULES.with_(actions=((60, GIVE_WAY), (120, GIVE_WAY), (180, STAND_ON)), name="no-head-on")
+NO_HEAD_ON = ImplicitResolver(rules=NO_HEAD_ON_RULES)
+#: Head-on along the E-W axis through the centre: they meet at (0, 0) at t = 2.
+HEAD_ON = Scenario.of(H2, Configuration.from_coords(H2, [((-2, 0), (2, 0)), ((2, 0), (-2, 0))]))
+
+
+class AlwaysEast(Resolver):
+    """A broken resolver: everyone flies East, even off the lattice."""
+
+    name = "always-east"
+
+    def decide(self, scenario, state):
+        return tuple(None if p is None else 0 for p in state.positions)
+
+
+class Circler(Resolver):
+    """Turns left every step: an aircraft at the centre flies a hexagon for ever."""
+
+    name = "circler"
+
+    def decide(self, scenario, state):
+        return tuple(None if p is None else (h + 1) % 6 for p, h in zip(state.positions, state.headings))
+
+
+# -- keeps separation ---------------------------------------------------------------------
+def test_head_on_without_a_head_on_rule_collides_at_the_centre(tmp_path):
+    with pytest.raises(PropertyFailure) as info:
+        assert_keeps_separation(NO_HEAD_ON, HEAD_ON, trace_dir=tmp_path)
+    failure = info.value
+    assert "aircraft 0 and 1 lose separation (vertex (0, 0)) at t=2" in str(failure)
+    assert "with rules 'no-head-on'" in str(failure)
+    assert "aircraft 0: at (-2, 0) heading 0° E, destination (2, 0), priority 0" in str(failure)
+    assert failure.trace_path.parent == tmp_path and failure.trace_path.is_file()
+    assert failure.trace["violation"]["vertex"] == [0, 0]
+    assert "start" not in failure.trace  # it starts at t = 0: a plain check-safety trace
+    assert replay(load_trace(failure.trace_path)) == []
+    assert json.loads(str(failure).splitlines()[-1]) == failure.trace
+
+
+def test_separation_horizon_and_the_default_head_on_rule(tmp_path):
+    assert_keeps_separation(NO_HEAD_ON, HEAD_ON, steps=1, trace_dir=tmp_path)  # the loss is at t = 2
+    assert_keeps_separation(DEFAULT, HEAD_ON, trace_dir=tmp_path)
+    assert_safe(DEFAULT, HEAD_ON, trace_dir=tmp_path)
+    with pytest.raises(PropertyFailure, match="assert_safe: outcome loss_of_separation"):
+        assert_safe(NO_HEAD_ON, HEAD_ON, trace_dir=tmp_path)
+
+
+@settings(max_examples=60, deadline=None)
+@given(states(H2, (2, 4)))
+def test_failures_from_arbitrary_states_replay_from_their_start(tmp_path_factory, pair):
+    scenario, state = pair
+    try:
+        assert_keeps_separation(NO_HEAD_ON, scenario, state, steps=3, trace_dir=tmp_path_factory.getbasetemp())
+    except PropertyFailure as failure:
+        trace = parse_trace(failure.trace)
+        assert trace.start == state or (trace.start is None and failure.trace["steps"][0]["t"] == 0)
+        assert failure.trace["violation"]["t"] <= 3
+        assert replay(trace) == []
+
+
+def test_a_shrunk_unreachable_counterexample_replays_from_its_start(tmp_path):
+    def fails(pair):
+        try:
+            assert_keeps_separation(NO_HEAD_ON, *pair, steps=1, trace_dir=tmp_path)
+        except PropertyFailure:
+            return True
+        return False
+
+    scenario, state = find(states(H2, (2, 5)), fails, settings=settings(derandomize=True, database=None, max_examples=5000))
+    assert scenario.n == 2
+    with pytest.raises(PropertyFailure) as info:
+        assert_keeps_separation(NO_HEAD_ON, scenario, state, steps=1, trace_dir=tmp_path)
+    trace = load_trace(info.value.trace_path)
+    assert trace.start == state and len(trace.document["steps"]) == 2
+    assert replay(trace) == []
+
+
+def test_a_start_state_survives_the_trace_file(tmp_path):
+    state = State(positions=(H2.vertex(-1, 0), H2.vertex(1, 0)), headings=(0, 3))
+    with pytest.raises(PropertyFailure) as info:
+        assert_keeps_separation(NO_HEAD_ON, HEAD_ON, state, steps=1, trace_dir=tmp_path)
+    trace = load_trace(info.value.trace_path)
+    assert trace.start == state
+    assert info.value.trace["start"] == {"positions": [[-1, 0], [1, 0]], "headings": [0, 3]}
+    assert replay(trace) == []
+
+
+# -- moves are edges ------------------------------------------------------------------------
+def test_a_move_off_the_lattice_is_reported_with_the_state(tmp_path):
+    scenario = Scenario.of(H2, Configuration.from_coords(H2, [((2, 0), (-2, 0))]))
+    state = State(positions=(H2.vertex(2, 0),), headings=(0,))
+    with pytest.raises(PropertyFailure, match=r"aircraft 0 at \(2, 0\) was given E, which leaves the lattice") as info:
+        assert_moves_are_edges(AlwaysEast(), scenario, state, trace_dir=tmp_path)
+    trace = load_trace(info.value.trace_path)
+    assert trace.start == state and trace.document["violation"]["kind"] == "invalid_move"
+
+
+@settings(max_examples=100)
+@given(rule_tables(), states(H2, (1, 6)))
+def test_every_rule_table_moves_along_edges_in_every_state(rules, pair):
+    assert_moves_are_edges(ImplicitResolver(rules=rules), *pair)
+
+
+# -- exactly one gives way ---------------------------------------------------------------------
+ALL_CONFLICTS = [
+    Conflict((a, b), (h, g), kind)
+    for a in range(6)
+    for b in range(6)
+    if a != b
+    for kind in (("vertex", "edge") if (b - a) % 6 == 3 else ("vertex",))
+    for h in range(6)
+    for g in range(6)
+]
+
+
+def test_the_paper_table_resolves_every_pairwise_conflict_one_way():
+    assert len(ALL_CONFLICTS) == (30 + 6) * 36
+    for conflict in ALL_CONFLICTS:
+        assert_exactly_one_gives_way(DEFAULT_RULES, conflict)
+
+
+def test_both_and_neither_giving_way_are_reported():
+    both = DEFAULT_RULES.with_(actions=((60, GIVE_WAY), (120, GIVE_WAY), (180, GIVE_WAY)), name="both")
+    with pytest.raises(PropertyFailure, match="both give way in a edge conflict under rules 'both'"):
+        assert_exactly_one_gives_way(both, Conflict((0, 3), (0, 3), "edge"))
+    with pytest.raises(PropertyFailure, match=r"neither gives way .*\n.*sees θ=180° -> stand_on"):
+        assert_exactly_one_gives_way(NO_HEAD_ON_RULES, Conflict((2, 5), (2, 5)))
+    # The heading reference reads the last-flown heading, not the nominal direction.
+    by_heading = DEFAULT_RULES.with_(head_on_reference="heading")
+    assert_exactly_one_gives_way(by_heading, Conflict((0, 3), (3, 0)))
+    with pytest.raises(PropertyFailure, match="neither"):
+        assert_exactly_one_gives_way(by_heading, Conflict((0, 3), (0, 0)))
+
+
+# -- livelock -----------------------------------------------------------------------------------
+def test_a_circling_resolver_livelocks_after_six_steps(tmp_path):
+    scenario = Scenario.of(H2, Configuration.from_coords(H2, [((0, 0), (2, -2))]))
+    state = State(positions=(H2.vertex(0, 0),), headings=(5,))  # first move: East
+    with pytest.raises(PropertyFailure, match="the collective state of t=0 repeats at t=6") as info:
+        assert_no_livelock_within(Circler(), scenario, state, steps=20, trace_dir=tmp_path)
+    violation = info.value.trace["violation"]
+    assert (violation["kind"], violation["cycle_start"], violation["t"]) == ("livelock", 0, 6)
+    assert_no_livelock_within(Circler(), scenario, state, steps=5, trace_dir=tmp_path)
+
+
+@settings(max_examples=100, deadline=None)
+@given(configurations(H2, (1, 3)))
+def test_the_paper_table_is_safe_for_up_to_three_aircraft_on_hex2(conf):
+    # Exhaustively true (13,840 configurations of 3): the properties must agree.
+    scenario = Scenario.of(H2, conf)
+    assert_safe(DEFAULT, scenario)
+    assert_no_livelock_within(DEFAULT, scenario, steps=20)
