@@ -1,0 +1,65 @@
+"""The rule designer's example suite passes on the paper's table and fails, with a shrunk
+replayable counterexample, on the weak table shipped next to it (issue 7's done-when)."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from checkers.traces import load_trace, replay
+
+ROOT = Path(__file__).resolve().parents[1]
+SUITE = ROOT / "examples" / "test_my_rules.py"
+WEAK = ROOT / "examples" / "weak-rules.toml"
+
+
+def run_suite(tmp_path: Path, rules: Path | None) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("AAM_", "PYTEST_"))}
+    env["AAM_TRACE_DIR"] = str(tmp_path / "traces")
+    if rules is not None:
+        env["AAM_RULES"] = str(rules)
+    # cwd=tmp_path: hypothesis writes its .hypothesis/patches there, not into the repo.
+    return subprocess.run(
+        [sys.executable, "-m", "pytest", str(SUITE), "-q", "-p", "no:cacheprovider", "--rootdir", str(ROOT)],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600,
+    )
+
+
+def test_the_example_suite_passes_on_the_paper_rules(tmp_path):
+    result = run_suite(tmp_path, None)
+    assert result.returncode == 0, result.stdout[-3000:]
+    assert "5 passed" in result.stdout
+    assert not (tmp_path / "traces").exists() or not any((tmp_path / "traces").iterdir())
+
+
+@pytest.fixture(scope="module")
+def weak_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("weak")
+    return tmp, run_suite(tmp, WEAK)
+
+
+def test_the_example_suite_fails_on_the_weak_rules(weak_run):
+    _, result = weak_run
+    assert result.returncode == 1
+    out = result.stdout
+    assert "3 failed, 2 passed" in out
+    assert "assert_exactly_one_gives_way: neither gives way in a vertex conflict under rules 'weak-forgot-300'" in out
+    assert "assert_keeps_separation: aircraft 0 and 1 lose separation" in out
+    assert "Falsifying example: test_no_loss_of_separation_from_take_off" in out
+
+
+def test_the_weak_rules_counterexample_is_shrunk_and_replays(weak_run):
+    tmp, _ = weak_run
+    path = tmp / "traces" / "assert_keeps_separation-test_no_loss_of_separation_from_take_off.json"
+    trace = load_trace(path)
+    doc = trace.document
+    # Shrunk: two aircraft, meeting head-on on the NW-SE line the weak table forgot.
+    assert len(doc["aircraft"]) == 2
+    assert sorted(doc["steps"][0]["headings"]) == [2, 5]
+    assert doc["violation"]["kind"] == "loss_of_separation" and doc["violation"]["aircraft"] == [0, 1]
+    assert doc["rules"]["name"] == "weak-forgot-300" and "start" not in doc
+    assert replay(trace) == []
+    assert json.loads(path.read_text()) == doc
