@@ -81,6 +81,16 @@ def register_engine(name: str, engine: Engine, description: str) -> None:
     ENGINES[name] = (engine, description)
 
 
+def _explicit_engine(**kwargs) -> Iterator[ConfigResult]:
+    # Imported on first use: checkers.explicit imports this module (ConfigResult).
+    from .explicit import explicit_engine
+
+    return explicit_engine(**kwargs)
+
+
+register_engine("explicit", _explicit_engine, "explicit-state explorer: shared visited set, vectorised where it can")
+
+
 class Tally:
     """Running totals of SPEC §8 metrics over a stream of results.
 

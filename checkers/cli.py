@@ -98,6 +98,12 @@ def build_parser() -> Parser:
     p.add_argument(
         "--store", metavar="FILE", help="SQLite file the results are written to as they arrive; rerun to resume"
     )
+    p.add_argument(
+        "--all-priorities",
+        action="store_true",
+        help="check every priority order the aircraft might have agreed on (explicit-state explorer); "
+        "report which orders fail",
+    )
     prog = p.add_mutually_exclusive_group()
     prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress")
     prog.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
@@ -140,6 +146,11 @@ def _format_summary(summary: dict, sample: str) -> str:
         f"  compute / config     {1000 * summary['compute_seconds_mean']:>10.3f} ms",
         f"  elapsed              {summary['elapsed_seconds']:>10.2f} s",
     ]
+    if summary.get("explorer"):
+        ex = summary["explorer"]
+        lines.append(f"  states generated     {ex['states_generated']:>10,}  distinct {ex['distinct_states']:,} "
+                     f"({ex.get('path', 'generic')} path)")
+        lines.append(f"  states / second      {ex['states_per_second']:>10,.0f}  peak memory {ex['peak_memory_mb']:.0f} MiB")
     if summary.get("traces"):
         lines.append(f"  traces written       {len(summary['traces']):>10}  ({summary['traces_dir']})")
     if o[LOSS_OF_SEPARATION] or o[FUEL_EMERGENCY]:
@@ -169,8 +180,14 @@ def _main(argv: list[str] | None = None) -> int:
         indices, total, sample_text = range(len(space)), len(space), "exhaustive"
     job = Job.of(lattice=lattice, n=args.n, min_len=args.min_len, fuel=args.fuel, resolver_name=args.resolver,
                  resolver=resolver, engine=args.engine)
-    results_file = _open_output(args.results)
     traces_dir = _traces_dir(args.traces)
+    if args.all_priorities:
+        from .allprio import run_all_priorities
+
+        confs = iter(space) if args.sample is None else (space.unrank(i) for i in indices)
+        return run_all_priorities(args=args, lattice=lattice, configurations=confs, total=total,
+                                  sample_text=sample_text, resolver=resolver, traces_dir=traces_dir, started=started)
+    results_file = _open_output(args.results)
     store = _open_store(args.store)
     executor = make_executor(workers=args.workers, scheduler=args.scheduler, total=total)
 
@@ -183,9 +200,23 @@ def _main(argv: list[str] | None = None) -> int:
     first_violation = None
     rules_doc = resolver.describe()
     interrupted = False
+    explorer_stats = None
+    if args.engine == "explicit":
+        from .explorer import Stats
+
+        explorer_stats = Stats()
     try:
-        stream = run_campaign(job, indices, executor=executor, store=store, show_progress=show,
-                              desc=f"N={args.n} {args.resolver}")
+        if args.engine == "explicit" and store is None and args.scheduler is None:
+            # The explorer shares one visited set across all configurations: run it whole,
+            # in-process, rather than in campaign chunks.
+            from .explicit import explicit_engine
+
+            confs = iter(space) if args.sample is None else (space.unrank(i) for i in indices)
+            stream = explicit_engine(lattice=lattice, configurations=confs, resolver=resolver, fuel=args.fuel,
+                                     stats=explorer_stats)
+        else:
+            stream = run_campaign(job, indices, executor=executor, store=store, show_progress=show,
+                                  desc=f"N={args.n} {args.resolver}")
         for result in stream:
             tally.add(result)
             if results_file is not None:
@@ -228,6 +259,7 @@ def _main(argv: list[str] | None = None) -> int:
         "traces": written,
         "traces_dir": None if traces_dir is None else str(traces_dir),
         "complete": not interrupted,
+        **({"explorer": explorer_stats.as_dict()} if explorer_stats is not None else {}),
     }
     if args.json:
         print(json.dumps(summary))

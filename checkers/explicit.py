@@ -96,3 +96,36 @@ def explicit_engine(
 def all_priority_orders(n: int) -> list[tuple[int, ...]]:
     """Every priority assignment of ``n`` aircraft, the canonical one first."""
     return [tuple(p) for p in permutations(range(n))]
+
+
+def check_all_priorities(
+    lattice: Lattice,
+    configurations: Iterable[Configuration],
+    resolver,
+    *,
+    fuel: int,
+    stats: Stats | None = None,
+) -> Iterator[tuple[Configuration, list[tuple[tuple[int, ...], ConfigResult]]]]:
+    """Every configuration under every priority order, explored together.
+
+    Yields ``(configuration, failures)`` per configuration, ``failures`` being the orders
+    whose run is not safe with their results, shortest violation first (a loss of
+    separation at time ``t`` counts as ``t``, a fuel emergency as the fuel), ties in order
+    of the permutations.  All orders of all configurations share one visited set, so a
+    state reached under several orders is expanded once.
+    """
+    confs = list(configurations)
+    if not confs:
+        return
+    orders = all_priority_orders(confs[0].n)
+    scenarios = [Scenario.of(lattice, c, p) for c in confs for p in orders]
+    results = explore_scenarios(lattice, scenarios, resolver, fuel=fuel, stats=stats)
+    k = len(orders)
+    for ci, conf in enumerate(confs):
+        failures = []
+        for oi, order in enumerate(orders):
+            outcome, subkind, flown, los = results[ci * k + oi]
+            if outcome != "safe":
+                failures.append((order, ConfigResult(conf, outcome, subkind, flown, los, 0.0)))
+        failures.sort(key=lambda f: f[1].los.t if f[1].los is not None else fuel)
+        yield conf, failures
