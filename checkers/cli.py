@@ -17,6 +17,7 @@ from resolvers.rules import load_rules
 from .campaign import ENGINES, Tally, run_configuration
 from .campaigns import Job, make_executor, run_campaign
 from .cliutil import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int
+from .oracle import OracleTally, gap_fields
 from .traces import los_json, run_to_trace, trace_filename, write_trace
 
 __all__ = ["main", "build_parser", "record_json"]
@@ -32,7 +33,7 @@ out.  Fuel emergencies are split into livelock (the collective state repeats) an
 
 EPILOG = """\
 exit status: 0 no violation, 1 a loss of separation or fuel emergency was found,
-2 usage or input error.
+2 usage or input error, 3 (--oracle) a run contradicts the proven optimum: a bug.
 
 examples:
   check-safety --n 3
@@ -104,6 +105,19 @@ def build_parser() -> Parser:
         help="check every priority order the aircraft might have agreed on (explicit-state explorer); "
         "report which orders fail",
     )
+    p.add_argument(
+        "--oracle",
+        action="store_true",
+        help="also compute the strategic optimum of every configuration (SPEC §7) and each run's gap to it",
+    )
+    p.add_argument(
+        "--solver", default="cbc", choices=("cbc", "highs"),
+        help="MIP solver of the strategic resolver and --oracle (default cbc)",
+    )
+    p.add_argument(
+        "--time-limit", type=float, default=60.0, metavar="S",
+        help="seconds per MIP solve; a solve stopped by it is reported as unknown (default 60)",
+    )
     prog = p.add_mutually_exclusive_group()
     prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress")
     prog.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
@@ -151,6 +165,8 @@ def _format_summary(summary: dict, sample: str) -> str:
         lines.append(f"  states generated     {ex['states_generated']:>10,}  distinct {ex['distinct_states']:,} "
                      f"({ex.get('path', 'generic')} path)")
         lines.append(f"  states / second      {ex['states_per_second']:>10,.0f}  peak memory {ex['peak_memory_mb']:.0f} MiB")
+    if summary.get("oracle"):
+        lines += _format_oracle(summary["oracle"])
     if summary.get("traces"):
         lines.append(f"  traces written       {len(summary['traces']):>10}  ({summary['traces_dir']})")
     if o[LOSS_OF_SEPARATION] or o[FUEL_EMERGENCY]:
@@ -160,6 +176,21 @@ def _format_summary(summary: dict, sample: str) -> str:
     else:
         lines.append("HOLDS: no loss of separation and no fuel emergency in any configuration checked")
     return "\n".join(lines)
+
+
+def _format_oracle(o: dict) -> list[str]:
+    s = o["statuses"]
+    methods = ", ".join(f"{k} {v:,}" for k, v in o["methods"].items())
+    lines = [
+        f"  oracle optimum       {s['optimal']:>10,}  optimal, {s['infeasible']:,} infeasible, {s['unknown']:,} unknown"
+        f"  ({methods}; MIP mean {1000 * o['mip_seconds_mean']:.1f} ms)",
+    ]
+    if o["compared"]:
+        lines.append(
+            f"  gap to optimum       {o['gap_mean']:>10.4f}  mean over {o['compared']:,} safe runs, max {o['gap_max']}, "
+            f"ratio {o['ratio_mean']:.4f}, {o['at_optimum']:,} at the optimum"
+        )
+    return lines
 
 
 def _main(argv: list[str] | None = None) -> int:
@@ -172,6 +203,8 @@ def _main(argv: list[str] | None = None) -> int:
     options = {}
     if args.rules is not None:
         options["rules"] = load_rules(args.rules)
+    if args.resolver == "strategic":  # the planner must know the fuel it plans within
+        options.update(fuel=args.fuel, solver=args.solver, time_limit=args.time_limit)
     resolver = make_resolver(args.resolver, **options)
     if args.sample is not None:
         indices = space.sample_indices(args.sample, args.seed)
@@ -200,6 +233,7 @@ def _main(argv: list[str] | None = None) -> int:
     first_violation = None
     rules_doc = resolver.describe()
     interrupted = False
+    oracle = OracleTally() if args.oracle else None
     explorer_stats = None
     if args.engine == "explicit":
         from .explorer import Stats
@@ -217,10 +251,18 @@ def _main(argv: list[str] | None = None) -> int:
         else:
             stream = run_campaign(job, indices, executor=executor, store=store, show_progress=show,
                                   desc=f"N={args.n} {args.resolver}")
+        optima = _optima(args, space, indices, executor.workers) if oracle is not None else None
         for result in stream:
             tally.add(result)
+            record = None
+            if optima is not None:
+                record = next(optima)
+                oracle.add(result, record)
             if results_file is not None:
-                results_file.write(json.dumps(record_json(result, lattice)) + "\n")
+                line = record_json(result, lattice)
+                if record is not None:
+                    line.update(gap_fields(result, record))
+                results_file.write(json.dumps(line) + "\n")
             kind = result.violation
             if kind is None:
                 continue
@@ -260,6 +302,7 @@ def _main(argv: list[str] | None = None) -> int:
         "traces_dir": None if traces_dir is None else str(traces_dir),
         "complete": not interrupted,
         **({"explorer": explorer_stats.as_dict()} if explorer_stats is not None else {}),
+        **({"oracle": oracle.summary()} if oracle is not None else {}),
     }
     if args.json:
         print(json.dumps(summary))
@@ -268,7 +311,23 @@ def _main(argv: list[str] | None = None) -> int:
     if interrupted:
         print(f"check-safety: interrupted after {tally.configurations:,} of {total:,} configurations", file=sys.stderr)
         return 130
+    if oracle is not None and oracle.errors:
+        for message in oracle.errors[:10]:
+            print(f"check-safety: error: oracle inconsistency: {message}", file=sys.stderr)
+        return EXIT_INCONSISTENT
     return EXIT_VIOLATION if tally.violations else EXIT_HOLDS
+
+
+#: --oracle found a run that beats the proven optimum: a bug somewhere, not a finding.
+EXIT_INCONSISTENT = 3
+
+
+def _optima(args, space, indices, workers: int):
+    """The oracle records of ``indices``, in order, on as many local processes as the campaign."""
+    from .oracle import oracle_stream
+
+    return oracle_stream(space, indices, fuel=args.fuel, solver=args.solver, time_limit=args.time_limit,
+                         workers=max(1, workers))
 
 
 def _open_output(path: str | None):
