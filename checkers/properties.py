@@ -332,5 +332,48 @@ def assert_safe(
           trace=_run_trace(run, resolver), trace_dir=trace_dir)
 
 
-def assert_not_worse_than_optimal(*args, **kwargs) -> None:  # pragma: no cover - placeholder
-    raise NotImplementedError("needs the MIP oracle (checkers.oracle)")
+def assert_not_worse_than_optimal(
+    resolver: Resolver,
+    scenario: Scenario,
+    *,
+    fuel: int = 20,
+    max_ratio: float = 1.0,
+    slack: int = 0,
+    solver: str = "cbc",
+    time_limit: float | None = 60.0,
+    trace_dir: str | Path | None = None,
+) -> None:
+    """The resolver's run from take-off is within ``max_ratio × optimum + slack`` (SPEC §7).
+
+    The oracle is :func:`resolvers.strategic.strategic_optimum`, the minimum sum of
+    landing times of a conflict-free plan within ``fuel``.  Fails when the resolver is
+    not ``safe`` although a plan exists, when its sum of landing times exceeds the bound,
+    and — a bug in the oracle or the simulator — when it beats the optimum or is safe
+    where the oracle proves a fuel emergency unavoidable.  An ``unknown`` oracle result
+    (time limit without proof) checks nothing: it is never taken for an optimum.
+
+    Cost: one simulation and one optimum (shortest-path shortcuts first, a MIP at worst).
+    """
+    from resolvers.strategic import INFEASIBLE, OPTIMAL, strategic_optimum
+
+    optimum = strategic_optimum(scenario.lattice, scenario.configuration, fuel=fuel, solver=solver, time_limit=time_limit)
+    if optimum.status not in (OPTIMAL, INFEASIBLE):
+        return
+    run, start = _run(resolver, scenario, None, fuel)
+    total = sum(run.flown) if run.outcome == SAFE else None
+    if optimum.status == INFEASIBLE:
+        if total is None:
+            return
+        headline = f"the run is safe (Σ landing times {total}) but the oracle proves no plan lands everyone within fuel {fuel}"
+    elif total is None:
+        headline = f"outcome {run.outcome} where a conflict-free plan lands everyone (optimum Σ landing times {optimum.total})"
+    elif total < optimum.total:
+        headline = f"Σ landing times {total} beats the proven optimum {optimum.total} (oracle or simulator bug)"
+    elif total > max_ratio * optimum.total + slack:
+        headline = (
+            f"Σ landing times {total} > {max_ratio} × optimum {optimum.total} + {slack} "
+            f"(optimal landing times {list(optimum.plan.landing_times)}, the resolver's {list(run.flown)})"
+        )
+    else:
+        return
+    _fail("assert_not_worse_than_optimal", headline, scenario, start, trace=_run_trace(run, resolver), trace_dir=trace_dir)

@@ -12,6 +12,8 @@ AAM_RULES      rules file (TOML or JSON, the format of ``resolvers.rules``); def
 AAM_LATTICE    lattice spec (``hex:R``, ``para:WxH`` or a JSON vertex file); default ``hex:2``
 AAM_MAX_N      most aircraft per drawn configuration; default 3 (the paper's table is safe up
                to 3 on hex:2 and loses separation in 130 of 122,415 configurations of 4)
+AAM_MAX_RATIO  allowed Σ landing times over the optimum's; default 1.5 (the paper's table
+               reaches exactly 1.5 on hex:2 with 3 aircraft, 1.25 with 2)
 AAM_EXAMPLES   hypothesis examples per test; default 300
 AAM_TRACE_DIR  where failing properties write their counterexample traces
 
@@ -33,6 +35,7 @@ from checkers.properties import (
     assert_keeps_separation,
     assert_moves_are_edges,
     assert_no_livelock_within,
+    assert_not_worse_than_optimal,
     assert_safe,
 )
 from checkers.strategies import configurations, conflicts, reachable_states, states
@@ -46,6 +49,7 @@ RULES = load_rules(os.environ.get("AAM_RULES"))  # None -> the paper's default t
 LATTICE = parse_lattice(os.environ.get("AAM_LATTICE", "hex:2"))
 RESOLVER = ImplicitResolver(rules=RULES)
 MAX_N = int(os.environ.get("AAM_MAX_N", "3"))
+MAX_RATIO = float(os.environ.get("AAM_MAX_RATIO", "1.5"))
 FUEL = 20
 
 # derandomize: the same examples on every run, so a CI failure reproduces on your laptop;
@@ -108,3 +112,14 @@ def test_every_reached_state_lands_everyone_in_time(pair) -> None:
     """
     scenario, state = pair
     assert_safe(RESOLVER, scenario, state, fuel=FUEL)
+
+
+@RULE_SETTINGS
+@given(CONFIGURATIONS)
+def test_within_a_ratio_of_the_strategic_optimum(configuration) -> None:
+    """Safe, and the sum of landing times at most MAX_RATIO × the MIP optimum (SPEC §7).
+
+    The oracle proves each optimum (shortest-path shortcuts first, CBC at worst); an
+    optimum it cannot prove within its time limit is skipped, never guessed.
+    """
+    assert_not_worse_than_optimal(RESOLVER, Scenario.of(LATTICE, configuration), fuel=FUEL, max_ratio=MAX_RATIO)

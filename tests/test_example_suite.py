@@ -31,7 +31,7 @@ def run_suite(tmp_path: Path, rules: Path | None) -> subprocess.CompletedProcess
 def test_the_example_suite_passes_on_the_paper_rules(tmp_path):
     result = run_suite(tmp_path, None)
     assert result.returncode == 0, result.stdout[-3000:]
-    assert "5 passed" in result.stdout
+    assert "6 passed" in result.stdout
     assert not (tmp_path / "traces").exists() or not any((tmp_path / "traces").iterdir())
 
 
@@ -45,10 +45,11 @@ def test_the_example_suite_fails_on_the_weak_rules(weak_run):
     _, result = weak_run
     assert result.returncode == 1
     out = result.stdout
-    assert "3 failed, 2 passed" in out
+    assert "4 failed, 2 passed" in out
     assert "assert_exactly_one_gives_way: neither gives way in a vertex conflict under rules 'weak-forgot-300'" in out
     assert "assert_keeps_separation: aircraft 0 and 1 lose separation" in out
     assert "Falsifying example: test_no_loss_of_separation_from_take_off" in out
+    assert "assert_not_worse_than_optimal: outcome loss_of_separation where a conflict-free plan lands everyone" in out
 
 
 def test_the_weak_rules_counterexample_is_shrunk_and_replays(weak_run):

@@ -1,6 +1,7 @@
 """The ready-made properties: hold where they should, fail with readable, replayable traces."""
 
 import json
+from pathlib import Path
 
 import pytest
 from hypothesis import find, given, settings
@@ -12,6 +13,7 @@ from checkers.properties import (
     assert_keeps_separation,
     assert_moves_are_edges,
     assert_no_livelock_within,
+    assert_not_worse_than_optimal,
     assert_safe,
 )
 from checkers.strategies import configurations, rule_tables, states
@@ -21,12 +23,13 @@ from models.state import Scenario, State
 from models.traffic import Configuration
 from resolvers.base import Resolver
 from resolvers.implicit import ImplicitResolver
-from resolvers.rules import DEFAULT_RULES, GIVE_WAY, STAND_ON
+from resolvers.rules import DEFAULT_RULES, GIVE_WAY, STAND_ON, load_rules
 
 H2 = hex_lattice(2)
 DEFAULT = ImplicitResolver()
 NO_HEAD_ON_RULES = DEFAULT_RULES.with_(actions=((60, GIVE_WAY), (120, GIVE_WAY), (180, STAND_ON)), name="no-head-on")
 NO_HEAD_ON = ImplicitResolver(rules=NO_HEAD_ON_RULES)
+WEAK_RULES = load_rules(Path(__file__).resolve().parents[1] / "examples" / "weak-rules.toml")
 #: Head-on along the E-W axis through the centre: they meet at (0, 0) at t = 2.
 HEAD_ON = Scenario.of(H2, Configuration.from_coords(H2, [((-2, 0), (2, 0)), ((2, 0), (-2, 0))]))
 
@@ -177,3 +180,37 @@ def test_the_paper_table_is_safe_for_up_to_three_aircraft_on_hex2(conf):
     scenario = Scenario.of(H2, conf)
     assert_safe(DEFAULT, scenario)
     assert_no_livelock_within(DEFAULT, scenario, steps=20)
+
+
+# -- not worse than optimal ------------------------------------------------------------------
+#: Configuration 126 of N=2 on hex:2: the implicit rules land at (4, 6), the optimum at (4, 4).
+DETOUR = Scenario.of(H2, Configuration.from_coords(H2, [((0, -2), (-2, 2)), ((0, 2), (2, -2))]))
+
+
+def test_the_implicit_detour_is_a_quarter_worse_than_optimal(tmp_path):
+    with pytest.raises(PropertyFailure) as info:
+        assert_not_worse_than_optimal(DEFAULT, DETOUR, trace_dir=tmp_path)
+    assert "Σ landing times 10 > 1.0 × optimum 8 + 0 (optimal landing times [4, 4], the resolver's [4, 6])" in str(info.value)
+    assert replay(load_trace(info.value.trace_path)) == []
+    assert_not_worse_than_optimal(DEFAULT, DETOUR, max_ratio=1.25)
+    assert_not_worse_than_optimal(DEFAULT, DETOUR, slack=2)
+    with pytest.raises(PropertyFailure, match=r"outcome loss_of_separation where a conflict-free plan lands everyone \(optimum Σ landing times 8\)"):
+        assert_not_worse_than_optimal(ImplicitResolver(rules=WEAK_RULES), DETOUR, trace_dir=tmp_path)
+
+
+def test_a_proven_fuel_emergency_is_no_failure_and_an_unproven_optimum_checks_nothing(monkeypatch, tmp_path):
+    short = Scenario.of(H2, Configuration.from_coords(H2, [((-2, 0), (2, 0))]))
+    assert_not_worse_than_optimal(DEFAULT, short, fuel=3)  # infeasible, and the run is a fuel emergency
+    import resolvers.strategic as strategic
+
+    def fake(status, total):
+        return lambda *a, **k: strategic.Optimum(status, total, None, "mip", 0)
+
+    monkeypatch.setattr(strategic, "strategic_optimum", fake(strategic.INFEASIBLE, None))
+    with pytest.raises(PropertyFailure, match="the run is safe .* but the oracle proves no plan"):
+        assert_not_worse_than_optimal(DEFAULT, short, trace_dir=tmp_path)
+    monkeypatch.setattr(strategic, "strategic_optimum", fake(strategic.OPTIMAL, 5))
+    with pytest.raises(PropertyFailure, match="Σ landing times 4 beats the proven optimum 5"):
+        assert_not_worse_than_optimal(DEFAULT, short, trace_dir=tmp_path)
+    monkeypatch.setattr(strategic, "strategic_optimum", fake(strategic.UNKNOWN, None))
+    assert_not_worse_than_optimal(NO_HEAD_ON, HEAD_ON)
