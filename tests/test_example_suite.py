@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from checkers.trace_cli import check_trace_main
 from checkers.traces import load_trace, replay
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -64,3 +65,4 @@ def test_the_weak_rules_counterexample_is_shrunk_and_replays(weak_run):
     assert doc["rules"]["name"] == "weak-forgot-300" and "start" not in doc
     assert replay(trace) == []
     assert json.loads(path.read_text()) == doc
+    assert check_trace_main([str(path)]) == 0  # the command a user would run

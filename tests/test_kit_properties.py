@@ -17,6 +17,7 @@ from checkers.properties import (
     assert_safe,
 )
 from checkers.strategies import configurations, rule_tables, states
+from checkers.trace_cli import check_trace_main
 from checkers.traces import load_trace, parse_trace, replay
 from models.lattice import hex_lattice
 from models.state import Scenario, State
@@ -113,6 +114,10 @@ def test_a_start_state_survives_the_trace_file(tmp_path):
     assert trace.start == state
     assert info.value.trace["start"] == {"positions": [[-1, 0], [1, 0]], "headings": [0, 3]}
     assert replay(trace) == []
+    assert check_trace_main([str(info.value.trace_path)]) == 0
+    # Tampering with the start state is caught: the replay no longer matches.
+    doc = dict(info.value.trace, start={"positions": [[-2, 0], [1, 0]], "headings": [0, 3]})
+    assert replay(parse_trace(doc)) != []
 
 
 # -- moves are edges ------------------------------------------------------------------------
@@ -214,3 +219,22 @@ def test_a_proven_fuel_emergency_is_no_failure_and_an_unproven_optimum_checks_no
         assert_not_worse_than_optimal(DEFAULT, short, trace_dir=tmp_path)
     monkeypatch.setattr(strategic, "strategic_optimum", fake(strategic.UNKNOWN, None))
     assert_not_worse_than_optimal(NO_HEAD_ON, HEAD_ON)
+
+
+@pytest.mark.parametrize(
+    "start, message",
+    [
+        ([1, 2], "'start' must be an object"),
+        ({"positions": [[-1, 0]], "headings": [0]}, "lists of 2 entries"),
+        ({"positions": [[-1, 0], None], "headings": [0, 3]}, "both be null or both set"),
+        ({"positions": [[-1, 0], [1, 0]], "headings": [0, 7]}, "heading 7 is not a direction"),
+        ({"positions": [[-1, 0], [5, 5]], "headings": [0, 3]}, r"vertex \(5, 5\) is not in lattice"),
+    ],
+)
+def test_a_malformed_start_state_is_a_one_line_trace_error(tmp_path, start, message):
+    from models.errors import TraceError
+
+    with pytest.raises(PropertyFailure) as info:
+        assert_keeps_separation(NO_HEAD_ON, HEAD_ON, State((H2.vertex(-1, 0), H2.vertex(1, 0)), (0, 3)), trace_dir=tmp_path)
+    with pytest.raises(TraceError, match=message):
+        parse_trace(dict(info.value.trace, start=start))
