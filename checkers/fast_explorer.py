@@ -32,6 +32,9 @@ from .explorer import Stats
 
 __all__ = ["FastResult", "explore_arrays", "key_layout"]
 
+#: States expanded per batch.
+CHUNK = 1 << 15
+
 
 @dataclass
 class FastResult:
@@ -96,8 +99,6 @@ class _Visited:
         self.levels: list[tuple[np.ndarray, int]] = []  # (sorted keys, first global id)
         self.size = 0
         self.n = n
-        self.succ_key: list[np.ndarray] = []
-        self.chunks: dict[str, list[np.ndarray]] = {"P": [], "H": [], "D": [], "landed": [], "los": [], "key": []}
         self.flat: dict[str, np.ndarray] = {}
 
     def lookup(self, keys: np.ndarray) -> np.ndarray:
@@ -114,8 +115,8 @@ class _Visited:
         self.levels.append((keys, self.size))
         self.size += keys.shape[0]
         for name, arr in values.items():
-            self.chunks[name].append(arr)
-        self.flat = {name: np.concatenate(parts) for name, parts in self.chunks.items()}
+            have = self.flat.get(name)
+            self.flat[name] = arr if have is None else np.concatenate([have, arr])
 
 
 def explore_arrays(
@@ -157,7 +158,11 @@ def explore_arrays(
         new = np.flatnonzero(gid < 0)
         if new.size:
             src = active[first[new]]
-            _expand(batch, nbrs, packer, visited, uq[new], P[src], H[src], D[src])
+            # Bounded batches keep the (S, N, N) intermediates of the decision in cache
+            # and the peak memory flat whatever the number of configurations.
+            parts = [_expand(batch, nbrs, packer, P[src[a : a + CHUNK]], H[src[a : a + CHUNK]], D[src[a : a + CHUNK]])
+                     for a in range(0, src.size, CHUNK)]
+            visited.add(uq[new], **{name: np.concatenate([q[name] for q in parts]) for name in parts[0]})
             gid[new] = visited.lookup(uq[new])
             stats.distinct += new.size
         g = gid[inv.ravel()]
@@ -201,7 +206,7 @@ def explore_arrays(
     return FastResult(landed_at, los_t, los, cycle_start, end_t, stats)
 
 
-def _expand(batch, nbrs, packer, visited: _Visited, keys, P, H, D) -> None:
+def _expand(batch, nbrs, packer, P, H, D) -> dict[str, np.ndarray]:
     """Expand unseen states: successor rows and key, landed-slot bits, loss flag."""
     alive = P >= 0
     moves = batch.moves(P, H, D)
@@ -218,7 +223,7 @@ def _expand(batch, nbrs, packer, visited: _Visited, keys, P, H, D) -> None:
     H2 = _compact(moves, keep, 0).astype(np.int8)
     D2 = _compact(D, keep, 0).astype(np.int8)
     bits = (landing.astype(np.int64) << np.arange(n)[None, :]).sum(axis=1)
-    visited.add(keys, P=P2, H=H2, D=D2, landed=bits, los=lost, key=packer.pack(P2, H2, D2))
+    return {"P": P2, "H": H2, "D": D2, "landed": bits.astype(np.int8), "los": lost, "key": packer.pack(P2, H2, D2)}
 
 
 def _first_loss(batch, nbrs, n, p, h, d, sm, t) -> LossOfSeparation:
