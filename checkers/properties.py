@@ -34,8 +34,9 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from models.dynamics import LOSS_OF_SEPARATION, SAFE, Run, simulate
-from models.lattice import DIRECTION_NAMES, NO_VERTEX
+from models.dynamics import LOSS_OF_SEPARATION, SAFE, Run, simulate, step
+from models.errors import InvalidMoveError
+from models.lattice import DIRECTION_NAMES
 from models.navigation import nav_table
 from models.state import Moves, Scenario, State, initial_state
 from resolvers.base import Resolver
@@ -210,15 +211,10 @@ def assert_keeps_separation(
 def _bad_move(scenario: Scenario, state: State, moves: Moves) -> str | None:
     if len(moves) != scenario.n:
         return f"{len(moves)} moves for {scenario.n} aircraft"
-    lat = scenario.lattice
-    for k, (p, d) in enumerate(zip(state.positions, moves)):
-        if p is None:
-            if d is not None:
-                return f"aircraft {k} has landed but was given move {d!r}"
-        elif isinstance(d, bool) or not isinstance(d, int) or not 0 <= d < 6:
-            return f"aircraft {k} at {lat.coords[p]} was given {d!r}, not a direction 0..5"
-        elif lat.neighbour(p, d) == NO_VERTEX:
-            return f"aircraft {k} at {lat.coords[p]} was given {DIRECTION_NAMES[d]}, which leaves the lattice"
+    try:  # the step is the one place that knows what a legal move is
+        step(scenario, state, moves, 0)
+    except InvalidMoveError as exc:
+        return str(exc)
     return None
 
 
@@ -228,37 +224,24 @@ def assert_moves_are_edges(
     """Every airborne aircraft gets one direction along a lattice edge, landed ones ``None``.
 
     There are no holds and no exits (SPEC §3).  The failure's trace holds only the state
-    (``"start"``) and a violation of kind ``"invalid_move"``; ``show-trace`` draws it, and
-    replaying it reproduces the resolver's bug as an :class:`~models.errors.InvalidMoveError`.
-    Cost: one decision.
+    (time 0, ``"start"`` if not initial) and a violation of kind ``"invalid_move"``;
+    ``show-trace`` draws it, and replaying it reproduces the resolver's bug as an
+    :class:`~models.errors.InvalidMoveError`.  Cost: one decision.
     """
     moves = resolver.decide(scenario, state)
     problem = _bad_move(scenario, state, moves)
     if problem is None:
         return
-    name, rules = _resolver_doc(resolver)
-    lat = scenario.lattice
+    # A run of no step: the trace format is written by checkers.traces only.
+    stopped = Run(
+        scenario=scenario, fuel=1, outcome=SAFE, subkind=None, flown=(0,) * scenario.n,
+        landed_at=(None,) * scenario.n, los=None, losses=(), states=(state,), arrivals=(state.positions,),
+        arrival_headings=(state.headings,), cycle_start=None, end_t=0,
+    )
     trace = {
-        "format": "aam-trace/1",
-        "lattice": lat.spec,
-        "vertices": [list(c) for c in lat.coords],
-        "resolver": name,
-        "rules": rules,
-        "fuel": 1,
-        "min_len": None,
-        "index": scenario.configuration.index,
+        **_run_trace(stopped, resolver),
         "outcome": "invalid_move",
-        "subkind": None,
-        "aircraft": [
-            {"id": k, "origin": list(lat.coords[p.origin]), "destination": list(lat.coords[p.destination]),
-             "priority": scenario.priorities[k]}
-            for k, p in enumerate(scenario.configuration.plans)
-        ],
-        "steps": [{"t": 0, "positions": [None if v is None else list(lat.coords[v]) for v in state.positions],
-                   "headings": list(state.headings)}],
         "violation": {"kind": "invalid_move", "t": 0, "moves": list(moves), "problem": problem},
-        "start": {"positions": [None if v is None else list(lat.coords[v]) for v in state.positions],
-                  "headings": list(state.headings)},
     }
     _fail("assert_moves_are_edges", problem, scenario, state, trace=trace, trace_dir=trace_dir)
 

@@ -124,7 +124,7 @@ def test_a_start_state_survives_the_trace_file(tmp_path):
 def test_a_move_off_the_lattice_is_reported_with_the_state(tmp_path):
     scenario = Scenario.of(H2, Configuration.from_coords(H2, [((2, 0), (-2, 0))]))
     state = State(positions=(H2.vertex(2, 0),), headings=(0,))
-    with pytest.raises(PropertyFailure, match=r"aircraft 0 at \(2, 0\) was given E, which leaves the lattice") as info:
+    with pytest.raises(PropertyFailure, match=r"aircraft 0 at \(2, 0\) was given move 0, which is not a lattice edge") as info:
         assert_moves_are_edges(AlwaysEast(), scenario, state, trace_dir=tmp_path)
     trace = load_trace(info.value.trace_path)
     assert trace.start == state and trace.document["violation"]["kind"] == "invalid_move"
