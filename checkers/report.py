@@ -1,0 +1,307 @@
+"""The comparison report: the paper's claims judged, figures 4-7, tables, in Markdown.
+
+Pure rendering: it takes the measured :class:`RunSummary` values that
+:mod:`checkers.compare` produced and writes PNG figures (matplotlib, Agg) and
+``index.md``.  Nothing here runs a resolver, so the report can be re-rendered from a
+``summary.json`` alone (``render_report``).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable, Sequence
+
+__all__ = ["RunSummary", "Claim", "evaluate_claims", "render_report", "load_summary"]
+
+#: A run is "far slower" when its mean compute time is at least this many times another's.
+FAR_SLOWER = 10.0
+#: "Changes little": the larger probability at most this many times the smaller.
+LITTLE_CHANGE = 1.5
+
+
+@dataclass
+class RunSummary:
+    """What one campaign measured (one resolver or variant, one N)."""
+
+    label: str
+    resolver: str
+    n: int
+    engine: str
+    set: str
+    configurations: int
+    metrics: dict
+    equity: dict
+    rules: str | None = None
+    oracle: dict | None = None
+    traces: dict = field(default_factory=dict)  # kind -> {"index", "json", "png"}
+    group: str = "main"  # main | variant | large
+
+
+@dataclass(frozen=True)
+class Claim:
+    text: str
+    holds: bool | None  # None: cannot be judged from what was measured
+    evidence: str
+
+
+def _by(runs: Sequence[RunSummary], resolver: str, n: int) -> RunSummary | None:
+    return next((r for r in runs if r.group == "main" and r.resolver == resolver and r.n == n), None)
+
+
+def _p(run: RunSummary, key: str) -> float:
+    return run.metrics[key]
+
+
+def _fmt_p(x: float) -> str:
+    return f"{100 * x:.3f} %"
+
+
+def evaluate_claims(runs: Sequence[RunSummary], ns: Sequence[int], plain_mip: dict | None = None) -> list[Claim]:
+    """Each claim of the paper's Section 3 against the main runs (implicit, collaborative, strategic).
+
+    ``plain_mip`` maps N (as a string or int) to ``{"k": ..., "seconds_mean": ...}``: the
+    time of the MIP alone, without the exact shortcuts, on a small sample — the
+    paper's strategic algorithm — judged as a second reading of "strategic is far slower".
+    """
+    names = ("implicit", "collaborative", "strategic")
+    table = {(name, n): _by(runs, name, n) for name in names for n in ns}
+    if any(v is None for v in table.values()):
+        return [Claim("(claims need implicit, collaborative and strategic at every N)", None, "missing runs")]
+
+    def every_n(pred: Callable[[int], bool]) -> bool:
+        return all(pred(n) for n in ns)
+
+    def per_n(fmt: Callable[[int], str]) -> str:
+        return "; ".join(f"N={n}: {fmt(n)}" for n in ns)
+
+    ineff = {k: v.metrics["inefficiency"] for k, v in table.items()}
+    fe = {k: _p(v, "p_fuel_emergency") for k, v in table.items()}
+    los = {k: _p(v, "p_loss_of_separation") for k, v in table.items()}
+    secs = {k: v.metrics["compute_seconds_mean"] for k, v in table.items()}
+    claims = []
+    claims.append(Claim(
+        "Strategic resolution is the most efficient (Fig. 4)",
+        every_n(lambda n: ineff["strategic", n] < min(ineff["implicit", n], ineff["collaborative", n])),
+        per_n(lambda n: ", ".join(f"{k} {ineff[k, n]:.4f}" for k in names)),
+    ))
+    claims.append(Claim(
+        "Implicit resolution is the least efficient (Fig. 4)",
+        every_n(lambda n: ineff["implicit", n] > max(ineff["strategic", n], ineff["collaborative", n])),
+        per_n(lambda n: f"implicit {ineff['implicit', n]:.4f} vs collaborative {ineff['collaborative', n]:.4f}"),
+    ))
+    claims.append(Claim(
+        "Collaborative is intermediate in efficiency (Fig. 4)",
+        every_n(lambda n: ineff["strategic", n] < ineff["collaborative", n] < ineff["implicit", n]),
+        per_n(lambda n: f"strategic {ineff['strategic', n]:.4f}, collaborative {ineff['collaborative', n]:.4f}, "
+                        f"implicit {ineff['implicit', n]:.4f}"),
+    ))
+    claims.append(Claim(
+        "Only implicit resolution has fuel emergencies (Fig. 5)",
+        every_n(lambda n: fe["implicit", n] > 0 and fe["collaborative", n] == 0 and fe["strategic", n] == 0),
+        per_n(lambda n: ", ".join(f"{k} {_fmt_p(fe[k, n])}" for k in names)),
+    ))
+    lo, hi = min(fe["implicit", n] for n in ns), max(fe["implicit", n] for n in ns)
+    claims.append(Claim(
+        f"The implicit fuel-emergency probability changes little between {min(ns)} and {max(ns)} aircraft (Fig. 5)",
+        lo > 0 and hi <= LITTLE_CHANGE * lo,
+        per_n(lambda n: _fmt_p(fe["implicit", n])) + ("" if lo > 0 else " — there is none to compare"),
+    ))
+    claims.append(Claim(
+        "Only implicit resolution loses separation (Fig. 6)",
+        any(los["implicit", n] > 0 for n in ns)
+        and every_n(lambda n: los["collaborative", n] == 0 and los["strategic", n] == 0),
+        per_n(lambda n: ", ".join(f"{k} {_fmt_p(los[k, n])}" for k in names)),
+    ))
+    small, big = min(ns), max(ns)
+    claims.append(Claim(
+        f"Implicit loses separation only with {big} aircraft, never with {small} (Fig. 6)",
+        los["implicit", small] == 0 and los["implicit", big] > 0,
+        per_n(lambda n: f"{table['implicit', n].metrics['outcomes']['loss_of_separation']:,} of "
+                        f"{table['implicit', n].configurations:,}"),
+    ))
+    claims.append(Claim(
+        "Collaborative computes faster than implicit — less than half the time (Fig. 7)",
+        every_n(lambda n: secs["collaborative", n] < 0.5 * secs["implicit", n]),
+        per_n(lambda n: f"collaborative {1e3 * secs['collaborative', n]:.3f} ms, implicit {1e3 * secs['implicit', n]:.3f} ms"),
+    ))
+    claims.append(Claim(
+        f"Strategic is far slower (≥ {FAR_SLOWER:g}× the others) (Fig. 7)",
+        every_n(lambda n: secs["strategic", n] >= FAR_SLOWER * max(secs["implicit", n], secs["collaborative", n])),
+        per_n(lambda n: f"strategic {1e3 * secs['strategic', n]:.3f} ms = "
+                        f"{secs['strategic', n] / max(secs['implicit', n], secs['collaborative', n]):.1f}× the slower other"),
+    ))
+    if plain_mip:
+        mip = {n: plain_mip.get(str(n), plain_mip.get(n)) for n in ns}
+        if all(mip.values()):
+            claims.append(Claim(
+                f"Strategic as a plain MIP (no shortcuts) is far slower (≥ {FAR_SLOWER:g}× the others) (Fig. 7)",
+                every_n(lambda n: mip[n]["seconds_mean"] >= FAR_SLOWER * max(secs["implicit", n], secs["collaborative", n])),
+                per_n(lambda n: f"MIP {1e3 * mip[n]['seconds_mean']:.0f} ms (sample of {mip[n]['k']}) = "
+                                f"{mip[n]['seconds_mean'] / max(secs['implicit', n], secs['collaborative', n]):,.0f}×"),
+            ))
+    return claims
+
+
+# -- figures ----------------------------------------------------------------------------
+def _bar_figure(path: Path, runs: Sequence[RunSummary], ns: Sequence[int], value: Callable[[RunSummary], float],
+                title: str, ylabel: str, *, log: bool = False, percent: bool = False) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = list(dict.fromkeys(r.label for r in runs))
+    width = 0.8 / max(1, len(labels))
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
+    for k, label in enumerate(labels):
+        xs, ys = [], []
+        for x, n in enumerate(ns):
+            run = next((r for r in runs if r.label == label and r.n == n), None)
+            if run is not None:
+                xs.append(x + (k - (len(labels) - 1) / 2) * width)
+                ys.append(value(run) * (100 if percent else 1))
+        bars = ax.bar(xs, ys, width, label=label)
+        ax.bar_label(bars, fmt="%.3g", fontsize=7, padding=1)
+    ax.set_xticks(range(len(ns)), [f"{n} aircraft" for n in ns])
+    ax.set_title(title)
+    ax.set_ylabel(ylabel)
+    if log:
+        ax.set_yscale("log")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, metadata={"Software": None})  # no version stamp: stable bytes
+    plt.close(fig)
+
+
+def _equity_figure(path: Path, runs: Sequence[RunSummary], n: int) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    chosen = [r for r in runs if r.n == n and r.equity.get("by_rank")]
+    width = 0.8 / max(1, len(chosen))
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
+    for k, run in enumerate(chosen):
+        ranks = run.equity["by_rank"]
+        xs = [r["rank"] + (k - (len(chosen) - 1) / 2) * width for r in ranks]
+        ax.bar(xs, [r["mean_extra"] for r in ranks], width, yerr=[r["std_extra"] for r in ranks],
+               capsize=2, label=run.label, error_kw={"elinewidth": 0.6})
+    ax.set_xticks(range(n), [f"priority {k}" for k in range(n)])
+    ax.set_ylabel("extra distance (edges), mean ± std")
+    ax.set_title(f"Equity: extra distance per fixed priority rank, {n} aircraft")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, metadata={"Software": None})
+    plt.close(fig)
+
+
+# -- markdown ---------------------------------------------------------------------------
+def _num(x, fmt: str = "{:.4f}") -> str:
+    return "n/a" if x is None else fmt.format(x)
+
+
+def _outcomes_row(r: RunSummary, out_dir: Path) -> str:
+    o = r.metrics["outcomes"]
+    links = []
+    for kind in ("loss_of_separation", "livelock", "fuel_emergency"):
+        t = r.traces.get(kind)
+        if t:
+            pic = f" ([picture]({t['png']}))" if t.get("png") else ""
+            links.append(f"[{kind} #{t['index']}]({t['json']}){pic}")
+    return (f"| {r.label} | {r.n} | {r.set} | {r.configurations:,} | {o['safe']:,} | {o['loss_of_separation']:,} | "
+            f"{o['fuel_emergency']:,} ({o['livelock']:,} / {o['late']:,}) | {_num(r.metrics['inefficiency'])} | "
+            f"{'; '.join(links) or '—'} |")
+
+
+_OUTCOME_HEAD = ("| run | N | set | configurations | safe | loss of separation | fuel emergency (livelock / late) "
+                 "| inefficiency | counterexamples |\n|---|---|---|---|---|---|---|---|---|")
+
+
+def render_report(out_dir: Path, runs: Sequence[RunSummary], *, ns: Sequence[int], context: dict) -> Path:
+    """Write the figures, ``summary.json`` and ``index.md`` into ``out_dir``; return the index path."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    main = [r for r in runs if r.group == "main"]
+    figs = {
+        "fig4_inefficiency.png": (lambda r: r.metrics["inefficiency"] or 0.0, "Figure 4: mean conflict resolution inefficiency",
+                                  "flown / shortest distance", {}),
+        "fig5_fuel_emergency.png": (lambda r: r.metrics["p_fuel_emergency"], "Figure 5: probability of fuel emergency",
+                                    "% of configurations", {"percent": True}),
+        "fig6_loss_of_separation.png": (lambda r: r.metrics["p_loss_of_separation"],
+                                        "Figure 6: probability of loss of separation", "% of configurations", {"percent": True}),
+        "fig7_compute_seconds.png": (lambda r: r.metrics["compute_seconds_mean"],
+                                     "Figure 7: compute seconds per configuration", "seconds (log scale)", {"log": True}),
+    }
+    for name, (value, title, ylabel, kw) in figs.items():
+        _bar_figure(out_dir / name, main, ns, value, title, ylabel, **kw)
+    # The main resolvers plus the collaborative variants (dynamic priority is the equity one).
+    equity_runs = [r for r in runs if r.group == "main" or (r.group == "variant" and r.resolver.startswith("collab"))]
+    for n in ns:
+        _equity_figure(out_dir / f"equity_n{n}.png", equity_runs, n)
+    claims = evaluate_claims(runs, ns, context.get("plain_mip"))
+    (out_dir / "summary.json").write_text(json.dumps(
+        {"context": context, "runs": [asdict(r) for r in runs], "claims": [asdict(c) for c in claims]}, indent=1) + "\n")
+
+    lines = [f"# Comparison of conflict resolvers (the paper's Section 3, reproduced)", ""]
+    lines += [f"Produced by `{context['command']}` on lattice `{context['lattice']}`, fuel {context['fuel']}, "
+              f"minimum plan length {context['min_len']}. {context.get('note', '')}", ""]
+    lines += ["## Headline", "", "| resolver | N | set | P(loss of separation) | P(fuel emergency) | inefficiency | "
+              "compute ms / config | optimality gap (mean Σflown − optimum) | at optimum |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in main:
+        o = r.oracle or {}
+        at = f"{o['at_optimum'] / o['compared']:.1%}" if o.get("compared") else "n/a"
+        lines.append(f"| {r.label} | {r.n} | {r.set} | {_fmt_p(r.metrics['p_loss_of_separation'])} | "
+                     f"{_fmt_p(r.metrics['p_fuel_emergency'])} | {_num(r.metrics['inefficiency'])} | "
+                     f"{1e3 * r.metrics['compute_seconds_mean']:.3f} | {_num(o.get('gap_mean'), '{:.4f}')} | {at} |")
+    lines += ["", "## The paper's claims against our measurements", "", "| claim | verdict | measured |", "|---|---|---|"]
+    for c in claims:
+        verdict = {True: "**holds**", False: "**does not hold**", None: "not judged"}[c.holds]
+        lines.append(f"| {c.text} | {verdict} | {c.evidence} |")
+    lines += ["", "## Figures 4-7", ""]
+    lines += [f"![{name}]({name})" for name in figs]
+    lines += ["", "## Outcomes and counterexamples", "", _OUTCOME_HEAD]
+    lines += [_outcomes_row(r, out_dir) for r in main]
+    lines += ["", "## Optimality gap against the MIP oracle", "",
+              "Per configuration `gap = Σ flown − optimum` over safe runs with a proven optimum (SPEC §7); "
+              "a run beating the optimum would be listed as an inconsistency.", "",
+              "| resolver | N | oracle set | compared | mean gap | max gap | mean ratio | at optimum | oracle status (optimal / infeasible / unknown) | inconsistencies |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in main:
+        o = r.oracle
+        if not o:
+            continue
+        s = o["statuses"]
+        lines.append(f"| {r.label} | {r.n} | {o.get('set', r.set)} | {o['compared']:,} | {_num(o['gap_mean'])} | {o['gap_max']} | "
+                     f"{_num(o['ratio_mean'])} | {o['at_optimum']:,} | {s['optimal']:,} / {s['infeasible']:,} / {s['unknown']:,} | "
+                     f"{len(o['errors'])} |")
+    variants = [r for r in runs if r.group in ("variant", "large")]
+    if variants:
+        lines += ["", "## Rule-set variants and larger N", "", context.get("variants_note", ""), "", _OUTCOME_HEAD]
+        lines += [_outcomes_row(r, out_dir) for r in variants]
+    lines += ["", "## Equity (the paper's Section 4)", "",
+              "Extra distance = flown − shortest distance, per aircraft, over configurations without loss of separation; "
+              "rank = the fixed priority (0 highest). Gini pooled over all aircraft, and the mean of the Gini within "
+              "each configuration where anyone deviated.", "",
+              "| run | N | " + " | ".join(f"rank {k} mean ± std" for k in range(max(ns))) + " | Gini pooled | Gini within (mean) |",
+              "|---|---|" + "---|" * max(ns) + "---|---|"]
+    for r in runs:
+        if r.group == "large" or not r.equity.get("by_rank"):
+            continue
+        ranks = r.equity["by_rank"]
+        cells = [f"{x['mean_extra']:.4f} ± {x['std_extra']:.4f}" for x in ranks] + [""] * (max(ns) - len(ranks))
+        lines.append(f"| {r.label} | {r.n} | " + " | ".join(cells) + f" | {_num(r.equity['gini_pooled'])} | "
+                     f"{_num(r.equity['gini_within_mean'])} |")
+    lines += [""] + [f"![equity N={n}](equity_n{n}.png)" for n in ns]
+    if context.get("notes"):
+        lines += ["", "## Notes", ""] + [f"- {note}" for note in context["notes"]]
+    index = out_dir / "index.md"
+    index.write_text("\n".join(lines) + "\n")
+    return index
+
+
+def load_summary(path: Path) -> tuple[list[RunSummary], list[Claim], dict]:
+    """Read back a ``summary.json`` written by :func:`render_report`."""
+    doc = json.loads(Path(path).read_text())
+    return [RunSummary(**r) for r in doc["runs"]], [Claim(**c) for c in doc["claims"]], doc["context"]
