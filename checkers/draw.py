@@ -64,6 +64,8 @@ def _violation_text(doc: dict) -> str:
         return f"LOSS OF SEPARATION at t={v['t']}: aircraft {v['aircraft'][0]} and {v['aircraft'][1]} {where}"
     if v["kind"] == "livelock":
         return f"LIVELOCK: the state at t={v['t']} is the state at t={v['cycle_start']} (back to state {v['cycle_start']}); aircraft {v['aircraft']} never land"
+    if v["kind"] == "invalid_move":  # written by checkers.properties.assert_moves_are_edges
+        return f"INVALID MOVE at t={v['t']}: {v.get('problem')}"
     return f"FUEL EMERGENCY ({v.get('subkind')}) at t={v['t']}: aircraft {v['aircraft']} still airborne"
 
 

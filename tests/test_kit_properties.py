@@ -17,7 +17,7 @@ from checkers.properties import (
     assert_safe,
 )
 from checkers.strategies import configurations, rule_tables, states
-from checkers.trace_cli import check_trace_main
+from checkers.trace_cli import check_trace_main, show_trace_main
 from checkers.traces import load_trace, parse_trace, replay
 from models.lattice import hex_lattice
 from models.state import Scenario, State
@@ -121,13 +121,16 @@ def test_a_start_state_survives_the_trace_file(tmp_path):
 
 
 # -- moves are edges ------------------------------------------------------------------------
-def test_a_move_off_the_lattice_is_reported_with_the_state(tmp_path):
+def test_a_move_off_the_lattice_is_reported_with_the_state(tmp_path, capsys):
     scenario = Scenario.of(H2, Configuration.from_coords(H2, [((2, 0), (-2, 0))]))
     state = State(positions=(H2.vertex(2, 0),), headings=(0,))
     with pytest.raises(PropertyFailure, match=r"aircraft 0 at \(2, 0\) was given move 0, which is not a lattice edge") as info:
         assert_moves_are_edges(AlwaysEast(), scenario, state, trace_dir=tmp_path)
     trace = load_trace(info.value.trace_path)
-    assert trace.start == state and trace.document["violation"]["kind"] == "invalid_move"
+    assert trace.start == state  # heading East: not the initial state (which heads West)
+    assert trace.document["violation"]["kind"] == "invalid_move"
+    assert show_trace_main([str(info.value.trace_path)]) == 0
+    assert "INVALID MOVE at t=0: aircraft 0 at (2, 0)" in capsys.readouterr().out
 
 
 @settings(max_examples=100)
