@@ -199,9 +199,13 @@ def explore_arrays(
         hist[act] = kk
         history.append(hist)
         active = act[~finished]
-    los = [None] * C
-    for c, (p, h, d, sm) in los_rows.items():
-        los[c] = _first_loss(batch, nbrs, N, p, h, d, sm, int(los_t[c]))
+    los: list[LossOfSeparation | None] = [None] * C
+    if los_rows:
+        which = list(los_rows)
+        rows_p, rows_h, rows_d, rows_sm = (np.array([los_rows[c][i] for c in which]) for i in range(4))
+        moves = batch.moves(rows_p, rows_h, rows_d)  # one batch for every losing scenario
+        for r, c in enumerate(which):
+            los[c] = _first_loss(nbrs, N, rows_p[r], moves[r], rows_sm[r], int(los_t[c]))
     stats.seconds = time.perf_counter() - start
     return FastResult(landed_at, los_t, los, cycle_start, end_t, stats)
 
@@ -226,9 +230,8 @@ def _expand(batch, nbrs, packer, P, H, D) -> dict[str, np.ndarray]:
     return {"P": P2, "H": H2, "D": D2, "landed": bits.astype(np.int8), "los": lost, "key": packer.pack(P2, H2, D2)}
 
 
-def _first_loss(batch, nbrs, n, p, h, d, sm, t) -> LossOfSeparation:
+def _first_loss(nbrs, n, p, moves, sm, t) -> LossOfSeparation:
     """The reported loss, in aircraft ids, via :func:`models.dynamics.separation_losses`."""
-    moves = batch.moves(p[None], h[None], d[None])[0]
     before: list[int | None] = [None] * n
     after: list[int | None] = [None] * n
     for s in range(n):

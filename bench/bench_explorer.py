@@ -1,0 +1,77 @@
+"""Benchmark: explicit-state explorer vs the plain per-configuration run on hex:2.
+
+Prints, per N: configurations, distinct states, states generated, wall time and states
+per second of the explorer's core, the whole ``check-safety --engine explicit`` process,
+and the plain ``simulate`` loop (run in full up to ``--plain-max`` configurations, else
+on a sample and extrapolated, marked ``~``).  A benchmark, not a test: numbers depend on
+the machine and its load.
+
+    python3 bench/bench_explorer.py --n 3 4 5 [6]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+
+from checkers.campaign import run_configuration
+from checkers.explicit import explore_scenarios
+from checkers.explorer import Stats
+from models.lattice import parse_lattice
+from models.state import Scenario
+from models.traffic import ConfigurationSpace
+from resolvers.implicit import ImplicitResolver
+
+
+def _whole_process(n: int) -> tuple[float, dict]:
+    start = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-m", "checkers", "--n", str(n), "--engine", "explicit", "--json", "--no-progress"],
+        capture_output=True, text=True,
+    )
+    return time.perf_counter() - start, json.loads(out.stdout)
+
+
+def _plain(lattice, space, resolver, limit: int) -> tuple[float, bool]:
+    if len(space) <= limit:
+        start = time.perf_counter()
+        for conf in space:
+            run_configuration(lattice, conf, resolver, fuel=20)
+        return time.perf_counter() - start, False
+    idx = space.sample_indices(limit, 0)
+    confs = [space.unrank(i) for i in idx]
+    start = time.perf_counter()
+    for conf in confs:
+        run_configuration(lattice, conf, resolver, fuel=20)
+    return (time.perf_counter() - start) * len(space) / limit, True
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--n", type=int, nargs="+", default=[3, 4, 5])
+    p.add_argument("--plain-max", type=int, default=150_000, help="full plain run up to this many configurations")
+    args = p.parse_args()
+    lattice = parse_lattice("hex:2")
+    resolver = ImplicitResolver()
+    print(f"{'N':>2} {'configs':>10} {'distinct':>10} {'generated':>10} {'core s':>8} {'core st/s':>10} "
+          f"{'process s':>9} {'plain s':>9} {'plain st/s':>10}")
+    for n in args.n:
+        space = ConfigurationSpace(lattice, n)
+        scenarios = [Scenario.of(lattice, c) for c in space]
+        stats = Stats()
+        explore_scenarios(lattice, scenarios, resolver, fuel=20, stats=stats)
+        del scenarios
+        whole, summary = _whole_process(n)
+        assert summary["configurations"] == len(space)
+        plain, estimated = _plain(lattice, space, resolver, args.plain_max)
+        mark = "~" if estimated else " "
+        print(f"{n:>2} {len(space):>10,} {stats.distinct:>10,} {stats.generated:>10,} {stats.seconds:>8.2f} "
+              f"{stats.states_per_second:>10,.0f} {whole:>9.2f} {mark}{plain:>8.1f} {stats.generated / plain:>10,.0f}",
+              flush=True)
+
+
+if __name__ == "__main__":
+    main()
