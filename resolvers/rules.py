@@ -203,6 +203,10 @@ class RightOfWay:
                     kwargs[key] = tuple(_degrees_list(mv[key], source, f"manoeuvre.{key}"))
             if not kwargs.get("fallback", default.fallback):
                 raise RulesError(f"{source}: manoeuvre.fallback must not be empty")
+            if 0 not in kwargs.get("fallback", default.fallback):
+                # The last resort must always exist: only straight on (0) is always in the
+                # lattice; without it a cornered aircraft has no move (found by the kit).
+                raise RulesError(f"{source}: manoeuvre.fallback must include 0 (straight on, always in the lattice)")
         return replace(default, **kwargs)
 
 

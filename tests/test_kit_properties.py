@@ -24,7 +24,7 @@ from models.state import Scenario, State
 from models.traffic import Configuration
 from resolvers.base import Resolver
 from resolvers.implicit import ImplicitResolver
-from resolvers.rules import DEFAULT_RULES, GIVE_WAY, STAND_ON, load_rules
+from resolvers.rules import DEFAULT_RULES, GIVE_WAY, STAND_ON, RightOfWay, load_rules
 
 H2 = hex_lattice(2)
 DEFAULT = ImplicitResolver()
@@ -241,3 +241,18 @@ def test_a_malformed_start_state_is_a_one_line_trace_error(tmp_path, start, mess
         assert_keeps_separation(NO_HEAD_ON, HEAD_ON, State((H2.vertex(-1, 0), H2.vertex(1, 0)), (0, 3)), trace_dir=tmp_path)
     with pytest.raises(TraceError, match=message):
         parse_trace(dict(info.value.trace, start=start))
+
+
+def test_a_fallback_without_straight_on_is_refused():
+    # Found with states(): with fallback = [-120] four aircraft at (0,-2), (-1,-1), (-2,0),
+    # (-2,1), all heading East, left the resolver with no move at all (StopIteration).
+    from models.errors import RulesError
+
+    with pytest.raises(RulesError, match="fallback must include 0"):
+        RightOfWay.from_dict({"manoeuvre": {"fallback": [-120]}})
+    four = Scenario.of(H2, Configuration.from_coords(
+        H2, [((0, -2), (-1, -1)), ((-1, -1), (-1, 0)), ((-2, 0), (-1, -1)), ((-2, 1), (0, -2))]))
+    state = State(tuple(H2.vertex(*c) for c in ((0, -2), (-1, -1), (-2, 0), (-2, 1))), (0, 0, 0, 0))
+    with pytest.raises(StopIteration):
+        ImplicitResolver(rules=DEFAULT_RULES.with_(fallback=(-2,))).decide(four, state)
+    assert_moves_are_edges(DEFAULT, four, state)
