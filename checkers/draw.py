@@ -131,19 +131,25 @@ def draw_trace(doc: dict, path: str | Path) -> Path:
     return path
 
 
-def animate_gif(doc: dict, path: str | Path) -> Path:
-    """One frame per time step (Pillow writer)."""
+def _frames_png(doc: dict, dpi: int) -> list[bytes]:
+    """One PNG per time step: the paths up to that step."""
     import matplotlib.pyplot as plt
-    from PIL import Image
 
     frames = []
     for t in range(len(doc["steps"])):
         fig = _figure(doc, upto=t)
         buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=70)
+        fig.savefig(buf, format="png", dpi=dpi)
         plt.close(fig)
-        buf.seek(0)
-        frames.append(Image.open(buf).convert("P"))
+        frames.append(buf.getvalue())
+    return frames
+
+
+def animate_gif(doc: dict, path: str | Path) -> Path:
+    """One frame per time step (Pillow writer)."""
+    from PIL import Image
+
+    frames = [Image.open(io.BytesIO(png)).convert("P") for png in _frames_png(doc, 70)]
     path = Path(path)
     frames[0].save(path, save_all=True, append_images=frames[1:], duration=700, loop=0)
     return path
@@ -151,15 +157,7 @@ def animate_gif(doc: dict, path: str | Path) -> Path:
 
 def html_slider(doc: dict, path: str | Path) -> Path:
     """A self-contained HTML page: one inline PNG per time step and a slider."""
-    import matplotlib.pyplot as plt
-
-    imgs = []
-    for t in range(len(doc["steps"])):
-        fig = _figure(doc, upto=t)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=80)
-        plt.close(fig)
-        imgs.append(base64.b64encode(buf.getvalue()).decode())
+    imgs = [base64.b64encode(png).decode() for png in _frames_png(doc, 80)]
     tags = "\n".join(
         f'<img id="f{t}" src="data:image/png;base64,{b}" style="display:{"block" if t == 0 else "none"}">'
         for t, b in enumerate(imgs)

@@ -22,7 +22,7 @@ from typing import Iterable, Iterator, Sequence
 from models.dynamics import LossOfSeparation, classify
 from models.errors import ResolverError
 from models.state import Scenario
-from models.system import Collision, Key, TransitionSystem, Transition, slot_order
+from models.system import Collision, Key, Transition, TransitionSystem, relabel, slot_order
 
 __all__ = ["Outcome", "Stats", "Explorer", "Counterexample", "shortest_counterexample", "peak_memory_mb"]
 
@@ -128,7 +128,7 @@ class Explorer:
             self.stats.generated += 1
             t += 1
             if isinstance(tr.target, Collision):
-                los = min(_in_aircraft(x, slots, t) for x in tr.target.losses)
+                los = min(relabel(x, slots, t) for x in tr.target.losses)
                 break
             for s in tr.landed:
                 landed_at[slots[s]] = t
@@ -149,15 +149,6 @@ class Explorer:
         """:meth:`outcome` for each scenario, in the order given."""
         for sc in scenarios:
             yield self.outcome(sc, fuel=fuel)
-
-
-def _in_aircraft(los: LossOfSeparation, slots: Sequence[int], t: int) -> LossOfSeparation:
-    """A slot-numbered loss at relative time 1 as aircraft ids at time ``t`` (``i < j``)."""
-    i, j = slots[los.aircraft[0]], slots[los.aircraft[1]]
-    if i < j:
-        return LossOfSeparation(t, (i, j), los.kind, los.vertex, los.edge)
-    edge = None if los.edge is None else (los.edge[1], los.edge[0])
-    return LossOfSeparation(t, (j, i), los.kind, los.vertex, edge)
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,7 @@ __all__ = [
     "ScenarioSystem",
     "system_for",
     "slot_order",
+    "relabel",
 ]
 
 ALL_LANDED = "all_landed"
@@ -206,7 +207,7 @@ class ScenarioSystem(TransitionSystem):
         rank = {k: s for s, k in enumerate(slots)}
         if result.losses:
             # Renumber the pair by slots so that every system reports losses alike.
-            target: Key = Collision(tuple(_renumber(x, rank) for x in result.losses))
+            target: Key = Collision(tuple(relabel(x, rank) for x in result.losses))
         else:
             target = (sid, result.state)
         return (
@@ -219,12 +220,17 @@ class ScenarioSystem(TransitionSystem):
         )
 
 
-def _renumber(los: LossOfSeparation, rank: dict[int, int]) -> LossOfSeparation:
-    i, j = rank[los.aircraft[0]], rank[los.aircraft[1]]
+def relabel(los: LossOfSeparation, ids, t: int | None = None) -> LossOfSeparation:
+    """``los`` with aircraft ``ids[i]``, ``ids[j]`` (kept ``i < j``, edge swapped to match).
+
+    ``t`` replaces the time (a slot-numbered loss is relative to its state).
+    """
+    i, j = ids[los.aircraft[0]], ids[los.aircraft[1]]
+    t = los.t if t is None else t
     if i < j:
-        return LossOfSeparation(los.t, (i, j), los.kind, los.vertex, los.edge)
+        return LossOfSeparation(t, (i, j), los.kind, los.vertex, los.edge)
     edge = None if los.edge is None else (los.edge[1], los.edge[0])
-    return LossOfSeparation(los.t, (j, i), los.kind, los.vertex, edge)
+    return LossOfSeparation(t, (j, i), los.kind, los.vertex, edge)
 
 
 def system_for(lattice: Lattice, resolver) -> TransitionSystem:
