@@ -74,9 +74,9 @@ def build_parser() -> Parser:
     )
     p.add_argument(
         "--engine",
-        default="simulate",
+        default="explicit",
         metavar="NAME",
-        help=f"how to check: {', '.join(sorted(ENGINES))} (default simulate)",
+        help=f"how to check: {', '.join(sorted(ENGINES))} (default explicit; simulate is the reference)",
     )
     p.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
     p.add_argument("--results", metavar="FILE.jsonl", help="write one JSON record per configuration")
@@ -203,6 +203,8 @@ def _main(argv: list[str] | None = None) -> int:
     options = {}
     if args.rules is not None:
         options["rules"] = load_rules(args.rules)
+    if not args.time_limit > 0:
+        raise OptionError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
     if args.resolver == "strategic":  # the planner must know the fuel it plans within
         options.update(fuel=args.fuel, solver=args.solver, time_limit=args.time_limit)
     resolver = make_resolver(args.resolver, **options)
