@@ -74,9 +74,9 @@ def build_parser() -> Parser:
     )
     p.add_argument(
         "--engine",
-        default="explicit",
+        default="simulate",
         metavar="NAME",
-        help=f"how to check: {', '.join(sorted(ENGINES))} (default explicit; simulate is the reference)",
+        help=f"how to check: {', '.join(sorted(ENGINES))} (default simulate)",
     )
     p.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
     p.add_argument("--results", metavar="FILE.jsonl", help="write one JSON record per configuration")
