@@ -178,6 +178,9 @@ class CollaborativeResolver(Resolver):
 
     name = "collaborative"
     backtracking = True
+    #: The round reads only positions, headings, destinations and the relative priority
+    #: order, so the explorer may share states across configurations (models.system).
+    canonical_states = True
 
     def decide(self, scenario: Scenario, state: State) -> Moves:
         return collaborative_decision(scenario, state, backtracking=self.backtracking).moves

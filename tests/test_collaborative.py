@@ -169,3 +169,18 @@ def test_exhaustive_n4(name, los):
         counts[r.outcome] = counts.get(r.outcome, 0) + 1
     assert counts.get(LOSS_OF_SEPARATION, 0) == los
     assert counts.get(SAFE, 0) == 122_415 - los
+
+
+@pytest.mark.parametrize("name", ["collaborative", "collaborative-greedy"])
+def test_explorer_agrees_with_the_simulator(name):
+    """The explicit-state explorer shares states across configurations (canonical keys)."""
+    from checkers.campaign import simulate_engine
+    from checkers.explicit import explicit_engine
+
+    space = ConfigurationSpace(HEX2, 4)
+    confs = [space.unrank(i) for i in sorted(set(space.sample_indices(800, 2)) | {CORNERED})]
+    resolver = make_resolver(name)
+    fast = [(r.index, r.outcome, r.flown, r.los) for r in explicit_engine(lattice=HEX2, configurations=confs, resolver=resolver, fuel=20)]
+    plain = [(r.index, r.outcome, r.flown, r.los) for r in simulate_engine(lattice=HEX2, configurations=confs, resolver=resolver, fuel=20)]
+    assert fast == plain
+    assert any(o == LOSS_OF_SEPARATION for _, o, _, _ in plain) == (name == "collaborative-greedy")
