@@ -83,7 +83,8 @@ def default_specs(
     if variants:
         specs += [Spec(label, r, n, "variant", rules, _engine_for(r, rules)) for n in ns for label, r, rules in VARIANTS]
     for n in large_ns:
-        specs += [Spec("implicit", "implicit", n, "large", None, "explicit", large_sample),
+        # Implicit has a fast engine and stays exhaustive; collaborative may be sampled.
+        specs += [Spec("implicit", "implicit", n, "large", None, "explicit"),
                   Spec("collaborative", "collaborative", n, "large", None, "simulate", large_sample)]
     return specs
 
@@ -207,7 +208,7 @@ def build_parser() -> Parser:
     p.add_argument("--no-variants", dest="variants", action="store_false", help="skip the rule-set variants")
     p.add_argument("--large-n", type=positive_int, nargs="*", metavar="N", default=None,
                    help="larger N for implicit and collaborative (default 5 6 on hex:2, none elsewhere; empty: none)")
-    p.add_argument("--large-sample", type=positive_int, metavar="K", help="sample K configurations at the larger N")
+    p.add_argument("--large-sample", type=positive_int, metavar="K", help="collaborative at the larger N on a sample of K (implicit stays exhaustive: it has a fast engine)")
     p.add_argument("--workers", type=positive_int, metavar="K", help="local worker processes (default: every local core)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the campaigns on this Dask scheduler")
     p.add_argument("--store", metavar="FILE", help="SQLite results store; a rerun resumes and recomputes nothing stored")
