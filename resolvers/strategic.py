@@ -7,9 +7,13 @@ expensive, every tier exact:
    bound ``Σ dist``, so it is optimal (:mod:`resolvers.plans`);
 2. ``bound``: when the search of step 1 covered every combination and found none, every
    plan has an aircraft landing late, so the optimum is at least ``Σ dist + 1``; a
-   prioritised plan of that total is then optimal;
-3. ``mip``: the time-expanded MIP (:mod:`resolvers.mip`), with the prioritised plan's
-   total as an upper bound tightening each aircraft's horizon.
+   prioritised plan (the best over up to :data:`MAX_ORDERS` aircraft orders) of that
+   total is then optimal;
+3. ``mip``: the time-expanded MIP (:mod:`resolvers.mip`).  With a prioritised plan of
+   total ``U`` the MIP is asked for a plan of total ``≤ U − 1`` (each aircraft's horizon
+   cut accordingly): "infeasible" proves ``U`` optimal, a solution is the optimum.
+   Without one, the plain MIP with every horizon at the fuel decides, "infeasible"
+   meaning no plan within the fuel exists.
 
 The status is ``optimal``, ``infeasible`` (no conflict-free plan lands everyone within
 the fuel: a fuel emergency is unavoidable) or ``unknown`` (the MIP's time limit ran out
