@@ -209,6 +209,8 @@ def build_parser() -> Parser:
     p.add_argument("--large-n", type=positive_int, nargs="*", metavar="N", default=None,
                    help="larger N for implicit and collaborative (default 5 6 on hex:2, none elsewhere; empty: none)")
     p.add_argument("--large-sample", type=positive_int, metavar="K", help="collaborative at the larger N on a sample of K (implicit stays exhaustive: it has a fast engine)")
+    p.add_argument("--note", action="append", default=[], metavar="TEXT",
+                   help="a note for the report's Notes section (repeatable): the machine, the occasion")
     p.add_argument("--workers", type=positive_int, metavar="K", help="local worker processes (default: every local core)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the campaigns on this Dask scheduler")
     p.add_argument("--store", metavar="FILE", help="SQLite results store; a rerun resumes and recomputes nothing stored")
@@ -263,6 +265,7 @@ def _main(argv: list[str] | None = None) -> int:
     context = {
         "command": "compare-resolvers " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])),
         "plain_mip": plain_mip,
+        "notes": list(args.note),
         "lattice": lattice.spec, "fuel": args.fuel, "min_len": args.min_len, "n": ns, "large_n": list(large),
         "note": "Compute times are wall-clock per configuration of the resolution alone (simulate engine), "
                 "measured on whatever machine ran the command; only their ratios are meaningful.",
