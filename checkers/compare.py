@@ -67,8 +67,8 @@ VARIANTS = (
 
 
 def _engine_for(resolver: str, rules: RightOfWay | None) -> str:
-    # The explicit engine's vectorised implicit step (resolvers.implicit_batch) does not
-    # implement the look-ahead; everything else there agrees with the simulator.
+    # The explicit engine is fast for implicit through its vectorised step, which has no
+    # look-ahead (it falls back to the generic explorer there, no faster than simulate).
     if resolver == "implicit" and (rules is None or rules.lookahead == 1):
         return "explicit"
     return "simulate"
