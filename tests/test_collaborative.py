@@ -184,3 +184,13 @@ def test_explorer_agrees_with_the_simulator(name):
     plain = [(r.index, r.outcome, r.flown, r.los) for r in simulate_engine(lattice=HEX2, configurations=confs, resolver=resolver, fuel=20)]
     assert fast == plain
     assert any(o == LOSS_OF_SEPARATION for _, o, _, _ in plain) == (name == "collaborative-greedy")
+
+
+def test_greedy_counterexample_trace_replays():
+    from checkers.traces import parse_trace, replay, run_to_trace
+
+    conf = ConfigurationSpace(HEX2, 4).unrank(CORNERED)
+    result = run_configuration(HEX2, conf, make_resolver("collaborative-greedy"), fuel=20)
+    doc = run_to_trace(result.run, resolver="collaborative-greedy", rules=None, min_len=4)
+    assert doc["violation"]["kind"] == "loss_of_separation"
+    assert replay(parse_trace(doc, source="test")) == []
