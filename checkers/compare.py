@@ -263,7 +263,7 @@ def _main(argv: list[str] | None = None) -> int:
         if store is not None:
             store.close()
     context = {
-        "command": "compare-resolvers " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])),
+        "command": _command_line(argv if argv is not None else sys.argv[1:]),
         "plain_mip": plain_mip,
         "notes": list(args.note),
         "lattice": lattice.spec, "fuel": args.fuel, "min_len": args.min_len, "n": ns, "large_n": list(large),
@@ -281,6 +281,19 @@ def _main(argv: list[str] | None = None) -> int:
     bad = any(r.group == "main" and (r.metrics["outcomes"][LOSS_OF_SEPARATION] or r.metrics["outcomes"]["fuel_emergency"])
               for r in runs)
     return EXIT_VIOLATION if bad else EXIT_HOLDS
+
+
+def _command_line(argv: Sequence[str]) -> str:
+    """The command as typed, less its ``--note`` texts (they are printed under Notes)."""
+    kept, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == "--note":
+            skip = True
+        elif not a.startswith("--note="):
+            kept.append(a)
+    return " ".join(["compare-resolvers", *map(shlex.quote, kept)])
 
 
 main = entry_point("compare-resolvers", _main)

@@ -146,7 +146,8 @@ def evaluate_claims(runs: Sequence[RunSummary], ns: Sequence[int], plain_mip: di
 
 # -- figures ----------------------------------------------------------------------------
 def _bar_figure(path: Path, runs: Sequence[RunSummary], ns: Sequence[int], value: Callable[[RunSummary], float],
-                title: str, ylabel: str, *, log: bool = False, percent: bool = False) -> None:
+                title: str, ylabel: str, *, log: bool = False, percent: bool = False, bottom: float | None = None,
+                label_fmt: str = "%.3g") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -163,12 +164,14 @@ def _bar_figure(path: Path, runs: Sequence[RunSummary], ns: Sequence[int], value
                 xs.append(x + (k - (len(labels) - 1) / 2) * width)
                 ys.append(value(run) * (100 if percent else 1))
         bars = ax.bar(xs, ys, width, label=label)
-        ax.bar_label(bars, fmt="%.3g", fontsize=7, padding=1)
+        ax.bar_label(bars, fmt=label_fmt, fontsize=7, padding=1)
     ax.set_xticks(range(len(ns)), [f"{n} aircraft" for n in ns])
     ax.set_title(title)
     ax.set_ylabel(ylabel)
     if log:
         ax.set_yscale("log")
+    if bottom is not None:
+        ax.set_ylim(bottom=bottom)
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, metadata={"Software": None})  # no version stamp: stable bytes
@@ -226,7 +229,7 @@ def render_report(out_dir: Path, runs: Sequence[RunSummary], *, ns: Sequence[int
     main = [r for r in runs if r.group == "main"]
     figs = {
         "fig4_inefficiency.png": (lambda r: r.metrics["inefficiency"] or 0.0, "Figure 4: mean conflict resolution inefficiency",
-                                  "flown / shortest distance", {}),
+                                  "flown / shortest distance", {"bottom": 1.0, "label_fmt": "%.4f"}),
         "fig5_fuel_emergency.png": (lambda r: r.metrics["p_fuel_emergency"], "Figure 5: probability of fuel emergency",
                                     "% of configurations", {"percent": True}),
         "fig6_loss_of_separation.png": (lambda r: r.metrics["p_loss_of_separation"],
@@ -246,7 +249,8 @@ def render_report(out_dir: Path, runs: Sequence[RunSummary], *, ns: Sequence[int
 
     lines = [f"# Comparison of conflict resolvers (the paper's Section 3, reproduced)", ""]
     lines += [f"Produced by `{context['command']}` on lattice `{context['lattice']}`, fuel {context['fuel']}, "
-              f"minimum plan length {context['min_len']}. {context.get('note', '')}", ""]
+              f"minimum plan length {context['min_len']}" + (" (its `--note` texts are under [Notes](#notes))"
+              if context.get("notes") else "") + f". {context.get('note', '')}", ""]
     lines += ["## Headline", "", "| resolver | N | set | P(loss of separation) | P(fuel emergency) | inefficiency | "
               "compute ms / config | optimality gap (mean Σflown − optimum) | at optimum |", "|---|---|---|---|---|---|---|---|---|"]
     for r in main:

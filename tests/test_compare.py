@@ -9,7 +9,7 @@ import pytest
 
 from checkers.cli import main as check_safety
 from checkers.compare import main as compare
-from checkers.report import RunSummary, evaluate_claims
+from checkers.report import RunSummary, evaluate_claims, load_summary, render_report
 from checkers.store import ResultStore
 from checkers.traces import load_trace, replay
 
@@ -114,3 +114,11 @@ def test_rerun_with_the_store_recomputes_nothing(report):
     half = len(computed) // 2
     assert half >= 7 and all(c == 0 for _, c in computed[half:])
     assert [k for k, _ in computed[:half]] == [k for k, _ in computed[half:]]
+
+
+def test_the_report_renders_again_from_its_summary(report, tmp_path):
+    out, _, _ = report
+    runs, claims, context = load_summary(out / "summary.json")
+    assert [c.holds for c in claims] == [c.holds for c in evaluate_claims(runs, context["n"], context["plain_mip"])]
+    again = render_report(tmp_path, runs, ns=context["n"], context=context)
+    assert again.read_text() == (out / "index.md").read_text()
