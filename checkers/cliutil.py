@@ -8,7 +8,7 @@ from typing import Callable, Iterable, Iterator, TypeVar
 
 from models.errors import AAMError
 
-__all__ = ["EXIT_HOLDS", "EXIT_VIOLATION", "EXIT_USAGE", "Parser", "entry_point", "progress", "progress_bar", "positive_int"]
+__all__ = ["EXIT_HOLDS", "EXIT_VIOLATION", "EXIT_USAGE", "Parser", "entry_point", "progress", "progress_bar", "int_at_least", "positive_int", "nonnegative_int"]
 
 #: Model-checker convention.
 EXIT_HOLDS = 0
