@@ -104,3 +104,16 @@ def test_dynamic_priority_n3_exhaustive_safe_and_registered():
     assert dyn["by_rank"][0]["mean_extra"] == pytest.approx(0.0801, abs=1e-4)
     assert dyn["gini_within_mean"] == pytest.approx(0.5438, abs=1e-4)
     assert fix["gini_within_mean"] == pytest.approx(0.6142, abs=1e-4)
+
+
+def test_the_explorer_checks_the_dynamic_resolver_like_the_simulator():
+    space = ConfigurationSpace(HEX2, 3)
+    indices = space.sample_indices(1500, 4)
+    resolver = make_resolver("collaborative-dynamic")
+
+    def outcomes(engine: str):
+        job = Job.of(lattice=HEX2, n=3, min_len=4, fuel=20, resolver_name="collaborative-dynamic",
+                     resolver=resolver, engine=engine)
+        return [(r.index, r.outcome, r.subkind, r.flown, r.los) for r in run_campaign(job, indices)]
+
+    assert outcomes("explicit") == outcomes("simulate")
