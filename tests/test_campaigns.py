@@ -21,8 +21,8 @@ from resolvers.registry import make_resolver
 HEX2 = parse_lattice("hex:2")
 
 
-def job(n: int = 3, fuel: int = 20) -> Job:
-    return Job.of(lattice=HEX2, n=n, min_len=4, fuel=fuel, resolver_name="implicit", resolver=make_resolver("implicit"))
+def job(n: int = 3, fuel: int = 20, resolver: str = "implicit") -> Job:
+    return Job.of(lattice=HEX2, n=n, min_len=4, fuel=fuel, resolver_name=resolver, resolver=make_resolver(resolver))
 
 
 def key(results) -> list[tuple]:
@@ -101,7 +101,9 @@ def _wait_rows(path, at_least: int, proc, timeout: float = 60) -> int:
 
 def test_killed_check_safety_resumes_to_the_uninterrupted_store(tmp_path):
     killed, clean = tmp_path / "killed.sqlite", tmp_path / "clean.sqlite"
-    args = ["--n", "4", "--sample", "12000", "--seed", "5", "--workers", "1", "--no-progress", "--json"]
+    # The collaborative round on the simulator: slow enough (seconds) to be killed half way.
+    args = ["--n", "4", "--sample", "12000", "--seed", "5", "--resolver", "collaborative", "--engine", "simulate",
+            "--workers", "1", "--no-progress", "--json"]
     proc = subprocess.Popen([sys.executable, "-m", "checkers", *args, "--store", str(killed)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
@@ -110,12 +112,12 @@ def test_killed_check_safety_resumes_to_the_uninterrupted_store(tmp_path):
     finally:
         proc.wait()
     assert proc.returncode == -signal.SIGKILL
-    j = job(4)
+    j = job(4, resolver="collaborative")
     with ResultStore(killed) as store:
         before = store.rows(j)
     assert 1500 <= len(before) < 12000
-    assert check_safety([*args, "--store", str(killed)]) == 1  # N=4 has losses of separation
-    assert check_safety([*args, "--store", str(clean)]) == 1
+    assert check_safety([*args, "--store", str(killed)]) == 0  # collaborative keeps separation at N=4
+    assert check_safety([*args, "--store", str(clean)]) == 0
     with ResultStore(killed) as a, ResultStore(clean) as b:
         assert a.rows(j) == b.rows(j)
         assert len(a.rows(j)) == 12000
