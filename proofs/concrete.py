@@ -13,20 +13,22 @@ import z3
 
 from models.state import Scenario, State
 
-from .encoding import Pos, SymState, SymStep, const_pos
+from .encoding import LatticeGeometry, Pos, SymState, SymStep, const_pos, num, value_of
 
 __all__ = ["ConcreteStep", "concrete_state", "evaluate_step", "model_coord", "model_int"]
 
 
-def concrete_state(scenario: Scenario, state: State) -> SymState:
-    """The state as z3 constants (a landed aircraft gets a dummy position, flag False)."""
+def concrete_state(scenario: Scenario, state: State, sort: z3.SortRef | None = None) -> SymState:
+    """The state as z3 constants of ``sort`` (default: the lattice geometry's); a landed
+    aircraft gets a dummy position and flag False."""
     lat = scenario.lattice
+    sort = LatticeGeometry(lat).sort if sort is None else sort
     air, pos, heads = [], [], []
     for k, p in enumerate(state.positions):
         air.append(z3.BoolVal(p is not None))
-        pos.append(const_pos(lat.coords[p if p is not None else scenario.destinations[k]]))
-        heads.append(z3.IntVal(state.headings[k] if p is not None else 0))
-    dests = tuple(const_pos(lat.coords[d]) for d in scenario.destinations)
+        pos.append(const_pos(lat.coords[p if p is not None else scenario.destinations[k]], sort))
+        heads.append(num(sort, state.headings[k] if p is not None else 0))
+    dests = tuple(const_pos(lat.coords[d], sort) for d in scenario.destinations)
     return SymState(tuple(air), tuple(pos), tuple(heads), dests)
 
 
@@ -50,7 +52,7 @@ def _val(term: z3.ExprRef):
         return True
     if z3.is_false(v):
         return False
-    return v.as_long()
+    return value_of(v)
 
 
 def evaluate_step(step: SymStep, airborne: Sequence[bool]) -> ConcreteStep:
@@ -86,7 +88,7 @@ def evaluate_step(step: SymStep, airborne: Sequence[bool]) -> ConcreteStep:
 
 
 def model_int(model: z3.ModelRef, term: z3.ExprRef) -> int:
-    return model.eval(term, model_completion=True).as_long()
+    return value_of(model.eval(term, model_completion=True))
 
 
 def model_coord(model: z3.ModelRef, p: Pos) -> tuple[int, int]:

@@ -38,6 +38,11 @@ __all__ = [
     "SymState",
     "SymDecision",
     "SymStep",
+    "num",
+    "var",
+    "value_of",
+    "fresh_pos",
+    "const_pos",
     "select",
     "rotate",
     "neighbour",
@@ -59,16 +64,34 @@ class Pos(NamedTuple):
     r: z3.ArithRef
 
 
-def select(index: z3.ArithRef, values: Sequence) -> z3.ExprRef:
+def num(sort: z3.SortRef, value: int) -> z3.ExprRef:
+    """The constant ``value`` in ``sort`` (integers, or signed bit-vectors)."""
+    return z3.BitVecVal(value, sort.size()) if isinstance(sort, z3.BitVecSortRef) else z3.IntVal(value)
+
+
+def var(sort: z3.SortRef, name: str) -> z3.ExprRef:
+    return z3.BitVec(name, sort.size()) if isinstance(sort, z3.BitVecSortRef) else z3.Int(name)
+
+
+def value_of(term: z3.ExprRef) -> int:
+    """The integer a constant term stands for (bit-vectors are read as signed)."""
+    return term.as_signed_long() if z3.is_bv_value(term) else term.as_long()
+
+
+def select(index: z3.ExprRef, values: Sequence) -> z3.ExprRef:
     """``values[index]`` for a term ``index`` known to lie in ``0..len(values)-1``.
 
-    An ``If`` chain (the last value is the default), :math:`O(len(values))` terms.
+    An ``If`` chain (the last value is the default), :math:`O(len(values))` terms;
+    plain integers become constants of ``index``'s sort.
     """
-    out = values[-1]
-    out = out if isinstance(out, z3.ExprRef) else z3.IntVal(out)
+    sort = index.sort()
+
+    def term(v):
+        return v if isinstance(v, z3.ExprRef) else num(sort, v)
+
+    out = term(values[-1])
     for i in range(len(values) - 2, -1, -1):
-        v = values[i]
-        out = z3.If(index == i, v if isinstance(v, z3.ExprRef) else z3.IntVal(v), out)
+        out = z3.If(index == i, term(values[i]), out)
     return out
 
 
@@ -106,9 +129,15 @@ def hex_norm(dq: z3.ArithRef, dr: z3.ArithRef) -> z3.ArithRef:
 
 
 class Geometry:
-    """Which points exist and how far apart they are."""
+    """Which points exist, how far apart they are, and the sort of coordinates.
+
+    Every coordinate and direction term of one encoding has the geometry's ``sort``:
+    mathematical integers on the plane, signed bit-vectors wide enough for every sum
+    the encoding forms on a finite lattice (bit-blasted, this is far faster for Z3).
+    """
 
     name: str = "abstract"
+    sort: z3.SortRef = z3.IntSort()
 
     def inside(self, p: Pos) -> z3.BoolRef:  # pragma: no cover - interface
         raise NotImplementedError
@@ -141,6 +170,10 @@ class LatticeGeometry(Geometry):
     def __init__(self, lattice: Lattice) -> None:
         self.lattice = lattice
         self.name = lattice.spec
+        # Coordinates of vertices and their neighbours are within ±(M+1); hex norms of
+        # differences stay below 4(M+1) in magnitude.
+        bound = 4 * (max(max(abs(q), abs(r)) for q, r in lattice.coords) + 1) + 1
+        self.sort = z3.BitVecSort(bound.bit_length() + 1)
         rows: dict[int, list[int]] = {}
         for q, r in lattice.coords:
             rows.setdefault(r, []).append(q)
@@ -171,12 +204,12 @@ class LatticeGeometry(Geometry):
         V = lat.size
         # Outside points never reach here through D* (it is guarded by inside), so the
         # chain's default value is irrelevant.
-        out: z3.ArithRef = z3.IntVal(0)
+        out = num(self.sort, 0)
         for u in range(V - 1, -1, -1):
-            row: z3.ArithRef = z3.IntVal(0)
+            row = num(self.sort, 0)
             for v in range(V - 1, -1, -1):
-                row = z3.If(same(b, const_pos(lat.coords[v])), lat.distances[u * V + v], row)
-            out = z3.If(same(a, const_pos(lat.coords[u])), row, out)
+                row = z3.If(same(b, const_pos(lat.coords[v], self.sort)), num(self.sort, lat.distances[u * V + v]), row)
+            out = z3.If(same(a, const_pos(lat.coords[u], self.sort)), row, out)
         return out
 
 
@@ -185,8 +218,8 @@ def _hex_int(a: tuple[int, int], b: tuple[int, int]) -> int:
     return max(abs(dq), abs(dr), abs(dq + dr))
 
 
-def const_pos(c: tuple[int, int]) -> Pos:
-    return Pos(z3.IntVal(c[0]), z3.IntVal(c[1]))
+def const_pos(c: tuple[int, int], sort: z3.SortRef) -> Pos:
+    return Pos(num(sort, c[0]), num(sort, c[1]))
 
 
 # -- navigation (SPEC §4) -------------------------------------------------------------
@@ -208,7 +241,7 @@ def nav(geometry: Geometry, p: Pos, h: z3.ArithRef, dest: Pos) -> z3.ArithRef:
         closer.append(z3.And(geometry.inside(w), geometry.dist(w, dest) == here - 1))
     per_heading = []
     for order in _PREFERENCE:
-        out: z3.ArithRef = z3.IntVal(order[-1])
+        out = num(h.sort(), order[-1])
         for d in reversed(order[:-1]):
             out = z3.If(closer[d], d, out)
         per_heading.append(out)
@@ -283,14 +316,20 @@ class SymState:
         return z3.And(parts)
 
 
+def fresh_pos(sort: z3.SortRef, name: str) -> Pos:
+    return Pos(var(sort, f"{name}_q"), var(sort, f"{name}_r"))
+
+
 def fresh_state(prefix: str, dests: Sequence[Pos], *, airborne: bool | None = None) -> SymState:
-    """A state of fresh variables named ``{prefix}_q3`` etc.; ``airborne=True`` fixes the flags."""
+    """A state of fresh variables named ``{prefix}_p3_q`` etc. of the destinations' sort;
+    ``airborne=True`` fixes the flags."""
     n = len(dests)
+    sort = dests[0].q.sort()
     air = tuple(
         z3.BoolVal(True) if airborne else z3.Bool(f"{prefix}_air{k}") for k in range(n)
     )
-    pos = tuple(Pos(z3.Int(f"{prefix}_q{k}"), z3.Int(f"{prefix}_r{k}")) for k in range(n))
-    heads = tuple(z3.Int(f"{prefix}_h{k}") for k in range(n))
+    pos = tuple(fresh_pos(sort, f"{prefix}_p{k}") for k in range(n))
+    heads = tuple(var(sort, f"{prefix}_h{k}") for k in range(n))
     return SymState(air, pos, heads, tuple(dests))
 
 

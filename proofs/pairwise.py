@@ -35,7 +35,7 @@ from resolvers.implicit import ImplicitResolver
 from resolvers.rules import RightOfWay
 
 from .concrete import model_coord, model_int
-from .encoding import Geometry, LatticeGeometry, PlaneGeometry, Pos, SymState, fresh_state, transition
+from .encoding import Geometry, LatticeGeometry, PlaneGeometry, SymState, fresh_pos, fresh_state, transition
 
 __all__ = [
     "PROVED",
@@ -133,7 +133,7 @@ class PairwiseResult:
 
 
 def _pair_state(geometry: Geometry, *, pin_origin: bool) -> tuple[SymState, z3.BoolRef]:
-    dests = (Pos(z3.Int("d_q0"), z3.Int("d_r0")), Pos(z3.Int("d_q1"), z3.Int("d_r1")))
+    dests = (fresh_pos(geometry.sort, "dest0"), fresh_pos(geometry.sort, "dest1"))
     state = fresh_state("s", dests, airborne=True)
     constraint = state.well_formed(geometry)
     if pin_origin:
