@@ -78,6 +78,19 @@ def build_parser() -> Parser:
         metavar="NAME",
         help=f"how to check: {', '.join(sorted(ENGINES))} (default simulate)",
     )
+    p.add_argument(
+        "--depth",
+        type=positive_int,
+        metavar="K",
+        help="with --engine smt: bounded model checking with Z3 up to K steps (default: the fuel)",
+    )
+    p.add_argument(
+        "--smt-search",
+        choices=("configurations", "symbolic"),
+        default="configurations",
+        help="with --engine smt: one query per configuration (default), or all configurations "
+        "at once per depth (for small depths)",
+    )
     p.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
     p.add_argument("--results", metavar="FILE.jsonl", help="write one JSON record per configuration")
     p.add_argument("--traces", metavar="DIR", help="write counterexample traces (aam-trace/1) into DIR")
@@ -198,6 +211,12 @@ def _main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     lattice = parse_lattice(args.lattice)
     space = ConfigurationSpace(lattice, args.n, min_len=args.min_len)
+    if args.engine == "smt":  # SMT bounded model checking (proofs.bmc); z3 is imported only here
+        from proofs.bmc_cli import check_safety_smt
+
+        return check_safety_smt(args, lattice, space)
+    if args.depth is not None:
+        raise OptionError("--depth is an option of --engine smt")
     if args.engine not in ENGINES:
         raise OptionError(f"unknown engine {args.engine!r} (available: {', '.join(sorted(ENGINES))})")
     options = {}
