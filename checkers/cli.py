@@ -74,9 +74,10 @@ def build_parser() -> Parser:
     )
     p.add_argument(
         "--engine",
-        default="simulate",
+        default="auto",
         metavar="NAME",
-        help=f"how to check: {', '.join(sorted(ENGINES))} (default simulate)",
+        help=f"how to check: {', '.join(sorted(ENGINES))}, or auto (default): explicit where the resolver "
+        "has the explorer's vectorised fast path and the run is local without --store, else simulate",
     )
     p.add_argument(
         "--depth",
@@ -217,7 +218,7 @@ def _main(argv: list[str] | None = None) -> int:
         return check_safety_smt(args, lattice, space)
     if args.depth is not None:
         raise OptionError("--depth is an option of --engine smt")
-    if args.engine not in ENGINES:
+    if args.engine not in ENGINES and args.engine != "auto":
         raise OptionError(f"unknown engine {args.engine!r} (available: {', '.join(sorted(ENGINES))})")
     options = {}
     if args.rules is not None:
@@ -232,6 +233,8 @@ def _main(argv: list[str] | None = None) -> int:
         total, sample_text = len(indices), f"sample of {len(indices):,} of {len(space):,}, seed {args.seed}"
     else:
         indices, total, sample_text = range(len(space)), len(space), "exhaustive"
+    if args.engine == "auto":
+        args.engine = _auto_engine(args, lattice, resolver)
     job = Job.of(lattice=lattice, n=args.n, min_len=args.min_len, fuel=args.fuel, resolver_name=args.resolver,
                  resolver=resolver, engine=args.engine)
     traces_dir = _traces_dir(args.traces)
@@ -349,6 +352,16 @@ def _optima(args, space, indices, workers: int):
 
     return oracle_stream(space, indices, fuel=args.fuel, solver=args.solver, time_limit=args.time_limit,
                          workers=max(1, workers))
+
+
+def _auto_engine(args, lattice, resolver) -> str:
+    """The explorer where it is known to be faster (its vectorised path, one process, no
+    store to resume), else the reference simulator through the campaign layer.  Both give
+    the same results configuration by configuration (tests/test_explorer.py)."""
+    from .explicit import fast_batch
+
+    local = args.store is None and args.scheduler is None and args.workers is None
+    return "explicit" if local and fast_batch(lattice, resolver, args.n) is not None else "simulate"
 
 
 def _open_output(path: str | None):

@@ -26,6 +26,7 @@ keeps the models small (a few hundred variables on ``hex:2``) without losing any
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -73,7 +74,11 @@ def make_solver(name: str, *, time_limit: float | None):
     import pulp
 
     if name == "cbc":
-        return pulp.PULP_CBC_CMD(msg=False, timeLimit=time_limit)
+        # PuLP 3.3 deprecates the bundled-CBC class in favour of COIN_CMD with the
+        # separate pulp[cbc] binary; the bundled one is what a fresh install has.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            return pulp.PULP_CBC_CMD(msg=False, timeLimit=time_limit)
     if name == "highs":
         solver = pulp.HiGHS(msg=False, timeLimit=time_limit)
         if not solver.available():
@@ -160,7 +165,7 @@ def solve_mip(
         x = {}
         for t, layer in enumerate(layers):
             for v in layer:
-                x[v, t] = pulp.LpVariable(f"x_{i}_{v}_{t}", cat=pulp.LpBinary)
+                x[v, t] = _binary(prob, f"x_{i}_{v}_{t}")
                 at_vertex.setdefault((v, t), []).append(x[v, t])
         y = {}
         outgoing: dict[tuple[int, int], list] = {}
@@ -171,7 +176,7 @@ def solve_mip(
             for d in range(6):
                 w = nbrs[v * 6 + d]
                 if w != NO_VERTEX and (w, t + 1) in x:
-                    var = y[v, w, t] = pulp.LpVariable(f"y_{i}_{v}_{w}_{t}", cat=pulp.LpBinary)
+                    var = y[v, w, t] = _binary(prob, f"y_{i}_{v}_{w}_{t}")
                     outgoing.setdefault((v, t), []).append(var)
                     incoming.setdefault((w, t + 1), []).append(var)
                     on_edge.setdefault((min(v, w), max(v, w), t), []).append(var)
@@ -215,3 +220,13 @@ def _extract(configuration: Configuration, flights: list[dict]) -> Plan:
             path.append(step[path[-1], len(path) - 1])
         paths.append(tuple(path))
     return Plan(tuple(paths))
+
+
+def _binary(prob, name: str):
+    """A binary variable of ``prob``: PuLP ≥ 3.3 attaches it to the model (and deprecates
+    free-standing ``LpVariable``); older PuLP only has the free-standing form."""
+    import pulp
+
+    if hasattr(prob, "add_variable"):
+        return prob.add_variable(name, cat=pulp.LpBinary)
+    return pulp.LpVariable(name, cat=pulp.LpBinary)

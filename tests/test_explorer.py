@@ -86,9 +86,13 @@ def test_livelock_lasso_outcomes_and_fuel_applied_at_the_end(n3):
     assert kinds.count("livelock") == 30 and kinds[533] == "livelock"
 
 
-def test_collaborative_goes_through_the_generic_per_scenario_path(n3):
+def test_collaborative_goes_through_the_generic_shared_state_path(n3):
+    # collaborative declares canonical_states (its round reads only positions, headings,
+    # destinations and priorities), so it shares states but has no vectorised decision;
+    # a planner that keeps per-scenario state (strategic) gets private states.
     resolver = make_resolver("collaborative-greedy")
-    assert isinstance(system_for(LAT, resolver), ScenarioSystem) and fast_batch(LAT, resolver, 3) is None
+    assert isinstance(system_for(LAT, resolver), CanonicalSystem) and fast_batch(LAT, resolver, 3) is None
+    assert isinstance(system_for(LAT, make_resolver("strategic")), ScenarioSystem)
     confs = n3[::40]
     stats = Stats()
     assert _explicit(confs, resolver, stats=stats) == _reference(confs, resolver)
