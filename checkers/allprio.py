@@ -58,7 +58,8 @@ def run_all_priorities(
                 per_kind[kind] = per_kind.get(kind, 0) + 1
                 scenario = Scenario.of(lattice, conf, prio)
                 run = simulate(scenario, resolver.policy(scenario), fuel=args.fuel)
-                doc = run_to_trace(run, resolver=args.resolver, rules=rules_doc, min_len=args.min_len)
+                doc = run_to_trace(run, resolver=args.resolver, rules=rules_doc, min_len=args.min_len,
+                                   options=resolver.options())
                 path = write_trace(traces_dir / trace_filename(kind, conf.index, prio), doc)
                 written.append(str(path))
     summary = {

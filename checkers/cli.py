@@ -295,7 +295,8 @@ def _main(argv: list[str] | None = None) -> int:
             if traces_dir is not None and per_kind.get(kind, 0) < args.max_traces:
                 per_kind[kind] = per_kind.get(kind, 0) + 1
                 run = result.run or run_configuration(lattice, result.configuration, resolver, fuel=args.fuel).run
-                trace = run_to_trace(run, resolver=args.resolver, rules=rules_doc, min_len=args.min_len)
+                trace = run_to_trace(run, resolver=args.resolver, rules=rules_doc, min_len=args.min_len,
+                                     options=resolver.options())
                 path = traces_dir / trace_filename(kind, result.index)
                 write_trace(path, trace)
                 written.append(str(path))

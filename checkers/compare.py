@@ -100,7 +100,8 @@ def _trace(out: Path, spec: Spec, lattice: Lattice, result: ConfigResult, resolv
     from .draw import draw_trace
 
     run = result.run or run_configuration(lattice, result.configuration, resolver, fuel=fuel).run
-    doc = run_to_trace(run, resolver=spec.resolver, rules=resolver.describe(), min_len=min_len)
+    doc = run_to_trace(run, resolver=spec.resolver, rules=resolver.describe(), min_len=min_len,
+                       options=resolver.options())
     folder = out / "traces" / spec.slug
     folder.mkdir(parents=True, exist_ok=True)
     path = write_trace(folder / trace_filename(result.violation, result.index), doc)

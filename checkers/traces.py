@@ -73,7 +73,9 @@ def violation_json(run: Run) -> dict | None:
     return None
 
 
-def run_to_trace(run: Run, *, resolver: str, rules: dict | None, min_len: int | None = None) -> dict:
+def run_to_trace(
+    run: Run, *, resolver: str, rules: dict | None, min_len: int | None = None, options: dict | None = None
+) -> dict:
     """The ``aam-trace/1`` document of a run (with ``"start"`` if it did not start at t = 0)."""
     sc = run.scenario
     lat = sc.lattice
@@ -101,6 +103,7 @@ def run_to_trace(run: Run, *, resolver: str, rules: dict | None, min_len: int | 
             for t, (pos, heads) in enumerate(zip(run.arrivals, run.arrival_headings))
         ],
         "violation": violation_json(run),
+        **({"resolver_options": options} if options else {}),
         **extra,
     }
 
@@ -232,12 +235,16 @@ def replay(trace: Trace) -> list[str]:
             options["rules"] = RightOfWay.from_dict(doc["rules"], source="trace rules")
         except AAMError as exc:
             raise TraceError(str(exc)) from None
+    extra = doc.get("resolver_options") or {}
+    if not isinstance(extra, dict):
+        raise TraceError("trace: 'resolver_options' must be an object")
+    options.update(extra)
     try:
         resolver = make_resolver(doc["resolver"], **options)
     except AAMError as exc:
         raise TraceError(f"trace resolver: {exc}") from None
     run = simulate(trace.scenario, resolver.policy(trace.scenario), fuel=trace.fuel, start=trace.start)
-    fresh = run_to_trace(run, resolver=doc["resolver"], rules=doc.get("rules"), min_len=doc.get("min_len"))
+    fresh = run_to_trace(run, resolver=doc["resolver"], rules=doc.get("rules"), min_len=doc.get("min_len"), options=extra)
     problems = []
     if len(fresh["steps"]) != len(doc["steps"]):
         problems.append(f"the trace has {len(doc['steps'])} steps, the replay {len(fresh['steps'])}")

@@ -31,5 +31,12 @@ class Resolver(ABC):
         return lambda state: self.decide(scenario, state)
 
     def describe(self) -> dict | None:
-        """What a trace records under ``"rules"``: enough to rebuild this resolver."""
+        """What a trace records under ``"rules"``: the rule table, if the resolver has one."""
         return None
+
+    def options(self) -> dict:
+        """JSON-able constructor options other than the rules (a trace's ``"resolver_options"``).
+
+        ``make_resolver(name, **options)`` must rebuild a resolver that flies the same.
+        """
+        return {}

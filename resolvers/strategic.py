@@ -207,6 +207,10 @@ class StrategicResolver(Resolver):
         self.solver = solver
         self.time_limit = time_limit
 
+    def options(self) -> dict:
+        # The plan depends on the fuel it is made within, so a trace must carry it.
+        return {"fuel": self.fuel, "solver": self.solver, "time_limit": self.time_limit}
+
     def plan_for(self, scenario: Scenario) -> tuple[Optimum, Plan | None]:
         """The optimum of ``scenario`` and the plan flown (see the module docstring)."""
         lat, conf = scenario.lattice, scenario.configuration
