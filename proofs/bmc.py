@@ -129,7 +129,7 @@ def bmc_symbolic(
     space = ConfigurationSpace(lattice, n, min_len=min_len)
     geometry, states, steps, links = _unroll(lattice, rules, n, depth)
     solver = z3.SolverFor("QF_BV")
-    solver.set("timeout", int(timeout * 1000))
+    solver.set("timeout", max(1, int(timeout * 1000)))
     s0 = states[0]
     solver.add(s0.well_formed(geometry), z3.And(list(s0.airborne)))
     for k in range(n):
@@ -192,7 +192,7 @@ def bmc_configurations(
     n = first.n
     geometry, states, steps, links = _unroll(lattice, rules, n, depth)
     solver = z3.SolverFor("QF_BV")
-    solver.set("timeout", int(timeout * 1000))
+    solver.set("timeout", max(1, int(timeout * 1000)))
     s0 = states[0]
     solver.add(s0.well_formed(geometry), z3.And(list(s0.airborne)), *links)
     events = [(k, kind, event) for k in range(1, depth + 1) for kind, event in _events(states, steps, k)]

@@ -186,7 +186,7 @@ def prove_pairwise(
     obligations = []
     for name, negation in negations.items():
         start = time.perf_counter()
-        result, model, reason = _check(negation, constraint, int(timeout * 1000), box)
+        result, model, reason = _check(negation, constraint, max(1, int(timeout * 1000)), box)
         seconds = time.perf_counter() - start
         if result == z3.unsat:
             obligations.append(Obligation(name, PROVED, seconds))

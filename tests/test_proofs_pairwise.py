@@ -1,0 +1,98 @@
+"""prove-pairwise: the default rules are proved pairwise safe; counterexamples replay."""
+
+import json
+
+import pytest
+
+from checkers.traces import load_trace, replay
+from models.lattice import parse_lattice
+from proofs.cli import EXIT_UNKNOWN, main
+from proofs.pairwise import COUNTEREXAMPLE, PROVED, UNKNOWN, counterexample_run, prove_pairwise, trace_lattice
+from resolvers.rules import DEFAULT_RULES, STAND_ON
+
+#: θ = 120° stands on instead of giving way: neither aircraft gives way at 120°/240°.
+NO_GIVE_WAY_AT_120 = DEFAULT_RULES.with_(
+    actions=tuple((a, STAND_ON if a == 120 else act) for a, act in DEFAULT_RULES.actions), name="120-stands-on"
+)
+
+
+@pytest.mark.parametrize("spec", ["hex:2", "para:5x4", None])
+def test_default_rules_are_proved_on_bounded_lattices_and_the_plane(spec):
+    lattice = None if spec is None else parse_lattice(spec)
+    result = prove_pairwise(lattice=lattice, rules=DEFAULT_RULES, timeout=60)
+    assert [(o.name, o.status) for o in result.obligations] == [("separation", PROVED), ("give_way", PROVED)]
+    assert result.status == PROVED
+
+
+def test_default_rules_are_proved_on_a_lattice_with_a_hole():
+    # Not convex: the distance is the lattice's own table, not the hex norm.
+    holed = parse_lattice("hex:2")
+    from models.lattice import Lattice
+
+    lattice = Lattice("hex:2-minus-centre", tuple(c for c in holed.coords if c != (0, 0)))
+    from proofs.encoding import LatticeGeometry
+
+    assert not LatticeGeometry(lattice).convex
+    assert prove_pairwise(lattice=lattice, rules=DEFAULT_RULES, timeout=60).status == PROVED
+
+
+@pytest.mark.parametrize("spec", ["hex:2", None])
+def test_a_broken_table_gives_a_counterexample_that_the_simulator_confirms(spec):
+    lattice = None if spec is None else parse_lattice(spec)
+    result = prove_pairwise(lattice=lattice, rules=NO_GIVE_WAY_AT_120, timeout=60)
+    assert result.status == COUNTEREXAMPLE
+    sep = result.obligations[0]
+    assert sep.name == "separation" and sep.status == COUNTEREXAMPLE
+    cex = sep.counterexample
+    assert cex.positions[0] != cex.positions[1]
+    lat = lattice if lattice is not None else trace_lattice(cex)
+    run = counterexample_run(cex, lattice=lat, rules=NO_GIVE_WAY_AT_120)
+    assert run.los is not None and run.los.t == 1
+
+
+def test_cli_proves_default_with_exit_0(capsys):
+    assert main(["--lattice", "hex:2"]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[-1].startswith("proved (solver time")
+    assert "separation" in out and "give_way" in out
+
+
+def test_cli_counterexample_trace_replays_on_the_plane(tmp_path, capsys):
+    rules = tmp_path / "r.json"
+    rules.write_text(json.dumps(NO_GIVE_WAY_AT_120.to_dict()))
+    out = tmp_path / "cex.json"
+    assert main(["--unbounded", "--rules", str(rules), "--trace-out", str(out), "--json"]) == 1
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["status"] == "counterexample" and doc["trace"] == str(out)
+    trace = load_trace(out)
+    assert "start" in trace.document  # not a t = 0 state: the trace starts there
+    assert trace.document["violation"]["kind"] == "loss_of_separation"
+    assert trace.document["violation"]["t"] == 1
+    assert replay(trace) == []
+
+
+def test_cli_reports_a_timeout_as_unknown_never_proved(capsys):
+    assert main(["--timeout", "0.0001"]) == EXIT_UNKNOWN
+    assert capsys.readouterr().out.splitlines()[-1].startswith("unknown")
+
+
+def test_unknown_status_is_not_proved():
+    result = prove_pairwise(lattice=parse_lattice("hex:2"), rules=DEFAULT_RULES, timeout=0.0001)
+    assert result.status == UNKNOWN
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--lattice", "nowhere:3"], "unknown lattice shape"),
+        (["--lattice", "hex:2", "--unbounded"], "not allowed with"),
+        (["--timeout", "0"], "--timeout must be > 0"),
+        (["--rules", "/no/such/rules.toml"], "cannot read rules file"),
+    ],
+)
+def test_cli_bad_input_is_one_line_and_exit_2(argv, message, capsys):
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main(argv))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
