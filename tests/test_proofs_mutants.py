@@ -1,0 +1,84 @@
+"""Seeded rule mutants: each is caught by prove-pairwise or by the N = 3 explorer, while
+the default table is proved pairwise and has no violation at N = 3.
+
+Which check catches which mutant is itself a finding (docs/proofs.md): the pairwise
+theorem only sees the table's symmetry; mutants of the manoeuvre (turn direction,
+re-choice list) keep two aircraft safe and fail only with a third aircraft.
+"""
+
+import pytest
+
+from checkers.campaign import run_configuration
+from models.dynamics import LOSS_OF_SEPARATION, SAFE
+from models.lattice import parse_lattice
+from models.traffic import ConfigurationSpace
+from proofs.pairwise import COUNTEREXAMPLE, PROVED, counterexample_run, prove_pairwise, trace_lattice
+from resolvers.implicit import ImplicitResolver
+from resolvers.rules import DEFAULT_RULES, GIVE_WAY, STAND_ON
+
+HEX2 = parse_lattice("hex:2")
+
+
+def _angle(angle: int, action: str, name: str):
+    return DEFAULT_RULES.with_(
+        actions=tuple((a, action if a == angle else act) for a, act in DEFAULT_RULES.actions), name=name
+    )
+
+
+#: name -> (mutant, obligations refuted by prove-pairwise on hex:2 and on the plane)
+PAIRWISE_MUTANTS = {
+    "120-stands-on": (_angle(120, STAND_ON, "120-stands-on"), {"separation", "give_way"}),
+    "60-stands-on": (_angle(60, STAND_ON, "60-stands-on"), {"separation", "give_way"}),
+    "240-gives-way": (_angle(240, GIVE_WAY, "240-gives-way"), {"give_way"}),
+    "head-on-east-gives-way": (DEFAULT_RULES.with_(head_on_give_way=frozenset({0, 3, 4, 5}), name="east"), {"give_way"}),
+    "head-on-west-stands-on": (DEFAULT_RULES.with_(head_on_give_way=frozenset({4, 5}), name="west"), {"separation", "give_way"}),
+    "head-on-by-last-heading": (DEFAULT_RULES.with_(head_on_reference="heading", name="heading"), {"separation", "give_way"}),
+}
+
+#: name -> (mutant, number of N = 3 configurations of hex:2 that lose separation)
+EXPLORER_MUTANTS = {
+    "give-way-turns-left": (DEFAULT_RULES.with_(give_way_turn=1, name="left"), 132),
+    "no-re-choice": (DEFAULT_RULES.with_(rechoice=(), name="no-rechoice"), 703),
+}
+
+
+def test_the_default_table_is_proved_pairwise_and_safe_at_n3():
+    for lattice in (HEX2, None):
+        assert prove_pairwise(lattice=lattice, rules=DEFAULT_RULES, timeout=60).status == PROVED
+    assert _n3_losses(DEFAULT_RULES) == 0
+
+
+@pytest.mark.parametrize("name", sorted(PAIRWISE_MUTANTS))
+@pytest.mark.parametrize("lattice", [HEX2, None], ids=["hex2", "plane"])
+def test_prove_pairwise_refutes_table_mutants(name, lattice):
+    rules, refuted = PAIRWISE_MUTANTS[name]
+    result = prove_pairwise(lattice=lattice, rules=rules, timeout=60)
+    assert result.status == COUNTEREXAMPLE
+    assert {o.name for o in result.obligations if o.status == COUNTEREXAMPLE} == refuted
+    sep = result.obligations[0]
+    if sep.status == COUNTEREXAMPLE:  # the simulator loses separation from that state too
+        lat = lattice if lattice is not None else trace_lattice(sep.counterexample)
+        run = counterexample_run(sep.counterexample, lattice=lat, rules=rules)
+        assert run.los is not None and run.los.t == 1
+
+
+def _n3_losses(rules) -> int:
+    resolver = ImplicitResolver(rules=rules)
+    outcomes = [run_configuration(HEX2, c, resolver, fuel=20).outcome for c in ConfigurationSpace(HEX2, 3)]
+    assert set(outcomes) <= {SAFE, LOSS_OF_SEPARATION}
+    return outcomes.count(LOSS_OF_SEPARATION)
+
+
+@pytest.mark.parametrize("name", sorted(EXPLORER_MUTANTS))
+def test_manoeuvre_mutants_survive_the_pairwise_proof_but_not_the_n3_explorer(name):
+    rules, losses = EXPLORER_MUTANTS[name]
+    assert prove_pairwise(lattice=HEX2, rules=rules, timeout=60).status == PROVED
+    assert _n3_losses(rules) == losses
+
+
+def test_reversed_re_choice_order_survives_both_checks_at_n3():
+    # A documented survivor: with two aircraft the re-choice is never reached, and at
+    # N = 3 on hex:2 no run tells the two orders apart (it needs N >= 4).
+    rules = DEFAULT_RULES.with_(rechoice=tuple(reversed(DEFAULT_RULES.rechoice)), name="reversed")
+    assert prove_pairwise(lattice=HEX2, rules=rules, timeout=60).status == PROVED
+    assert _n3_losses(rules) == 0
