@@ -76,9 +76,18 @@ def test_manoeuvre_mutants_survive_the_pairwise_proof_but_not_the_n3_explorer(na
     assert _n3_losses(rules) == losses
 
 
-def test_reversed_re_choice_order_survives_both_checks_at_n3():
-    # A documented survivor: with two aircraft the re-choice is never reached, and at
-    # N = 3 on hex:2 no run tells the two orders apart (it needs N >= 4).
+def test_reversed_re_choice_order_survives_n3_and_is_caught_at_n4_by_bmc():
+    # With two aircraft the re-choice is never reached, and at N = 3 on hex:2 no run
+    # tells the two orders apart.  At N = 4 the mutant loses separation in 224
+    # configurations against the default's 130, the first being 1820, which the default
+    # flies safely: BMC on that configuration tells them apart.
+    from proofs.bmc import bmc_configurations
+
     rules = DEFAULT_RULES.with_(rechoice=tuple(reversed(DEFAULT_RULES.rechoice)), name="reversed")
     assert prove_pairwise(lattice=HEX2, rules=rules, timeout=60).status == PROVED
     assert _n3_losses(rules) == 0
+    conf = ConfigurationSpace(HEX2, 4).unrank(1820)
+    [(_, mutant, _)] = bmc_configurations(lattice=HEX2, rules=rules, configurations=[conf], depth=20)
+    [(_, default, _)] = bmc_configurations(lattice=HEX2, rules=DEFAULT_RULES, configurations=[conf], depth=20)
+    assert mutant is not None and mutant.kind == LOSS_OF_SEPARATION
+    assert default is None
