@@ -26,6 +26,7 @@ from typing import Iterable, NamedTuple, Sequence
 
 import z3
 
+from models.errors import RulesError
 from models.lattice import DIRECTIONS, Lattice
 from models.navigation import initial_table, turn_key
 from resolvers.rules import GIVE_WAY, HEAD_ON, RightOfWay
@@ -371,6 +372,18 @@ class SymDecision:
     moves: tuple[z3.ArithRef, ...]
 
 
+def require_encodable(rules: RightOfWay) -> None:
+    """Refuse a rule set this encoding does not model, rather than prove something else.
+
+    The two-step look-ahead (``lookahead = 2``) is implemented by the Python resolver only.
+    """
+    if rules.lookahead != 1:
+        raise RulesError(
+            f"rules {rules.name!r}: the Z3 encoding covers lookahead = 1 only, not {rules.lookahead} "
+            "(check-safety --engine explicit or simulate checks it)"
+        )
+
+
 def decide(
     geometry: Geometry,
     rules: RightOfWay,
@@ -385,6 +398,7 @@ def decide(
     test does so); by default it is ``nav`` of each aircraft.  ``priorities[k]`` is
     aircraft ``k``'s rank (0 highest; default ``k``).  Complexity :math:`O(N^2)` terms.
     """
+    require_encodable(rules)
     n = state.n
     prio = tuple(range(n)) if priorities is None else tuple(priorities)
     air, pos, heads = state.airborne, state.positions, state.headings

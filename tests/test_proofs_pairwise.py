@@ -96,3 +96,13 @@ def test_cli_bad_input_is_one_line_and_exit_2(argv, message, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_lookahead_two_is_refused_not_silently_proved(tmp_path, capsys):
+    from proofs.cli import main as prove_main
+
+    f = tmp_path / "la.toml"
+    f.write_text("lookahead = 2\n")
+    assert prove_main(["--rules", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert "covers lookahead = 1 only" in err and len(err.strip().splitlines()) == 1
