@@ -1,6 +1,7 @@
 """The rule designer's example suite passes on the paper's table and fails, with a shrunk
 replayable counterexample, on the weak table shipped next to it (issue 7's done-when)."""
 
+import re
 import json
 import os
 import subprocess
@@ -49,7 +50,8 @@ def test_the_example_suite_fails_on_the_weak_rules(weak_run):
     assert "4 failed, 2 passed" in out
     assert "assert_exactly_one_gives_way: neither gives way in a vertex conflict under rules 'weak-forgot-300'" in out
     assert "assert_keeps_separation: aircraft 0 and 1 lose separation" in out
-    assert "Falsifying example: test_no_loss_of_separation_from_take_off" in out
+    # hypothesis < 6.16x says "Falsifying example", newer releases "Failing test case"
+    assert re.search(r"(Falsifying example|Failing test case): test_no_loss_of_separation_from_take_off", out)
     assert "assert_not_worse_than_optimal: outcome loss_of_separation where a conflict-free plan lands everyone" in out
 
 
