@@ -16,7 +16,7 @@ from resolvers.rules import load_rules
 
 from .campaign import ENGINES, Tally, run_configuration
 from .campaigns import Job, make_executor, run_campaign
-from .cliutil import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int
+from .cliutil import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int, progress_bar
 from .oracle import OracleTally, gap_fields
 from .traces import los_json, run_to_trace, trace_filename, write_trace
 
@@ -263,6 +263,7 @@ def _main(argv: list[str] | None = None) -> int:
         from .explorer import Stats
 
         explorer_stats = Stats()
+    bar = None
     try:
         if args.engine == "explicit" and store is None and args.scheduler is None:
             # The explorer shares one visited set across all configurations: run it whole,
@@ -270,8 +271,9 @@ def _main(argv: list[str] | None = None) -> int:
             from .explicit import explicit_engine
 
             confs = iter(space) if args.sample is None else (space.unrank(i) for i in indices)
+            bar = progress_bar(total=total, enabled=show, desc=f"N={args.n} {args.resolver} explorer")
             stream = explicit_engine(lattice=lattice, configurations=confs, resolver=resolver, fuel=args.fuel,
-                                     stats=explorer_stats)
+                                     stats=explorer_stats, on_finished=bar.update)
         else:
             stream = run_campaign(job, indices, executor=executor, store=store, show_progress=show,
                                   desc=f"N={args.n} {args.resolver}")
@@ -306,6 +308,8 @@ def _main(argv: list[str] | None = None) -> int:
         if results_file is not None:
             results_file.close()
         executor.close()
+        if bar is not None:
+            bar.close()
         if store is not None:
             store.close()
 

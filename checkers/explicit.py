@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from itertools import permutations
-from typing import Iterable, Iterator, Sequence
+from typing import Callable, Iterable, Iterator, Sequence
 
 import numpy as np
 
@@ -38,9 +38,18 @@ def fast_batch(lattice: Lattice, resolver, n: int):
 
 
 def explore_scenarios(
-    lattice: Lattice, scenarios: Sequence[Scenario], resolver, *, fuel: int, stats: Stats | None = None
+    lattice: Lattice,
+    scenarios: Sequence[Scenario],
+    resolver,
+    *,
+    fuel: int,
+    stats: Stats | None = None,
+    on_finished: Callable[[int], None] | None = None,
 ) -> list[tuple[str, str | None, tuple[int, ...], object]]:
-    """``(outcome, subkind, flown, los)`` per scenario (all of the same ``N``)."""
+    """``(outcome, subkind, flown, los)`` per scenario (all of the same ``N``).
+
+    ``on_finished(k)``: ``k`` more scenarios have been decided (progress; fast path only).
+    """
     if not scenarios:
         return []
     n = scenarios[0].n
@@ -55,7 +64,7 @@ def explore_scenarios(
         origins = np.array([sc.origins for sc in scenarios], dtype=np.int64)
         dests = np.array([sc.destinations for sc in scenarios], dtype=np.int64)
         slots = np.argsort(np.array([sc.priorities for sc in scenarios], dtype=np.int64), axis=1, kind="stable")
-        res = explore_arrays(lattice, batch, origins, dests, slots)
+        res = explore_arrays(lattice, batch, origins, dests, slots, on_finished=on_finished)
         landed = res.landed_at.tolist()
         cyc = res.cycle_start.tolist()
         for c in range(len(scenarios)):
@@ -82,11 +91,13 @@ def explicit_engine(
     resolver,
     fuel: int,
     stats: Stats | None = None,
+    on_finished: Callable[[int], None] | None = None,
 ) -> Iterator[ConfigResult]:
     """The engine: every configuration with its canonical priorities, explored together."""
     confs = list(configurations)
     start = time.perf_counter()
-    results = explore_scenarios(lattice, [Scenario.of(lattice, c) for c in confs], resolver, fuel=fuel, stats=stats)
+    results = explore_scenarios(lattice, [Scenario.of(lattice, c) for c in confs], resolver, fuel=fuel, stats=stats,
+                                on_finished=on_finished)
     # The explorer's time spread evenly: shared states make per-configuration time moot.
     each = (time.perf_counter() - start) / len(confs) if confs else 0.0
     for conf, (outcome, subkind, flown, los) in zip(confs, results):

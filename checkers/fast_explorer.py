@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -120,12 +121,19 @@ class _Visited:
 
 
 def explore_arrays(
-    lattice: Lattice, batch, origins: np.ndarray, dests: np.ndarray, slots: np.ndarray
+    lattice: Lattice,
+    batch,
+    origins: np.ndarray,
+    dests: np.ndarray,
+    slots: np.ndarray,
+    *,
+    on_finished: Callable[[int], None] | None = None,
 ) -> FastResult:
     """Explore ``C`` scenarios given as ``(C, N)`` arrays (aircraft order).
 
     ``slots[c]`` lists scenario ``c``'s aircraft in priority order (``argsort`` of its
-    priorities).  Complexity: one batched expansion per distinct state, plus
+    priorities).  ``on_finished(k)`` is told after every step how many more scenarios
+    have ended (for a progress bar).  Complexity: one batched expansion per distinct state, plus
     :math:`O(C·T)` array work for ``C`` scenarios of run length up to ``T``.
     """
     start = time.perf_counter()
@@ -198,6 +206,8 @@ def explore_arrays(
         hist = history[-1].copy()
         hist[act] = kk
         history.append(hist)
+        if on_finished is not None:
+            on_finished(int(active.size - (~finished).sum()))
         active = act[~finished]
     los: list[LossOfSeparation | None] = [None] * C
     if los_rows:

@@ -134,3 +134,10 @@ def test_rules_only_for_resolvers_that_read_them(tmp_path, capsys):
     assert main(["--resolver", "collaborative", "--rules", str(rules)]) == 2
     err = capsys.readouterr().err
     assert "does not take the option 'rules'" in err and len(err.strip().splitlines()) == 1
+
+
+def test_progress_bar_on_stderr_for_the_explorer_and_not_on_stdout(capsys):
+    assert main(["--n", "3", "--progress", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "13840/13840" in captured.err and "cfg/s" in captured.err
+    assert json.loads(captured.out)["engine"] == "explicit"
