@@ -68,11 +68,12 @@ def progress(items: Iterable[T], *, total: int | None, enabled: bool, desc: str)
         return iter(items)
     from tqdm import tqdm
 
-    return iter(tqdm(items, total=total, desc=desc, **_BAR))
+    return iter(tqdm(items, total=total, desc=desc, file=sys.stderr, **_BAR))
 
 
-# One look for every bar: configurations per second and remaining time, on stderr.
-_BAR = {"unit": "cfg", "file": sys.stderr, "smoothing": 0.1, "mininterval": 0.5}
+# One look for every bar: configurations per second and remaining time.  The file is
+# looked up at each call (sys.stderr may be replaced after import, e.g. by a test).
+_BAR = {"unit": "cfg", "smoothing": 0.1, "mininterval": 0.5}
 
 
 class _NoBar:
@@ -93,4 +94,4 @@ def progress_bar(*, total: int | None, initial: int = 0, enabled: bool, desc: st
         return _NoBar()
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=initial, desc=desc, **_BAR)
+    return tqdm(total=total, initial=initial, desc=desc, file=sys.stderr, **_BAR)
