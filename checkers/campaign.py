@@ -97,14 +97,17 @@ class Tally:
     Invariants: ``safe + loss_of_separation + fuel_emergency == configurations`` and
     ``livelock + late == fuel_emergency``.  Inefficiency is pooled over every aircraft of
     every configuration that did not lose separation: ``Σ flown / dist`` over their count.
+    The sum is kept as integer totals of ``flown`` per plan length, so it is exact and the
+    same whatever the order or grouping of the results (one configuration at a time, or
+    whole arrays from the vectorised explorer via :meth:`merge`).
     """
 
     def __init__(self, lattice: Lattice) -> None:
         self.lattice = lattice
         self.configurations = 0
         self.outcomes = {SAFE: 0, LOSS_OF_SEPARATION: 0, FUEL_EMERGENCY: 0, LIVELOCK: 0, LATE: 0}
-        self._ratio_sum = 0.0
-        self._ratio_count = 0
+        self._flown_by_dist: dict[int, int] = {}
+        self._aircraft = 0
         self.compute_seconds = 0.0
 
     def add(self, result: ConfigResult) -> None:
@@ -114,9 +117,28 @@ class Tally:
             self.outcomes[result.subkind] += 1
         if result.outcome != LOSS_OF_SEPARATION:
             for plan, flown in zip(result.configuration.plans, result.flown):
-                self._ratio_sum += flown / self.lattice.dist(plan.origin, plan.destination)
-                self._ratio_count += 1
+                d = self.lattice.dist(plan.origin, plan.destination)
+                self._flown_by_dist[d] = self._flown_by_dist.get(d, 0) + flown
+                self._aircraft += 1
         self.compute_seconds += result.seconds
+
+    def merge(
+        self,
+        *,
+        configurations: int,
+        outcomes: dict[str, int],
+        flown_by_dist: dict[int, int],
+        aircraft: int,
+        compute_seconds: float,
+    ) -> None:
+        """Add totals computed elsewhere (``outcomes`` holds the five counters)."""
+        self.configurations += configurations
+        for k, v in outcomes.items():
+            self.outcomes[k] += v
+        for d, f in flown_by_dist.items():
+            self._flown_by_dist[d] = self._flown_by_dist.get(d, 0) + f
+        self._aircraft += aircraft
+        self.compute_seconds += compute_seconds
 
     @property
     def violations(self) -> int:
@@ -124,7 +146,9 @@ class Tally:
 
     @property
     def inefficiency(self) -> float | None:
-        return self._ratio_sum / self._ratio_count if self._ratio_count else None
+        if not self._aircraft:
+            return None
+        return sum(f / d for d, f in sorted(self._flown_by_dist.items())) / self._aircraft
 
     def metrics(self) -> dict:
         n = self.configurations

@@ -264,8 +264,35 @@ def _main(argv: list[str] | None = None) -> int:
 
         explorer_stats = Stats()
     bar = None
+
+    def write_counterexample(kind: str, result) -> None:
+        if traces_dir is None or per_kind.get(kind, 0) >= args.max_traces:
+            return
+        per_kind[kind] = per_kind.get(kind, 0) + 1
+        run = result.run or run_configuration(lattice, result.configuration, resolver, fuel=args.fuel).run
+        trace = run_to_trace(run, resolver=args.resolver, rules=rules_doc, min_len=args.min_len,
+                             options=resolver.options())
+        path = traces_dir / trace_filename(kind, result.index)
+        write_trace(path, trace)
+        written.append(str(path))
+
     try:
-        if args.engine == "explicit" and store is None and args.scheduler is None:
+        fast = None
+        if args.engine == "explicit" and store is None and args.scheduler is None and results_file is None \
+                and oracle is None:
+            # Summary only: the vectorised path never builds a Python object per configuration.
+            from .fast_summary import summarise
+
+            bar = progress_bar(total=total, enabled=show, desc=f"N={args.n} {args.resolver} explorer")
+            fast = summarise(space, resolver, fuel=args.fuel, indices=None if args.sample is None else indices,
+                             stats=explorer_stats, on_finished=bar.update)
+        if fast is not None:
+            tally, first_violation = fast.tally, fast.first_violation
+            firsts = sorted((int(i), kind) for kind, idx in fast.violations.items() for i in idx[: args.max_traces])
+            for i, kind in firsts if traces_dir is not None else ():
+                write_counterexample(kind, run_configuration(lattice, space.unrank(i), resolver, fuel=args.fuel))
+            stream = iter(())
+        elif args.engine == "explicit" and store is None and args.scheduler is None:
             # The explorer shares one visited set across all configurations: run it whole,
             # in-process, rather than in campaign chunks.
             from .explicit import explicit_engine
@@ -294,14 +321,7 @@ def _main(argv: list[str] | None = None) -> int:
                 continue
             if first_violation is None:
                 first_violation = result.index
-            if traces_dir is not None and per_kind.get(kind, 0) < args.max_traces:
-                per_kind[kind] = per_kind.get(kind, 0) + 1
-                run = result.run or run_configuration(lattice, result.configuration, resolver, fuel=args.fuel).run
-                trace = run_to_trace(run, resolver=args.resolver, rules=rules_doc, min_len=args.min_len,
-                                     options=resolver.options())
-                path = traces_dir / trace_filename(kind, result.index)
-                write_trace(path, trace)
-                written.append(str(path))
+            write_counterexample(kind, result)
     except KeyboardInterrupt:
         interrupted = True
     finally:

@@ -153,6 +153,46 @@ class ConfigurationSpace:
 
         return rec(0, n)
 
+    def arrays(self, indices: Sequence[int] | None = None):
+        """``(origins, destinations)`` as ``(C, n)`` int arrays of vertex ids, canonical order.
+
+        ``indices=None`` gives every configuration, built block by block (each block is a
+        plan followed by every canonical completion from later origin groups), without a
+        Python object per configuration; else the listed indices via :meth:`unrank`.
+        The hot input of the vectorised explorer.  Memory :math:`O(C·n)`.
+        """
+        import numpy as np
+
+        plan_o = np.array([p.origin for p in self.plans], dtype=np.int64)
+        plan_d = np.array([p.destination for p in self.plans], dtype=np.int64)
+        if indices is not None:
+            idx = np.array([[self.plans.index(p) for p in self.unrank(i).plans] for i in indices], dtype=np.int64)
+            idx = idx.reshape(len(indices), self.n)
+        else:
+            starts = []
+            first = 0
+            for group in self.groups:
+                starts.append(first)
+                first += len(group)
+            G = len(self.groups)
+            memo: dict[tuple[int, int], np.ndarray] = {}
+
+            def rest(g: int, k: int) -> np.ndarray:
+                # Plan indices of every completion of k aircraft from groups g, g+1, ...
+                if k == 0:
+                    return np.zeros((1, 0), dtype=np.int64)
+                if (g, k) not in memo:
+                    blocks = []
+                    for g2 in range(g, G - k + 1):
+                        tail = rest(g2 + 1, k - 1)
+                        for p in range(starts[g2], starts[g2] + len(self.groups[g2])):
+                            blocks.append(np.column_stack([np.full(len(tail), p, dtype=np.int64), tail]))
+                    memo[g, k] = np.concatenate(blocks) if blocks else np.zeros((0, k), dtype=np.int64)
+                return memo[g, k]
+
+            idx = rest(0, self.n)
+        return plan_o[idx], plan_d[idx]
+
     def unrank(self, index: int) -> Configuration:
         """The configuration at canonical position ``index``.  Complexity :math:`O(N·G)`."""
         total = len(self)
