@@ -77,7 +77,8 @@ def build_parser() -> Parser:
         default="auto",
         metavar="NAME",
         help=f"how to check: {', '.join(sorted(ENGINES))}, or auto (default): explicit where the resolver "
-        "has the explorer's vectorised fast path and the run is local without --store, else simulate",
+        "has the explorer's vectorised fast path, the run is local without --store and has at most "
+        "4,000,000 configurations, else simulate",
     )
     p.add_argument(
         "--depth",
@@ -234,7 +235,7 @@ def _main(argv: list[str] | None = None) -> int:
     else:
         indices, total, sample_text = range(len(space)), len(space), "exhaustive"
     if args.engine == "auto":
-        args.engine = _auto_engine(args, lattice, resolver)
+        args.engine = _auto_engine(args, lattice, resolver, total)
     job = Job.of(lattice=lattice, n=args.n, min_len=args.min_len, fuel=args.fuel, resolver_name=args.resolver,
                  resolver=resolver, engine=args.engine)
     traces_dir = _traces_dir(args.traces)
@@ -379,14 +380,21 @@ def _optima(args, space, indices, workers: int):
                          workers=max(1, workers))
 
 
-def _auto_engine(args, lattice, resolver) -> str:
+def _auto_engine(args, lattice, resolver, total: int) -> str:
     """The explorer where it is known to be faster (its vectorised path, one process, no
     store to resume), else the reference simulator through the campaign layer.  Both give
     the same results configuration by configuration (tests/test_explorer.py)."""
     from .explicit import fast_batch
 
     local = args.store is None and args.scheduler is None and args.workers is None
-    return "explicit" if local and fast_batch(lattice, resolver, args.n) is not None else "simulate"
+    # The explorer holds every distinct state in memory: ~3.7 GiB for the 3.5 million
+    # configurations of N = 6 on hex:2.  Past EXPLORER_MAX_CONFIGURATIONS the simulator,
+    # whose memory does not grow with the space, is the one that finishes.
+    fits = total <= EXPLORER_MAX_CONFIGURATIONS
+    return "explicit" if local and fits and fast_batch(lattice, resolver, args.n) is not None else "simulate"
+
+
+EXPLORER_MAX_CONFIGURATIONS = 4_000_000
 
 
 def _open_output(path: str | None):

@@ -141,3 +141,13 @@ def test_progress_bar_on_stderr_for_the_explorer_and_not_on_stdout(capsys):
     captured = capsys.readouterr()
     assert "13840/13840" in captured.err and "cfg/s" in captured.err
     assert json.loads(captured.out)["engine"] == "explicit"
+
+
+def test_auto_engine_leaves_spaces_too_big_for_memory_to_the_simulator(monkeypatch, capsys):
+    import checkers.cli as cli
+
+    assert run_json(capsys, "--n", "3")[1]["engine"] == "explicit"
+    monkeypatch.setattr(cli, "EXPLORER_MAX_CONFIGURATIONS", 10_000)
+    code, s = run_json(capsys, "--n", "3")
+    assert (code, s["engine"], s["configurations"]) == (0, "simulate", 13_840)
+    assert run_json(capsys, "--n", "3", "--sample", "500")[1]["engine"] == "explicit"
