@@ -33,7 +33,8 @@ out.  Fuel emergencies are split into livelock (the collective state repeats) an
 
 EPILOG = """\
 exit status: 0 no violation, 1 a loss of separation or fuel emergency was found,
-2 usage or input error, 3 (--oracle) a run contradicts the proven optimum: a bug.
+2 usage or input error, 3 inconclusive: Z3 answered unknown (--engine smt), or a run
+contradicts the proven optimum (--oracle: a bug).
 
 examples:
   check-safety --n 3
@@ -41,7 +42,7 @@ examples:
   check-safety --n 6 --sample 2000 --seed 1
   check-safety --n 3 --rules my-rules.toml --lattice para:5x4
   check-safety --n 5 --store n5.sqlite          # kill it and run it again: it resumes
-  check-safety --n 6 --scheduler tcp://10.0.0.5:8786
+  check-safety --n 6 --scheduler tcp://127.0.0.1:8786
 """
 
 
@@ -76,7 +77,8 @@ def build_parser() -> Parser:
         "--engine",
         default="auto",
         metavar="NAME",
-        help=f"how to check: {', '.join(sorted(ENGINES))}, or auto (default): explicit where the resolver "
+        help=f"how to check: {', '.join(sorted(ENGINES))}, smt (Z3 bounded model checking, see --depth), "
+        "or auto (default): explicit where the resolver "
         "has the explorer's vectorised fast path, the run is local without --store and has at most "
         "4,000,000 configurations, else simulate",
     )

@@ -188,7 +188,7 @@ some main resolver lost separation or ran out of fuel, 2 usage or input error.
 examples:
   compare-resolvers --n 3 4 -o report/
   compare-resolvers --n 3 4 --slow-sample 5000 --store campaign.sqlite -o docs/report
-  compare-resolvers --n 3 --no-variants --large-n --scheduler tcp://10.0.0.5:8786 -o report/
+  compare-resolvers --n 3 --no-variants --large-n --scheduler tcp://127.0.0.1:8786 -o report/
 """
 
 
