@@ -87,9 +87,18 @@ class _Packer:
 
 def _compact(rows: np.ndarray, keep: np.ndarray, fill: int) -> np.ndarray:
     """Each row's kept entries moved left in order, the rest set to ``fill``."""
+    return _compact_many((rows,), keep, (fill,))[0]
+
+
+def _compact_many(arrays, keep: np.ndarray, fills) -> list[np.ndarray]:
+    """:func:`_compact` of several arrays that share one ``keep`` mask: one sort for all."""
     order = np.argsort(~keep, axis=1, kind="stable")
-    out = np.take_along_axis(rows, order, axis=1)
-    out[~np.take_along_axis(keep, order, axis=1)] = fill
+    dropped = ~np.take_along_axis(keep, order, axis=1)
+    out = []
+    for rows, fill in zip(arrays, fills):
+        moved = np.take_along_axis(rows, order, axis=1)
+        moved[dropped] = fill
+        out.append(moved)
     return out
 
 
@@ -233,9 +242,7 @@ def _expand(batch, nbrs, packer, P, H, D) -> dict[str, np.ndarray]:
     landing = alive & (arrived == D)
     keep = alive & ~landing
     # int8 rows: the visited set holds every distinct state (V < 128 is checked upstream).
-    P2 = _compact(arrived, keep, -1).astype(np.int8)
-    H2 = _compact(moves, keep, 0).astype(np.int8)
-    D2 = _compact(D, keep, 0).astype(np.int8)
+    P2, H2, D2 = (x.astype(np.int8) for x in _compact_many((arrived, moves, D), keep, (-1, 0, 0)))
     bits = (landing.astype(np.int64) << np.arange(n)[None, :]).sum(axis=1)
     return {"P": P2, "H": H2, "D": D2, "landed": bits.astype(np.int8), "los": lost, "key": packer.pack(P2, H2, D2)}
 
