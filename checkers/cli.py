@@ -280,28 +280,29 @@ def _main(argv: list[str] | None = None) -> int:
         written.append(str(path))
 
     try:
+        # The explorer shares one visited set across all configurations: run it whole,
+        # in-process, rather than in campaign chunks.
+        in_process = args.engine == "explicit" and store is None and args.scheduler is None
         fast = None
-        if args.engine == "explicit" and store is None and args.scheduler is None and results_file is None \
-                and oracle is None:
+        if in_process:
+            bar = progress_bar(total=total, enabled=show, desc=f"N={args.n} {args.resolver} explorer")
+        if in_process and results_file is None and oracle is None:
             # Summary only: the vectorised path never builds a Python object per configuration.
             from .fast_summary import summarise
 
-            bar = progress_bar(total=total, enabled=show, desc=f"N={args.n} {args.resolver} explorer")
             fast = summarise(space, resolver, fuel=args.fuel, indices=None if args.sample is None else indices,
                              stats=explorer_stats, on_finished=bar.update)
         if fast is not None:
             tally, first_violation = fast.tally, fast.first_violation
-            firsts = sorted((int(i), kind) for kind, idx in fast.violations.items() for i in idx[: args.max_traces])
-            for i, kind in firsts if traces_dir is not None else ():
-                write_counterexample(kind, run_configuration(lattice, space.unrank(i), resolver, fuel=args.fuel))
+            if traces_dir is not None:
+                firsts = sorted((int(i), kind) for kind, idx in fast.violations.items() for i in idx[: args.max_traces])
+                for i, kind in firsts:
+                    write_counterexample(kind, run_configuration(lattice, space.unrank(i), resolver, fuel=args.fuel))
             stream = iter(())
-        elif args.engine == "explicit" and store is None and args.scheduler is None:
-            # The explorer shares one visited set across all configurations: run it whole,
-            # in-process, rather than in campaign chunks.
+        elif in_process:
             from .explicit import explicit_engine
 
             confs = iter(space) if args.sample is None else (space.unrank(i) for i in indices)
-            bar = progress_bar(total=total, enabled=show, desc=f"N={args.n} {args.resolver} explorer")
             stream = explicit_engine(lattice=lattice, configurations=confs, resolver=resolver, fuel=args.fuel,
                                      stats=explorer_stats, on_finished=bar.update)
         else:

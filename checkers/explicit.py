@@ -77,10 +77,7 @@ def explore_scenarios(
             out.append((outcome, subkind, flown, res.los[c]))
         work = res.stats
     if stats is not None:
-        stats.generated += work.generated
-        stats.distinct += work.distinct
-        stats.seconds += work.seconds
-        stats.extra["path"] = "generic" if batch is None else "vectorised"
+        stats.absorb(work, path="generic" if batch is None else "vectorised")
     return out
 
 

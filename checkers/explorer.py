@@ -59,6 +59,13 @@ class Stats:
     seconds: float = 0.0
     extra: dict = field(default_factory=dict)
 
+    def absorb(self, other: "Stats", *, path: str) -> None:
+        """Add another run's counters; ``path`` names the explorer path that produced them."""
+        self.generated += other.generated
+        self.distinct += other.distinct
+        self.seconds += other.seconds
+        self.extra["path"] = path
+
     @property
     def states_per_second(self) -> float:
         return self.generated / self.seconds if self.seconds > 0 else 0.0

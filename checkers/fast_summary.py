@@ -104,10 +104,7 @@ def summarise(
     )
     index = np.arange(C, dtype=np.int64) if indices is None else np.asarray(indices, dtype=np.int64)
     if stats is not None:
-        stats.generated += res.stats.generated
-        stats.distinct += res.stats.distinct
-        stats.seconds += res.stats.seconds
-        stats.extra["path"] = "vectorised"
+        stats.absorb(res.stats, path="vectorised")
     return FastSummary(
         tally,
         {LOSS_OF_SEPARATION: index[loss], LIVELOCK: index[livelock], FUEL_EMERGENCY: index[late]},

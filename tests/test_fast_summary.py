@@ -41,10 +41,10 @@ def test_fast_summary_equals_per_configuration_results(tmp_path, capsys, argv):
     assert fast == slow
     assert fast[1]["outcomes"] == ref[1]["outcomes"] and fast[1]["inefficiency"] == ref[1]["inefficiency"]
     assert fast[1]["first_violation"] == ref[1]["first_violation"]
-    names = lambda d: sorted(p.name for p in d.iterdir()) if d.exists() else []
-    assert names(tmp_path / "fast") == names(tmp_path / "slow")
-    for p in (tmp_path / "fast").glob("*.json") if (tmp_path / "fast").exists() else ():
-        assert p.read_text() == (tmp_path / "slow" / p.name).read_text()
+    fast_traces = sorted(p.name for p in (tmp_path / "fast").iterdir())  # --traces creates the folder
+    assert fast_traces == sorted(p.name for p in (tmp_path / "slow").iterdir())
+    for name in fast_traces:
+        assert (tmp_path / "fast" / name).read_text() == (tmp_path / "slow" / name).read_text()
 
 
 def test_variant_has_every_kind_so_the_comparison_means_something(capsys):
