@@ -12,9 +12,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from checkers.campaign import Tally
-from checkers.campaigns import DaskExecutor, InlineExecutor, Job, LocalExecutor, run_campaign
-from checkers.store import ResultStore
+from checkers.results import Tally
+from checkers.campaigns.jobs import Job
+from checkers.campaigns.executors import DaskExecutor, InlineExecutor, LocalExecutor, run_campaign
+from checkers.campaigns.store import ResultStore
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.registry import make_resolver

@@ -17,9 +17,9 @@ import subprocess
 import sys
 import time
 
-from checkers.campaign import run_configuration
-from checkers.explicit import explore_scenarios
-from checkers.explorer import Stats
+from checkers.results import run_configuration
+from checkers.explore.explicit import explore_scenarios
+from checkers.explore.explorer import Stats
 from models.lattice import parse_lattice
 from models.state import Scenario
 from models.traffic import ConfigurationSpace

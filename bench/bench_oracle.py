@@ -15,8 +15,8 @@ import json
 import time
 from collections import Counter
 
-from checkers.campaigns import local_cores
-from checkers.oracle import oracle_stream
+from checkers.campaigns.executors import local_cores
+from checkers.campaigns.oracle import oracle_stream
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 

@@ -10,8 +10,8 @@ import time
 
 from hypothesis import HealthCheck, given, settings
 
-from checkers.properties import assert_keeps_separation, assert_moves_are_edges, assert_not_worse_than_optimal
-from checkers.strategies import configurations, conflicts, lattices, reachable_states, rule_tables, scenarios, states
+from checkers.testing.properties import assert_keeps_separation, assert_moves_are_edges, assert_not_worse_than_optimal
+from checkers.testing.strategies import configurations, conflicts, lattices, reachable_states, rule_tables, scenarios, states
 from models.lattice import hex_lattice
 from models.state import Scenario
 from resolvers.implicit import ImplicitResolver

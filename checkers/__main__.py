@@ -1,5 +1,5 @@
 import sys
 
-from .cli import main
+from checkers.cli.check_safety import main
 
 sys.exit(main())

@@ -29,7 +29,7 @@ import os
 
 from hypothesis import Phase, given, settings
 
-from checkers.properties import (
+from checkers.testing.properties import (
     Conflict,
     assert_exactly_one_gives_way,
     assert_keeps_separation,
@@ -38,7 +38,7 @@ from checkers.properties import (
     assert_not_worse_than_optimal,
     assert_safe,
 )
-from checkers.strategies import configurations, conflicts, reachable_states, states
+from checkers.testing.strategies import configurations, conflicts, reachable_states, states
 from models.lattice import parse_lattice
 from models.state import Scenario
 from resolvers.implicit import ImplicitResolver

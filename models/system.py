@@ -1,6 +1,6 @@
 """A resolver's transition system: initial states, successors and labels (for explorers).
 
-The explicit-state explorer (:mod:`checkers.explorer`) knows this interface and nothing
+The explicit-state explorer (:mod:`checkers.explore.explorer`) knows this interface and nothing
 of any resolver.  A resolver is wrapped by duck typing — anything with
 ``policy(scenario) -> Policy`` — so that ``models`` never imports ``resolvers``.
 

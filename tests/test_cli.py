@@ -6,8 +6,8 @@ import sys
 
 import pytest
 
-from checkers.cli import main
-from checkers.traces import load_trace, replay
+from checkers.cli.check_safety import main
+from checkers.traces.format import load_trace, replay
 
 SUMMARY_KEYS = {
     "lattice", "n", "resolver", "fuel", "min_len", "configurations", "outcomes",
@@ -144,7 +144,7 @@ def test_progress_bar_on_stderr_for_the_explorer_and_not_on_stdout(capsys):
 
 
 def test_auto_engine_leaves_spaces_too_big_for_memory_to_the_simulator(monkeypatch, capsys):
-    import checkers.cli as cli
+    import checkers.cli.check_safety as cli
 
     assert run_json(capsys, "--n", "3")[1]["engine"] == "explicit"
     monkeypatch.setattr(cli, "EXPLORER_MAX_CONFIGURATIONS", 10_000)

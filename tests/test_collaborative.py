@@ -8,8 +8,8 @@ import itertools
 import pytest
 from hypothesis import given, settings
 
-from checkers.campaign import run_configuration
-from checkers.strategies import lattices, states
+from checkers.results import run_configuration
+from checkers.testing.strategies import lattices, states
 from models.dynamics import LOSS_OF_SEPARATION, SAFE, simulate
 from models.lattice import NO_VERTEX, hex_lattice
 from models.navigation import nav_table
@@ -174,8 +174,8 @@ def test_exhaustive_n4(name, los):
 @pytest.mark.parametrize("name", ["collaborative", "collaborative-greedy"])
 def test_explorer_agrees_with_the_simulator(name):
     """The explicit-state explorer shares states across configurations (canonical keys)."""
-    from checkers.campaign import simulate_engine
-    from checkers.explicit import explicit_engine
+    from checkers.explore.chunks import simulate_engine
+    from checkers.explore.explicit import explicit_engine
 
     space = ConfigurationSpace(HEX2, 4)
     confs = [space.unrank(i) for i in sorted(set(space.sample_indices(800, 2)) | {CORNERED})]
@@ -187,7 +187,7 @@ def test_explorer_agrees_with_the_simulator(name):
 
 
 def test_greedy_counterexample_trace_replays():
-    from checkers.traces import parse_trace, replay, run_to_trace
+    from checkers.traces.format import parse_trace, replay, run_to_trace
 
     conf = ConfigurationSpace(HEX2, 4).unrank(CORNERED)
     result = run_configuration(HEX2, conf, make_resolver("collaborative-greedy"), fuel=20)

@@ -7,11 +7,11 @@ import re
 
 import pytest
 
-from checkers.cli import main as check_safety
-from checkers.compare import main as compare
-from checkers.report import RunSummary, evaluate_claims, load_summary, render_report
-from checkers.store import ResultStore
-from checkers.traces import load_trace, replay
+from checkers.cli.check_safety import main as check_safety
+from checkers.cli.compare_resolvers import main as compare
+from checkers.report.claims import RunSummary, evaluate_claims, load_summary, render_report
+from checkers.campaigns.store import ResultStore
+from checkers.traces.format import load_trace, replay
 
 
 def summary(resolver: str, n: int, *, ineff: float, fe: float = 0.0, los: float = 0.0, secs: float = 1e-4) -> RunSummary:

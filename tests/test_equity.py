@@ -6,10 +6,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from checkers.campaign import ConfigResult, Tally
-from checkers.campaigns import Job, run_campaign
-from checkers.equity import EquityTally, gini, gini_of_histogram
-from checkers.strategies import states
+from checkers.results import ConfigResult, Tally
+from checkers.campaigns.jobs import Job
+from checkers.campaigns.executors import run_campaign
+from checkers.report.equity import EquityTally, gini, gini_of_histogram
+from checkers.testing.strategies import states
 from models.dynamics import LossOfSeparation
 from models.lattice import parse_lattice
 from models.state import State, initial_state

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from checkers.trace_cli import check_trace_main
-from checkers.traces import load_trace, replay
+from checkers.cli.check_trace import check_trace_main
+from checkers.traces.format import load_trace, replay
 
 ROOT = Path(__file__).resolve().parents[1]
 SUITE = ROOT / "examples" / "test_my_rules.py"

@@ -7,11 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from checkers.campaign import run_configuration
-from checkers.explicit import check_all_priorities, explicit_engine, explore_scenarios, fast_batch
-from checkers.explorer import Explorer, Stats, shortest_counterexample
-from checkers.fast_explorer import key_layout
-from checkers.strategies import rule_tables, states
+from checkers.results import run_configuration
+from checkers.explore.explicit import check_all_priorities, explicit_engine, explore_scenarios, fast_batch
+from checkers.explore.explorer import Explorer, Stats, shortest_counterexample
+from checkers.explore.fast_explorer import key_layout
+from checkers.testing.strategies import rule_tables, states
 from models.dynamics import simulate
 from models.lattice import hex_lattice
 from models.state import Scenario

@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from checkers.cli import main
-from checkers.fast_summary import classify_arrays
+from checkers.cli.check_safety import main
+from checkers.explore.fast_summary import classify_arrays
 from models.dynamics import classify, LossOfSeparation
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace

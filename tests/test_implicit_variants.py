@@ -7,10 +7,11 @@ import json
 import pytest
 from hypothesis import given, settings
 
-from checkers.campaign import Tally
-from checkers.campaigns import Job, run_campaign
-from checkers.strategies import states
-from checkers.traces import parse_trace, replay, run_to_trace
+from checkers.results import Tally
+from checkers.campaigns.jobs import Job
+from checkers.campaigns.executors import run_campaign
+from checkers.testing.strategies import states
+from checkers.traces.format import parse_trace, replay, run_to_trace
 from models.dynamics import LOSS_OF_SEPARATION, simulate
 from models.errors import RulesError
 from models.lattice import parse_lattice

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 from hypothesis import find, given, settings
 
-from checkers.properties import (
+from checkers.testing.properties import (
     Conflict,
     PropertyFailure,
     assert_exactly_one_gives_way,
@@ -16,9 +16,10 @@ from checkers.properties import (
     assert_not_worse_than_optimal,
     assert_safe,
 )
-from checkers.strategies import configurations, rule_tables, states
-from checkers.trace_cli import check_trace_main, show_trace_main
-from checkers.traces import load_trace, parse_trace, replay
+from checkers.testing.strategies import configurations, rule_tables, states
+from checkers.cli.check_trace import check_trace_main
+from checkers.cli.show_trace import show_trace_main
+from checkers.traces.format import load_trace, parse_trace, replay
 from models.lattice import hex_lattice
 from models.state import Scenario, State
 from models.traffic import Configuration

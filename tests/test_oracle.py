@@ -7,10 +7,10 @@ import json
 
 import pytest
 
-import checkers.oracle as oracle_module
-from checkers.campaign import run_configuration
-from checkers.cli import EXIT_INCONSISTENT, main
-from checkers.oracle import OracleRecord, OracleTally, gap_fields, oracle_stream
+import checkers.campaigns.oracle as oracle_module
+from checkers.results import run_configuration
+from checkers.cli.check_safety import EXIT_INCONSISTENT, main
+from checkers.campaigns.oracle import OracleRecord, OracleTally, gap_fields, oracle_stream
 from models.lattice import hex_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.collaborative import CollaborativeResolver

@@ -4,9 +4,9 @@ import json
 
 import pytest
 
-from checkers.campaign import run_configuration
-from checkers.cli import main as check_safety
-from checkers.traces import load_trace, replay
+from checkers.results import run_configuration
+from checkers.cli.check_safety import main as check_safety
+from checkers.traces.format import load_trace, replay
 from models.dynamics import LIVELOCK, LOSS_OF_SEPARATION, SAFE
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace

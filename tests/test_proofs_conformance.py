@@ -13,7 +13,7 @@ import z3
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from checkers.strategies import rule_tables, states
+from checkers.testing.strategies import rule_tables, states
 from models.dynamics import step
 from models.lattice import NO_VERTEX, parse_lattice
 from models.navigation import nav_table

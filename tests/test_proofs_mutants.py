@@ -8,7 +8,7 @@ re-choice list) keep two aircraft safe and fail only with a third aircraft.
 
 import pytest
 
-from checkers.campaign import run_configuration
+from checkers.results import run_configuration
 from models.dynamics import LOSS_OF_SEPARATION, SAFE
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace

@@ -4,9 +4,9 @@ import json
 
 import pytest
 
-from checkers.traces import load_trace, replay
+from checkers.traces.format import load_trace, replay
 from models.lattice import parse_lattice
-from proofs.cli import EXIT_UNKNOWN, main
+from checkers.cli.prove_pairwise import EXIT_UNKNOWN, main
 from proofs.pairwise import COUNTEREXAMPLE, PROVED, UNKNOWN, counterexample_run, prove_pairwise, trace_lattice
 from resolvers.rules import DEFAULT_RULES, STAND_ON
 
@@ -99,7 +99,7 @@ def test_cli_bad_input_is_one_line_and_exit_2(argv, message, capsys):
 
 
 def test_lookahead_two_is_refused_not_silently_proved(tmp_path, capsys):
-    from proofs.cli import main as prove_main
+    from checkers.cli.prove_pairwise import main as prove_main
 
     f = tmp_path / "la.toml"
     f.write_text("lookahead = 2\n")

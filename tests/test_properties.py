@@ -3,9 +3,9 @@
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from checkers.campaign import Tally, run_configuration
-from checkers.strategies import configurations, lattices, scenarios, states
-from checkers.traces import parse_trace, replay, run_to_trace
+from checkers.results import Tally, run_configuration
+from checkers.testing.strategies import configurations, lattices, scenarios, states
+from checkers.traces.format import parse_trace, replay, run_to_trace
 from models.dynamics import OUTCOMES, simulate
 from models.lattice import NO_VERTEX, hex_lattice
 from models.navigation import initial_direction, nominal_direction

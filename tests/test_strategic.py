@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from checkers.campaign import run_configuration
-from checkers.strategies import configurations, lattices
+from checkers.results import run_configuration
+from checkers.testing.strategies import configurations, lattices
 from models.dynamics import FUEL_EMERGENCY, LATE, SAFE
 from models.lattice import NO_VERTEX, hex_lattice, parse_lattice
 from models.traffic import Configuration, ConfigurationSpace

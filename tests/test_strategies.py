@@ -4,8 +4,8 @@ import pytest
 from hypothesis import HealthCheck, find, given, settings
 from hypothesis import strategies as st
 
-from checkers.properties import Conflict
-from checkers.strategies import (
+from checkers.testing.properties import Conflict
+from checkers.testing.strategies import (
     configurations,
     conflicts,
     flight_plans,

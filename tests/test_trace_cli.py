@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from checkers.trace_cli import check_trace_main, show_trace_main
+from checkers.cli.check_trace import check_trace_main
+from checkers.cli.show_trace import show_trace_main
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "traces"
 LOS = DOCS / "loss_of_separation-n4-00007961.json"

@@ -2,7 +2,7 @@
 
 import pytest
 
-from checkers.traces import parse_trace, replay, run_to_trace
+from checkers.traces.format import parse_trace, replay, run_to_trace
 from models.dynamics import FUEL_EMERGENCY, simulate
 from models.errors import TraceError
 from models.lattice import parse_lattice

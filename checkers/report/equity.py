@@ -20,7 +20,7 @@ from typing import Mapping
 from models.dynamics import LOSS_OF_SEPARATION
 from models.lattice import Lattice
 
-from .campaign import ConfigResult
+from checkers.results import ConfigResult
 
 __all__ = ["gini", "gini_of_histogram", "EquityTally"]
 

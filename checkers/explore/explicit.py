@@ -1,9 +1,9 @@
 """The ``explicit`` engine of ``check-safety``: the explorer behind the engine interface.
 
-Chooses the fast path (:mod:`checkers.fast_explorer`) when the resolver offers a batch
+Chooses the fast path (:mod:`checkers.explore.fast_explorer`) when the resolver offers a batch
 decision and the states fit a packed key, else the generic explorer
-(:class:`checkers.explorer.Explorer` over :func:`models.system.system_for`).  Either way
-it yields one :class:`~checkers.campaign.ConfigResult` per configuration, in the order
+(:class:`checkers.explore.explorer.Explorer` over :func:`models.system.system_for`).  Either way
+it yields one :class:`~checkers.results.ConfigResult` per configuration, in the order
 given, equal to the reference engine's; ``stats`` (if given) receives the explorer's
 counters.
 """
@@ -22,9 +22,9 @@ from models.state import Scenario
 from models.system import system_for
 from models.traffic import Configuration
 
-from .campaign import ConfigResult
-from .explorer import Explorer, Stats
-from .fast_explorer import explore_arrays, key_layout
+from checkers.results import ConfigResult
+from checkers.explore.explorer import Explorer, Stats
+from checkers.explore.fast_explorer import explore_arrays, key_layout
 
 __all__ = ["explicit_engine", "explore_scenarios", "all_priority_orders", "fast_batch"]
 

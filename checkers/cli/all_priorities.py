@@ -15,10 +15,10 @@ from pathlib import Path
 from models.dynamics import simulate
 from models.state import Scenario
 
-from .cliutil import EXIT_HOLDS, EXIT_VIOLATION
-from .explicit import check_all_priorities
-from .explorer import Stats
-from .traces import run_to_trace, trace_filename, write_trace
+from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION
+from checkers.explore.explicit import check_all_priorities
+from checkers.explore.explorer import Stats
+from checkers.traces.format import run_to_trace, trace_filename, write_trace
 
 __all__ = ["run_all_priorities"]
 

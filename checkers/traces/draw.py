@@ -1,6 +1,6 @@
 """Pictures of a counterexample trace: text table, static image, GIF and HTML slider.
 
-Everything is read from the ``aam-trace/1`` document (:mod:`checkers.traces`): the
+Everything is read from the ``aam-trace/1`` document (:mod:`checkers.traces.format`): the
 lattice's vertices, each step's positions and headings, the violation.  Matplotlib runs
 with the Agg backend (no display needed).
 """

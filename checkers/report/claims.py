@@ -1,7 +1,7 @@
 """The comparison report: the paper's claims judged, figures 4-7, tables, in Markdown.
 
 Pure rendering: it takes the measured :class:`RunSummary` values that
-:mod:`checkers.compare` produced and writes PNG figures (matplotlib, Agg) and
+:mod:`checkers.report.compare` produced and writes PNG figures (matplotlib, Agg) and
 ``index.md``.  Nothing here runs a resolver, so the report can be re-rendered from a
 ``summary.json`` alone (``render_report``).
 """

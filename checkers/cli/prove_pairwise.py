@@ -6,13 +6,13 @@ import argparse
 import json
 import sys
 
-from checkers.cliutil import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point
-from checkers.traces import run_to_trace, write_trace
+from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point
+from checkers.traces.format import run_to_trace, write_trace
 from models.errors import OptionError
 from models.lattice import parse_lattice
 from resolvers.rules import load_rules
 
-from .pairwise import COUNTEREXAMPLE, PROVED, PairwiseResult, counterexample_run, prove_pairwise, trace_lattice
+from proofs.pairwise import COUNTEREXAMPLE, PROVED, PairwiseResult, counterexample_run, prove_pairwise, trace_lattice
 
 __all__ = ["main", "build_parser", "EXIT_UNKNOWN"]
 

@@ -27,7 +27,7 @@ from models.lattice import Lattice
 from models.traffic import Configuration, ConfigurationSpace
 from resolvers.strategic import INFEASIBLE, OPTIMAL, UNKNOWN, strategic_optimum
 
-from .campaign import ConfigResult
+from checkers.results import ConfigResult
 
 __all__ = ["OracleRecord", "oracle_of", "oracle_stream", "gap_fields", "OracleTally"]
 

@@ -19,7 +19,7 @@ from models.state import Scenario
 from models.traffic import Configuration
 from resolvers.base import Resolver
 
-__all__ = ["ConfigResult", "Tally", "run_configuration", "simulate_engine", "ENGINES", "register_engine"]
+__all__ = ["ConfigResult", "Tally", "run_configuration"]
 
 
 @dataclass(frozen=True)
@@ -59,36 +59,6 @@ def run_configuration(lattice: Lattice, configuration: Configuration, resolver: 
     run = simulate(scenario, resolver.policy(scenario), fuel=fuel)
     seconds = time.perf_counter() - start
     return ConfigResult(configuration, run.outcome, run.subkind, run.flown, run.los, seconds, run)
-
-
-def simulate_engine(
-    *, lattice: Lattice, configurations: Iterable[Configuration], resolver: Resolver, fuel: int
-) -> Iterator[ConfigResult]:
-    """The reference engine: one :func:`models.dynamics.simulate` per configuration."""
-    for conf in configurations:
-        yield run_configuration(lattice, conf, resolver, fuel=fuel)
-
-
-Engine = Callable[..., Iterator[ConfigResult]]
-#: name -> (engine, one-line description).  Engines are keyword-only callables with the
-#: signature of :func:`simulate_engine`.
-ENGINES: dict[str, tuple[Engine, str]] = {
-    "simulate": (simulate_engine, "reference simulator, one run per configuration"),
-}
-
-
-def register_engine(name: str, engine: Engine, description: str) -> None:
-    ENGINES[name] = (engine, description)
-
-
-def _explicit_engine(**kwargs) -> Iterator[ConfigResult]:
-    # Imported on first use: checkers.explicit imports this module (ConfigResult).
-    from .explicit import explicit_engine
-
-    return explicit_engine(**kwargs)
-
-
-register_engine("explicit", _explicit_engine, "explicit-state explorer: shared visited set, vectorised where it can")
 
 
 class Tally:

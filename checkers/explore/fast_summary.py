@@ -20,10 +20,10 @@ import numpy as np
 from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE
 from models.traffic import ConfigurationSpace
 
-from .campaign import Tally
-from .explicit import fast_batch
-from .explorer import Stats
-from .fast_explorer import explore_arrays
+from checkers.results import Tally
+from checkers.explore.explicit import fast_batch
+from checkers.explore.explorer import Stats
+from checkers.explore.fast_explorer import explore_arrays
 
 __all__ = ["FastSummary", "classify_arrays", "summarise"]
 

@@ -1,6 +1,6 @@
 """``check-safety --engine smt --depth K``: bounded model checking with Z3 (SMT).
 
-Reached from :mod:`checkers.cli` through one branch; it reads the same options (lattice,
+Reached from :mod:`checkers.cli.check_safety` through one branch; it reads the same options (lattice,
 N, rules, fuel, sample, traces, json) and reports events *within K steps* only: an
 ``unsat`` is a proof up to depth K, not a proof of safety (docs/proofs.md).
 """
@@ -12,15 +12,16 @@ import sys
 import time
 from pathlib import Path
 
-from checkers.cliutil import EXIT_HOLDS, EXIT_VIOLATION, progress
-from checkers.traces import run_to_trace, trace_filename, write_trace
+from checkers.progress import progress
+from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION
+from checkers.traces.format import run_to_trace, trace_filename, write_trace
 from models.dynamics import LIVELOCK, LOSS_OF_SEPARATION
 from models.errors import OptionError
 from models.lattice import Lattice
 from models.traffic import ConfigurationSpace
 from resolvers.rules import load_rules
 
-from .bmc import INVALID_MOVE, Finding, bmc_configurations, bmc_symbolic
+from proofs.bmc import INVALID_MOVE, Finding, bmc_configurations, bmc_symbolic
 
 __all__ = ["check_safety_smt", "SEARCHES"]
 

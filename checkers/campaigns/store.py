@@ -28,10 +28,10 @@ from models.dynamics import LossOfSeparation
 from models.errors import OptionError
 from models.traffic import ConfigurationSpace
 
-from .campaign import ConfigResult
+from checkers.results import ConfigResult
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .campaigns import Job
+    from checkers.campaigns.jobs import Job
 
 __all__ = ["ResultStore", "SCHEMA_VERSION"]
 

@@ -1,6 +1,6 @@
 """The explorer's fast path: all scenarios stepped together over packed integer states.
 
-Same semantics as :class:`checkers.explorer.Explorer` (its reference, and a test pins
+Same semantics as :class:`checkers.explore.explorer.Explorer` (its reference, and a test pins
 them together scenario by scenario), for a resolver that offers a vectorised decision
 (``resolver.batch(lattice)``, e.g. :class:`resolvers.implicit_batch.ImplicitBatch`).
 
@@ -29,7 +29,7 @@ from models.dynamics import LossOfSeparation, separation_losses
 from models.lattice import NO_VERTEX, Lattice
 from models.navigation import initial_table
 
-from .explorer import Stats
+from checkers.explore.explorer import Stats
 
 __all__ = ["FastResult", "explore_arrays", "key_layout"]
 

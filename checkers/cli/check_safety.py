@@ -14,11 +14,14 @@ from models.traffic import ConfigurationSpace
 from resolvers.registry import RESOLVERS, make_resolver
 from resolvers.rules import load_rules
 
-from .campaign import ENGINES, Tally, run_configuration
-from .campaigns import Job, make_executor, run_campaign
-from .cliutil import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int, progress_bar
-from .oracle import OracleTally, gap_fields
-from .traces import los_json, run_to_trace, trace_filename, write_trace
+from checkers.results import Tally, run_configuration
+from checkers.explore.chunks import ENGINES
+from checkers.campaigns.jobs import Job
+from checkers.campaigns.executors import make_executor, run_campaign
+from checkers.progress import progress_bar
+from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int
+from checkers.campaigns.oracle import OracleTally, gap_fields
+from checkers.traces.format import los_json, run_to_trace, trace_filename, write_trace
 
 __all__ = ["main", "build_parser", "record_json"]
 
@@ -216,7 +219,7 @@ def _main(argv: list[str] | None = None) -> int:
     lattice = parse_lattice(args.lattice)
     space = ConfigurationSpace(lattice, args.n, min_len=args.min_len)
     if args.engine == "smt":  # SMT bounded model checking (proofs.bmc); z3 is imported only here
-        from proofs.bmc_cli import check_safety_smt
+        from checkers.cli.smt import check_safety_smt
 
         return check_safety_smt(args, lattice, space)
     if args.depth is not None:
@@ -242,7 +245,7 @@ def _main(argv: list[str] | None = None) -> int:
                  resolver=resolver, engine=args.engine)
     traces_dir = _traces_dir(args.traces)
     if args.all_priorities:
-        from .allprio import run_all_priorities
+        from checkers.cli.all_priorities import run_all_priorities
 
         confs = iter(space) if args.sample is None else (space.unrank(i) for i in indices)
         return run_all_priorities(args=args, lattice=lattice, configurations=confs, total=total,
@@ -263,7 +266,7 @@ def _main(argv: list[str] | None = None) -> int:
     oracle = OracleTally() if args.oracle else None
     explorer_stats = None
     if args.engine == "explicit":
-        from .explorer import Stats
+        from checkers.explore.explorer import Stats
 
         explorer_stats = Stats()
     bar = None
@@ -288,7 +291,7 @@ def _main(argv: list[str] | None = None) -> int:
             bar = progress_bar(total=total, enabled=show, desc=f"N={args.n} {args.resolver} explorer")
         if in_process and results_file is None and oracle is None:
             # Summary only: the vectorised path never builds a Python object per configuration.
-            from .fast_summary import summarise
+            from checkers.explore.fast_summary import summarise
 
             fast = summarise(space, resolver, fuel=args.fuel, indices=None if args.sample is None else indices,
                              stats=explorer_stats, on_finished=bar.update)
@@ -300,7 +303,7 @@ def _main(argv: list[str] | None = None) -> int:
                     write_counterexample(kind, run_configuration(lattice, space.unrank(i), resolver, fuel=args.fuel))
             stream = iter(())
         elif in_process:
-            from .explicit import explicit_engine
+            from checkers.explore.explicit import explicit_engine
 
             confs = iter(space) if args.sample is None else (space.unrank(i) for i in indices)
             stream = explicit_engine(lattice=lattice, configurations=confs, resolver=resolver, fuel=args.fuel,
@@ -377,7 +380,7 @@ EXIT_INCONSISTENT = 3
 
 def _optima(args, space, indices, workers: int):
     """The oracle records of ``indices``, in order, on as many local processes as the campaign."""
-    from .oracle import oracle_stream
+    from checkers.campaigns.oracle import oracle_stream
 
     return oracle_stream(space, indices, fuel=args.fuel, solver=args.solver, time_limit=args.time_limit,
                          workers=max(1, workers))
@@ -387,7 +390,7 @@ def _auto_engine(args, lattice, resolver, total: int) -> str:
     """The explorer where it is known to be faster (its vectorised path, one process, no
     store to resume), else the reference simulator through the campaign layer.  Both give
     the same results configuration by configuration (tests/test_explorer.py)."""
-    from .explicit import fast_batch
+    from checkers.explore.explicit import fast_batch
 
     local = args.store is None and args.scheduler is None and args.workers is None
     # The explorer holds every distinct state in memory: ~3.7 GiB for the 3.5 million
@@ -412,7 +415,7 @@ def _open_output(path: str | None):
 def _open_store(path: str | None):
     if path is None:
         return None
-    from .store import ResultStore
+    from checkers.campaigns.store import ResultStore
 
     return ResultStore(path)
 

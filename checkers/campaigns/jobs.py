@@ -1,0 +1,94 @@
+"""Jobs: what every chunk of one campaign shares, and how a worker runs a chunk.
+
+May import: ``models``, ``resolvers``, :mod:`checkers.results`, :mod:`checkers.explore`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Callable, Sequence
+
+from models.errors import OptionError
+from models.lattice import Lattice
+from models.traffic import ConfigurationSpace
+from resolvers.base import Resolver
+
+from checkers.explore.chunks import ENGINES
+from checkers.results import ConfigResult
+
+__all__ = ["Job", "run_chunk"]
+
+
+@dataclass(frozen=True)
+class Job:
+    """What every chunk of one campaign shares.
+
+    The lattice travels as its vertex list (a worker on another host cannot read a
+    lattice file), the resolver as a pickled object and the engine as a function
+    (pickled by reference), so a worker needs nothing but this value.
+    """
+
+    lattice_spec: str
+    vertices: tuple[tuple[int, int], ...]
+    n: int
+    min_len: int
+    fuel: int
+    resolver_name: str
+    resolver: Resolver = field(compare=False)
+    engine_name: str = "simulate"
+    engine: Callable = field(default=None, compare=False)
+
+    @classmethod
+    def of(
+        cls, *, lattice: Lattice, n: int, min_len: int, fuel: int, resolver_name: str, resolver: Resolver,
+        engine: str = "simulate",
+    ) -> "Job":
+        if engine not in ENGINES:
+            raise OptionError(f"unknown engine {engine!r} (available: {', '.join(sorted(ENGINES))})")
+        return cls(lattice.spec, tuple(lattice.coords), n, min_len, fuel, resolver_name, resolver, engine,
+                   ENGINES[engine][0])
+
+    def describe(self) -> dict:
+        """The parameters that determine every result: the store's campaign identity."""
+        return {
+            "vertices": [list(c) for c in self.vertices],
+            "n": self.n,
+            "min_len": self.min_len,
+            "fuel": self.fuel,
+            "resolver": self.resolver_name,
+            "rules": self.resolver.describe(),
+            "engine": self.engine_name,
+        }
+
+    @cached_property
+    def key(self) -> str:
+        """A stable digest of :meth:`describe` (same on every host and Python)."""
+        text = json.dumps(self.describe(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+# -- the worker side ---------------------------------------------------------------
+_CONTEXT: dict[str, tuple[Lattice, ConfigurationSpace]] = {}
+
+
+def _context(job: Job) -> tuple[Lattice, ConfigurationSpace]:
+    # Built once per worker process (lattice tables cost O(V^2)), reused by every chunk.
+    ctx = _CONTEXT.get(job.key)
+    if ctx is None:
+        lattice = Lattice(job.lattice_spec, job.vertices)
+        ctx = _CONTEXT[job.key] = (lattice, ConfigurationSpace(lattice, job.n, min_len=job.min_len))
+    return ctx
+
+
+def run_chunk(job: Job, indices: Sequence[int]) -> list[ConfigResult]:
+    """Run the configurations ``indices`` of ``job``; results in the order given.
+
+    Runs are dropped (``run=None``): they are large, and a trace is re-simulated on demand.
+    """
+    lattice, space = _context(job)
+    confs = [space.unrank(i) for i in indices]
+    stream = job.engine(lattice=lattice, configurations=confs, resolver=job.resolver, fuel=job.fuel)
+    return [replace(r, run=None) for r in stream]

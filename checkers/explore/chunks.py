@@ -1,0 +1,52 @@
+"""Per-configuration engines: what a campaign chunk runs.
+
+A *chunk engine* turns an iterable of configurations into a stream of
+:class:`~checkers.results.ConfigResult`, in the order given.  The plain engine,
+``simulate``, runs the reference simulator once per configuration; faster engines (the
+explicit-state explorer) register in :data:`ENGINES` and must produce the same results,
+configuration by configuration.  Chunk engines are keyword-only callables with the
+signature of :func:`simulate_engine`, picklable by reference (a Dask worker imports them).
+
+May import: ``models``, ``resolvers``, :mod:`checkers.results` and the other engine modules.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Iterable, Iterator
+
+from models.lattice import Lattice
+from models.traffic import Configuration
+from resolvers.base import Resolver
+
+from checkers.results import ConfigResult, run_configuration
+
+__all__ = ["ENGINES", "ChunkEngine", "register_engine", "simulate_engine"]
+
+
+def simulate_engine(
+    *, lattice: Lattice, configurations: Iterable[Configuration], resolver: Resolver, fuel: int
+) -> Iterator[ConfigResult]:
+    """The reference engine: one :func:`models.dynamics.simulate` per configuration."""
+    for conf in configurations:
+        yield run_configuration(lattice, conf, resolver, fuel=fuel)
+
+
+ChunkEngine = Callable[..., Iterator[ConfigResult]]
+#: name -> (engine, one-line description).
+ENGINES: dict[str, tuple[ChunkEngine, str]] = {
+    "simulate": (simulate_engine, "reference simulator, one run per configuration"),
+}
+
+
+def register_engine(name: str, engine: ChunkEngine, description: str) -> None:
+    ENGINES[name] = (engine, description)
+
+
+def _explicit_engine(**kwargs) -> Iterator[ConfigResult]:
+    # Imported on first use: the explorer pulls in numpy tables a simulate-only worker never needs.
+    from checkers.explore.explicit import explicit_engine
+
+    return explicit_engine(**kwargs)
+
+
+register_engine("explicit", _explicit_engine, "explicit-state explorer: shared visited set, vectorised where it can")

@@ -1,0 +1,171 @@
+"""``compare-resolvers``: the paper's Section 3 comparison, its claims checked, as a report.
+
+Runs implicit, collaborative and strategic on the same configuration sets (through the
+campaign layer: local cores, ``--scheduler`` for Dask, ``--store`` to resume), the MIP
+oracle for optimality gaps, the rule-set variants and larger N, and the equity
+statistics; then :mod:`checkers.report` writes ``index.md``, figures 4-7 and traces.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+from models.lattice import Lattice
+from models.traffic import ConfigurationSpace
+from resolvers.registry import make_resolver
+from resolvers.rules import DEFAULT_RULES, RightOfWay
+
+from checkers.results import ConfigResult, Tally, run_configuration
+from checkers.campaigns.jobs import Job
+from checkers.campaigns.executors import Executor, run_campaign
+from checkers.report.equity import EquityTally
+from checkers.report.claims import RunSummary
+from checkers.traces.format import run_to_trace, trace_filename, write_trace
+
+__all__ = ["main", "build_parser", "Spec", "default_specs", "run_spec"]
+
+MAIN_RESOLVERS = ("implicit", "collaborative", "strategic")
+#: Resolvers whose runs are slow enough to be sampled with ``--slow-sample``.
+SLOW = ("strategic",)
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One campaign of the report: a resolver (and rule set) at one N."""
+
+    label: str
+    resolver: str
+    n: int
+    group: str = "main"
+    rules: RightOfWay | None = None
+    engine: str = "simulate"
+    sample: int | None = None  # None: exhaustive
+
+    @property
+    def slug(self) -> str:
+        name = self.label.replace(" ", "-").replace("(", "").replace(")", "").replace(",", "")
+        return f"{name}-n{self.n}"
+
+
+def _rules(**changes) -> RightOfWay:
+    return DEFAULT_RULES.with_(**changes)
+
+
+VARIANTS = (
+    ("collaborative-greedy (no backtracking)", "collaborative-greedy", None),
+    ("collaborative-dynamic (dynamic priority)", "collaborative-dynamic", None),
+    ("implicit head-on by last heading", "implicit", _rules(head_on_reference="heading", name="head-on-by-heading")),
+    ("implicit two-step look-ahead", "implicit", _rules(lookahead=2, name="lookahead-2")),
+)
+
+
+def _engine_for(resolver: str, rules: RightOfWay | None) -> str:
+    # The explicit engine is fast for implicit through its vectorised step, which has no
+    # look-ahead (it falls back to the generic explorer there, no faster than simulate).
+    if resolver == "implicit" and (rules is None or rules.lookahead == 1):
+        return "explicit"
+    return "simulate"
+
+
+def default_specs(
+    ns: Sequence[int], *, slow_sample: int | None, variants: bool, large_ns: Sequence[int], large_sample: int | None
+) -> list[Spec]:
+    """The report's campaigns: main resolvers (simulate engine: figure 7 times the
+    resolution itself), variants at the same N, implicit and collaborative at larger N."""
+    specs = [Spec(r, r, n, sample=slow_sample if r in SLOW else None) for n in ns for r in MAIN_RESOLVERS]
+    if variants:
+        specs += [Spec(label, r, n, "variant", rules, _engine_for(r, rules)) for n in ns for label, r, rules in VARIANTS]
+    for n in large_ns:
+        # Implicit has a fast engine and stays exhaustive; collaborative may be sampled.
+        specs += [Spec("implicit", "implicit", n, "large", None, "explicit"),
+                  Spec("collaborative", "collaborative", n, "large", None, "simulate", large_sample)]
+    return specs
+
+
+def _indices(space: ConfigurationSpace, sample: int | None, seed: int) -> tuple[Sequence[int], str]:
+    if sample is None or sample >= len(space):
+        return range(len(space)), "exhaustive"
+    return space.sample_indices(sample, seed), f"sample of {sample:,} (seed {seed})"
+
+
+def _trace(out: Path, spec: Spec, lattice: Lattice, result: ConfigResult, resolver, *, fuel: int, min_len: int) -> dict:
+    """Write the counterexample trace of ``result`` and its picture; their paths relative to ``out``."""
+    from checkers.traces.draw import draw_trace
+
+    run = result.run or run_configuration(lattice, result.configuration, resolver, fuel=fuel).run
+    doc = run_to_trace(run, resolver=spec.resolver, rules=resolver.describe(), min_len=min_len,
+                       options=resolver.options())
+    folder = out / "traces" / spec.slug
+    folder.mkdir(parents=True, exist_ok=True)
+    path = write_trace(folder / trace_filename(result.violation, result.index), doc)
+    png = draw_trace(doc, path.with_suffix(".png"))
+    return {"index": result.index, "json": str(path.relative_to(out)), "png": str(Path(png).relative_to(out))}
+
+
+def run_spec(
+    spec: Spec, *, lattice: Lattice, fuel: int, min_len: int, seed: int, out: Path, executor: Executor,
+    store, oracle: dict | None, show: bool,
+) -> RunSummary:
+    """Run one campaign; tally outcomes, equity, oracle gaps; write one trace per violation kind."""
+    from checkers.campaigns.oracle import OracleTally
+
+    options = {"rules": spec.rules} if spec.rules is not None else {}
+    if spec.resolver == "strategic":
+        options["fuel"] = fuel
+    resolver = make_resolver(spec.resolver, **options)
+    space = ConfigurationSpace(lattice, spec.n, min_len=min_len)
+    indices, set_text = _indices(space, spec.sample, seed)
+    job = Job.of(lattice=lattice, n=spec.n, min_len=min_len, fuel=fuel, resolver_name=spec.resolver,
+                 resolver=resolver, engine=spec.engine)
+    tally, equity = Tally(lattice), EquityTally(lattice)
+    gaps = OracleTally() if oracle is not None else None
+    traces: dict[str, dict] = {}
+    for result in run_campaign(job, indices, executor=executor, store=store, show_progress=show,
+                               desc=f"N={spec.n} {spec.label}"):
+        tally.add(result)
+        equity.add(result)
+        if gaps is not None and result.index in oracle["records"]:
+            gaps.add(result, oracle["records"][result.index])
+        kind = result.violation
+        if kind is not None and kind not in traces:
+            traces[kind] = _trace(out, spec, lattice, result, resolver, fuel=fuel, min_len=min_len)
+    summary = None
+    if gaps is not None:
+        summary = {**gaps.summary(), "set": oracle["set"]}
+    return RunSummary(
+        label=spec.label, resolver=spec.resolver, n=spec.n, engine=spec.engine, set=set_text,
+        configurations=tally.configurations, metrics=tally.metrics(), equity=equity.metrics(),
+        rules=None if spec.rules is None else spec.rules.name, oracle=summary, traces=traces, group=spec.group,
+    )
+
+
+def _oracle(lattice: Lattice, n: int, *, fuel: int, min_len: int, sample: int | None, seed: int, workers: int,
+            show: bool) -> dict:
+    from checkers.progress import progress
+    from checkers.campaigns.oracle import oracle_stream
+
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    indices, set_text = _indices(space, sample, seed)
+    stream = oracle_stream(space, indices, fuel=fuel, workers=workers)
+    records = {r.index: r for r in progress(stream, total=len(indices), enabled=show, desc=f"N={n} oracle")}
+    return {"records": records, "set": set_text}
+
+
+def _plain_mip(lattice: Lattice, n: int, *, fuel: int, min_len: int, k: int, seed: int) -> dict:
+    """Mean seconds of the strategic MIP alone (no exact shortcuts) on ``k`` sampled configurations."""
+    import time
+
+    from resolvers.strategic import strategic_optimum
+
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    indices, _ = _indices(space, k, seed)
+    total = 0.0
+    for i in indices:
+        start = time.perf_counter()
+        strategic_optimum(lattice, space.unrank(i), fuel=fuel, shortcuts=False)
+        total += time.perf_counter() - start
+    return {"k": len(indices), "seconds_mean": total / len(indices)}
+
+
