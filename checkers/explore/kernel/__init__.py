@@ -1,0 +1,399 @@
+"""The compiled kernel: the implicit resolver flown in native code (numba), in constant memory.
+
+``checkers.explore.kernel`` runs whole ranges of configurations of the implicit resolver
+(``lookahead = 1``) without a Python object per configuration or per state: the
+configurations are unranked in native code, flown, classified and tallied there, chunk by
+chunk, so memory does not grow with the number of configurations.  Results are those of
+the reference simulator configuration by configuration (``tests/test_kernel.py``).
+
+Entry points:
+
+* :func:`unavailable` / :func:`refuses` — why the kernel cannot run here / this request;
+* :func:`summarise` — the :class:`~checkers.results.Tally` and the first violating
+  indices of every kind, over ``workers`` threads (the kernel releases the GIL);
+* :func:`results` — one :class:`~checkers.results.ConfigResult` per configuration, in
+  the order given, streamed chunk by chunk (``--results``, the campaign layer);
+* :func:`kernel_engine` — the chunk engine of :mod:`checkers.explore.chunks`.
+
+The first call in a fresh install compiles the kernel (about ten seconds) and says so
+on stderr; numba caches the machine code (``cache=True``) so later processes load it.
+
+May import: ``models``, ``resolvers``, :mod:`checkers.results`.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Iterator, Sequence
+
+import numpy as np
+
+from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE, LossOfSeparation
+from models.traffic import Configuration, ConfigurationSpace
+
+from checkers.results import ConfigResult, Tally, run_configuration
+
+__all__ = [
+    "unavailable",
+    "refuses",
+    "KernelSummary",
+    "summarise",
+    "results",
+    "kernel_engine",
+    "ensure_compiled",
+    "CHUNK",
+]
+
+#: Configurations per chunk: the unit of memory (about 40 bytes + 4·N per configuration)
+#: and of progress reporting.
+CHUNK = 1 << 17
+#: The largest space the kernel indexes (int64 indices and completion counts).
+MAX_SPACE = 1 << 62
+
+_CODES = (SAFE, LOSS_OF_SEPARATION, LIVELOCK, LATE)
+
+
+def unavailable() -> str | None:
+    """Why the kernel cannot run on this machine (numba missing or broken), else ``None``."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return "numba is not installed (pip install numba)"
+    except Exception as exc:  # pragma: no cover - a broken numba / llvmlite install
+        return f"numba cannot be imported: {exc}"
+    return None
+
+
+def refuses(*, resolver, lattice, n: int, space_size: int | None = None) -> str | None:
+    """Why the kernel cannot run ``resolver`` on ``lattice`` with ``n`` aircraft, else ``None``.
+
+    The kernel implements the implicit resolver of SPEC §5 with one-step conflicts; it
+    reads any rule table, lattice and N within int64 indices.
+    """
+    from resolvers.implicit import ImplicitResolver
+
+    if type(resolver) is not ImplicitResolver:
+        return f"the kernel runs the implicit resolver only, not {getattr(resolver, 'name', type(resolver).__name__)}"
+    rules = resolver.rules
+    if rules.lookahead != 1:
+        return f"rules {rules.name!r} use lookahead = {rules.lookahead}; the kernel implements lookahead = 1 only"
+    if space_size is not None and space_size >= MAX_SPACE:
+        return f"{space_size:,} configurations exceed the kernel's 64-bit indices"
+    if lattice.size * 6 >= 1 << 20:
+        return f"lattice {lattice.spec} has too many vertices for the kernel's packed states"
+    return None
+
+
+# -- compilation ---------------------------------------------------------------------
+_COMPILED = threading.Lock()
+_ready = False
+
+
+def _cache_present() -> bool:
+    from checkers.explore.kernel import _compiled
+
+    try:
+        from pathlib import Path
+
+        path = Path(_compiled.fly_block._cache.cache_path)
+        return any(path.glob("*fly_block*.nbi")) and any(path.glob("*tally_block*.nbi"))
+    except Exception:  # pragma: no cover - numba internals moved: announce to be safe
+        return False
+
+
+def ensure_compiled(*, announce: bool = True) -> float:
+    """Compile (or load from numba's cache) the kernel once per process; seconds spent.
+
+    A compilation (no cache yet: first run after install or after the kernel changed) is
+    announced on stderr before it starts, since it takes about ten seconds.
+    """
+    global _ready
+    with _COMPILED:
+        if _ready:
+            return 0.0
+        from checkers.explore.kernel import _compiled
+        from checkers.explore.kernel.tables import build_tables
+        from models.lattice import hex_lattice
+        from resolvers.rules import DEFAULT_RULES
+
+        cached = _cache_present()
+        if announce and not cached:
+            print("aam-verify: compiling the native kernel (first run only, about 10 s; numba caches it)...",
+                  file=sys.stderr, flush=True)
+        start = time.perf_counter()
+        space = ConfigurationSpace(hex_lattice(1), 1, min_len=1)
+        tables = build_tables(space, DEFAULT_RULES)
+        block = _Block.empty(1, 1)
+        _fly(tables, np.zeros(1, dtype=np.int64), 1, block)
+        _compiled.tally_block(block.code, block.flown, block.plans, tables.plan_len, np.zeros(5, np.int64),
+                              np.zeros(8, np.int64))
+        seconds = time.perf_counter() - start
+        if announce and not cached:
+            print(f"aam-verify: kernel compiled in {seconds:.1f} s", file=sys.stderr, flush=True)
+        _ready = True
+        return seconds
+
+
+# -- one block ------------------------------------------------------------------------
+@dataclass
+class _Block:
+    """Per-configuration outputs of one chunk (reused from chunk to chunk)."""
+
+    code: np.ndarray
+    flown: np.ndarray
+    los: np.ndarray
+    plans: np.ndarray
+
+    @classmethod
+    def empty(cls, size: int, n: int) -> "_Block":
+        return cls(np.zeros(size, np.int8), np.zeros((size, n), np.int16), np.zeros((size, 6), np.int32),
+                   np.zeros((size, n), np.int32))
+
+    def view(self, size: int) -> "_Block":
+        return _Block(self.code[:size], self.flown[:size], self.los[:size], self.plans[:size])
+
+
+def _fly(tables, indices: np.ndarray, fuel: int, block: _Block) -> None:
+    """Unrank ``indices`` into ``block.plans`` and fly them (native code, GIL released)."""
+    from checkers.explore.kernel._compiled import fly_rows, unrank_block
+
+    unrank_block(indices, tables.n, tables.ways, tables.gstart, tables.glen, block.plans)
+    fly_rows(block.plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), block.code, block.flown, block.los)
+
+
+def _fly_parallel(pool, tables, indices: np.ndarray, fuel: int, block: _Block, workers: int) -> None:
+    """Fly ``indices`` into ``block`` on ``workers`` threads (the kernel holds no GIL)."""
+    C = len(indices)
+    if pool is None or workers <= 1 or C < 2048:
+        _fly(tables, indices, fuel, block)
+        return
+    # Many small slices, so a slow slice (long runs cluster by index) does not idle a core.
+    cuts = np.linspace(0, C, 4 * workers + 1).astype(np.int64)
+    futures = [
+        pool.submit(_fly, tables, indices[a:b],
+                    fuel, _Block(block.code[a:b], block.flown[a:b], block.los[a:b], block.plans[a:b]))
+        for a, b in zip(cuts[:-1], cuts[1:]) if b > a
+    ]
+    for f in futures:
+        f.result()
+
+
+def _chunks(indices: Sequence[int] | None, total: int, size: int) -> Iterator[np.ndarray]:
+    if indices is None or isinstance(indices, range) and indices.step == 1:
+        lo, hi = (0, total) if indices is None else (indices.start, indices.stop)
+        for a in range(lo, hi, size):
+            yield np.arange(a, min(a + size, hi), dtype=np.int64)
+        return
+    arr = np.asarray(indices, dtype=np.int64)
+    for a in range(0, len(arr), size):
+        yield arr[a : a + size]
+
+
+# -- summaries --------------------------------------------------------------------------
+@dataclass
+class KernelSummary:
+    """The tally of the configurations flown, and the first violating indices of each kind.
+
+    ``violations`` maps ``loss_of_separation``, ``livelock`` and ``fuel_emergency`` (late)
+    to at most ``max_violations`` indices each, ascending.  ``overflow`` counts runs
+    handed to the reference simulator (too long for the kernel's history).
+    """
+
+    tally: Tally
+    violations: dict[str, list[int]] = field(default_factory=dict)
+    overflow: int = 0
+    seconds: float = 0.0
+    compile_seconds: float = 0.0
+    complete: bool = True
+
+    @property
+    def first_violation(self) -> int | None:
+        firsts = [v[0] for v in self.violations.values() if v]
+        return min(firsts) if firsts else None
+
+
+def _threads(workers: int | None) -> int:
+    from checkers.campaigns.executors import local_cores
+
+    return max(1, local_cores() if workers is None else workers)
+
+
+def summarise(
+    space: ConfigurationSpace,
+    resolver,
+    *,
+    fuel: int,
+    indices: Sequence[int] | None = None,
+    workers: int | None = None,
+    max_violations: int = 5,
+    priorities: Sequence[int] | None = None,
+    chunk: int = CHUNK,
+    on_finished: Callable[[int], None] | None = None,
+) -> KernelSummary:
+    """The summary of ``space`` (or of ``indices`` in it) under ``resolver``.
+
+    Memory is :math:`O(\\text{chunk}·N)` whatever the size of the space; the tally keeps
+    integer totals (flown per plan length), so it equals the per-configuration
+    :class:`Tally` exactly.  ``on_finished(k)``: ``k`` more configurations are decided.
+    A ``KeyboardInterrupt`` ends the run after the chunk in flight (``complete = False``).
+    """
+    from checkers.explore.kernel import _compiled
+    from checkers.explore.kernel.tables import build_tables
+
+    compile_seconds = ensure_compiled()
+    start = time.perf_counter()
+    lattice = space.lattice
+    tables = build_tables(space, resolver.rules, priorities=priorities)
+    total = len(space) if indices is None else len(indices)
+    k = _threads(workers)
+    block = _Block.empty(min(chunk, max(total, 1)), space.n)
+    counts = np.zeros(5, np.int64)
+    flown_by_dist = np.zeros(int(tables.plan_len.max()) + 1, np.int64)
+    firsts: dict[str, list[int]] = {LOSS_OF_SEPARATION: [], LIVELOCK: [], FUEL_EMERGENCY: []}
+    kinds = ((1, LOSS_OF_SEPARATION), (2, LIVELOCK), (3, FUEL_EMERGENCY))
+    fallback: list[ConfigResult] = []
+    complete = True
+    pool = ThreadPoolExecutor(max_workers=k) if k > 1 else None
+    try:
+        for idx in _chunks(indices, len(space), chunk):
+            b = block.view(len(idx))
+            _fly_parallel(pool, tables, idx, fuel, b, k)
+            _compiled.tally_block(b.code, b.flown, b.plans, tables.plan_len, counts, flown_by_dist)
+            for code, kind in kinds:
+                if len(firsts[kind]) < max_violations:
+                    hit = np.flatnonzero(b.code == code)[: max_violations - len(firsts[kind])]
+                    firsts[kind].extend(int(i) for i in idx[hit])
+            if counts[4]:  # runs too long for the kernel: the reference simulator decides them
+                for c in np.flatnonzero(b.code == 4):
+                    fallback.append(run_configuration(lattice, space.unrank(int(idx[c])), resolver, fuel=fuel))
+                counts[4] = 0
+            if on_finished is not None:
+                on_finished(len(idx))
+    except KeyboardInterrupt:
+        complete = False
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True)
+    seconds = time.perf_counter() - start
+    tally = Tally(lattice)
+    kept = int(counts[0] + counts[2] + counts[3])
+    tally.merge(
+        configurations=int(counts[:4].sum()),
+        outcomes={SAFE: int(counts[0]), LOSS_OF_SEPARATION: int(counts[1]), FUEL_EMERGENCY: int(counts[2] + counts[3]),
+                  LIVELOCK: int(counts[2]), LATE: int(counts[3])},
+        flown_by_dist={d: int(f) for d, f in enumerate(flown_by_dist.tolist()) if f},
+        aircraft=kept * space.n,
+        compute_seconds=seconds,
+    )
+    for r in fallback:
+        tally.add(r)
+        kind = r.violation
+        if kind is not None:
+            firsts[kind] = sorted(firsts[kind] + [r.index])[: max(max_violations, 0)]
+    return KernelSummary(tally, firsts, overflow=len(fallback), seconds=seconds, compile_seconds=compile_seconds,
+                         complete=complete)
+
+
+# -- per-configuration results ------------------------------------------------------------
+def _los_value(row) -> LossOfSeparation | None:
+    t, i, j, kind, a, b = (int(x) for x in row)
+    if t < 0:
+        return None
+    if kind == 0:
+        return LossOfSeparation(t, (i, j), "vertex", vertex=a)
+    return LossOfSeparation(t, (i, j), "edge", edge=(a, b))
+
+
+def results(
+    space: ConfigurationSpace,
+    resolver,
+    *,
+    fuel: int,
+    indices: Sequence[int] | None = None,
+    workers: int | None = 1,
+    chunk: int = 1 << 14,
+) -> Iterator[ConfigResult]:
+    """One :class:`ConfigResult` per configuration of ``indices`` (default: all), in that order.
+
+    Streams chunk by chunk (memory :math:`O(\\text{chunk}·N)`).  ``seconds`` is the
+    kernel's time of the chunk spread evenly over its configurations; ``run`` is
+    ``None`` (a trace is re-simulated on demand).
+    """
+    from checkers.explore.kernel.tables import build_tables
+
+    ensure_compiled()
+    lattice = space.lattice
+    tables = build_tables(space, resolver.rules)
+    plans = space.plans
+    total = len(space) if indices is None else len(indices)
+    block = _Block.empty(min(chunk, max(total, 1)), space.n)
+    k = _threads(workers)
+    pool = ThreadPoolExecutor(max_workers=k) if k > 1 else None
+    try:
+        for idx in _chunks(indices, len(space), chunk):
+            b = block.view(len(idx))
+            start = time.perf_counter()
+            _fly_parallel(pool, tables, idx, fuel, b, k)
+            each = (time.perf_counter() - start) / len(idx)
+            codes = b.code.tolist()
+            flown = b.flown.tolist()
+            rows = b.los.tolist()
+            pl = b.plans.tolist()
+            for c, index in enumerate(idx.tolist()):
+                conf = Configuration(tuple(plans[p] for p in pl[c]), index)
+                code = codes[c]
+                if code == 4:
+                    yield run_configuration(lattice, conf, resolver, fuel=fuel)
+                    continue
+                outcome = _CODES[code] if code < 2 else FUEL_EMERGENCY
+                subkind = None if code < 2 else _CODES[code]
+                yield ConfigResult(conf, outcome, subkind, tuple(flown[c]), _los_value(rows[c]), each)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True)
+
+
+def kernel_engine(
+    *, lattice, configurations: Iterable[Configuration], resolver, fuel: int
+) -> Iterator[ConfigResult]:
+    """The chunk engine (:mod:`checkers.explore.chunks`): the kernel over the configurations given.
+
+    Configurations carry their canonical index, which is what the kernel flies; a
+    configuration without one (built by hand) or a request the kernel refuses goes to
+    the reference simulator, so the engine is total.
+    """
+    confs = list(configurations)
+    if not confs:
+        return iter(())
+    n = confs[0].n
+    why = unavailable() or refuses(resolver=resolver, lattice=lattice, n=n)
+    if why is not None or any(c.index is None for c in confs):
+        return (run_configuration(lattice, c, resolver, fuel=fuel) for c in confs)
+    space = _space(lattice, n, confs)
+    return results(space, resolver, fuel=fuel, indices=[c.index for c in confs], workers=1)
+
+
+_SPACES: dict = {}
+
+
+def _space(lattice, n: int, confs: Sequence[Configuration]) -> ConfigurationSpace:
+    """The space the configurations' indices refer to (min_len: the shortest plan that fits)."""
+    from models.errors import ConfigurationError
+
+    shortest = min(lattice.dist(p.origin, p.destination) for c in confs for p in c.plans)
+    for min_len in range(shortest, 0, -1):
+        key = (lattice, n, min_len)
+        space = _SPACES.get(key)
+        if space is None:
+            try:
+                space = _SPACES[key] = ConfigurationSpace(lattice, n, min_len=min_len)
+            except ConfigurationError:
+                continue
+        probe = confs[0]
+        if probe.index < len(space) and space.unrank(probe.index).plans == probe.plans:
+            return space
+    raise ValueError("the configurations' indices match no configuration space of this lattice")

@@ -1,0 +1,297 @@
+"""The numba-compiled implicit kernel: whole configurations flown in native code.
+
+Nothing here knows an angle, a lattice or a rule: every decision reads the tables built
+by :mod:`checkers.explore.kernel.tables` from :class:`~resolvers.rules.RightOfWay` and
+:mod:`models.navigation`.  One call flies a block of configurations (given by canonical
+index, unranked here) and writes one compact row per configuration; scratch space is
+allocated once per call, so no Python object exists per configuration or per state.
+
+The step mirrors :func:`resolvers.implicit.implicit_decision` (``lookahead = 1``) and the
+run mirrors :func:`models.dynamics.simulate` + :func:`models.dynamics.classify` line by
+line; ``tests/test_kernel.py`` pins them together configuration by configuration.
+
+Outcome codes (``code`` array): 0 safe, 1 loss of separation, 2 livelock, 3 late,
+4 overflow (the fuel-free continuation outran the history buffer: the caller re-runs
+that configuration with the reference simulator).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+SAFE, LOSS, LIVELOCK, LATE, OVERFLOW = 0, 1, 2, 3, 4
+#: ``los`` row layout: t, i, j, kind (0 vertex, 1 edge), a, b (vertex: a; edge: i's and j's start)
+LOS_FIELDS = 6
+
+
+@njit(cache=True, nogil=True)
+def _unrank(index, n, ways, gstart, glen, plan):
+    """Plan indices of configuration ``index`` (:meth:`ConfigurationSpace.unrank`)."""
+    rest = index
+    g = 0
+    for k in range(n, 0, -1):
+        while True:
+            block = ways[k - 1, g + 1]
+            size = glen[g]
+            if rest < block * size:
+                plan[n - k] = gstart[g] + rest // block
+                rest = rest % block
+                g += 1
+                break
+            rest -= block * size
+            g += 1
+
+
+@njit(cache=True, nogil=True)
+def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv):
+    """Everybody's move (SPEC §5, lookahead 1) into ``mv``: implicit_decision, compiled."""
+    any_give = False
+    for k in range(n):
+        if air[k]:
+            a = nav[(pos[k] * 6 + head[k]) * V + dest[k]]
+            nom[k] = a
+            tgt[k] = nbrs[pos[k] * 6 + a]
+            mv[k] = a
+        give[k] = 0
+    for i in range(n):
+        if not air[i]:
+            continue
+        ti = tgt[i]
+        for j in range(i + 1, n):
+            if not air[j]:
+                continue
+            tj = tgt[j]
+            if ti == -1 or tj == -1:
+                continue
+            if ti == tj or (ti == pos[j] and tj == pos[i]):
+                if gw[nom[i], nom[j], head[i]]:
+                    give[i] = 1
+                    any_give = True
+                if gw[nom[j], nom[i], head[j]]:
+                    give[j] = 1
+                    any_give = True
+    if not any_give:
+        return
+    # First-order moves m1 (only their targets matter to the judges).
+    for k in range(n):
+        if air[k]:
+            if give[k]:
+                m1t[k] = nbrs[pos[k] * 6 + (nom[k] + turn) % 6]
+            else:
+                m1t[k] = tgt[k]
+        else:
+            m1t[k] = -1
+    for i in range(n):  # sorted(give): index order
+        if not give[i]:
+            continue
+        a = nom[i]
+        mv[i] = (a + turn) % 6
+        pi = pos[i]
+        u = m1t[i]
+        if u != -1:
+            ok = True
+            for j in range(n):
+                if j == i or not air[j]:
+                    continue
+                if give[j] and prio[j] >= prio[i]:
+                    continue  # a lower-priority give-way aircraft does not bind i
+                w = m1t[j]
+                if w != -1 and (u == w or (u == pos[j] and w == pi)):
+                    ok = False
+                    break
+            if ok:
+                continue
+        found = False
+        for s in rech:
+            d = (a + s) % 6
+            u2 = nbrs[pi * 6 + d]
+            if u2 == -1:
+                continue
+            free = True
+            for j in range(n):
+                if j == i or not air[j]:
+                    continue
+                w = m1t[j]
+                if w != -1 and (u2 == w or (u2 == pos[j] and w == pi)):
+                    free = False
+                    break
+            if free:
+                mv[i] = d
+                found = True
+                break
+        if not found and m1t[i] == -1:
+            for s in fb:
+                d = (a + s) % 6
+                if nbrs[pi * 6 + d] != -1:
+                    mv[i] = d
+                    break
+
+
+@njit(cache=True, nogil=True)
+def _key(n, pos, head, air, per_word, bits, out):
+    """Pack the collective state (airborne set, positions, headings) into ``out`` words."""
+    for w in range(out.shape[0]):
+        out[w] = 0
+    for k in range(n):
+        c = pos[k] * 6 + head[k] + 1 if air[k] else 0
+        out[k // per_word] |= np.int64(c) << np.int64(bits * (k % per_word))
+
+
+@njit(cache=True, nogil=True)
+def unrank_block(indices, n, ways, gstart, glen, plans):
+    """``plans[c]``: the plan ids of configuration ``indices[c]``, unranked in native code."""
+    plan = np.empty(n, np.int64)
+    for c in range(indices.shape[0]):
+        _unrank(indices[c], n, ways, gstart, glen, plan)
+        for k in range(n):
+            plans[c, k] = plan[k]
+
+
+@njit(cache=True, nogil=True)
+def fly_rows(
+    plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, turn, rech, fb,
+    per_word, bits, words, max_steps, code, flown, los,
+):
+    """Fly every configuration ``plans[c]`` (plan ids into ``plan_o`` / ``plan_d``).
+
+    ``code[c]``: outcome code; ``flown[c, k]``: SPEC §8's flown; ``los[c]``: the first loss
+    of separation (t = -1 if none; also kept for a loss after the fuel, which is late, as
+    the simulator's run keeps it).  Complexity: per configuration
+    :math:`O(T·N^2)` for ``T`` steps, plus :math:`O(T^2·W)` for the repetition check within
+    a landing epoch (``W`` packed words of state).
+    """
+    pos = np.empty(n, np.int64)
+    head = np.empty(n, np.int64)
+    dest = np.empty(n, np.int64)
+    air = np.empty(n, np.uint8)
+    nom = np.empty(n, np.int64)
+    tgt = np.empty(n, np.int64)
+    give = np.empty(n, np.uint8)
+    m1t = np.empty(n, np.int64)
+    mv = np.empty(n, np.int64)
+    arr = np.empty(n, np.int64)
+    landed_at = np.empty(n, np.int64)
+    hist = np.zeros((max_steps + 1, words), np.int64)
+    for c in range(plans.shape[0]):
+        for k in range(n):
+            p = plans[c, k]
+            o = plan_o[p]
+            d = plan_d[p]
+            pos[k] = o
+            dest[k] = d
+            head[k] = init[o * V + d]
+            air[k] = 1
+            landed_at[k] = -1
+        nair = n
+        _key(n, pos, head, air, per_word, bits, hist[0])
+        epoch = 0
+        t = 0
+        los_t = -1
+        cycle = -1
+        overflow = False
+        los[c, 0] = -1
+        while True:
+            _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv)
+            for k in range(n):
+                if air[k]:
+                    arr[k] = nbrs[pos[k] * 6 + mv[k]]
+            t += 1
+            # Separation (SPEC §3): the first pair in (i, j) order; one kind per pair.
+            for i in range(n):
+                if not air[i]:
+                    continue
+                for j in range(i + 1, n):
+                    if not air[j]:
+                        continue
+                    if arr[i] == arr[j]:
+                        los_t = t
+                        los[c, 0] = t
+                        los[c, 1] = i
+                        los[c, 2] = j
+                        los[c, 3] = 0
+                        los[c, 4] = arr[i]
+                        los[c, 5] = -1
+                        break
+                    if arr[i] == pos[j] and arr[j] == pos[i]:
+                        los_t = t
+                        los[c, 0] = t
+                        los[c, 1] = i
+                        los[c, 2] = j
+                        los[c, 3] = 1
+                        los[c, 4] = pos[i]
+                        los[c, 5] = pos[j]
+                        break
+                if los_t >= 0:
+                    break
+            if los_t >= 0:
+                break
+            landed = False
+            for k in range(n):
+                if air[k]:
+                    if arr[k] == dest[k]:
+                        air[k] = 0
+                        landed_at[k] = t
+                        nair -= 1
+                        landed = True
+                    else:
+                        pos[k] = arr[k]
+                        head[k] = mv[k]
+            if nair == 0:
+                break
+            if landed:
+                epoch = t  # states before a landing have another airborne set
+            if t > max_steps:
+                overflow = True
+                break
+            cur = hist[t]
+            _key(n, pos, head, air, per_word, bits, cur)
+            for s in range(epoch, t):
+                same = True
+                for w in range(words):
+                    if hist[s, w] != cur[w]:
+                        same = False
+                        break
+                if same:
+                    cycle = s
+                    break
+            if cycle >= 0:
+                break
+        # classify (models.dynamics.classify)
+        if overflow:
+            code[c] = OVERFLOW
+            for k in range(n):
+                flown[c, k] = 0
+            continue
+        if los_t >= 0 and los_t <= fuel:
+            code[c] = LOSS
+            for k in range(n):
+                flown[c, k] = landed_at[k] if landed_at[k] >= 0 else los_t
+            continue
+        in_time = los_t < 0 and cycle < 0
+        for k in range(n):
+            x = landed_at[k]
+            if x >= 0 and x <= fuel:
+                flown[c, k] = x
+            else:
+                flown[c, k] = fuel
+                in_time = False
+        if in_time:
+            code[c] = SAFE
+        elif cycle >= 0:
+            code[c] = LIVELOCK
+        else:
+            code[c] = LATE
+
+
+@njit(cache=True, nogil=True)
+def tally_block(code, flown, plans, plan_len, counts, flown_by_dist):
+    """Add a block's outcomes to ``counts[code]`` and flown per plan length (kept runs only)."""
+    n = flown.shape[1]
+    for c in range(code.shape[0]):
+        k = code[c]
+        counts[k] += 1
+        if k == LOSS or k == OVERFLOW:
+            continue
+        for a in range(n):
+            flown_by_dist[plan_len[plans[c, a]]] += flown[c, a]

@@ -1,0 +1,100 @@
+"""The kernel's inputs: the lattice, navigation, rules and configuration space as arrays.
+
+Every table is read from its one source of truth — :class:`models.lattice.Lattice`
+(neighbours, distances), :mod:`models.navigation` (``nav_table``, ``initial_table``),
+:meth:`resolvers.rules.RightOfWay.gives_way` and the manoeuvre fields, and
+:class:`models.traffic.ConfigurationSpace` (plans, origin groups, completion counts) — so
+a rules file, a ``para:`` lattice or a lattice with obstacles reaches the kernel unchanged.
+Nothing about the paper's table or ``hex:2`` is written here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from models.navigation import initial_table, nav_table
+from models.traffic import ConfigurationSpace
+from resolvers.rules import RightOfWay
+
+__all__ = ["KernelTables", "build_tables", "MAX_STEPS"]
+
+#: Steps of one run the kernel keeps for the repetition check; a run that is still going
+#: after this many (never seen on hex:2 or hex:3) is re-run by the reference simulator.
+MAX_STEPS = 4096
+
+
+@dataclass(frozen=True, eq=False)
+class KernelTables:
+    """Everything :func:`~checkers.explore.kernel._compiled.fly_block` reads, as arrays."""
+
+    n: int
+    V: int
+    prio: np.ndarray  # (n,) int64: aircraft k's rank, 0 highest
+    nbrs: np.ndarray  # (V*6,) int64
+    nav: np.ndarray  # ((V*6)*V,) int8: nav[(p*6+h)*V+dest]
+    init: np.ndarray  # (V*V,) int8
+    gw: np.ndarray  # (6, 6, 6) uint8: [a_i, a_j, h_i] -> ownship i gives way
+    turn: int  # give-way turn, 0..5 (60° steps, CCW)
+    rech: np.ndarray  # re-choice turns, 0..5
+    fb: np.ndarray  # fallback turns, 0..5
+    ways: np.ndarray  # (n+1, G+1) int64 completion counts
+    gstart: np.ndarray  # (G,) first plan index of each origin group
+    glen: np.ndarray  # (G,) plans per group
+    plan_o: np.ndarray  # (P,) origins of the canonical plans
+    plan_d: np.ndarray  # (P,) destinations
+    plan_len: np.ndarray  # (P,) dist(origin, destination)
+    per_word: int  # aircraft per packed state word
+    bits: int  # bits per aircraft in a packed state
+    words: int  # packed words per collective state
+    max_steps: int = MAX_STEPS
+
+    def rules_args(self, fuel: int) -> tuple:
+        """The arguments of ``fly_rows`` between ``plan_d`` and the outputs."""
+        return (self.n, self.prio, fuel, self.V, self.nbrs, self.nav, self.init, self.gw, self.turn, self.rech,
+                self.fb, self.per_word, self.bits, self.words, self.max_steps)
+
+
+def build_tables(space: ConfigurationSpace, rules: RightOfWay, *, priorities: Sequence[int] | None = None) -> KernelTables:
+    """The kernel's tables for ``space`` under ``rules``.  Complexity :math:`O(36·V^2 + n·G)`.
+
+    ``priorities[k]`` is aircraft ``k``'s rank (default: ``k``, SPEC §2's canonical order).
+    """
+    lattice = space.lattice
+    n = space.n
+    V = lattice.size
+    prio = np.arange(n, dtype=np.int64) if priorities is None else np.asarray(priorities, dtype=np.int64)
+    gw = np.zeros((6, 6, 6), dtype=np.uint8)
+    for ai in range(6):
+        for aj in range(6):
+            for hi in range(6):
+                gw[ai, aj, hi] = rules.gives_way(ai, aj, hi)
+    starts, first = [], 0
+    for group in space.groups:
+        starts.append(first)
+        first += len(group)
+    bits = (6 * V).bit_length()  # a slot holds 0 (landed) or p*6 + h + 1 <= 6V
+    per_word = 63 // bits
+    return KernelTables(
+        n=n,
+        V=V,
+        prio=prio,
+        nbrs=np.asarray(lattice.neighbours, dtype=np.int64),
+        nav=np.asarray(nav_table(lattice), dtype=np.int8),
+        init=np.asarray(initial_table(lattice), dtype=np.int8),
+        gw=gw,
+        turn=rules.give_way_turn % 6,
+        rech=np.asarray([s % 6 for s in rules.rechoice], dtype=np.int64),
+        fb=np.asarray([s % 6 for s in rules.fallback], dtype=np.int64),
+        ways=np.asarray(space._completions, dtype=np.int64),
+        gstart=np.asarray(starts, dtype=np.int64),
+        glen=np.asarray([len(g) for g in space.groups], dtype=np.int64),
+        plan_o=np.asarray([p.origin for p in space.plans], dtype=np.int64),
+        plan_d=np.asarray([p.destination for p in space.plans], dtype=np.int64),
+        plan_len=np.asarray([lattice.dist(p.origin, p.destination) for p in space.plans], dtype=np.int64),
+        per_word=per_word,
+        bits=bits,
+        words=-(-n // per_word),
+    )
