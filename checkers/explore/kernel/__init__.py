@@ -44,6 +44,7 @@ __all__ = [
     "summarise",
     "results",
     "kernel_engine",
+    "fly_configurations",
     "ensure_compiled",
     "CHUNK",
 ]
@@ -99,8 +100,8 @@ def _cache_present() -> bool:
     try:
         from pathlib import Path
 
-        path = Path(_compiled.fly_block._cache.cache_path)
-        return any(path.glob("*fly_block*.nbi")) and any(path.glob("*tally_block*.nbi"))
+        path = Path(_compiled.fly_rows._cache.cache_path)
+        return any(path.glob("*fly_rows*.nbi")) and any(path.glob("*tally_block*.nbi"))
     except Exception:  # pragma: no cover - numba internals moved: announce to be safe
         return False
 
@@ -300,12 +301,26 @@ def summarise(
 
 # -- per-configuration results ------------------------------------------------------------
 def _los_value(row) -> LossOfSeparation | None:
-    t, i, j, kind, a, b = (int(x) for x in row)
+    t, i, j, kind, a, b = row
     if t < 0:
         return None
     if kind == 0:
         return LossOfSeparation(t, (i, j), "vertex", vertex=a)
     return LossOfSeparation(t, (i, j), "edge", edge=(a, b))
+
+
+def _to_results(lattice, resolver, fuel, confs: Sequence[Configuration], block: _Block, each: float):
+    codes = block.code.tolist()
+    flown = block.flown.tolist()
+    rows = block.los.tolist()
+    for c, conf in enumerate(confs):
+        code = codes[c]
+        if code == 4:  # too long for the kernel's history: the reference simulator decides
+            yield run_configuration(lattice, conf, resolver, fuel=fuel)
+            continue
+        outcome = _CODES[code] if code < 2 else FUEL_EMERGENCY
+        subkind = None if code < 2 else _CODES[code]
+        yield ConfigResult(conf, outcome, subkind, tuple(flown[c]), _los_value(rows[c]), each)
 
 
 def results(
@@ -315,6 +330,7 @@ def results(
     fuel: int,
     indices: Sequence[int] | None = None,
     workers: int | None = 1,
+    priorities: Sequence[int] | None = None,
     chunk: int = 1 << 14,
 ) -> Iterator[ConfigResult]:
     """One :class:`ConfigResult` per configuration of ``indices`` (default: all), in that order.
@@ -327,7 +343,7 @@ def results(
 
     ensure_compiled()
     lattice = space.lattice
-    tables = build_tables(space, resolver.rules)
+    tables = build_tables(space, resolver.rules, priorities=priorities)
     plans = space.plans
     total = len(space) if indices is None else len(indices)
     block = _Block.empty(min(chunk, max(total, 1)), space.n)
@@ -339,22 +355,46 @@ def results(
             start = time.perf_counter()
             _fly_parallel(pool, tables, idx, fuel, b, k)
             each = (time.perf_counter() - start) / len(idx)
-            codes = b.code.tolist()
-            flown = b.flown.tolist()
-            rows = b.los.tolist()
-            pl = b.plans.tolist()
-            for c, index in enumerate(idx.tolist()):
-                conf = Configuration(tuple(plans[p] for p in pl[c]), index)
-                code = codes[c]
-                if code == 4:
-                    yield run_configuration(lattice, conf, resolver, fuel=fuel)
-                    continue
-                outcome = _CODES[code] if code < 2 else FUEL_EMERGENCY
-                subkind = None if code < 2 else _CODES[code]
-                yield ConfigResult(conf, outcome, subkind, tuple(flown[c]), _los_value(rows[c]), each)
+            confs = [Configuration(tuple(plans[p] for p in row), index)
+                     for row, index in zip(b.plans.tolist(), idx.tolist())]
+            yield from _to_results(lattice, resolver, fuel, confs, b, each)
     finally:
         if pool is not None:
             pool.shutdown(wait=True)
+
+
+def fly_configurations(
+    lattice, configurations: Iterable[Configuration], resolver, *, fuel: int,
+    priorities: Sequence[int] | None = None, chunk: int = 1 << 14,
+) -> Iterator[ConfigResult]:
+    """The kernel over configurations as given (any, canonical index or not), in order.
+
+    All must have the same ``N``.  Memory :math:`O(\\text{chunk}·N)`.
+    """
+    from checkers.explore.kernel._compiled import fly_rows
+    from checkers.explore.kernel.tables import build_tables
+
+    it = iter(configurations)
+    first = next(it, None)
+    if first is None:
+        return
+    ensure_compiled()
+    n, V = first.n, lattice.size
+    tables = build_tables(None, resolver.rules, lattice=lattice, n=n, priorities=priorities)
+    block = _Block.empty(chunk, n)
+    pending = [first]
+    while pending:
+        for conf in it:
+            pending.append(conf)
+            if len(pending) == chunk:
+                break
+        b = block.view(len(pending))
+        b.plans[:] = [[p.origin * V + p.destination for p in conf.plans] for conf in pending]
+        start = time.perf_counter()
+        fly_rows(b.plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), b.code, b.flown, b.los)
+        each = (time.perf_counter() - start) / len(pending)
+        yield from _to_results(lattice, resolver, fuel, pending, b, each)
+        pending = []
 
 
 def kernel_engine(
@@ -362,38 +402,14 @@ def kernel_engine(
 ) -> Iterator[ConfigResult]:
     """The chunk engine (:mod:`checkers.explore.chunks`): the kernel over the configurations given.
 
-    Configurations carry their canonical index, which is what the kernel flies; a
-    configuration without one (built by hand) or a request the kernel refuses goes to
-    the reference simulator, so the engine is total.
+    A request the kernel refuses (another resolver, ``lookahead = 2``, numba missing)
+    goes to the reference simulator, so the engine is total; ``--engine auto`` never
+    picks it for such a request (:mod:`checkers.explore.engines.kernel` says why).
     """
     confs = list(configurations)
     if not confs:
         return iter(())
-    n = confs[0].n
-    why = unavailable() or refuses(resolver=resolver, lattice=lattice, n=n)
-    if why is not None or any(c.index is None for c in confs):
+    why = unavailable() or refuses(resolver=resolver, lattice=lattice, n=confs[0].n)
+    if why is not None:
         return (run_configuration(lattice, c, resolver, fuel=fuel) for c in confs)
-    space = _space(lattice, n, confs)
-    return results(space, resolver, fuel=fuel, indices=[c.index for c in confs], workers=1)
-
-
-_SPACES: dict = {}
-
-
-def _space(lattice, n: int, confs: Sequence[Configuration]) -> ConfigurationSpace:
-    """The space the configurations' indices refer to (min_len: the shortest plan that fits)."""
-    from models.errors import ConfigurationError
-
-    shortest = min(lattice.dist(p.origin, p.destination) for c in confs for p in c.plans)
-    for min_len in range(shortest, 0, -1):
-        key = (lattice, n, min_len)
-        space = _SPACES.get(key)
-        if space is None:
-            try:
-                space = _SPACES[key] = ConfigurationSpace(lattice, n, min_len=min_len)
-            except ConfigurationError:
-                continue
-        probe = confs[0]
-        if probe.index < len(space) and space.unrank(probe.index).plans == probe.plans:
-            return space
-    raise ValueError("the configurations' indices match no configuration space of this lattice")
+    return fly_configurations(lattice, confs, resolver, fuel=fuel)

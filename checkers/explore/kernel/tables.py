@@ -15,6 +15,7 @@ from typing import Sequence
 
 import numpy as np
 
+from models.lattice import Lattice
 from models.navigation import initial_table, nav_table
 from models.traffic import ConfigurationSpace
 from resolvers.rules import RightOfWay
@@ -57,13 +58,23 @@ class KernelTables:
                 self.fb, self.per_word, self.bits, self.words, self.max_steps)
 
 
-def build_tables(space: ConfigurationSpace, rules: RightOfWay, *, priorities: Sequence[int] | None = None) -> KernelTables:
+def build_tables(
+    space: ConfigurationSpace | None,
+    rules: RightOfWay,
+    *,
+    lattice: Lattice | None = None,
+    n: int | None = None,
+    priorities: Sequence[int] | None = None,
+    max_steps: int | None = None,
+) -> KernelTables:
     """The kernel's tables for ``space`` under ``rules``.  Complexity :math:`O(36·V^2 + n·G)`.
 
+    With ``space=None`` (give ``lattice`` and ``n``) there is nothing to unrank: plan id
+    ``o·V + d`` stands for ``o → d``, so configurations built by hand can be flown.
     ``priorities[k]`` is aircraft ``k``'s rank (default: ``k``, SPEC §2's canonical order).
     """
-    lattice = space.lattice
-    n = space.n
+    if space is not None:
+        lattice, n = space.lattice, space.n
     V = lattice.size
     prio = np.arange(n, dtype=np.int64) if priorities is None else np.asarray(priorities, dtype=np.int64)
     gw = np.zeros((6, 6, 6), dtype=np.uint8)
@@ -71,10 +82,19 @@ def build_tables(space: ConfigurationSpace, rules: RightOfWay, *, priorities: Se
         for aj in range(6):
             for hi in range(6):
                 gw[ai, aj, hi] = rules.gives_way(ai, aj, hi)
-    starts, first = [], 0
-    for group in space.groups:
-        starts.append(first)
-        first += len(group)
+    if space is not None:
+        starts, first = [], 0
+        for group in space.groups:
+            starts.append(first)
+            first += len(group)
+        ways = np.asarray(space._completions, dtype=np.int64)
+        gstart = np.asarray(starts, dtype=np.int64)
+        glen = np.asarray([len(g) for g in space.groups], dtype=np.int64)
+        pairs = [(p.origin, p.destination) for p in space.plans]
+    else:
+        ways = np.zeros((n + 1, 1), dtype=np.int64)
+        gstart = glen = np.zeros(0, dtype=np.int64)
+        pairs = [(o, d) for o in range(V) for d in range(V)]
     bits = (6 * V).bit_length()  # a slot holds 0 (landed) or p*6 + h + 1 <= 6V
     per_word = 63 // bits
     return KernelTables(
@@ -88,13 +108,14 @@ def build_tables(space: ConfigurationSpace, rules: RightOfWay, *, priorities: Se
         turn=rules.give_way_turn % 6,
         rech=np.asarray([s % 6 for s in rules.rechoice], dtype=np.int64),
         fb=np.asarray([s % 6 for s in rules.fallback], dtype=np.int64),
-        ways=np.asarray(space._completions, dtype=np.int64),
-        gstart=np.asarray(starts, dtype=np.int64),
-        glen=np.asarray([len(g) for g in space.groups], dtype=np.int64),
-        plan_o=np.asarray([p.origin for p in space.plans], dtype=np.int64),
-        plan_d=np.asarray([p.destination for p in space.plans], dtype=np.int64),
-        plan_len=np.asarray([lattice.dist(p.origin, p.destination) for p in space.plans], dtype=np.int64),
+        ways=ways,
+        gstart=gstart,
+        glen=glen,
+        plan_o=np.asarray([o for o, _ in pairs], dtype=np.int64),
+        plan_d=np.asarray([d for _, d in pairs], dtype=np.int64),
+        plan_len=np.asarray([lattice.dist(o, d) for o, d in pairs], dtype=np.int64),
         per_word=per_word,
         bits=bits,
         words=-(-n // per_word),
+        max_steps=MAX_STEPS if max_steps is None else max_steps,
     )

@@ -1,0 +1,209 @@
+"""The compiled kernel agrees with the reference simulator, configuration by configuration.
+
+Every comparison is on (outcome, subkind, flown, los) against
+:func:`checkers.results.run_configuration` (one :func:`models.dynamics.simulate` each), and
+every test counts what it compared so that an empty loop fails.  Bigger sweeps are
+``@pytest.mark.slow``.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+pytest.importorskip("numba")
+
+from checkers.explore import kernel  # noqa: E402
+from checkers.explore.kernel import tables as kernel_tables  # noqa: E402
+from checkers.results import Tally, run_configuration  # noqa: E402
+from checkers.testing.strategies import configurations, lattices, rule_tables  # noqa: E402
+from models.dynamics import simulate  # noqa: E402
+from models.lattice import hex_lattice, parse_lattice  # noqa: E402
+from models.state import Scenario  # noqa: E402
+from models.traffic import ConfigurationSpace  # noqa: E402
+from resolvers.implicit import ImplicitResolver  # noqa: E402
+from resolvers.registry import make_resolver  # noqa: E402
+from resolvers.rules import DEFAULT_RULES, load_rules  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+#: The documented variant with livelocks, vertex and edge losses at N = 3 on hex:2.
+ALL_GIVE_WAY = load_rules(ROOT / "docs" / "traces" / "rules-all-give-way.toml")
+HEX2 = hex_lattice(2)
+IMPLICIT = ImplicitResolver()
+
+
+def _key(r):
+    return (r.outcome, r.subkind, r.flown, r.los)
+
+
+def _compare(space, resolver, indices, *, fuel=20, workers=1):
+    """Kernel and simulator results of ``indices``; returns the reference keys compared."""
+    got = list(kernel.results(space, resolver, fuel=fuel, indices=indices, workers=workers))
+    assert [r.index for r in got] == list(indices)
+    ref = [run_configuration(space.lattice, space.unrank(i), resolver, fuel=fuel) for i in indices]
+    for g, r in zip(got, ref):
+        assert g.configuration == r.configuration
+        assert _key(g) == _key(r), f"configuration {r.index}"
+    return [_key(r) for r in ref]
+
+
+def _kind(key) -> str:
+    outcome, subkind, _, los = key
+    if outcome == "loss_of_separation":
+        return f"los-{los.kind}"
+    return subkind or outcome
+
+
+@pytest.mark.parametrize("n", range(2, 13))
+def test_agrees_with_the_simulator_on_a_sample_at_every_n(n):
+    space = ConfigurationSpace(HEX2, n)
+    k = 60 if n <= 6 else 40
+    keys = _compare(space, IMPLICIT, space.sample_indices(min(k, len(space)), seed=n))
+    assert len(keys) == min(k, len(space))
+    if n >= 7:  # P(loss) is over 9 % from N = 7: the sample must exercise losses
+        assert any(key[0] == "loss_of_separation" for key in keys)
+
+
+def test_rule_variants_reach_every_outcome_kind_and_agree():
+    space = ConfigurationSpace(HEX2, 3)
+    kinds = Counter()
+    for rules, fuel in ((ALL_GIVE_WAY, 6), (ALL_GIVE_WAY, 20), (DEFAULT_RULES.with_(head_on_reference="heading"), 20)):
+        kinds.update(_kind(k) for k in _compare(space, ImplicitResolver(rules=rules), range(0, len(space), 5), fuel=fuel))
+    # vertex and edge losses, livelock, late and safe all compared
+    assert {"safe", "los-vertex", "los-edge", "livelock", "late"} <= set(kinds), kinds
+    assert sum(kinds.values()) == 3 * len(range(0, len(space), 5))
+
+
+def test_para_lattice_and_a_lattice_with_obstacles(tmp_path):
+    holes = {(0, 0), (1, -1), (-1, 1)}
+    path = tmp_path / "holes.json"
+    path.write_text(json.dumps({"vertices": [list(c) for c in HEX2.coords if c not in holes]}))
+    compared = Counter()
+    for spec, n, min_len, rules, fuel in (
+        ("para:5x4", 3, 3, ALL_GIVE_WAY, 8),
+        ("para:5x4", 4, 3, DEFAULT_RULES, 20),
+        (str(path), 3, 4, DEFAULT_RULES, 20),
+        (str(path), 3, 3, ALL_GIVE_WAY, 7),
+    ):
+        lat = parse_lattice(spec)
+        space = ConfigurationSpace(lat, n, min_len=min_len)
+        for key in _compare(space, ImplicitResolver(rules=rules), space.sample_indices(min(400, len(space)), seed=3),
+                            fuel=fuel):
+            compared[_kind(key)] += 1
+    assert sum(compared.values()) == 1600
+    assert compared["safe"] and compared["los-vertex"] + compared["los-edge"] and compared["late"], compared
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, database=None)
+@given(data=st.data(), rules=rule_tables(), fuel=st.integers(2, 20), n=st.integers(1, 5))
+def test_any_lattice_any_rules_agree_through_the_chunk_engine(data, rules, fuel, n):
+    lat = data.draw(lattices(max_radius=2, max_side=5, max_obstacles=3, min_len=2, min_origins=n))
+    confs = data.draw(st.lists(configurations(lat, n, min_len=2), min_size=1, max_size=6))
+    resolver = ImplicitResolver(rules=rules)
+    got = list(kernel.kernel_engine(lattice=lat, configurations=confs, resolver=resolver, fuel=fuel))
+    assert len(got) == len(confs)
+    for g, c in zip(got, confs):
+        assert g.configuration == c
+        assert _key(g) == _key(run_configuration(lat, c, resolver, fuel=fuel))
+
+
+def test_summary_is_the_tally_of_the_reference_results():
+    space = ConfigurationSpace(HEX2, 3)
+    resolver = ImplicitResolver(rules=ALL_GIVE_WAY)
+    indices = list(range(0, len(space), 3))
+    ref = Tally(HEX2)
+    firsts: dict[str, list[int]] = {}
+    for i in indices:
+        r = run_configuration(HEX2, space.unrank(i), resolver, fuel=6)
+        ref.add(r)
+        if r.violation:
+            firsts.setdefault(r.violation, []).append(i)
+    got = kernel.summarise(space, resolver, fuel=6, indices=indices, workers=1, max_violations=4, chunk=1000)
+    m, e = got.tally.metrics(), ref.metrics()
+    assert m["outcomes"] == e["outcomes"] and m["inefficiency"] == e["inefficiency"]
+    assert m["configurations"] == len(indices)
+    assert {k: v for k, v in got.violations.items() if v} == {k: v[:4] for k, v in firsts.items()}
+    assert set(firsts) == {"loss_of_separation", "livelock", "fuel_emergency"}
+
+
+def test_chunks_and_threads_do_not_change_the_summary():
+    space = ConfigurationSpace(HEX2, 5)
+    indices = space.sample_indices(20_000, seed=5)
+    one = kernel.summarise(space, IMPLICIT, fuel=20, indices=indices, workers=1)
+    many = kernel.summarise(space, IMPLICIT, fuel=20, indices=indices, workers=2, chunk=3001)
+    assert one.tally.metrics()["outcomes"] == many.tally.metrics()["outcomes"]
+    assert one.tally.inefficiency == many.tally.inefficiency
+    assert one.violations == many.violations and one.violations["loss_of_separation"]
+    assert one.tally.configurations == 20_000
+
+
+def test_exhaustive_n4_finds_the_known_losses():
+    # 130 losses of separation, the first at configuration 7961 (README, docs/traces)
+    s = kernel.summarise(ConfigurationSpace(HEX2, 4), IMPLICIT, fuel=20, workers=1)
+    assert s.tally.outcomes == {"safe": 122_285, "loss_of_separation": 130, "fuel_emergency": 0, "livelock": 0,
+                                "late": 0}
+    assert s.first_violation == 7961
+    assert round(s.tally.inefficiency, 4) == 1.1137
+
+
+def test_other_priority_orders_agree():
+    space = ConfigurationSpace(HEX2, 4)
+    checked = 0
+    for prio in ((3, 2, 1, 0), (1, 3, 0, 2)):
+        indices = space.sample_indices(150, seed=sum(prio))
+        got = kernel.results(space, IMPLICIT, fuel=20, indices=indices, priorities=prio)
+        for g, i in zip(got, indices):
+            run = simulate(Scenario.of(HEX2, space.unrank(i), prio), IMPLICIT.policy(Scenario.of(HEX2, space.unrank(i), prio)), fuel=20)
+            assert _key(g) == (run.outcome, run.subkind, run.flown, run.los)
+            checked += 1
+    assert checked == 300
+
+
+def test_runs_too_long_for_the_history_go_to_the_simulator(monkeypatch):
+    monkeypatch.setattr(kernel_tables, "MAX_STEPS", 3)
+    space = ConfigurationSpace(HEX2, 3)
+    resolver = ImplicitResolver(rules=ALL_GIVE_WAY)
+    indices = list(range(0, len(space), 40))
+    keys = _compare(space, resolver, indices, fuel=6)
+    s = kernel.summarise(space, resolver, fuel=6, indices=indices)
+    assert s.overflow > 0 and s.tally.configurations == len(keys)
+    ref = Tally(HEX2)
+    for i in indices:
+        ref.add(run_configuration(HEX2, space.unrank(i), resolver, fuel=6))
+    assert s.tally.metrics()["outcomes"] == ref.metrics()["outcomes"] and s.tally.inefficiency == ref.inefficiency
+
+
+def test_refusals_name_the_reason():
+    assert kernel.refuses(resolver=IMPLICIT, lattice=HEX2, n=4) is None
+    why = kernel.refuses(resolver=ImplicitResolver(rules=DEFAULT_RULES.with_(lookahead=2)), lattice=HEX2, n=4)
+    assert "lookahead = 2" in why
+    assert "implicit resolver only" in kernel.refuses(resolver=make_resolver("collaborative"), lattice=HEX2, n=4)
+    assert "64-bit" in kernel.refuses(resolver=IMPLICIT, lattice=HEX2, n=4, space_size=1 << 63)
+
+
+def test_chunk_engine_hands_what_it_refuses_to_the_simulator():
+    collab = make_resolver("collaborative")
+    confs = list(ConfigurationSpace(HEX2, 3).sample(5, seed=1))
+    got = list(kernel.kernel_engine(lattice=HEX2, configurations=confs, resolver=collab, fuel=20))
+    assert [_key(g) for g in got] == [_key(run_configuration(HEX2, c, collab, fuel=20)) for c in confs]
+    assert len(got) == 5
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", range(2, 13))
+def test_agrees_on_a_large_sample_at_every_n(n):
+    space = ConfigurationSpace(HEX2, n)
+    k = min(len(space), 3000)
+    assert len(_compare(space, IMPLICIT, space.sample_indices(k, seed=100 + n))) == k
+
+
+@pytest.mark.slow
+def test_agrees_exhaustively_at_n3_under_the_all_give_way_variant():
+    space = ConfigurationSpace(HEX2, 3)
+    keys = _compare(space, ImplicitResolver(rules=ALL_GIVE_WAY), range(len(space)), fuel=20)
+    assert sum(1 for k in keys if k[1] == "livelock") == 30  # README: 30 livelocks at N = 3
