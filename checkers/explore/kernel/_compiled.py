@@ -43,34 +43,49 @@ def _unrank(index, n, ways, gstart, glen, plan):
             g += 1
 
 
-@njit(cache=True, nogil=True)
-def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv):
-    """Everybody's move (SPEC §5, lookahead 1) into ``mv``: implicit_decision, compiled."""
+@njit(cache=True, nogil=True, inline="always")
+def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv,
+            owner, thead, tnext):
+    """Everybody's move (SPEC §5, lookahead 1) into ``mv``: implicit_decision, compiled.
+
+    ``owner[v]`` must hold the airborne aircraft at ``v`` (else -1); ``thead`` is all -1
+    and is left so.  Conflicts are found in :math:`O(N)` through the occupancy tables: i
+    gives way iff some aircraft whose nominal move conflicts with i's makes the table say
+    so, which is what the pairwise loop of the Python resolver computes.
+    """
     any_give = False
     for k in range(n):
+        give[k] = 0
         if air[k]:
             a = nav[(pos[k] * 6 + head[k]) * V + dest[k]]
             nom[k] = a
-            tgt[k] = nbrs[pos[k] * 6 + a]
+            u = nbrs[pos[k] * 6 + a]
+            tgt[k] = u
             mv[k] = a
-        give[k] = 0
+            if u != -1:
+                tnext[k] = thead[u]
+                thead[u] = k
     for i in range(n):
         if not air[i]:
             continue
         ti = tgt[i]
-        for j in range(i + 1, n):
-            if not air[j]:
-                continue
-            tj = tgt[j]
-            if ti == -1 or tj == -1:
-                continue
-            if ti == tj or (ti == pos[j] and tj == pos[i]):
-                if gw[nom[i], nom[j], head[i]]:
-                    give[i] = 1
-                    any_give = True
-                if gw[nom[j], nom[i], head[j]]:
-                    give[j] = 1
-                    any_give = True
+        if ti == -1:
+            continue
+        j = thead[ti]
+        while j != -1:  # vertex conflicts: everyone else heading for ti
+            if j != i and gw[nom[i], nom[j], head[i]]:
+                give[i] = 1
+                any_give = True
+                break
+            j = tnext[j]
+        if not give[i]:
+            j = owner[ti]  # swap: the aircraft at ti heading for i's position
+            if j != -1 and tgt[j] == pos[i] and gw[nom[i], nom[j], head[i]]:
+                give[i] = 1
+                any_give = True
+    for k in range(n):
+        if air[k] and tgt[k] != -1:
+            thead[tgt[k]] = -1
     if not any_give:
         return
     # First-order moves m1 (only their targets matter to the judges).
@@ -128,14 +143,14 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
                     break
 
 
-@njit(cache=True, nogil=True)
-def _key(n, pos, head, air, per_word, bits, out):
-    """Pack the collective state (airborne set, positions, headings) into ``out`` words."""
-    for w in range(out.shape[0]):
-        out[w] = 0
+@njit(cache=True, nogil=True, inline="always")
+def _key(n, pos, head, air, per_word, bits, hist, t):
+    """Pack the collective state (airborne set, positions, headings) into ``hist[t]``."""
+    for w in range(hist.shape[1]):
+        hist[t, w] = 0
     for k in range(n):
         c = pos[k] * 6 + head[k] + 1 if air[k] else 0
-        out[k // per_word] |= np.int64(c) << np.int64(bits * (k % per_word))
+        hist[t, k // per_word] |= np.int64(c) << np.int64(bits * (k % per_word))
 
 
 @njit(cache=True, nogil=True)
@@ -158,7 +173,7 @@ def fly_rows(
     ``code[c]``: outcome code; ``flown[c, k]``: SPEC §8's flown; ``los[c]``: the first loss
     of separation (t = -1 if none; also kept for a loss after the fuel, which is late, as
     the simulator's run keeps it).  Complexity: per configuration
-    :math:`O(T·N^2)` for ``T`` steps, plus :math:`O(T^2·W)` for the repetition check within
+    :math:`O(T·N)` for ``T`` steps, plus :math:`O(T^2·W)` for the repetition check within
     a landing epoch (``W`` packed words of state).
     """
     pos = np.empty(n, np.int64)
@@ -173,6 +188,9 @@ def fly_rows(
     arr = np.empty(n, np.int64)
     landed_at = np.empty(n, np.int64)
     hist = np.zeros((max_steps + 1, words), np.int64)
+    owner = np.full(V, -1, np.int64)
+    thead = np.full(V, -1, np.int64)
+    tnext = np.empty(n, np.int64)
     for c in range(plans.shape[0]):
         for k in range(n):
             p = plans[c, k]
@@ -184,7 +202,7 @@ def fly_rows(
             air[k] = 1
             landed_at[k] = -1
         nair = n
-        _key(n, pos, head, air, per_word, bits, hist[0])
+        _key(n, pos, head, air, per_word, bits, hist, 0)
         epoch = 0
         t = 0
         los_t = -1
@@ -192,13 +210,36 @@ def fly_rows(
         overflow = False
         los[c, 0] = -1
         while True:
-            _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv)
             for k in range(n):
                 if air[k]:
-                    arr[k] = nbrs[pos[k] * 6 + mv[k]]
+                    owner[pos[k]] = k
+            _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv,
+                    owner, thead, tnext)
+            hit = False
+            for k in range(n):
+                if air[k]:
+                    u = nbrs[pos[k] * 6 + mv[k]]
+                    arr[k] = u
+                    if thead[u] != -1:
+                        hit = True
+                    thead[u] = k
+            if not hit:
+                for k in range(n):
+                    if air[k]:
+                        j = owner[arr[k]]
+                        if j != -1 and j != k and arr[j] == pos[k]:
+                            hit = True
+                            break
+            for k in range(n):
+                if air[k]:
+                    owner[pos[k]] = -1
+                    thead[arr[k]] = -1
             t += 1
             # Separation (SPEC §3): the first pair in (i, j) order; one kind per pair.
+            # Searched pair by pair only in the step that has one (it ends the run).
             for i in range(n):
+                if not hit:
+                    break
                 if not air[i]:
                     continue
                 for j in range(i + 1, n):
@@ -244,12 +285,11 @@ def fly_rows(
             if t > max_steps:
                 overflow = True
                 break
-            cur = hist[t]
-            _key(n, pos, head, air, per_word, bits, cur)
+            _key(n, pos, head, air, per_word, bits, hist, t)
             for s in range(epoch, t):
                 same = True
                 for w in range(words):
-                    if hist[s, w] != cur[w]:
+                    if hist[s, w] != hist[t, w]:
                         same = False
                         break
                 if same:
