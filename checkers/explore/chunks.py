@@ -50,3 +50,13 @@ def _explicit_engine(**kwargs) -> Iterator[ConfigResult]:
 
 
 register_engine("explicit", _explicit_engine, "explicit-state explorer: shared visited set, vectorised where it can")
+
+
+def _kernel_engine(**kwargs) -> Iterator[ConfigResult]:
+    # Imported on first use: numba is loaded only by a worker that runs kernel chunks.
+    from checkers.explore.kernel import kernel_engine
+
+    return kernel_engine(**kwargs)
+
+
+register_engine("kernel", _kernel_engine, "compiled kernel (numba), implicit resolver; anything else goes to the simulator")

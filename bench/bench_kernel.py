@@ -1,0 +1,241 @@
+"""Benchmark: the compiled kernel against the plain simulator, and the exhaustive sweeps it makes possible.
+
+A benchmark, not a test: numbers depend on the machine and its load (this 2-core machine
+is shared by several developers, so prefer the ratios, measured in the same run).
+
+    python3 bench/bench_kernel.py rates   [--lattice hex:2] [--n 2-12] [--sample K] [--plain K]
+    python3 bench/bench_kernel.py process [--repeat 5]          # whole `check-safety --n 4` process
+    python3 bench/bench_kernel.py sweep   [--lattice hex:2] [--n 2-12] [--workers 2] [--out FILE.json]
+    python3 bench/bench_kernel.py hex3    [--sample4 K] [--dask-slice K]
+    python3 bench/bench_kernel.py figure  --sweep FILE.json [-o docs/report/fig_scale.png]
+
+``rates``: µs per configuration of the kernel (one thread, CPU time and wall time) on a
+sample of each N, and of the reference simulator on a smaller sample of the same
+configurations, with the ratio.  ``sweep``: every configuration of every N, exhaustive,
+with the findings (configurations, losses of separation, fuel emergencies, inefficiency),
+wall time and the process's peak memory; ``--out`` keeps them as JSON for ``figure``.
+``hex3``: hex:3 N = 3 exhaustive; N = 4: rate, a large sample, the projection for a
+Dask cluster, and a slice of N = 4 run through a Dask LocalCluster (the campaign layer with
+the kernel's chunk engine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from checkers.explore import kernel  # noqa: E402
+from checkers.results import run_configuration  # noqa: E402
+from models.lattice import parse_lattice  # noqa: E402
+from models.traffic import ConfigurationSpace  # noqa: E402
+from resolvers.implicit import ImplicitResolver  # noqa: E402
+
+IMPLICIT = ImplicitResolver()
+
+
+def _peak_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def _ns(text: str) -> list[int]:
+    out: list[int] = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        out.extend(range(int(lo), int(hi or lo) + 1))
+    return out
+
+
+def rates(args) -> None:
+    lattice = parse_lattice(args.lattice)
+    kernel.ensure_compiled()
+    print(f"# kernel vs plain simulator on {lattice.spec}, implicit, fuel 20 (one thread; machine shared)")
+    print("| N | configurations | kernel µs/config (CPU) | kernel µs/config (wall) | simulator µs/config (CPU) | ratio |")
+    print("|---|---|---|---|---|---|")
+    for n in _ns(args.n):
+        space = ConfigurationSpace(lattice, n)
+        idx = space.sample_indices(min(args.sample, len(space)), seed=n)
+        wall, cpu = time.perf_counter(), time.process_time()
+        kernel.summarise(space, IMPLICIT, fuel=20, indices=idx, workers=1)
+        k_cpu = (time.process_time() - cpu) / len(idx)
+        k_wall = (time.perf_counter() - wall) / len(idx)
+        confs = [space.unrank(i) for i in idx[: args.plain]]
+        cpu = time.process_time()
+        for c in confs:
+            run_configuration(lattice, c, IMPLICIT, fuel=20)
+        s_cpu = (time.process_time() - cpu) / len(confs)
+        print(f"| {n} | {len(space):,} | {1e6 * k_cpu:.2f} | {1e6 * k_wall:.2f} | {1e6 * s_cpu:.1f} | "
+              f"{s_cpu / k_cpu:.0f}× |", flush=True)
+    print(f"peak memory {_peak_mib():.0f} MiB")
+
+
+def process(args) -> None:
+    def once(*extra: str) -> float:
+        start = time.perf_counter()
+        out = subprocess.run([sys.executable, "-m", "checkers.cli.check_safety", "--n", "4", "--json", "--no-progress",
+                              *extra], capture_output=True, text=True, cwd=ROOT)
+        elapsed = time.perf_counter() - start
+        if out.returncode not in (0, 1):
+            raise SystemExit(out.stderr)
+        return elapsed
+
+    once()  # the first run may compile and cache the kernel
+    for engine in ("kernel", "summary"):
+        times = sorted(once("--engine", engine) for _ in range(args.repeat))
+        print(f"check-safety --n 4 --engine {engine}: whole process min {times[0]:.2f} s, median "
+              f"{times[len(times) // 2]:.2f} s over {args.repeat} runs", flush=True)
+    cold = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import numba, numpy"], cwd=ROOT)
+    print(f"python -c 'import numba, numpy' alone: {time.perf_counter() - cold:.2f} s")
+
+
+def sweep(args) -> None:
+    lattice = parse_lattice(args.lattice)
+    kernel.ensure_compiled()
+    rows = []
+    print(f"# exhaustive sweep on {lattice.spec}, implicit, fuel 20, {args.workers} thread(s); machine shared")
+    print("| N | configurations | safe | loss of separation | fuel emergency | inefficiency | wall s | µs/config "
+          "(wall) | peak MiB |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    grand = time.perf_counter()
+    for n in _ns(args.n):
+        space = ConfigurationSpace(lattice, n)
+        start = time.perf_counter()
+        s = kernel.summarise(space, IMPLICIT, fuel=20, workers=args.workers)
+        wall = time.perf_counter() - start
+        o = s.tally.outcomes
+        row = {"lattice": lattice.spec, "n": n, "configurations": s.tally.configurations, "outcomes": o,
+               "inefficiency": s.tally.inefficiency, "wall_seconds": wall, "workers": args.workers,
+               "first_violation": s.first_violation, "peak_mib": _peak_mib(), "complete": s.complete}
+        rows.append(row)
+        los = o["loss_of_separation"]
+        print(f"| {n} | {s.tally.configurations:,} | {o['safe']:,} | {los:,} ({100 * los / s.tally.configurations:.2f} %) | "
+              f"{o['fuel_emergency']:,} | {s.tally.inefficiency:.4f} | {wall:.1f} | "
+              f"{1e6 * wall / s.tally.configurations:.2f} | {row['peak_mib']:.0f} |", flush=True)
+        if args.out:
+            Path(args.out).write_text(json.dumps(rows, indent=1) + "\n")
+    total = sum(r["configurations"] for r in rows)
+    print(f"total {total:,} configurations in {time.perf_counter() - grand:.1f} s")
+
+
+def hex3(args) -> None:
+    lattice = parse_lattice("hex:3")
+    kernel.ensure_compiled()
+    s3 = ConfigurationSpace(lattice, 3)
+    start = time.perf_counter()
+    s = kernel.summarise(s3, IMPLICIT, fuel=20, workers=args.workers)
+    wall = time.perf_counter() - start
+    o = s.tally.outcomes
+    print(f"hex:3 N=3 exhaustive: {s.tally.configurations:,} configurations, safe {o['safe']:,}, "
+          f"loss of separation {o['loss_of_separation']:,}, fuel emergency {o['fuel_emergency']:,} "
+          f"(livelock {o['livelock']:,}, late {o['late']:,}), inefficiency {s.tally.inefficiency:.4f}, "
+          f"first violations {s.violations}; {wall:.1f} s wall on {args.workers} thread(s), peak {_peak_mib():.0f} MiB",
+          flush=True)
+    s4 = ConfigurationSpace(lattice, 4)
+    idx = s4.sample_indices(args.sample4, seed=4)
+    start = time.perf_counter()
+    s = kernel.summarise(s4, IMPLICIT, fuel=20, indices=idx, workers=args.workers)
+    wall = time.perf_counter() - start
+    o = s.tally.outcomes
+    rate = len(idx) / wall
+    print(f"hex:3 N=4 sample of {len(idx):,} of {len(s4):,} (seed 4): loss of separation {o['loss_of_separation']:,} "
+          f"({100 * o['loss_of_separation'] / len(idx):.3f} %), fuel emergency {o['fuel_emergency']:,}, inefficiency "
+          f"{s.tally.inefficiency:.4f}; {rate:,.0f} configurations/s on {args.workers} thread(s) "
+          f"({1e6 / rate * args.workers:.2f} µs per configuration per thread)", flush=True)
+    per_core = rate / args.workers
+    for cores in (2, 64, 256):
+        print(f"  projected exhaustive N=4 ({len(s4):,}): {len(s4) / (per_core * cores) / 60:,.1f} min on {cores} cores "
+              "at this machine's per-core rate", flush=True)
+    if args.dask_slice:
+        _dask_slice(lattice, s4, args.dask_slice)
+
+
+def _dask_slice(lattice, space, k: int) -> None:
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        print("  dask slice: distributed is not installed")
+        return
+    from checkers.campaigns import DaskExecutor, Job, run_campaign
+    from checkers.results import Tally
+
+    job = Job.of(lattice=lattice, n=space.n, min_len=4, fuel=20, resolver_name="implicit", resolver=IMPLICIT,
+                 engine="kernel")
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        executor = DaskExecutor(address=cluster.scheduler_address)
+        start = time.perf_counter()
+        tally = Tally(lattice)
+        try:
+            for r in run_campaign(job, range(k), executor=executor, chunk_size=20_000):
+                tally.add(r)
+        finally:
+            executor.close()
+        wall = time.perf_counter() - start
+    ref = kernel.summarise(space, IMPLICIT, fuel=20, indices=range(k), workers=1)
+    same = ref.tally.outcomes == tally.outcomes and ref.tally.inefficiency == tally.inefficiency
+    print(f"  Dask LocalCluster (2 workers) slice 0..{k - 1} of hex:3 N=4 through the campaign layer (kernel chunks): "
+          f"{tally.outcomes}, {wall:.1f} s ({k / wall:,.0f} configurations/s, per-configuration results shipped); "
+          f"equals the in-process kernel: {same}", flush=True)
+
+
+def figure(args) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = json.loads(Path(args.sweep).read_text())
+    ns = [r["n"] for r in rows]
+    p_los = [r["outcomes"]["loss_of_separation"] / r["configurations"] for r in rows]
+    ineff = [r["inefficiency"] for r in rows]
+    fig, ax1 = plt.subplots(figsize=(6.4, 4.0))
+    ax1.plot(ns, [100 * p for p in p_los], "o-", color="tab:red", label="P(loss of separation)")
+    ax1.set_xlabel("aircraft N (hex:2, every configuration)")
+    ax1.set_ylabel("P(loss of separation) [%]", color="tab:red")
+    ax2 = ax1.twinx()
+    ax2.plot(ns, ineff, "s--", color="tab:blue", label="inefficiency")
+    ax2.set_ylabel("mean inefficiency (runs that kept separation)", color="tab:blue")
+    ax1.set_xticks(ns)
+    ax1.grid(alpha=0.3)
+    ax1.set_title("Implicit rules on hex:2, fuel 20: exhaustive for every N")
+    fig.tight_layout()
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.output, dpi=120)
+    print(f"wrote {args.output}")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("rates")
+    r.add_argument("--lattice", default="hex:2")
+    r.add_argument("--n", default="2-12")
+    r.add_argument("--sample", type=int, default=200_000)
+    r.add_argument("--plain", type=int, default=400)
+    pr = sub.add_parser("process")
+    pr.add_argument("--repeat", type=int, default=5)
+    s = sub.add_parser("sweep")
+    s.add_argument("--lattice", default="hex:2")
+    s.add_argument("--n", default="2-12")
+    s.add_argument("--workers", type=int, default=2)
+    s.add_argument("--out")
+    h = sub.add_parser("hex3")
+    h.add_argument("--workers", type=int, default=2)
+    h.add_argument("--sample4", type=int, default=2_000_000)
+    h.add_argument("--dask-slice", type=int, default=200_000)
+    f = sub.add_parser("figure")
+    f.add_argument("--sweep", required=True)
+    f.add_argument("-o", "--output", default=str(ROOT / "docs" / "report" / "fig_scale.png"))
+    args = p.parse_args()
+    {"rates": rates, "process": process, "sweep": sweep, "hex3": hex3, "figure": figure}[args.cmd](args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,94 @@
+"""The ``kernel`` engine: the implicit resolver compiled (numba), in constant memory.
+
+First in ``--engine auto``'s order: it takes every implicit-resolver request with
+``lookahead = 1`` on any lattice when numba is installed, and says why otherwise (numba
+missing, another resolver, ``lookahead = 2``), so auto takes the next engine.
+
+* Local runs (with or without ``--workers K``: K threads, default every local core) fly
+  chunks of configurations in native code in this process; summaries never build a
+  Python object per configuration and ``--results`` streams chunk by chunk, so memory
+  does not grow with the space.
+* ``--store`` / ``--scheduler`` run the same configurations as campaign chunks through the
+  kernel's chunk engine (:mod:`checkers.explore.chunks`), on local cores or a Dask
+  cluster, resumable.
+"""
+
+from __future__ import annotations
+
+import resource
+
+from checkers.explore.engines._campaign import exclusive_options, run_as_campaign
+from checkers.explore.engines.base import Engine, OnResult, Recorder, Report, Request, register
+from checkers.progress import progress_bar
+
+__all__ = ["KernelEngine"]
+
+
+def _peak_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
+
+
+class KernelEngine(Engine):
+    name = "kernel"
+    description = ("compiled kernel (numba) for the implicit resolver: native code, constant memory, local threads "
+                   "(--workers), or campaign chunks with --store / --scheduler")
+
+    def unavailable(self) -> str | None:
+        from checkers.explore import kernel
+
+        return kernel.unavailable()
+
+    def refuses(self, request: Request) -> str | None:
+        from checkers.explore import kernel
+
+        return exclusive_options(request) or kernel.refuses(
+            resolver=request.resolver, lattice=request.lattice, n=request.n, space_size=len(request.space))
+
+    def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
+        if request.store is not None or request.scheduler is not None:
+            return run_as_campaign(request, "kernel", on_result)
+        from checkers.explore import kernel
+
+        threads = kernel._threads(request.workers)
+        compile_seconds = kernel.ensure_compiled()
+        bar = progress_bar(total=request.total, enabled=request.progress,
+                           desc=f"N={request.n} {request.resolver_name} kernel")
+        indices = None if request.exhaustive else request.indices
+        try:
+            if not request.records:
+                s = kernel.summarise(request.space, request.resolver, fuel=request.fuel, indices=indices,
+                                     workers=threads, max_violations=request.max_violations, on_finished=bar.update)
+                report = Report(s.tally, s.first_violation, {k: v for k, v in s.violations.items() if v},
+                                complete=s.complete)
+                fallbacks, seconds = s.overflow, s.seconds
+            else:
+                recorder = Recorder(request, on_result)
+                complete = True
+                try:
+                    for r in kernel.results(request.space, request.resolver, fuel=request.fuel, indices=indices,
+                                            workers=threads):
+                        recorder.add(r)
+                        bar.update(1)
+                except KeyboardInterrupt:
+                    complete = False
+                report = recorder.report(complete=complete)
+                fallbacks, seconds = None, recorder.tally.compute_seconds
+        finally:
+            bar.close()
+        done = report.tally.configurations
+        figures = {
+            "threads": threads,
+            "us_per_configuration": 1e6 * seconds / done if done else None,
+            "compile_seconds": round(compile_seconds, 3),
+            "peak_memory_mb": round(_peak_mib(), 1),
+        }
+        if fallbacks:
+            figures["simulator_fallbacks"] = fallbacks
+        report.stats = {"kernel": figures}
+        us = f"{figures['us_per_configuration']:.2f} µs / configuration" if done else "no configuration"
+        report.lines = [f"  kernel               {us}, {threads} thread(s), peak memory {figures['peak_memory_mb']:.0f} MiB"
+                        + (f", {fallbacks} run(s) handed to the simulator" if fallbacks else "")]
+        return report
+
+
+register(KernelEngine())
