@@ -7,6 +7,7 @@ is shared by several developers, so prefer the ratios, measured in the same run)
     python3 bench/bench_kernel.py process [--repeat 5]          # whole `check-safety --n 4` process
     python3 bench/bench_kernel.py sweep   [--lattice hex:2] [--n 2-12] [--workers 2] [--out FILE.json]
     python3 bench/bench_kernel.py hex3    [--sample4 K] [--dask-slice K]
+    python3 bench/bench_kernel.py priorities [--n 4]          # every priority order (--all-priorities)
     python3 bench/bench_kernel.py figure  --sweep FILE.json [-o docs/report/fig_scale.png]
 
 ``rates``: µs per configuration of the kernel (one thread, CPU time and wall time) on a
@@ -101,58 +102,61 @@ def sweep(args) -> None:
     kernel.ensure_compiled()
     rows = []
     print(f"# exhaustive sweep on {lattice.spec}, implicit, fuel 20, {args.workers} thread(s); machine shared")
-    print("| N | configurations | safe | loss of separation | fuel emergency | inefficiency | wall s | µs/config "
-          "(wall) | peak MiB |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| N | configurations | safe | loss of separation | fuel emergency | inefficiency | wall s | CPU s | "
+          "µs/config (CPU) | peak MiB |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     grand = time.perf_counter()
     for n in _ns(args.n):
         space = ConfigurationSpace(lattice, n)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         s = kernel.summarise(space, IMPLICIT, fuel=20, workers=args.workers)
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu
         o = s.tally.outcomes
-        row = {"lattice": lattice.spec, "n": n, "configurations": s.tally.configurations, "outcomes": o,
+        row = {"cpu_seconds": cpu, "lattice": lattice.spec, "n": n, "configurations": s.tally.configurations, "outcomes": o,
                "inefficiency": s.tally.inefficiency, "wall_seconds": wall, "workers": args.workers,
                "first_violation": s.first_violation, "peak_mib": _peak_mib(), "complete": s.complete}
         rows.append(row)
         los = o["loss_of_separation"]
         print(f"| {n} | {s.tally.configurations:,} | {o['safe']:,} | {los:,} ({100 * los / s.tally.configurations:.2f} %) | "
-              f"{o['fuel_emergency']:,} | {s.tally.inefficiency:.4f} | {wall:.1f} | "
-              f"{1e6 * wall / s.tally.configurations:.2f} | {row['peak_mib']:.0f} |", flush=True)
+              f"{o['fuel_emergency']:,} | {s.tally.inefficiency:.4f} | {wall:.1f} | {cpu:.1f} | "
+              f"{1e6 * cpu / s.tally.configurations:.2f} | {row['peak_mib']:.0f} |", flush=True)
         if args.out:
             Path(args.out).write_text(json.dumps(rows, indent=1) + "\n")
     total = sum(r["configurations"] for r in rows)
-    print(f"total {total:,} configurations in {time.perf_counter() - grand:.1f} s")
+    cpu = sum(r["cpu_seconds"] for r in rows)
+    print(f"total {total:,} configurations in {time.perf_counter() - grand:.1f} s wall, {cpu:.1f} s CPU "
+          f"(= {cpu / 2 / 60:.1f} min on 2 otherwise idle cores)")
 
 
 def hex3(args) -> None:
     lattice = parse_lattice("hex:3")
     kernel.ensure_compiled()
     s3 = ConfigurationSpace(lattice, 3)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     s = kernel.summarise(s3, IMPLICIT, fuel=20, workers=args.workers)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     o = s.tally.outcomes
     print(f"hex:3 N=3 exhaustive: {s.tally.configurations:,} configurations, safe {o['safe']:,}, "
           f"loss of separation {o['loss_of_separation']:,}, fuel emergency {o['fuel_emergency']:,} "
           f"(livelock {o['livelock']:,}, late {o['late']:,}), inefficiency {s.tally.inefficiency:.4f}, "
-          f"first violations {s.violations}; {wall:.1f} s wall on {args.workers} thread(s), peak {_peak_mib():.0f} MiB",
+          f"first violations {s.violations}; {wall:.1f} s wall, {cpu:.1f} s CPU on {args.workers} thread(s) "
+          f"({1e6 * cpu / len(s3):.2f} µs CPU per configuration), peak {_peak_mib():.0f} MiB",
           flush=True)
     s4 = ConfigurationSpace(lattice, 4)
     idx = s4.sample_indices(args.sample4, seed=4)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     s = kernel.summarise(s4, IMPLICIT, fuel=20, indices=idx, workers=args.workers)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     o = s.tally.outcomes
     rate = len(idx) / wall
     print(f"hex:3 N=4 sample of {len(idx):,} of {len(s4):,} (seed 4): loss of separation {o['loss_of_separation']:,} "
           f"({100 * o['loss_of_separation'] / len(idx):.3f} %), fuel emergency {o['fuel_emergency']:,}, inefficiency "
-          f"{s.tally.inefficiency:.4f}; {rate:,.0f} configurations/s on {args.workers} thread(s) "
-          f"({1e6 / rate * args.workers:.2f} µs per configuration per thread)", flush=True)
-    per_core = rate / args.workers
+          f"{s.tally.inefficiency:.4f}; {rate:,.0f} configurations/s wall on {args.workers} thread(s), "
+          f"{1e6 * cpu / len(idx):.2f} µs CPU per configuration", flush=True)
+    per_core = len(idx) / cpu  # configurations per CPU second: what a dedicated core does
     for cores in (2, 64, 256):
         print(f"  projected exhaustive N=4 ({len(s4):,}): {len(s4) / (per_core * cores) / 60:,.1f} min on {cores} cores "
-              "at this machine's per-core rate", flush=True)
+              "dedicated to it at this machine's per-core (CPU-time) rate", flush=True)
     if args.dask_slice:
         _dask_slice(lattice, s4, args.dask_slice)
 
@@ -183,6 +187,39 @@ def _dask_slice(lattice, space, k: int) -> None:
     print(f"  Dask LocalCluster (2 workers) slice 0..{k - 1} of hex:3 N=4 through the campaign layer (kernel chunks): "
           f"{tally.outcomes}, {wall:.1f} s ({k / wall:,.0f} configurations/s, per-configuration results shipped); "
           f"equals the in-process kernel: {same}", flush=True)
+
+
+def priorities(args) -> None:
+    """Every priority order of every configuration at N (the --all-priorities question), via the kernel."""
+    from itertools import permutations
+
+    import numpy as np
+
+    from checkers.explore.kernel import _Block, _fly
+    from checkers.explore.kernel.tables import build_tables
+
+    lattice = parse_lattice(args.lattice)
+    kernel.ensure_compiled()
+    space = ConfigurationSpace(lattice, args.n)
+    orders = list(permutations(range(args.n)))
+    start = time.perf_counter()
+    unsafe_any = np.zeros(len(space), dtype=bool)
+    unsafe_all = np.ones(len(space), dtype=bool)
+    print(f"# every priority order: {len(orders)} orders x {len(space):,} configurations of N={args.n} on {lattice.spec}")
+    for order in orders:
+        tables = build_tables(space, IMPLICIT.rules, priorities=order)
+        block = _Block.empty(len(space), args.n)
+        _fly(tables, np.arange(len(space), dtype=np.int64), 20, block)
+        bad = block.code != 0
+        unsafe_any |= bad
+        unsafe_all &= bad
+        first = int(np.flatnonzero(bad)[0]) if bad.any() else None
+        print(f"order {order}: loss of separation {int((block.code == 1).sum()):,}, fuel emergency "
+              f"{int((block.code >= 2).sum()):,}, first {first}", flush=True)
+    wall = time.perf_counter() - start
+    print(f"{int(unsafe_any.sum()):,} configurations fail under at least one order, {int(unsafe_all.sum()):,} under "
+          f"every order, {len(space) - int(unsafe_any.sum()):,} are safe under all {len(orders)}; "
+          f"{len(orders) * len(space):,} runs in {wall:.1f} s (one thread)")
 
 
 def figure(args) -> None:
@@ -230,11 +267,15 @@ def main() -> None:
     h.add_argument("--workers", type=int, default=2)
     h.add_argument("--sample4", type=int, default=2_000_000)
     h.add_argument("--dask-slice", type=int, default=200_000)
+    a = sub.add_parser("priorities")
+    a.add_argument("--lattice", default="hex:2")
+    a.add_argument("--n", type=int, default=4)
     f = sub.add_parser("figure")
     f.add_argument("--sweep", required=True)
     f.add_argument("-o", "--output", default=str(ROOT / "docs" / "report" / "fig_scale.png"))
     args = p.parse_args()
-    {"rates": rates, "process": process, "sweep": sweep, "hex3": hex3, "figure": figure}[args.cmd](args)
+    {"rates": rates, "process": process, "sweep": sweep, "hex3": hex3, "priorities": priorities,
+     "figure": figure}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -69,6 +69,18 @@ def test_agrees_with_the_simulator_on_a_sample_at_every_n(n):
         assert any(key[0] == "loss_of_separation" for key in keys)
 
 
+def test_hex3_sample_and_its_first_losses_agree():
+    # hex:3, N = 3: 753 of 26,373,480 lose separation (bench/bench_kernel.py hex3); the
+    # first five are 838888, 838965, 882596, 882673, 883460
+    space = ConfigurationSpace(hex_lattice(3), 3)
+    firsts = [838888, 838965, 882596, 882673, 883460]
+    keys = _compare(space, IMPLICIT, sorted(set(space.sample_indices(150, seed=3)) | set(firsts)))
+    assert len(keys) == 155
+    assert sum(k[0] == "loss_of_separation" for k in keys) >= 5
+    s = kernel.summarise(space, IMPLICIT, fuel=20, indices=range(838_000, 883_461), workers=1)
+    assert s.violations["loss_of_separation"] == firsts
+
+
 def test_rule_variants_reach_every_outcome_kind_and_agree():
     space = ConfigurationSpace(HEX2, 3)
     kinds = Counter()
@@ -110,6 +122,15 @@ def test_any_lattice_any_rules_agree_through_the_chunk_engine(data, rules, fuel,
     for g, c in zip(got, confs):
         assert g.configuration == c
         assert _key(g) == _key(run_configuration(lat, c, resolver, fuel=fuel))
+
+
+def test_every_chunk_is_flown():
+    space = ConfigurationSpace(HEX2, 4)
+    confs = list(space.sample(25, seed=4))
+    got = list(kernel.fly_configurations(HEX2, iter(confs), IMPLICIT, fuel=20, chunk=7))
+    assert [g.configuration for g in got] == confs
+    assert [_key(g) for g in got] == [_key(r) for r in kernel.results(space, IMPLICIT, fuel=20,
+                                                                      indices=[c.index for c in confs], chunk=6)]
 
 
 def test_summary_is_the_tally_of_the_reference_results():

@@ -23,6 +23,7 @@ May import: ``models``, ``resolvers``, :mod:`checkers.results`.
 
 from __future__ import annotations
 
+import itertools
 import sys
 import threading
 import time
@@ -394,7 +395,7 @@ def fly_configurations(
         fly_rows(b.plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), b.code, b.flown, b.los)
         each = (time.perf_counter() - start) / len(pending)
         yield from _to_results(lattice, resolver, fuel, pending, b, each)
-        pending = []
+        pending = [conf for conf in itertools.islice(it, 1)]  # the next chunk's first, if any
 
 
 def kernel_engine(
