@@ -174,15 +174,20 @@ def test_exhaustive_n4_finds_the_known_losses():
 
 def test_other_priority_orders_agree():
     space = ConfigurationSpace(HEX2, 4)
-    checked = 0
+    # Priorities rarely change a run (1 configuration in ~300); these are some where the
+    # reversed order flies differently from the canonical one, plus a random sample.
+    differ = [1343, 2058, 4858, 5302, 5418, 5442, 5466, 5712, 6791, 7148, 10291, 10292]
+    checked = changed = 0
     for prio in ((3, 2, 1, 0), (1, 3, 0, 2)):
-        indices = space.sample_indices(150, seed=sum(prio))
-        got = kernel.results(space, IMPLICIT, fuel=20, indices=indices, priorities=prio)
-        for g, i in zip(got, indices):
-            run = simulate(Scenario.of(HEX2, space.unrank(i), prio), IMPLICIT.policy(Scenario.of(HEX2, space.unrank(i), prio)), fuel=20)
+        indices = sorted(set(space.sample_indices(60, seed=sum(prio))) | set(differ))
+        canonical = {r.index: _key(r) for r in kernel.results(space, IMPLICIT, fuel=20, indices=indices)}
+        for g in kernel.results(space, IMPLICIT, fuel=20, indices=indices, priorities=prio):
+            scenario = Scenario.of(HEX2, space.unrank(g.index), prio)
+            run = simulate(scenario, IMPLICIT.policy(scenario), fuel=20)
             assert _key(g) == (run.outcome, run.subkind, run.flown, run.los)
+            changed += _key(g) != canonical[g.index]
             checked += 1
-    assert checked == 300
+    assert checked >= 2 * 60 and changed >= 12
 
 
 def test_runs_too_long_for_the_history_go_to_the_simulator(monkeypatch):
