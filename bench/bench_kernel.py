@@ -162,6 +162,7 @@ def hex3(args) -> None:
 
 
 def _dask_slice(lattice, space, k: int) -> None:
+    """A slice of ``space`` through a Dask LocalCluster, two ways: summary tasks, and campaign chunks."""
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -170,23 +171,40 @@ def _dask_slice(lattice, space, k: int) -> None:
     from checkers.campaigns import DaskExecutor, Job, run_campaign
     from checkers.results import Tally
 
-    job = Job.of(lattice=lattice, n=space.n, min_len=4, fuel=20, resolver_name="implicit", resolver=IMPLICIT,
-                 engine="kernel")
+    ref = kernel.summarise(space, IMPLICIT, fuel=20, indices=range(k), workers=1)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with Client(cluster) as client:
+            # 1. summary tasks: each worker flies a slice in the kernel and returns a few numbers
+            step = max(1, k // 16)
+            start = time.perf_counter()
+            futures = [client.submit(kernel.summarise_slice, vertices=lattice.coords, lattice_spec=lattice.spec,
+                                     n=space.n, min_len=4, fuel=20, rules=IMPLICIT.rules.to_dict(), start=a,
+                                     stop=min(a + step, k), pure=False) for a in range(0, k, step)]
+            merged = kernel.merge_slices(lattice, client.gather(futures))
+            wall = time.perf_counter() - start
+            same = merged.tally.outcomes == ref.tally.outcomes and merged.tally.inefficiency == ref.tally.inefficiency
+            print(f"  Dask LocalCluster (2 workers): configurations 0..{k - 1} of hex:3 N=4 as 16 summary tasks "
+                  f"(kernel.summarise_slice): {merged.tally.outcomes['loss_of_separation']} losses, {wall:.1f} s "
+                  f"({k / wall:,.0f} configurations/s, first call per worker loads the kernel); equals the "
+                  f"in-process kernel: {same}", flush=True)
+        # 2. the campaign layer with the kernel's chunk engine (records per configuration, --store-able)
+        small = min(k, 40_000)
+        job = Job.of(lattice=lattice, n=space.n, min_len=4, fuel=20, resolver_name="implicit", resolver=IMPLICIT,
+                     engine="kernel")
         executor = DaskExecutor(address=cluster.scheduler_address)
         start = time.perf_counter()
         tally = Tally(lattice)
         try:
-            for r in run_campaign(job, range(k), executor=executor, chunk_size=20_000):
+            for r in run_campaign(job, range(small), executor=executor, chunk_size=5_000):
                 tally.add(r)
         finally:
             executor.close()
         wall = time.perf_counter() - start
-    ref = kernel.summarise(space, IMPLICIT, fuel=20, indices=range(k), workers=1)
-    same = ref.tally.outcomes == tally.outcomes and ref.tally.inefficiency == tally.inefficiency
-    print(f"  Dask LocalCluster (2 workers) slice 0..{k - 1} of hex:3 N=4 through the campaign layer (kernel chunks): "
-          f"{tally.outcomes}, {wall:.1f} s ({k / wall:,.0f} configurations/s, per-configuration results shipped); "
-          f"equals the in-process kernel: {same}", flush=True)
+    ref_small = kernel.summarise(space, IMPLICIT, fuel=20, indices=range(small), workers=1)
+    same = ref_small.tally.outcomes == tally.outcomes and ref_small.tally.inefficiency == tally.inefficiency
+    print(f"  Dask LocalCluster (2 workers): configurations 0..{small - 1} through the campaign layer (kernel chunk "
+          f"engine, one record per configuration): {wall:.1f} s ({small / wall:,.0f} configurations/s); equals the "
+          f"in-process kernel: {same}", flush=True)
 
 
 def priorities(args) -> None:

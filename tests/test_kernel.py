@@ -233,3 +233,15 @@ def test_agrees_exhaustively_at_n3_under_the_all_give_way_variant():
     space = ConfigurationSpace(HEX2, 3)
     keys = _compare(space, ImplicitResolver(rules=ALL_GIVE_WAY), range(len(space)), fuel=20)
     assert sum(1 for k in keys if k[1] == "livelock") == 30  # README: 30 livelocks at N = 3
+
+
+def test_slices_merge_into_the_whole_summary():
+    space = ConfigurationSpace(HEX2, 4)
+    whole = kernel.summarise(space, IMPLICIT, fuel=20, indices=range(0, 30_000), workers=1)
+    parts = [kernel.summarise_slice(vertices=HEX2.coords, lattice_spec=HEX2.spec, n=4, min_len=4, fuel=20,
+                                    rules=DEFAULT_RULES.to_dict(), start=a, stop=min(a + 7_000, 30_000))
+             for a in range(0, 30_000, 7_000)]
+    merged = kernel.merge_slices(HEX2, reversed(parts))
+    assert len(parts) == 5 and merged.tally.configurations == 30_000
+    assert merged.tally.outcomes == whole.tally.outcomes and merged.tally.inefficiency == whole.tally.inefficiency
+    assert merged.violations == whole.violations and whole.violations["loss_of_separation"]

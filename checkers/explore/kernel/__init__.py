@@ -46,6 +46,8 @@ __all__ = [
     "results",
     "kernel_engine",
     "fly_configurations",
+    "summarise_slice",
+    "merge_slices",
     "ensure_compiled",
     "CHUNK",
 ]
@@ -298,6 +300,47 @@ def summarise(
             firsts[kind] = sorted(firsts[kind] + [r.index])[: max(max_violations, 0)]
     return KernelSummary(tally, firsts, overflow=len(fallback), seconds=seconds, compile_seconds=compile_seconds,
                          complete=complete)
+
+
+def summarise_slice(
+    *, vertices: Sequence[tuple[int, int]], lattice_spec: str, n: int, min_len: int, fuel: int, rules: dict,
+    start: int, stop: int, max_violations: int = 5,
+) -> dict:
+    """The summary of configurations ``start..stop-1`` as plain data: a task for a cluster.
+
+    Everything comes in as plain values (a Dask worker on another host rebuilds the
+    lattice, space and rules) and goes back as a small dict — ``outcomes``,
+    ``flown_by_dist``, ``aircraft``, ``violations``, ``seconds`` — whatever the size of the
+    slice, so a cluster ships kilobytes per task, not a record per configuration.
+    :func:`merge_slices` adds them into one :class:`Tally`.
+    """
+    from models.lattice import Lattice
+    from resolvers.implicit import ImplicitResolver
+    from resolvers.rules import RightOfWay
+
+    lattice = Lattice(lattice_spec, tuple(tuple(v) for v in vertices))
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    resolver = ImplicitResolver(rules=RightOfWay.from_dict(rules))
+    s = summarise(space, resolver, fuel=fuel, indices=range(start, stop), workers=1, max_violations=max_violations)
+    t = s.tally
+    return {"start": start, "stop": stop, "configurations": t.configurations, "outcomes": dict(t.outcomes),
+            "flown_by_dist": dict(t._flown_by_dist), "aircraft": t._aircraft, "violations": s.violations,
+            "seconds": s.seconds}
+
+
+def merge_slices(lattice, slices: Iterable[dict], *, max_violations: int = 5) -> KernelSummary:
+    """One :class:`KernelSummary` from :func:`summarise_slice` results (any order)."""
+    tally = Tally(lattice)
+    firsts: dict[str, list[int]] = {LOSS_OF_SEPARATION: [], LIVELOCK: [], FUEL_EMERGENCY: []}
+    seconds = 0.0
+    for part in sorted(slices, key=lambda p: p["start"]):
+        tally.merge(configurations=part["configurations"], outcomes=part["outcomes"],
+                    flown_by_dist={int(d): f for d, f in part["flown_by_dist"].items()}, aircraft=part["aircraft"],
+                    compute_seconds=part["seconds"])
+        for kind, idx in part["violations"].items():
+            firsts[kind] = (firsts[kind] + list(idx))[:max_violations]
+        seconds += part["seconds"]
+    return KernelSummary(tally, firsts, seconds=seconds)
 
 
 # -- per-configuration results ------------------------------------------------------------
