@@ -37,7 +37,11 @@ __all__ = [
     "collaborative_decision",
     "CollaborativeResolver",
     "CollaborativeGreedyResolver",
+    "collaborative_record",
 ]
+
+#: Events kept per round in a decision record (the depth-first search is 6^N at worst).
+MAX_EVENTS = 200
 
 #: One option: (direction, vertex reached).
 Option = tuple[int, int]
@@ -82,30 +86,53 @@ def _collides(p: int, u: int, pos: list[int], claimed: list[int], others: list[i
     return any(pair_conflict(p, u, pos[j], claimed[j]) for j in others)
 
 
-def _serial(order: list[int], pos: list[int], opts: dict[int, tuple[Option, ...]]) -> tuple[dict[int, int], int]:
-    """Serial allocation in ``order``; no free option keeps the first.  Returns (ranks, claims)."""
+def _serial(
+    order: list[int], pos: list[int], opts: dict[int, tuple[Option, ...]], log: list | None = None
+) -> tuple[dict[int, int], int]:
+    """Serial allocation in ``order``; no free option keeps the first.  Returns (ranks, claims).
+
+    ``log``, when given, receives the round's events (:func:`_log_claim`); it never
+    changes the allocation.
+    """
     claimed = [NO_VERTEX] * len(pos)
     done: list[int] = []
     ranks: dict[int, int] = {}
     claims = 0
     for k in order:
         rank = 0
+        found = False
         for r, (_, u) in enumerate(opts[k]):
             claims += 1
             if not _collides(pos[k], u, pos, claimed, done):
                 rank = r
+                found = True
+                if log is not None:
+                    _log_claim(log, k, r, pos, claimed, done, u)
                 break
+            if log is not None:
+                _log_claim(log, k, r, pos, claimed, done, u)
+        if not found and log is not None:
+            log.append(("keeps_first", k, 0, ()))
         ranks[k] = rank
         claimed[k] = opts[k][rank][1]
         done.append(k)
     return ranks, claims
 
 
-def _backtracking(order: list[int], pos: list[int], opts: dict[int, tuple[Option, ...]]) -> tuple[dict[int, int] | None, int]:
+def _log_claim(log: list, k: int, r: int, pos: list[int], claimed: list[int], above: list[int], u: int) -> None:
+    """Append ``("claim", k, rank, blocked_by)``: who, among the claims standing, blocks it."""
+    blocked = tuple(j for j in above if pair_conflict(pos[k], u, pos[j], claimed[j]))
+    log.append(("claim", k, r, blocked))
+
+
+def _backtracking(
+    order: list[int], pos: list[int], opts: dict[int, tuple[Option, ...]], log: list | None = None
+) -> tuple[dict[int, int] | None, int]:
     """Depth-first claims in ``order``: the lexicographically first conflict-free ranks.
 
     Worst case :math:`O(6^N)` claims; in practice a handful, since most rounds have no
-    conflict and the first claim of each aircraft stands.
+    conflict and the first claim of each aircraft stands.  ``log``, when given, receives
+    the claims, each aircraft left with no free option and each concession, in order.
     """
     claimed = [NO_VERTEX] * len(pos)
     ranks: dict[int, int] = {}
@@ -119,18 +146,26 @@ def _backtracking(order: list[int], pos: list[int], opts: dict[int, tuple[Option
         above = order[:level]
         for r, (_, u) in enumerate(opts[k]):
             claims += 1
+            if log is not None:
+                _log_claim(log, k, r, pos, claimed, above, u)
             if _collides(pos[k], u, pos, claimed, above):
                 continue
             claimed[k], ranks[k] = u, r
             if claim(level + 1):
                 return True
+            if log is not None:
+                log.append(("concede", k, r, ()))
         claimed[k] = NO_VERTEX  # concede: the aircraft above moves to its next option
+        if log is not None:
+            log.append(("no_free_option", k, None, ()))
         return False
 
     return (ranks if claim(0) else None), claims
 
 
-def collaborative_decision(scenario: Scenario, state: State, *, backtracking: bool = True) -> CollaborativeDecision:
+def collaborative_decision(
+    scenario: Scenario, state: State, *, backtracking: bool = True, log: list | None = None
+) -> CollaborativeDecision:
     """One negotiation round (SPEC §6) for every airborne aircraft.
 
     Parameters
@@ -140,6 +175,13 @@ def collaborative_decision(scenario: Scenario, state: State, *, backtracking: bo
     backtracking
         ``True`` for the lexicographically best conflict-free joint move (falling back to
         serial allocation when none exists), ``False`` for serial allocation only.
+    log
+        A list that receives the round's events as ``(event, aircraft, rank, blocked_by)``
+        tuples: ``claim`` (``blocked_by``: the aircraft whose standing claims it collides
+        with, empty if it stands), ``concede`` (the aircraft gives up that claim because
+        those below it found no free option), ``no_free_option``, ``fallback`` (the round
+        starts serial allocation) and ``keeps_first`` (serial: nothing free, the first
+        option kept).  Recording never changes the moves.
     """
     lat = scenario.lattice
     nav = nav_table(lat)
@@ -154,10 +196,12 @@ def collaborative_decision(scenario: Scenario, state: State, *, backtracking: bo
     ranks: dict[int, int] | None = None
     claims = 0
     if backtracking:
-        ranks, claims = _backtracking(order, pos, opts)
+        ranks, claims = _backtracking(order, pos, opts, log)
         fallback = ranks is None
+        if fallback and log is not None:
+            log.append(("fallback", None, None, ()))
     if ranks is None:
-        ranks, more = _serial(order, pos, opts)
+        ranks, more = _serial(order, pos, opts, log)
         claims += more
     targets = {k: opts[k][ranks[k]][1] for k in air}
     conflict_free = not fallback and not any(
@@ -171,6 +215,58 @@ def collaborative_decision(scenario: Scenario, state: State, *, backtracking: bo
         fallback=fallback,
         claims=claims,
     )
+
+
+def collaborative_record(scenario: Scenario, state: State, *, backtracking: bool = True) -> dict:
+    """The round of one step in trace form: ``{"round": {...}, "aircraft": [...]}``.
+
+    ``round`` holds the claim order, every event of the negotiation (coordinates for
+    vertices; at most :data:`MAX_EVENTS`, ``"truncated"`` says if more), ``fallback`` and
+    ``conflict_free``; each airborne aircraft its ranked options, the rank it got and
+    its move.  The moves are :func:`collaborative_decision`'s, recorded in the same call.
+    """
+    lat = scenario.lattice
+    log: list = []
+    dec = collaborative_decision(scenario, state, backtracking=backtracking, log=log)
+    xy = lambda v: list(lat.coords[v])  # noqa: E731
+    events = []
+    for event, k, r, blocked in log[:MAX_EVENTS]:
+        doc: dict = {"event": event}
+        if k is not None:
+            doc["aircraft"] = k
+        if r is not None:
+            d, u = dec.options[k][r]
+            doc.update(rank=r, direction=d, to=xy(u))
+        if event == "claim":
+            doc["blocked_by"] = list(blocked)
+        events.append(doc)
+    order = sorted(state.airborne, key=lambda k: scenario.priorities[k])
+    aircraft = []
+    for k, opts in enumerate(dec.options):
+        if opts is None:
+            aircraft.append(None)
+            continue
+        aircraft.append({
+            "at": xy(state.positions[k]),
+            "heading": state.headings[k],
+            "nominal": opts[0][0],
+            "options": [[d, xy(u)] for d, u in opts],
+            "rank": dec.ranks[k],
+            "move": dec.moves[k],
+        })
+    return {
+        "round": {
+            "kind": "collaborative",
+            "backtracking": backtracking,
+            "order": order,
+            "events": events,
+            **({"truncated": len(log)} if len(log) > MAX_EVENTS else {}),
+            "claims": dec.claims,
+            "fallback": dec.fallback,
+            "conflict_free": dec.conflict_free,
+        },
+        "aircraft": aircraft,
+    }
 
 
 class CollaborativeResolver(Resolver):
@@ -188,6 +284,11 @@ class CollaborativeResolver(Resolver):
     def policy(self, scenario: Scenario) -> Policy:
         backtracking = self.backtracking
         return lambda state: collaborative_decision(scenario, state, backtracking=backtracking).moves
+
+    def decision_recorder(self, scenario: Scenario):
+        """``state -> record`` in trace form (:func:`collaborative_record`)."""
+        backtracking = self.backtracking
+        return lambda state: collaborative_record(scenario, state, backtracking=backtracking)
 
 
 class CollaborativeGreedyResolver(CollaborativeResolver):

@@ -17,7 +17,21 @@ from models.state import Moves, Scenario, State
 from .base import Resolver
 from .rules import DEFAULT_RULES, RightOfWay
 
-__all__ = ["ImplicitResolver", "ImplicitDecision", "implicit_decision"]
+__all__ = [
+    "ImplicitResolver",
+    "ImplicitDecision",
+    "implicit_decision",
+    "ConflictSeen",
+    "MoveTried",
+    "ImplicitRecord",
+    "implicit_records",
+    "OUTCOMES",
+]
+
+#: How an aircraft's move came about (``ImplicitRecord.outcome``): no conflict; conflicts
+#: but stands on; gives way with the first-order move; a re-choice; every re-choice
+#: blocked, the give-way move kept; the give-way move leaves the lattice, the fallback.
+OUTCOMES = ("nominal", "stand_on", "give_way", "rechoice", "kept", "fallback")
 
 
 @dataclass(frozen=True)
@@ -151,6 +165,205 @@ def _second_step_conflicts(
     return tuple(out)
 
 
+# -- decision records (explanations; the moves are implicit_decision's) -----------------
+@dataclass(frozen=True)
+class ConflictSeen:
+    """One conflict as aircraft ``i`` reads it.
+
+    ``kind`` is the conflict of the two nominal moves (``"vertex"`` or ``"edge"``);
+    ``theta`` the angle of conflict in degrees (the intruder's nominal direction relative
+    to ownship's, counter-clockwise); ``action`` the table's entry at ``theta``;
+    ``head_on_reference``/``head_on_direction`` the direction read by the head-on rule
+    (``None`` unless ``action == "head_on"``).  ``lookahead``: a conflict of the second
+    nominal moves (rules with ``lookahead = 2``), judged at their angle.
+    """
+
+    other: int
+    kind: str
+    theta: int
+    action: str
+    gives_way: bool
+    head_on_reference: str | None = None
+    head_on_direction: int | None = None
+    lookahead: bool = False
+
+
+@dataclass(frozen=True)
+class MoveTried:
+    """A candidate move of a give-way aircraft and what blocked it.
+
+    ``role`` is ``"give_way"`` (the first-order move), ``"rechoice"`` or ``"fallback"``;
+    ``turn`` is in 60° steps from the nominal direction (negative = right); ``target``
+    the vertex reached (:data:`~models.lattice.NO_VERTEX`: it leaves the lattice).
+    ``blocked_by`` lists ``(aircraft, "vertex" | "edge")``: the first-order moves it
+    conflicts with, among the aircraft the rule judges it against (stand-on or
+    higher-priority aircraft for the give-way move, everyone for a re-choice; for the
+    fallback, which nothing blocks, the conflicts it is flown into).
+    """
+
+    role: str
+    turn: int
+    direction: int
+    target: int
+    blocked_by: tuple[tuple[int, str], ...]
+    chosen: bool
+
+
+@dataclass(frozen=True)
+class ImplicitRecord:
+    """Why one airborne aircraft makes its move (:func:`implicit_records`)."""
+
+    aircraft: int
+    position: int
+    heading: int
+    nominal: int
+    conflicts: tuple[ConflictSeen, ...]
+    gives_way: bool
+    first_order: int
+    tried: tuple[MoveTried, ...]
+    outcome: str
+    move: int
+
+    def to_json(self, lattice) -> dict:
+        """The trace form (``decisions[t].aircraft[k]``): coordinates, directions 0..5, degrees."""
+        xy = lambda v: None if v == NO_VERTEX else list(lattice.coords[v])  # noqa: E731
+        conflicts = []
+        for c in self.conflicts:
+            doc = {"with": c.other, "kind": c.kind, "theta": c.theta, "action": c.action, "gives_way": c.gives_way}
+            if c.head_on_reference is not None:
+                doc["head_on"] = {"reference": c.head_on_reference, "direction": c.head_on_direction}
+            if c.lookahead:
+                doc["lookahead"] = True
+            conflicts.append(doc)
+        return {
+            "at": xy(self.position),
+            "heading": self.heading,
+            "nominal": self.nominal,
+            "conflicts": conflicts,
+            "gives_way": self.gives_way,
+            "first_order": self.first_order,
+            "tried": [
+                {"role": m.role, "turn": 60 * m.turn, "direction": m.direction, "to": xy(m.target),
+                 "blocked_by": [{"aircraft": j, "kind": kind} for j, kind in m.blocked_by], "chosen": m.chosen}
+                for m in self.tried
+            ],
+            "outcome": self.outcome,
+            "move": self.move,
+        }
+
+
+def _seen(rules: RightOfWay, i: int, j: int, kind: str, a_i: int, a_j: int, h_i: int, *, lookahead: bool) -> ConflictSeen:
+    steps = (a_j - a_i) % 6
+    action = rules.action(steps)
+    ref = direction = None
+    if action == "head_on":
+        ref = rules.head_on_reference
+        direction = a_i if ref == "nominal" or h_i is None else h_i
+    return ConflictSeen(j, kind, 60 * steps, action, rules.gives_way(a_i, a_j, h_i), ref, direction, lookahead)
+
+
+def implicit_records(
+    scenario: Scenario, state: State, rules: RightOfWay = DEFAULT_RULES
+) -> tuple[ImplicitRecord | None, ...]:
+    """Every airborne aircraft's decision, step by step of SPEC §5 (``None`` if landed).
+
+    The moves are those of :func:`implicit_decision` (the record is derived from its
+    result and checked against it: a disagreement raises ``RuntimeError``); what is added
+    is *why*: the angle and the table's entry for each conflict, and for a give-way
+    aircraft every candidate tried with the aircraft (or the lattice edge) that blocked
+    it.  Complexity :math:`O(N^2)`.
+    """
+    dec = implicit_decision(scenario, state, rules)
+    lat = scenario.lattice
+    nbrs = lat.neighbours
+    prio = scenario.priorities
+    pos, heads = state.positions, state.headings
+    n = len(pos)
+    air = [k for k in range(n) if pos[k] is not None]
+    nominal = dec.nominal
+    target = {k: nbrs[pos[k] * 6 + nominal[k]] for k in air}
+    m1_target = {k: nbrs[pos[k] * 6 + dec.first_order[k]] for k in air}
+    seen: dict[int, list[ConflictSeen]] = {k: [] for k in air}
+    for i, j in dec.conflicts:
+        kind = pair_conflict(pos[i], target[i], pos[j], target[j])
+        seen[i].append(_seen(rules, i, j, kind, nominal[i], nominal[j], heads[i], lookahead=False))
+        seen[j].append(_seen(rules, j, i, kind, nominal[j], nominal[i], heads[j], lookahead=False))
+    if dec.lookahead_conflicts:
+        second = _second_moves(scenario, nominal, target)
+        for i, j in dec.lookahead_conflicts:
+            (b_i, u_i), (b_j, u_j) = second[i], second[j]
+            kind = pair_conflict(target[i], u_i, target[j], u_j)
+            seen[i].append(_seen(rules, i, j, kind, b_i, b_j, nominal[i], lookahead=True))
+            seen[j].append(_seen(rules, j, i, kind, b_j, b_i, nominal[j], lookahead=True))
+
+    def blockers(i: int, u: int, judges) -> tuple[tuple[int, str], ...]:
+        if u == NO_VERTEX:
+            return ()
+        out = []
+        for j in judges:
+            kind = pair_conflict(pos[i], u, pos[j], m1_target[j])
+            if kind is not None:
+                out.append((j, kind))
+        return tuple(out)
+
+    records: list[ImplicitRecord | None] = [None] * n
+    for i in air:
+        a = nominal[i]
+        tried: list[MoveTried] = []
+        if i not in dec.give_way:
+            outcome = "stand_on" if seen[i] else "nominal"
+            move = a
+        else:
+            others = [j for j in air if j != i]
+            binding = [j for j in others if j not in dec.give_way or prio[j] < prio[i]]
+            m1 = dec.first_order[i]
+            blocked = blockers(i, m1_target[i], binding)
+            free = m1_target[i] != NO_VERTEX and not blocked
+            tried.append(MoveTried("give_way", rules.give_way_turn, m1, m1_target[i], blocked, free))
+            outcome, move = "give_way", m1
+            if not free:
+                outcome = None
+                for s in rules.rechoice:
+                    d = (a + s) % 6
+                    u = nbrs[pos[i] * 6 + d]
+                    blocked = blockers(i, u, others)
+                    ok = u != NO_VERTEX and not blocked
+                    tried.append(MoveTried("rechoice", s, d, u, blocked, ok))
+                    if ok:
+                        outcome, move = "rechoice", d
+                        break
+                if outcome is None and m1_target[i] != NO_VERTEX:
+                    outcome, move = "kept", m1
+                elif outcome is None:
+                    for s in rules.fallback:
+                        d = (a + s) % 6
+                        u = nbrs[pos[i] * 6 + d]
+                        tried.append(MoveTried("fallback", s, d, u, blockers(i, u, others), u != NO_VERTEX))
+                        if u != NO_VERTEX:
+                            outcome, move = "fallback", d
+                            break
+        if move != dec.moves[i]:
+            raise RuntimeError(f"decision record of aircraft {i} disagrees with the implicit resolver")
+        records[i] = ImplicitRecord(
+            i, pos[i], heads[i], a, tuple(seen[i]), i in dec.give_way, dec.first_order[i], tuple(tried), outcome, move
+        )
+    return tuple(records)
+
+
+def _second_moves(scenario: Scenario, nominal, target) -> dict[int, tuple[int, int]]:
+    """Each aircraft's second nominal move ``(direction, vertex)`` (as in :func:`_second_step_conflicts`)."""
+    lat = scenario.lattice
+    nav = nav_table(lat)
+    V = lat.size
+    dests = scenario.destinations
+    out = {}
+    for k, a in enumerate(nominal):
+        if a is not None and target[k] != dests[k]:
+            b = nav[(target[k] * 6 + a) * V + dests[k]]
+            out[k] = (b, lat.neighbours[target[k] * 6 + b])
+    return out
+
+
 class ImplicitResolver(Resolver):
     """DAA right-of-way rules (SPEC §5), parameterised by a :class:`RightOfWay` table."""
 
@@ -182,3 +395,16 @@ class ImplicitResolver(Resolver):
 
     def describe(self) -> dict:
         return self.rules.to_dict()
+
+    def decision_recorder(self, scenario: Scenario):
+        """``state -> {"round": None, "aircraft": [record | None, ...]}`` (trace form).
+
+        The records explain :meth:`policy`'s moves (see :func:`implicit_records`).
+        """
+        rules, lat = self.rules, scenario.lattice
+
+        def record(state: State) -> dict:
+            recs = implicit_records(scenario, state, rules)
+            return {"round": None, "aircraft": [None if r is None else r.to_json(lat) for r in recs]}
+
+        return record

@@ -245,3 +245,47 @@ class StrategicResolver(Resolver):
 
     def decide(self, scenario: Scenario, state: State) -> Moves:
         return self.policy(scenario)(state)
+
+    def decision_recorder(self, scenario: Scenario):
+        """``state -> record`` in trace form: the plan, its status, each aircraft's planned path.
+
+        The plan is solved once (as :meth:`policy` does).  ``round.plan`` gives the
+        optimum's ``status``, ``method``, proven ``lower_bound`` and ``optimum`` total, the
+        ``flown`` total of the plan flown and ``which`` plan that is (``optimal``, ``best
+        known`` on an unknown status, ``late`` when no plan is in time); each airborne
+        aircraft its ``path`` from now to landing and its ``move``.  Without any plan the
+        resolver flies the collaborative round, recorded as such (``which: "none"``).
+        """
+        opt, plan = self.plan_for(scenario)
+        lat = scenario.lattice
+        summary = {"status": opt.status, "method": opt.method, "lower_bound": opt.lower_bound, "optimum": opt.total}
+        if plan is None:
+            from .collaborative import collaborative_record
+
+            def fallback(state: State) -> dict:
+                rec = collaborative_record(scenario, state)
+                rec["round"]["plan"] = {**summary, "flown": None, "which": "none"}
+                return rec
+
+            return fallback
+        which = "optimal" if opt.status == OPTIMAL else ("best known" if opt.plan is not None else "late")
+        summary.update(flown=plan.total, which=which)
+        table = plan_moves(lat, plan)
+        # The plan's time step at each collective position (distinct: the plan has no cycles).
+        times = {tuple(p[t] if t < len(p) - 1 else None for p in plan.paths): t
+                 for t in range(max(len(p) for p in plan.paths) - 1)}
+
+        def record(state: State) -> dict:
+            moves = table[state.positions]
+            t = times.get(state.positions)
+            aircraft = []
+            for k, (v, d) in enumerate(zip(state.positions, moves)):
+                if v is None:
+                    aircraft.append(None)
+                    continue
+                path = plan.paths[k][t:] if t is not None else ()
+                aircraft.append({"at": list(lat.coords[v]), "heading": state.headings[k], "move": d,
+                                 "path": [list(lat.coords[u]) for u in path]})
+            return {"round": {"kind": "strategic", "plan": summary, "plan_t": t}, "aircraft": aircraft}
+
+        return record

@@ -11,6 +11,16 @@ A run that starts from a state other than the initial one (a property test's dra
 state, a solver's state) carries an optional ``"start"`` key,
 ``{"positions": [[q, r] | null, ...], "headings": [h | null, ...]}``; replay then
 starts there instead of at the origins.  Traces without it are unchanged.
+
+A trace may carry an optional ``"decisions"`` key (written with ``run_to_trace(...,
+decisions=True)``): one entry per step ``t → t+1`` of the run,
+``{"t": t, "round": {...} | null, "aircraft": [record | null, ...]}``, each airborne
+aircraft's record saying why it made its move (the resolver's decision record: for the
+implicit rules the nominal direction, the conflicts seen with their angle and the
+table's action, the first-order move, each re-choice or fallback tried and what blocked
+it, the final ``move``; for the collaborative round the claims, concessions and fallback
+in ``round``; for the strategic plan its status and each aircraft's path).  Replay
+recomputes the records and requires them identical (see :mod:`checkers.traces.explain`).
 """
 
 from __future__ import annotations
@@ -26,7 +36,7 @@ from models.lattice import Lattice, parse_lattice
 from models.state import Scenario, State, initial_state
 from models.traffic import Configuration, FlightPlan
 
-__all__ = ["FORMAT", "run_to_trace", "write_trace", "load_trace", "Trace", "replay", "trace_filename"]
+__all__ = ["FORMAT", "run_to_trace", "write_trace", "load_trace", "Trace", "replay", "trace_filename", "trace_resolver"]
 
 FORMAT = "aam-trace/1"
 
@@ -74,9 +84,21 @@ def violation_json(run: Run) -> dict | None:
 
 
 def run_to_trace(
-    run: Run, *, resolver: str, rules: dict | None, min_len: int | None = None, options: dict | None = None
+    run: Run,
+    *,
+    resolver: str,
+    rules: dict | None,
+    min_len: int | None = None,
+    options: dict | None = None,
+    decisions: Any = False,
 ) -> dict:
-    """The ``aam-trace/1`` document of a run (with ``"start"`` if it did not start at t = 0)."""
+    """The ``aam-trace/1`` document of a run (with ``"start"`` if it did not start at t = 0).
+
+    ``decisions``: ``True`` adds the ``"decisions"`` key, recorded by the resolver built
+    from ``resolver``, ``rules`` and ``options`` (the one ``check-trace`` replays with);
+    a :class:`~resolvers.base.Resolver` instance records with that resolver instead
+    (for resolvers outside the registry).  Recording re-runs the resolver once per step.
+    """
     sc = run.scenario
     lat = sc.lattice
     start = run.states[0]
@@ -105,7 +127,17 @@ def run_to_trace(
         "violation": violation_json(run),
         **({"resolver_options": options} if options else {}),
         **extra,
+        **({"decisions": _decisions(run, decisions, resolver, rules, options)} if decisions else {}),
     }
+
+
+def _decisions(run: Run, decisions: Any, name: str, rules: dict | None, options: dict | None) -> list[dict]:
+    from resolvers.base import Resolver
+
+    from checkers.traces.explain import run_decisions
+
+    resolver = decisions if isinstance(decisions, Resolver) else _make_resolver(name, rules, options or {})
+    return run_decisions(run, resolver)
 
 
 def trace_filename(kind: str, index: int | None, priorities: tuple[int, ...] | None = None) -> str:
@@ -182,7 +214,40 @@ def parse_trace(doc: Any, *, source: str = "trace") -> Trace:
             raise TraceError(f"{source}: every step needs 'positions' and 'headings' lists")
     _need(doc, "resolver", str, source)
     start = _parse_start(doc["start"], lattice, len(plans), source) if doc.get("start") is not None else None
+    if doc.get("decisions") is not None:
+        _parse_decisions(doc["decisions"], len(plans), len(steps), source)
     return Trace(doc, lattice, scenario, fuel, start)
+
+
+def _parse_decisions(decisions: Any, n: int, n_steps: int, source: str) -> None:
+    """Check the shape of the optional ``"decisions"`` key (its content is checked by replay).
+
+    One entry per step ``t → t+1`` (``t = 0 … len(steps) − 2``), each an object with
+    ``t``, ``round`` (object or null) and ``aircraft`` (``n`` objects or nulls, each
+    object with a ``move`` direction 0..5).
+    """
+    if not isinstance(decisions, list):
+        raise TraceError(f"{source}: 'decisions' must be a list, not {type(decisions).__name__}")
+    if len(decisions) != max(n_steps - 1, 0):
+        raise TraceError(f"{source}: 'decisions' has {len(decisions)} entries, expected one per step: {max(n_steps - 1, 0)}")
+    for t, entry in enumerate(decisions):
+        if not isinstance(entry, dict):
+            raise TraceError(f"{source}: decisions[{t}] is not an object")
+        if entry.get("t") != t or isinstance(entry.get("t"), bool):
+            raise TraceError(f"{source}: decisions[{t}] has t = {entry.get('t')!r}, expected {t}")
+        if entry.get("round") is not None and not isinstance(entry["round"], dict):
+            raise TraceError(f"{source}: decisions[{t}].round must be an object or null")
+        recs = entry.get("aircraft")
+        if not isinstance(recs, list) or len(recs) != n:
+            raise TraceError(f"{source}: decisions[{t}].aircraft must be a list of {n} records or nulls")
+        for k, rec in enumerate(recs):
+            if rec is None:
+                continue
+            if not isinstance(rec, dict):
+                raise TraceError(f"{source}: decisions[{t}].aircraft[{k}] is not an object")
+            move = rec.get("move")
+            if isinstance(move, bool) or not isinstance(move, int) or not 0 <= move < 6:
+                raise TraceError(f"{source}: decisions[{t}].aircraft[{k}].move {move!r} is not a direction 0..5")
 
 
 def _parse_start(start: Any, lattice: Lattice, n: int, source: str) -> State:
@@ -225,26 +290,12 @@ def replay(trace: Trace) -> list[str]:
     An empty list means the trace reproduces exactly: the same steps, positions,
     headings and violation.
     """
-    from resolvers.registry import make_resolver
-    from resolvers.rules import RightOfWay
-
     doc = trace.document
-    options = {}
-    if doc.get("rules") is not None:
-        try:
-            options["rules"] = RightOfWay.from_dict(doc["rules"], source="trace rules")
-        except AAMError as exc:
-            raise TraceError(str(exc)) from None
     extra = doc.get("resolver_options") or {}
-    if not isinstance(extra, dict):
-        raise TraceError("trace: 'resolver_options' must be an object")
-    options.update(extra)
-    try:
-        resolver = make_resolver(doc["resolver"], **options)
-    except AAMError as exc:
-        raise TraceError(f"trace resolver: {exc}") from None
+    resolver = trace_resolver(trace)
     run = simulate(trace.scenario, resolver.policy(trace.scenario), fuel=trace.fuel, start=trace.start)
-    fresh = run_to_trace(run, resolver=doc["resolver"], rules=doc.get("rules"), min_len=doc.get("min_len"), options=extra)
+    fresh = run_to_trace(run, resolver=doc["resolver"], rules=doc.get("rules"), min_len=doc.get("min_len"), options=extra,
+                         decisions=resolver if doc.get("decisions") is not None else False)
     problems = []
     if len(fresh["steps"]) != len(doc["steps"]):
         problems.append(f"the trace has {len(doc['steps'])} steps, the replay {len(fresh['steps'])}")
@@ -257,4 +308,59 @@ def replay(trace: Trace) -> list[str]:
             break
     if fresh["violation"] != doc.get("violation"):
         problems.append(f"violation differs: trace {doc.get('violation')}, replay {fresh['violation']}")
+    if not problems and doc.get("decisions") is not None:
+        diff = _first_difference(doc["decisions"], fresh["decisions"], "decisions")
+        if diff is not None:
+            problems.append(diff)
     return problems
+
+
+def _first_difference(mine: Any, theirs: Any, where: str) -> str | None:
+    """The first place where the trace's value ``mine`` and the replay's ``theirs`` differ."""
+    if isinstance(mine, dict) and isinstance(theirs, dict):
+        for key in list(theirs) + [k for k in mine if k not in theirs]:
+            if key not in mine:
+                return f"{where}: key {key!r} missing from the trace (replay {theirs[key]!r})"
+            if key not in theirs:
+                return f"{where}: key {key!r} not in the replay (trace {mine[key]!r})"
+            diff = _first_difference(mine[key], theirs[key], f"{where}.{key}")
+            if diff is not None:
+                return diff
+        return None
+    if isinstance(mine, list) and isinstance(theirs, list):
+        for x, (a, b) in enumerate(zip(mine, theirs)):
+            diff = _first_difference(a, b, f"{where}[{x}]")
+            if diff is not None:
+                return diff
+        if len(mine) != len(theirs):
+            return f"{where}: the trace has {len(mine)} entries, the replay {len(theirs)}"
+        return None
+    if mine != theirs or type(mine) is not type(theirs):
+        return f"{where} differs: trace {mine!r}, replay {theirs!r}"
+    return None
+
+
+def _make_resolver(name: str, rules: Any, options: Any):
+    """The executable resolver of a trace: its name, rule table and constructor options."""
+    from resolvers.registry import make_resolver
+    from resolvers.rules import RightOfWay
+
+    kwargs = {}
+    if rules is not None:
+        try:
+            kwargs["rules"] = RightOfWay.from_dict(rules, source="trace rules")
+        except AAMError as exc:
+            raise TraceError(str(exc)) from None
+    if not isinstance(options, dict):
+        raise TraceError("trace: 'resolver_options' must be an object")
+    kwargs.update(options)
+    try:
+        return make_resolver(name, **kwargs)
+    except AAMError as exc:
+        raise TraceError(f"trace resolver: {exc}") from None
+
+
+def trace_resolver(trace: Trace):
+    """The resolver that replays ``trace`` (:class:`TraceError` if it cannot be built)."""
+    doc = trace.document
+    return _make_resolver(doc["resolver"], doc.get("rules"), doc.get("resolver_options") or {})

@@ -1,0 +1,430 @@
+"""Decision records of a run and their explanation in plain words (``show-trace --explain``).
+
+:func:`run_decisions` asks the resolver, at every state of a run, *why* it makes its
+moves (the resolver's ``decision_recorder``, see :mod:`resolvers.implicit`,
+:mod:`resolvers.collaborative`, :mod:`resolvers.strategic`) and returns the optional
+``"decisions"`` key of ``aam-trace/1``.  :func:`explain` turns a trace with those records
+into the causal chain, step by step up to the violation; a trace without them is
+re-simulated first (:func:`with_decisions`).  The same sentences label the interactive
+viewer (:mod:`checkers.traces.html`): :func:`aircraft_text` and :func:`step_text`.
+
+Everything here reads the trace document only (coordinates, direction indices 0..5,
+angles in degrees), so an explanation is as reproducible as the trace itself.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from models.dynamics import Run
+from models.errors import TraceError
+from models.lattice import DIRECTION_NAMES
+
+__all__ = ["run_decisions", "with_decisions", "explain", "aircraft_text", "step_text", "turn_name", "violation_lines"]
+
+
+# -- recording ----------------------------------------------------------------------
+def _generic_recorder(resolver, scenario):
+    """Moves only, for a resolver without a ``decision_recorder``."""
+    policy = resolver.policy(scenario)
+    coords = scenario.lattice.coords
+
+    def record(state) -> dict:
+        moves = policy(state)
+        return {
+            "round": None,
+            "aircraft": [
+                None if p is None else {"at": list(coords[p]), "heading": h, "move": d}
+                for p, h, d in zip(state.positions, state.headings, moves)
+            ],
+        }
+
+    return record
+
+
+def run_decisions(run: Run, resolver) -> list[dict]:
+    """The ``"decisions"`` of ``run``: one entry per step ``t → t+1``, ``t = 0 … end − 1``.
+
+    Each entry is ``{"t", "round", "aircraft"}`` as the resolver records it; every
+    recorded ``move`` is checked against the heading the run actually flew
+    (``RuntimeError`` if a record disagrees: the record would explain another run).
+    Complexity: one resolver decision per step.
+    """
+    scenario = run.scenario
+    maker = getattr(resolver, "decision_recorder", None)
+    record = maker(scenario) if maker is not None else _generic_recorder(resolver, scenario)
+    out = []
+    for t in range(run.end_t):
+        rec = record(run.states[t])
+        flown = run.arrival_headings[t + 1]
+        for k, a in enumerate(rec["aircraft"]):
+            if (a is None) != (run.states[t].positions[k] is None) or (a is not None and a["move"] != flown[k]):
+                raise RuntimeError(f"decision record at t={t} for aircraft {k} disagrees with the run")
+        out.append({"t": t, "round": rec["round"], "aircraft": rec["aircraft"]})
+    return out
+
+
+def with_decisions(trace) -> dict:
+    """The trace document with ``"decisions"``: its own, or recomputed by re-simulating.
+
+    Raises :class:`TraceError` when the re-simulation does not reproduce the trace's
+    steps (the records would explain another run).
+    """
+    doc = trace.document
+    if doc.get("decisions") is not None:
+        return doc
+    from models.dynamics import simulate
+
+    from checkers.traces.format import run_to_trace, trace_resolver
+
+    resolver = trace_resolver(trace)
+    run = simulate(trace.scenario, resolver.policy(trace.scenario), fuel=trace.fuel, start=trace.start)
+    fresh = run_to_trace(run, resolver=doc["resolver"], rules=doc.get("rules"), min_len=doc.get("min_len"),
+                         options=doc.get("resolver_options") or {}, decisions=resolver)
+    if [(s["positions"], s["headings"]) for s in fresh["steps"]] != [(s.get("positions"), s.get("headings")) for s in doc["steps"]]:
+        raise TraceError("the trace does not replay (check-trace says where), so its decisions cannot be recomputed")
+    return {**doc, "decisions": fresh["decisions"]}
+
+
+# -- words --------------------------------------------------------------------------
+_TURNS = {0: "straight on", -60: "right 60°", -120: "right 120°", 60: "left 60°", 120: "left 120°", 180: "U-turn",
+          -180: "U-turn"}
+
+
+def turn_name(degrees: int) -> str:
+    """``-60`` → ``"right 60°"`` (negative turns are to the right)."""
+    return _TURNS.get(degrees, f"{degrees}°")
+
+
+def _p(xy) -> str:
+    return "(outside)" if xy is None else f"({xy[0]},{xy[1]})"
+
+
+def _d(direction: int | None) -> str:
+    return "-" if direction is None else DIRECTION_NAMES[direction]
+
+
+def _target(xy, direction: int) -> list[int]:
+    from models.lattice import DIRECTIONS
+
+    dq, dr = DIRECTIONS[direction]
+    return [xy[0] + dq, xy[1] + dr]
+
+
+def _first_order_target(rec: dict) -> list[int] | None:
+    d = rec.get("first_order", rec["move"])
+    return _target(rec["at"], d)
+
+
+def _lands(doc: dict, k: int, xy) -> bool:
+    return xy is not None and list(doc["aircraft"][k]["destination"]) == list(xy)
+
+
+def _blocker(doc: dict, entry: dict, b: dict, to) -> str:
+    j, kind = b["aircraft"], b["kind"]
+    other = entry["aircraft"][j]
+    there = _first_order_target(other)
+    landing = " (to land there)" if _lands(doc, j, there) else ""
+    if kind == "edge":
+        return f"it would swap with aircraft {j}, flying {_p(other['at'])} → {_p(there)}{landing}"
+    return f"it meets aircraft {j} at {_p(to)}{landing}"
+
+
+def _head_on(c: dict, rules: dict | None) -> str:
+    ho = c.get("head_on") or {}
+    ref = "nominal direction" if ho.get("reference", "nominal") == "nominal" else "last-flown heading"
+    heads = (rules or {}).get("head_on", {}).get("give_way_headings")
+    which = "" if heads is None else " (" + ", ".join(DIRECTION_NAMES[(h // 60) % 6] for h in heads) + ")"
+    verdict = "is" if c["gives_way"] else "is not"
+    return f"head-on: its {ref} {_d(ho.get('direction'))} {verdict} a give-way heading{which}"
+
+
+def _implicit_lines(doc: dict, entry: dict, k: int) -> list[str]:
+    rec = entry["aircraft"][k]
+    rules = doc.get("rules")
+    out = []
+    for c in rec.get("conflicts", []):
+        read = _head_on(c, rules) if c["action"] == "head_on" else c["action"].replace("_", " ")
+        verdict = "give way" if c["gives_way"] else "stand on"
+        ahead = " (second nominal moves, look-ahead)" if c.get("lookahead") else ""
+        reading = f"{read}: {verdict}" if c["action"] == "head_on" else verdict
+        out.append(f"aircraft {k} (nominal {_d(rec['nominal'])}) sees aircraft {c['with']} at θ = {c['theta']}°{ahead}: {reading}")
+    for m in rec.get("tried", []):
+        what = f"{turn_name(m['turn'])} {_d(m['direction'])}"
+        if m["role"] == "give_way":
+            head = f"aircraft {k} gives way: {what}" + ("" if m["to"] is None else f" to {_p(m['to'])}")
+        elif m["role"] == "rechoice":
+            head = f"  re-choice {what}"
+        else:
+            head = f"  fallback {what}"
+        if m["to"] is None:
+            out.append(f"{head}: leaves the lattice")
+            continue
+        if m["role"] != "give_way":
+            head += f" to {_p(m['to'])}"
+        blocks = "; ".join(_blocker(doc, entry, b, m["to"]) for b in m["blocked_by"])
+        if m["role"] == "fallback":
+            out.append(f"{head}: flown" + (f", although {blocks}" if blocks else ""))
+        elif m["chosen"]:
+            out.append(f"{head}: free, taken")
+        else:
+            out.append(f"{head}: blocked, {blocks}")
+    outcome = rec.get("outcome")
+    if outcome == "kept":
+        out.append(f"  every re-choice is blocked: aircraft {k} keeps the give-way move {_d(rec['move'])}")
+    elif outcome == "fallback":
+        out.append(f"  the give-way move leaves the lattice and every re-choice is blocked: aircraft {k} flies the fallback {_d(rec['move'])}")
+    return out
+
+
+def _collaborative_lines(doc: dict, entry: dict) -> list[str]:
+    rnd = entry["round"]
+    recs = entry["aircraft"]
+    interesting = any(e["event"] != "claim" or e.get("blocked_by") for e in rnd["events"])
+    if not interesting:
+        return []
+    out = [f"negotiation in priority order {', '.join(map(str, rnd['order']))}:"]
+    for e in rnd["events"]:
+        k = e.get("aircraft")
+        if e["event"] == "claim":
+            what = f"option {e['rank']} ({_d(e['direction'])} to {_p(e['to'])})"
+            if e["blocked_by"]:
+                out.append(f"  aircraft {k} claims {what}: blocked by aircraft {', '.join(map(str, e['blocked_by']))}")
+            else:
+                out.append(f"  aircraft {k} claims {what}: granted")
+        elif e["event"] == "no_free_option":
+            out.append(f"  aircraft {k} has no free option left")
+        elif e["event"] == "concede":
+            out.append(f"  aircraft {k} concedes option {e['rank']} ({_d(e['direction'])} to {_p(e['to'])})")
+        elif e["event"] == "fallback":
+            out.append("  no conflict-free joint move exists: the round falls back to serial allocation")
+        elif e["event"] == "keeps_first":
+            out.append(f"  aircraft {k} has no free option and keeps its first, {_d(e['direction'])} to {_p(e['to'])}")
+    if rnd.get("truncated"):
+        out.append(f"  … ({rnd['truncated']} events in all)")
+    moved = [f"aircraft {k} option {r['rank']} {_d(r['move'])}" for k, r in enumerate(recs) if r is not None and r["rank"]]
+    if moved:
+        out.append("  result: " + ", ".join(moved) + ("" if rnd["conflict_free"] else "; the joint move is NOT conflict-free"))
+    return out
+
+
+def aircraft_text(doc: dict, t: int, k: int) -> str:
+    """Aircraft ``k``'s decision at step ``t → t+1`` in words (the viewer's panel)."""
+    entry = doc["decisions"][t]
+    rec = entry["aircraft"][k]
+    if rec is None:
+        return f"t = {t}: aircraft {k} has landed"
+    to = _target(rec["at"], rec["move"])
+    head = f"t = {t}: aircraft {k} at {_p(rec['at'])}, heading {_d(rec['heading'])}"
+    if "nominal" in rec:
+        head += f", nominal {_d(rec['nominal'])}"
+    lines = [head]
+    rnd = entry.get("round") or {}
+    if "conflicts" in rec:
+        lines += [line.strip() for line in _implicit_lines(doc, entry, k)]
+        if not rec["conflicts"]:
+            lines.append("no conflict")
+    elif rnd.get("kind") == "collaborative":
+        opts = " ".join(f"{x}:{_d(o[0])}" for x, o in enumerate(rec["options"]))
+        lines.append(f"options (best first) {opts}; gets option {rec['rank']}")
+        blocked = [e for e in rnd["events"] if e.get("aircraft") == k and e["event"] == "claim" and e["blocked_by"]]
+        for e in blocked:
+            lines.append(f"option {e['rank']} {_d(e['direction'])} blocked by aircraft {', '.join(map(str, e['blocked_by']))}")
+        if rnd.get("fallback"):
+            lines.append("the round fell back to serial allocation")
+    elif rnd.get("kind") == "strategic":
+        plan = rnd["plan"]
+        lines.append(f"plan {plan['which']} (status {plan['status']}, by {plan['method']}), total {plan['flown']}")
+        if rec.get("path"):
+            lines.append("path " + " → ".join(_p(v) for v in rec["path"]))
+    lines.append(f"moves {_d(rec['move'])} to {_p(to)}" + (" and lands" if _lands(doc, k, to) else ""))
+    return "\n".join(lines)
+
+
+def _is_plain(entry: dict) -> bool:
+    """No conflict, no deviation from the nominal direction, nothing negotiated."""
+    rnd = entry.get("round") or {}
+    if rnd.get("kind") == "collaborative":
+        return not any(e["event"] != "claim" or e.get("blocked_by") for e in rnd["events"])
+    if rnd.get("kind") == "strategic":
+        return all(r is None or r["move"] == r.get("nominal", r["move"]) for r in entry["aircraft"])
+    return all(r is None or (not r.get("conflicts") and r["move"] == r.get("nominal", r["move"])) for r in entry["aircraft"])
+
+
+def _conflict_sentence(entry: dict, i: int, j: int, kind: str) -> str:
+    a, b = entry["aircraft"][i], entry["aircraft"][j]
+    ti, tj = _target(a["at"], a["nominal"]), _target(b["at"], b["nominal"])
+    if kind == "vertex":
+        return f"aircraft {i} at {_p(a['at'])} and aircraft {j} at {_p(b['at'])} both head for {_p(ti)}"
+    return f"aircraft {i} at {_p(a['at'])} and aircraft {j} at {_p(b['at'])} would swap along {_p(ti)}–{_p(tj)}"
+
+
+def step_text(doc: dict, t: int) -> list[str]:
+    """The decisions of step ``t → t+1`` that are not plain nominal flight, in words."""
+    entry = doc["decisions"][t]
+    rnd = entry.get("round") or {}
+    out: list[str] = []
+    if rnd.get("kind") == "collaborative":
+        out += _collaborative_lines(doc, entry)
+    elif rnd.get("kind") == "strategic":
+        if t == 0:
+            plan = rnd["plan"]
+            out.append(f"the strategic plan ({plan['which']}; optimum status {plan['status']}, proved by {plan['method']}): "
+                       f"total {plan['flown']} (optimum {plan['optimum']}, lower bound {plan['lower_bound']})")
+            for k, r in enumerate(entry["aircraft"]):
+                if r is not None and r.get("path"):
+                    out.append(f"  aircraft {k}: " + " → ".join(_p(v) for v in r["path"]))
+        return out
+    recs = entry["aircraft"]
+    pairs = []
+    for i, r in enumerate(recs):
+        for c in (r or {}).get("conflicts", []):
+            if c["with"] > i:
+                pairs.append((i, c["with"], c["kind"], c.get("lookahead", False)))
+    for i, j, kind, ahead in pairs:
+        sentence = _conflict_sentence(entry, i, j, kind)
+        out.append(sentence + (" on their second moves" if ahead else "") + f" ({kind} conflict)")
+        for x in (i, j):
+            c = next(c for c in recs[x]["conflicts"] if c["with"] == (j if x == i else i))
+            read = _head_on(c, doc.get("rules")) + ": " if c["action"] == "head_on" else ""
+            out.append(f"  aircraft {x} (nominal {_d(recs[x]['nominal'])}) sees θ = {c['theta']}°: "
+                       f"{read}{'give way' if c['gives_way'] else 'stand on'}")
+    for k, r in enumerate(recs):
+        if r is not None and r.get("tried"):
+            out += ["  " + line for line in _implicit_lines(doc, entry, k) if not line.startswith(f"aircraft {k} (nominal")]
+    return out
+
+
+def violation_lines(doc: dict) -> list[str]:
+    """The violation of a trace in words (the last line of :func:`explain` before "why")."""
+    v = doc.get("violation")
+    if v is None:
+        return ["no violation: everyone lands"]
+    if v["kind"] == "loss_of_separation":
+        i, j = v["aircraft"]
+        if v.get("conflict") == "vertex":
+            return [f"t = {v['t']}: LOSS OF SEPARATION: aircraft {i} and {j} both at {_p(v['vertex'])}"]
+        a, b = v["edge"]
+        return [f"t = {v['t']}: LOSS OF SEPARATION: aircraft {i} and {j} swap along {_p(a)}–{_p(b)}"]
+    if v["kind"] == "livelock":
+        return [f"t = {v['t']}: LIVELOCK: the collective state is that of t = {v['cycle_start']}, "
+                f"so the same decisions repeat forever; aircraft {', '.join(map(str, v['aircraft']))} never land"]
+    return [f"t = {v['t']}: FUEL EMERGENCY ({v.get('subkind')}): aircraft {', '.join(map(str, v['aircraft']))} still airborne"]
+
+
+def _why_loss(doc: dict) -> list[str]:
+    """The last decisions of the pair that lost separation: who deviated and why."""
+    v = doc["violation"]
+    t = v["t"] - 1
+    entry = doc["decisions"][t]
+    out = []
+    for k in v["aircraft"]:
+        r = entry["aircraft"][k]
+        if r is None or "outcome" not in r:
+            continue
+        other = v["aircraft"][1] if k == v["aircraft"][0] else v["aircraft"][0]
+        gave = [c for c in r["conflicts"] if c["gives_way"]]
+        if r["outcome"] in ("nominal", "stand_on"):
+            out.append(f"aircraft {k} flew its nominal direction {_d(r['move'])}"
+                       + (" (standing on)" if r["outcome"] == "stand_on" else ""))
+            continue
+        blockers = sorted({b["aircraft"] for m in r["tried"] for b in m["blocked_by"] if not m["chosen"]})
+        edges = [turn_name(m["turn"]) for m in r["tried"] if m["to"] is None]
+        said = f"aircraft {k} gave way to aircraft {', '.join(str(c['with']) for c in gave)} (θ = {', '.join(str(c['theta']) + '°' for c in gave)})"
+        if r["outcome"] in ("kept", "fallback"):
+            blocked = []
+            if blockers:
+                blocked.append(f"aircraft {', '.join(map(str, blockers))}")
+            if edges:
+                blocked.append(f"the edge of the lattice ({', '.join(edges)})")
+            how = "kept its blocked give-way move" if r["outcome"] == "kept" else "flew its fallback"
+            said += f"; its moves were blocked by {' and '.join(blocked)}, so it {how} {_d(r['move'])} into aircraft {other}'s path"
+        else:
+            said += f" and flew {_d(r['move'])} ({r['outcome'].replace('_', ' ')}) into aircraft {other}'s path"
+        out.append(said)
+    return ["why: " + "; ".join(out)] if out else []
+
+
+def explain(trace) -> str:
+    """The causal chain of a trace in plain words, step by step up to its violation.
+
+    ``trace`` is a parsed :class:`~checkers.traces.format.Trace`; its decisions are used,
+    or recomputed by re-simulation when it has none.  Steps with no conflict and no
+    deviation are summed up in one line.  For a livelock, the cycle is named and its
+    steps' decisions are the ones that close it.  Complexity :math:`O(T·N^2)`.
+    """
+    doc = with_decisions(trace)
+    aircraft = doc["aircraft"]
+    rules = doc.get("rules") or {}
+    what = doc.get("outcome") + (f" ({doc['subkind']})" if doc.get("subkind") else "")
+    head = f"configuration {doc.get('index')} on {doc['lattice']}, resolver {doc['resolver']}"
+    if rules.get("name"):
+        head += f" (rules {rules['name']!r})"
+    lines = [head + f", fuel {doc['fuel']}: {what}"]
+    if doc.get("start") is not None:
+        lines.append("  (the run starts from a given state, not from the origins)")
+    for a in aircraft:
+        lines.append(f"  aircraft {a['id']} (priority {a.get('priority', a['id'])}): {_p(a['origin'])} → {_p(a['destination'])}")
+    v = doc.get("violation") or {}
+    cycle = v.get("cycle_start") if v.get("kind") == "livelock" else None
+    plain_from = None
+    decisions = doc["decisions"]
+    for t, entry in enumerate(decisions):
+        if cycle is not None and t == cycle:
+            if plain_from is not None:
+                lines.append(_plain(plain_from, t - 1))
+                plain_from = None
+            lines.append(f"--- the cycle starts: the state at t = {t} comes back at t = {v['t']} ---")
+        said = step_text(doc, t)
+        if not said:
+            plain_from = t if plain_from is None else plain_from
+            continue
+        if plain_from is not None:
+            lines.append(_plain(plain_from, t - 1))
+            plain_from = None
+        lines.append(f"t = {t}: " + said[0])
+        lines += ["  " + s if not s.startswith("  ") else s for s in said[1:]]
+    if plain_from is not None:
+        lines.append(_plain(plain_from, len(decisions) - 1))
+    lines += violation_lines(doc)
+    if v.get("kind") == "loss_of_separation":
+        lines += _why_loss(doc)
+    elif cycle is not None:
+        lines += _why_cycle(doc, cycle)
+    return "\n".join(lines)
+
+
+def _plain(t0: int, t1: int) -> str:
+    when = f"t = {t0}" if t0 == t1 else f"t = {t0}–{t1}"
+    return f"{when}: no conflict; everyone flies its nominal direction"
+
+
+_VERBS = {"give_way": "gives way", "rechoice": "re-chooses", "kept": "keeps its blocked give-way move",
+          "fallback": "falls back to", "stand_on": "stands on", "nominal": "flies on"}
+
+
+def _why_cycle(doc: dict, cycle: int) -> list[str]:
+    """The repeated state and, lap by lap, the decisions that bring it back."""
+    steps = doc["steps"]
+    state = steps[cycle]
+    where = ", ".join(f"aircraft {k} at {_p(p)} {_d(h)}" for k, (p, h) in enumerate(zip(state["positions"], state["headings"]))
+                      if p is not None)
+    lines = [f"the repeated state (t = {cycle} and t = {doc['violation']['t']}): {where}"]
+    parts = []
+    for entry in doc["decisions"][cycle:]:
+        said = []
+        for k, r in enumerate(entry["aircraft"]):
+            if r is not None and r["move"] != r.get("nominal", r["move"]):
+                to = ", ".join(str(c["with"]) for c in r.get("conflicts", []) if c["gives_way"])
+                verb = _VERBS.get(r.get("outcome"), "is allocated")
+                said.append(f"aircraft {k} {verb} {_d(r['move'])}" + (f" (yielding to {to})" if to else ""))
+        if said:
+            parts.append(f"t = {entry['t']}: " + ", ".join(said))
+    if not parts:
+        return lines + ["why: every aircraft flies its nominal direction inside the cycle"]
+    return lines + ["why: every lap, these deviations from the nominal directions close the cycle:"] + ["  " + p for p in parts]
+
+
+def _check(doc: Any) -> None:  # pragma: no cover - defensive, used by the CLI
+    if not isinstance(doc, dict) or "decisions" not in doc:
+        raise TraceError("trace has no decisions")
