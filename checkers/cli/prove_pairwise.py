@@ -89,7 +89,7 @@ def _main(argv: list[str] | None = None) -> int:
     if cex is not None and args.trace_out:
         lat = lattice if lattice is not None else trace_lattice(cex.counterexample)
         run = counterexample_run(cex.counterexample, lattice=lat, rules=rules, fuel=args.fuel)
-        trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict())
+        trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict(), decisions=True)
         trace["property"] = {"obligation": cex.name, "claim": cex.description, "geometry": result.geometry}
         trace_path = str(write_trace(args.trace_out, trace))
     if args.json:

@@ -154,7 +154,10 @@ def _fail(prop: str, headline: str, scenario: Scenario, state: State, *, trace: 
 
 def _run_trace(run: Run, resolver: Resolver) -> dict:
     name, rules = _resolver_doc(resolver)
-    return run_to_trace(run, resolver=name, rules=rules)
+    try:  # with each step's decision record, so show-trace --explain needs no re-simulation
+        return run_to_trace(run, resolver=name, rules=rules, decisions=resolver)
+    except (RuntimeError, InvalidMoveError):  # a resolver whose records do not explain its moves
+        return run_to_trace(run, resolver=name, rules=rules)
 
 
 def _run(resolver: Resolver, scenario: Scenario, state: State | None, fuel: int) -> tuple[Run, State]:

@@ -318,6 +318,13 @@ def _why_loss(doc: dict) -> list[str]:
     t = v["t"] - 1
     entry = doc["decisions"][t]
     out = []
+    rnd = entry.get("round") or {}
+    if rnd.get("kind") == "collaborative":
+        kept = [e for e in rnd["events"] if e["event"] == "keeps_first"]
+        if rnd.get("fallback"):
+            out.append("the round found no conflict-free joint move and fell back to serial allocation")
+        for e in kept:
+            out.append(f"aircraft {e['aircraft']} had no free option and kept its first, {_d(e['direction'])} to {_p(e['to'])}")
     for k in v["aircraft"]:
         r = entry["aircraft"][k]
         if r is None or "outcome" not in r:
@@ -329,7 +336,7 @@ def _why_loss(doc: dict) -> list[str]:
                        + (" (standing on)" if r["outcome"] == "stand_on" else ""))
             continue
         blockers = sorted({b["aircraft"] for m in r["tried"] for b in m["blocked_by"] if not m["chosen"]})
-        edges = [turn_name(m["turn"]) for m in r["tried"] if m["to"] is None]
+        edges = list(dict.fromkeys(turn_name(m["turn"]) for m in r["tried"] if m["to"] is None))
         said = f"aircraft {k} gave way to aircraft {', '.join(str(c['with']) for c in gave)} (θ = {', '.join(str(c['theta']) + '°' for c in gave)})"
         if r["outcome"] in ("kept", "fallback"):
             blocked = []
@@ -340,8 +347,12 @@ def _why_loss(doc: dict) -> list[str]:
             how = "kept its blocked give-way move" if r["outcome"] == "kept" else "flew its fallback"
             said += f"; its moves were blocked by {' and '.join(blocked)}, so it {how} {_d(r['move'])} into aircraft {other}'s path"
         else:
-            said += f" and flew {_d(r['move'])} ({r['outcome'].replace('_', ' ')}) into aircraft {other}'s path"
+            how = "flew its give-way move" if r["outcome"] == "give_way" else "re-chose"
+            said += f" and {how} {_d(r['move'])} into aircraft {other}'s path"
         out.append(said)
+    if out and all(entry["aircraft"][k] is not None and entry["aircraft"][k].get("outcome") in ("nominal", "stand_on")
+                   for k in v["aircraft"]):
+        out.append("neither gives way")
     return ["why: " + "; ".join(out)] if out else []
 
 
@@ -357,10 +368,14 @@ def explain(trace) -> str:
     aircraft = doc["aircraft"]
     rules = doc.get("rules") or {}
     what = doc.get("outcome") + (f" ({doc['subkind']})" if doc.get("subkind") else "")
-    head = f"configuration {doc.get('index')} on {doc['lattice']}, resolver {doc['resolver']}"
+    prop = doc.get("property") if isinstance(doc.get("property"), dict) else None
+    name = f"configuration {doc['index']}" if doc.get("index") is not None else "a run"
+    head = f"{name} on {doc['lattice']}, resolver {doc['resolver']}"
     if rules.get("name"):
         head += f" (rules {rules['name']!r})"
     lines = [head + f", fuel {doc['fuel']}: {what}"]
+    if prop is not None and prop.get("claim"):
+        lines.append(f"  refutes: {prop['claim']}")
     if doc.get("start") is not None:
         lines.append("  (the run starts from a given state, not from the origins)")
     for a in aircraft:
