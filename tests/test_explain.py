@@ -65,10 +65,17 @@ def test_explain_7961_reproduces_the_hand_worked_paragraph():
     assert "    re-choice right 120° NE to (1,1): free, taken" in lines
 
 
+def _without_decisions(path: Path) -> dict:
+    doc = json.loads(path.read_text())
+    del doc["decisions"]
+    return doc
+
+
 def test_explain_is_the_same_from_recorded_and_recomputed_decisions():
-    recorded = parse_trace(_trace_with_decisions(T7961))
-    assert recorded.document["decisions"] is not None
-    assert explain(recorded) == explain(load_trace(T7961))
+    for path in (T7961, LIVELOCK):
+        recorded = load_trace(path)
+        assert recorded.document["decisions"] is not None  # the committed traces carry them
+        assert explain(recorded) == explain(parse_trace(_without_decisions(path)))
 
 
 def test_explain_livelock_names_the_cycle_and_the_decisions_that_close_it():
@@ -175,6 +182,9 @@ def test_decisions_replay_and_a_tampered_decision_is_the_first_difference(tmp_pa
     assert check_trace([str(path)]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "decisions[3].aircraft[3].tried[1].chosen differs" in err
+    short = copy.deepcopy(doc)
+    short["decisions"].pop()
+    assert replay(parse_trace(short)) == ["decisions: the trace has 3 entries, the replay 4"]
     good = tmp_path / "good.json"
     good.write_text(json.dumps(doc))
     assert check_trace([str(good)]) == 0
@@ -184,7 +194,6 @@ def test_decisions_replay_and_a_tampered_decision_is_the_first_difference(tmp_pa
     "mutate, message",
     [
         (lambda d: d.update(decisions="no"), "'decisions' must be a list"),
-        (lambda d: d["decisions"].pop(), "'decisions' has 3 entries, expected one per step: 4"),
         (lambda d: d["decisions"][1].update(t="1"), "decisions[1] has t = '1', expected 1"),
         (lambda d: d["decisions"][2].update(round=[1]), "decisions[2].round must be an object or null"),
         (lambda d: d["decisions"][0].update(aircraft={}), "decisions[0].aircraft must be a list of 4"),
@@ -210,9 +219,9 @@ def test_malformed_decisions_are_one_line_errors(tmp_path, capsys, mutate, messa
 
 def test_old_traces_without_decisions_still_replay():
     for path in (T7961, LIVELOCK):
-        trace = load_trace(path)
-        assert "decisions" not in trace.document
+        trace = parse_trace(_without_decisions(path))
         assert replay(trace) == []
+        assert with_decisions(trace)["decisions"] == load_trace(path).document["decisions"]
 
 
 def test_prove_pairwise_counterexample_carries_decisions(tmp_path):

@@ -215,21 +215,20 @@ def parse_trace(doc: Any, *, source: str = "trace") -> Trace:
     _need(doc, "resolver", str, source)
     start = _parse_start(doc["start"], lattice, len(plans), source) if doc.get("start") is not None else None
     if doc.get("decisions") is not None:
-        _parse_decisions(doc["decisions"], len(plans), len(steps), source)
+        _parse_decisions(doc["decisions"], len(plans), source)
     return Trace(doc, lattice, scenario, fuel, start)
 
 
-def _parse_decisions(decisions: Any, n: int, n_steps: int, source: str) -> None:
+def _parse_decisions(decisions: Any, n: int, source: str) -> None:
     """Check the shape of the optional ``"decisions"`` key (its content is checked by replay).
 
-    One entry per step ``t → t+1`` (``t = 0 … len(steps) − 2``), each an object with
+    One entry per step ``t → t+1`` (``t = 0 … len(steps) − 2``; a count that disagrees with
+    the run is a replay difference, exit 1, like a step too many), each an object with
     ``t``, ``round`` (object or null) and ``aircraft`` (``n`` objects or nulls, each
     object with a ``move`` direction 0..5).
     """
     if not isinstance(decisions, list):
         raise TraceError(f"{source}: 'decisions' must be a list, not {type(decisions).__name__}")
-    if len(decisions) != max(n_steps - 1, 0):
-        raise TraceError(f"{source}: 'decisions' has {len(decisions)} entries, expected one per step: {max(n_steps - 1, 0)}")
     for t, entry in enumerate(decisions):
         if not isinstance(entry, dict):
             raise TraceError(f"{source}: decisions[{t}] is not an object")

@@ -63,7 +63,7 @@ body{font-family:system-ui,sans-serif;margin:12px;color:#222}
 .aircraft.selected circle{stroke-width:3}
 .aircraft text{font-size:13px;pointer-events:none;font-weight:bold}
 .aircraft.violation circle{stroke:#e00;stroke-width:4}
-.marker.violation{fill:none;stroke:#e00;stroke-width:4}
+.marker.violation{fill:none;stroke:#e00;stroke-width:7;stroke-dasharray:8 5;stroke-opacity:.8}
 .dest{font-size:14px}
 #side{max-width:560px}
 #decision,#step-text{white-space:pre-wrap;font-family:ui-monospace,monospace;font-size:12px;background:#f6f6f6;padding:6px;min-height:2em}
@@ -150,7 +150,7 @@ function showDecision(k){
   box.textContent = s; box.dataset.id = k;
 }
 function go(s){ t=Math.max(0,Math.min(last,s)); draw(); }
-function play(){ if(timer) return; if(t>=last) t=0; timer=setInterval(()=>{ if(t>=last){pause();return;} go(t+1); }, 800); $('play').disabled=true; $('pause').disabled=false; }
+function play(){ if(timer) return; if(t>=last) t=0; timer=setInterval(()=>{ go(t+1); if(t>=last) pause(); }, 800); $('play').disabled=true; $('pause').disabled=false; }
 function pause(){ if(timer){clearInterval(timer); timer=null;} $('play').disabled=false; $('pause').disabled=true; }
 $('play').onclick=play; $('pause').onclick=pause;
 $('prev').onclick=()=>{pause(); go(t-1);}; $('next').onclick=()=>{pause(); go(t+1);};
