@@ -248,6 +248,13 @@ def test_kit_property_trace_carries_decisions(tmp_path):
     assert replay(parse_trace(doc)) == []
 
 
+def test_readme_quotes_the_explanation_of_7961_as_printed():
+    readme = (ROOT / "README.md").read_text()
+    start = readme.index("  $ show-trace docs/traces/loss_of_separation-n4-00007961.json --explain\n")
+    block = readme[start:readme.index("  ```", start)].splitlines()[1:]
+    assert [line[2:] if line.startswith("  ") else line for line in block] == explain(load_trace(T7961)).splitlines()
+
+
 def test_show_trace_explain_cli(capsys):
     assert show_trace([str(T7961), "--explain"]) == 0
     out = capsys.readouterr().out
