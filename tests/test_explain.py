@@ -259,3 +259,16 @@ def test_show_trace_explain_cli(capsys):
     assert show_trace([str(T7961), "--explain"]) == 0
     out = capsys.readouterr().out
     assert out.rstrip("\n").endswith(EXPECTED_7961_T3)
+
+
+def test_explain_refuses_a_tampered_decision_with_one_line(tmp_path, capsys):
+    doc = _trace_with_decisions(T7961)
+    doc["decisions"][3]["aircraft"][3]["conflicts"][0]["theta"] = "a lot"  # well-formed JSON, wrong content
+    path = tmp_path / "t.json"
+    path.write_text(json.dumps(doc))
+    assert show_trace([str(path), "--explain"]) == 2
+    assert show_trace([str(path), "--html", str(tmp_path / "v.html")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == [f"show-trace: error: the trace's decisions do not replay: decisions[3].aircraft[3].conflicts[0].theta "
+                   f"differs: trace 'a lot', replay 120"] * 2
+    assert not (tmp_path / "v.html").exists()

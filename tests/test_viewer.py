@@ -182,3 +182,44 @@ def test_browser_marks_the_repeated_state_of_a_livelock(browser, tmp_path):
         body.send_keys(Keys.ARROW_LEFT)
     assert find("#time").text == "5" and find("#cycle").get_attribute("class") == "repeated"
     assert "aircraft 2 gives way: right 60° E: leaves the lattice" in find("#step-text").text
+
+
+def test_browser_hover_shows_an_aircraft_decision(browser, tmp_path):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.keys import Keys
+
+    find = _open(browser, T7961, tmp_path)
+    find("body").send_keys(Keys.ARROW_RIGHT)  # t = 1: aircraft 2 gives way head-on and re-chooses
+    ActionChains(browser).move_to_element(find('.aircraft[data-id="2"]')).perform()
+    box = find("#decision")
+    assert box.get_attribute("data-id") == "2"
+    assert "head-on: its nominal direction W is a give-way heading (W, SW, SE): give way" in box.text
+    assert "re-choice right 120° NE to (1,1): free, taken" in box.text
+
+
+def test_browser_results_page_opens_each_counterexample(browser, tmp_path):
+    from selenium.webdriver.common.by import By
+
+    path = ROOT / "docs/report/traces/collaborative-greedy-no-backtracking-n4/loss_of_separation-00005466.json"
+    doc = json.loads(path.read_text())
+    record = {"index": doc["index"], "aircraft": [{k: a[k] for k in ("origin", "destination", "priority")} for a in doc["aircraft"]],
+              "outcome": doc["outcome"], "subkind": None, "flown": [], "los": None}
+    results = tmp_path / "r.jsonl"
+    results.write_text(json.dumps({**record, "outcome": "safe"} | {"index": 0}) + "\n" + json.dumps(record) + "\n")
+    page = tmp_path / "r.html"
+    assert show_trace(["--html", str(page), "--results", str(results), "--resolver", "collaborative-greedy"]) == 0
+    browser.get(page.as_uri())
+    rows = browser.find_elements(By.CSS_SELECTOR, ".counterexample")
+    assert [r.get_attribute("data-index") for r in rows] == ["5466"]
+    rows[0].find_element(By.TAG_NAME, "a").click()
+    browser.switch_to.frame(browser.find_element(By.ID, "viewer"))
+    assert "5466" in browser.find_element(By.ID, "title").text
+    browser.execute_script("viewer.go(3)")
+    browser.find_element(By.CSS_SELECTOR, '.aircraft[data-id="3"]').click()
+    assert "the round" not in browser.find_element(By.ID, "decision").text  # no fallback: greedy has no backtracking
+    text = browser.find_element(By.ID, "decision").text
+    assert "options (best first) 0:SW 1:W 2:NW; gets option 0" in text
+    assert "option 1 W blocked by aircraft 2" in text and "no option is free: keeps its first" in text
+    browser.execute_script("viewer.go(4)")
+    pair = sorted(e.get_attribute("data-id") for e in browser.find_elements(By.CSS_SELECTOR, ".aircraft.violation"))
+    assert pair == ["0", "3"]

@@ -4,8 +4,9 @@
 moves (the resolver's ``decision_recorder``, see :mod:`resolvers.implicit`,
 :mod:`resolvers.collaborative`, :mod:`resolvers.strategic`) and returns the optional
 ``"decisions"`` key of ``aam-trace/1``.  :func:`explain` turns a trace with those records
-into the causal chain, step by step up to the violation; a trace without them is
-re-simulated first (:func:`with_decisions`).  The same sentences label the interactive
+into the causal chain, step by step up to the violation.  The records are recomputed by
+re-simulating (:func:`with_decisions`): a trace without them gets them, a trace with them
+has them checked, so the words never explain a record the resolver did not make.  The same sentences label the interactive
 viewer (:mod:`checkers.traces.html`): :func:`aircraft_text` and :func:`step_text`.
 
 Everything here reads the trace document only (coordinates, direction indices 0..5,
@@ -65,24 +66,36 @@ def run_decisions(run: Run, resolver) -> list[dict]:
 
 
 def with_decisions(trace) -> dict:
-    """The trace document with ``"decisions"``: its own, or recomputed by re-simulating.
+    """The trace document with its ``"decisions"``, recomputed by re-simulating and checked.
 
-    Raises :class:`TraceError` when the re-simulation does not reproduce the trace's
-    steps (the records would explain another run).
+    A trace without decisions gets them; a trace with decisions keeps them only if they
+    are exactly what the resolver records (a tampered record would explain something the
+    resolver never did, and a malformed one could not be put into words).
+
+    Raises
+    ------
+    TraceError
+        When the re-simulation does not reproduce the trace's steps or its decisions
+        (``check-trace`` says where), or the run cannot be re-simulated.
     """
-    doc = trace.document
-    if doc.get("decisions") is not None:
-        return doc
     from models.dynamics import simulate
 
-    from checkers.traces.format import run_to_trace, trace_resolver
+    from checkers.traces.format import first_difference, run_to_trace, trace_resolver
 
+    doc = trace.document
     resolver = trace_resolver(trace)
-    run = simulate(trace.scenario, resolver.policy(trace.scenario), fuel=trace.fuel, start=trace.start)
-    fresh = run_to_trace(run, resolver=doc["resolver"], rules=doc.get("rules"), min_len=doc.get("min_len"),
-                         options=doc.get("resolver_options") or {}, decisions=resolver)
+    try:
+        run = simulate(trace.scenario, resolver.policy(trace.scenario), fuel=trace.fuel, start=trace.start)
+        fresh = run_to_trace(run, resolver=doc["resolver"], rules=doc.get("rules"), min_len=doc.get("min_len"),
+                             options=doc.get("resolver_options") or {}, decisions=resolver)
+    except RuntimeError as exc:  # InvalidMoveError or a record that disagrees with the run
+        raise TraceError(f"the trace cannot be re-simulated to explain it: {exc}") from None
     if [(s["positions"], s["headings"]) for s in fresh["steps"]] != [(s.get("positions"), s.get("headings")) for s in doc["steps"]]:
         raise TraceError("the trace does not replay (check-trace says where), so its decisions cannot be recomputed")
+    if doc.get("decisions") is not None:
+        diff = first_difference(doc["decisions"], fresh["decisions"], "decisions")
+        if diff is not None:
+            raise TraceError(f"the trace's decisions do not replay: {diff}")
     return {**doc, "decisions": fresh["decisions"]}
 
 
@@ -230,6 +243,8 @@ def aircraft_text(doc: dict, t: int, k: int) -> str:
         blocked = [e for e in rnd["events"] if e.get("aircraft") == k and e["event"] == "claim" and e["blocked_by"]]
         for e in blocked:
             lines.append(f"option {e['rank']} {_d(e['direction'])} blocked by aircraft {', '.join(map(str, e['blocked_by']))}")
+        if any(e["event"] == "keeps_first" and e.get("aircraft") == k for e in rnd["events"]):
+            lines.append("no option is free: keeps its first, whatever it meets")
         if rnd.get("fallback"):
             lines.append("the round fell back to serial allocation")
     elif rnd.get("kind") == "strategic":
@@ -306,6 +321,8 @@ def violation_lines(doc: dict) -> list[str]:
             return [f"t = {v['t']}: LOSS OF SEPARATION: aircraft {i} and {j} both at {_p(v['vertex'])}"]
         a, b = v["edge"]
         return [f"t = {v['t']}: LOSS OF SEPARATION: aircraft {i} and {j} swap along {_p(a)}–{_p(b)}"]
+    if v["kind"] == "invalid_move":  # written by checkers.testing.properties.assert_moves_are_edges
+        return [f"t = {v['t']}: INVALID MOVE: {v.get('problem')}"]
     if v["kind"] == "livelock":
         return [f"t = {v['t']}: LIVELOCK: the collective state is that of t = {v['cycle_start']}, "
                 f"so the same decisions repeat forever; aircraft {', '.join(map(str, v['aircraft']))} never land"]
@@ -359,8 +376,8 @@ def _why_loss(doc: dict) -> list[str]:
 def explain(trace) -> str:
     """The causal chain of a trace in plain words, step by step up to its violation.
 
-    ``trace`` is a parsed :class:`~checkers.traces.format.Trace`; its decisions are used,
-    or recomputed by re-simulation when it has none.  Steps with no conflict and no
+    ``trace`` is a parsed :class:`~checkers.traces.format.Trace`; its decisions are used
+    once checked against a re-simulation, or recomputed when it has none.  Steps with no conflict and no
     deviation are summed up in one line.  For a livelock, the cycle is named and its
     steps' decisions are the ones that close it.  Complexity :math:`O(T·N^2)`.
     """

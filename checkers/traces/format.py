@@ -36,7 +36,8 @@ from models.lattice import Lattice, parse_lattice
 from models.state import Scenario, State, initial_state
 from models.traffic import Configuration, FlightPlan
 
-__all__ = ["FORMAT", "run_to_trace", "write_trace", "load_trace", "Trace", "replay", "trace_filename", "trace_resolver"]
+__all__ = ["FORMAT", "run_to_trace", "write_trace", "load_trace", "Trace", "replay", "trace_filename", "trace_resolver",
+           "first_difference"]
 
 FORMAT = "aam-trace/1"
 
@@ -308,13 +309,13 @@ def replay(trace: Trace) -> list[str]:
     if fresh["violation"] != doc.get("violation"):
         problems.append(f"violation differs: trace {doc.get('violation')}, replay {fresh['violation']}")
     if not problems and doc.get("decisions") is not None:
-        diff = _first_difference(doc["decisions"], fresh["decisions"], "decisions")
+        diff = first_difference(doc["decisions"], fresh["decisions"], "decisions")
         if diff is not None:
             problems.append(diff)
     return problems
 
 
-def _first_difference(mine: Any, theirs: Any, where: str) -> str | None:
+def first_difference(mine: Any, theirs: Any, where: str) -> str | None:
     """The first place where the trace's value ``mine`` and the replay's ``theirs`` differ."""
     if isinstance(mine, dict) and isinstance(theirs, dict):
         for key in list(theirs) + [k for k in mine if k not in theirs]:
@@ -322,13 +323,13 @@ def _first_difference(mine: Any, theirs: Any, where: str) -> str | None:
                 return f"{where}: key {key!r} missing from the trace (replay {theirs[key]!r})"
             if key not in theirs:
                 return f"{where}: key {key!r} not in the replay (trace {mine[key]!r})"
-            diff = _first_difference(mine[key], theirs[key], f"{where}.{key}")
+            diff = first_difference(mine[key], theirs[key], f"{where}.{key}")
             if diff is not None:
                 return diff
         return None
     if isinstance(mine, list) and isinstance(theirs, list):
         for x, (a, b) in enumerate(zip(mine, theirs)):
-            diff = _first_difference(a, b, f"{where}[{x}]")
+            diff = first_difference(a, b, f"{where}[{x}]")
             if diff is not None:
                 return diff
         if len(mine) != len(theirs):
