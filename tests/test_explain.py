@@ -164,7 +164,21 @@ def test_strategic_records_the_plan_and_replays(tmp_path):
     assert [a["path"][0] for a in first] == [a["origin"] for a in doc["aircraft"]]
     assert [a["path"][-1] for a in first] == [a["destination"] for a in doc["aircraft"]]
     assert replay(parse_trace(doc)) == []
-    assert "the strategic plan (optimal; optimum status optimal" in explain(parse_trace(doc))
+    text = explain(parse_trace(doc))
+    assert "t = 0: the strategic plan (optimal; optimum status optimal, proved by shortest-paths): total 12" in text
+    assert "t = 1–3: everyone follows the plan" in text
+
+
+def test_a_resolver_without_records_is_explained_as_moves_only():
+    from resolvers.registry import make_resolver
+
+    sc = Scenario.of(HEX2, ConfigurationSpace(HEX2, 3).unrank(574))
+    resolver = make_resolver("collaborative-dynamic")
+    run = simulate(sc, resolver.policy(sc), fuel=20)
+    doc = json.loads(json.dumps(run_to_trace(run, resolver="collaborative-dynamic", rules=None, decisions=True)))
+    assert [sorted(a) for a in doc["decisions"][0]["aircraft"]] == [["at", "heading", "move"]] * 3
+    assert replay(parse_trace(doc)) == []
+    assert "t = 0–3: moves only (resolver collaborative-dynamic records no reasons)" in explain(parse_trace(doc))
 
 
 # -- the decisions key: written, replayed, tampered, malformed -----------------------

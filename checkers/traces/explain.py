@@ -21,7 +21,7 @@ from models.dynamics import Run
 from models.errors import TraceError
 from models.lattice import DIRECTION_NAMES
 
-__all__ = ["run_decisions", "with_decisions", "explain", "aircraft_text", "step_text", "turn_name", "violation_lines"]
+__all__ = ["run_decisions", "with_decisions", "explain", "explain_document", "plain_words", "aircraft_text", "step_text", "turn_name", "violation_lines"]
 
 
 # -- recording ----------------------------------------------------------------------
@@ -381,7 +381,11 @@ def explain(trace) -> str:
     deviation are summed up in one line.  For a livelock, the cycle is named and its
     steps' decisions are the ones that close it.  Complexity :math:`O(T·N^2)`.
     """
-    doc = with_decisions(trace)
+    return explain_document(with_decisions(trace))
+
+
+def explain_document(doc: dict) -> str:
+    """:func:`explain` of a trace document whose ``decisions`` are already checked."""
     aircraft = doc["aircraft"]
     rules = doc.get("rules") or {}
     what = doc.get("outcome") + (f" ({doc['subkind']})" if doc.get("subkind") else "")
@@ -401,10 +405,11 @@ def explain(trace) -> str:
     cycle = v.get("cycle_start") if v.get("kind") == "livelock" else None
     plain_from = None
     decisions = doc["decisions"]
+    words = plain_words(doc)
     for t, entry in enumerate(decisions):
         if cycle is not None and t == cycle:
             if plain_from is not None:
-                lines.append(_plain(plain_from, t - 1))
+                lines.append(_plain(plain_from, t - 1, words))
                 plain_from = None
             lines.append(f"--- the cycle starts: the state at t = {t} comes back at t = {v['t']} ---")
         said = step_text(doc, t)
@@ -412,12 +417,12 @@ def explain(trace) -> str:
             plain_from = t if plain_from is None else plain_from
             continue
         if plain_from is not None:
-            lines.append(_plain(plain_from, t - 1))
+            lines.append(_plain(plain_from, t - 1, words))
             plain_from = None
         lines.append(f"t = {t}: " + said[0])
         lines += ["  " + s if not s.startswith("  ") else s for s in said[1:]]
     if plain_from is not None:
-        lines.append(_plain(plain_from, len(decisions) - 1))
+        lines.append(_plain(plain_from, len(decisions) - 1, words))
     lines += violation_lines(doc)
     if v.get("kind") == "loss_of_separation":
         lines += _why_loss(doc)
@@ -426,9 +431,20 @@ def explain(trace) -> str:
     return "\n".join(lines)
 
 
-def _plain(t0: int, t1: int) -> str:
+def _plain(t0: int, t1: int, what: str = "no conflict; everyone flies its nominal direction") -> str:
     when = f"t = {t0}" if t0 == t1 else f"t = {t0}–{t1}"
-    return f"{when}: no conflict; everyone flies its nominal direction"
+    return f"{when}: {what}"
+
+
+def plain_words(doc: dict) -> str:
+    """How to say "nothing happened" for this resolver's records."""
+    first = doc["decisions"][0] if doc["decisions"] else {"round": None, "aircraft": []}
+    kind = (first.get("round") or {}).get("kind")
+    if kind == "strategic":
+        return "everyone follows the plan"
+    if kind is None and all(r is None or "nominal" not in r for r in first["aircraft"]):
+        return f"moves only (resolver {doc['resolver']} records no reasons)"
+    return "no conflict; everyone flies its nominal direction"
 
 
 _VERBS = {"give_way": "gives way", "rechoice": "re-chooses", "kept": "keeps its blocked give-way move",

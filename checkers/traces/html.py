@@ -23,7 +23,7 @@ import html
 import json
 from pathlib import Path
 
-from checkers.traces.explain import aircraft_text, explain, step_text
+from checkers.traces.explain import aircraft_text, explain_document, plain_words, step_text
 
 __all__ = ["viewer_page", "write_viewer", "results_page"]
 
@@ -39,7 +39,8 @@ def _payload(trace) -> dict:
         "text": {
             "aircraft": [[aircraft_text(doc, t, k) for k in range(len(doc["aircraft"]))] for t in range(steps)],
             "steps": [step_text(doc, t) for t in range(steps)],
-            "explanation": explain(trace),
+            "explanation": explain_document(doc),
+            "plain": plain_words(doc),
         },
     }
 
@@ -135,7 +136,7 @@ function draw(){
   $('cycle').className = cyc ? 'repeated' : '';
   const s = decisionStep();
   $('decision-label').textContent = s < 0 ? '' : (s === t ? `at t = ${s} (step ${s} → ${s+1})` : `that led here, at t = ${s} (step ${s} → ${s+1})`);
-  $('step-text').textContent = s < 0 ? 'no step' : (D.text.steps[s].join('\n') || 'no conflict; everyone flies its nominal direction');
+  $('step-text').textContent = s < 0 ? 'no step' : (D.text.steps[s].join('\n') || D.text.plain);
   showDecision(selected);
 }
 // The decision made at t (the move t → t+1); at the last state, the one that led to it.
