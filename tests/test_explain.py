@@ -286,3 +286,13 @@ def test_explain_refuses_a_tampered_decision_with_one_line(tmp_path, capsys):
     assert err == [f"show-trace: error: the trace's decisions do not replay: decisions[3].aircraft[3].conflicts[0].theta "
                    f"differs: trace 'a lot', replay 120"] * 2
     assert not (tmp_path / "v.html").exists()
+
+
+def test_explain_hex3_three_aircraft_loss_ends_in_a_fallback():
+    """hex:3, N = 3 (found by check-safety --n 3 --lattice hex:3 --sample 200000 --seed 1)."""
+    trace = load_trace(ROOT / "docs/traces/loss_of_separation-hex3-n3-01759145.json")
+    assert replay(trace) == []
+    lines = explain(trace).splitlines()
+    assert "    the give-way move leaves the lattice and every re-choice is blocked: aircraft 2 flies the fallback SE" in lines
+    assert "    fallback left 60° SE to (-2,1): flown, although it meets aircraft 0 at (-2,1)" in lines
+    assert lines[-2] == "t = 5: LOSS OF SEPARATION: aircraft 0 and 2 both at (-2,1)"

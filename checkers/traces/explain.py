@@ -366,6 +366,12 @@ def _why_loss(doc: dict) -> list[str]:
         else:
             how = "flew its give-way move" if r["outcome"] == "give_way" else "re-chose"
             said += f" and {how} {_d(r['move'])} into aircraft {other}'s path"
+            o = entry["aircraft"][other]
+            if o is not None and "first_order" in o and o["move"] != o["first_order"]:
+                # Candidates are judged against the others' first-order moves, not their final ones.
+                off = " (off the lattice)" if o.get("tried") and o["tried"][0]["to"] is None else ""
+                said += (f" — free of aircraft {other}'s first-order move {_d(o['first_order'])}{off}, "
+                         f"but aircraft {other} did not fly it")
         out.append(said)
     if out and all(entry["aircraft"][k] is not None and entry["aircraft"][k].get("outcome") in ("nominal", "stand_on")
                    for k in v["aircraft"]):
