@@ -228,7 +228,10 @@ def collaborative_record(scenario: Scenario, state: State, *, backtracking: bool
     lat = scenario.lattice
     log: list = []
     dec = collaborative_decision(scenario, state, backtracking=backtracking, log=log)
-    xy = lambda v: list(lat.coords[v])  # noqa: E731
+
+    def xy(v: int) -> list[int]:
+        return list(lat.coords[v])
+
     events = []
     for event, k, r, blocked in log[:MAX_EVENTS]:
         doc: dict = {"event": event}

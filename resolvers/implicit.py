@@ -226,7 +226,9 @@ class ImplicitRecord:
 
     def to_json(self, lattice) -> dict:
         """The trace form (``decisions[t].aircraft[k]``): coordinates, directions 0..5, degrees."""
-        xy = lambda v: None if v == NO_VERTEX else list(lattice.coords[v])  # noqa: E731
+        def xy(v: int) -> list[int] | None:
+            return None if v == NO_VERTEX else list(lattice.coords[v])
+
         conflicts = []
         for c in self.conflicts:
             doc = {"with": c.other, "kind": c.kind, "theta": c.theta, "action": c.action, "gives_way": c.gives_way}

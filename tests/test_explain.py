@@ -23,7 +23,11 @@ from models.errors import TraceError
 from models.lattice import parse_lattice
 from models.state import Scenario
 from models.traffic import ConfigurationSpace
-from resolvers.collaborative import CollaborativeGreedyResolver, CollaborativeResolver, collaborative_decision
+from resolvers.collaborative import (
+    CollaborativeGreedyResolver,
+    CollaborativeResolver,
+    collaborative_decision,
+)
 from resolvers.implicit import ImplicitResolver, implicit_decision, implicit_records
 from resolvers.rules import DEFAULT_RULES, load_rules
 
@@ -266,7 +270,7 @@ def test_readme_quotes_the_explanation_of_7961_as_printed():
     readme = (ROOT / "README.md").read_text()
     start = readme.index("  $ show-trace docs/traces/loss_of_separation-n4-00007961.json --explain\n")
     block = readme[start:readme.index("  ```", start)].splitlines()[1:]
-    assert [line[2:] if line.startswith("  ") else line for line in block] == explain(load_trace(T7961)).splitlines()
+    assert [line.removeprefix("  ") for line in block] == explain(load_trace(T7961)).splitlines()
 
 
 def test_show_trace_explain_cli(capsys):
@@ -283,8 +287,8 @@ def test_explain_refuses_a_tampered_decision_with_one_line(tmp_path, capsys):
     assert show_trace([str(path), "--explain"]) == 2
     assert show_trace([str(path), "--html", str(tmp_path / "v.html")]) == 2
     err = capsys.readouterr().err.splitlines()
-    assert err == [f"show-trace: error: the trace's decisions do not replay: decisions[3].aircraft[3].conflicts[0].theta "
-                   f"differs: trace 'a lot', replay 120"] * 2
+    assert err == [("show-trace: error: the trace's decisions do not replay: decisions[3].aircraft[3].conflicts[0].theta "
+                    "differs: trace 'a lot', replay 120")] * 2
     assert not (tmp_path / "v.html").exists()
 
 

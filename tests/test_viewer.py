@@ -33,7 +33,7 @@ def test_page_is_self_contained():
     # no external resource of any kind: scripts and styles inline, no URL fetched
     assert not re.search(r"""<(script|link|img|iframe)[^>]*\b(src|href)=""", page)
     assert "http://" not in page.replace("http://www.w3.org/2000/svg", "") and "https://" not in page
-    data = json.loads(re.search(r'<script type="application/json" id="trace-data">(.*?)</script>', page, re.S).group(1))
+    data = json.loads(re.search(r'<script type="application/json" id="trace-data">(.*?)</script>', page, re.DOTALL).group(1))
     assert data["trace"]["index"] == 7961 and len(data["decisions"]) == 4
     assert len(data["text"]["aircraft"]) == 4 and len(data["text"]["aircraft"][3]) == 4
     assert "keeps the give-way move SW" in data["text"]["aircraft"][3][3]
@@ -72,6 +72,7 @@ def test_results_page_lists_every_counterexample(tmp_path):
 # -- a real browser ------------------------------------------------------------------
 def _browser():
     webdriver = pytest.importorskip("selenium.webdriver")
+    from selenium.common.exceptions import WebDriverException
     from selenium.webdriver.chrome.service import Service
 
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -86,7 +87,7 @@ def _browser():
     opts.add_argument(f"--user-data-dir={profile}")
     try:
         driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
-    except Exception as exc:  # a broken install: skip rather than fail the suite
+    except WebDriverException as exc:  # a broken install: skip rather than fail the suite
         shutil.rmtree(profile, ignore_errors=True)
         pytest.skip(f"chromium does not start: {str(exc).splitlines()[0]}")
     return driver, profile

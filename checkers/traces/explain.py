@@ -21,7 +21,7 @@ from models.dynamics import Run
 from models.errors import TraceError
 from models.lattice import DIRECTION_NAMES
 
-__all__ = ["run_decisions", "with_decisions", "explain", "explain_document", "plain_words", "aircraft_text", "step_text", "turn_name", "violation_lines"]
+__all__ = ["aircraft_text", "explain", "explain_document", "plain_words", "run_decisions", "step_text", "turn_name", "violation_lines", "with_decisions"]
 
 
 # -- recording ----------------------------------------------------------------------
@@ -78,9 +78,8 @@ def with_decisions(trace) -> dict:
         When the re-simulation does not reproduce the trace's steps or its decisions
         (``check-trace`` says where), or the run cannot be re-simulated.
     """
-    from models.dynamics import simulate
-
     from checkers.traces.format import first_difference, run_to_trace, trace_resolver
+    from models.dynamics import simulate
 
     doc = trace.document
     resolver = trace_resolver(trace)
@@ -324,8 +323,8 @@ def violation_lines(doc: dict) -> list[str]:
     if v["kind"] == "invalid_move":  # written by checkers.testing.properties.assert_moves_are_edges
         return [f"t = {v['t']}: INVALID MOVE: {v.get('problem')}"]
     if v["kind"] == "livelock":
-        return [f"t = {v['t']}: LIVELOCK: the collective state is that of t = {v['cycle_start']}, "
-                f"so the same decisions repeat forever; aircraft {', '.join(map(str, v['aircraft']))} never land"]
+        return [(f"t = {v['t']}: LIVELOCK: the collective state is that of t = {v['cycle_start']}, "
+                 f"so the same decisions repeat forever; aircraft {', '.join(map(str, v['aircraft']))} never land")]
     return [f"t = {v['t']}: FUEL EMERGENCY ({v.get('subkind')}): aircraft {', '.join(map(str, v['aircraft']))} still airborne"]
 
 

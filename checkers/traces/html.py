@@ -23,9 +23,14 @@ import html
 import json
 from pathlib import Path
 
-from checkers.traces.explain import aircraft_text, explain_document, plain_words, step_text
+from checkers.traces.explain import (
+    aircraft_text,
+    explain_document,
+    plain_words,
+    step_text,
+)
 
-__all__ = ["viewer_page", "write_viewer", "results_page"]
+__all__ = ["results_page", "viewer_page", "write_viewer"]
 
 
 def _payload(trace) -> dict:
