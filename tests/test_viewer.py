@@ -12,6 +12,7 @@ import json
 import os
 import re
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -93,12 +94,19 @@ def _browser():
     return driver, profile
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")
 def browser():
+    """One headless Chromium for the module (each test loads its own page)."""
     driver, profile = _browser()
     yield driver
     driver.quit()
     shutil.rmtree(profile, ignore_errors=True)
+
+
+def test_browser_tests_skip_cleanly_without_chromedriver(monkeypatch):
+    monkeypatch.setattr(sys.modules[__name__], "CHROMEDRIVER", "/nonexistent/chromedriver")
+    with pytest.raises(pytest.skip.Exception, match="chromium / chromedriver not installed"):
+        _browser()
 
 
 def _open(browser, trace: Path, tmp_path: Path):
