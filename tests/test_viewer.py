@@ -178,6 +178,7 @@ def test_browser_play_pause_and_slider(browser, tmp_path):
 
 
 def test_browser_marks_the_repeated_state_of_a_livelock(browser, tmp_path):
+    from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 
     find = _open(browser, LIVELOCK, tmp_path)
@@ -185,11 +186,13 @@ def test_browser_marks_the_repeated_state_of_a_livelock(browser, tmp_path):
     body.send_keys(Keys.END)
     assert find("#time").text == "8"
     assert find("#cycle").text == "repeated state: t = 8 is the state of t = 5 (back to state 5)"
+    assert len(browser.find_elements(By.CSS_SELECTOR, ".cycle-path")) == 3  # the lap, one per aircraft
     body.send_keys(Keys.ARROW_LEFT)
     assert find("#cycle").text == ""
     for _ in range(2):
         body.send_keys(Keys.ARROW_LEFT)
     assert find("#time").text == "5" and find("#cycle").get_attribute("class") == "repeated"
+    assert browser.find_elements(By.CSS_SELECTOR, ".cycle-path") == []
     assert "aircraft 2 gives way: right 60° E: leaves the lattice" in find("#step-text").text
 
 

@@ -6,7 +6,8 @@ JavaScript: no network, no external file.  Controls: play, pause, step back/forw
 the keyboard arrows (and space to play/pause, Home/End), a time slider; hovering or
 clicking an aircraft shows its flight plan and its decision at that step.  At the
 violation time the pair that lost separation (and the vertex or edge) is highlighted;
-for a livelock, the repeated state is marked.
+for a livelock, the repeated state is marked and the repeating lap drawn thick
+(``.cycle-path``).
 
 Stable hooks for tests and scripts: ``#time`` (current t), ``#slider``, ``#play``,
 ``#pause``, ``#prev``, ``#next``, ``#lattice`` (the SVG), ``.aircraft[data-id]``
@@ -65,6 +66,7 @@ body{font-family:system-ui,sans-serif;margin:12px;color:#222}
 .edge{stroke:#ddd;stroke-width:1}
 .vertex{fill:#bbb}
 .path{fill:none;stroke-width:3;stroke-opacity:.45}
+.cycle-path{fill:none;stroke-width:10;stroke-opacity:.2}
 .aircraft circle{stroke:#000;stroke-width:1;cursor:pointer}
 .aircraft.selected circle{stroke-width:3}
 .aircraft text{font-size:13px;pointer-events:none;font-weight:bold}
@@ -116,6 +118,10 @@ function draw(){
   for (let k=0;k<N;k++){
     const pts=[]; for(let s=0;s<=t;s++){const p=aircraftAt(k,s); if(p) pts.push(px(p).join(','));}
     if (pts.length>1) el('polyline',{points:pts.join(' '),class:'path',stroke:colours[k%10]},pathLayer);
+    if (V && V.kind==='livelock' && t>V.cycle_start){  // the lap that repeats, drawn thick
+      const lap=[]; for(let s=V.cycle_start;s<=t;s++){const p=aircraftAt(k,s); if(p) lap.push(px(p).join(','));}
+      if (lap.length>1) el('polyline',{points:lap.join(' '),class:'cycle-path',stroke:colours[k%10]},pathLayer);
+    }
   }
   const atViolation = V && V.kind==='loss_of_separation' && t===V.t;
   for (let k=0;k<N;k++){
