@@ -2,6 +2,8 @@
 
 ``format``  build a trace from a run, write it, load and validate it, replay it
 ``draw``    text table, PNG/SVG picture, GIF/HTML animation
+``explain`` decision records of a run (the optional ``decisions`` key) and their words
+``html``    the interactive viewer (one self-contained page) and the results page
 
 May import: ``models``, ``resolvers``.  Nothing else in :mod:`checkers`.
 """
