@@ -5,9 +5,18 @@ from __future__ import annotations
 import sys
 from typing import Iterable, Iterator, TypeVar
 
-__all__ = ["progress", "progress_bar"]
+__all__ = ["show_progress", "progress", "progress_bar"]
 
 T = TypeVar("T")
+
+
+def show_progress(asked: bool | None, *, json_output: bool = False) -> bool:
+    """The one rule for whether a bar shows: ``--progress`` / ``--no-progress`` if given, else
+    when stderr is a terminal — unless the JSON summary goes to a pipe or file (a script is
+    reading; its own terminal need not fill with bars)."""
+    if asked is not None:
+        return asked
+    return sys.stderr.isatty() and not (json_output and not sys.stdout.isatty())
 
 
 def progress(items: Iterable[T], *, total: int | None, enabled: bool, desc: str) -> Iterator[T]:

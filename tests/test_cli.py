@@ -140,14 +140,16 @@ def test_progress_bar_on_stderr_for_the_explorer_and_not_on_stdout(capsys):
     assert main(["--n", "3", "--progress", "--json"]) == 0
     captured = capsys.readouterr()
     assert "13840/13840" in captured.err and "cfg/s" in captured.err
-    assert json.loads(captured.out)["engine"] == "explicit"
+    assert json.loads(captured.out)["engine"] == "summary"
 
 
 def test_auto_engine_leaves_spaces_too_big_for_memory_to_the_simulator(monkeypatch, capsys):
-    import checkers.cli.check_safety as cli
+    import checkers.explore.engines.base as engines
 
-    assert run_json(capsys, "--n", "3")[1]["engine"] == "explicit"
-    monkeypatch.setattr(cli, "EXPLORER_MAX_CONFIGURATIONS", 10_000)
+    assert run_json(capsys, "--n", "3")[1]["engine"] == "summary"
+    monkeypatch.setattr(engines, "EXPLORER_MAX_CONFIGURATIONS", 10_000)
     code, s = run_json(capsys, "--n", "3")
     assert (code, s["engine"], s["configurations"]) == (0, "simulate", 13_840)
-    assert run_json(capsys, "--n", "3", "--sample", "500")[1]["engine"] == "explicit"
+    assert [k["engine"] for k in s["engine_choice"]["skipped"]] == ["summary", "explicit"]
+    assert all("13,840 configurations > 10,000" in k["reason"] for k in s["engine_choice"]["skipped"])
+    assert run_json(capsys, "--n", "3", "--sample", "500")[1]["engine"] == "summary"

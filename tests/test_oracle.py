@@ -9,7 +9,8 @@ import pytest
 
 import checkers.campaigns.oracle as oracle_module
 from checkers.results import run_configuration
-from checkers.cli.check_safety import EXIT_INCONSISTENT, main
+from checkers.cli.check_safety import main
+from checkers.cli.common import EXIT_INCONCLUSIVE
 from checkers.campaigns.oracle import OracleRecord, OracleTally, gap_fields, oracle_stream
 from models.lattice import hex_lattice
 from models.traffic import ConfigurationSpace
@@ -92,5 +93,5 @@ def test_cli_exits_3_on_an_inconsistent_oracle(monkeypatch, capsys):
     monkeypatch.setattr(oracle_module, "strategic_optimum", inflated)
     code = main(["--no-progress", "--n", "2", "--resolver", "strategic", "--oracle", "--sample", "5", "--workers", "1"])
     err = capsys.readouterr().err
-    assert code == EXIT_INCONSISTENT == 3
+    assert code == EXIT_INCONCLUSIVE == 3
     assert err.count("oracle inconsistency") == 5 and "beats the proven optimum" in err

@@ -10,21 +10,19 @@ from __future__ import annotations
 
 import json
 import time
-from pathlib import Path
-
-from models.dynamics import simulate
-from models.state import Scenario
+from math import factorial
 
 from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION
 from checkers.explore.explicit import check_all_priorities
 from checkers.explore.explorer import Stats
-from checkers.traces.format import run_to_trace, trace_filename, write_trace
+from checkers.progress import progress_bar
+from checkers.traces.writer import TraceWriter
 
 __all__ = ["run_all_priorities"]
 
 
 def run_all_priorities(
-    *, args, lattice, configurations, total: int, sample_text: str, resolver, traces_dir: Path | None, started: float
+    *, args, lattice, space, indices, sample_text: str, resolver, traces: TraceWriter, show: bool, started: float
 ) -> int:
     """Explore, print the report (text or ``--json``), write traces; the exit status."""
     stats = Stats()
@@ -32,36 +30,32 @@ def run_all_priorities(
     failing_orders = 0
     shortest = None
     listed: list[dict] = []
-    written: list[str] = []
-    per_kind: dict[str, int] = {}
-    rules_doc = resolver.describe()
-    for conf, failures in check_all_priorities(lattice, configurations, resolver, fuel=args.fuel, stats=stats):
-        if not failures:
-            continue
-        failing_confs += 1
-        failing_orders += len(failures)
-        order, first = failures[0]
-        t = first.los.t if first.los is not None else args.fuel
-        entry = {
-            "index": conf.index,
-            "failing_orders": [{"priorities": list(p), "violation": r.violation} for p, r in failures],
-            "shortest": {"priorities": list(order), "violation": first.violation, "t": t},
-        }
-        listed.append(entry)
-        if shortest is None or t < shortest["t"]:
-            shortest = {"index": conf.index, **entry["shortest"]}
-        if traces_dir is not None:
+    total = len(indices)
+    configurations = iter(space) if args.sample is None else (space.unrank(i) for i in indices)
+    # The bar counts scenarios (configuration x order): that is what the explorer finishes.
+    bar = progress_bar(total=total * factorial(args.n), enabled=show, desc=f"N={args.n} {args.resolver} all orders")
+    try:
+        explored = check_all_priorities(lattice, configurations, resolver, fuel=args.fuel, stats=stats,
+                                        on_finished=bar.update)
+        for conf, failures in explored:
+            if not failures:
+                continue
+            failing_confs += 1
+            failing_orders += len(failures)
+            order, first = failures[0]
+            t = first.los.t if first.los is not None else args.fuel
+            entry = {
+                "index": conf.index,
+                "failing_orders": [{"priorities": list(p), "violation": r.violation} for p, r in failures],
+                "shortest": {"priorities": list(order), "violation": first.violation, "t": t},
+            }
+            listed.append(entry)
+            if shortest is None or t < shortest["t"]:
+                shortest = {"index": conf.index, **entry["shortest"]}
             for prio, result in failures:
-                kind = result.violation
-                if per_kind.get(kind, 0) >= args.max_traces:
-                    continue
-                per_kind[kind] = per_kind.get(kind, 0) + 1
-                scenario = Scenario.of(lattice, conf, prio)
-                run = simulate(scenario, resolver.policy(scenario), fuel=args.fuel)
-                doc = run_to_trace(run, resolver=args.resolver, rules=rules_doc, min_len=args.min_len,
-                                   options=resolver.options())
-                path = write_trace(traces_dir / trace_filename(kind, conf.index, prio), doc)
-                written.append(str(path))
+                traces.add(result.violation, conf, priorities=prio)
+    finally:
+        bar.close()
     summary = {
         "lattice": lattice.spec,
         "n": args.n,
@@ -74,7 +68,7 @@ def run_all_priorities(
         "shortest": shortest,
         "failures": listed,
         "explorer": stats.as_dict(),
-        "traces": written,
+        "traces": traces.written,
         "elapsed_seconds": time.perf_counter() - started,
     }
     if args.json:

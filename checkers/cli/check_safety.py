@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 import time
-from pathlib import Path
+from dataclasses import replace
 
 from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE
 from models.errors import OptionError
@@ -14,14 +14,14 @@ from models.traffic import ConfigurationSpace
 from resolvers.registry import RESOLVERS, make_resolver
 from resolvers.rules import load_rules
 
-from checkers.results import Tally, run_configuration
-from checkers.explore.chunks import ENGINES
-from checkers.campaigns.jobs import Job
-from checkers.campaigns.executors import make_executor, run_campaign
-from checkers.progress import progress_bar
-from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int
 from checkers.campaigns.oracle import OracleTally, gap_fields
-from checkers.traces.format import los_json, run_to_trace, trace_filename, write_trace
+from checkers.cli.common import (
+    EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_INTERRUPTED, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int,
+)
+from checkers.explore.engines import ENGINES, HOLDS, VIOLATION, Request, choose, engine_options, load_builtin
+from checkers.progress import show_progress
+from checkers.traces.format import los_json
+from checkers.traces.writer import TraceWriter, traces_folder
 
 __all__ = ["main", "build_parser", "record_json"]
 
@@ -36,8 +36,8 @@ out.  Fuel emergencies are split into livelock (the collective state repeats) an
 
 EPILOG = """\
 exit status: 0 no violation, 1 a loss of separation or fuel emergency was found,
-2 usage or input error, 3 inconclusive: Z3 answered unknown (--engine smt), or a run
-contradicts the proven optimum (--oracle: a bug).
+2 usage or input error, 3 inconclusive: an engine answered unknown (--engine smt: Z3), or a
+run contradicts the proven optimum (--oracle: a bug), 130 interrupted.
 
 examples:
   check-safety --n 3
@@ -76,14 +76,18 @@ def build_parser() -> Parser:
     p.add_argument(
         "--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length in edges (default 4)"
     )
+    load_builtin()
     p.add_argument(
         "--engine",
         default="auto",
         metavar="NAME",
-        help=f"how to check: {', '.join(sorted(ENGINES))}, smt (Z3 bounded model checking, see --depth), "
-        "or auto (default): explicit where the resolver "
-        "has the explorer's vectorised fast path, the run is local without --store and has at most "
-        "4,000,000 configurations, else simulate",
+        help="how to check: "
+        + "; ".join(f"{name}: {e.description}" for name, e in ENGINES.items())
+        + "; or auto (default): the first of "
+        + ", ".join(name for name, e in ENGINES.items() if e.automatic)
+        + " that can run the check and suits it (the vectorised explorer for a resolver that has it, "
+        "locally, without --store, up to 4,000,000 configurations; else simulate).  auto prints its "
+        "choice and why it skipped the others on stderr (engine_choice in --json)",
     )
     p.add_argument(
         "--depth",
@@ -94,9 +98,9 @@ def build_parser() -> Parser:
     p.add_argument(
         "--smt-search",
         choices=("configurations", "symbolic"),
-        default="configurations",
-        help="with --engine smt: one query per configuration (default), or all configurations "
-        "at once per depth (for small depths)",
+        default=None,
+        help="with --engine smt: one query per configuration (configurations, the default), or all "
+        "configurations at once per depth (symbolic, for small depths)",
     )
     p.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
     p.add_argument("--results", metavar="FILE.jsonl", help="write one JSON record per configuration")
@@ -160,7 +164,36 @@ def record_json(result, lattice) -> dict:
     }
 
 
-def _format_summary(summary: dict, sample: str) -> str:
+def _format_summary(summary: dict, sample: str, report) -> str:
+    n = summary["configurations"]
+    lines = [
+        f"check-safety: {summary['resolver']} resolver on {summary['lattice']} ({summary['vertices']} vertices), "
+        f"N={summary['n']}, fuel {summary['fuel']}, minimum plan length {summary['min_len']}",
+        f"  configurations       {n:>10,}  ({sample})",
+    ]
+    if report.tally is not None:
+        lines += _format_tally(summary)
+    lines.append(f"  elapsed              {summary['elapsed_seconds']:>10.2f} s")
+    lines += report.lines
+    if summary.get("oracle"):
+        lines += _format_oracle(summary["oracle"])
+    if summary.get("traces"):
+        lines.append(f"  traces written       {len(summary['traces']):>10}  ({summary['traces_dir']})")
+    if report.headline is not None:
+        lines.append(report.headline)
+    elif report.verdict == VIOLATION:
+        o = summary["outcomes"]
+        first = summary.get("first_violation")
+        lines.append(f"VIOLATION: {o[LOSS_OF_SEPARATION]:,} loss of separation, {o[FUEL_EMERGENCY]:,} fuel emergency"
+                     + (f"; first at configuration {first}" if first is not None else ""))
+    elif report.verdict == HOLDS:
+        lines.append("HOLDS: no loss of separation and no fuel emergency in any configuration checked")
+    else:
+        lines.append("UNKNOWN: the check was inconclusive")
+    return "\n".join(lines)
+
+
+def _format_tally(summary: dict) -> list[str]:
     o = summary["outcomes"]
     n = summary["configurations"]
 
@@ -168,34 +201,14 @@ def _format_summary(summary: dict, sample: str) -> str:
         return f"{100 * k / n:8.3f} %" if n else ""
 
     ineff = summary["inefficiency"]
-    lines = [
-        f"check-safety: {summary['resolver']} resolver on {summary['lattice']} ({summary['vertices']} vertices), "
-        f"N={summary['n']}, fuel {summary['fuel']}, minimum plan length {summary['min_len']}",
-        f"  configurations       {n:>10,}  ({sample})",
+    return [
         f"  safe                 {o[SAFE]:>10,}  {pct(o[SAFE])}",
         f"  loss of separation   {o[LOSS_OF_SEPARATION]:>10,}  {pct(o[LOSS_OF_SEPARATION])}",
         f"  fuel emergency       {o[FUEL_EMERGENCY]:>10,}  {pct(o[FUEL_EMERGENCY])}"
         f"  (livelock {o[LIVELOCK]:,}, late {o[LATE]:,})",
         f"  mean inefficiency    {ineff:>10.4f}" if ineff is not None else "  mean inefficiency           n/a",
         f"  compute / config     {1000 * summary['compute_seconds_mean']:>10.3f} ms",
-        f"  elapsed              {summary['elapsed_seconds']:>10.2f} s",
     ]
-    if summary.get("explorer"):
-        ex = summary["explorer"]
-        lines.append(f"  states generated     {ex['states_generated']:>10,}  distinct {ex['distinct_states']:,} "
-                     f"({ex.get('path', 'generic')} path)")
-        lines.append(f"  states / second      {ex['states_per_second']:>10,.0f}  peak memory {ex['peak_memory_mb']:.0f} MiB")
-    if summary.get("oracle"):
-        lines += _format_oracle(summary["oracle"])
-    if summary.get("traces"):
-        lines.append(f"  traces written       {len(summary['traces']):>10}  ({summary['traces_dir']})")
-    if o[LOSS_OF_SEPARATION] or o[FUEL_EMERGENCY]:
-        first = summary.get("first_violation")
-        lines.append(f"VIOLATION: {o[LOSS_OF_SEPARATION]:,} loss of separation, {o[FUEL_EMERGENCY]:,} fuel emergency"
-                     + (f"; first at configuration {first}" if first is not None else ""))
-    else:
-        lines.append("HOLDS: no loss of separation and no fuel emergency in any configuration checked")
-    return "\n".join(lines)
 
 
 def _format_oracle(o: dict) -> list[str]:
@@ -218,14 +231,82 @@ def _main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     lattice = parse_lattice(args.lattice)
     space = ConfigurationSpace(lattice, args.n, min_len=args.min_len)
-    if args.engine == "smt":  # SMT bounded model checking (proofs.bmc); z3 is imported only here
-        from checkers.cli.smt import check_safety_smt
+    resolver = _resolver(args)
+    if args.sample is not None:
+        indices = space.sample_indices(args.sample, args.seed)
+        sample_text = f"sample of {len(indices):,} of {len(space):,}, seed {args.seed}"
+    else:
+        indices, sample_text = range(len(space)), "exhaustive"
+    show = show_progress(args.progress, json_output=args.json)
+    if args.all_priorities:
+        from checkers.cli.all_priorities import run_all_priorities
 
-        return check_safety_smt(args, lattice, space)
-    if args.depth is not None:
-        raise OptionError("--depth is an option of --engine smt")
-    if args.engine not in ENGINES and args.engine != "auto":
-        raise OptionError(f"unknown engine {args.engine!r} (available: {', '.join(sorted(ENGINES))})")
+        return run_all_priorities(args=args, lattice=lattice, space=space, indices=indices, sample_text=sample_text,
+                                  resolver=resolver, traces=_trace_writer(args, lattice, resolver),
+                                  show=show, started=started)
+    request = Request(
+        lattice=lattice, space=space, resolver=resolver, resolver_name=args.resolver, fuel=args.fuel,
+        min_len=args.min_len, indices=indices, exhaustive=args.sample is None,
+        records=args.results is not None or args.oracle, store=args.store, scheduler=args.scheduler,
+        workers=args.workers, progress=show, max_violations=args.max_traces,
+        options={k: v for k in engine_options() if (v := getattr(args, k.replace("-", "_"), None)) is not None},
+    )
+    choice = choose(request, args.engine)  # refuses before any file is opened or created
+    traces = _trace_writer(args, lattice, resolver)
+    results_file = _open_output(args.results)
+    oracle = OracleTally() if args.oracle else None
+    on_result = _recorder(args, lattice, space, indices, results_file, oracle) if request.records else None
+    store = _open_store(args.store)
+    if choice.automatic:  # after every input error (an error is one line on stderr)
+        print(f"check-safety: {choice.explain()}", file=sys.stderr)
+    try:
+        report = choice.engine.run(replace(request, store=store), on_result=on_result)
+    finally:
+        if results_file is not None:
+            results_file.close()
+        if store is not None:
+            store.close()
+    traces.add_report(report, space)
+
+    rules_doc = resolver.describe()
+    summary = {
+        "lattice": lattice.spec,
+        "n": args.n,
+        "resolver": args.resolver,
+        "fuel": args.fuel,
+        "min_len": args.min_len,
+        **(report.tally.metrics() if report.tally is not None else {}),
+        "elapsed_seconds": time.perf_counter() - started,
+        "vertices": lattice.size,
+        "engine": choice.engine.name,
+        "engine_choice": choice.as_dict(),
+        "verdict": report.verdict,
+        "rules": rules_doc.get("name") if isinstance(rules_doc, dict) else None,
+        "space": len(space),
+        "sample": None if args.sample is None else {"k": args.sample, "seed": args.seed},
+        "first_violation": report.first_violation,
+        "traces": traces.written,
+        "traces_dir": None if traces.folder is None else str(traces.folder),
+        "complete": report.complete,
+        **report.stats,
+        **({"oracle": oracle.summary()} if oracle is not None else {}),
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(_format_summary(summary, sample_text, report))
+    if not report.complete:
+        checked = summary.get("configurations", 0)
+        print(f"check-safety: interrupted after {checked:,} of {len(indices):,} configurations", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if oracle is not None and oracle.errors:
+        for message in oracle.errors[:10]:
+            print(f"check-safety: error: oracle inconsistency: {message}", file=sys.stderr)
+        return EXIT_INCONCLUSIVE
+    return {VIOLATION: EXIT_VIOLATION, HOLDS: EXIT_HOLDS}.get(report.verdict, EXIT_INCONCLUSIVE)
+
+
+def _resolver(args):
     options = {}
     if args.rules is not None:
         options["rules"] = load_rules(args.rules)
@@ -233,174 +314,41 @@ def _main(argv: list[str] | None = None) -> int:
         raise OptionError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
     if args.resolver == "strategic":  # the planner must know the fuel it plans within
         options.update(fuel=args.fuel, solver=args.solver, time_limit=args.time_limit)
-    resolver = make_resolver(args.resolver, **options)
-    if args.sample is not None:
-        indices = space.sample_indices(args.sample, args.seed)
-        total, sample_text = len(indices), f"sample of {len(indices):,} of {len(space):,}, seed {args.seed}"
-    else:
-        indices, total, sample_text = range(len(space)), len(space), "exhaustive"
-    if args.engine == "auto":
-        args.engine = _auto_engine(args, lattice, resolver, total)
-    job = Job.of(lattice=lattice, n=args.n, min_len=args.min_len, fuel=args.fuel, resolver_name=args.resolver,
-                 resolver=resolver, engine=args.engine)
-    traces_dir = _traces_dir(args.traces)
-    if args.all_priorities:
-        from checkers.cli.all_priorities import run_all_priorities
+    return make_resolver(args.resolver, **options)
 
-        confs = iter(space) if args.sample is None else (space.unrank(i) for i in indices)
-        return run_all_priorities(args=args, lattice=lattice, configurations=confs, total=total,
-                                  sample_text=sample_text, resolver=resolver, traces_dir=traces_dir, started=started)
-    results_file = _open_output(args.results)
-    store = _open_store(args.store)
-    executor = make_executor(workers=args.workers, scheduler=args.scheduler, total=total)
 
-    show = args.progress if args.progress is not None else (
-        sys.stderr.isatty() and not (args.json and not sys.stdout.isatty())
-    )
-    tally = Tally(lattice)
-    written: list[str] = []
-    per_kind: dict[str, int] = {}
-    first_violation = None
-    rules_doc = resolver.describe()
-    interrupted = False
-    oracle = OracleTally() if args.oracle else None
-    explorer_stats = None
-    if args.engine == "explicit":
-        from checkers.explore.explorer import Stats
+def _trace_writer(args, lattice, resolver) -> TraceWriter:
+    return TraceWriter(traces_folder(args.traces), lattice=lattice, resolver=resolver, resolver_name=args.resolver,
+                       fuel=args.fuel, min_len=args.min_len, max_per_kind=args.max_traces)
 
-        explorer_stats = Stats()
-    bar = None
 
-    def write_counterexample(kind: str, result) -> None:
-        if traces_dir is None or per_kind.get(kind, 0) >= args.max_traces:
-            return
-        per_kind[kind] = per_kind.get(kind, 0) + 1
-        run = result.run or run_configuration(lattice, result.configuration, resolver, fuel=args.fuel).run
-        trace = run_to_trace(run, resolver=args.resolver, rules=rules_doc, min_len=args.min_len,
-                             options=resolver.options())
-        path = traces_dir / trace_filename(kind, result.index)
-        write_trace(path, trace)
-        written.append(str(path))
+def _recorder(args, lattice, space, indices, results_file, oracle):
+    """``on_result``: each record to ``--results`` (with its oracle gap), in the order of ``indices``."""
+    optima = _optima(args, space, indices) if oracle is not None else None
 
-    try:
-        # The explorer shares one visited set across all configurations: run it whole,
-        # in-process, rather than in campaign chunks.
-        in_process = args.engine == "explicit" and store is None and args.scheduler is None
-        fast = None
-        if in_process:
-            bar = progress_bar(total=total, enabled=show, desc=f"N={args.n} {args.resolver} explorer")
-        if in_process and results_file is None and oracle is None:
-            # Summary only: the vectorised path never builds a Python object per configuration.
-            from checkers.explore.fast_summary import summarise
-
-            fast = summarise(space, resolver, fuel=args.fuel, indices=None if args.sample is None else indices,
-                             stats=explorer_stats, on_finished=bar.update)
-        if fast is not None:
-            tally, first_violation = fast.tally, fast.first_violation
-            if traces_dir is not None:
-                firsts = sorted((int(i), kind) for kind, idx in fast.violations.items() for i in idx[: args.max_traces])
-                for i, kind in firsts:
-                    write_counterexample(kind, run_configuration(lattice, space.unrank(i), resolver, fuel=args.fuel))
-            stream = iter(())
-        elif in_process:
-            from checkers.explore.explicit import explicit_engine
-
-            confs = iter(space) if args.sample is None else (space.unrank(i) for i in indices)
-            stream = explicit_engine(lattice=lattice, configurations=confs, resolver=resolver, fuel=args.fuel,
-                                     stats=explorer_stats, on_finished=bar.update)
-        else:
-            stream = run_campaign(job, indices, executor=executor, store=store, show_progress=show,
-                                  desc=f"N={args.n} {args.resolver}")
-        optima = _optima(args, space, indices, executor.workers) if oracle is not None else None
-        for result in stream:
-            tally.add(result)
-            record = None
-            if optima is not None:
-                record = next(optima)
-                oracle.add(result, record)
-            if results_file is not None:
-                line = record_json(result, lattice)
-                if record is not None:
-                    line.update(gap_fields(result, record))
-                results_file.write(json.dumps(line) + "\n")
-            kind = result.violation
-            if kind is None:
-                continue
-            if first_violation is None:
-                first_violation = result.index
-            write_counterexample(kind, result)
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
+    def on_result(result) -> None:
+        record = None
+        if optima is not None:
+            record = next(optima)
+            oracle.add(result, record)
         if results_file is not None:
-            results_file.close()
-        executor.close()
-        if bar is not None:
-            bar.close()
-        if store is not None:
-            store.close()
+            line = record_json(result, lattice)
+            if record is not None:
+                line.update(gap_fields(result, record))
+            results_file.write(json.dumps(line) + "\n")
 
-    summary = {
-        "lattice": lattice.spec,
-        "n": args.n,
-        "resolver": args.resolver,
-        "fuel": args.fuel,
-        "min_len": args.min_len,
-        **tally.metrics(),
-        "elapsed_seconds": time.perf_counter() - started,
-        "vertices": lattice.size,
-        "engine": args.engine,
-        "rules": rules_doc.get("name") if isinstance(rules_doc, dict) else None,
-        "space": len(space),
-        "sample": None if args.sample is None else {"k": args.sample, "seed": args.seed},
-        "first_violation": first_violation,
-        "traces": written,
-        "traces_dir": None if traces_dir is None else str(traces_dir),
-        "complete": not interrupted,
-        **({"explorer": explorer_stats.as_dict()} if explorer_stats is not None else {}),
-        **({"oracle": oracle.summary()} if oracle is not None else {}),
-    }
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        print(_format_summary(summary, sample_text))
-    if interrupted:
-        print(f"check-safety: interrupted after {tally.configurations:,} of {total:,} configurations", file=sys.stderr)
-        return 130
-    if oracle is not None and oracle.errors:
-        for message in oracle.errors[:10]:
-            print(f"check-safety: error: oracle inconsistency: {message}", file=sys.stderr)
-        return EXIT_INCONSISTENT
-    return EXIT_VIOLATION if tally.violations else EXIT_HOLDS
+    return on_result
 
 
-#: --oracle found a run that beats the proven optimum: a bug somewhere, not a finding.
-EXIT_INCONSISTENT = 3
-
-
-def _optima(args, space, indices, workers: int):
-    """The oracle records of ``indices``, in order, on as many local processes as the campaign."""
+def _optima(args, space, indices):
+    """The oracle records of ``indices``, in order, on as many local processes as the campaign would use."""
+    from checkers.campaigns.executors import INLINE_BELOW, local_cores
     from checkers.campaigns.oracle import oracle_stream
 
+    k = local_cores() if args.workers is None else args.workers
+    workers = 1 if args.scheduler is None and (k <= 1 or len(indices) < INLINE_BELOW) else k
     return oracle_stream(space, indices, fuel=args.fuel, solver=args.solver, time_limit=args.time_limit,
                          workers=max(1, workers))
-
-
-def _auto_engine(args, lattice, resolver, total: int) -> str:
-    """The explorer where it is known to be faster (its vectorised path, one process, no
-    store to resume), else the reference simulator through the campaign layer.  Both give
-    the same results configuration by configuration (tests/test_explorer.py)."""
-    from checkers.explore.explicit import fast_batch
-
-    local = args.store is None and args.scheduler is None and args.workers is None
-    # The explorer holds every distinct state in memory: ~3.7 GiB for the 3.5 million
-    # configurations of N = 6 on hex:2.  Past EXPLORER_MAX_CONFIGURATIONS the simulator,
-    # whose memory does not grow with the space, is the one that finishes.
-    fits = total <= EXPLORER_MAX_CONFIGURATIONS
-    return "explicit" if local and fits and fast_batch(lattice, resolver, args.n) is not None else "simulate"
-
-
-EXPLORER_MAX_CONFIGURATIONS = 4_000_000
 
 
 def _open_output(path: str | None):
@@ -418,17 +366,6 @@ def _open_store(path: str | None):
     from checkers.campaigns.store import ResultStore
 
     return ResultStore(path)
-
-
-def _traces_dir(path: str | None) -> Path | None:
-    if path is None:
-        return None
-    d = Path(path)
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OptionError(f"cannot create --traces directory {path}: {exc.strerror}") from None
-    return d
 
 
 main = entry_point("check-safety", _main)

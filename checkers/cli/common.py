@@ -8,12 +8,16 @@ from typing import Callable, TypeVar
 
 from models.errors import AAMError
 
-__all__ = ["EXIT_HOLDS", "EXIT_VIOLATION", "EXIT_USAGE", "Parser", "entry_point", "progress", "progress_bar", "int_at_least", "positive_int", "nonnegative_int"]
+__all__ = ["EXIT_HOLDS", "EXIT_VIOLATION", "EXIT_USAGE", "EXIT_INCONCLUSIVE", "EXIT_INTERRUPTED", "Parser",
+           "entry_point", "int_at_least", "positive_int", "nonnegative_int"]
 
 #: Model-checker convention.
 EXIT_HOLDS = 0
 EXIT_VIOLATION = 1
 EXIT_USAGE = 2
+#: Neither holds nor violated: a solver answered unknown, or a result contradicts a proof (a bug).
+EXIT_INCONCLUSIVE = 3
+EXIT_INTERRUPTED = 130
 
 T = TypeVar("T")
 

@@ -14,6 +14,7 @@ from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 
 from checkers.campaigns.executors import make_executor
+from checkers.progress import show_progress
 from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, positive_int
 from checkers.report.claims import RunSummary, evaluate_claims, render_report
 from checkers.report.compare import _oracle, _plain_mip, default_specs, run_spec
@@ -80,7 +81,7 @@ def _main(argv: list[str] | None = None) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OptionError(f"cannot create report directory {out}: {exc.strerror}") from None
-    show = args.progress if args.progress is not None else sys.stderr.isatty()
+    show = show_progress(args.progress)
     store = None
     if args.store is not None:
         from checkers.campaigns.store import ResultStore

@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point
+from checkers.cli.common import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATION, Parser, entry_point
 from checkers.traces.format import run_to_trace, write_trace
 from models.errors import OptionError
 from models.lattice import parse_lattice
@@ -17,7 +17,7 @@ from proofs.pairwise import COUNTEREXAMPLE, PROVED, PairwiseResult, counterexamp
 __all__ = ["main", "build_parser", "EXIT_UNKNOWN"]
 
 #: The solver could not decide (``unknown`` or timeout): neither proved nor refuted.
-EXIT_UNKNOWN = 3
+EXIT_UNKNOWN = EXIT_INCONCLUSIVE
 
 DESCRIPTION = """\
 Prove with Z3 that the implicit right-of-way rules keep any two aircraft separated.

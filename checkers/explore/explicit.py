@@ -113,6 +113,7 @@ def check_all_priorities(
     *,
     fuel: int,
     stats: Stats | None = None,
+    on_finished: Callable[[int], None] | None = None,
 ) -> Iterator[tuple[Configuration, list[tuple[tuple[int, ...], ConfigResult]]]]:
     """Every configuration under every priority order, explored together.
 
@@ -120,14 +121,15 @@ def check_all_priorities(
     whose run is not safe with their results, shortest violation first (a loss of
     separation at time ``t`` counts as ``t``, a fuel emergency as the fuel), ties in order
     of the permutations.  All orders of all configurations share one visited set, so a
-    state reached under several orders is expanded once.
+    state reached under several orders is expanded once.  ``on_finished(k)``: ``k`` more
+    scenarios (configuration x order) decided (progress; fast path only).
     """
     confs = list(configurations)
     if not confs:
         return
     orders = all_priority_orders(confs[0].n)
     scenarios = [Scenario.of(lattice, c, p) for c in confs for p in orders]
-    results = explore_scenarios(lattice, scenarios, resolver, fuel=fuel, stats=stats)
+    results = explore_scenarios(lattice, scenarios, resolver, fuel=fuel, stats=stats, on_finished=on_finished)
     k = len(orders)
     for ci, conf in enumerate(confs):
         failures = []

@@ -17,12 +17,13 @@ from models.traffic import ConfigurationSpace
 from resolvers.registry import make_resolver
 from resolvers.rules import DEFAULT_RULES, RightOfWay
 
-from checkers.results import ConfigResult, Tally, run_configuration
+from checkers.results import ConfigResult, Tally
 from checkers.campaigns.jobs import Job
 from checkers.campaigns.executors import Executor, run_campaign
 from checkers.report.equity import EquityTally
 from checkers.report.claims import RunSummary
-from checkers.traces.format import run_to_trace, trace_filename, write_trace
+from checkers.traces.format import load_trace
+from checkers.traces.writer import traces_folder, write_counterexample
 
 __all__ = ["main", "build_parser", "Spec", "default_specs", "run_spec"]
 
@@ -94,13 +95,10 @@ def _trace(out: Path, spec: Spec, lattice: Lattice, result: ConfigResult, resolv
     """Write the counterexample trace of ``result`` and its picture; their paths relative to ``out``."""
     from checkers.traces.draw import draw_trace
 
-    run = result.run or run_configuration(lattice, result.configuration, resolver, fuel=fuel).run
-    doc = run_to_trace(run, resolver=spec.resolver, rules=resolver.describe(), min_len=min_len,
-                       options=resolver.options())
-    folder = out / "traces" / spec.slug
-    folder.mkdir(parents=True, exist_ok=True)
-    path = write_trace(folder / trace_filename(result.violation, result.index), doc)
-    png = draw_trace(doc, path.with_suffix(".png"))
+    path = write_counterexample(traces_folder(out / "traces" / spec.slug), kind=result.violation,
+                                configuration=result.configuration, run=result.run, lattice=lattice,
+                                resolver=resolver, resolver_name=spec.resolver, fuel=fuel, min_len=min_len)
+    png = draw_trace(load_trace(path).document, path.with_suffix(".png"))
     return {"index": result.index, "json": str(path.relative_to(out)), "png": str(Path(png).relative_to(out))}
 
 

@@ -7,14 +7,23 @@ testing, cli.
 """
 
 from checkers.explore.engines.base import (  # noqa: F401
+    BUILTIN,
     ENGINES,
+    HOLDS,
+    UNKNOWN,
+    VIOLATION,
     Engine,
     EngineChoice,
+    ReadyTrace,
+    Recorder,
     Report,
     Request,
     choose,
     engine_named,
+    engine_options,
+    load_builtin,
     register,
 )
 
-__all__ = ["ENGINES", "Engine", "EngineChoice", "Report", "Request", "choose", "engine_named", "register"]
+__all__ = ["BUILTIN", "ENGINES", "HOLDS", "UNKNOWN", "VIOLATION", "Engine", "EngineChoice", "ReadyTrace", "Recorder",
+           "Report", "Request", "choose", "engine_named", "engine_options", "load_builtin", "register"]

@@ -7,11 +7,24 @@ may also stream one :class:`~checkers.results.ConfigResult` per configuration to
 never choose exit codes and never parse arguments: the command-line modules do.
 
 The registry (:data:`ENGINES`, in order of preference) is what ``--engine auto`` walks:
-the first engine that is installed (:meth:`Engine.unavailable` is ``None``) and accepts
-the request (:meth:`Engine.refuses` is ``None``) runs it, and :func:`choose` returns the
+the first engine that is installed (:meth:`Engine.unavailable` is ``None``), accepts
+the request (:meth:`Engine.refuses` is ``None``) and is not a worse choice than a later
+one for it (:meth:`Engine.declines` is ``None``) runs it, and :func:`choose` returns the
 reasons every earlier engine was passed over, so the command can explain its choice —
-in the manner of pySMT's solver factory.  A new engine is one module and one
-:func:`register` call; no command-line code changes.
+in the manner of pySMT's solver factory.  An engine asked for by name is checked only
+for the first two.  A new engine is one module and one entry in :data:`BUILTIN`; no
+command-line code changes.
+
+Two shapes of engine, one :class:`Report`:
+
+* a *tally* engine checks configurations one by one (or in arrays): ``Report.tally`` is
+  the SPEC §8 tally, ``violations`` the first violating indices per kind (the command
+  re-simulates them to write traces), and with ``request.records`` every result is
+  streamed to ``on_result``;
+* a *verdict* engine searches the space at once (a model checker): ``Report.tally`` is
+  ``None``, ``verdict`` says ``"holds"``, ``"violation"`` or ``"unknown"``, ``traces``
+  holds its own counterexample documents and ``stats`` its own counts.  It refuses
+  requests for records.
 
 Invariants every engine keeps (tests pin them against the ``simulate`` engine):
 
@@ -31,9 +44,21 @@ from models.lattice import Lattice
 from models.traffic import ConfigurationSpace
 from resolvers.base import Resolver
 
+from models.dynamics import Run
+
 from checkers.results import ConfigResult, Tally
 
-__all__ = ["Request", "Report", "Engine", "ENGINES", "register", "engine_named", "choose", "EngineChoice"]
+__all__ = ["Request", "Report", "ReadyTrace", "Engine", "ENGINES", "BUILTIN", "Recorder", "register",
+           "engine_named", "engine_options", "load_builtin", "choose", "EngineChoice", "HOLDS", "VIOLATION", "UNKNOWN",
+           "EXPLORER_MAX_CONFIGURATIONS"]
+
+#: The three verdicts of a :class:`Report`.
+HOLDS, VIOLATION, UNKNOWN = "holds", "violation", "unknown"
+
+#: The explorer holds every distinct state in memory: ~3.7 GiB for the 3.5 million
+#: configurations of N = 6 on hex:2.  Past this many configurations ``--engine auto``
+#: leaves the space to the simulator, whose memory does not grow with the space.
+EXPLORER_MAX_CONFIGURATIONS = 4_000_000
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -44,7 +69,9 @@ class Request:
     ``records``: the caller needs every :class:`ConfigResult` (``--results``, ``--oracle``);
     an engine that can only summarise refuses such a request.  ``store``, ``scheduler`` and
     ``workers`` ask for the campaign layer; an in-process engine refuses them.
-    ``options`` holds engine-specific settings (``depth`` and ``search`` of the SMT engine).
+    ``options`` holds engine-specific settings (``depth`` and ``search`` of the SMT engine);
+    an engine refuses options it does not list in :attr:`Engine.options`.
+    ``rules_name`` is the ``--rules`` file given, if any (``None``: the resolver's defaults).
     """
 
     lattice: Lattice
@@ -68,9 +95,25 @@ class Request:
         return self.space.n
 
     @property
+    def total(self) -> int:
+        return len(self.indices)
+
+    @property
     def local(self) -> bool:
         """No campaign layer asked for: no store, no scheduler, no explicit worker count."""
         return self.store is None and self.scheduler is None and self.workers is None
+
+
+@dataclass(frozen=True)
+class ReadyTrace:
+    """A counterexample document (``aam-trace/1``) an engine built itself.
+
+    ``index`` is the configuration it starts from, if it is one (names the file).
+    """
+
+    kind: str
+    document: dict
+    index: int | None = None
 
 
 @dataclass
@@ -81,21 +124,68 @@ class Report:
     model checker searching the whole space at once); ``verdict`` is then the answer:
     ``"holds"``, ``"violation"`` or ``"unknown"``.  ``violations`` maps a trace kind
     (``loss_of_separation``, ``livelock``, ``fuel_emergency``) to violating indices.
-    ``traces`` holds ready trace documents (``aam-trace/1``) an engine built itself (a
-    model checker's counterexample that is not a configuration's run from t = 0).
-    ``stats`` are the engine's own figures for the summary (states, memory, solver time).
+    ``runs`` maps some of those indices to their run when the engine has it (the trace
+    writer re-simulates the others).  ``traces`` holds ready trace documents an engine
+    built itself (a model checker's counterexample that is not a configuration's run
+    from t = 0).  ``stats`` are the engine's own figures, merged into the ``--json``
+    summary (keys of their own: ``explorer``, ``events_within_depth``, ...); ``lines``
+    are the same figures for the readable summary (one line each, no verdict);
+    ``headline`` the verdict in the engine's words when the command's own (``HOLDS: no loss
+    of separation ...``) would overstate it (a bounded search says nothing beyond its depth).
+    ``complete`` is False when the run was interrupted (the figures are partial).
     """
 
     tally: Tally | None
     first_violation: int | None = None
     violations: dict[str, list[int]] = field(default_factory=dict)
-    traces: list[dict] = field(default_factory=list)
+    runs: dict[int, Run] = field(default_factory=dict)
+    traces: list[ReadyTrace] = field(default_factory=list)
     stats: dict[str, Any] = field(default_factory=dict)
+    lines: list[str] = field(default_factory=list)
     verdict: str | None = None
+    headline: str | None = None
     complete: bool = True
+
+    def __post_init__(self) -> None:
+        if self.verdict is None and self.tally is not None:
+            self.verdict = VIOLATION if self.tally.violations else HOLDS
+        if self.verdict not in (HOLDS, VIOLATION, UNKNOWN):
+            raise ValueError(f"verdict must be holds, violation or unknown, not {self.verdict!r}")
 
 
 OnResult = Callable[[ConfigResult], None]
+
+
+class Recorder:
+    """What a tally engine keeps of a stream of results: tally, first violations, records.
+
+    ``add`` each result in order; :meth:`report` turns them into a :class:`Report`.
+    Forwards each result to ``on_result`` when the request asks for records.
+    """
+
+    def __init__(self, request: Request, on_result: OnResult | None) -> None:
+        self.tally = Tally(request.lattice)
+        self.first_violation: int | None = None
+        self.violations: dict[str, list[int]] = {}
+        self._limit = request.max_violations
+        self._on_result = on_result if request.records else None
+
+    def add(self, result: ConfigResult) -> None:
+        self.tally.add(result)
+        if self._on_result is not None:
+            self._on_result(result)
+        kind = result.violation
+        if kind is None:
+            return
+        if self.first_violation is None:
+            self.first_violation = result.index
+        seen = self.violations.setdefault(kind, [])
+        if len(seen) < self._limit:
+            seen.append(result.index)
+
+    def report(self, *, complete: bool = True, stats: dict | None = None, lines: list[str] | None = None) -> Report:
+        return Report(self.tally, self.first_violation, self.violations, stats=stats or {}, lines=lines or [],
+                      complete=complete)
 
 
 class Engine(ABC):
@@ -105,6 +195,8 @@ class Engine(ABC):
     description: ClassVar[str]
     #: Taken by ``--engine auto`` (an engine that must be asked for by name sets False).
     automatic: ClassVar[bool] = True
+    #: The keys of ``Request.options`` this engine reads (any other is refused).
+    options: ClassVar[frozenset[str]] = frozenset()
 
     def unavailable(self) -> str | None:
         """Why this engine cannot run on this machine (a missing dependency), or ``None``."""
@@ -113,6 +205,20 @@ class Engine(ABC):
     def refuses(self, request: Request) -> str | None:
         """Why this engine cannot honour ``request`` (one line), or ``None`` if it can."""
         return None
+
+    def declines(self, request: Request) -> str | None:
+        """Why ``--engine auto`` should leave ``request`` to a later engine, or ``None``.
+
+        For requests the engine could run but not well (too much memory, no faster than
+        the next one).  Not consulted when the engine is asked for by name.
+        """
+        return None
+
+    def _refusal(self, request: Request) -> str | None:
+        extra = sorted(set(request.options) - self.options)
+        if extra:
+            return _option_owner(extra[0])
+        return self.refuses(request)
 
     @abstractmethod
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
@@ -138,22 +244,42 @@ def register(engine: Engine, *, before: str | None = None) -> Engine:
 
 @dataclass(frozen=True)
 class EngineChoice:
-    """The engine picked for a request, and why each earlier one was passed over."""
+    """The engine picked for a request, and why each earlier one was passed over.
+
+    ``automatic``: picked by ``--engine auto`` (else asked for by name).
+    """
 
     engine: Engine
     passed_over: tuple[tuple[str, str], ...] = ()
+    automatic: bool = False
 
     def explain(self) -> str:
         """One line: ``auto: chose X (skipped Y: reason; Z: reason)``."""
         skipped = "; ".join(f"{name}: {why}" for name, why in self.passed_over)
         return f"auto: chose {self.engine.name}" + (f" (skipped {skipped})" if skipped else "")
 
+    def as_dict(self) -> dict:
+        """The ``engine_choice`` key of a ``--json`` summary."""
+        return {"engine": self.engine.name, "auto": self.automatic,
+                "skipped": [{"engine": name, "reason": why} for name, why in self.passed_over]}
+
+
+def _option_owner(key: str) -> str:
+    owners = [e.name for e in ENGINES.values() if key in e.options]
+    return f"--{key} is an option of --engine {' or '.join(owners) or '(none)'}"
+
+
+def engine_options() -> frozenset[str]:
+    """Every engine-specific option of the registered engines (the ``Request.options`` keys)."""
+    load_builtin()
+    return frozenset().union(*(e.options for e in ENGINES.values()))
+
 
 def engine_named(name: str) -> Engine:
     """The registered engine ``name``; :class:`~models.errors.OptionError` if there is none."""
     from models.errors import OptionError
 
-    _load_builtin()
+    load_builtin()
     try:
         return ENGINES[name]
     except KeyError:
@@ -168,20 +294,23 @@ def choose(request: Request, name: str = "auto") -> EngineChoice:
     """
     from models.errors import OptionError
 
-    _load_builtin()
+    load_builtin()
     if name != "auto":
         engine = engine_named(name)
-        why = engine.unavailable() or engine.refuses(request)
+        why = engine.unavailable() or engine._refusal(request)
         if why:
             raise OptionError(f"--engine {name}: {why}")
         return EngineChoice(engine)
+    for key in request.options:  # an option only engines asked for by name read: say which
+        if not any(e.automatic and key in e.options for e in ENGINES.values()):
+            raise OptionError(_option_owner(key))
     passed: list[tuple[str, str]] = []
     for engine in ENGINES.values():
         if not engine.automatic:
             continue
-        why = engine.unavailable() or engine.refuses(request)
+        why = engine.unavailable() or engine._refusal(request) or engine.declines(request)
         if why is None:
-            return EngineChoice(engine, tuple(passed))
+            return EngineChoice(engine, tuple(passed), automatic=True)
         passed.append((engine.name, why))
     raise OptionError("no engine can run this check: " + "; ".join(f"{n}: {w}" for n, w in passed))
 
@@ -189,13 +318,19 @@ def choose(request: Request, name: str = "auto") -> EngineChoice:
 #: The engines that ship with the toolkit, in order of preference for ``--engine auto``.
 #: Each module defines one :class:`Engine` and calls :func:`register` on import.  A new
 #: engine is one module in this package and one entry here.
-BUILTIN = ()
+BUILTIN = ("summary", "explicit", "simulate", "smt")
 
 
-def _load_builtin() -> None:
+def load_builtin() -> None:
+    """Import the engines of :data:`BUILTIN` (each registers itself), once."""
     # Imported here, not at the top, so that this module stays free of numpy, z3 and the
     # campaign layer until an engine is asked for.
     import importlib
 
     for module in BUILTIN:
-        importlib.import_module(f"checkers.explore.engines.{module}")
+        if module not in _LOADED:
+            importlib.import_module(f"checkers.explore.engines.{module}")
+            _LOADED.add(module)
+
+
+_LOADED: set[str] = set()

@@ -1,0 +1,68 @@
+"""The ``explicit`` engine: the explicit-state explorer, every configuration's record streamed.
+
+In this process, all configurations share one visited set (:mod:`checkers.explore.explicit`:
+the vectorised path when the resolver has a batch decision, else the generic explorer).
+Asked for by name without records it runs the vectorised summary when it can (as it
+always has); with ``--store`` or ``--scheduler`` it runs as campaign chunks.
+``--engine auto`` takes it for local runs with records, a vectorised step and a space
+that fits in memory.
+"""
+
+from __future__ import annotations
+
+from checkers.explore.engines._campaign import exclusive_options, run_as_campaign
+from checkers.explore.engines.base import Engine, OnResult, Recorder, Report, Request, register
+from checkers.explore.engines.summary import SummaryEngine, explorer_lines, too_big
+from checkers.progress import progress_bar
+
+__all__ = ["ExplicitEngine"]
+
+
+class ExplicitEngine(Engine):
+    name = "explicit"
+    description = "explicit-state explorer: one shared visited set, vectorised where it can; streams records"
+
+    def refuses(self, request: Request) -> str | None:
+        return exclusive_options(request)
+
+    def declines(self, request: Request) -> str | None:
+        from checkers.explore.explicit import fast_batch
+
+        if not request.local:
+            return "--store, --scheduler or --workers ask for the campaign layer"
+        if fast_batch(request.lattice, request.resolver, request.n) is None:
+            return f"no vectorised step for the {request.resolver_name} resolver: no faster than simulate"
+        return too_big(request)
+
+    def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
+        if request.store is not None or request.scheduler is not None:
+            return run_as_campaign(request, "explicit", on_result)
+        summary = SummaryEngine()
+        if summary.refuses(request) is None:
+            return summary.run(request)
+        return self._stream(request, on_result)
+
+    def _stream(self, request: Request, on_result: OnResult | None) -> Report:
+        from checkers.explore.explicit import explicit_engine
+        from checkers.explore.explorer import Stats
+
+        stats = Stats()
+        recorder = Recorder(request, on_result)
+        bar = progress_bar(total=request.total, enabled=request.progress,
+                           desc=f"N={request.n} {request.resolver_name} explorer")
+        space = request.space
+        confs = iter(space) if request.exhaustive else (space.unrank(i) for i in request.indices)
+        complete = True
+        try:
+            for result in explicit_engine(lattice=request.lattice, configurations=confs, resolver=request.resolver,
+                                          fuel=request.fuel, stats=stats, on_finished=bar.update):
+                recorder.add(result)
+        except KeyboardInterrupt:
+            complete = False
+        finally:
+            bar.close()
+        figures = stats.as_dict()
+        return recorder.report(complete=complete, stats={"explorer": figures}, lines=explorer_lines(figures))
+
+
+register(ExplicitEngine())

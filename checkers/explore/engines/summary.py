@@ -1,0 +1,81 @@
+"""The ``summary`` engine: the vectorised explorer, tally only, no Python object per configuration.
+
+For summary-only runs (no ``--results``, no ``--oracle``) with a resolver that has the
+explorer's batch decision (:func:`checkers.explore.explicit.fast_batch`): the fastest
+in-process engine (:mod:`checkers.explore.fast_summary`).  It keeps the first violating
+indices per kind; traces are re-simulated from them.
+"""
+
+from __future__ import annotations
+
+from checkers.explore.engines import base
+from checkers.explore.engines.base import Engine, OnResult, Report, Request, register
+from checkers.progress import progress_bar
+from checkers.results import Tally
+
+__all__ = ["SummaryEngine", "explorer_lines", "too_big"]
+
+
+def too_big(request: Request) -> str | None:
+    """The memory reason for ``--engine auto`` to leave a space to the simulator."""
+    if request.total > base.EXPLORER_MAX_CONFIGURATIONS:
+        return (f"{request.total:,} configurations > {base.EXPLORER_MAX_CONFIGURATIONS:,}: the explorer keeps "
+                "every state in memory")
+    return None
+
+
+def explorer_lines(ex: dict) -> list[str]:
+    """The readable summary's lines for the explorer's statistics (``Stats.as_dict()``)."""
+    return [
+        f"  states generated     {ex['states_generated']:>10,}  distinct {ex['distinct_states']:,} "
+        f"({ex.get('path', 'generic')} path)",
+        f"  states / second      {ex['states_per_second']:>10,.0f}  peak memory {ex['peak_memory_mb']:.0f} MiB",
+    ]
+
+
+class SummaryEngine(Engine):
+    name = "summary"
+    description = "vectorised explorer, summary only (no per-configuration records), in this process"
+
+    def refuses(self, request: Request) -> str | None:
+        from checkers.explore.explicit import fast_batch
+
+        if request.records:
+            return "summary only: no per-configuration records (--results, --oracle)"
+        if request.store is not None or request.scheduler is not None:
+            return "runs in this process: no --store or --scheduler"
+        if fast_batch(request.lattice, request.resolver, request.n) is None:
+            return f"no vectorised step for the {request.resolver_name} resolver on this lattice and N"
+        return None
+
+    def declines(self, request: Request) -> str | None:
+        if request.workers is not None:
+            return "--workers asks for worker processes"
+        return too_big(request)
+
+    def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
+        from checkers.explore.explorer import Stats
+        from checkers.explore.fast_summary import summarise
+
+        stats = Stats()
+        bar = progress_bar(total=request.total, enabled=request.progress,
+                           desc=f"N={request.n} {request.resolver_name} explorer")
+        try:
+            fast = summarise(request.space, request.resolver, fuel=request.fuel,
+                             indices=None if request.exhaustive else request.indices, stats=stats,
+                             on_finished=bar.update)
+        except KeyboardInterrupt:
+            fast = None
+        finally:
+            bar.close()
+        figures = stats.as_dict()
+        if fast is None:  # interrupted (refuses() has ruled out "no fast path")
+            return Report(Tally(request.lattice), stats={"explorer": figures}, lines=explorer_lines(figures),
+                          complete=False)
+        violations = {kind: [int(i) for i in idx[: request.max_violations]] for kind, idx in fast.violations.items()
+                      if idx.size}
+        return Report(fast.tally, fast.first_violation, violations, stats={"explorer": figures},
+                      lines=explorer_lines(figures))
+
+
+register(SummaryEngine())
