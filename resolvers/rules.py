@@ -87,6 +87,12 @@ class RightOfWay:
     _by_step: tuple[str, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        # Every path builds a table here (from_dict, with_, the kit's strategies, a user's
+        # code): the checks live here so that no path can make a table the resolver cannot
+        # fly (a fallback without 0 once left an aircraft with no move: StopIteration).
+        _check_table(self)
+        object.__setattr__(self, "actions", tuple(sorted(self.actions)))
+        object.__setattr__(self, "head_on_give_way", frozenset(self.head_on_give_way))
         by = [STAND_ON] * 6
         for angle, action in self.actions:
             by[(angle // 60) % 6] = action
@@ -110,7 +116,7 @@ class RightOfWay:
         return False
 
     def with_(self, **changes: Any) -> "RightOfWay":
-        """A copy with some fields changed (for mutants and variants)."""
+        """A copy with some fields changed (for mutants and variants), checked like any table."""
         return replace(self, **changes)
 
     # -- (de)serialisation --------------------------------------------------------
@@ -208,6 +214,45 @@ class RightOfWay:
                 # lattice; without it a cornered aircraft has no move (found by the kit).
                 raise RulesError(f"{source}: manoeuvre.fallback must include 0 (straight on, always in the lattice)")
         return replace(default, **kwargs)
+
+
+def _check_table(r: RightOfWay) -> None:
+    """:class:`RulesError` naming the first field of ``r`` the resolver could not use (internal units)."""
+    where = f"rules {r.name!r}" if isinstance(r.name, str) else "rules"
+    if not isinstance(r.name, str):
+        raise RulesError("rules: name must be a string")
+    try:
+        angles = [a for a, _ in r.actions]
+        acts = [act for _, act in r.actions]
+    except (TypeError, ValueError):
+        raise RulesError(f"{where}: actions must be (angle, action) pairs") from None
+    for angle, act in zip(angles, acts):
+        if angle not in CONFLICT_ANGLES:
+            raise RulesError(f"{where}: angle {angle!r} is not an angle of conflict (expected one of 60, 120, 180, 240, 300)")
+        if act not in ACTIONS:
+            raise RulesError(f"{where}: action {act!r} for angle {angle} is not one of give_way, stand_on, head_on")
+    if len(set(angles)) != len(angles):
+        raise RulesError(f"{where}: an angle is listed twice")
+    if not all(_is_int(d) and 0 <= d <= 5 for d in r.head_on_give_way):
+        raise RulesError(f"{where}: head-on give-way headings must be direction indices 0..5")
+    if r.head_on_reference not in REFERENCES:
+        raise RulesError(f"{where}: head_on.reference must be 'nominal' or 'heading'")
+    if not _is_int(r.give_way_turn) or not -3 <= r.give_way_turn <= 3 or r.give_way_turn == 0:
+        raise RulesError(f"{where}: manoeuvre.give_way_turn must be a turn of -3..3 steps of 60 degrees, not 0")
+    for key in ("rechoice", "fallback"):
+        turns = getattr(r, key)
+        if not isinstance(turns, tuple) or not all(_is_int(t) and -3 <= t <= 3 for t in turns):
+            raise RulesError(f"{where}: manoeuvre.{key} must be a tuple of turns in -3..3 steps of 60 degrees")
+    if not r.fallback:
+        raise RulesError(f"{where}: manoeuvre.fallback must not be empty")
+    if 0 not in r.fallback:
+        raise RulesError(f"{where}: manoeuvre.fallback must include 0 (straight on, always in the lattice)")
+    if r.lookahead not in (1, 2) or isinstance(r.lookahead, bool):
+        raise RulesError(f"{where}: lookahead must be 1 or 2, not {r.lookahead!r}")
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
 
 
 def _no_unknown(data: Mapping, allowed: set[str], source: str, where: str = "the top level") -> None:

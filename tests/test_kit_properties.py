@@ -254,6 +254,10 @@ def test_a_fallback_without_straight_on_is_refused():
     four = Scenario.of(H2, Configuration.from_coords(
         H2, [((0, -2), (-1, -1)), ((-1, -1), (-1, 0)), ((-2, 0), (-1, -1)), ((-2, 1), (0, -2))]))
     state = State(tuple(H2.vertex(*c) for c in ((0, -2), (-1, -1), (-2, 0), (-2, 1))), (0, 0, 0, 0))
-    with pytest.raises(StopIteration):
-        ImplicitResolver(rules=DEFAULT_RULES.with_(fallback=(-2,))).decide(four, state)
+    # Every path that builds a table checks it (with_ too), so the table that once left an
+    # aircraft with no move cannot be made at all.
+    with pytest.raises(RulesError, match="fallback must include 0"):
+        DEFAULT_RULES.with_(fallback=(-2,))
+    with pytest.raises(RulesError, match="fallback must include 0"):
+        RightOfWay(fallback=(-2,))
     assert_moves_are_edges(DEFAULT, four, state)

@@ -93,3 +93,36 @@ def test_malformed_rules_files_are_named(tmp_path, suffix, content, words):
 def test_missing_rules_file():
     with pytest.raises(RulesError, match="cannot read rules file"):
         load_rules("/no/such/rules.toml")
+
+
+@pytest.mark.parametrize(
+    "changes, words",
+    [
+        ({"fallback": (-2,)}, "fallback must include 0"),
+        ({"fallback": ()}, "fallback must not be empty"),
+        ({"actions": ((90, GIVE_WAY),)}, "not an angle of conflict"),
+        ({"actions": ((60, "dodge"),)}, "not one of give_way"),
+        ({"actions": ((60, GIVE_WAY), (60, STAND_ON))}, "listed twice"),
+        ({"head_on_give_way": frozenset({6})}, "direction indices 0..5"),
+        ({"head_on_reference": "mood"}, "'nominal' or 'heading'"),
+        ({"give_way_turn": 0}, "not 0"),
+        ({"give_way_turn": 4}, "give_way_turn must be a turn"),
+        ({"rechoice": (1, 7)}, "rechoice must be a tuple of turns"),
+        ({"rechoice": [1, 2]}, "rechoice must be a tuple of turns"),
+        ({"lookahead": 3}, "lookahead must be 1 or 2"),
+        ({"lookahead": True}, "lookahead must be 1 or 2"),
+        ({"name": 7}, "name must be a string"),
+    ],
+)
+def test_every_path_to_a_table_checks_it(changes, words):
+    # with_ and the constructor check what from_dict checks: no path makes a table the
+    # resolver cannot fly.
+    with pytest.raises(RulesError, match=words):
+        DEFAULT_RULES.with_(**changes)
+    with pytest.raises(RulesError, match=words):
+        RightOfWay(**changes)
+
+
+def test_with_normalises_the_table():
+    unsorted = DEFAULT_RULES.with_(actions=tuple(reversed(DEFAULT_RULES.actions)), head_on_give_way={3, 4, 5})
+    assert unsorted == DEFAULT_RULES and isinstance(unsorted.head_on_give_way, frozenset)
