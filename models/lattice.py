@@ -8,7 +8,6 @@ indexed by id, so that the simulators and the explorer never hash coordinates.
 from __future__ import annotations
 
 import json
-import math
 import re
 from collections import deque
 from dataclasses import dataclass, field
@@ -70,7 +69,11 @@ class Lattice:
     Notes
     -----
     Construction is :math:`O(V^2)` (all-pairs BFS for the distance table); every query
-    afterwards is :math:`O(1)`.  Two lattices are equal when they have the same vertices.
+    afterwards is :math:`O(1)`.  The BFS is hand-written rather than networkx's: the
+    lattice is built by every command, every worker process and thousands of times by the
+    hypothesis kit, and importing networkx alone costs more (~0.5 s) than all of those
+    BFS on the paper's lattice; :meth:`to_networkx` gives the graph for graph algorithms
+    (tests pin the table to ``networkx.all_pairs_shortest_path_length``).  Two lattices are equal when they have the same vertices.
 
     Raises
     ------
@@ -133,10 +136,6 @@ class Lattice:
         """Whether ``(q, r)`` is a vertex of the lattice."""
         return (q, r) in self._index
 
-    def coord(self, v: int) -> Coord:
-        """Axial coordinates of vertex id ``v``."""
-        return self.coords[v]
-
     def neighbour(self, v: int, d: int) -> int:
         """Vertex one edge from ``v`` in direction ``d``, or :data:`NO_VERTEX`."""
         return self.neighbours[v * 6 + d]
@@ -156,11 +155,6 @@ class Lattice:
         """Directions whose neighbour is in the lattice, in index order."""
         base = v * 6
         return (d for d in range(6) if self.neighbours[base + d] != NO_VERTEX)
-
-    def cartesian(self, v: int) -> tuple[float, float]:
-        """Cartesian position ``(q + r/2, r·√3/2)`` of vertex ``v`` (for pictures)."""
-        q, r = self.coords[v]
-        return (q + r / 2, r * math.sqrt(3) / 2)
 
     def to_networkx(self):
         """The lattice as an undirected :class:`networkx.Graph` on vertex ids."""
@@ -195,13 +189,20 @@ class Lattice:
                         seen[w] = seen[u] + 1
                         todo.append(w)
             if s == 0 and min(seen) < 0:
-                lost = self.coords[seen.index(-1)]
-                raise LatticeError(
-                    f"lattice {self.spec} is disconnected: vertex {lost} cannot be reached "
-                    f"from {self.coords[0]}"
-                )
+                raise LatticeError(self._disconnected(lost=self.coords[seen.index(-1)]))
             table[s * n : (s + 1) * n] = seen
         return tuple(table)
+
+    def _disconnected(self, *, lost: Coord) -> str:
+        # Only on the error path: networkx costs ~0.5 s to import, more than building
+        # every lattice of a run, so the BFS above stays hand-written (one per source
+        # over a flat table) and networkx describes what is wrong.
+        import networkx as nx
+
+        parts = sorted(nx.connected_components(self.to_networkx()), key=lambda c: (-len(c), min(c)))
+        sizes = ", ".join(str(len(c)) for c in parts[:5]) + (", ..." if len(parts) > 5 else "")
+        return (f"lattice {self.spec} is disconnected: {len(parts)} components of {sizes} vertices; "
+                f"vertex {lost} cannot be reached from {self.coords[0]}")
 
 
 def _validated_coords(coords: Iterable, spec: str) -> tuple[Coord, ...]:

@@ -16,7 +16,7 @@ from models.errors import ResolverError
 
 from .base import Resolver
 
-__all__ = ["register", "make_resolver", "available", "resolver_names", "RESOLVERS"]
+__all__ = ["register", "make_resolver", "resolver_names", "RESOLVERS"]
 
 
 @dataclass(frozen=True)
@@ -38,19 +38,6 @@ def register(name: str, target: str, *, description: str, requires: tuple[str, .
 def resolver_names() -> list[str]:
     """Every registered name, whether or not its dependencies are installed."""
     return sorted(RESOLVERS)
-
-
-def available() -> list[str]:
-    """Names whose required modules import on this machine."""
-    out = []
-    for name, entry in sorted(RESOLVERS.items()):
-        try:
-            for mod in entry.requires:
-                importlib.import_module(mod)
-        except ImportError:
-            continue
-        out.append(name)
-    return out
 
 
 def make_resolver(name: str, **options: Any) -> Resolver:

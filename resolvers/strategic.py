@@ -86,6 +86,10 @@ class Optimum:
     mip_seconds: float = 0.0
     mip_variables: int = 0
 
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"Optimum.method must be one of {', '.join(METHODS)}, not {self.method!r}")
+
     @property
     def used_mip(self) -> bool:
         return self.method == "mip"

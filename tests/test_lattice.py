@@ -66,6 +66,25 @@ def test_networkx_view_matches_tables():
     assert g.number_of_nodes() == 19 and g.number_of_edges() == 42
 
 
+@pytest.mark.parametrize("spec, vertices", [("hex:1", 7), ("hex:2", 19), ("hex:3", 37), ("para:5x4", 20)])
+def test_distance_table_is_networkx_shortest_paths(spec, vertices):
+    # The hand-written BFS (kept for construction speed) against networkx's, pair by pair.
+    import networkx as nx
+
+    lat = parse_lattice(spec)
+    nx_dist = dict(nx.all_pairs_shortest_path_length(lat.to_networkx()))
+    pairs = [(u, v) for u in range(lat.size) for v in range(lat.size)]
+    assert len(pairs) == vertices**2
+    assert [lat.dist(u, v) for u, v in pairs] == [nx_dist[u][v] for u, v in pairs]
+
+
+def test_disconnected_lattice_names_its_components(tmp_path):
+    f = tmp_path / "islands.json"
+    f.write_text("[[0, 0], [1, 0], [0, 1], [5, 5], [6, 5], [9, 9]]")
+    with pytest.raises(LatticeError, match=r"disconnected: 3 components of 3, 2, 1 vertices; vertex \(5, 5\)"):
+        parse_lattice(str(f))
+
+
 @pytest.mark.parametrize(
     "spec, words",
     [
