@@ -1,12 +1,11 @@
 """Resolvers decide: one module per resolver, one registry (:mod:`resolvers.registry`)."""
 
 from .base import Resolver
-from .registry import available, make_resolver, register, resolver_names
+from .registry import make_resolver, register, resolver_names
 from .rules import DEFAULT_RULES, RightOfWay, load_rules
 
 __all__ = [
     "Resolver",
-    "available",
     "make_resolver",
     "register",
     "resolver_names",
