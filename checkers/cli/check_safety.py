@@ -165,7 +165,7 @@ def record_json(result, lattice) -> dict:
 
 
 def _format_summary(summary: dict, sample: str, report) -> str:
-    n = summary["configurations"]
+    n = summary.get("configurations", 0)
     lines = [
         f"check-safety: {summary['resolver']} resolver on {summary['lattice']} ({summary['vertices']} vertices), "
         f"N={summary['n']}, fuel {summary['fuel']}, minimum plan length {summary['min_len']}",
@@ -291,6 +291,8 @@ def _main(argv: list[str] | None = None) -> int:
         **report.stats,
         **({"oracle": oracle.summary()} if oracle is not None else {}),
     }
+    if report.complete:  # a verdict engine that does not count them covered the request
+        summary.setdefault("configurations", len(indices))
     if args.json:
         print(json.dumps(summary))
     else:

@@ -1,0 +1,326 @@
+"""Engines behind one interface: every engine agrees with the reference simulator, byte for byte.
+
+``check-safety --n 4 --results`` must stay byte-identical across refactorings; these tests
+pin the cheaper equivalent at N = 3 (every engine's ``--results`` file equal to the
+``simulate`` engine's) and check that the registry takes new engines of both shapes — a
+preferred tally engine (the compiled kernel) and a verdict-only engine asked for by name
+(SPIN) — with no change to the command-line code.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+
+from checkers.cli.check_safety import main
+from checkers.explore.engines import base
+from checkers.explore.engines.base import (
+    HOLDS, VIOLATION, Engine, ReadyTrace, Recorder, Report, Request, choose, engine_named, load_builtin, register,
+)
+from checkers.progress import show_progress
+from checkers.results import Tally, run_configuration
+from checkers.traces.format import load_trace, replay, run_to_trace
+from checkers.traces.writer import TraceWriter, traces_folder
+from models.errors import OptionError
+from models.lattice import parse_lattice
+from models.traffic import ConfigurationSpace
+from resolvers.implicit import ImplicitResolver
+from resolvers.rules import load_rules
+
+ALL_STAND_ON = '[angles]\n60 = "stand_on"\n120 = "stand_on"\n180 = "stand_on"\n'
+N3 = 13_840  # configurations of N = 3 on hex:2, min plan length 4 (SPEC §2; tests/test_cli.py)
+
+
+@pytest.fixture(scope="module")
+def stand_on(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("rules") / "stand-on.toml"
+    path.write_text(ALL_STAND_ON)
+    return path
+
+
+def _run(capsys, *argv) -> tuple[int, dict, str]:
+    code = main(["--json", "--no-progress", *argv])
+    captured = capsys.readouterr()
+    return code, json.loads(captured.out), captured.err
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory, stand_on) -> tuple[dict, bytes, Path]:
+    """The simulate engine's summary, --results file and traces at N = 3 under the all-stand-on rules."""
+    folder = tmp_path_factory.mktemp("simulate")
+    out = folder / "r.jsonl"
+    argv = ["--json", "--no-progress", "--n", "3", "--rules", str(stand_on), "--engine", "simulate",
+            "--results", str(out), "--traces", str(folder / "traces"), "--max-traces", "2"]
+    import contextlib
+    import io
+
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        assert main(argv) == 1
+    return json.loads(buffer.getvalue()), out.read_bytes(), folder / "traces"
+
+
+@pytest.fixture(scope="module")
+def reference(simulated) -> bytes:
+    return simulated[1]
+
+
+def test_the_reference_has_violations_to_compare(reference):
+    lines = reference.decode().splitlines()
+    records = [json.loads(line) for line in lines]
+    assert len(records) == N3 and [r["index"] for r in records] == list(range(N3))
+    # the rule set loses separation often: records with a los block are compared too
+    assert sum(r["outcome"] == "loss_of_separation" for r in records) > 1000
+    assert sum(r["los"] is not None for r in records) > 1000
+
+
+@pytest.mark.parametrize("engine", ["explicit", "auto"])
+def test_every_record_engine_writes_the_simulators_results_byte_for_byte(tmp_path, capsys, stand_on, reference,
+                                                                        engine):
+    out = tmp_path / "r.jsonl"
+    code, s, err = _run(capsys, "--n", "3", "--rules", str(stand_on), "--engine", engine, "--results", str(out))
+    assert code == 1 and s["configurations"] == N3
+    assert s["engine"] == "explicit"  # auto takes the explorer when records are asked for
+    assert out.read_bytes() == reference
+
+
+def test_campaign_paths_give_the_same_records_on_a_sample(tmp_path, capsys, stand_on, reference):
+    # explicit through campaign chunks (--store) and simulate on worker processes: the
+    # records of a sample are the reference's lines at those indices, byte for byte.
+    by_index = reference.decode().splitlines()
+    seen = 0
+    for extra, engine in ((["--store", str(tmp_path / "s.sqlite")], "explicit"), (["--workers", "2"], "simulate")):
+        out = tmp_path / f"{engine}.jsonl"
+        code, s, _ = _run(capsys, "--n", "3", "--rules", str(stand_on), "--sample", "3500", "--seed", "7",
+                          "--engine", engine, "--results", str(out), *extra)
+        lines = out.read_text().splitlines()
+        assert code == 1 and len(lines) == 3500 and s["engine"] == engine
+        assert lines == [by_index[json.loads(line)["index"]] for line in lines]
+        seen += len(lines)
+    assert seen == 7000
+
+
+def test_summary_engine_tally_and_traces_equal_the_simulators(tmp_path, capsys, stand_on, simulated):
+    b, _, simulated_traces = simulated
+    code, a, _ = _run(capsys, "--n", "3", "--rules", str(stand_on), "--engine", "summary",
+                      "--traces", str(tmp_path), "--max-traces", "2")
+    assert code == 1
+    for key in ("configurations", "outcomes", "inefficiency", "first_violation", "p_loss_of_separation"):
+        assert a[key] == b[key], key
+    names = [Path(p).name for p in a["traces"]]
+    assert names == [Path(p).name for p in b["traces"]] and len(names) >= 2
+    for name in names:
+        assert (tmp_path / name).read_bytes() == (simulated_traces / name).read_bytes()
+        assert replay(load_trace(tmp_path / name)) == []
+
+
+def test_auto_explains_its_choice_on_stderr_and_in_json(tmp_path, capsys):
+    code, s, err = _run(capsys, "--n", "2", "--results", str(tmp_path / "r.jsonl"))
+    assert code == 0
+    line = "check-safety: auto: chose explicit (skipped summary: summary only: no per-configuration records " \
+           "(--results, --oracle))"
+    assert err.strip() == line
+    assert s["engine_choice"] == {"engine": "explicit", "auto": True, "skipped": [
+        {"engine": "summary", "reason": "summary only: no per-configuration records (--results, --oracle)"}]}
+    code, s, err = _run(capsys, "--n", "2", "--resolver", "collaborative", "--sample", "50")
+    assert code == 0 and s["engine"] == "simulate"
+    assert [k["engine"] for k in s["engine_choice"]["skipped"]] == ["summary", "explicit"]
+    assert "no vectorised step for the collaborative resolver" in err
+    code, s, err = _run(capsys, "--n", "2", "--engine", "summary")
+    assert err == "" and s["engine_choice"] == {"engine": "summary", "auto": False, "skipped": []}
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--engine", "summary", "--results", "{tmp}/r.jsonl"], "--engine summary: summary only"),
+    (["--engine", "summary", "--store", "{tmp}/s.sqlite"], "--engine summary: runs in this process"),
+    (["--engine", "summary", "--resolver", "collaborative"], "no vectorised step for the collaborative"),
+    (["--engine", "smt", "--results", "{tmp}/r.jsonl"], "--engine smt: answers whether"),
+    (["--engine", "simulate", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "exclusive"),
+    (["--smt-search", "symbolic"], "--smt-search is an option of --engine smt"),
+    (["--engine", "explicit", "--depth", "3"], "--depth is an option of --engine smt"),
+])
+def test_an_engine_that_cannot_run_the_check_says_why_in_one_line(tmp_path, capsys, argv, words):
+    argv = [a.format(tmp=tmp_path) for a in argv]
+    assert main(["--n", "2", *argv]) == 2
+    err = capsys.readouterr().err
+    assert words in err and len(err.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []  # refused before any file was created
+
+
+# -- new engines plug in: one module, one registry entry, no CLI change --------------------
+class FakeSpin(Engine):
+    """Shaped like the SPIN engine: verdict only, its own trace documents, its own counts."""
+
+    name = "fake-spin"
+    description = "a verdict engine for tests"
+    automatic = False
+
+    def run(self, request, *, on_result=None):
+        conf = request.space.unrank(0)
+        run = run_configuration(request.lattice, conf, request.resolver, fuel=request.fuel).run
+        doc = run_to_trace(run, resolver=request.resolver_name, rules=request.resolver.describe(),
+                           min_len=request.min_len)
+        return Report(None, verdict=VIOLATION, traces=[ReadyTrace("livelock", doc, 0), ReadyTrace("livelock", doc, 1)],
+                      stats={"spin": {"states_stored": 1234, "depth_reached": 56}},
+                      lines=["  states stored              1,234"],
+                      headline="VIOLATION: an acceptance cycle (livelock)")
+
+
+class FakeKernel(Engine):
+    """Shaped like the compiled kernel: preferred by auto when installed; streams records."""
+
+    name = "fake-kernel"
+    description = "a preferred tally engine for tests"
+    installed = True
+
+    def unavailable(self):
+        return None if self.installed else "needs the Python package numba"
+
+    def run(self, request, *, on_result=None):
+        recorder = Recorder(request, on_result)
+        for i in request.indices:
+            recorder.add(run_configuration(request.lattice, request.space.unrank(i), request.resolver,
+                                           fuel=request.fuel))
+        return recorder.report(stats={"kernel": {"compiled": True}}, lines=["  kernel               compiled"])
+
+
+@pytest.fixture
+def registry(monkeypatch):
+    load_builtin()
+    monkeypatch.setattr(base, "ENGINES", dict(base.ENGINES))
+    return base.ENGINES
+
+
+def test_a_verdict_only_engine_runs_through_the_same_command(registry, tmp_path, capsys):
+    register(FakeSpin())
+    code, s, err = _run(capsys, "--n", "2", "--engine", "fake-spin", "--traces", str(tmp_path), "--max-traces", "1")
+    assert code == 1 and err == ""
+    assert (s["engine"], s["verdict"], s["spin"]) == ("fake-spin", VIOLATION, {"states_stored": 1234, "depth_reached": 56})
+    assert "outcomes" not in s  # no tally, no made-up counts
+    assert [Path(p).name for p in s["traces"]] == ["livelock-00000000.json"]  # --max-traces applies
+    assert main(["--no-progress", "--n", "2", "--engine", "fake-spin"]) == 1
+    text = capsys.readouterr().out
+    assert "states stored              1,234" in text and text.strip().endswith("VIOLATION: an acceptance cycle (livelock)")
+    # asked for by name only
+    code, s, _ = _run(capsys, "--n", "2")
+    assert s["engine"] == "summary" and "fake-spin" not in [k["engine"] for k in s["engine_choice"]["skipped"]]
+
+
+def test_a_preferred_engine_takes_auto_and_is_skipped_with_its_reason_when_missing(registry, tmp_path, capsys):
+    kernel = register(FakeKernel(), before="summary")
+    assert list(registry)[:2] == ["fake-kernel", "summary"]
+    out = tmp_path / "k.jsonl"
+    code, s, err = _run(capsys, "--n", "2", "--results", str(out))
+    assert code == 0 and s["engine"] == "fake-kernel" and s["kernel"] == {"compiled": True}
+    assert err.strip() == "check-safety: auto: chose fake-kernel"
+    assert len(out.read_text().splitlines()) == s["configurations"] == 1_050
+    kernel.installed = False
+    code, s, err = _run(capsys, "--n", "2")
+    assert s["engine"] == "summary"
+    assert err.strip() == "check-safety: auto: chose summary (skipped fake-kernel: needs the Python package numba)"
+    assert main(["--n", "2", "--engine", "fake-kernel"]) == 2
+    assert "--engine fake-kernel: needs the Python package numba" in capsys.readouterr().err
+
+
+def test_registry_names_engines_and_refuses_unknown_ones():
+    load_builtin()
+    assert list(base.ENGINES)[:4] == ["summary", "explicit", "simulate", "smt"]
+    assert list(base.BUILTIN) == ["summary", "explicit", "simulate", "smt"]
+    with pytest.raises(OptionError, match="unknown engine 'warp' \\(available: auto, summary, explicit, simulate, smt"):
+        engine_named("warp")
+
+
+def _request(**changes) -> Request:
+    lattice = parse_lattice("hex:2")
+    space = ConfigurationSpace(lattice, 3, min_len=4)
+    fields = dict(lattice=lattice, space=space, resolver=ImplicitResolver(), resolver_name="implicit", fuel=20,
+                  min_len=4, indices=range(len(space)), exhaustive=True)
+    return Request(**{**fields, **changes})
+
+
+def test_choose_walks_the_preference_order_with_reasons():
+    picks = {
+        "summary": _request(),
+        "explicit": _request(records=True),
+        "simulate": _request(records=True, workers=2),
+    }
+    for expected, request in picks.items():
+        assert choose(request).engine.name == expected
+    passed = choose(_request(store="x.sqlite")).passed_over
+    assert [name for name, _ in passed] == ["summary", "explicit"]
+    assert passed[0][1] == "runs in this process: no --store or --scheduler"
+
+
+def test_report_verdict_follows_the_tally_and_is_checked():
+    lattice = parse_lattice("hex:2")
+    assert Report(Tally(lattice)).verdict == HOLDS
+    with pytest.raises(ValueError, match="verdict must be"):
+        Report(None, verdict="maybe")
+    with pytest.raises(ValueError, match="verdict must be"):
+        Report(None)  # a verdict engine must say what it found
+
+
+# -- the one trace writer and the one progress rule ---------------------------------------
+def test_trace_writer_keeps_the_limit_per_kind_and_resimulates(tmp_path):
+    lattice = parse_lattice("hex:2")
+    space = ConfigurationSpace(lattice, 3, min_len=4)
+    resolver = ImplicitResolver(rules=load_rules(None).with_(actions=((60, "stand_on"), (120, "stand_on"),
+                                                                      (180, "stand_on")), name="stand-on"))
+    writer = TraceWriter(tmp_path, lattice=lattice, resolver=resolver, resolver_name="implicit", fuel=20, min_len=4,
+                         max_per_kind=2)
+    bad = [i for i in range(2000) if run_configuration(lattice, space.unrank(i), resolver, fuel=20).violation]
+    assert len(bad) >= 3
+    written = [writer.add("loss_of_separation", space.unrank(i)) for i in bad[:3]]
+    assert written[2] is None and len(writer.written) == 2 and not writer.wants("loss_of_separation")
+    for path in writer.written:
+        trace = load_trace(path)
+        assert trace.document["violation"]["kind"] == "loss_of_separation" and replay(trace) == []
+    nowhere = TraceWriter(None, lattice=lattice, resolver=resolver, resolver_name="implicit", fuel=20, min_len=4,
+                          max_per_kind=5)
+    assert nowhere.add("loss_of_separation", space.unrank(bad[0])) is None and nowhere.written == []
+
+
+def test_traces_folder_is_created_or_named_in_one_line(tmp_path):
+    assert traces_folder(None) is None
+    assert traces_folder(tmp_path / "a" / "b").is_dir()
+    (tmp_path / "file").write_text("")
+    with pytest.raises(OptionError, match="cannot create --traces directory"):
+        traces_folder(tmp_path / "file" / "sub")
+
+
+def test_one_progress_rule(monkeypatch):
+    import sys
+
+    class Tty:
+        def __init__(self, tty):
+            self.tty = tty
+
+        def isatty(self):
+            return self.tty
+
+        def write(self, _):
+            pass
+
+    cases = 0
+    for err_tty in (True, False):
+        for out_tty in (True, False):
+            monkeypatch.setattr(sys, "stderr", Tty(err_tty))
+            monkeypatch.setattr(sys, "stdout", Tty(out_tty))
+            assert show_progress(True) and not show_progress(False)
+            assert show_progress(None) == err_tty
+            assert show_progress(None, json_output=True) == (err_tty and out_tty)
+            cases += 1
+    assert cases == 4
+
+
+@pytest.mark.slow
+def test_n4_results_are_the_pinned_bytes(tmp_path, capsys):
+    # Regression pin: the md5 of `check-safety --n 4 --results` before the engine registry
+    # (the explorer streaming records); the N = 3 tests above derive equality independently.
+    out = tmp_path / "n4.jsonl"
+    assert main(["--n", "4", "--no-progress", "--json", "--results", str(out)]) == 1
+    capsys.readouterr()
+    assert hashlib.md5(out.read_bytes()).hexdigest() == "4c9cf2125cfded4e0b4260c6b0bfae3f"
