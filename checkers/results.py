@@ -1,10 +1,8 @@
 """Per-configuration runs and their aggregation into the metrics of SPEC §8.
 
-An *engine* turns an iterable of configurations into a stream of
-:class:`ConfigResult`, in the order given.  The plain engine here, ``simulate``, runs the
-reference simulator once per configuration; faster engines (the explicit-state explorer)
-register in :data:`ENGINES` and must produce the same results, configuration by
-configuration.
+:class:`ConfigResult` is what every engine (:mod:`checkers.explore.engines`) reports per
+configuration, :func:`run_configuration` the reference run they are all pinned against,
+and :class:`Tally` the SPEC §8 totals of a stream of results.
 """
 
 from __future__ import annotations

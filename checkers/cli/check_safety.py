@@ -186,6 +186,8 @@ def _format_summary(summary: dict, sample: str, report) -> str:
         first = summary.get("first_violation")
         lines.append(f"VIOLATION: {o[LOSS_OF_SEPARATION]:,} loss of separation, {o[FUEL_EMERGENCY]:,} fuel emergency"
                      + (f"; first at configuration {first}" if first is not None else ""))
+    elif report.verdict == HOLDS and not report.complete:
+        lines.append(f"INTERRUPTED: no violation in the {n:,} configurations checked before the interrupt")
     elif report.verdict == HOLDS:
         lines.append("HOLDS: no loss of separation and no fuel emergency in any configuration checked")
     else:
@@ -238,8 +240,14 @@ def _main(argv: list[str] | None = None) -> int:
     else:
         indices, sample_text = range(len(space)), "exhaustive"
     show = show_progress(args.progress, json_output=args.json)
+    options = {k: v for k in engine_options() if (v := getattr(args, k.replace("-", "_"), None)) is not None}
     if args.all_priorities:
         from checkers.cli.all_priorities import run_all_priorities
+
+        if args.engine not in ("auto", "explicit"):
+            raise OptionError(f"--all-priorities runs the explicit-state explorer, not --engine {args.engine}")
+        if options:
+            raise OptionError(f"--all-priorities runs the explicit-state explorer: it takes no --{min(options)}")
 
         return run_all_priorities(args=args, lattice=lattice, space=space, indices=indices, sample_text=sample_text,
                                   resolver=resolver, traces=_trace_writer(args, lattice, resolver),
@@ -249,7 +257,7 @@ def _main(argv: list[str] | None = None) -> int:
         min_len=args.min_len, indices=indices, exhaustive=args.sample is None,
         records=args.results is not None or args.oracle, store=args.store, scheduler=args.scheduler,
         workers=args.workers, progress=show, max_violations=args.max_traces,
-        options={k: v for k in engine_options() if (v := getattr(args, k.replace("-", "_"), None)) is not None},
+        options=options,
     )
     choice = choose(request, args.engine)  # refuses before any file is opened or created
     traces = _trace_writer(args, lattice, resolver)
@@ -261,6 +269,9 @@ def _main(argv: list[str] | None = None) -> int:
         print(f"check-safety: {choice.explain()}", file=sys.stderr)
     try:
         report = choice.engine.run(replace(request, store=store), on_result=on_result)
+    except KeyboardInterrupt:  # an engine that keeps no partial figures (ours return them)
+        print(f"check-safety: interrupted ({choice.engine.name} kept no partial result)", file=sys.stderr)
+        return EXIT_INTERRUPTED
     finally:
         if results_file is not None:
             results_file.close()
@@ -268,8 +279,28 @@ def _main(argv: list[str] | None = None) -> int:
             store.close()
     traces.add_report(report, space)
 
+    summary = _summary(args, lattice, space, resolver, choice, report, traces, oracle, started)
+    if report.complete:  # a verdict engine that does not count them covered the request
+        summary.setdefault("configurations", len(indices))
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(_format_summary(summary, sample_text, report))
+    if not report.complete:
+        checked = summary.get("configurations", 0)
+        print(f"check-safety: interrupted after {checked:,} of {len(indices):,} configurations", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if oracle is not None and oracle.errors:
+        for message in oracle.errors[:10]:
+            print(f"check-safety: error: oracle inconsistency: {message}", file=sys.stderr)
+        return EXIT_INCONCLUSIVE
+    return {VIOLATION: EXIT_VIOLATION, HOLDS: EXIT_HOLDS}.get(report.verdict, EXIT_INCONCLUSIVE)
+
+
+def _summary(args, lattice, space, resolver, choice, report, traces, oracle, started: float) -> dict:
+    """The ``--json`` summary: the run's parameters, the engine's figures, what was written."""
     rules_doc = resolver.describe()
-    summary = {
+    return {
         "lattice": lattice.spec,
         "n": args.n,
         "resolver": args.resolver,
@@ -291,21 +322,6 @@ def _main(argv: list[str] | None = None) -> int:
         **report.stats,
         **({"oracle": oracle.summary()} if oracle is not None else {}),
     }
-    if report.complete:  # a verdict engine that does not count them covered the request
-        summary.setdefault("configurations", len(indices))
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        print(_format_summary(summary, sample_text, report))
-    if not report.complete:
-        checked = summary.get("configurations", 0)
-        print(f"check-safety: interrupted after {checked:,} of {len(indices):,} configurations", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    if oracle is not None and oracle.errors:
-        for message in oracle.errors[:10]:
-            print(f"check-safety: error: oracle inconsistency: {message}", file=sys.stderr)
-        return EXIT_INCONCLUSIVE
-    return {VIOLATION: EXIT_VIOLATION, HOLDS: EXIT_HOLDS}.get(report.verdict, EXIT_INCONCLUSIVE)
 
 
 def _resolver(args):
