@@ -5,9 +5,10 @@
 ``fast_explorer``  the same semantics on packed integer states, batched with NumPy
 ``explicit``       picks the fast or the generic path per configuration set; all priority orders
 ``fast_summary``   summary-only runs: no Python object per configuration
-``chunks``         per-configuration engines a campaign chunk runs (``simulate``, ``explicit``)
-``engines``        the :class:`Engine` interface, one module per engine, the registry that
-                   ``--engine auto`` walks
+``chunks``         per-configuration functions a campaign chunk runs (``simulate``, ``explicit``);
+                   not the engines of the command line, which are:
+``engines``        the :class:`Engine` interface, one module per engine (summary, explicit,
+                   simulate, smt), the registry that ``--engine auto`` walks
 
 May import: ``models``, ``resolvers``, ``proofs``, :mod:`checkers.results`, :mod:`checkers.progress`.
 Not: report, testing, cli (and only ``engines`` may use campaigns).

@@ -1,5 +1,18 @@
 """Engines behind one interface (:mod:`.base`): one module per engine, one registry.
 
+``base``       :class:`Request`, :class:`Report`, :class:`Engine`, :class:`Recorder`, the registry
+               (:data:`ENGINES`, :func:`choose`, :data:`BUILTIN`)
+``summary``    the vectorised explorer, tally only (no object per configuration)
+``explicit``   the explicit-state explorer, records streamed (campaign chunks with a store)
+``simulate``   the reference simulator through the campaign layer (workers, Dask, store)
+``smt``        Z3 bounded model checking, verdict only, asked for by name
+``_campaign``  what ``explicit`` and ``simulate`` share to run as a campaign (not an engine)
+
+A new engine: a module here defining one :class:`Engine` subclass and calling
+:func:`register` on import, and its name in :data:`base.BUILTIN` (the order is auto's
+preference).  ``--engine auto`` skips an engine whose :meth:`Engine.unavailable`,
+:meth:`Engine.refuses` or :meth:`Engine.declines` gives a reason, and prints the reasons.
+
 May import: ``models``, ``resolvers``, ``proofs``, :mod:`checkers.results`,
 :mod:`checkers.progress`, :mod:`checkers.explore`, :mod:`checkers.campaigns` (the engines
 that run campaigns), :mod:`checkers.traces` (building trace documents).  Not: report,

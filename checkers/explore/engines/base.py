@@ -12,7 +12,8 @@ the request (:meth:`Engine.refuses` is ``None``) and is not a worse choice than 
 one for it (:meth:`Engine.declines` is ``None``) runs it, and :func:`choose` returns the
 reasons every earlier engine was passed over, so the command can explain its choice —
 in the manner of pySMT's solver factory.  An engine asked for by name is checked only
-for the first two.  A new engine is one module and one entry in :data:`BUILTIN`; no
+for the first two (and must list every ``Request.options`` key it is given in
+:attr:`Engine.options`).  A new engine is one module and one entry in :data:`BUILTIN`; no
 command-line code changes.
 
 Two shapes of engine, one :class:`Report`:
@@ -40,11 +41,10 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, Callable, ClassVar, Mapping, Sequence
 
+from models.dynamics import Run
 from models.lattice import Lattice
 from models.traffic import ConfigurationSpace
 from resolvers.base import Resolver
-
-from models.dynamics import Run
 
 from checkers.results import ConfigResult, Tally
 
@@ -71,7 +71,6 @@ class Request:
     ``workers`` ask for the campaign layer; an in-process engine refuses them.
     ``options`` holds engine-specific settings (``depth`` and ``search`` of the SMT engine);
     an engine refuses options it does not list in :attr:`Engine.options`.
-    ``rules_name`` is the ``--rules`` file given, if any (``None``: the resolver's defaults).
     """
 
     lattice: Lattice
