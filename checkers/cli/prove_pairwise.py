@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point
+from checkers.cli.common import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATION, Parser, entry_point
 from checkers.traces.format import run_to_trace, write_trace
 from models.errors import OptionError
 from models.lattice import parse_lattice
@@ -17,7 +17,7 @@ from proofs.pairwise import COUNTEREXAMPLE, PROVED, PairwiseResult, counterexamp
 __all__ = ["main", "build_parser", "EXIT_UNKNOWN"]
 
 #: The solver could not decide (``unknown`` or timeout): neither proved nor refuted.
-EXIT_UNKNOWN = 3
+EXIT_UNKNOWN = EXIT_INCONCLUSIVE
 
 DESCRIPTION = """\
 Prove with Z3 that the implicit right-of-way rules keep any two aircraft separated.
@@ -89,7 +89,7 @@ def _main(argv: list[str] | None = None) -> int:
     if cex is not None and args.trace_out:
         lat = lattice if lattice is not None else trace_lattice(cex.counterexample)
         run = counterexample_run(cex.counterexample, lattice=lat, rules=rules, fuel=args.fuel)
-        trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict())
+        trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict(), decisions=True)
         trace["property"] = {"obligation": cex.name, "claim": cex.description, "geometry": result.geometry}
         trace_path = str(write_trace(args.trace_out, trace))
     if args.json:
