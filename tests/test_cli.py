@@ -150,6 +150,6 @@ def test_auto_engine_leaves_spaces_too_big_for_memory_to_the_simulator(monkeypat
     monkeypatch.setattr(engines, "EXPLORER_MAX_CONFIGURATIONS", 10_000)
     code, s = run_json(capsys, "--n", "3")
     assert (code, s["engine"], s["configurations"]) == (0, "simulate", 13_840)
-    assert [k["engine"] for k in s["engine_choice"]["skipped"]] == ["summary", "explicit"]
-    assert all("13,840 configurations > 10,000" in k["reason"] for k in s["engine_choice"]["skipped"])
+    assert [k["engine"] for k in s["engine_choice"]["skipped"]] == ["kernel", "summary", "explicit"]
+    assert all("13,840 configurations > 10,000" in k["reason"] for k in s["engine_choice"]["skipped"][1:])
     assert run_json(capsys, "--n", "3", "--sample", "500")[1]["engine"] == "summary"

@@ -120,14 +120,16 @@ def test_summary_engine_tally_and_traces_equal_the_simulators(tmp_path, capsys, 
 def test_auto_explains_its_choice_on_stderr_and_in_json(tmp_path, capsys):
     code, s, err = _run(capsys, "--n", "2", "--results", str(tmp_path / "r.jsonl"))
     assert code == 0
-    line = "check-safety: auto: chose explicit (skipped summary: summary only: no per-configuration records " \
-           "(--results, --oracle))"
+    kernel = s["engine_choice"]["skipped"][0]  # the compiled kernel leaves small spaces to the explorer
+    assert kernel["engine"] == "kernel" and ("1,050 configurations" in kernel["reason"] or "numba" in kernel["reason"])
+    line = f"check-safety: auto: chose explicit (skipped kernel: {kernel['reason']}; summary: summary only: " \
+           "no per-configuration records (--results, --oracle))"
     assert err.strip() == line
-    assert s["engine_choice"] == {"engine": "explicit", "auto": True, "skipped": [
+    assert s["engine_choice"] == {"engine": "explicit", "auto": True, "skipped": [kernel,
         {"engine": "summary", "reason": "summary only: no per-configuration records (--results, --oracle)"}]}
     code, s, err = _run(capsys, "--n", "2", "--resolver", "collaborative", "--sample", "50")
     assert code == 0 and s["engine"] == "simulate"
-    assert [k["engine"] for k in s["engine_choice"]["skipped"]] == ["summary", "explicit"]
+    assert [k["engine"] for k in s["engine_choice"]["skipped"]] == ["kernel", "summary", "explicit"]
     assert "no vectorised step for the collaborative resolver" in err
     code, s, err = _run(capsys, "--n", "2", "--engine", "summary")
     assert err == "" and s["engine_choice"] == {"engine": "summary", "auto": False, "skipped": []}

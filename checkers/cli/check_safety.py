@@ -58,7 +58,9 @@ def build_parser() -> Parser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--n", type=positive_int, default=3, metavar="N", help="number of aircraft (default 3)")
+    p.add_argument("--n", type=n_values, default=(3,), metavar="N",
+                   help="number of aircraft (default 3); a range 2-12 or a comma list 3,5,7 checks each N in turn: "
+                   "one row per N, with --json a JSON list of summaries")
     p.add_argument(
         "--lattice",
         default="hex:2",
@@ -228,8 +230,87 @@ def _format_oracle(o: dict) -> list[str]:
     return lines
 
 
+def n_values(text: str) -> tuple[int, ...]:
+    """``--n``: N, a range ``A-B``, or a comma list of both (``2-12``, ``3,5,7``, ``2-4,8``)."""
+    import argparse
+
+    out: list[int] = []
+    for part in text.split(","):
+        lo, dash, hi = part.strip().partition("-")
+        try:
+            a = positive_int(lo)
+            b = positive_int(hi) if dash else a
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(f"{text!r}: {exc} (expected N, a range A-B or a comma list)") from None
+        if b < a:
+            raise argparse.ArgumentTypeError(f"{text!r}: the range {a}-{b} is empty")
+        out.extend(range(a, b + 1))
+    if len(set(out)) != len(out):
+        raise argparse.ArgumentTypeError(f"{text!r} names an N twice")
+    return tuple(out)
+
+
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if len(args.n) > 1:
+        return _each_n(args)
+    args.n = args.n[0]
+    return _check(args)
+
+
+def _each_n(args) -> int:
+    """``--n 2-12``: one check per N (traces in ``DIR/nN``), one row each or a JSON list."""
+    import copy
+    from pathlib import Path
+
+    from models.errors import ConfigurationError
+
+    for option in ("results", "store", "oracle", "all_priorities"):
+        if getattr(args, option):
+            raise OptionError(f"--{option.replace('_', '-')} takes one N at a time, not a list of N")
+    lattice = parse_lattice(args.lattice)
+    for n in args.n:  # every N is valid before anything runs
+        size = len(ConfigurationSpace(lattice, n, min_len=args.min_len))
+        if args.sample is not None and args.sample > size:
+            raise ConfigurationError(f"N={n}: sample size must be in 1..{size}, got {args.sample}")
+    summaries: list[dict] = []
+    codes = []
+    for n in args.n:
+        one = copy.copy(args)
+        one.n = n
+        if args.traces is not None:
+            one.traces = str(Path(args.traces) / f"n{n}")
+        codes.append(_check(one, collect=summaries))
+        if codes[-1] == EXIT_INTERRUPTED:
+            break
+    print(json.dumps(summaries) if args.json else _format_rows(summaries))
+    return next((c for c in (EXIT_INTERRUPTED, EXIT_INCONCLUSIVE, EXIT_VIOLATION) if c in codes), EXIT_HOLDS)
+
+
+def _format_rows(summaries: list[dict]) -> str:
+    s0 = summaries[0]
+    lines = [f"check-safety: {s0['resolver']} resolver on {s0['lattice']} ({s0['vertices']} vertices), fuel {s0['fuel']}, "
+             f"minimum plan length {s0['min_len']}" + ("" if s0["sample"] is None else f", samples of {s0['sample']['k']:,}"),
+             f"  {'N':>3} {'configurations':>15} {'safe':>13} {'loss of separation':>19} {'fuel emergency':>15} "
+             f"{'inefficiency':>12}  {'engine':<9} {'elapsed':>9}"]
+    bad = []
+    for s in summaries:
+        o = s.get("outcomes")
+        ineff = "n/a" if s.get("inefficiency") is None else f"{s['inefficiency']:.4f}"
+        cells = (f"{o['safe']:>13,} {o['loss_of_separation']:>19,} {o['fuel_emergency']:>15,}" if o
+                 else f"{'-':>13} {'-':>19} {'-':>15}")
+        lines.append(f"  {s['n']:>3} {s.get('configurations', 0):>15,} {cells} {ineff:>12}  {s['engine']:<9} "
+                     f"{s['elapsed_seconds']:>7.2f} s")
+        if s["verdict"] != "holds":
+            bad.append(f"N={s['n']}: " + (f"{o['loss_of_separation']:,} loss of separation, {o['fuel_emergency']:,} "
+                                          f"fuel emergency" if o else s["verdict"]))
+    lines.append("VIOLATION: " + "; ".join(bad) if bad
+                 else "HOLDS: no loss of separation and no fuel emergency at any N checked")
+    return "\n".join(lines)
+
+
+def _check(args, *, collect: list | None = None) -> int:
+    """One N: the whole check; the summary is printed, or appended to ``collect``."""
     started = time.perf_counter()
     lattice = parse_lattice(args.lattice)
     space = ConfigurationSpace(lattice, args.n, min_len=args.min_len)
@@ -282,7 +363,9 @@ def _main(argv: list[str] | None = None) -> int:
     summary = _summary(args, lattice, space, resolver, choice, report, traces, oracle, started)
     if report.complete:  # a verdict engine that does not count them covered the request
         summary.setdefault("configurations", len(indices))
-    if args.json:
+    if collect is not None:
+        collect.append(summary)
+    elif args.json:
         print(json.dumps(summary))
     else:
         print(_format_summary(summary, sample_text, report))

@@ -24,6 +24,11 @@ from checkers.progress import progress_bar
 __all__ = ["KernelEngine"]
 
 
+#: Below this many configurations a local run goes to the vectorised explorer: measured
+#: whole-process CPU time, N = 3: summary 0.48 s, kernel 1.55 s; N = 4: 1.59 s and 1.70 s.
+SMALL = 50_000
+
+
 def _peak_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
 
@@ -43,6 +48,14 @@ class KernelEngine(Engine):
 
         return exclusive_options(request) or kernel.refuses(
             resolver=request.resolver, lattice=request.lattice, n=request.n, space_size=len(request.space))
+
+    def declines(self, request: Request) -> str | None:
+        from checkers.explore.explicit import fast_batch
+
+        if request.total < SMALL and request.local and fast_batch(request.lattice, request.resolver, request.n):
+            return (f"{request.total:,} configurations: the vectorised explorer finishes first "
+                    "(the kernel's fixed cost is loading numba, about 0.8 s of CPU)")
+        return None
 
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
         if request.store is not None or request.scheduler is not None:

@@ -24,6 +24,7 @@ May import: ``models``, ``resolvers``, :mod:`checkers.results`.
 from __future__ import annotations
 
 import itertools
+import os
 import sys
 import threading
 import time
@@ -221,9 +222,13 @@ class KernelSummary:
 
 
 def _threads(workers: int | None) -> int:
-    from checkers.campaigns.executors import local_cores
-
-    return max(1, local_cores() if workers is None else workers)
+    """``workers`` threads, default every core this process may run on."""
+    if workers is not None:
+        return max(1, workers)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
 
 
 def summarise(
