@@ -28,6 +28,7 @@ from models.errors import OptionError
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
+from resolvers.registry import make_resolver
 from resolvers.rules import load_rules
 
 ALL_STAND_ON = '[angles]\n60 = "stand_on"\n120 = "stand_on"\n180 = "stand_on"\n'
@@ -212,6 +213,7 @@ def test_a_verdict_only_engine_runs_through_the_same_command(registry, tmp_path,
 
 
 def test_a_preferred_engine_takes_auto_and_is_skipped_with_its_reason_when_missing(registry, tmp_path, capsys):
+    registry.pop("kernel", None)  # the real compiled kernel would decline this small space first
     kernel = register(FakeKernel(), before="summary")
     assert list(registry)[:2] == ["fake-kernel", "summary"]
     out = tmp_path / "k.jsonl"
@@ -229,9 +231,9 @@ def test_a_preferred_engine_takes_auto_and_is_skipped_with_its_reason_when_missi
 
 def test_registry_names_engines_and_refuses_unknown_ones():
     load_builtin()
-    assert list(base.ENGINES)[:4] == ["summary", "explicit", "simulate", "smt"]
-    assert list(base.BUILTIN) == ["summary", "explicit", "simulate", "smt"]
-    with pytest.raises(OptionError, match="unknown engine 'warp' \\(available: auto, summary, explicit, simulate, smt"):
+    assert list(base.ENGINES)[:5] == ["kernel", "summary", "explicit", "simulate", "smt"]
+    assert list(base.BUILTIN) == ["kernel", "summary", "explicit", "simulate", "smt"]
+    with pytest.raises(OptionError, match="unknown engine 'warp' \\(available: auto, kernel, summary, explicit, simulate, smt"):
         engine_named("warp")
 
 
@@ -244,16 +246,19 @@ def _request(**changes) -> Request:
 
 
 def test_choose_walks_the_preference_order_with_reasons():
+    collaborative = dict(resolver=make_resolver("collaborative"), resolver_name="collaborative")
     picks = {
         "summary": _request(),
         "explicit": _request(records=True),
-        "simulate": _request(records=True, workers=2),
+        "kernel": _request(records=True, workers=2),  # the compiled kernel on 2 threads
+        "simulate": _request(records=True, workers=2, **collaborative),
     }
     for expected, request in picks.items():
         assert choose(request).engine.name == expected
-    passed = choose(_request(store="x.sqlite")).passed_over
-    assert [name for name, _ in passed] == ["summary", "explicit"]
-    assert passed[0][1] == "runs in this process: no --store or --scheduler"
+    assert choose(_request(store="x.sqlite")).engine.name == "kernel"  # as campaign chunks
+    passed = choose(_request(store="x.sqlite", **collaborative)).passed_over
+    assert [name for name, _ in passed] == ["kernel", "summary", "explicit"]
+    assert passed[1][1] == "runs in this process: no --store or --scheduler"
 
 
 def test_report_verdict_follows_the_tally_and_is_checked():

@@ -18,7 +18,7 @@ from __future__ import annotations
 import resource
 
 from checkers.explore.engines._campaign import exclusive_options, run_as_campaign
-from checkers.explore.engines.base import Engine, OnResult, Recorder, Report, Request, register
+from checkers.explore.engines.base import ENGINES, Engine, OnResult, Recorder, Report, Request, register
 from checkers.progress import progress_bar
 
 __all__ = ["KernelEngine"]
@@ -104,4 +104,5 @@ class KernelEngine(Engine):
         return report
 
 
-register(KernelEngine())
+# First in the order of preference, whichever engine module was imported first.
+register(KernelEngine(), before=next(iter(ENGINES), None))
