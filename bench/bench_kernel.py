@@ -78,23 +78,27 @@ def rates(args) -> None:
 
 
 def process(args) -> None:
-    def once(*extra: str) -> float:
+    def once(*extra: str) -> tuple[float, float]:
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         out = subprocess.run([sys.executable, "-m", "checkers.cli.check_safety", "--n", "4", "--json", "--no-progress",
                               *extra], capture_output=True, text=True, cwd=ROOT)
         elapsed = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if out.returncode not in (0, 1):
             raise SystemExit(out.stderr)
-        return elapsed
+        return elapsed, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
 
     once()  # the first run may compile and cache the kernel
     for engine in ("kernel", "summary"):
-        times = sorted(once("--engine", engine) for _ in range(args.repeat))
-        print(f"check-safety --n 4 --engine {engine}: whole process min {times[0]:.2f} s, median "
-              f"{times[len(times) // 2]:.2f} s over {args.repeat} runs", flush=True)
-    cold = time.perf_counter()
+        runs = sorted(once("--engine", engine) for _ in range(args.repeat))
+        cpu = sorted(c for _, c in runs)
+        print(f"check-safety --n 4 --engine {engine}: whole process wall min {runs[0][0]:.2f} s, CPU min {cpu[0]:.2f} s, "
+              f"median {cpu[len(cpu) // 2]:.2f} s over {args.repeat} runs", flush=True)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run([sys.executable, "-c", "import numba, numpy"], cwd=ROOT)
-    print(f"python -c 'import numba, numpy' alone: {time.perf_counter() - cold:.2f} s")
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    print(f"python -c 'import numba, numpy' alone: CPU {(after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime):.2f} s")
 
 
 def sweep(args) -> None:
