@@ -111,3 +111,16 @@ def test_one_row_per_n(capsys):
     rows = [line.split() for line in out[2:4]]
     assert [r[:3] for r in rows] == [["2", "1,050", "1,050"], ["3", "13,840", "13,840"]]
     assert out[-1] == "HOLDS: no loss of separation and no fuel emergency at any N checked"
+
+
+def test_an_exhaustive_summary_on_a_dask_cluster_runs_as_summary_tasks(capsys):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        code, s, _ = _run(capsys, "--n", "4", "--scheduler", cluster.scheduler_address)
+        code2, sampled, _ = _run(capsys, "--n", "4", "--sample", "2000", "--scheduler", cluster.scheduler_address)
+    assert code == 1 and s["engine"] == "kernel" and s["kernel"]["tasks"] >= 2
+    assert (s["configurations"], s["outcomes"]["loss_of_separation"], s["first_violation"]) == (122_415, 130, 7961)
+    code3, local, _ = _run(capsys, "--n", "4", "--engine", "kernel")
+    assert _core(s) == _core(local)
+    assert sampled["configurations"] == 2000 and "tasks" not in sampled.get("kernel", {})  # the campaign path

@@ -11,6 +11,9 @@ missing, another resolver, ``lookahead = 2``), so auto takes the next engine.
 * ``--store`` / ``--scheduler`` run the same configurations as campaign chunks through the
   kernel's chunk engine (:mod:`checkers.explore.chunks`), on local cores or a Dask
   cluster, resumable.
+* An exhaustive summary on ``--scheduler`` without ``--store`` or records goes to the
+  cluster as summary tasks (slices of indices in, a few numbers out): the path for
+  spaces of billions (hex:3, N = 4).
 """
 
 from __future__ import annotations
@@ -58,6 +61,8 @@ class KernelEngine(Engine):
         return None
 
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
+        if request.scheduler is not None and request.store is None and not request.records and request.exhaustive:
+            return self._on_cluster(request)
         if request.store is not None or request.scheduler is not None:
             return run_as_campaign(request, "kernel", on_result)
         from checkers.explore import kernel
@@ -101,6 +106,54 @@ class KernelEngine(Engine):
         us = f"{figures['us_per_configuration']:.2f} µs / configuration" if done else "no configuration"
         report.lines = [f"  kernel               {us}, {threads} thread(s), peak memory {figures['peak_memory_mb']:.0f} MiB"
                         + (f", {fallbacks} run(s) handed to the simulator" if fallbacks else "")]
+        return report
+
+    def _on_cluster(self, request: Request) -> Report:
+        """An exhaustive summary on a Dask cluster: slices of indices as summary tasks.
+
+        Each task (:func:`checkers.explore.kernel.summarise_slice`) takes plain values and
+        returns a few numbers, so the cluster ships kilobytes per slice instead of one
+        record per configuration (the campaign path, used with ``--store``, records or
+        samples).  Slices finish in any order; the merged tally is the same.
+        """
+        from checkers.campaigns.executors import DaskExecutor
+        from checkers.explore import kernel
+
+        executor = DaskExecutor(address=request.scheduler)  # one-line OptionError if unreachable
+        client = executor._client
+        total = request.total
+        step = max(10_000, min(5_000_000, -(-total // (16 * executor.workers))))
+        lattice = request.lattice
+        common = dict(vertices=lattice.coords, lattice_spec=lattice.spec, n=request.n, min_len=request.min_len,
+                      fuel=request.fuel, rules=request.resolver.rules.to_dict(), max_violations=request.max_violations)
+        bar = progress_bar(total=total, enabled=request.progress, desc=f"N={request.n} {request.resolver_name} kernel/dask")
+        done: list[dict] = []
+        complete = True
+        futures = []
+        try:
+            from distributed import as_completed
+
+            futures = [client.submit(kernel.summarise_slice, **common, start=a, stop=min(a + step, total), pure=False)
+                       for a in range(0, total, step)]
+            for future in as_completed(futures):
+                part = future.result()
+                done.append(part)
+                bar.update(part["stop"] - part["start"])
+        except KeyboardInterrupt:
+            complete = False
+            client.cancel(futures)
+        finally:
+            bar.close()
+            executor.close()
+        merged = kernel.merge_slices(lattice, done, max_violations=request.max_violations)
+        if not complete:  # the first violations of a partial run are only those of the slices that finished
+            merged.violations = {}
+        report = Report(merged.tally, merged.first_violation, {k: v for k, v in merged.violations.items() if v},
+                        complete=complete)
+        report.stats = {"kernel": {"cluster_workers": executor.workers, "tasks": len(futures), "slice": step,
+                                   "us_per_configuration": 1e6 * merged.seconds / max(1, merged.tally.configurations)}}
+        report.lines = [f"  kernel on Dask       {len(futures)} summary tasks of {step:,} on {executor.workers} worker "
+                        f"thread(s), {report.stats['kernel']['us_per_configuration']:.2f} µs / configuration in the tasks"]
         return report
 
 
