@@ -87,8 +87,9 @@ def build_parser() -> Parser:
         + "; ".join(f"{name}: {e.description}" for name, e in ENGINES.items())
         + "; or auto (default): the first of "
         + ", ".join(name for name, e in ENGINES.items() if e.automatic)
-        + " that can run the check and suits it (the vectorised explorer for a resolver that has it, "
-        "locally, without --store, up to 4,000,000 configurations; else simulate).  auto prints its "
+        + " that can run the check and suits it (the compiled kernel for the implicit rules from 50,000 "
+        "configurations on; the vectorised explorer for a resolver that has it, locally, without --store, up to "
+        "4,000,000 configurations; else simulate).  auto prints its "
         "choice and why it skipped the others on stderr (engine_choice in --json)",
     )
     p.add_argument(
