@@ -182,7 +182,7 @@ def _dask_slice(lattice, space, k: int) -> None:
             step = max(1, k // 16)
             start = time.perf_counter()
             futures = [client.submit(kernel.summarise_slice, vertices=lattice.coords, lattice_spec=lattice.spec,
-                                     n=space.n, min_len=4, fuel=20, rules=IMPLICIT.rules.to_dict(), start=a,
+                                     n=space.n, min_len=4, fuel=20, resolver=IMPLICIT, start=a,
                                      stop=min(a + step, k), pure=False) for a in range(0, k, step)]
             merged = kernel.merge_slices(lattice, client.gather(futures))
             wall = time.perf_counter() - start

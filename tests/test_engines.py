@@ -128,10 +128,10 @@ def test_auto_explains_its_choice_on_stderr_and_in_json(tmp_path, capsys):
     assert err.strip() == line
     assert s["engine_choice"] == {"engine": "explicit", "auto": True, "skipped": [kernel,
         {"engine": "summary", "reason": "summary only: no per-configuration records (--results, --oracle)"}]}
-    code, s, err = _run(capsys, "--n", "2", "--resolver", "collaborative", "--sample", "50")
+    code, s, err = _run(capsys, "--n", "2", "--resolver", "collaborative-dynamic", "--sample", "50")
     assert code == 0 and s["engine"] == "simulate"
     assert [k["engine"] for k in s["engine_choice"]["skipped"]] == ["kernel", "summary", "explicit"]
-    assert "no vectorised step for the collaborative resolver" in err
+    assert "no vectorised step for the collaborative-dynamic resolver" in err
     code, s, err = _run(capsys, "--n", "2", "--engine", "summary")
     assert err == "" and s["engine_choice"] == {"engine": "summary", "auto": False, "skipped": []}
 
@@ -246,7 +246,7 @@ def _request(**changes) -> Request:
 
 
 def test_choose_walks_the_preference_order_with_reasons():
-    collaborative = dict(resolver=make_resolver("collaborative"), resolver_name="collaborative")
+    collaborative = dict(resolver=make_resolver("collaborative-dynamic"), resolver_name="collaborative-dynamic")
     picks = {
         "summary": _request(),
         "explicit": _request(records=True),

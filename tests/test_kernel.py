@@ -208,12 +208,14 @@ def test_refusals_name_the_reason():
     assert kernel.refuses(resolver=IMPLICIT, lattice=HEX2, n=4) is None
     why = kernel.refuses(resolver=ImplicitResolver(rules=DEFAULT_RULES.with_(lookahead=2)), lattice=HEX2, n=4)
     assert "lookahead = 2" in why
-    assert "implicit resolver only" in kernel.refuses(resolver=make_resolver("collaborative"), lattice=HEX2, n=4)
+    assert kernel.refuses(resolver=make_resolver("collaborative"), lattice=HEX2, n=4) is None
+    why = kernel.refuses(resolver=make_resolver("collaborative-dynamic"), lattice=HEX2, n=4)
+    assert "implicit and collaborative resolvers only, not collaborative-dynamic" in why
     assert "64-bit" in kernel.refuses(resolver=IMPLICIT, lattice=HEX2, n=4, space_size=1 << 63)
 
 
 def test_chunk_engine_hands_what_it_refuses_to_the_simulator():
-    collab = make_resolver("collaborative")
+    collab = make_resolver("collaborative-dynamic")
     confs = list(ConfigurationSpace(HEX2, 3).sample(5, seed=1))
     got = list(kernel.kernel_engine(lattice=HEX2, configurations=confs, resolver=collab, fuel=20))
     assert [_key(g) for g in got] == [_key(run_configuration(HEX2, c, collab, fuel=20)) for c in confs]
@@ -239,9 +241,46 @@ def test_slices_merge_into_the_whole_summary():
     space = ConfigurationSpace(HEX2, 4)
     whole = kernel.summarise(space, IMPLICIT, fuel=20, indices=range(0, 30_000), workers=1)
     parts = [kernel.summarise_slice(vertices=HEX2.coords, lattice_spec=HEX2.spec, n=4, min_len=4, fuel=20,
-                                    rules=DEFAULT_RULES.to_dict(), start=a, stop=min(a + 7_000, 30_000))
+                                    resolver=IMPLICIT, start=a, stop=min(a + 7_000, 30_000))
              for a in range(0, 30_000, 7_000)]
     merged = kernel.merge_slices(HEX2, reversed(parts))
     assert len(parts) == 5 and merged.tally.configurations == 30_000
     assert merged.tally.outcomes == whole.tally.outcomes and merged.tally.inefficiency == whole.tally.inefficiency
     assert merged.violations == whole.violations and whole.violations["loss_of_separation"]
+
+
+# -- the collaborative round, compiled ---------------------------------------------------------
+@pytest.mark.parametrize("name, losses, inefficiency", [("collaborative", 0, 1.0862),
+                                                         ("collaborative-greedy", 210, 1.0861)])
+def test_collaborative_exhaustive_n4_counts(name, losses, inefficiency):
+    # README: with backtracking never a loss at N = 4; without, 210 (first 5466)
+    s = kernel.summarise(ConfigurationSpace(HEX2, 4), make_resolver(name), fuel=20, workers=1)
+    assert s.tally.configurations == 122_415 and s.tally.outcomes["loss_of_separation"] == losses
+    assert round(s.tally.inefficiency, 4) == inefficiency
+    assert s.first_violation == (5466 if losses else None)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True, database=None)
+@given(data=st.data(), name=st.sampled_from(["collaborative", "collaborative-greedy"]), fuel=st.integers(2, 20),
+       n=st.integers(1, 6))
+def test_collaborative_round_agrees_on_any_lattice_and_priority_order(data, name, fuel, n):
+    lat = data.draw(lattices(max_radius=2, max_side=5, max_obstacles=3, min_len=2, min_origins=n))
+    confs = data.draw(st.lists(configurations(lat, n, min_len=2), min_size=1, max_size=5))
+    prio = data.draw(st.permutations(range(n)).map(tuple))
+    resolver = make_resolver(name)
+    got = list(kernel.fly_configurations(lat, confs, resolver, fuel=fuel, priorities=prio))
+    assert len(got) == len(confs)
+    for g, c in zip(got, confs):
+        scenario = Scenario.of(lat, c, prio)
+        run = simulate(scenario, resolver.policy(scenario), fuel=fuel)
+        assert _key(g) == (run.outcome, run.subkind, run.flown, run.los)
+
+
+@pytest.mark.parametrize("name", ["collaborative", "collaborative-greedy"])
+def test_collaborative_samples_agree_at_large_n(name):
+    resolver = make_resolver(name)
+    checked = 0
+    for n in (6, 9, 12):
+        space = ConfigurationSpace(HEX2, n)
+        checked += len(_compare(space, resolver, space.sample_indices(30, seed=n)))
+    assert checked == 90

@@ -34,8 +34,11 @@ def test_auto_takes_the_kernel_from_n4_and_says_why_it_would_not(capsys):
     assert s["outcomes"]["loss_of_separation"] == 130 and s["first_violation"] == 7961
     assert s["kernel"]["threads"] >= 1 and s["kernel"]["peak_memory_mb"] < 1024
     code, s, err = _run(capsys, "--n", "4", "--sample", "300", "--resolver", "collaborative")
-    assert s["engine_choice"]["skipped"][0] == {"engine": "kernel",
-                                                "reason": "the kernel runs the implicit resolver only, not collaborative"}
+    assert code == 0 and s["engine"] == "kernel"  # the collaborative round is compiled too
+    code, s, err = _run(capsys, "--n", "4", "--sample", "30", "--resolver", "collaborative-dynamic")
+    assert s["engine_choice"]["skipped"][0] == {
+        "engine": "kernel", "reason": "the kernel runs the implicit and collaborative resolvers only, not "
+                                      "collaborative-dynamic"}
 
 
 def test_lookahead_two_is_refused_with_the_reason(tmp_path, capsys):

@@ -38,7 +38,8 @@ def _peak_mib() -> float:
 
 class KernelEngine(Engine):
     name = "kernel"
-    description = ("compiled kernel (numba) for the implicit resolver: native code, constant memory, local threads "
+    description = ("compiled kernel (numba) for the implicit and collaborative resolvers: native code, constant "
+                   "memory, local threads "
                    "(--workers), or campaign chunks with --store / --scheduler")
 
     def unavailable(self) -> str | None:
@@ -125,7 +126,7 @@ class KernelEngine(Engine):
         step = max(10_000, min(5_000_000, -(-total // (16 * executor.workers))))
         lattice = request.lattice
         common = dict(vertices=lattice.coords, lattice_spec=lattice.spec, n=request.n, min_len=request.min_len,
-                      fuel=request.fuel, rules=request.resolver.rules.to_dict(), max_violations=request.max_violations)
+                      fuel=request.fuel, resolver=request.resolver, max_violations=request.max_violations)
         bar = progress_bar(total=total, enabled=request.progress, desc=f"N={request.n} {request.resolver_name} kernel/dask")
         done: list[dict] = []
         complete = True

@@ -79,18 +79,34 @@ def refuses(*, resolver, lattice, n: int, space_size: int | None = None) -> str 
     The kernel implements the implicit resolver of SPEC §5 with one-step conflicts; it
     reads any rule table, lattice and N within int64 indices.
     """
-    from resolvers.implicit import ImplicitResolver
-
-    if type(resolver) is not ImplicitResolver:
-        return f"the kernel runs the implicit resolver only, not {getattr(resolver, 'name', type(resolver).__name__)}"
-    rules = resolver.rules
-    if rules.lookahead != 1:
+    mode = _mode(resolver)
+    if mode is None:
+        return ("the kernel runs the implicit and collaborative resolvers only, not "
+                f"{getattr(resolver, 'name', type(resolver).__name__)}")
+    rules = getattr(resolver, "rules", None)
+    if mode == 0 and rules.lookahead != 1:
         return f"rules {rules.name!r} use lookahead = {rules.lookahead}; the kernel implements lookahead = 1 only"
     if space_size is not None and space_size >= MAX_SPACE:
         return f"{space_size:,} configurations exceed the kernel's 64-bit indices"
     if lattice.size * 6 >= 1 << 20:
         return f"lattice {lattice.spec} has too many vertices for the kernel's packed states"
     return None
+
+
+def _mode(resolver) -> int | None:
+    """The kernel's decision for ``resolver`` (exact classes: a subclass may decide otherwise)."""
+    from resolvers.collaborative import CollaborativeGreedyResolver, CollaborativeResolver
+    from resolvers.implicit import ImplicitResolver
+
+    return {ImplicitResolver: 0, CollaborativeResolver: 1, CollaborativeGreedyResolver: 2}.get(type(resolver))
+
+
+def _tables(space, resolver, **kwargs):
+    from checkers.explore.kernel.tables import build_tables
+    from resolvers.rules import DEFAULT_RULES
+
+    mode = _mode(resolver)
+    return build_tables(space, resolver.rules if mode == 0 else DEFAULT_RULES, mode=mode, **kwargs)
 
 
 # -- compilation ---------------------------------------------------------------------
@@ -256,7 +272,7 @@ def summarise(
     compile_seconds = ensure_compiled()
     start = time.perf_counter()
     lattice = space.lattice
-    tables = build_tables(space, resolver.rules, priorities=priorities)
+    tables = _tables(space, resolver, priorities=priorities)
     total = len(space) if indices is None else len(indices)
     k = _threads(workers)
     block = _Block.empty(min(chunk, max(total, 1)), space.n)
@@ -308,24 +324,21 @@ def summarise(
 
 
 def summarise_slice(
-    *, vertices: Sequence[tuple[int, int]], lattice_spec: str, n: int, min_len: int, fuel: int, rules: dict,
+    *, vertices: Sequence[tuple[int, int]], lattice_spec: str, n: int, min_len: int, fuel: int, resolver,
     start: int, stop: int, max_violations: int = 5,
 ) -> dict:
     """The summary of configurations ``start..stop-1`` as plain data: a task for a cluster.
 
-    Everything comes in as plain values (a Dask worker on another host rebuilds the
-    lattice, space and rules) and goes back as a small dict — ``outcomes``,
+    Everything comes in as plain values and the (picklable) resolver; a Dask worker on
+    another host rebuilds the lattice and space and goes back as a small dict — ``outcomes``,
     ``flown_by_dist``, ``aircraft``, ``violations``, ``seconds`` — whatever the size of the
     slice, so a cluster ships kilobytes per task, not a record per configuration.
     :func:`merge_slices` adds them into one :class:`Tally`.
     """
     from models.lattice import Lattice
-    from resolvers.implicit import ImplicitResolver
-    from resolvers.rules import RightOfWay
 
     lattice = Lattice(lattice_spec, tuple(tuple(v) for v in vertices))
     space = ConfigurationSpace(lattice, n, min_len=min_len)
-    resolver = ImplicitResolver(rules=RightOfWay.from_dict(rules))
     s = summarise(space, resolver, fuel=fuel, indices=range(start, stop), workers=1, max_violations=max_violations)
     t = s.tally
     return {"start": start, "stop": stop, "configurations": t.configurations, "outcomes": dict(t.outcomes),
@@ -392,7 +405,7 @@ def results(
 
     ensure_compiled()
     lattice = space.lattice
-    tables = build_tables(space, resolver.rules, priorities=priorities)
+    tables = _tables(space, resolver, priorities=priorities)
     plans = space.plans
     total = len(space) if indices is None else len(indices)
     block = _Block.empty(min(chunk, max(total, 1)), space.n)
@@ -429,7 +442,7 @@ def fly_configurations(
         return
     ensure_compiled()
     n, V = first.n, lattice.size
-    tables = build_tables(None, resolver.rules, lattice=lattice, n=n, priorities=priorities)
+    tables = _tables(None, resolver, lattice=lattice, n=n, priorities=priorities)
     block = _Block.empty(chunk, n)
     pending = [first]
     while pending:

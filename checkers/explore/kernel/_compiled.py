@@ -144,6 +144,78 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _collides(pk, u, above, m, pos, claimed):
+    """``pk → u`` against the standing claims of ``above[:m]`` (pair_conflict)."""
+    for x in range(m):
+        j = above[x]
+        w = claimed[j]
+        if w != -1 and (u == w or (u == pos[j] and w == pk)):
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _decide_collaborative(n, pos, head, dest, air, by_rank, V, nbrs, nav, copt, ccnt, backtracking,
+                          order, base, claimed, rank, next_r, mv):
+    """One negotiation round (SPEC §6) into ``mv``: collaborative_decision, compiled.
+
+    ``copt[(p*6+a)*V+dest, r]`` is the direction of the r-th ranked option
+    (:func:`resolvers.collaborative.ranked_options`), ``ccnt`` their number.  With
+    ``backtracking`` the depth-first claims in priority order (the lexicographically
+    first conflict-free ranks), falling back to serial allocation when none exists.
+    """
+    m = 0
+    for r in range(n):  # airborne aircraft in priority order
+        k = by_rank[r]
+        if air[k]:
+            order[m] = k
+            m += 1
+            a = nav[(pos[k] * 6 + head[k]) * V + dest[k]]
+            base[k] = (pos[k] * 6 + a) * V + dest[k]
+        claimed[k] = -1
+    ok = False
+    if backtracking:
+        level = 0
+        next_r[0] = 0
+        while 0 <= level < m:
+            k = order[level]
+            found = False
+            r = next_r[level]
+            while r < ccnt[base[k]]:
+                u = nbrs[pos[k] * 6 + copt[base[k], r]]
+                if not _collides(pos[k], u, order, level, pos, claimed):
+                    claimed[k] = u
+                    rank[k] = r
+                    next_r[level] = r + 1
+                    found = True
+                    break
+                r += 1
+            if found:
+                level += 1
+                if level < m:
+                    next_r[level] = 0
+            else:
+                claimed[k] = -1  # concede: the aircraft above moves to its next option
+                level -= 1
+        ok = level == m
+    if not ok:  # serial allocation; an aircraft with no free option keeps its first
+        for x in range(m):
+            claimed[order[x]] = -1
+        for x in range(m):
+            k = order[x]
+            rank[k] = 0
+            for r in range(ccnt[base[k]]):
+                u = nbrs[pos[k] * 6 + copt[base[k], r]]
+                if not _collides(pos[k], u, order, x, pos, claimed):
+                    rank[k] = r
+                    break
+            claimed[k] = nbrs[pos[k] * 6 + copt[base[k], rank[k]]]
+    for x in range(m):
+        k = order[x]
+        mv[k] = copt[base[k], rank[k]]
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _key(n, pos, head, air, per_word, bits, hist, t):
     """Pack the collective state (airborne set, positions, headings) into ``hist[t]``."""
     for w in range(hist.shape[1]):
@@ -166,10 +238,12 @@ def unrank_block(indices, n, ways, gstart, glen, plans):
 @njit(cache=True, nogil=True)
 def fly_rows(
     plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, turn, rech, fb,
-    per_word, bits, words, max_steps, code, flown, los,
+    per_word, bits, words, max_steps, mode, copt, ccnt, code, flown, los,
 ):
     """Fly every configuration ``plans[c]`` (plan ids into ``plan_o`` / ``plan_d``).
 
+    ``mode``: 0 the implicit rules (``gw``, ``turn``, ``rech``, ``fb``), 1 the collaborative
+    round with backtracking, 2 without (``copt``, ``ccnt``).
     ``code[c]``: outcome code; ``flown[c, k]``: SPEC §8's flown; ``los[c]``: the first loss
     of separation (t = -1 if none; also kept for a loss after the fuel, which is late, as
     the simulator's run keeps it).  Complexity: per configuration
@@ -191,6 +265,14 @@ def fly_rows(
     owner = np.full(V, -1, np.int64)
     thead = np.full(V, -1, np.int64)
     tnext = np.empty(n, np.int64)
+    order = np.empty(n, np.int64)
+    base = np.empty(n, np.int64)
+    claimed = np.empty(n, np.int64)
+    rank = np.empty(n, np.int64)
+    next_r = np.empty(n + 1, np.int64)
+    by_rank = np.empty(n, np.int64)
+    for k in range(n):
+        by_rank[prio[k]] = k
     for c in range(plans.shape[0]):
         for k in range(n):
             p = plans[c, k]
@@ -213,8 +295,12 @@ def fly_rows(
             for k in range(n):
                 if air[k]:
                     owner[pos[k]] = k
-            _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv,
-                    owner, thead, tnext)
+            if mode == 0:
+                _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv,
+                        owner, thead, tnext)
+            else:
+                _decide_collaborative(n, pos, head, dest, air, by_rank, V, nbrs, nav, copt, ccnt, mode == 1,
+                                      order, base, claimed, rank, next_r, mv)
             hit = False
             for k in range(n):
                 if air[k]:

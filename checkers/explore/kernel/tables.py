@@ -51,17 +51,44 @@ class KernelTables:
     bits: int  # bits per aircraft in a packed state
     words: int  # packed words per collective state
     max_steps: int = MAX_STEPS
+    mode: int = 0  # 0 implicit, 1 collaborative, 2 collaborative without backtracking
+    copt: np.ndarray | None = None  # ((V*6)*V, 6) int8: ranked option directions (collaborative)
+    ccnt: np.ndarray | None = None  # ((V*6)*V,) int8: number of options
 
     def rules_args(self, fuel: int) -> tuple:
         """The arguments of ``fly_rows`` between ``plan_d`` and the outputs."""
         return (self.n, self.prio, fuel, self.V, self.nbrs, self.nav, self.init, self.gw, self.turn, self.rech,
-                self.fb, self.per_word, self.bits, self.words, self.max_steps)
+                self.fb, self.per_word, self.bits, self.words, self.max_steps, self.mode, self.copt, self.ccnt)
+
+
+#: Resolver name -> kernel mode (the decision compiled in fly_rows).
+MODES = {"implicit": 0, "collaborative": 1, "collaborative-greedy": 2}
+
+
+def collaborative_options(lattice: Lattice) -> tuple[np.ndarray, np.ndarray]:
+    """``copt``, ``ccnt`` from :func:`resolvers.collaborative.ranked_options` (the one ranking)."""
+    from resolvers.collaborative import ranked_options
+
+    V = lattice.size
+    copt = np.zeros((V * 6 * V, 6), dtype=np.int8)
+    ccnt = np.zeros(V * 6 * V, dtype=np.int8)
+    for p in range(V):
+        for a in range(6):
+            for dest in range(V):
+                if p == dest:
+                    continue
+                opts = ranked_options(lattice, p, a, dest)
+                row = (p * 6 + a) * V + dest
+                ccnt[row] = len(opts)
+                copt[row, : len(opts)] = [d for d, _ in opts]
+    return copt, ccnt
 
 
 def build_tables(
     space: ConfigurationSpace | None,
     rules: RightOfWay,
     *,
+    mode: int = 0,
     lattice: Lattice | None = None,
     n: int | None = None,
     priorities: Sequence[int] | None = None,
@@ -118,4 +145,7 @@ def build_tables(
         bits=bits,
         words=-(-n // per_word),
         max_steps=MAX_STEPS if max_steps is None else max_steps,
+        mode=mode,
+        **dict(zip(("copt", "ccnt"), collaborative_options(lattice) if mode else
+                   (np.zeros((1, 6), dtype=np.int8), np.zeros(1, dtype=np.int8)))),
     )
