@@ -153,8 +153,14 @@ def ensure_compiled(*, announce: bool = True) -> float:
         _compiled.tally_block(block.code, block.flown, block.plans, tables.plan_len, np.zeros(5, np.int64),
                               np.zeros(8, np.int64))
         seconds = time.perf_counter() - start
-        if announce and not cached:
-            print(f"aam-verify: kernel compiled in {seconds:.1f} s", file=sys.stderr, flush=True)
+        try:  # a stale cache (the kernel changed since) is recompiled: say so afterwards
+            missed = any(f.stats.cache_misses for f in (_compiled.fly_rows, _compiled.unrank_block,
+                                                         _compiled.tally_block))
+        except AttributeError:  # pragma: no cover - numba internals moved
+            missed = False
+        if announce and (not cached or missed):
+            print(f"aam-verify: kernel compiled in {seconds:.1f} s (cached for later runs)", file=sys.stderr,
+                  flush=True)
         _ready = True
         return seconds
 
