@@ -1,0 +1,200 @@
+"""Run SPIN on a generated model: ``spin -a``, ``gcc``, ``pan``; parse SPIN's own report.
+
+Two checks of the same model (:mod:`.promela`):
+
+* ``safety``: ``gcc -DSAFETY``, ``pan``: assertion violations (loss of separation, fuel
+  emergency);
+* ``livelock``: ``spin -DLIVELOCK``, ``gcc -DNP``, ``pan -l``: non-progress cycles.
+
+Both are exhaustive (full state space, hash table with chaining) unless ``bitstate`` is
+asked for: bitstate hashing (``-DBITSTATE``) may miss states, so a bitstate run that finds
+nothing proves nothing and is reported as not exhaustive.  ``collapse`` (``-DCOLLAPSE``)
+is lossless compression of the stored states, exhaustive.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from models.errors import OptionError
+
+from .promela import LIVELOCK_MACRO, PromelaModel
+
+__all__ = ["SAFETY", "LIVELOCK", "CHECKS", "SpinStats", "SpinResult", "spin_unavailable", "run_check", "replay_trail", "INSTALL_HINT"]
+
+SAFETY = "safety"
+LIVELOCK = "livelock"
+CHECKS = (SAFETY, LIVELOCK)
+INSTALL_HINT = "apt-get install spin"
+MODEL = "model.pml"
+
+
+def spin_unavailable() -> str | None:
+    """Why SPIN cannot run here (``spin`` or a C compiler missing), or ``None``."""
+    if shutil.which("spin") is None:
+        return f"SPIN is not installed (Debian/Ubuntu: {INSTALL_HINT})"
+    if shutil.which("gcc") is None:
+        return "SPIN needs a C compiler to build its verifier, and gcc is not installed (apt-get install gcc)"
+    return None
+
+
+@dataclass(frozen=True, kw_only=True)
+class SpinStats:
+    """SPIN's own figures for one check, as ``pan`` prints them."""
+
+    check: str
+    states_stored: int
+    states_matched: int
+    transitions: int
+    state_vector_bytes: int
+    depth_reached: int
+    memory_mb: float
+    pan_seconds: float
+    compile_seconds: float
+    errors: int
+    exhaustive: bool
+    complete: bool
+    gcc_flags: tuple[str, ...] = ()
+    pan_flags: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+    def as_dict(self) -> dict:
+        out = asdict(self)
+        out["gcc_flags"] = list(self.gcc_flags)
+        out["pan_flags"] = list(self.pan_flags)
+        out["warnings"] = list(self.warnings)
+        return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class SpinResult:
+    """One check: SPIN's figures, the error it reported, and the replayed trail."""
+
+    check: str
+    stats: SpinStats
+    #: pan's error line (``assertion violated !(lost)``, ``non-progress cycle``), or None.
+    error: str | None
+    #: ``spin -t`` output when pan wrote a trail.
+    trail_output: str | None = None
+    output: str = field(default="", repr=False)
+
+
+def _run(cmd: list[str], cwd: Path, what: str) -> subprocess.CompletedProcess:
+    try:
+        proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    except OSError as exc:
+        raise OptionError(f"cannot run {cmd[0]}: {exc.strerror} (Debian/Ubuntu: {INSTALL_HINT})") from None
+    if proc.returncode != 0 and what != "pan":
+        tail = (proc.stderr or proc.stdout).strip().splitlines()
+        raise RuntimeError(f"{what} failed ({' '.join(cmd)}): {tail[-1] if tail else 'exit ' + str(proc.returncode)}")
+    return proc
+
+
+def run_check(
+    model: PromelaModel,
+    *,
+    check: str,
+    workdir: Path,
+    collapse: bool = False,
+    bitstate: bool = False,
+    memory_limit_mb: int = 2048,
+    optimise: str = "-O0",
+) -> SpinResult:
+    """Generate, compile and run one check in ``workdir`` (created if missing).
+
+    ``optimise`` is the gcc level: the verifier's C is large (the tables are statements),
+    so ``-O0`` compiles in about a second where ``-O2`` takes seven and gains little on
+    the small state spaces of N ≤ 4.  Complexity: SPIN's, linear in stored states.
+    """
+    if check not in CHECKS:
+        raise ValueError(f"unknown check {check!r}")
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / MODEL).write_text(model.text)
+    for old in workdir.glob(MODEL + "*.trail"):
+        old.unlink()
+    defines = [f"-D{LIVELOCK_MACRO}"] if check == LIVELOCK else []
+    _run(["spin", *defines, "-a", MODEL], workdir, "spin -a")
+    gcc = [optimise, f"-DMEMLIM={memory_limit_mb}", "-DSAFETY" if check == SAFETY else "-DNP"]
+    if collapse:
+        gcc.append("-DCOLLAPSE")
+    if bitstate:
+        gcc.append("-DBITSTATE")
+    started = time.perf_counter()
+    _run(["gcc", *gcc, "-o", "pan", "pan.c"], workdir, "gcc")
+    compile_seconds = time.perf_counter() - started
+    pan = ["-m100000", f"-w{_hash_bits(model)}"]
+    if check == LIVELOCK:
+        pan.insert(0, "-l")
+    proc = _run(["./pan", *pan], workdir, "pan")
+    output = proc.stdout + proc.stderr
+    stats = parse_pan(output, check=check, compile_seconds=compile_seconds, gcc_flags=tuple(gcc), pan_flags=tuple(pan))
+    error = _error_line(output)
+    trail_output = None
+    if error is not None and (workdir / (MODEL + ".trail")).exists():
+        trail_output = replay_trail(workdir, check=check)
+    return SpinResult(check=check, stats=stats, error=error, trail_output=trail_output, output=output)
+
+
+def replay_trail(workdir: Path, *, check: str) -> str:
+    """``spin -t`` on the trail pan wrote: the model's printf lines, cycle marker included."""
+    defines = [f"-D{LIVELOCK_MACRO}"] if check == LIVELOCK else []
+    return _run(["spin", *defines, "-t", "-B", MODEL], Path(workdir), "spin -t").stdout
+
+
+def _hash_bits(model: PromelaModel) -> int:
+    # About eight stored states per configuration on hex:2 (measured); a table twice that
+    # keeps chains short, and at least 2^18 slots (2 MiB) so small runs stay small.
+    expected = 8 * model.configurations * max(1, model.n)
+    return max(18, min(27, (2 * expected).bit_length()))
+
+
+_NUM = r"([0-9.e+]+)"
+
+
+def parse_pan(output: str, *, check: str, compile_seconds: float = 0.0, gcc_flags=(), pan_flags=()) -> SpinStats:
+    """SPIN's figures from ``pan``'s report (states stored, transitions, memory, time)."""
+
+    def grab(pattern: str, cast=int, default=None):
+        m = re.search(pattern, output)
+        if m is None:
+            if default is not None:
+                return default
+            raise RuntimeError(f"pan's report has no {pattern!r}: {output[-400:]!r}")
+        return cast(float(m.group(1))) if cast is int else cast(m.group(1))
+
+    warnings = []
+    for pattern in (r"error: max search depth too small", r"pan: out of memory", r"Warning: Search not completed",
+                    r"pan: reached -DMEMLIM bound", r"hint: .*"):
+        for m in re.finditer(pattern, output):
+            warnings.append(m.group(0).strip())
+    exhaustive = "Full statespace search" in output
+    complete = not any(w.startswith(("error: max search depth", "pan: out of memory", "pan: reached -DMEMLIM"))
+                       for w in warnings)
+    return SpinStats(
+        check=check,
+        states_stored=grab(r"(\d+) states, stored"),
+        states_matched=grab(r"(\d+) states, matched"),
+        transitions=grab(r"(\d+) transitions \("),
+        state_vector_bytes=grab(r"State-vector (\d+) byte"),
+        depth_reached=grab(r"depth reached (\d+)"),
+        memory_mb=grab(_NUM + r"\s+total actual memory usage", float, 0.0),
+        pan_seconds=grab(r"pan: elapsed time " + _NUM, float, 0.0),
+        compile_seconds=compile_seconds,
+        errors=grab(r"errors: (\d+)"),
+        exhaustive=exhaustive,
+        complete=complete,
+        gcc_flags=tuple(gcc_flags),
+        pan_flags=tuple(pan_flags),
+        warnings=tuple(warnings),
+    )
+
+
+def _error_line(output: str) -> str | None:
+    m = re.search(r"^pan:\d+: (.*?)(?: \(at depth \d+\))?$", output, re.MULTILINE)
+    return m.group(1).strip() if m else None

@@ -1,0 +1,141 @@
+"""SPIN's trail as an ``aam-trace/1`` trace (SPEC §9).
+
+``spin -t`` replays pan's trail and prints the model's own lines: one ``CONFIGURATION``
+line (origin and destination ids of every aircraft), one ``STEP t`` line per time step
+(position and heading of every aircraft, ``255`` for a landed one; positions before
+landing, as a trace shows them) and, for a non-progress cycle, SPIN's
+``<<<<<START OF CYCLE>>>>>`` marker after the step where the cycle starts.
+
+The trace is not transcribed from the trail: the configuration's canonical index is
+recovered from its plans, the configuration is re-simulated with the executable resolver
+(:func:`models.dynamics.simulate`) and the run's trace document is built by
+:func:`checkers.traces.format.run_to_trace`, so ``check-trace`` replays it by
+construction.  What makes the trail count is :func:`run_from_trail`'s check that every
+state SPIN printed is the state the simulator reaches at that time, and that the
+violation SPIN reported is the run's outcome; any difference is raised as
+:class:`TrailMismatch` — two encodings of the rules disagree, a finding, never hidden.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION, Run, simulate
+from models.lattice import Lattice
+from models.state import Scenario
+from models.traffic import ConfigurationSpace, FlightPlan
+from resolvers.implicit import ImplicitResolver
+from resolvers.rules import RightOfWay
+
+from checkers.traces.format import run_to_trace
+
+from .promela import NONE
+
+__all__ = ["Trail", "TrailMismatch", "parse_trail", "run_from_trail", "trail_to_trace", "CYCLE_MARKER"]
+
+CYCLE_MARKER = "<<<<<START OF CYCLE>>>>>"
+
+
+class TrailMismatch(RuntimeError):
+    """SPIN's trail and the executable resolver disagree (a bug in one of the encodings)."""
+
+
+@dataclass(frozen=True)
+class Trail:
+    """The printed content of a replayed trail.
+
+    ``steps[t]`` is ``(positions, headings)`` at time ``t`` (``None`` for landed aircraft);
+    ``cycle_at`` the time of the state where SPIN's cycle starts (non-progress cycles).
+    """
+
+    plans: tuple[FlightPlan, ...]
+    steps: tuple[tuple[tuple[int | None, ...], tuple[int | None, ...]], ...]
+    cycle_at: int | None = None
+
+
+def _value(x: str) -> int | None:
+    v = int(x)
+    return None if v == NONE else v
+
+
+def parse_trail(text: str) -> Trail:
+    """Read ``spin -t`` output; :class:`TrailMismatch` if it is not a trail of our model."""
+    plans: tuple[FlightPlan, ...] | None = None
+    steps: list = []
+    cycle_at = None
+    for raw in text.splitlines():
+        line = raw.strip()
+        if line.startswith("CONFIGURATION"):
+            ids = [int(x) for x in line.split()[1:]]
+            plans = tuple(FlightPlan(ids[k], ids[k + 1]) for k in range(0, len(ids), 2))
+        elif line.startswith("STEP"):
+            fields = line.split()
+            t = int(fields[1])
+            if t != len(steps):
+                raise TrailMismatch(f"the trail's steps are not consecutive: STEP {t} after {len(steps)} steps")
+            values = [_value(x) for x in fields[2:]]
+            steps.append((tuple(values[0::2]), tuple(values[1::2])))
+        elif CYCLE_MARKER in line:
+            cycle_at = len(steps) - 1
+    if plans is None or not steps:
+        raise TrailMismatch("the trail printed no CONFIGURATION or no STEP line (not a trail of this model?)")
+    return Trail(plans, tuple(steps), cycle_at)
+
+
+def run_from_trail(
+    trail: Trail, *, lattice: Lattice, space: ConfigurationSpace, rules: RightOfWay, fuel: int, error: str
+) -> Run:
+    """The simulator's run of the trail's configuration, checked against the trail.
+
+    ``error`` is pan's error line: ``assertion violated !(lost)`` (loss of separation),
+    ``assertion violated ...FUEL...`` (fuel emergency) or ``non-progress cycle``.
+    Complexity :math:`O(T·N^2)` for a run of ``T`` steps.
+    """
+    index = space.rank(trail.plans)
+    configuration = space.unrank(index)
+    scenario = Scenario.of(lattice, configuration)
+    resolver = ImplicitResolver(rules=rules)
+    run = simulate(scenario, resolver.policy(scenario), fuel=fuel)
+    period = None if run.cycle_start is None else run.end_t - run.cycle_start
+    for t, (positions, headings) in enumerate(trail.steps):
+        if t <= run.end_t:
+            u = t
+        elif period is not None:
+            # Past the repeated state the run goes round its cycle again; nobody lands on
+            # a cycle, so the times cycle_start+1 .. end_t stand for every later lap.
+            u = run.cycle_start + 1 + (t - run.cycle_start - 1) % period
+        else:
+            raise TrailMismatch(f"configuration {index}: SPIN's trail goes on to t = {t}, the run ends at t = {run.end_t}")
+        want = (run.arrivals[u], run.arrival_headings[u])
+        if (positions, headings) != want:
+            raise TrailMismatch(
+                f"configuration {index}, t = {t}: SPIN has positions {positions} headings {headings}, "
+                f"the simulator {want[0]} {want[1]}"
+            )
+    last = len(trail.steps) - 1
+    if "non-progress cycle" in error:
+        if run.subkind != LIVELOCK:
+            raise TrailMismatch(f"configuration {index}: SPIN found a non-progress cycle, the simulator {run.outcome}/{run.subkind}")
+        if trail.cycle_at is None or trail.cycle_at < run.cycle_start or (last - trail.cycle_at) % period:
+            raise TrailMismatch(
+                f"configuration {index}: SPIN's cycle (from t = {trail.cycle_at} to {last}) is not the run's "
+                f"(from t = {run.cycle_start}, period {period})"
+            )
+    elif "!(lost)" in error:
+        if run.outcome != LOSS_OF_SEPARATION or run.los.t != last:
+            raise TrailMismatch(f"configuration {index}: SPIN lost separation at t = {last}, the simulator has {run.outcome} at t = {run.end_t}")
+    elif "FUEL" in error:
+        if run.outcome != FUEL_EMERGENCY or last != fuel:
+            raise TrailMismatch(f"configuration {index}: SPIN ran out of fuel at t = {last}, the simulator has {run.outcome}")
+    else:
+        raise TrailMismatch(f"configuration {index}: unexpected SPIN error {error!r}")
+    return run
+
+
+def trail_to_trace(
+    trail: Trail, *, lattice: Lattice, space: ConfigurationSpace, rules: RightOfWay, fuel: int, min_len: int, error: str
+) -> dict:
+    """The ``aam-trace/1`` document of the trail's configuration (checked against the trail)."""
+    run = run_from_trail(trail, lattice=lattice, space=space, rules=rules, fuel=fuel, error=error)
+    resolver = ImplicitResolver(rules=rules)
+    return run_to_trace(run, resolver="implicit", rules=resolver.describe(), min_len=min_len, options=resolver.options())
