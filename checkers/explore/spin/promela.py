@@ -212,6 +212,7 @@ bit  lost;        /* the last step lost separation (ends the run) */
 byte t;           /* time; the fuel rule needs it (the livelock check leaves it out) */
 #endif
 hidden byte clock;  /* time for the printed trail only (not in the state) */
+hidden byte fuel_emergency;  /* scratch of the fuel assertion (safety check only) */
 
 #define AIRBORNE(k) (pos[k] != NONE)
 #define ANY_AIRBORNE ({' || '.join(f'AIRBORNE({k})' for k in range(n))})
@@ -498,8 +499,9 @@ active proctype airspace() {{
             ANY_AIRBORNE && !lost;
             fly();
 #ifndef {LIVELOCK_MACRO}
-            assert(!lost);                          /* loss of separation */
-            assert(!(ANY_AIRBORNE && t >= FUEL))    /* fuel emergency: airborne after FUEL steps */
+            assert(!lost);                /* loss of separation */
+            fuel_emergency = (ANY_AIRBORNE && t >= FUEL);
+            assert(!fuel_emergency)       /* someone still airborne after FUEL steps */
 #endif
         }}
     :: else -> break   /* everyone landed, or separation lost (livelock check only) */

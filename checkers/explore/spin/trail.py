@@ -88,7 +88,7 @@ def run_from_trail(
     """The simulator's run of the trail's configuration, checked against the trail.
 
     ``error`` is pan's error line: ``assertion violated !(lost)`` (loss of separation),
-    ``assertion violated ...FUEL...`` (fuel emergency) or ``non-progress cycle``.
+    ``assertion violated !(fuel_emergency)`` or ``non-progress cycle``.
     Complexity :math:`O(T·N^2)` for a run of ``T`` steps.
     """
     index = space.rank(trail.plans)
@@ -124,7 +124,7 @@ def run_from_trail(
     elif "!(lost)" in error:
         if run.outcome != LOSS_OF_SEPARATION or run.los.t != last:
             raise TrailMismatch(f"configuration {index}: SPIN lost separation at t = {last}, the simulator has {run.outcome} at t = {run.end_t}")
-    elif "FUEL" in error:
+    elif "!(fuel_emergency)" in error:
         if run.outcome != FUEL_EMERGENCY or last != fuel:
             raise TrailMismatch(f"configuration {index}: SPIN ran out of fuel at t = {last}, the simulator has {run.outcome}")
     else:
