@@ -32,12 +32,14 @@ from models.navigation import initial_table, nav_table
 from models.traffic import Configuration, ConfigurationSpace
 from resolvers.rules import GIVE_WAY, HEAD_ON, STAND_ON, RightOfWay
 
-__all__ = ["PromelaModel", "promela_model", "NONE", "LIVELOCK_MACRO"]
+__all__ = ["PromelaModel", "promela_model", "NONE", "LIVELOCK_MACRO", "PER_CONFIGURATION_MACRO"]
 
 #: The "no vertex" byte (off the lattice, or landed); Promela bytes are 0..255.
 NONE = 255
 #: The preprocessor symbol that selects the livelock check.
 LIVELOCK_MACRO = "LIVELOCK"
+#: The preprocessor symbol that keeps configurations apart (for counting violations).
+PER_CONFIGURATION_MACRO = "PER_CONFIGURATION"
 _ACTION_CODE = {STAND_ON: 0, GIVE_WAY: 1, HEAD_ON: 2}
 
 
@@ -130,6 +132,8 @@ def _header(*, lattice, n, rules, fuel, min_len, index, count, command) -> str:
  *   livelock as a non-progress cycle (no time, no fuel in the state):
  *     spin -D{LIVELOCK_MACRO} -a model.pml && gcc -O2 -DNP -o pan pan.c && ./pan -l
  *   replay a trail:  spin -t model.pml   (add -D{LIVELOCK_MACRO} for a livelock trail)
+ *   count violating configurations: add -D{PER_CONFIGURATION_MACRO} to spin and -c0 to pan
+ *     (configurations then share no state: more states, one error per configuration)
  *
  * Generated from the same data as every other encoding of the project: the lattice,
  * models/navigation.py (navigation tables), resolvers/rules.py (the RightOfWay table)
@@ -211,11 +215,29 @@ bit  lost;        /* the last step lost separation (ends the run) */
 #ifndef {LIVELOCK_MACRO}
 byte t;           /* time; the fuel rule needs it (the livelock check leaves it out) */
 #endif
+#ifdef {PER_CONFIGURATION_MACRO}
+byte origin[N];   /* the flight plans, kept all run long: no state is shared between */
+byte goal[N];     /* configurations, so pan -c0 counts one error per violating one (costs states) */
+#endif
 hidden byte clock;  /* time for the printed trail only (not in the state) */
 hidden byte fuel_emergency;  /* scratch of the fuel assertion (safety check only) */
 
 #define AIRBORNE(k) (pos[k] != NONE)
 #define ANY_AIRBORNE ({' || '.join(f'AIRBORNE({k})' for k in range(n))})
+/* The run goes on while someone is airborne and separation holds (and, in the safety
+ * check, fuel remains: the step that empties it is the last one). */
+#ifndef {LIVELOCK_MACRO}
+#define RUNNING (ANY_AIRBORNE && !lost && t < FUEL && PLANS_READ)
+#else
+#define RUNNING (ANY_AIRBORNE && !lost && PLANS_READ)
+#endif
+#ifdef {PER_CONFIGURATION_MACRO}
+/* Always true; it reads the plans in every step so that SPIN's dead-variable
+ * elimination keeps them in the state. */
+#define PLANS_READ ({' + '.join(f'origin[{k}] + goal[{k}]' for k in range(n))} >= 0)
+#else
+#define PLANS_READ true
+#endif
 
 /* Moves p_i -> u_i and p_j -> u_j conflict: same arrival vertex, or a swap along an
  * edge.  A move off the lattice (NONE) conflicts with nothing (models.dynamics.pair_conflict). */
@@ -491,12 +513,15 @@ active proctype airspace() {{
     init_navigation();
     atomic {{
         choose_configuration();
+#ifdef {PER_CONFIGURATION_MACRO}
+        for (i : 0 .. N - 1) {{ origin[i] = pos[i]; goal[i] = dest[i] }};
+#endif
         printf("CONFIGURATION {fields}\\n", {conf});
         printf("STEP 0 {fields}\\n", {starts})
     }};
     do
     :: d_step {{   /* one step is one transition: no intermediate states */
-            ANY_AIRBORNE && !lost;
+            RUNNING;
             fly();
 #ifndef {LIVELOCK_MACRO}
             assert(!lost);                /* loss of separation */
@@ -504,7 +529,7 @@ active proctype airspace() {{
             assert(!fuel_emergency)       /* someone still airborne after FUEL steps */
 #endif
         }}
-    :: else -> break   /* everyone landed, or separation lost (livelock check only) */
+    :: else -> break   /* everyone landed, or the run ended (after an assertion, or in the livelock check) */
     od
 }}
 """

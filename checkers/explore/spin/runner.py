@@ -23,7 +23,7 @@ from pathlib import Path
 
 from models.errors import OptionError
 
-from .promela import LIVELOCK_MACRO, PromelaModel
+from .promela import LIVELOCK_MACRO, PER_CONFIGURATION_MACRO, PromelaModel
 
 __all__ = ["SAFETY", "LIVELOCK", "CHECKS", "SpinStats", "SpinResult", "spin_unavailable", "run_check", "replay_trail", "INSTALL_HINT"]
 
@@ -103,13 +103,17 @@ def run_check(
     collapse: bool = False,
     bitstate: bool = False,
     memory_limit_mb: int = 2048,
-    optimise: str = "-O0",
+    optimise: str | None = None,
+    count: bool = False,
 ) -> SpinResult:
     """Generate, compile and run one check in ``workdir`` (created if missing).
 
     ``optimise`` is the gcc level: the verifier's C is large (the tables are statements),
-    so ``-O0`` compiles in about a second where ``-O2`` takes seven and gains little on
-    the small state spaces of N ≤ 4.  Complexity: SPIN's, linear in stored states.
+    so ``-O0`` compiles in about a second where ``-O2`` takes seven; the default is
+    ``-O0`` up to 200,000 configurations (N ≤ 4 on hex:2: compile and run about break even) and ``-O2`` above, where pan's run dominates.
+    ``count`` keeps configurations apart (``-DPER_CONFIGURATION``) and lets pan go on
+    after errors (``-c0``): its error count is then the number of violating
+    configurations, and no trail is replayed.  Complexity: SPIN's, linear in stored states.
     """
     if check not in CHECKS:
         raise ValueError(f"unknown check {check!r}")
@@ -118,8 +122,10 @@ def run_check(
     (workdir / MODEL).write_text(model.text)
     for old in workdir.glob(MODEL + "*.trail"):
         old.unlink()
-    defines = [f"-D{LIVELOCK_MACRO}"] if check == LIVELOCK else []
+    defines = _defines(check, count)
     _run(["spin", *defines, "-a", MODEL], workdir, "spin -a")
+    if optimise is None:
+        optimise = "-O0" if model.configurations <= 200_000 else "-O2"
     gcc = [optimise, f"-DMEMLIM={memory_limit_mb}", "-DSAFETY" if check == SAFETY else "-DNP"]
     if collapse:
         gcc.append("-DCOLLAPSE")
@@ -131,12 +137,14 @@ def run_check(
     pan = ["-m100000", f"-w{_hash_bits(model)}"]
     if check == LIVELOCK:
         pan.insert(0, "-l")
+    if count:
+        pan.insert(0, "-c0")
     proc = _run(["./pan", *pan], workdir, "pan")
     output = proc.stdout + proc.stderr
     stats = parse_pan(output, check=check, compile_seconds=compile_seconds, gcc_flags=tuple(gcc), pan_flags=tuple(pan))
     error = _error_line(output)
     trail_output = None
-    if error is not None and (workdir / (MODEL + ".trail")).exists():
+    if error is not None and not count and (workdir / (MODEL + ".trail")).exists():
         trail_output = replay_trail(workdir, check=check)
     return SpinResult(check=check, stats=stats, error=error, trail_output=trail_output, output=output)
 
@@ -145,6 +153,11 @@ def replay_trail(workdir: Path, *, check: str) -> str:
     """``spin -t`` on the trail pan wrote: the model's printf lines, cycle marker included."""
     defines = [f"-D{LIVELOCK_MACRO}"] if check == LIVELOCK else []
     return _run(["spin", *defines, "-t", "-B", MODEL], Path(workdir), "spin -t").stdout
+
+
+def _defines(check: str, count: bool) -> list[str]:
+    out = [f"-D{LIVELOCK_MACRO}"] if check == LIVELOCK else []
+    return out + ([f"-D{PER_CONFIGURATION_MACRO}"] if count else [])
 
 
 def _hash_bits(model: PromelaModel) -> int:
