@@ -67,7 +67,7 @@ def _main(argv: list[str] | None = None) -> int:
     rules = load_rules(args.rules)
     command = "export-model " + " ".join(sys.argv[1:] if argv is None else argv)
     model = promela_model(lattice=lattice, n=args.n, rules=rules, fuel=args.fuel, min_len=args.min_len,
-                          index=args.index, command=command)
+                          indices=None if args.index is None else [args.index], command=command)
     if args.output is None:
         sys.stdout.write(model.text)
         return EXIT_HOLDS

@@ -25,6 +25,7 @@ line per time step; :mod:`checkers.explore.spin.trail` reads them back.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 from models.errors import OptionError
 from models.lattice import DIRECTION_NAMES, NO_VERTEX, Lattice
@@ -53,8 +54,9 @@ class PromelaModel:
     rules: RightOfWay
     fuel: int
     min_len: int
-    #: The one configuration of ``--index``, or ``None`` for all of them.
-    index: int | None
+    #: The configurations the initial choice ranges over (canonical indices, ascending),
+    #: or ``None`` for all of them.
+    indices: tuple[int, ...] | None
     #: How many configurations the initial choice ranges over.
     configurations: int
 
@@ -66,13 +68,15 @@ def promela_model(
     rules: RightOfWay,
     fuel: int,
     min_len: int = 4,
-    index: int | None = None,
+    indices: Sequence[int] | None = None,
     command: str | None = None,
 ) -> PromelaModel:
     """The Promela model of ``n`` aircraft under ``rules`` on ``lattice``.
 
-    ``index`` restricts the initial choice to one configuration; ``command`` is written
-    into the header (how the file was made).  Complexity: :math:`O(36·V^2)` lines of
+    ``indices`` restricts the initial choice to those configurations (one, or a sample:
+    one branch each); ``None`` chooses among all of them structurally (one branch per
+    flight plan and aircraft).  ``command`` is written into the header (how the file was
+    made).  Complexity: :math:`O(36·V^2)` lines of
     table set-up, :math:`O(N·P)` lines of initial choice for ``P`` flight plans.
 
     Raises
@@ -81,7 +85,7 @@ def promela_model(
         For rules with ``lookahead = 2`` (not encoded), more than 254 vertices (a vertex
         is a byte), or a fuel above 254 (the time is a byte).
     ConfigurationError
-        For an ``n`` the lattice cannot hold or an ``index`` out of range.
+        For an ``n`` the lattice cannot hold or an index out of range.
     """
     if rules.lookahead != 1:
         raise OptionError("the Promela model encodes lookahead = 1 only; rules with lookahead = 2 are not supported")
@@ -90,9 +94,14 @@ def promela_model(
     if not 1 <= fuel < NONE:
         raise OptionError(f"the Promela model holds the time in a byte: fuel must be in 1..{NONE - 1}, not {fuel}")
     space = ConfigurationSpace(lattice, n, min_len=min_len)
-    chosen = space.unrank(index) if index is not None else None
+    if indices is not None:
+        indices = tuple(sorted(set(int(i) for i in indices)))
+        if not indices:
+            raise OptionError("the Promela model needs at least one configuration")
+    chosen = None if indices is None else [space.unrank(i) for i in indices]
     parts = [
-        _header(lattice=lattice, n=n, rules=rules, fuel=fuel, min_len=min_len, index=index, count=len(space), command=command),
+        _header(lattice=lattice, n=n, rules=rules, fuel=fuel, min_len=min_len, indices=indices, count=len(space),
+                command=command),
         _constants(lattice=lattice, n=n, rules=rules, fuel=fuel),
         _state(n),
         _tables(lattice=lattice, rules=rules),
@@ -108,16 +117,21 @@ def promela_model(
         rules=rules,
         fuel=fuel,
         min_len=min_len,
-        index=index,
-        configurations=1 if index is not None else len(space),
+        indices=indices,
+        configurations=len(space) if indices is None else len(indices),
     )
 
 
 # -- sections -------------------------------------------------------------------------
 
 
-def _header(*, lattice, n, rules, fuel, min_len, index, count, command) -> str:
-    which = f"configuration {index} only (of {count:,})" if index is not None else f"all {count:,} configurations (nondeterministic initial choice)"
+def _header(*, lattice, n, rules, fuel, min_len, indices, count, command) -> str:
+    if indices is None:
+        which = f"all {count:,} configurations (nondeterministic initial choice)"
+    elif len(indices) == 1:
+        which = f"configuration {indices[0]} only (of {count:,})"
+    else:
+        which = f"{len(indices):,} of the {count:,} configurations (nondeterministic initial choice)"
     made = f" * Made by: {command}\n" if command else ""
     return f"""\
 /*
@@ -465,13 +479,28 @@ def _choice(*, space: ConfigurationSpace, chosen: Configuration | None) -> str:
             f"   /* {lat.coords[o]} -> {lat.coords[d]}, first move {DIRECTION_NAMES[h]} */"
         )
 
-    if chosen is not None:
-        body = "\n".join(f"    {take(k, p)};" for k, p in enumerate(chosen.plans))
+    if chosen is not None and len(chosen) == 1:
+        (conf,) = chosen
+        body = ";\n".join(f"    {take(k, p)}" for k, p in enumerate(conf.plans))
         return f"""\
-/* ---- The configuration: {chosen.index} only ----------------------------------------------- */
+/* ---- The configuration: {conf.index} only ---------------------------------------------- */
 
 inline choose_configuration() {{
 {body}
+}}
+"""
+    if chosen is not None:
+        branches = []
+        for conf in chosen:
+            moves = ";\n       ".join(take(k, p) for k, p in enumerate(conf.plans))
+            branches.append(f"    :: /* configuration {conf.index} */\n       {moves}")
+        return f"""\
+/* ---- The configurations: {len(chosen):,} given by index, one branch each ------------------- */
+
+inline choose_configuration() {{
+    if
+{chr(10).join(branches)}
+    fi
 }}
 """
     G = len(space.groups)
