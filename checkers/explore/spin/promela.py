@@ -193,7 +193,7 @@ def _constants(*, lattice: Lattice, n: int, rules: RightOfWay, fuel: int) -> str
 
 hidden byte ACTION[6];
 hidden byte HEAD_ON_GIVES_WAY[6];
-hidden byte RECHOICE[RECHOICE_LEN];
+hidden byte RECHOICE[{max(1, len(rules.rechoice))}];   /* at least one entry: Promela has no empty arrays */
 hidden byte FALLBACK[FALLBACK_LEN];
 
 inline init_rules() {{
@@ -545,6 +545,7 @@ active proctype airspace() {{
 #ifdef {PER_CONFIGURATION_MACRO}
         for (i : 0 .. N - 1) {{ origin[i] = pos[i]; goal[i] = dest[i] }};
 #endif
+        clock = 0;
         printf("CONFIGURATION {fields}\\n", {conf});
         printf("STEP 0 {fields}\\n", {starts})
     }};

@@ -25,7 +25,8 @@ from models.errors import OptionError
 
 from .promela import LIVELOCK_MACRO, PER_CONFIGURATION_MACRO, PromelaModel
 
-__all__ = ["SAFETY", "LIVELOCK", "CHECKS", "SpinStats", "SpinResult", "spin_unavailable", "run_check", "replay_trail", "INSTALL_HINT"]
+__all__ = ["SAFETY", "LIVELOCK", "CHECKS", "SpinStats", "SpinResult", "spin_unavailable", "run_check", "every_run",
+           "replay_trail", "parse_pan", "INSTALL_HINT"]
 
 SAFETY = "safety"
 LIVELOCK = "livelock"
@@ -147,6 +148,32 @@ def run_check(
     if error is not None and not count and (workdir / (MODEL + ".trail")).exists():
         trail_output = replay_trail(workdir, check=check)
     return SpinResult(check=check, stats=stats, error=error, trail_output=trail_output, output=output)
+
+
+def every_run(model: PromelaModel, *, workdir: Path, optimise: str = "-O0") -> tuple[str, SpinStats]:
+    """pan's printed output when it prints every configuration's whole fuel-free run.
+
+    The livelock model without the never claim (``-DLIVELOCK``, ``gcc -DSAFETY``), with
+    configurations kept apart (``-DPER_CONFIGURATION``) and pan's printf on
+    (``-DPRINTF``): the state graph is then one path per configuration, so pan's
+    depth-first search prints each configuration's ``CONFIGURATION`` line and its ``STEP``
+    lines in one block, up to its landing, its loss of separation or its repeated state.
+    :func:`checkers.explore.spin.trail.compare_runs` compares every block with the
+    simulator: the Promela step against the Python one, state by state.
+    """
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / MODEL).write_text(model.text)
+    _run(["spin", f"-D{LIVELOCK_MACRO}", f"-D{PER_CONFIGURATION_MACRO}", "-a", MODEL], workdir, "spin -a")
+    gcc = [optimise, "-DSAFETY", "-DPRINTF"]
+    started = time.perf_counter()
+    _run(["gcc", *gcc, "-o", "pan", "pan.c"], workdir, "gcc")
+    compile_seconds = time.perf_counter() - started
+    pan = ["-m100000", f"-w{_hash_bits(model)}"]
+    proc = _run(["./pan", *pan], workdir, "pan")
+    stats = parse_pan(proc.stdout, check="every-run", compile_seconds=compile_seconds, gcc_flags=tuple(gcc),
+                      pan_flags=tuple(pan))
+    return proc.stdout, stats
 
 
 def replay_trail(workdir: Path, *, check: str) -> str:

@@ -31,7 +31,8 @@ from checkers.traces.format import run_to_trace
 
 from .promela import NONE
 
-__all__ = ["Trail", "TrailMismatch", "parse_trail", "run_from_trail", "trail_to_trace", "CYCLE_MARKER"]
+__all__ = ["Trail", "TrailMismatch", "parse_trail", "parse_runs", "compare_runs", "run_from_trail", "trail_to_trace",
+           "CYCLE_MARKER"]
 
 CYCLE_MARKER = "<<<<<START OF CYCLE>>>>>"
 
@@ -80,6 +81,46 @@ def parse_trail(text: str) -> Trail:
     if plans is None or not steps:
         raise TrailMismatch("the trail printed no CONFIGURATION or no STEP line (not a trail of this model?)")
     return Trail(plans, tuple(steps), cycle_at)
+
+
+def parse_runs(text: str) -> list[Trail]:
+    """Every ``CONFIGURATION`` block of pan's printed output (:func:`~.runner.every_run`)."""
+    blocks: list[list[str]] = []
+    for line in text.splitlines():
+        stripped = line.strip()
+        if stripped.startswith("CONFIGURATION"):
+            blocks.append([stripped])
+        elif stripped.startswith("STEP") and blocks:
+            blocks[-1].append(stripped)
+    return [parse_trail("\n".join(block)) for block in blocks]
+
+
+def compare_runs(
+    runs: list[Trail], *, lattice: Lattice, space: ConfigurationSpace, rules: RightOfWay, limit: int = 10
+) -> tuple[int, int, list[str]]:
+    """Compare SPIN's fuel-free runs with the simulator's: ``(configurations, states, differences)``.
+
+    Each run must have the simulator's arrivals and headings at every time ``0..end_t``,
+    and end where the simulator's ends (landing, loss of separation, repeated state).
+    At most ``limit`` differences are listed.  Complexity: one simulation per run.
+    """
+    resolver = ImplicitResolver(rules=rules)
+    differences: list[str] = []
+    states = 0
+    for trail in runs:
+        index = space.rank(trail.plans)
+        scenario = Scenario.of(lattice, space.unrank(index))
+        run = simulate(scenario, resolver.policy(scenario), fuel=1)
+        want = tuple(zip(run.arrivals, run.arrival_headings))
+        states += len(trail.steps)
+        if trail.steps != want and len(differences) < limit:
+            t = next((t for t, (a, b) in enumerate(zip(trail.steps, want)) if a != b), min(len(want), len(trail.steps)))
+            differences.append(
+                f"configuration {index}: SPIN's run has {len(trail.steps)} states, the simulator's {len(want)}; "
+                f"first difference at t = {t}: SPIN {trail.steps[t] if t < len(trail.steps) else 'ended'}, "
+                f"simulator {want[t] if t < len(want) else 'ended'}"
+            )
+    return len(runs), states, differences
 
 
 def run_from_trail(
