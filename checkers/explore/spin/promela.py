@@ -99,16 +99,18 @@ def promela_model(
         if not indices:
             raise OptionError("the Promela model needs at least one configuration")
     chosen = None if indices is None else [space.unrank(i) for i in indices]
+    tables = _tables(lattice=lattice, rules=rules)
+    choice = _choice(space=space, chosen=chosen)
     parts = [
         _header(lattice=lattice, n=n, rules=rules, fuel=fuel, min_len=min_len, indices=indices, count=len(space),
                 command=command),
         _constants(lattice=lattice, n=n, rules=rules, fuel=fuel),
         _state(n),
-        _tables(lattice=lattice, rules=rules),
+        tables[0],
         _decision(n),
         _step(n),
-        _choice(space=space, chosen=chosen),
-        _process(n),
+        choice[0],
+        _process(n, tables=tables[1], choice=choice[1]),
     ]
     return PromelaModel(
         text="\n".join(parts),
@@ -265,38 +267,39 @@ hidden byte fuel_emergency;  /* scratch of the fuel assertion (safety check only
 """
 
 
-def _tables(*, lattice: Lattice, rules: RightOfWay) -> str:
+def _tables(*, lattice: Lattice, rules: RightOfWay) -> tuple[str, str]:
+    """The lattice and navigation tables: declarations, and the statements that fill them."""
     V = lattice.size
     nav = nav_table(lattice)
     nb_lines = []
     for v in range(V):
         row = " ".join(f"NEIGHBOUR[{v * 6 + d}] = {_byte(lattice.neighbours[v * 6 + d])};" for d in range(6))
-        nb_lines.append(f"    {row}   /* {v}: {lattice.coords[v]} */")
+        nb_lines.append(f"        {row}   /* {v}: {lattice.coords[v]} */")
     nav_lines = []
     for p in range(V):
         # One d_step per vertex: SPIN bounds the length of a d_step sequence.
-        nav_lines.append(f"    d_step {{   /* from vertex {p} {lattice.coords[p]}: row h, column dest */")
+        nav_lines.append(f"    d_step {{   /* from vertex {p} {lattice.coords[p]}: one line per heading h */")
         for h in range(6):
             base = (p * 6 + h) * V
             # Zero (East) entries and the diagonal are left at Promela's initial 0.
             row = " ".join(f"NAV[{base + d}] = {nav[base + d]};" for d in range(V) if nav[base + d] > 0)
             nav_lines.append(f"        /* h = {h} {DIRECTION_NAMES[h]} */ {row}")
         nav_lines.append("    };")
-    return f"""\
-/* ---- The lattice and navigation (models/lattice.py, models/navigation.py) -------- */
+    decls = """\
+/* ---- The lattice and navigation (models/lattice.py, models/navigation.py) -------- *
+ * Filled at the start of the process (Promela has no array initialisers; SPIN bounds
+ * the length of an inline, so the statements are written into the process itself). */
 
 hidden byte NEIGHBOUR[V * 6];   /* NEIGHBOUR[v * 6 + d]: vertex one edge from v in direction d, or NONE */
 hidden byte NAV[V * 6 * V];     /* NAV[(p * 6 + h) * V + dest]: the nominal move nav(p, h, dest) of SPEC §4;
-                                   entries not set below are 0 (East) */
-
-inline init_lattice() {{
-{chr(10).join(nb_lines)}
-}}
-
-inline init_navigation() {{
-{chr(10).join(nav_lines)}
-}}
+                                   entries not set are 0 (East) */
 """
+    code = (
+        "    /* The lattice: NEIGHBOUR[v * 6 + d] for d = E, NE, NW, W, SW, SE. */\n"
+        "    d_step {\n" + "\n".join(nb_lines) + "\n    };\n"
+        "    /* Navigation: NAV[(p * 6 + h) * V + dest]. */\n" + "\n".join(nav_lines) + "\n"
+    )
+    return decls, code
 
 
 def _byte(v: int) -> int:
@@ -465,7 +468,8 @@ inline fly() {{
 """
 
 
-def _choice(*, space: ConfigurationSpace, chosen: Configuration | None) -> str:
+def _choice(*, space: ConfigurationSpace, chosen: list[Configuration] | None) -> tuple[str, str]:
+    """The initial choice: its comment and declarations, and its statements (for the process)."""
     lat = space.lattice
     V = lat.size
     init = initial_table(lat)
@@ -481,28 +485,15 @@ def _choice(*, space: ConfigurationSpace, chosen: Configuration | None) -> str:
 
     if chosen is not None and len(chosen) == 1:
         (conf,) = chosen
-        body = ";\n".join(f"    {take(k, p)}" for k, p in enumerate(conf.plans))
-        return f"""\
-/* ---- The configuration: {conf.index} only ---------------------------------------------- */
-
-inline choose_configuration() {{
-{body}
-}}
-"""
+        body = ";\n".join(f"        {take(k, p)}" for k, p in enumerate(conf.plans))
+        return f"/* ---- The configuration: {conf.index} only {'-' * 50} */\n", body + ";\n"
     if chosen is not None:
         branches = []
         for conf in chosen:
-            moves = ";\n       ".join(take(k, p) for k, p in enumerate(conf.plans))
-            branches.append(f"    :: /* configuration {conf.index} */\n       {moves}")
-        return f"""\
-/* ---- The configurations: {len(chosen):,} given by index, one branch each ------------------- */
-
-inline choose_configuration() {{
-    if
-{chr(10).join(branches)}
-    fi
-}}
-"""
+            moves = ";\n           ".join(take(k, p) for k, p in enumerate(conf.plans))
+            branches.append(f"        :: /* configuration {conf.index} */\n           {moves}")
+        head = f"/* ---- The configurations: {len(chosen):,} given by index, one branch each {'-' * 20} */\n"
+        return head, "        if\n" + "\n".join(branches) + "\n        fi;\n"
     G = len(space.groups)
     blocks = []
     for k in range(n):
@@ -513,24 +504,20 @@ inline choose_configuration() {{
         for g in range(k, G - n + k + 1):
             guard = "true" if k == 0 else f"group < {g}"
             for plan in space.groups[g]:
-                branches.append(f"    :: {guard} -> {take(k, plan)}; group = {g}")
-        blocks.append(f"    /* aircraft {k} */\n    if\n" + "\n".join(branches) + "\n    fi")
-    return f"""\
+                branches.append(f"        :: {guard} -> {take(k, plan)}; group = {g}")
+        blocks.append(f"        /* aircraft {k} */\n        if\n" + "\n".join(branches) + "\n        fi;")
+    head = f"""\
 /* ---- The configurations: every set of N plans with distinct origins, each once --- *
  * Plans in canonical order (origin id, destination id); aircraft k takes a plan from a
  * later origin group than aircraft k-1 (SPEC §2), so each configuration is chosen by
  * exactly one path.  {len(space):,} configurations. */
 
 byte group;   /* origin group of the last plan chosen; reset to 0 after the choice */
-
-inline choose_configuration() {{
-{(';' + chr(10)).join(blocks)};
-    group = 0
-}}
 """
+    return head, "\n".join(blocks) + "\n        group = 0;\n"
 
 
-def _process(n: int) -> str:
+def _process(n: int, *, tables: str, choice: str) -> str:
     fields = " ".join(["%d %d"] * n)
     conf = ", ".join(f"pos[{k}], dest[{k}]" for k in range(n))
     starts = ", ".join(f"pos[{k}], head[{k}]" for k in range(n))
@@ -538,11 +525,9 @@ def _process(n: int) -> str:
 /* ---- The airspace ---------------------------------------------------------------- */
 
 active proctype airspace() {{
-    d_step {{ init_rules(); init_lattice() }};
-    init_navigation();
-    atomic {{
-        choose_configuration();
-#ifdef {PER_CONFIGURATION_MACRO}
+    d_step {{ init_rules() }};
+{tables}    atomic {{   /* the initial choice: intermediate states are not stored */
+{choice}#ifdef {PER_CONFIGURATION_MACRO}
         for (i : 0 .. N - 1) {{ origin[i] = pos[i]; goal[i] = dest[i] }};
 #endif
         clock = 0;

@@ -1,0 +1,262 @@
+"""The Promela model of the implicit rules, SPIN's verdicts and trails, against the explorer.
+
+Generator and trail tests run everywhere; the tests marked ``needs_spin`` run SPIN (the
+Debian package ``spin``, which ``.ci/run`` installs) and skip cleanly where it is missing.
+Every SPIN test compiles one or two verifiers (about 1-3 s each with ``gcc -O0``).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from checkers.cli import check_safety, export_model
+from checkers.explore.spin.promela import promela_model
+from checkers.explore.spin.runner import LIVELOCK, SAFETY, every_run, run_check, spin_unavailable
+from checkers.explore.spin.trail import TrailMismatch, compare_runs, parse_runs, parse_trail, run_from_trail
+from checkers.traces.format import parse_trace, replay, run_to_trace
+from models.dynamics import FUEL_EMERGENCY, LIVELOCK as LIVELOCK_KIND, LOSS_OF_SEPARATION, simulate
+from models.errors import OptionError
+from models.lattice import parse_lattice
+from models.navigation import nav_table
+from models.state import Scenario
+from models.traffic import ConfigurationSpace
+from resolvers.implicit import ImplicitResolver
+from resolvers.rules import DEFAULT_RULES, RightOfWay, load_rules
+
+ROOT = Path(__file__).resolve().parent.parent
+ALL_GIVE_WAY = ROOT / "docs" / "traces" / "rules-all-give-way.toml"
+HEX2 = parse_lattice("hex:2")
+
+needs_spin = pytest.mark.skipif(spin_unavailable() is not None, reason=f"{spin_unavailable()}")
+
+#: A variant that exercises the other branches of the step: head-on judged by the
+#: last-flown heading, a left give-way turn, a short re-choice and fallback.
+HEADING_LEFT = RightOfWay.from_dict({
+    "name": "heading-left",
+    "angles": {"60": "stand_on", "120": "give_way", "180": "head_on", "240": "give_way", "300": "give_way"},
+    "head_on": {"give_way_headings": [0, 60, 120], "reference": "heading"},
+    "manoeuvre": {"give_way_turn": 60, "rechoice": [120, -60], "fallback": [180, 0]},
+})
+
+
+def explorer(args: list[str], capsys) -> dict:
+    """The explicit-state explorer's JSON summary for ``check-safety ARGS``."""
+    check_safety.main(["--engine", "explicit", "--json", "--no-progress", *args])
+    return json.loads(capsys.readouterr().out)
+
+
+def explorer_results(n: int, rules: RightOfWay, fuel: int = 20) -> dict[int, str]:
+    """Violation kind per violating configuration index, from the reference simulator."""
+    space = ConfigurationSpace(HEX2, n)
+    resolver = ImplicitResolver(rules=rules)
+    out = {}
+    for conf in space:
+        sc = Scenario.of(HEX2, conf)
+        run = simulate(sc, resolver.policy(sc), fuel=fuel)
+        if run.outcome != "safe":
+            out[conf.index] = run.subkind or run.outcome
+    return out
+
+
+# -- the generator (no SPIN needed) ---------------------------------------------------
+
+
+def test_tables_in_the_model_are_the_projects_tables():
+    model = promela_model(lattice=HEX2, n=3, rules=load_rules(ALL_GIVE_WAY), fuel=20).text
+    actions = dict(re.findall(r"ACTION\[(\d)\] = (\w+);", model))
+    assert actions == {"0": "STAND_ON", "1": "GIVE_WAY", "2": "GIVE_WAY", "3": "GIVE_WAY", "4": "GIVE_WAY", "5": "GIVE_WAY"}
+    default = promela_model(lattice=HEX2, n=3, rules=DEFAULT_RULES, fuel=20).text
+    assert dict(re.findall(r"ACTION\[(\d)\] = (\w+);", default))["3"] == "HEAD_ON"
+    head_on = {int(d) for d, v in re.findall(r"HEAD_ON_GIVES_WAY\[(\d)\] = (\d);", default) if v == "1"}
+    assert head_on == set(DEFAULT_RULES.head_on_give_way)
+    assert re.findall(r"RECHOICE\[\d\] = (\d);", default) == [str(s % 6) for s in DEFAULT_RULES.rechoice]
+    assert re.findall(r"FALLBACK\[\d\] = (\d);", default) == [str(s % 6) for s in DEFAULT_RULES.fallback]
+    # Navigation: every entry set in the model, and 0 (East) elsewhere, is nav_table's.
+    nav = [0] * len(nav_table(HEX2))
+    set_entries = re.findall(r"NAV\[(\d+)\] = (\d);", default)
+    for i, v in set_entries:
+        nav[int(i)] = int(v)
+    assert len(set_entries) > 1000
+    assert nav == [max(0, v) for v in nav_table(HEX2)]
+    neighbours = {int(i): int(v) for i, v in re.findall(r"NEIGHBOUR\[(\d+)\] = (\d+);", default)}
+    assert neighbours == {i: (255 if v < 0 else v) for i, v in enumerate(HEX2.neighbours)}
+
+
+def test_initial_choice_has_one_branch_per_plan_and_aircraft():
+    space = ConfigurationSpace(HEX2, 3)
+    model = promela_model(lattice=HEX2, n=3, rules=DEFAULT_RULES, fuel=20).text
+    G = len(space.groups)
+    for k in range(3):
+        branches = re.findall(rf":: [^\n]*-> pos\[{k}\] = \d+; dest\[{k}\] = \d+; head\[{k}\] = \d", model)
+        allowed = sum(len(space.groups[g]) for g in range(k, G - 3 + k + 1))
+        assert len(branches) == allowed > 0
+    one = promela_model(lattice=HEX2, n=4, rules=DEFAULT_RULES, fuel=20, indices=[7961]).text
+    plans = ConfigurationSpace(HEX2, 4).unrank(7961).plans
+    for k, p in enumerate(plans):
+        assert f"pos[{k}] = {p.origin}; dest[{k}] = {p.destination};" in one
+    assert "configuration 7961 only (of 122,415)" in one
+
+
+def test_generator_refuses_what_it_does_not_encode():
+    with pytest.raises(OptionError, match="lookahead = 1 only"):
+        promela_model(lattice=HEX2, n=3, rules=DEFAULT_RULES.with_(lookahead=2), fuel=20)
+    with pytest.raises(OptionError, match="fuel must be in 1..254"):
+        promela_model(lattice=HEX2, n=3, rules=DEFAULT_RULES, fuel=255)
+    with pytest.raises(OptionError, match="at most 254 vertices"):
+        promela_model(lattice=parse_lattice("para:16x16"), n=2, rules=DEFAULT_RULES, fuel=20)
+
+
+def test_export_model_writes_or_changes_nothing(tmp_path, capsys):
+    out = tmp_path / "n3.pml"
+    assert export_model.main(["--format", "promela", "--n", "3", "-o", str(out)]) == 0
+    text = out.read_text()
+    assert "all 13,840 configurations" in text and "active proctype airspace()" in text
+    out.write_text("kept")
+    assert export_model.main(["--format", "promela", "--n", "3", "--index", "13840", "-o", str(out)]) == 2
+    assert out.read_text() == "kept"
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == "export-model: error: configuration index 13840 is out of range 0..13839"
+    la2 = tmp_path / "la2.toml"
+    la2.write_text("lookahead = 2\n")
+    assert export_model.main(["--format", "promela", "--n", "3", "--rules", str(la2)]) == 2
+    assert "lookahead = 1 only" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["la2.toml", "n3.pml"]
+
+
+# -- trails (no SPIN needed: a trail is printed text) ----------------------------------
+
+
+def _printed(run) -> str:
+    """What ``spin -t`` prints for ``run`` (the model's printf format)."""
+
+    def byte(v):
+        return 255 if v is None else v
+
+    plans = run.scenario.configuration.plans
+    lines = ["CONFIGURATION " + " ".join(f"{p.origin} {p.destination}" for p in plans)]
+    for t, (pos, heads) in enumerate(zip(run.arrivals, run.arrival_headings)):
+        lines.append(f"STEP {t} " + " ".join(f"{byte(p)} {byte(h)}" for p, h in zip(pos, heads)))
+    return "\n".join(lines) + "\n"
+
+
+def test_trail_checks_every_state_against_the_simulator():
+    space = ConfigurationSpace(HEX2, 4)
+    sc = Scenario.of(HEX2, space.unrank(7961))
+    run = simulate(sc, ImplicitResolver().policy(sc), fuel=20)
+    text = _printed(run)
+    back = run_from_trail(parse_trail(text), lattice=HEX2, space=space, rules=DEFAULT_RULES, fuel=20,
+                          error="assertion violated  !(lost)")
+    assert back.outcome == LOSS_OF_SEPARATION and back.scenario.configuration.index == 7961
+    assert len(parse_trail(text).steps) == run.end_t + 1 == 5
+    # One heading changed at t = 2: the trail no longer is the simulator's run.
+    lines = text.splitlines()
+    fields = lines[3].split()
+    fields[3] = str((int(fields[3]) + 1) % 6)
+    lines[3] = " ".join(fields)
+    with pytest.raises(TrailMismatch, match="t = 2"):
+        run_from_trail(parse_trail("\n".join(lines)), lattice=HEX2, space=space, rules=DEFAULT_RULES, fuel=20,
+                       error="assertion violated  !(lost)")
+    # The right states with the wrong verdict are refused too.
+    with pytest.raises(TrailMismatch, match="non-progress cycle"):
+        run_from_trail(parse_trail(text), lattice=HEX2, space=space, rules=DEFAULT_RULES, fuel=20,
+                       error="non-progress cycle")
+
+
+def test_lasso_trail_goes_round_the_cycle():
+    rules = load_rules(ALL_GIVE_WAY)
+    space = ConfigurationSpace(HEX2, 3)
+    sc = Scenario.of(HEX2, space.unrank(533))
+    run = simulate(sc, ImplicitResolver(rules=rules).policy(sc), fuel=20)
+    assert run.subkind == LIVELOCK_KIND and (run.cycle_start, run.end_t) == (5, 8)
+    lines = _printed(run).splitlines()
+    # SPIN's marker after t = 6 (its seed), and the trail goes on until it is back at the
+    # seed: t = 9..12 repeat t = 6, 7, 8, 6.
+    lines.insert(8, "  <<<<<START OF CYCLE>>>>>")
+    for t in range(9, 13):
+        u = 6 + (t - 6) % 3
+        lines.append(f"STEP {t} " + lines[1 + u if u <= 6 else 2 + u].split(maxsplit=2)[2])
+    trail = parse_trail("\n".join(lines))
+    assert trail.cycle_at == 6 and len(trail.steps) == 13
+    back = run_from_trail(trail, lattice=HEX2, space=space, rules=rules, fuel=20, error="non-progress cycle")
+    assert back.cycle_start == 5
+    # A trail that stops half-way round is not a lasso of this run.
+    with pytest.raises(TrailMismatch, match="cycle"):
+        run_from_trail(parse_trail("\n".join(lines[:-1])), lattice=HEX2, space=space, rules=rules, fuel=20,
+                       error="non-progress cycle")
+
+
+# -- SPIN ------------------------------------------------------------------------------
+
+
+@needs_spin
+def test_n4_whole_space_safety_trail_is_a_loss_of_separation_that_replays(tmp_path):
+    """The whole N = 4 space in one model; SPIN stops at its first assertion violation."""
+    model = promela_model(lattice=HEX2, n=4, rules=DEFAULT_RULES, fuel=20)
+    result = run_check(model, check=SAFETY, workdir=tmp_path)
+    assert result.error == "assertion violated  !(lost)"
+    space = ConfigurationSpace(HEX2, 4)
+    run = run_from_trail(parse_trail(result.trail_output), lattice=HEX2, space=space, rules=DEFAULT_RULES, fuel=20,
+                         error=result.error)
+    index = run.scenario.configuration.index
+    # The explorer's first loss of separation at N = 4 (docs/traces) and SPIN's first trail.
+    assert index == 7961 and run.los.t == 4
+    doc = run_to_trace(run, resolver="implicit", rules=DEFAULT_RULES.to_dict(), min_len=4)
+    assert replay(parse_trace(json.loads(json.dumps(doc)))) == []
+
+
+@needs_spin
+def test_counts_of_violating_configurations_agree_with_the_explorer(tmp_path, capsys):
+    """With configurations kept apart, pan -c0 counts one error per violating configuration."""
+    rules = load_rules(ALL_GIVE_WAY)
+    model = promela_model(lattice=HEX2, n=3, rules=rules, fuel=20)
+    spin = run_check(model, check=SAFETY, workdir=tmp_path / "agw", count=True)
+    ex = explorer(["--n", "3", "--rules", str(ALL_GIVE_WAY)], capsys)["outcomes"]
+    assert (ex[LOSS_OF_SEPARATION], ex[FUEL_EMERGENCY], ex[LIVELOCK_KIND]) == (90, 30, 30)
+    assert spin.stats.errors == ex[LOSS_OF_SEPARATION] + ex[FUEL_EMERGENCY] == 120
+    assert spin.stats.exhaustive and spin.stats.complete
+    # Fuel 5: late fuel emergencies (the count once caught configurations merged by SPIN).
+    short = promela_model(lattice=HEX2, n=3, rules=DEFAULT_RULES, fuel=5)
+    spin5 = run_check(short, check=SAFETY, workdir=tmp_path / "f5", count=True)
+    ex5 = explorer(["--n", "3", "--fuel", "5"], capsys)["outcomes"]
+    assert spin5.stats.errors == ex5[FUEL_EMERGENCY] == 835
+
+
+@needs_spin
+@pytest.mark.parametrize("rules", [DEFAULT_RULES, load_rules(ALL_GIVE_WAY), HEADING_LEFT], ids=lambda r: r.name)
+def test_every_state_of_sampled_configurations_is_the_simulators(rules, tmp_path):
+    """The Promela step against the Python step, state by state, on 1,000 configurations."""
+    space = ConfigurationSpace(HEX2, 3)
+    indices = space.sample_indices(1000, seed=15)
+    model = promela_model(lattice=HEX2, n=3, rules=rules, fuel=20, indices=indices)
+    out, stats = every_run(model, workdir=tmp_path)
+    runs = parse_runs(out)
+    assert sorted(space.rank(r.plans) for r in runs) == indices
+    configurations, states, differences = compare_runs(runs, lattice=HEX2, space=space, rules=rules)
+    assert differences == []
+    assert configurations == 1000 and states > 5 * 1000
+
+
+@needs_spin
+@pytest.mark.slow
+@pytest.mark.parametrize("rules", [DEFAULT_RULES, load_rules(ALL_GIVE_WAY), HEADING_LEFT], ids=lambda r: r.name)
+def test_every_state_of_every_n3_configuration_is_the_simulators(rules, tmp_path):
+    space = ConfigurationSpace(HEX2, 3)
+    out, _ = every_run(promela_model(lattice=HEX2, n=3, rules=rules, fuel=20), workdir=tmp_path)
+    configurations, states, differences = compare_runs(parse_runs(out), lattice=HEX2, space=space, rules=rules)
+    assert differences == []
+    assert configurations == 13_840 and states >= 78_000
+
+
+@needs_spin
+@pytest.mark.slow
+def test_n4_whole_space_counts_and_no_livelock(tmp_path):
+    model = promela_model(lattice=HEX2, n=4, rules=DEFAULT_RULES, fuel=20)
+    counted = run_check(model, check=SAFETY, workdir=tmp_path / "count", count=True)
+    assert counted.stats.errors == 130  # the explorer's losses of separation at N = 4 (docs/explorer.md)
+    live = run_check(model, check=LIVELOCK, workdir=tmp_path / "live")
+    assert live.error is None and live.stats.exhaustive and live.stats.complete
+    assert live.stats.states_stored > 900_000
