@@ -41,7 +41,8 @@ NONE = 255
 LIVELOCK_MACRO = "LIVELOCK"
 #: The preprocessor symbol that keeps configurations apart (for counting violations).
 PER_CONFIGURATION_MACRO = "PER_CONFIGURATION"
-_ACTION_CODE = {STAND_ON: 0, GIVE_WAY: 1, HEAD_ON: 2}
+#: Statements per d_step when filling a table (SPIN bounds a d_step's length).
+_TABLE_CHUNK = 1200
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -110,7 +111,7 @@ def promela_model(
         _decision(n),
         _step(n),
         choice[0],
-        _process(n, tables=tables[1], choice=choice[1]),
+        _process(n, tables=tables[1] + choice[2], choice=choice[1]),
     ]
     return PromelaModel(
         text="\n".join(parts),
@@ -468,8 +469,9 @@ inline fly() {{
 """
 
 
-def _choice(*, space: ConfigurationSpace, chosen: list[Configuration] | None) -> tuple[str, str]:
-    """The initial choice: its comment and declarations, and its statements (for the process)."""
+def _choice(*, space: ConfigurationSpace, chosen: list[Configuration] | None) -> tuple[str, str, str]:
+    """The initial choice: its comment and declarations, its statements, and the
+    statements filling its tables (both for the process)."""
     lat = space.lattice
     V = lat.size
     init = initial_table(lat)
@@ -486,14 +488,55 @@ def _choice(*, space: ConfigurationSpace, chosen: list[Configuration] | None) ->
     if chosen is not None and len(chosen) == 1:
         (conf,) = chosen
         body = ";\n".join(f"        {take(k, p)}" for k, p in enumerate(conf.plans))
-        return f"/* ---- The configuration: {conf.index} only {'-' * 50} */\n", body + ";\n"
+        return f"/* ---- The configuration: {conf.index} only {'-' * 50} */\n", body + ";\n", ""
     if chosen is not None:
-        branches = []
-        for conf in chosen:
-            moves = ";\n           ".join(take(k, p) for k, p in enumerate(conf.plans))
-            branches.append(f"        :: /* configuration {conf.index} */\n           {moves}")
-        head = f"/* ---- The configurations: {len(chosen):,} given by index, one branch each {'-' * 20} */\n"
-        return head, "        if\n" + "\n".join(branches) + "\n        fi;\n"
+        # A table of plan numbers (K x N) and a counter that stops nondeterministically:
+        # one path per configuration, and C code that grows with K only by table entries
+        # (one if-branch per configuration compiles a hundred times slower).
+        plan_ids = {plan: i for i, plan in enumerate(space.plans)}
+        K = len(chosen)
+        rows = []
+        for c0 in range(0, K, _TABLE_CHUNK // n):
+            part = chosen[c0 : c0 + _TABLE_CHUNK // n]
+            cells = "\n".join(
+                f"        /* {conf.index} */ " + " ".join(
+                    f"LISTED[{(c0 + r) * n + k}] = {plan_ids[p]};" for k, p in enumerate(conf.plans))
+                for r, conf in enumerate(part)
+            )
+            rows.append(f"    d_step {{\n{cells}\n    }};")
+        plans = "\n".join(
+            f"        PLAN_ORIGIN[{i}] = {p.origin}; PLAN_DEST[{i}] = {p.destination}; PLAN_HEAD[{i}] = {init[p.origin * V + p.destination]};"
+            f"   /* {lat.coords[p.origin]} -> {lat.coords[p.destination]} */"
+            for i, p in enumerate(space.plans)
+        )
+        head = f"""\
+/* ---- The configurations: {K:,} given by index ---------------------------------- *
+ * LISTED[c * N + k] is the plan of aircraft k in the c-th listed configuration; the
+ * initial choice picks c nondeterministically. */
+
+#define LISTED_COUNT {K}
+#define PLANS {len(space.plans)}
+hidden byte PLAN_ORIGIN[PLANS];
+hidden byte PLAN_DEST[PLANS];
+hidden byte PLAN_HEAD[PLANS];   /* the first nominal move (models/navigation.py initial_table) */
+hidden {'byte' if len(space.plans) < 256 else 'short'} LISTED[LISTED_COUNT * N];
+int listed;   /* the listed configuration chosen; reset to 0 after the choice */
+"""
+        fill = "    d_step {\n" + plans + "\n    };\n" + "\n".join(rows) + "\n"
+        code = """\
+        listed = 0;
+        do
+        :: listed < LISTED_COUNT - 1 -> listed++
+        :: break
+        od;
+        for (i : 0 .. N - 1) {
+            pos[i] = PLAN_ORIGIN[LISTED[listed * N + i]];
+            dest[i] = PLAN_DEST[LISTED[listed * N + i]];
+            head[i] = PLAN_HEAD[LISTED[listed * N + i]]
+        };
+        listed = 0;
+"""
+        return head, code, fill
     G = len(space.groups)
     blocks = []
     for k in range(n):
@@ -514,7 +557,7 @@ def _choice(*, space: ConfigurationSpace, chosen: list[Configuration] | None) ->
 
 byte group;   /* origin group of the last plan chosen; reset to 0 after the choice */
 """
-    return head, "\n".join(blocks) + "\n        group = 0;\n"
+    return head, "\n".join(blocks) + "\n        group = 0;\n", ""
 
 
 def _process(n: int, *, tables: str, choice: str) -> str:

@@ -135,7 +135,7 @@ def run_check(
     started = time.perf_counter()
     _run(["gcc", *gcc, "-o", "pan", "pan.c"], workdir, "gcc")
     compile_seconds = time.perf_counter() - started
-    pan = ["-m100000", f"-w{_hash_bits(model)}"]
+    pan = [f"-m{_depth(model)}", f"-w{_hash_bits(model)}"]
     if check == LIVELOCK:
         pan.insert(0, "-l")
     if count:
@@ -169,7 +169,7 @@ def every_run(model: PromelaModel, *, workdir: Path, optimise: str = "-O0") -> t
     started = time.perf_counter()
     _run(["gcc", *gcc, "-o", "pan", "pan.c"], workdir, "gcc")
     compile_seconds = time.perf_counter() - started
-    pan = ["-m100000", f"-w{_hash_bits(model)}"]
+    pan = [f"-m{_depth(model)}", f"-w{_hash_bits(model)}"]
     proc = _run(["./pan", *pan], workdir, "pan")
     stats = parse_pan(proc.stdout, check="every-run", compile_seconds=compile_seconds, gcc_flags=tuple(gcc),
                       pan_flags=tuple(pan))
@@ -185,6 +185,12 @@ def replay_trail(workdir: Path, *, check: str) -> str:
 def _defines(check: str, count: bool) -> list[str]:
     out = [f"-D{LIVELOCK_MACRO}"] if check == LIVELOCK else []
     return out + ([f"-D{PER_CONFIGURATION_MACRO}"] if count else [])
+
+
+def _depth(model: PromelaModel) -> int:
+    # The search depth: a run is at most a few hundred steps on small lattices, and a
+    # listed choice counts up to its configuration one step at a time.
+    return 100_000 + 4 * (model.configurations if model.indices is not None else 0)
 
 
 def _hash_bits(model: PromelaModel) -> int:
