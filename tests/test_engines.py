@@ -228,7 +228,7 @@ def test_a_preferred_engine_takes_auto_and_is_skipped_with_its_reason_when_missi
 def test_registry_names_engines_and_refuses_unknown_ones():
     load_builtin()
     assert list(base.ENGINES)[:4] == ["summary", "explicit", "simulate", "smt"]
-    assert list(base.BUILTIN) == ["summary", "explicit", "simulate", "smt"]
+    assert list(base.BUILTIN) == ["summary", "explicit", "simulate", "smt", "spin"]
     with pytest.raises(OptionError, match="unknown engine 'warp' \\(available: auto, summary, explicit, simulate, smt"):
         engine_named("warp")
 

@@ -15,10 +15,23 @@ import pytest
 
 from checkers.cli import check_safety, export_model
 from checkers.explore.spin.promela import promela_model
-from checkers.explore.spin.runner import LIVELOCK, SAFETY, every_run, run_check, spin_unavailable
-from checkers.explore.spin.trail import TrailMismatch, compare_runs, parse_runs, parse_trail, run_from_trail
+from checkers.explore.spin.runner import (
+    LIVELOCK,
+    SAFETY,
+    every_run,
+    run_check,
+    spin_unavailable,
+)
+from checkers.explore.spin.trail import (
+    TrailMismatch,
+    compare_runs,
+    parse_runs,
+    parse_trail,
+    run_from_trail,
+)
 from checkers.traces.format import parse_trace, replay, run_to_trace
-from models.dynamics import FUEL_EMERGENCY, LIVELOCK as LIVELOCK_KIND, LOSS_OF_SEPARATION, simulate
+from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, simulate
+from models.dynamics import LIVELOCK as LIVELOCK_KIND
 from models.errors import OptionError
 from models.lattice import parse_lattice
 from models.navigation import nav_table
@@ -47,19 +60,6 @@ def explorer(args: list[str], capsys) -> dict:
     """The explicit-state explorer's JSON summary for ``check-safety ARGS``."""
     check_safety.main(["--engine", "explicit", "--json", "--no-progress", *args])
     return json.loads(capsys.readouterr().out)
-
-
-def explorer_results(n: int, rules: RightOfWay, fuel: int = 20) -> dict[int, str]:
-    """Violation kind per violating configuration index, from the reference simulator."""
-    space = ConfigurationSpace(HEX2, n)
-    resolver = ImplicitResolver(rules=rules)
-    out = {}
-    for conf in space:
-        sc = Scenario.of(HEX2, conf)
-        run = simulate(sc, resolver.policy(sc), fuel=fuel)
-        if run.outcome != "safe":
-            out[conf.index] = run.subkind or run.outcome
-    return out
 
 
 # -- the generator (no SPIN needed) ---------------------------------------------------
@@ -232,7 +232,7 @@ def test_every_state_of_sampled_configurations_is_the_simulators(rules, tmp_path
     space = ConfigurationSpace(HEX2, 3)
     indices = space.sample_indices(1000, seed=15)
     model = promela_model(lattice=HEX2, n=3, rules=rules, fuel=20, indices=indices)
-    out, stats = every_run(model, workdir=tmp_path)
+    out, _ = every_run(model, workdir=tmp_path)
     runs = parse_runs(out)
     assert sorted(space.rank(r.plans) for r in runs) == indices
     configurations, states, differences = compare_runs(runs, lattice=HEX2, space=space, rules=rules)
@@ -260,3 +260,91 @@ def test_n4_whole_space_counts_and_no_livelock(tmp_path):
     live = run_check(model, check=LIVELOCK, workdir=tmp_path / "live")
     assert live.error is None and live.stats.exhaustive and live.stats.complete
     assert live.stats.states_stored > 900_000
+
+
+# -- the engine: check-safety --engine spin ------------------------------------------------
+
+
+def _spin_json(capsys, *args: str) -> tuple[int, dict]:
+    code = check_safety.main(["--engine", "spin", "--json", "--no-progress", *args])
+    return code, json.loads(capsys.readouterr().out)
+
+
+def _request(**changes):
+    from checkers.explore.engines.base import Request
+
+    space = ConfigurationSpace(HEX2, 3)
+    fields = {"lattice": HEX2, "space": space, "resolver": ImplicitResolver(), "resolver_name": "implicit",
+              "fuel": 20, "min_len": 4, "indices": range(len(space)), "exhaustive": True}
+    return Request(**{**fields, **changes})
+
+
+def test_engine_refuses_in_one_line_what_it_cannot_check():
+    from checkers.explore.engines.spin import SpinEngine
+    from resolvers.collaborative import CollaborativeResolver
+
+    engine = SpinEngine()
+    assert engine.automatic is False
+    assert engine.refuses(_request()) is None
+    assert engine.refuses(_request(resolver=CollaborativeResolver(), resolver_name="collaborative")) == \
+        "encodes the implicit resolver only, not 'collaborative'"
+    assert "lookahead = 1 only" in engine.refuses(_request(resolver=ImplicitResolver(rules=DEFAULT_RULES.with_(lookahead=2))))
+    assert "no per-configuration records" in engine.refuses(_request(records=True))
+    assert "no --store, --scheduler or --workers" in engine.refuses(_request(workers=2))
+    assert "fuel at most 254" in engine.refuses(_request(fuel=300))
+
+
+def test_missing_spin_is_one_line_with_the_install_hint(monkeypatch, capsys, tmp_path):
+    from checkers.explore.spin import runner
+
+    monkeypatch.setattr(runner.shutil, "which", lambda name: None)
+    assert check_safety.main(["--engine", "spin", "--n", "3", "--traces", str(tmp_path / "t")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["check-safety: error: --engine spin: SPIN is not installed (Debian/Ubuntu: apt-get install spin)"]
+    assert not (tmp_path / "t").exists()
+
+
+@needs_spin
+def test_engine_and_explorer_agree_on_n3_no_violation(capsys):
+    code, s = _spin_json(capsys, "--n", "3")
+    assert (code, s["verdict"], s["traces"]) == (0, "holds", [])
+    checks = s["spin"]["checks"]
+    assert [checks[c]["error"] for c in ("safety", "livelock")] == [None, None]
+    assert all(checks[c]["exhaustive"] and checks[c]["complete"] for c in checks)
+    assert s["spin"]["configurations"] == 13_840
+    assert checks["safety"]["states_stored"] > 13_840 and checks["livelock"]["transitions"] > 13_840
+    ex = explorer(["--n", "3"], capsys)
+    assert ex["outcomes"]["safe"] == 13_840 and ex["verdict"] == "holds"
+
+
+@needs_spin
+def test_engine_all_give_way_traces_replay_as_a_loss_and_a_livelock_lasso(tmp_path, capsys):
+    from checkers.cli import check_trace
+
+    code, s = _spin_json(capsys, "--n", "3", "--rules", str(ALL_GIVE_WAY), "--traces", str(tmp_path))
+    assert (code, s["verdict"]) == (1, "violation")
+    found = {f["check"]: f for f in s["spin"]["counterexamples"]}
+    assert (found["safety"]["kind"], found["livelock"]["kind"]) == (LOSS_OF_SEPARATION, LIVELOCK_KIND)
+    assert s["spin"]["checks"]["livelock"]["error"] == "non-progress cycle"
+    names = sorted(Path(p).name for p in s["traces"])
+    assert names == sorted(f"{f['kind']}-{f['index']:08d}.json" for f in found.values())
+    for path in s["traces"]:
+        assert check_trace.main(["-q", path]) == 0
+    lasso = json.loads(Path(tmp_path / f"livelock-{found['livelock']['index']:08d}.json").read_text())
+    v = lasso["violation"]
+    assert v["kind"] == LIVELOCK_KIND and 0 <= v["cycle_start"] < v["t"] == len(lasso["steps"]) - 1
+    assert lasso["steps"][v["t"]]["positions"] == lasso["steps"][v["cycle_start"]]["positions"]
+    # The explorer: SPIN's safety trail is its first violation; it has livelocks too.
+    ex = explorer(["--n", "3", "--rules", str(ALL_GIVE_WAY)], capsys)
+    assert ex["first_violation"] == found["safety"]["index"] == 84
+    assert ex["outcomes"][LIVELOCK_KIND] == 30 and found["livelock"]["index"] == 533  # docs/traces
+
+
+@needs_spin
+@pytest.mark.slow
+def test_engine_n4_whole_space(tmp_path, capsys):
+    code, s = _spin_json(capsys, "--n", "4", "--traces", str(tmp_path))
+    assert (code, s["verdict"]) == (1, "violation")
+    assert s["spin"]["checks"]["livelock"]["error"] is None  # no livelock at N = 4, as the explorer
+    assert [Path(p).name for p in s["traces"]] == ["loss_of_separation-00007961.json"]
+    assert replay(parse_trace(json.loads(Path(s["traces"][0]).read_text()))) == []

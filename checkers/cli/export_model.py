@@ -7,27 +7,32 @@ import sys
 import tempfile
 from pathlib import Path
 
+from checkers.cli.common import (
+    EXIT_HOLDS,
+    Parser,
+    entry_point,
+    nonnegative_int,
+    positive_int,
+)
+from checkers.explore.spin.promela import LIVELOCK_MACRO, promela_model
 from models.errors import OptionError
 from models.lattice import parse_lattice
 from resolvers.rules import load_rules
 
-from checkers.cli.common import EXIT_HOLDS, Parser, entry_point, nonnegative_int, positive_int
-from checkers.explore.spin.promela import LIVELOCK_MACRO, promela_model
-
-__all__ = ["main", "build_parser"]
+__all__ = ["build_parser", "main"]
 
 FORMATS = ("promela",)
 
-DESCRIPTION = """\
+DESCRIPTION = f"""\
 Write the transition system of N aircraft under the implicit right-of-way rules (SPEC §3-§5)
 as a model for another model checker, generated from the same lattice, navigation tables,
 rule table and configurations as every other engine of the toolkit.
 
 promela: one SPIN model with two checks. By default a loss of separation and a fuel
-emergency are assertions; compiled with -D{macro} the time and the fuel leave the state and
+emergency are assertions; compiled with -D{LIVELOCK_MACRO} the time and the fuel leave the state and
 a livelock is a non-progress cycle.  The initial state is a nondeterministic choice over
 every configuration (in canonical order), or the one given by --index.
-""".format(macro=LIVELOCK_MACRO)
+"""
 
 EPILOG = f"""\
 examples:

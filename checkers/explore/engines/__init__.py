@@ -6,6 +6,8 @@
 ``explicit``   the explicit-state explorer, records streamed (campaign chunks with a store)
 ``simulate``   the reference simulator through the campaign layer (workers, Dask, store)
 ``smt``        Z3 bounded model checking, verdict only, asked for by name
+``spin``       the SPIN model checker on the rules in Promela (:mod:`checkers.explore.spin`),
+               verdict only, asked for by name
 ``_campaign``  what ``explicit`` and ``simulate`` share to run as a campaign (not an engine)
 
 A new engine: a module here defining one :class:`Engine` subclass and calling

@@ -317,7 +317,7 @@ def choose(request: Request, name: str = "auto") -> EngineChoice:
 #: The engines that ship with the toolkit, in order of preference for ``--engine auto``.
 #: Each module defines one :class:`Engine` and calls :func:`register` on import.  A new
 #: engine is one module in this package and one entry here.
-BUILTIN = ("summary", "explicit", "simulate", "smt")
+BUILTIN = ("summary", "explicit", "simulate", "smt", "spin")
 
 
 def load_builtin() -> None:

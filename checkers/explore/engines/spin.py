@@ -36,7 +36,7 @@ from checkers.explore.engines.base import (
     register,
 )
 
-__all__ = ["SpinEngine", "MAX_LISTED"]
+__all__ = ["MAX_LISTED", "SpinEngine"]
 
 #: A sample is written as one branch per configuration; past this many, use the whole space.
 MAX_LISTED = 50_000
@@ -74,7 +74,11 @@ class SpinEngine(Engine):
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
         from checkers.explore.spin.promela import promela_model
         from checkers.explore.spin.runner import CHECKS, run_check
-        from checkers.explore.spin.trail import TrailMismatch, parse_trail, run_from_trail
+        from checkers.explore.spin.trail import (
+            TrailMismatch,
+            parse_trail,
+            run_from_trail,
+        )
         from checkers.traces.format import run_to_trace
 
         rules = request.resolver.rules
@@ -136,7 +140,7 @@ class SpinEngine(Engine):
 
 def _version() -> str | None:
     try:
-        out = subprocess.run(["spin", "-V"], capture_output=True, text=True).stdout.strip()
+        out = subprocess.run(["spin", "-V"], capture_output=True, text=True, check=False).stdout.strip()
     except OSError:
         return None
     return out or None

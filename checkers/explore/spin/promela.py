@@ -24,16 +24,16 @@ line per time step; :mod:`checkers.explore.spin.trail` reads them back.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 from models.errors import OptionError
 from models.lattice import DIRECTION_NAMES, NO_VERTEX, Lattice
 from models.navigation import initial_table, nav_table
 from models.traffic import Configuration, ConfigurationSpace
-from resolvers.rules import GIVE_WAY, HEAD_ON, STAND_ON, RightOfWay
+from resolvers.rules import STAND_ON, RightOfWay
 
-__all__ = ["PromelaModel", "promela_model", "NONE", "LIVELOCK_MACRO", "PER_CONFIGURATION_MACRO"]
+__all__ = ["LIVELOCK_MACRO", "NONE", "PER_CONFIGURATION_MACRO", "PromelaModel", "promela_model"]
 
 #: The "no vertex" byte (off the lattice, or landed); Promela bytes are 0..255.
 NONE = 255
@@ -96,7 +96,7 @@ def promela_model(
         raise OptionError(f"the Promela model holds the time in a byte: fuel must be in 1..{NONE - 1}, not {fuel}")
     space = ConfigurationSpace(lattice, n, min_len=min_len)
     if indices is not None:
-        indices = tuple(sorted(set(int(i) for i in indices)))
+        indices = tuple(sorted({int(i) for i in indices}))
         if not indices:
             raise OptionError("the Promela model needs at least one configuration")
     chosen = None if indices is None else [space.unrank(i) for i in indices]

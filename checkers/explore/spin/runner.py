@@ -25,8 +25,19 @@ from models.errors import OptionError
 
 from .promela import LIVELOCK_MACRO, PER_CONFIGURATION_MACRO, PromelaModel
 
-__all__ = ["SAFETY", "LIVELOCK", "CHECKS", "SpinStats", "SpinResult", "spin_unavailable", "run_check", "every_run",
-           "replay_trail", "parse_pan", "INSTALL_HINT"]
+__all__ = [
+    "CHECKS",
+    "INSTALL_HINT",
+    "LIVELOCK",
+    "SAFETY",
+    "SpinResult",
+    "SpinStats",
+    "every_run",
+    "parse_pan",
+    "replay_trail",
+    "run_check",
+    "spin_unavailable",
+]
 
 SAFETY = "safety"
 LIVELOCK = "livelock"
@@ -87,7 +98,7 @@ class SpinResult:
 
 def _run(cmd: list[str], cwd: Path, what: str) -> subprocess.CompletedProcess:
     try:
-        proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+        proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, check=False)  # exit codes read below
     except OSError as exc:
         raise OptionError(f"cannot run {cmd[0]}: {exc.strerror} (Debian/Ubuntu: {INSTALL_HINT})") from None
     if proc.returncode != 0 and what != "pan":

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from checkers.traces.format import run_to_trace
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION, Run, simulate
 from models.lattice import Lattice
 from models.state import Scenario
@@ -27,12 +28,18 @@ from models.traffic import ConfigurationSpace, FlightPlan
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import RightOfWay
 
-from checkers.traces.format import run_to_trace
-
 from .promela import NONE
 
-__all__ = ["Trail", "TrailMismatch", "parse_trail", "parse_runs", "compare_runs", "run_from_trail", "trail_to_trace",
-           "CYCLE_MARKER"]
+__all__ = [
+    "CYCLE_MARKER",
+    "Trail",
+    "TrailMismatch",
+    "compare_runs",
+    "parse_runs",
+    "parse_trail",
+    "run_from_trail",
+    "trail_to_trace",
+]
 
 CYCLE_MARKER = "<<<<<START OF CYCLE>>>>>"
 
