@@ -348,3 +348,65 @@ def test_engine_n4_whole_space(tmp_path, capsys):
     assert s["spin"]["checks"]["livelock"]["error"] is None  # no livelock at N = 4, as the explorer
     assert [Path(p).name for p in s["traces"]] == ["loss_of_separation-00007961.json"]
     assert replay(parse_trace(json.loads(Path(s["traces"][0]).read_text()))) == []
+
+
+PAN_REPORT = """\
+error: max search depth too small
+
+(Spin Version 6.5.2 -- 6 December 2019)
+Full statespace search for:
+State-vector 28 byte, depth reached 99, errors: 0
+    52715 states, stored
+    13836 states, matched
+    66551 transitions (= stored+matched)
+   15.880\ttotal actual memory usage
+pan: elapsed time 0.16 seconds
+"""
+
+
+def test_pan_report_is_read_and_a_cut_search_is_not_complete():
+    from checkers.explore.spin.runner import parse_pan
+
+    st = parse_pan(PAN_REPORT, check=SAFETY)
+    assert (st.states_stored, st.states_matched, st.transitions, st.state_vector_bytes) == (52_715, 13_836, 66_551, 28)
+    assert (st.memory_mb, st.pan_seconds, st.errors, st.exhaustive, st.complete) == (15.88, 0.16, 0, True, False)
+    bitstate = parse_pan(PAN_REPORT.replace("Full statespace", "Bit statespace").replace("error: max search depth too small\n", ""),
+                         check=SAFETY)
+    assert (bitstate.exhaustive, bitstate.complete) == (False, True)
+
+
+def _fake_spin(monkeypatch, results: dict):
+    """Run the engine on canned pan results (no SPIN needed)."""
+    from checkers.explore.engines.spin import SpinEngine
+    from checkers.explore.spin import runner
+
+    monkeypatch.setattr(SpinEngine, "unavailable", lambda self: None)
+    monkeypatch.setattr(runner, "run_check", lambda model, *, check, workdir: results[check])
+
+
+def _result(check: str, *, complete: bool = True, error: str | None = None, trail: str | None = None):
+    from checkers.explore.spin.runner import SpinResult, parse_pan
+
+    report = PAN_REPORT if not complete else PAN_REPORT.replace("error: max search depth too small\n", "")
+    return SpinResult(check=check, stats=parse_pan(report, check=check), error=error, trail_output=trail)
+
+
+def test_a_cut_search_is_unknown_not_holds(monkeypatch, capsys):
+    _fake_spin(monkeypatch, {SAFETY: _result(SAFETY), LIVELOCK: _result(LIVELOCK, complete=False)})
+    code, s = _spin_json(capsys, "--n", "3")
+    assert (code, s["verdict"]) == (3, "unknown")
+    assert check_safety.main(["--engine", "spin", "--n", "3", "--no-progress"]) == 3
+    assert capsys.readouterr().out.strip().endswith("UNKNOWN: SPIN's search was cut short (livelock check); "
+                                                    "see the warnings in --json")
+
+
+def test_a_trail_the_simulator_does_not_reproduce_is_reported_never_hidden(monkeypatch, capsys, tmp_path):
+    space = ConfigurationSpace(HEX2, 3)
+    sc = Scenario.of(HEX2, space.unrank(0))
+    safe = _printed(simulate(sc, ImplicitResolver().policy(sc), fuel=20))  # a safe run, claimed a loss
+    _fake_spin(monkeypatch, {SAFETY: _result(SAFETY, error="assertion violated  !(lost)", trail=safe),
+                             LIVELOCK: _result(LIVELOCK)})
+    code, s = _spin_json(capsys, "--n", "3", "--traces", str(tmp_path))
+    assert (code, s["verdict"], s["traces"]) == (3, "unknown", [])
+    assert s["spin"]["problems"] == ["safety check: configuration 0: SPIN lost separation at t = 4, "
+                                     "the simulator has safe at t = 4"]

@@ -146,7 +146,7 @@ def run_check(
     started = time.perf_counter()
     _run(["gcc", *gcc, "-o", "pan", "pan.c"], workdir, "gcc")
     compile_seconds = time.perf_counter() - started
-    pan = [f"-m{_depth(model)}", f"-w{_hash_bits(model)}"]
+    pan = [f"-m{_depth(model)}", f"-w{_hash_bits(model, count=count)}"]
     if check == LIVELOCK:
         pan.insert(0, "-l")
     if count:
@@ -180,7 +180,7 @@ def every_run(model: PromelaModel, *, workdir: Path, optimise: str = "-O0") -> t
     started = time.perf_counter()
     _run(["gcc", *gcc, "-o", "pan", "pan.c"], workdir, "gcc")
     compile_seconds = time.perf_counter() - started
-    pan = [f"-m{_depth(model)}", f"-w{_hash_bits(model)}"]
+    pan = [f"-m{_depth(model)}", f"-w{_hash_bits(model, count=True)}"]
     proc = _run(["./pan", *pan], workdir, "pan")
     stats = parse_pan(proc.stdout, check="every-run", compile_seconds=compile_seconds, gcc_flags=tuple(gcc),
                       pan_flags=tuple(pan))
@@ -204,11 +204,13 @@ def _depth(model: PromelaModel) -> int:
     return 100_000 + 4 * (model.configurations if model.indices is not None else 0)
 
 
-def _hash_bits(model: PromelaModel) -> int:
-    # About eight stored states per configuration on hex:2 (measured); a table twice that
-    # keeps chains short, and at least 2^18 slots (2 MiB) so small runs stay small.
-    expected = 8 * model.configurations * max(1, model.n)
-    return max(18, min(27, (2 * expected).bit_length()))
+def _hash_bits(model: PromelaModel, *, count: bool = False) -> int:
+    # pan allocates the whole hash table up front (8 bytes a slot) and chains on
+    # collisions, so one slot per expected state is plenty.  Measured on hex:2: about 8
+    # stored states per configuration (livelock check: 7.6 at N = 4, 7.8 at N = 5;
+    # counting mode 8.1 at N = 4).  At least 2^18 slots (2 MiB), at most 2^27 (1 GiB).
+    expected = 8 * model.configurations * (2 if count else 1)
+    return max(18, min(27, expected.bit_length()))
 
 
 _NUM = r"([0-9.e+]+)"
