@@ -17,52 +17,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from models.dynamics import Run
 from models.errors import TraceError
 from models.lattice import DIRECTION_NAMES
 
 __all__ = ["aircraft_text", "explain", "explain_document", "plain_words", "run_decisions", "step_text", "turn_name", "violation_lines", "with_decisions"]
 
 
-# -- recording ----------------------------------------------------------------------
-def _generic_recorder(resolver, scenario):
-    """Moves only, for a resolver without a ``decision_recorder``."""
-    policy = resolver.policy(scenario)
-    coords = scenario.lattice.coords
-
-    def record(state) -> dict:
-        moves = policy(state)
-        return {
-            "round": None,
-            "aircraft": [
-                None if p is None else {"at": list(coords[p]), "heading": h, "move": d}
-                for p, h, d in zip(state.positions, state.headings, moves)
-            ],
-        }
-
-    return record
-
-
-def run_decisions(run: Run, resolver) -> list[dict]:
-    """The ``"decisions"`` of ``run``: one entry per step ``t → t+1``, ``t = 0 … end − 1``.
-
-    Each entry is ``{"t", "round", "aircraft"}`` as the resolver records it; every
-    recorded ``move`` is checked against the heading the run actually flew
-    (``RuntimeError`` if a record disagrees: the record would explain another run).
-    Complexity: one resolver decision per step.
-    """
-    scenario = run.scenario
-    maker = getattr(resolver, "decision_recorder", None)
-    record = maker(scenario) if maker is not None else _generic_recorder(resolver, scenario)
-    out = []
-    for t in range(run.end_t):
-        rec = record(run.states[t])
-        flown = run.arrival_headings[t + 1]
-        for k, a in enumerate(rec["aircraft"]):
-            if (a is None) != (run.states[t].positions[k] is None) or (a is not None and a["move"] != flown[k]):
-                raise RuntimeError(f"decision record at t={t} for aircraft {k} disagrees with the run")
-        out.append({"t": t, "round": rec["round"], "aircraft": rec["aircraft"]})
-    return out
+from checkers.traces.decisions import run_decisions  # noqa: E402,F401  (re-exported: part of this module's API)
 
 
 def with_decisions(trace) -> dict:

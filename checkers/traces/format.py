@@ -135,7 +135,7 @@ def run_to_trace(
 def _decisions(run: Run, decisions: Any, name: str, rules: dict | None, options: dict | None) -> list[dict]:
     from resolvers.base import Resolver
 
-    from checkers.traces.explain import run_decisions
+    from checkers.traces.decisions import run_decisions
 
     resolver = decisions if isinstance(decisions, Resolver) else _make_resolver(name, rules, options or {})
     return run_decisions(run, resolver)

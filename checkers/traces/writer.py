@@ -54,8 +54,9 @@ def counterexample_document(
     if run is None:
         scenario = Scenario.of(lattice, configuration, None if priorities is None else tuple(priorities))
         run = simulate(scenario, resolver.policy(scenario), fuel=fuel)
+    # Decisions (why each move was made) make the trace explain itself: show-trace --explain.
     return run_to_trace(run, resolver=resolver_name, rules=resolver.describe(), min_len=min_len,
-                        options=resolver.options())
+                        options=resolver.options(), decisions=resolver)
 
 
 def write_counterexample(folder: Path, *, kind: str, configuration: Configuration,
