@@ -1,0 +1,60 @@
+"""What the prove-* commands share: where (lattice or plane), rules, SMT-LIB output."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from models.errors import OptionError
+from models.lattice import parse_lattice
+
+from proofs.smtlib import Obligation, write_obligations
+
+__all__ = ["EXIT_UNKNOWN", "add_where", "where", "write_smt2", "reachability_lines"]
+
+#: The solver could not decide (``unknown`` or timeout): neither proved nor refuted.
+EXIT_UNKNOWN = 3
+
+
+def add_where(p: argparse.ArgumentParser) -> None:
+    where_ = p.add_mutually_exclusive_group()
+    where_.add_argument("--lattice", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
+    where_.add_argument("--unbounded", action="store_true", help="the unbounded plane (integer coordinates, no boundary)")
+    p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON); default the paper's table")
+    p.add_argument("--timeout", type=float, default=600.0, metavar="S", help="solver time limit per query, seconds (default 600)")
+    p.add_argument("--smt2", metavar="DIR", help="write every proof obligation as an SMT-LIB 2 file into DIR")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+
+
+def where(args):
+    if args.timeout <= 0:
+        raise OptionError(f"--timeout must be > 0, got {args.timeout}")
+    return None if args.unbounded else parse_lattice(args.lattice or "hex:2")
+
+
+def check_smt2_dir(directory: str | None) -> None:
+    """Refuse an --smt2 path that exists and is not a directory, before any work."""
+    if directory is not None and Path(directory).exists() and not Path(directory).is_dir():
+        raise OptionError(f"--smt2 {directory}: exists and is not a directory")
+
+
+def write_smt2(directory: str | None, obligations: list[Obligation]) -> list[str]:
+    if directory is None:
+        return []
+    try:
+        return [str(p) for p in write_obligations(directory, obligations)]
+    except OSError as exc:
+        raise OptionError(f"cannot write --smt2 directory {directory}: {exc.strerror}") from None
+
+
+def reachability_lines(r) -> list[str]:
+    if r is None:
+        return []
+    lines = [f"      {r.verdict}: {r.how}"]
+    if r.configuration is not None:
+        lat = r.lattice
+        plans = ", ".join(f"{list(lat.coords[p.origin])}→{list(lat.coords[p.destination])}" for p in r.configuration.plans)
+        idx = f"configuration {r.configuration.index} " if r.configuration.index is not None else "configuration "
+        lines.append(f"      reached at t = {r.t} by {idx}({plans}) on {lat.spec}; its run: {r.run.outcome}"
+                     + (f" at t = {r.run.los.t}" if r.run.los is not None else ""))
+    return lines
