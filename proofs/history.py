@@ -58,6 +58,11 @@ class History:
     term: z3.BoolRef
     chain: tuple[SymState, ...]
     initial: tuple[z3.BoolRef, ...]  # initial[i]: chain state i (0 = s itself) is initial
+    links: tuple[z3.BoolRef, ...] = ()  # links[i]: chain state i + 1 steps to state i, no loss
+
+    def exactly(self, j: int) -> z3.BoolRef:
+        """The state is reached from a configuration in exactly ``j`` loss-free steps."""
+        return z3.And(list(self.links[:j]) + [self.initial[j]])
 
 
 def airborne_history(
@@ -116,4 +121,4 @@ def _combine(oks, inits, chain) -> History:
     term: z3.BoolRef = z3.BoolVal(True)
     for i in range(len(oks) - 1, -1, -1):
         term = z3.Or(inits[i], z3.And(oks[i], term))
-    return History(term, tuple(chain), tuple(inits))
+    return History(term, tuple(chain), tuple(inits), tuple(oks))

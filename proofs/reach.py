@@ -78,11 +78,14 @@ def classify_state(
     fuel: int = 20,
     horizon: int | None = None,
     max_states: int = 200_000,
+    landed: tuple[bool, ...] | None = None,
 ) -> Reachability:
     """Decide whether ``state`` is reachable from a configuration of ``state.n`` aircraft.
 
     ``lattice=None`` is the plane: the search is bounded by ``horizon`` steps (default 6).
-    ``max_states`` bounds the work; hitting it gives ``UNDECIDED``.
+    ``max_states`` bounds the work; hitting it gives ``UNDECIDED``.  ``landed[k]`` marks
+    aircraft that have already landed (their position and heading are then ignored;
+    the configuration still has ``state.n`` aircraft).
     """
     plane = lattice is None
     if plane:
@@ -90,7 +93,10 @@ def classify_state(
         lattice = hex_lattice(state.norm + horizon + 1)
     n = state.n
     scenario = scenario_of(lattice, state)
-    goal = state_of(lattice, state)
+    goal = state_of(lattice, state) if landed is None else State(
+        tuple(None if landed[k] else lattice.vertex(*state.positions[k]) for k in range(state.n)),
+        tuple(None if landed[k] else state.headings[k] for k in range(state.n)),
+    )
     dests = scenario.destinations
     nbrs = lattice.neighbours
     init = initial_table(lattice)
@@ -98,30 +104,45 @@ def classify_state(
 
     def initial(s: State) -> bool:
         ps = s.positions
+        if any(p is None for p in ps):
+            return False
         if any(ps[k] >= ps[k + 1] for k in range(n - 1)):
             return False
         return all(
             lattice.dist(ps[k], dests[k]) >= min_len and s.headings[k] == init[ps[k] * V + dests[k]] for k in range(n)
         )
 
-    def predecessors(s: State):
-        before = []
-        for k in range(n):
+    def options(s: State, k: int):
+        """(previous position, the move it must make) of aircraft k; None: landed before."""
+        if s.positions[k] is not None:
             u = nbrs[s.positions[k] * 6 + (s.headings[k] + 3) % 6]
-            if u == NO_VERTEX or u == dests[k]:
-                return
-            before.append(u)
-        if len(set(before)) < n:
+            if u != NO_VERTEX and u != dests[k]:
+                yield (u, s.headings[k])
             return
-        for i in range(n):
-            for j in range(i + 1, n):
-                if before[i] == s.positions[j] and before[j] == s.positions[i]:
-                    return  # a swap: the run would have stopped with a loss of separation
-        u = tuple(before)
-        for g in itertools.product(range(6), repeat=n):
-            cand = State(u, g)
-            if implicit_decision(scenario, cand, rules).moves == s.headings:
-                yield cand
+        yield None  # landed earlier, or ...
+        for d in range(6):  # ... landed in this step, arriving at its destination along d
+            u = nbrs[dests[k] * 6 + (d + 3) % 6]
+            if u != NO_VERTEX:
+                yield (u, d)
+
+    def predecessors(s: State):
+        for choice in itertools.product(*(list(options(s, k)) for k in range(n))):
+            air = [k for k in range(n) if choice[k] is not None]
+            if not air:
+                continue
+            before = [c[0] if c is not None else None for c in choice]
+            if len({before[k] for k in air}) < len(air):
+                continue
+            after = [nbrs[c[0] * 6 + c[1]] if c is not None else None for c in choice]
+            if any(before[i] == after[j] and before[j] == after[i] for i in air for j in air if i < j):
+                continue  # a swap: the run would have stopped with a loss of separation
+            if any(after[i] == after[j] for i in air for j in air if i < j):
+                continue  # two arriving at one vertex (a landing one counts)
+            want = tuple(c[1] if c is not None else None for c in choice)
+            for g in itertools.product(*(range(6) if c is not None else (None,) for c in choice)):
+                cand = State(tuple(before), g)
+                if implicit_decision(scenario, cand, rules).moves == want:
+                    yield cand
 
     depth = {goal: 0}
     queue = deque([goal])

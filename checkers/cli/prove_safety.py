@@ -1,0 +1,125 @@
+"""``prove-safety``: whole-run safety of N aircraft by induction (Z3), or a real counterexample."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, int_at_least, nonnegative_int
+from checkers.cli.proofs_common import EXIT_UNKNOWN, add_where, check_smt2_dir, reachability_lines, where, write_smt2
+from checkers.traces.format import run_to_trace, write_trace
+from models.errors import OptionError
+from resolvers.rules import load_rules
+
+from proofs.encoding import require_encodable
+from proofs.safety import PROVED, REFUTED, SafetyResult, prove_safety
+
+__all__ = ["main", "build_parser"]
+
+DESCRIPTION = """\
+Prove with Z3 that every run of N aircraft under the implicit rules, from every
+configuration, keeps separation for ever (no fuel bound), or find a real counterexample.
+
+1. If the one-step claim (prove-step) holds for every K = 2..N, it is inductive: proved.
+2. Else, on a finite lattice: bounded model checking from every configuration
+   (--search-depth steps) looks for a real loss; then induction with histories: no state
+   whose step loses separation has a J-step loss-free past (or a shorter one from a
+   configuration), J = 1..--max-depth. A counterexample to induction (CTI) is classified
+   by exact backward search: reachable is a real counterexample; unreachable is blocked
+   (it is proved unreachable) and the solver asked again, up to --max-ctis.
+"""
+
+EPILOG = """\
+exit status: 0 proved, 1 a real counterexample (written by --trace-out as a trace from
+the configuration that check-trace replays), 2 usage or input error, 3 unknown (the
+counterexample to induction is printed as a state).
+
+examples:
+  prove-safety --n 3 --unbounded
+  prove-safety --n 4 --lattice hex:2 --trace-out loss.json
+  prove-safety --n 3 --lattice hex:3 --search-depth 5
+"""
+
+
+def build_parser() -> Parser:
+    p = Parser(prog="prove-safety", description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--n", type=int_at_least(2), default=3, metavar="N", help="number of aircraft (default 3)")
+    add_where(p)
+    p.add_argument("--search-depth", type=nonnegative_int, default=4, metavar="D",
+                   help="bounded model checking depth for real counterexamples (default 4; 0 skips)")
+    p.add_argument("--max-depth", type=int_at_least(1), default=1, metavar="J", help="history depth of the induction (default 1)")
+    p.add_argument("--max-ctis", type=int_at_least(0), default=20, metavar="M", help="unreachable CTIs blocked per depth (default 20)")
+    p.add_argument("--min-len", type=int_at_least(1), default=4, metavar="L", help="minimum plan length (default 4)")
+    p.add_argument("--fuel", type=int_at_least(1), default=20, metavar="F", help="fuel of the runs written (default 20)")
+    p.add_argument("--trace-out", metavar="FILE", help="write a real counterexample as an aam-trace/1 trace")
+    return p
+
+
+def _format(r: SafetyResult, trace: str | None) -> str:
+    lines = [f"prove-safety: rules {r.rules.name!r} on {r.geometry}, N = {r.n}: every run from every configuration keeps separation"]
+    for q in r.queries:
+        lines.append(f"  {q.status:<8} {q.name}  ({q.seconds:.2f} s)")
+    if r.run is not None:
+        lat = r.run.scenario.lattice
+        conf = r.run.scenario.configuration
+        plans = ", ".join(f"{list(lat.coords[p.origin])}→{list(lat.coords[p.destination])}" for p in conf.plans)
+        los = r.run.los
+        lines.append(f"  configuration {conf.index} ({plans}) loses separation at t = {los.t} "
+                     f"(aircraft {los.aircraft[0]} and {los.aircraft[1]}, {los.kind})")
+    if r.cti is not None and r.status != REFUTED:
+        lines.append("  counterexample to induction (a state whose step loses separation):")
+        lines += [f"      {line}" for line in r.cti.describe()]
+        lines += reachability_lines(r.cti_reachability)
+    if r.blocked:
+        lines.append(f"  {r.blocked} counterexample(s) to induction blocked, each proved unreachable by backward search")
+    verdict = {PROVED: "proved", REFUTED: "refuted"}.get(r.status, "unknown")
+    lines.append(f"{verdict}: {r.method}" + (f" — {r.reason}" if r.reason and verdict == "unknown" else "")
+                 + f" (solver time {r.seconds:.2f} s)")
+    if trace:
+        lines.append(f"trace written to {trace} (replay: check-trace {trace})")
+    return "\n".join(lines)
+
+
+def _main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    lattice = where(args)
+    check_smt2_dir(args.smt2)
+    if args.trace_out and Path(args.trace_out).is_dir():
+        raise OptionError(f"--trace-out {args.trace_out} is a directory")
+    rules = load_rules(args.rules)
+    require_encodable(rules)
+    if lattice is not None:
+        from models.traffic import ConfigurationSpace
+
+        ConfigurationSpace(lattice, args.n, min_len=args.min_len)  # N too large: one-line error
+    result = prove_safety(lattice=lattice, rules=rules, n=args.n, timeout=args.timeout, search_depth=args.search_depth,
+                          max_depth=args.max_depth, max_ctis=args.max_ctis, min_len=args.min_len, fuel=args.fuel)
+    smt2 = write_smt2(args.smt2, list(result.obligations))
+    trace = None
+    if result.run is not None and args.trace_out:
+        doc = run_to_trace(result.run, resolver="implicit", rules=rules.to_dict(), min_len=args.min_len)
+        doc["property"] = {"claim": f"every run of {args.n} aircraft keeps separation", "geometry": result.geometry}
+        trace = str(write_trace(args.trace_out, doc))
+    if args.json:
+        print(json.dumps({
+            "geometry": result.geometry, "n": args.n, "rules": rules.name, "status": result.status,
+            "method": result.method, "reason": result.reason, "solver_seconds": result.seconds,
+            "queries": [{"name": q.name, "status": q.status, "seconds": q.seconds} for q in result.queries],
+            "configuration": None if result.run is None else result.run.scenario.configuration.index,
+            "cti": None if result.cti is None else result.cti.to_json(),
+            "cti_reachability": None if result.cti_reachability is None else result.cti_reachability.to_json(),
+            "blocked": result.blocked, "trace": trace, "smt2": smt2,
+        }))
+    else:
+        print(_format(result, trace))
+    if result.status == PROVED:
+        return EXIT_HOLDS
+    return EXIT_VIOLATION if result.status == REFUTED else EXIT_UNKNOWN
+
+
+main = entry_point("prove-safety", _main)
+
+if __name__ == "__main__":
+    sys.exit(main())
