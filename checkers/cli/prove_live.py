@@ -1,0 +1,101 @@
+"""``prove-live``: Z3 proves that every two-aircraft run lands both, with a bound on extra distance."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, int_at_least
+from checkers.cli.proofs_common import EXIT_UNKNOWN, add_where, check_smt2_dir, where, write_smt2
+from models.errors import OptionError
+from resolvers.rules import load_rules
+
+from proofs.encoding import require_encodable
+from proofs.liveness import LivenessResult, prove_live
+
+__all__ = ["main", "build_parser"]
+
+DESCRIPTION = """\
+Prove with Z3 that every run of two aircraft lands both (a ranking function: the sum of
+distances to destination strictly decreases every step, from every state), hence
+flown <= dist + (the other aircraft's distance); on a finite lattice, also the tightest
+constant B with flown <= dist + B for each aircraft of every configuration (bounded
+model checking, complete because the ranking bounds every run's length).
+Safety of two aircraft is prove-step --n 2 (the pairwise theorem).
+"""
+
+EPILOG = """\
+exit status: 0 proved, 1 an obligation is refuted (the state is printed), 2 usage or
+input error, 3 unknown or timeout.
+
+examples:
+  prove-live --n 2
+  prove-live --n 2 --unbounded
+"""
+
+
+def build_parser() -> Parser:
+    p = Parser(prog="prove-live", description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--n", type=int, default=2, metavar="N", help="number of aircraft: only 2 is supported")
+    add_where(p)
+    p.add_argument("--min-len", type=int_at_least(1), default=4, metavar="L", help="minimum plan length (default 4)")
+    p.add_argument("--max-bound", type=int_at_least(0), default=8, metavar="B", help="largest B tried (default 8)")
+    return p
+
+
+def _format(r: LivenessResult) -> str:
+    lines = [f"prove-live: rules {r.rules.name!r} on {r.geometry}, two aircraft"]
+    for o in r.obligations:
+        lines.append(f"  {o.status:<14} {o.name:<7} {o.claim}  ({o.seconds:.2f} s)")
+        if o.counterexample is not None:
+            lines += [f"      {line}" for line in o.counterexample.describe()]
+    for b, verdict, seconds in r.bound_queries:
+        lines.append(f"  {verdict:<14} extra distance > {b} for some aircraft of some configuration  ({seconds:.2f} s)")
+    if r.bound_witness is not None:
+        run = r.bound_witness
+        lat = run.scenario.lattice
+        plans = ", ".join(f"{list(lat.coords[p.origin])}→{list(lat.coords[p.destination])}" for p in run.scenario.configuration.plans)
+        lines.append(f"  configuration {run.scenario.configuration.index} ({plans}) attains it: flown {list(run.flown)}")
+    if r.status == "proved":
+        lines.append("proved: both aircraft land, flown ≤ dist + the other aircraft's dist"
+                     + (f"; tightest constant bound B = {r.bound}" if r.bound is not None else
+                        ("; no constant bound proved" if r.geometry != "unbounded plane" else "; a constant bound is not proved on the plane"))
+                     + f" (solver time {r.seconds:.2f} s)")
+    else:
+        lines.append(f"{r.status} (solver time {r.seconds:.2f} s)")
+    return "\n".join(lines)
+
+
+def _main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.n != 2:
+        raise OptionError(f"prove-live covers two aircraft only, not --n {args.n}")
+    lattice = where(args)
+    check_smt2_dir(args.smt2)
+    rules = load_rules(args.rules)
+    require_encodable(rules)
+    result = prove_live(lattice=lattice, rules=rules, timeout=args.timeout, min_len=args.min_len, max_bound=args.max_bound)
+    smt2 = write_smt2(args.smt2, list(result.smt))
+    if args.json:
+        print(json.dumps({
+            "geometry": result.geometry, "rules": rules.name, "status": result.status, "solver_seconds": result.seconds,
+            "obligations": [{"name": o.name, "claim": o.claim, "status": o.status, "seconds": o.seconds,
+                             "counterexample": o.counterexample.to_json() if o.counterexample else None}
+                            for o in result.obligations],
+            "bound": result.bound,
+            "bound_queries": [{"bound": b, "status": v, "seconds": s} for b, v, s in result.bound_queries],
+            "witness": None if result.bound_witness is None else result.bound_witness.scenario.configuration.index,
+            "smt2": smt2,
+        }))
+    else:
+        print(_format(result))
+    if result.status == "proved" and (lattice is None or result.bound is not None):
+        return EXIT_HOLDS
+    return EXIT_VIOLATION if result.status == "counterexample" else EXIT_UNKNOWN
+
+
+main = entry_point("prove-live", _main)
+
+if __name__ == "__main__":
+    sys.exit(main())
