@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Sequence
 
@@ -13,57 +14,93 @@ from models.errors import OptionError
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 
-from checkers.campaigns.executors import make_executor
+from checkers.campaigns.executors import local_cores, make_executor
 from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, positive_int
 from checkers.report.claims import RunSummary, evaluate_claims, render_report
-from checkers.report.compare import _oracle, _plain_mip, default_specs, run_spec
+from checkers.report.compare import default_specs, oracle_records, plain_mip_seconds, run_spec, strategic_curve
+from checkers.report.fuel import fuel_loads
 
 __all__ = ["main", "build_parser"]
 
+#: No main resolver lost separation or ran out of fuel, but some claim could not be tested.
+EXIT_INCONCLUSIVE = 3
 
 DESCRIPTION = """\
 Compare the implicit, collaborative and strategic resolvers on the same exhaustive sets
 of traffic configurations (the paper's Section 3, Figures 4-7), check the paper's claims
-one by one, measure optimality gaps against the MIP oracle, rule-set variants, larger N
-and equity, and write a Markdown report with PNG figures and counterexample traces.
+one by one (holds / does not hold / not tested), measure optimality gaps against the MIP
+oracle, P(fuel emergency) against the fuel load, rule-set variants and equity, and write
+a Markdown report with PNG figures and counterexample traces.
+
+The defaults finish in about a minute for N = 3 and in a few minutes for N = 3 4 on two
+cores (hex:2; strategic and the oracle on a sample where a space has more than 15,000
+configurations).  The long campaigns are opt-in; their cost on two cores (hex:2):
+  --slow-sample all   strategic and the oracle exhaustive: N = 4 adds ~10 min
+  --large-n 5         implicit and collaborative at N = 5: ~5 min (--large-sample K to sample)
+  --large-n 5 6       N = 6 on top: ~1 h (collaborative 3.5 M configurations)
+  --fuel-sample all   strategic's fuel curve exhaustive: ~2 min at N = 3, ~1 h at N = 4
 """
 
 EPILOG = """\
-exit status: 0 report written and no main resolver lost separation, 1 report written and
-some main resolver lost separation or ran out of fuel, 2 usage or input error.
+exit status:
+  0  report written; no main resolver (implicit, collaborative, strategic) lost separation
+     or ran out of fuel at --fuel, and every claim was tested
+  1  report written; some main resolver lost separation or ran out of fuel at --fuel
+  2  usage or input error (nothing written)
+  3  report written; no main resolver lost separation or ran out of fuel, but some claim
+     was not tested (e.g. one N: the claims comparing two numbers of aircraft need two)
+A claim the paper makes that does not hold in our model is a finding of the report, not
+a failure of the command: it never changes the exit status.
 
 examples:
-  compare-resolvers --n 3 4 -o report/
-  compare-resolvers --n 3 4 --slow-sample 5000 --store campaign.sqlite -o docs/report
-  compare-resolvers --n 3 --no-variants --large-n --scheduler tcp://127.0.0.1:8786 -o report/
+  compare-resolvers --n 3 -o report/                    # about a minute
+  compare-resolvers --n 3 4 -o report/                  # a few minutes
+  compare-resolvers --n 3 4 --slow-sample all --store campaign.sqlite -o docs/report
+  compare-resolvers --n 3 --no-variants --large-n 5 --scheduler tcp://127.0.0.1:8786 -o report/
 """
+
+
+def sample_size(text: str) -> int | None:
+    """``--slow-sample`` / ``--fuel-sample``: a positive count, or ``all`` (exhaustive)."""
+    return None if text == "all" else positive_int(text)
 
 
 def build_parser() -> Parser:
     p = Parser(prog="compare-resolvers", description=DESCRIPTION, epilog=EPILOG,
                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--n", type=positive_int, nargs="+", default=[3, 4], metavar="N", help="numbers of aircraft (default 3 4)")
+    p.add_argument("--n", type=positive_int, nargs="+", default=[3], metavar="N",
+                   help="numbers of aircraft (default 3; the claims comparing two numbers of aircraft need two, e.g. 3 4)")
     p.add_argument("--lattice", default="hex:2", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
     p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
     p.add_argument("--min-len", type=positive_int, default=4, metavar="L", help="minimum plan length (default 4)")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="directory of the report (index.md, PNGs, traces)")
-    p.add_argument("--slow-sample", type=positive_int, metavar="K",
-                   help="strategic runs and the MIP oracle on a sample of K configurations per N (default exhaustive)")
+    p.add_argument("--slow-sample", type=sample_size, default=15000, metavar="K",
+                   help="strategic runs and the MIP oracle on a sample of K configurations where a space has more "
+                        "(default 15000: N = 3 exhaustive, N = 4 sampled on hex:2; 'all': exhaustive)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of every sample (default 0)")
     p.add_argument("--no-oracle", dest="oracle", action="store_false", help="skip the optimality gaps")
-    p.add_argument("--mip-sample", type=int, default=20, metavar="K",
-                   help="time the plain MIP (no shortcuts) on K configurations per N (default 20; 0 skips)")
-    p.add_argument("--no-variants", dest="variants", action="store_false", help="skip the rule-set variants")
-    p.add_argument("--large-n", type=positive_int, nargs="*", metavar="N", default=None,
-                   help="larger N for implicit and collaborative (default 5 6 on hex:2, none elsewhere; empty: none)")
-    p.add_argument("--large-sample", type=positive_int, metavar="K", help="collaborative at the larger N on a sample of K (implicit stays exhaustive: it has a fast engine)")
+    p.add_argument("--mip-sample", type=int, default=5, metavar="K",
+                   help="time the plain MIP (no shortcuts, ~0.5 s each) on K configurations per N (default 5; 0 skips)")
+    p.add_argument("--no-variants", dest="variants", action="store_false",
+                   help="skip the rule-set variants (4 extra campaigns per N: ~10 s at N = 3, ~1.5 min at N = 4)")
+    p.add_argument("--large-n", type=positive_int, nargs="*", metavar="N", default=[],
+                   help="larger N for implicit and collaborative (default none; 5 6 on hex:2 is about an hour)")
+    p.add_argument("--large-sample", type=positive_int, metavar="K",
+                   help="collaborative at the larger N on a sample of K (implicit stays exhaustive: it has a fast engine)")
+    p.add_argument("--no-fuel-curve", dest="fuel_curve", action="store_false",
+                   help="skip P(fuel emergency) against the fuel load (implicit and collaborative cost nothing extra; "
+                        "strategic solves its sample again at lower fuel)")
+    p.add_argument("--fuel-sample", type=sample_size, default=1000, metavar="K",
+                   help="strategic's fuel curve on a sample of K configurations per N (default 1000, ~10 s at N = 3; "
+                        "'all': exhaustive)")
     p.add_argument("--note", action="append", default=[], metavar="TEXT",
                    help="a note for the report's Notes section (repeatable): the machine, the occasion")
     p.add_argument("--workers", type=positive_int, metavar="K", help="local worker processes (default: every local core)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the campaigns on this Dask scheduler")
     p.add_argument("--store", metavar="FILE", help="SQLite results store; a rerun resumes and recomputes nothing stored")
     prog = p.add_mutually_exclusive_group()
-    prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress")
+    prog.add_argument("--progress", dest="progress", action="store_true", default=None,
+                      help="always show progress (default: when stderr is a terminal)")
     prog.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
     return p
 
@@ -72,9 +109,9 @@ def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     lattice = parse_lattice(args.lattice)
     ns = sorted(set(args.n))
-    large = args.large_n if args.large_n is not None else ([5, 6] if lattice.spec == "hex:2" else [])
-    for n in ns + list(large):
-        ConfigurationSpace(lattice, n, min_len=args.min_len)  # fail early, one line, on an impossible N
+    large = sorted(set(args.large_n))
+    spaces = {n: ConfigurationSpace(lattice, n, min_len=args.min_len) for n in ns + large}  # fail early, one line
+    fuels = fuel_loads(spaces[ns[0]], fuel=args.fuel) if args.fuel_curve else ()
     out = Path(args.output)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -87,25 +124,44 @@ def _main(argv: list[str] | None = None) -> int:
 
         store = ResultStore(args.store)
     executor = make_executor(workers=args.workers, scheduler=args.scheduler, total=10**9)
-    from checkers.campaigns.executors import local_cores
-
     oracle_workers = args.workers or local_cores()
+    specs = default_specs(ns, slow_sample=args.slow_sample, variants=args.variants, large_ns=large,
+                          large_sample=args.large_sample)
+    # One numbered bar per step, so a newcomer sees how far the whole report is.
+    steps = (len(ns) if args.oracle else 0) + (len(ns) if args.mip_sample > 0 else 0) + len(specs) \
+        + (len(ns) if fuels else 0)
+    step = iter(range(1, steps + 1))
+
+    def label(text: str) -> str:
+        return f"[{next(step)}/{steps}] {text}"
+
     runs: list[RunSummary] = []
     plain_mip: dict = {}
     try:
         oracles = {}
         if args.oracle:
             for n in ns:
-                oracles[n] = _oracle(lattice, n, fuel=args.fuel, min_len=args.min_len, sample=args.slow_sample,
-                                     seed=args.seed, workers=oracle_workers, show=show)
-        plain_mip = {str(n): _plain_mip(lattice, n, fuel=args.fuel, min_len=args.min_len, k=args.mip_sample,
-                                        seed=args.seed) for n in ns} if args.mip_sample > 0 else {}
-        specs = default_specs(ns, slow_sample=args.slow_sample, variants=args.variants, large_ns=large,
-                              large_sample=args.large_sample)
+                oracles[n] = oracle_records(lattice, n, fuel=args.fuel, min_len=args.min_len, sample=args.slow_sample,
+                                            seed=args.seed, workers=oracle_workers, show=show,
+                                            desc=label(f"N={n} MIP oracle"))
+        if args.mip_sample > 0:
+            for n in ns:
+                desc = label(f"N={n} plain MIP on {args.mip_sample}")
+                if show:
+                    print(desc, file=sys.stderr, flush=True)
+                plain_mip[str(n)] = plain_mip_seconds(lattice, n, fuel=args.fuel, min_len=args.min_len,
+                                                      k=args.mip_sample, seed=args.seed)
         for spec in specs:
             runs.append(run_spec(spec, lattice=lattice, fuel=args.fuel, min_len=args.min_len, seed=args.seed, out=out,
                                  executor=executor, store=store, oracle=oracles.get(spec.n) if spec.group == "main" else None,
-                                 show=show))
+                                 show=show, fuels=fuels if spec.group == "main" else (),
+                                 desc=label(f"N={spec.n} {spec.label}")))
+        if fuels:
+            for k, run in enumerate(runs):
+                if run.group == "main" and run.fuel_curve is None:  # fuel-dependent: strategic
+                    runs[k] = replace(run, fuel_curve=strategic_curve(
+                        lattice, run.n, fuels=fuels, min_len=args.min_len, sample=args.fuel_sample, seed=args.seed,
+                        show=show, desc=label(f"N={run.n} {run.label} fuel curve")))
     finally:
         executor.close()
         if store is not None:
@@ -114,7 +170,7 @@ def _main(argv: list[str] | None = None) -> int:
         "command": _command_line(argv if argv is not None else sys.argv[1:]),
         "plain_mip": plain_mip,
         "notes": list(args.note),
-        "lattice": lattice.spec, "fuel": args.fuel, "min_len": args.min_len, "n": ns, "large_n": list(large),
+        "lattice": lattice.spec, "fuel": args.fuel, "min_len": args.min_len, "n": ns, "large_n": large,
         "note": "Compute times are wall-clock per configuration of the resolution alone (simulate engine), "
                 "measured on whatever machine ran the command; only their ratios are meaningful.",
         "variants_note": "Variants and larger N are checked with the same campaign layer; the implicit runs without "
@@ -122,13 +178,24 @@ def _main(argv: list[str] | None = None) -> int:
                          "compute times are not comparable and are not reported.",
     }
     index = render_report(out, runs, ns=ns, context=context)
+    claims = evaluate_claims(runs, ns, plain_mip)
+    tested = sum(c.holds is not None for c in claims)
     print(f"compare-resolvers: report written to {index}")
-    for claim in evaluate_claims(runs, ns, plain_mip):
-        mark = {True: "holds", False: "DOES NOT HOLD", None: "not judged"}[claim.holds]
+    print(f"  claims: {sum(c.holds is True for c in claims)} hold, {sum(c.holds is False for c in claims)} do not hold, "
+          f"{len(claims) - tested} not tested (of {len(claims)})")
+    for claim in claims:
+        mark = {True: "holds", False: "DOES NOT HOLD", None: "not tested"}[claim.holds]
         print(f"  {mark:>13}  {claim.text}")
-    bad = any(r.group == "main" and (r.metrics["outcomes"][LOSS_OF_SEPARATION] or r.metrics["outcomes"]["fuel_emergency"])
-              for r in runs)
-    return EXIT_VIOLATION if bad else EXIT_HOLDS
+    bad = [f"N={r.n} {r.label}" for r in runs if r.group == "main"
+           and (r.metrics["outcomes"][LOSS_OF_SEPARATION] or r.metrics["outcomes"]["fuel_emergency"])]
+    if bad:
+        print(f"  exit 1: lost separation or ran out of fuel at fuel {args.fuel}: {', '.join(bad)}")
+        return EXIT_VIOLATION
+    if tested < len(claims):
+        print(f"  exit {EXIT_INCONCLUSIVE}: no main resolver lost separation or ran out of fuel; "
+              f"{len(claims) - tested} claim(s) not tested")
+        return EXIT_INCONCLUSIVE
+    return EXIT_HOLDS
 
 
 def _command_line(argv: Sequence[str]) -> str:

@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
 
-__all__ = ["RunSummary", "Claim", "evaluate_claims", "render_report", "load_summary"]
+__all__ = ["RunSummary", "Claim", "VERDICTS", "evaluate_claims", "render_report", "load_summary"]
 
 #: A run is "far slower" when its mean compute time is at least this many times another's.
 FAR_SLOWER = 10.0
@@ -37,13 +37,25 @@ class RunSummary:
     oracle: dict | None = None
     traces: dict = field(default_factory=dict)  # kind -> {"index", "json", "png"}
     group: str = "main"  # main | variant | large
+    fuel_curve: dict | None = None  # P(fuel emergency) per fuel load (checkers.report.fuel)
+
+
+#: The three verdicts of a claim, by the value of :attr:`Claim.holds`.
+VERDICTS = {True: "holds", False: "does not hold", None: "not tested"}
 
 
 @dataclass(frozen=True)
 class Claim:
+    """One claim of the paper and its verdict; ``holds`` is ``None`` when what was run
+    cannot test it (e.g. a claim comparing two numbers of aircraft, with one N run)."""
+
     text: str
-    holds: bool | None  # None: cannot be judged from what was measured
+    holds: bool | None
     evidence: str
+
+    @property
+    def verdict(self) -> str:
+        return VERDICTS[self.holds]
 
 
 def _by(runs: Sequence[RunSummary], resolver: str, n: int) -> RunSummary | None:
@@ -58,16 +70,25 @@ def _fmt_p(x: float) -> str:
     return f"{100 * x:.3f} %"
 
 
+#: The number of aircraft at which the paper sees implicit lose separation (Fig. 6).
+PAPER_LOSS_N = 4
+NAMES = ("implicit", "collaborative", "strategic")
+
+
 def evaluate_claims(runs: Sequence[RunSummary], ns: Sequence[int], plain_mip: dict | None = None) -> list[Claim]:
     """Each claim of the paper's Section 3 against the main runs (implicit, collaborative, strategic).
 
-    ``plain_mip`` maps N (as a string or int) to ``{"k": ..., "seconds_mean": ...}``: the
-    time of the MIP alone, without the exact shortcuts, on a small sample — the
-    paper's strategic algorithm — judged as a second reading of "strategic is far slower".
+    A claim that compares two numbers of aircraft is *not tested* (``holds is None``)
+    unless two different N were run — never "does not hold".  ``plain_mip`` maps N (as
+    a string or int) to ``{"k": ..., "seconds_mean": ...}``: the time of the MIP alone,
+    without the exact shortcuts, on a small sample — the paper's strategic algorithm —
+    judged as a second reading of "strategic is far slower".  Main runs carrying a
+    ``fuel_curve`` add the curve reading of "only implicit has fuel emergencies".
     """
-    names = ("implicit", "collaborative", "strategic")
+    ns = sorted(set(ns))
+    names = NAMES
     table = {(name, n): _by(runs, name, n) for name in names for n in ns}
-    if any(v is None for v in table.values()):
+    if not ns or any(v is None for v in table.values()):
         return [Claim("(claims need implicit, collaborative and strategic at every N)", None, "missing runs")]
 
     def every_n(pred: Callable[[int], bool]) -> bool:
@@ -80,6 +101,9 @@ def evaluate_claims(runs: Sequence[RunSummary], ns: Sequence[int], plain_mip: di
     fe = {k: _p(v, "p_fuel_emergency") for k, v in table.items()}
     los = {k: _p(v, "p_loss_of_separation") for k, v in table.items()}
     secs = {k: v.metrics["compute_seconds_mean"] for k, v in table.items()}
+    small, big = ns[0], ns[-1]
+    two_ns = big > small
+    one_n_note = f"needs two numbers of aircraft; only N={small} was run"
     claims = []
     claims.append(Claim(
         "Strategic resolution is the most efficient (Fig. 4)",
@@ -102,25 +126,38 @@ def evaluate_claims(runs: Sequence[RunSummary], ns: Sequence[int], plain_mip: di
         every_n(lambda n: fe["implicit", n] > 0 and fe["collaborative", n] == 0 and fe["strategic", n] == 0),
         per_n(lambda n: ", ".join(f"{k} {_fmt_p(fe[k, n])}" for k in names)),
     ))
-    lo, hi = min(fe["implicit", n] for n in ns), max(fe["implicit", n] for n in ns)
-    claims.append(Claim(
-        f"The implicit fuel-emergency probability changes little between {min(ns)} and {max(ns)} aircraft (Fig. 5)",
-        lo > 0 and hi <= LITTLE_CHANGE * lo,
-        per_n(lambda n: _fmt_p(fe["implicit", n])) + ("" if lo > 0 else " — there is none to compare"),
-    ))
+    curves = {k: v.fuel_curve for k, v in table.items()}
+    if all(curves.values()):
+        claims.append(_fuel_curve_claim(curves, ns))
+    lo, hi = fe["implicit", small], fe["implicit", big]
+    if two_ns:
+        little = Claim(
+            f"The implicit fuel-emergency probability changes little between {small} and {big} aircraft (Fig. 5)",
+            min(lo, hi) > 0 and max(lo, hi) <= LITTLE_CHANGE * min(lo, hi),
+            per_n(lambda n: _fmt_p(fe["implicit", n])) + ("" if min(lo, hi) > 0 else " — there is none to compare"),
+        )
+    else:
+        little = Claim("The implicit fuel-emergency probability changes little between 3 and 4 aircraft (Fig. 5)",
+                       None, f"{one_n_note} (N={small}: {_fmt_p(lo)})")
+    claims.append(little)
+    others_lose = [n for n in ns if los["collaborative", n] > 0 or los["strategic", n] > 0]
+    implicit_loses = any(los["implicit", n] > 0 for n in ns)
+    only = None if not others_lose and not implicit_loses and big < PAPER_LOSS_N else (
+        not others_lose and implicit_loses)
     claims.append(Claim(
         "Only implicit resolution loses separation (Fig. 6)",
-        any(los["implicit", n] > 0 for n in ns)
-        and every_n(lambda n: los["collaborative", n] == 0 and los["strategic", n] == 0),
-        per_n(lambda n: ", ".join(f"{k} {_fmt_p(los[k, n])}" for k in names)),
+        only,
+        per_n(lambda n: ", ".join(f"{k} {_fmt_p(los[k, n])}" for k in names))
+        + ("" if only is not None else f" — nobody loses separation here; the paper's losses are at N={PAPER_LOSS_N}"),
     ))
-    small, big = min(ns), max(ns)
-    claims.append(Claim(
-        f"Implicit loses separation only with {big} aircraft, never with {small} (Fig. 6)",
-        los["implicit", small] == 0 and los["implicit", big] > 0,
-        per_n(lambda n: f"{table['implicit', n].metrics['outcomes']['loss_of_separation']:,} of "
-                        f"{table['implicit', n].configurations:,}"),
-    ))
+    counts = per_n(lambda n: f"{table['implicit', n].metrics['outcomes']['loss_of_separation']:,} of "
+                             f"{table['implicit', n].configurations:,}")
+    if two_ns:
+        claims.append(Claim(f"Implicit loses separation only with {big} aircraft, never with {small} (Fig. 6)",
+                            los["implicit", small] == 0 and los["implicit", big] > 0, counts))
+    else:
+        claims.append(Claim("Implicit loses separation only with 4 aircraft, never with 3 (Fig. 6)", None,
+                            f"{one_n_note} ({counts})"))
     claims.append(Claim(
         "Collaborative computes faster than implicit — less than half the time (Fig. 7)",
         every_n(lambda n: secs["collaborative", n] < 0.5 * secs["implicit", n]),
@@ -132,16 +169,38 @@ def evaluate_claims(runs: Sequence[RunSummary], ns: Sequence[int], plain_mip: di
         per_n(lambda n: f"strategic {1e3 * secs['strategic', n]:.3f} ms = "
                         f"{secs['strategic', n] / max(secs['implicit', n], secs['collaborative', n]):.1f}× the slower other"),
     ))
-    if plain_mip:
-        mip = {n: plain_mip.get(str(n), plain_mip.get(n)) for n in ns}
-        if all(mip.values()):
-            claims.append(Claim(
-                f"Strategic as a plain MIP (no shortcuts) is far slower (≥ {FAR_SLOWER:g}× the others) (Fig. 7)",
-                every_n(lambda n: mip[n]["seconds_mean"] >= FAR_SLOWER * max(secs["implicit", n], secs["collaborative", n])),
-                per_n(lambda n: f"MIP {1e3 * mip[n]['seconds_mean']:.0f} ms (sample of {mip[n]['k']}) = "
-                                f"{mip[n]['seconds_mean'] / max(secs['implicit', n], secs['collaborative', n]):,.0f}×"),
-            ))
+    mip_text = f"Strategic as a plain MIP (no shortcuts) is far slower (≥ {FAR_SLOWER:g}× the others) (Fig. 7)"
+    mip = {n: (plain_mip or {}).get(str(n), (plain_mip or {}).get(n)) for n in ns}
+    if all(mip.values()):
+        claims.append(Claim(
+            mip_text,
+            every_n(lambda n: mip[n]["seconds_mean"] >= FAR_SLOWER * max(secs["implicit", n], secs["collaborative", n])),
+            per_n(lambda n: f"MIP {1e3 * mip[n]['seconds_mean']:.0f} ms (sample of {mip[n]['k']}) = "
+                            f"{mip[n]['seconds_mean'] / max(secs['implicit', n], secs['collaborative', n]):,.0f}×"),
+        ))
+    else:
+        claims.append(Claim(mip_text, None, "the plain MIP was not timed (--mip-sample 0)"))
     return claims
+
+
+def _fuel_curve_claim(curves: dict, ns: Sequence[int]) -> Claim:
+    """"Only implicit has fuel emergencies" read on the curve: at some fuel load, implicit
+    has fuel emergencies and the others none — at every N."""
+    fuels = curves["implicit", ns[0]]["fuels"]
+
+    def only_implicit(n: int) -> list[int]:
+        c = {k: curves[k, n]["fuel_emergency"] for k in NAMES}
+        return [f for j, f in enumerate(fuels) if c["implicit"][j] > 0 and c["collaborative"][j] == 0
+                and c["strategic"][j] == 0]
+
+    def worst(n: int) -> str:
+        p = {k: curves[k, n]["p_fuel_emergency"][0] for k in NAMES}
+        return f"at fuel {fuels[0]}: " + ", ".join(f"{k} {_fmt_p(p[k])}" for k in NAMES)
+
+    evidence = "; ".join(f"N={n}: " + (f"only implicit at fuel {only_implicit(n)}" if only_implicit(n)
+                                        else f"at no fuel load ({worst(n)})") for n in ns)
+    return Claim(f"Only implicit resolution has fuel emergencies, at some fuel load from {fuels[0]} to {fuels[-1]} "
+                 "(Fig. 5 as a curve)", all(only_implicit(n) for n in ns), evidence)
 
 
 # -- figures ----------------------------------------------------------------------------
@@ -176,6 +235,45 @@ def _bar_figure(path: Path, runs: Sequence[RunSummary], ns: Sequence[int], value
     fig.tight_layout()
     fig.savefig(path, metadata={"Software": None})  # no version stamp: stable bytes
     plt.close(fig)
+
+
+def _fuel_curve_figure(path: Path, runs: Sequence[RunSummary]) -> None:
+    """P(fuel emergency) against the fuel load, one line per resolver and N."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ns = sorted({r.n for r in runs})
+    styles = ("-", "--", ":", "-.")
+    colours = {name: f"C{k}" for k, name in enumerate(dict.fromkeys(r.label for r in runs))}
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
+    for r in runs:
+        c = r.fuel_curve
+        label = f"{r.label}, {r.n} aircraft" + ("" if c["set"] == "exhaustive" else f" ({c['set']})")
+        ax.plot(c["fuels"], [100 * p for p in c["p_fuel_emergency"]], styles[ns.index(r.n) % len(styles)],
+                color=colours[r.label], marker="o", markersize=3, label=label)
+    ax.set_xlabel("fuel load (edges)")
+    ax.set_ylabel("% of configurations")
+    ax.set_title("Figure 5 as a curve: P(fuel emergency) against the fuel load")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, metadata={"Software": None})
+    plt.close(fig)
+
+
+def _fuel_curve_lines(runs: Sequence[RunSummary], fuel: int) -> list[str]:
+    """The curve's table: one column per fuel load up to the first where nobody runs out, then the largest."""
+    fuels = runs[0].fuel_curve["fuels"]
+    zero = next((j for j in range(len(fuels)) if all(r.fuel_curve["fuel_emergency"][j] == 0 for r in runs)), None)
+    shown = list(range(len(fuels))) if zero is None else sorted({*range(zero + 1), len(fuels) - 1})
+    lines = ["| run | N | set | " + " | ".join(f"fuel {fuels[j]}" for j in shown) + " |",
+             "|---|---|---|" + "---|" * len(shown)]
+    for r in runs:
+        c = r.fuel_curve
+        lines.append(f"| {r.label} | {r.n} | {c['set']} | " + " | ".join(
+            f"{_fmt_p(c['p_fuel_emergency'][j])} ({c['fuel_emergency'][j]:,})" for j in shown) + " |")
+    return lines
 
 
 def _equity_figure(path: Path, runs: Sequence[RunSummary], n: int) -> None:
@@ -243,6 +341,9 @@ def render_report(out_dir: Path, runs: Sequence[RunSummary], *, ns: Sequence[int
     equity_runs = [r for r in runs if r.group == "main" or (r.group == "variant" and r.resolver.startswith("collab"))]
     for n in ns:
         _equity_figure(out_dir / f"equity_n{n}.png", equity_runs, n)
+    curve_runs = [r for r in main if r.fuel_curve]
+    if curve_runs:
+        _fuel_curve_figure(out_dir / "fig5_fuel_curve.png", curve_runs)
     claims = evaluate_claims(runs, ns, context.get("plain_mip"))
     (out_dir / "summary.json").write_text(json.dumps(
         {"context": context, "runs": [asdict(r) for r in runs], "claims": [asdict(c) for c in claims]}, indent=1) + "\n")
@@ -261,10 +362,19 @@ def render_report(out_dir: Path, runs: Sequence[RunSummary], *, ns: Sequence[int
                      f"{1e3 * r.metrics['compute_seconds_mean']:.3f} | {_num(o.get('gap_mean'), '{:.4f}')} | {at} |")
     lines += ["", "## The paper's claims against our measurements", "", "| claim | verdict | measured |", "|---|---|---|"]
     for c in claims:
-        verdict = {True: "**holds**", False: "**does not hold**", None: "not judged"}[c.holds]
+        verdict = "not tested" if c.holds is None else f"**{c.verdict}**"
         lines.append(f"| {c.text} | {verdict} | {c.evidence} |")
     lines += ["", "## Figures 4-7", ""]
     lines += [f"![{name}]({name})" for name in figs]
+    if curve_runs:
+        fuels = curve_runs[0].fuel_curve["fuels"]
+        lines += ["", "## Figure 5 as a curve: P(fuel emergency) against the fuel load", "",
+                  f"Each fuel load from the longest plan length ({fuels[0]}) to {fuels[-1]}: with fuel equal to the "
+                  "plan length every detour is a late landing.  Implicit and collaborative ignore the fuel, so their "
+                  f"curves are read off the fuel-{context['fuel']} runs (SPEC §8 applies the fuel only when classifying); "
+                  "strategic plans within the fuel, so its curve is the least fuel with a conflict-free plan, solved "
+                  "per configuration (`checkers/report/fuel.py`).", "", "![fig5_fuel_curve.png](fig5_fuel_curve.png)", ""]
+        lines += _fuel_curve_lines(curve_runs, context["fuel"])
     lines += ["", "## Outcomes and counterexamples", "", _OUTCOME_HEAD]
     lines += [_outcomes_row(r, out_dir) for r in main]
     lines += ["", "## Optimality gap against the MIP oracle", "",

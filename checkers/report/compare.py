@@ -1,9 +1,11 @@
-"""``compare-resolvers``: the paper's Section 3 comparison, its claims checked, as a report.
+"""The campaigns of ``compare-resolvers``: the paper's Section 3 comparison, measured.
 
 Runs implicit, collaborative and strategic on the same configuration sets (through the
-campaign layer: local cores, ``--scheduler`` for Dask, ``--store`` to resume), the MIP
-oracle for optimality gaps, the rule-set variants and larger N, and the equity
-statistics; then :mod:`checkers.report` writes ``index.md``, figures 4-7 and traces.
+campaign layer: local cores, a Dask scheduler, a results store to resume), the MIP
+oracle for optimality gaps, the rule-set variants and larger N, the equity statistics
+and P(fuel emergency) against the fuel load (:mod:`checkers.report.fuel`); then
+:mod:`checkers.report.claims` writes ``index.md``, the figures and traces.  The command
+line is :mod:`checkers.cli.compare_resolvers`.
 """
 
 from __future__ import annotations
@@ -22,9 +24,11 @@ from checkers.campaigns.jobs import Job
 from checkers.campaigns.executors import Executor, run_campaign
 from checkers.report.equity import EquityTally
 from checkers.report.claims import RunSummary
+from checkers.report.fuel import FuelCurve, fuel_independent, strategic_fuel_curve
 from checkers.traces.format import run_to_trace, trace_filename, write_trace
 
-__all__ = ["main", "build_parser", "Spec", "default_specs", "run_spec"]
+__all__ = ["MAIN_RESOLVERS", "VARIANTS", "Spec", "default_specs", "run_spec", "oracle_records",
+           "plain_mip_seconds", "strategic_curve"]
 
 MAIN_RESOLVERS = ("implicit", "collaborative", "strategic")
 #: Resolvers whose runs are slow enough to be sampled with ``--slow-sample``.
@@ -73,7 +77,11 @@ def default_specs(
     ns: Sequence[int], *, slow_sample: int | None, variants: bool, large_ns: Sequence[int], large_sample: int | None
 ) -> list[Spec]:
     """The report's campaigns: main resolvers (simulate engine: figure 7 times the
-    resolution itself), variants at the same N, implicit and collaborative at larger N."""
+    resolution itself), variants at the same N, implicit and collaborative at ``large_ns``.
+
+    ``slow_sample`` samples the strategic runs (``None``: exhaustive); ``large_sample``
+    the collaborative ones at ``large_ns`` (implicit stays exhaustive: it has a fast engine).
+    """
     specs = [Spec(r, r, n, sample=slow_sample if r in SLOW else None) for n in ns for r in MAIN_RESOLVERS]
     if variants:
         specs += [Spec(label, r, n, "variant", rules, _engine_for(r, rules)) for n in ns for label, r, rules in VARIANTS]
@@ -106,9 +114,15 @@ def _trace(out: Path, spec: Spec, lattice: Lattice, result: ConfigResult, resolv
 
 def run_spec(
     spec: Spec, *, lattice: Lattice, fuel: int, min_len: int, seed: int, out: Path, executor: Executor,
-    store, oracle: dict | None, show: bool,
+    store, oracle: dict | None, show: bool, fuels: Sequence[int] = (), desc: str | None = None,
 ) -> RunSummary:
-    """Run one campaign; tally outcomes, equity, oracle gaps; write one trace per violation kind."""
+    """Run one campaign; tally outcomes, equity, oracle gaps; write one trace per violation kind.
+
+    ``fuels``: the fuel loads (each ``≤ fuel``) of the P(fuel emergency) curve, read off
+    the same results when the resolver ignores the fuel (:mod:`checkers.report.fuel`);
+    empty, or a fuel-dependent resolver: no curve (see :func:`strategic_curve`).
+    ``desc`` labels the progress bar (default ``N=… label``).
+    """
     from checkers.campaigns.oracle import OracleTally
 
     options = {"rules": spec.rules} if spec.rules is not None else {}
@@ -121,11 +135,14 @@ def run_spec(
                  resolver=resolver, engine=spec.engine)
     tally, equity = Tally(lattice), EquityTally(lattice)
     gaps = OracleTally() if oracle is not None else None
+    curve = FuelCurve(tuple(fuels)) if fuels and fuel_independent(resolver) else None
     traces: dict[str, dict] = {}
     for result in run_campaign(job, indices, executor=executor, store=store, show_progress=show,
-                               desc=f"N={spec.n} {spec.label}"):
+                               desc=desc or f"N={spec.n} {spec.label}"):
         tally.add(result)
         equity.add(result)
+        if curve is not None:
+            curve.add(result)
         if gaps is not None and result.index in oracle["records"]:
             gaps.add(result, oracle["records"][result.index])
         kind = result.violation
@@ -138,22 +155,25 @@ def run_spec(
         label=spec.label, resolver=spec.resolver, n=spec.n, engine=spec.engine, set=set_text,
         configurations=tally.configurations, metrics=tally.metrics(), equity=equity.metrics(),
         rules=None if spec.rules is None else spec.rules.name, oracle=summary, traces=traces, group=spec.group,
+        fuel_curve=None if curve is None else curve.as_dict(set_text=set_text, method=f"read off the fuel-{fuel} runs"),
     )
 
 
-def _oracle(lattice: Lattice, n: int, *, fuel: int, min_len: int, sample: int | None, seed: int, workers: int,
-            show: bool) -> dict:
+def oracle_records(lattice: Lattice, n: int, *, fuel: int, min_len: int, sample: int | None, seed: int, workers: int,
+                   show: bool, desc: str | None = None) -> dict:
+    """The MIP oracle of every configuration of N (or of a sample of ``sample``):
+    ``{"records": {index: OracleRecord}, "set": text}``, on ``workers`` processes."""
     from checkers.progress import progress
     from checkers.campaigns.oracle import oracle_stream
 
     space = ConfigurationSpace(lattice, n, min_len=min_len)
     indices, set_text = _indices(space, sample, seed)
     stream = oracle_stream(space, indices, fuel=fuel, workers=workers)
-    records = {r.index: r for r in progress(stream, total=len(indices), enabled=show, desc=f"N={n} oracle")}
+    records = {r.index: r for r in progress(stream, total=len(indices), enabled=show, desc=desc or f"N={n} oracle")}
     return {"records": records, "set": set_text}
 
 
-def _plain_mip(lattice: Lattice, n: int, *, fuel: int, min_len: int, k: int, seed: int) -> dict:
+def plain_mip_seconds(lattice: Lattice, n: int, *, fuel: int, min_len: int, k: int, seed: int) -> dict:
     """Mean seconds of the strategic MIP alone (no exact shortcuts) on ``k`` sampled configurations."""
     import time
 
@@ -169,3 +189,18 @@ def _plain_mip(lattice: Lattice, n: int, *, fuel: int, min_len: int, k: int, see
     return {"k": len(indices), "seconds_mean": total / len(indices)}
 
 
+
+
+def strategic_curve(lattice: Lattice, n: int, *, fuels: Sequence[int], min_len: int, sample: int | None, seed: int,
+                    show: bool, desc: str | None = None) -> dict:
+    """The strategic resolver's P(fuel emergency) at each of ``fuels``, over every
+    configuration of N or a sample of ``sample`` (:func:`checkers.report.fuel.strategic_fuel_curve`)."""
+    from checkers.progress import progress_bar
+
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    indices, set_text = _indices(space, sample, seed)
+    bar = progress_bar(total=len(indices), enabled=show, desc=desc or f"N={n} strategic fuel curve")
+    try:
+        return strategic_fuel_curve(space, indices, fuels=fuels, set_text=set_text, on_done=bar.update)
+    finally:
+        bar.close()
