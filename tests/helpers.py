@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import functools
+
+from hypothesis import event
+
 from models.lattice import DIRECTION_NAMES, Lattice
 from models.state import Scenario, State
 from models.traffic import Configuration
 
-__all__ = ["scenario_at", "D"]
+__all__ = ["scenario_at", "D", "Hits"]
 
 #: Direction index by compass name, to keep hand-worked tests readable.
 D = {name: i for i, name in enumerate(DIRECTION_NAMES)}
@@ -25,3 +29,34 @@ def scenario_at(lattice: Lattice, aircraft) -> tuple[Scenario, State]:
         headings=tuple(D[h] for _, h, _ in aircraft),
     )
     return scenario, state
+
+
+class Hits:
+    """Counts, across all the examples of a hypothesis test, the checks that really ran.
+
+    A property whose assertions sit in a loop over a possibly empty list (or behind an
+    ``if``) passes vacuously when no example reaches them.  Decorate the test with
+    :meth:`require` (outermost, above ``@settings``/``@given``) and call the object where
+    the real check happens; the test then fails unless it was called ``minimum`` times.
+    Each call is also a hypothesis ``event`` (shown by ``pytest --hypothesis-show-statistics``).
+    """
+
+    def __init__(self, minimum: int, what: str) -> None:
+        self.minimum = minimum
+        self.what = what
+        self.count = 0
+
+    def __call__(self, what: str | None = None) -> None:
+        self.count += 1
+        event(what or self.what)
+
+    def require(self, test):
+        @functools.wraps(test)
+        def run(*args, **kwargs):
+            self.count = 0
+            test(*args, **kwargs)
+            assert self.count >= self.minimum, (
+                f"{test.__name__}: the check ({self.what}) ran only {self.count} times, "
+                f"need {self.minimum}: the property was barely exercised")
+
+        return run

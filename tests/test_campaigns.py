@@ -38,6 +38,7 @@ def test_inline_campaign_matches_reference_counts_n3():
         tally.add(r)
     assert [r.index for r in results] == list(range(13840))
     assert tally.outcomes["safe"] == 13840
+    # regression pin: the N = 3 inefficiency as this program measured it (docs/report), not derived independently
     assert tally.inefficiency == pytest.approx(1.0777, abs=1e-4)
 
 

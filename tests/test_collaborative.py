@@ -160,6 +160,7 @@ def test_registered_and_exhaustive_n3():
 
 
 @pytest.mark.slow
+# regression pin: 210 is the count this program measured (README), not derived independently
 @pytest.mark.parametrize("name, los", [("collaborative", 0), ("collaborative-greedy", 210)])
 def test_exhaustive_n4(name, los):
     resolver = make_resolver(name)

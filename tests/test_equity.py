@@ -13,13 +13,13 @@ from checkers.report.equity import EquityTally, gini, gini_of_histogram
 from checkers.testing.strategies import states
 from models.dynamics import LossOfSeparation
 from models.lattice import parse_lattice
-from models.state import State, initial_state
-from models.traffic import ConfigurationSpace
+from models.state import Scenario, State, initial_state
+from models.traffic import Configuration, ConfigurationSpace, FlightPlan
 from resolvers.collaborative import collaborative_decision
 from resolvers.dynamic_priority import DynamicPriorityResolver, dynamic_priorities
 from resolvers.registry import make_resolver
 
-from .helpers import scenario_at
+from .helpers import Hits, scenario_at
 
 HEX2 = parse_lattice("hex:2")
 
@@ -72,17 +72,33 @@ def test_dynamic_priority_puts_the_most_delayed_aircraft_first():
     assert dynamic_priorities(sc, State((None, HEX2.vertex(0, -2)), (None, 1))) == (1, 0)
 
 
+#: Both cases must occur: a dynamic order that differs from the fixed one (else the test
+#: compares collaborative with itself) and one that equals it.
+REORDERED = Hits(25, "dynamic order differs from the fixed one")
+SAME_ORDER = Hits(5, "dynamic order is the fixed one")
+
+
+@REORDERED.require
+@SAME_ORDER.require
 @settings(max_examples=100, deadline=None)
-@given(states(HEX2, n=3))
-def test_dynamic_round_is_the_collaborative_round_under_its_order(drawn):
-    sc, st_ = drawn
+@given(states(HEX2, n=3), st.data())
+def test_dynamic_round_is_the_collaborative_round_under_its_order(drawn, data):
+    drawn_sc, st_ = drawn
+    # states() starts every plan at the aircraft's position, so nobody is behind and the
+    # dynamic order would always be the fixed one: give each aircraft an origin of its own.
+    origins = data.draw(st.lists(st.integers(0, HEX2.size - 1), min_size=drawn_sc.n, max_size=drawn_sc.n, unique=True))
+    conf = Configuration(tuple(FlightPlan(o, p.destination) for o, p in zip(origins, drawn_sc.configuration.plans)))
+    sc = Scenario.of(HEX2, conf, drawn_sc.priorities)
     prio = dynamic_priorities(sc, st_)
     assert sorted(prio) == list(range(sc.n))
     moves = DynamicPriorityResolver().decide(sc, st_)
     agreed = type(sc).of(sc.lattice, sc.configuration, prio)
     assert moves == collaborative_decision(agreed, st_).moves
     if prio == sc.priorities:
+        SAME_ORDER()
         assert moves == make_resolver("collaborative").decide(sc, st_)
+    else:
+        REORDERED()
 
 
 def test_dynamic_priority_n3_exhaustive_safe_and_registered():
@@ -93,6 +109,7 @@ def test_dynamic_priority_n3_exhaustive_safe_and_registered():
         tally.add(r)
         equity.add(r)
     assert tally.outcomes["safe"] == 13840
+    # regression pin: 1.0637 and the equity figures below are this program's own measurements
     assert tally.inefficiency == pytest.approx(1.0637, abs=1e-4)  # fixed priorities: 1.0548
     fixed = EquityTally(HEX2)
     fixed_job = Job.of(lattice=HEX2, n=3, min_len=4, fuel=20, resolver_name="collaborative",

@@ -18,16 +18,32 @@ SUITE = ROOT / "examples" / "test_my_rules.py"
 WEAK = ROOT / "examples" / "weak-rules.toml"
 
 
-def run_suite(tmp_path: Path, rules: Path | None) -> subprocess.CompletedProcess:
+def suite_env(tmp_path: Path, rules: Path | None = None) -> dict[str, str]:
+    """The environment of the suite's subprocess: this working tree first on the path,
+    so it tests the code beside it, not whatever copy of the package is installed."""
     env = {k: v for k, v in os.environ.items() if not k.startswith(("AAM_", "PYTEST_"))}
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])
     env["AAM_TRACE_DIR"] = str(tmp_path / "traces")
     if rules is not None:
         env["AAM_RULES"] = str(rules)
+    return env
+
+
+def run_suite(tmp_path: Path, rules: Path | None) -> subprocess.CompletedProcess:
     # cwd=tmp_path: hypothesis writes its .hypothesis/patches there, not into the repo.
     return subprocess.run(
         [sys.executable, "-m", "pytest", str(SUITE), "-q", "-p", "no:cacheprovider", "--rootdir", str(ROOT)],
-        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600,
+        cwd=tmp_path, env=suite_env(tmp_path, rules), capture_output=True, text=True, timeout=600,
     )
+
+
+def test_the_suite_imports_this_working_tree(tmp_path):
+    # Whatever is installed (an older release, another worktree), the subprocess must
+    # import the packages of this tree: else the tests below check some other code.
+    probe = "import checkers, models, resolvers; print(checkers.__file__, models.__file__, resolvers.__file__)"
+    out = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env=suite_env(tmp_path),
+                         capture_output=True, text=True, timeout=60, check=True).stdout.split()
+    assert len(out) == 3 and all(Path(f).resolve().is_relative_to(ROOT) for f in out), out
 
 
 def test_the_example_suite_passes_on_the_paper_rules(tmp_path):
@@ -47,7 +63,7 @@ def test_the_example_suite_fails_on_the_weak_rules(weak_run):
     _, result = weak_run
     assert result.returncode == 1
     out = result.stdout
-    assert "4 failed, 2 passed" in out
+    assert "4 failed, 2 passed" in out  # regression pin: the suite (6 tests) on weak-rules.toml when this test was written
     assert "assert_exactly_one_gives_way: neither gives way in a vertex conflict under rules 'weak-forgot-300'" in out
     assert "assert_keeps_separation: aircraft 0 and 1 lose separation" in out
     # hypothesis < 6.16x says "Falsifying example", newer releases "Failing test case"

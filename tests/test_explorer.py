@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from checkers.results import run_configuration
@@ -21,6 +21,8 @@ from resolvers.implicit import ImplicitResolver, implicit_decision
 from resolvers.implicit_batch import ImplicitBatch
 from resolvers.registry import make_resolver
 from resolvers.rules import DEFAULT_RULES, GIVE_WAY
+
+from .helpers import Hits
 
 LAT = hex_lattice(2)
 IMPLICIT = ImplicitResolver()
@@ -63,6 +65,7 @@ def test_n4_exact_counts_and_sample_agrees_with_simulator():
     confs = list(space)
     got = _explicit(confs, IMPLICIT)
     outcomes = [g[0] for g in got]
+    # regression pin: the N = 4 counts as measured; the simulator check below re-derives every loss
     assert (outcomes.count("safe"), outcomes.count("loss_of_separation"), outcomes.count("fuel_emergency")) == (122_285, 130, 0)
     sample = space.sample_indices(1500, 7)
     los = [i for i, o in enumerate(outcomes) if o == "loss_of_separation"]
@@ -83,6 +86,7 @@ def test_livelock_lasso_outcomes_and_fuel_applied_at_the_end(n3):
         got = _explicit(n3[:2000], resolver, fuel=fuel)
         assert got == _reference(n3[:2000], resolver, fuel=fuel)
     kinds = [g[1] for g in _explicit(n3, resolver)]
+    # regression pin: 30 livelocks, the first at 533, as measured
     assert kinds.count("livelock") == 30 and kinds[533] == "livelock"
 
 
@@ -127,16 +131,25 @@ def test_bfs_finds_nothing_when_safe(n3):
     assert shortest_counterexample(system, [system.initial(Scenario.of(LAT, c)) for c in n3[:500]], depth=20) is None
 
 
+#: Without a conflict both decisions are the nominal moves: count the examples that had one.
+DECIDED_CONFLICTS = Hits(10, "a state with a conflict to resolve")
+
+
+@DECIDED_CONFLICTS.require
 @settings(max_examples=150, deadline=None)
 @given(states(LAT, n=st.integers(1, 6), any_priorities=True), rule_tables())
 def test_batch_decision_equals_implicit_decision(drawn, rules):
+    # The batch decision covers one-step look-ahead only (a drawn look-ahead of 2 is
+    # discarded, not counted as a pass).
+    assume(rules.lookahead == 1)
     scenario, state = drawn
     order = sorted(range(scenario.n), key=lambda k: scenario.priorities[k])
     P = np.array([[state.positions[k] for k in order]])
     H = np.array([[state.headings[k] for k in order]])
     D = np.array([[scenario.destinations[k] for k in order]])
-    if rules.lookahead != 1:
-        return
     moves = ImplicitBatch(LAT, rules).moves(P, H, D)[0]
-    ref = implicit_decision(scenario, state, rules).moves
+    decision = implicit_decision(scenario, state, rules)
+    ref = decision.moves
+    if decision.conflicts:
+        DECIDED_CONFLICTS()
     assert tuple(int(moves[s]) for s in range(len(order))) == tuple(ref[k] for k in order)

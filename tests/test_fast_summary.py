@@ -43,6 +43,9 @@ def test_fast_summary_equals_per_configuration_results(tmp_path, capsys, argv):
     assert fast[1]["first_violation"] == ref[1]["first_violation"]
     fast_traces = sorted(p.name for p in (tmp_path / "fast").iterdir())  # --traces creates the folder
     assert fast_traces == sorted(p.name for p in (tmp_path / "slow").iterdir())
+    # Agreeing on "no traces" checks nothing: a run with violations must have written some.
+    violated = fast[1]["outcomes"]["safe"] < fast[1]["configurations"]
+    assert bool(fast_traces) == violated
     for name in fast_traces:
         assert (tmp_path / "fast" / name).read_text() == (tmp_path / "slow" / name).read_text()
 

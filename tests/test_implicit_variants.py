@@ -20,7 +20,7 @@ from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver, implicit_decision
 from resolvers.rules import DEFAULT_RULES, RightOfWay, load_rules
 
-from .helpers import D, scenario_at
+from .helpers import D, Hits, scenario_at
 
 HEX2 = parse_lattice("hex:2")
 AHEAD = DEFAULT_RULES.with_(lookahead=2, name="lookahead-2")
@@ -57,6 +57,11 @@ def test_an_aircraft_landing_next_step_has_no_second_move():
     assert implicit_decision(sc, st, AHEAD).lookahead_conflicts == ()
 
 
+#: The look-ahead must actually add a conflict in enough examples, or the test is the plain table's.
+LOOKAHEAD_SEEN = Hits(3, "a look-ahead conflict")
+
+
+@LOOKAHEAD_SEEN.require
 @settings(max_examples=150, deadline=None)
 @given(states(HEX2, n=3))
 def test_look_ahead_only_adds_give_way_aircraft(drawn):
@@ -66,6 +71,8 @@ def test_look_ahead_only_adds_give_way_aircraft(drawn):
     assert a.give_way <= b.give_way
     if not b.lookahead_conflicts:
         assert b.moves == a.moves and b.give_way == a.give_way
+    else:
+        LOOKAHEAD_SEEN()
     assert set(b.lookahead_conflicts).isdisjoint(b.conflicts)
 
 
@@ -106,15 +113,18 @@ def _tally(rules: RightOfWay, n: int) -> Tally:
 def test_look_ahead_n3_exhaustive_is_safe_and_a_little_less_efficient():
     t = _tally(AHEAD, 3)
     assert t.outcomes["safe"] == 13840
+    # regression pin: measured by this program, not derived independently
     assert t.inefficiency == pytest.approx(1.0793, abs=1e-4)  # default rules: 1.0777
 
 
 def test_head_on_by_last_heading_loses_separation_with_three_aircraft():
     t = _tally(BY_HEADING, 3)
+    # regression pin: 117 of 13,840, as measured (README)
     assert t.outcomes[LOSS_OF_SEPARATION] == 117 and t.outcomes["fuel_emergency"] == 0
 
 
 @pytest.mark.slow
+# regression pin: the N = 4 counts as measured (README)
 @pytest.mark.parametrize("rules, los", [(AHEAD, 49), (BY_HEADING, 3185), (DEFAULT_RULES, 130)])
 def test_variant_counts_n4(rules, los):
     t = _tally(rules, 4)

@@ -27,6 +27,8 @@ from resolvers.base import Resolver
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import DEFAULT_RULES, GIVE_WAY, STAND_ON, RightOfWay, load_rules
 
+from .helpers import Hits
+
 H2 = hex_lattice(2)
 DEFAULT = ImplicitResolver()
 NO_HEAD_ON_RULES = DEFAULT_RULES.with_(actions=((60, GIVE_WAY), (120, GIVE_WAY), (180, STAND_ON)), name="no-head-on")
@@ -77,13 +79,20 @@ def test_separation_horizon_and_the_default_head_on_rule(tmp_path):
         assert_safe(NO_HEAD_ON, HEAD_ON, trace_dir=tmp_path)
 
 
-@settings(max_examples=60, deadline=None)
+#: The checks run only when the property fails: count the failures.
+#: About one drawn state in fifteen fails within 3 steps: 150 examples make ~10.
+FAILURES_CHECKED = Hits(3, "a failure whose trace was replayed")
+
+
+@FAILURES_CHECKED.require
+@settings(max_examples=150, deadline=None)
 @given(states(H2, (2, 4)))
 def test_failures_from_arbitrary_states_replay_from_their_start(tmp_path_factory, pair):
     scenario, state = pair
     try:
         assert_keeps_separation(NO_HEAD_ON, scenario, state, steps=3, trace_dir=tmp_path_factory.getbasetemp())
     except PropertyFailure as failure:
+        FAILURES_CHECKED()
         trace = parse_trace(failure.trace)
         assert trace.start == state or (trace.start is None and failure.trace["steps"][0]["t"] == 0)
         assert failure.trace["violation"]["t"] <= 3

@@ -12,6 +12,8 @@ from models.navigation import initial_direction, nominal_direction
 from resolvers.implicit import ImplicitResolver, implicit_decision
 from resolvers.rules import DEFAULT_RULES
 
+from .helpers import Hits
+
 ANY_LATTICE = lattices(max_obstacles=3, min_len=1)
 
 
@@ -35,12 +37,18 @@ def test_navigation_reduces_distance_by_one(pair):
         assert lat.dist(nxt, dest) == lat.dist(p, dest) - 1
 
 
+#: Most drawn states have no conflict: the loop below must still check enough of them.
+CONFLICTS_CHECKED = Hits(20, "a pairwise conflict checked")
+
+
+@CONFLICTS_CHECKED.require
 @settings(max_examples=300)
 @given(states(hex_lattice(3), st.integers(2, 6)))
 def test_exactly_one_aircraft_gives_way_in_each_pairwise_conflict(pair):
     scenario, state = pair
     dec = implicit_decision(scenario, state)
     for i, j in dec.conflicts:
+        CONFLICTS_CHECKED()
         a_i, a_j = dec.nominal[i], dec.nominal[j]
         assert DEFAULT_RULES.gives_way(a_i, a_j) != DEFAULT_RULES.gives_way(a_j, a_i)
         # and the give-way set G records exactly that aircraft

@@ -20,6 +20,8 @@ from resolvers.plans import Plan, plan_is_valid, shortest_path_plan, without_cyc
 from resolvers.registry import make_resolver
 from resolvers.strategic import StrategicResolver, strategic_optimum
 
+from .helpers import Hits
+
 HEX2 = hex_lattice(2)
 
 
@@ -71,11 +73,19 @@ def small_problems(draw):
     return lat, conf, max(fuel, 1)
 
 
+#: Both answers must occur: agreeing on "infeasible" alone would check little.
+INFEASIBLE_AGREED = Hits(10, "both infeasible")
+OPTIMUM_AGREED = Hits(40, "both the same optimum")
+
+
+@INFEASIBLE_AGREED.require
+@OPTIMUM_AGREED.require
 @settings(max_examples=150, deadline=None)
 @given(small_problems())
 def test_mip_agrees_with_joint_state_search(problem):
     lat, conf, fuel = problem
     expected = joint_search_optimum(lat, conf, fuel)
+    (INFEASIBLE_AGREED if expected is None else OPTIMUM_AGREED)()
     plain = strategic_optimum(lat, conf, fuel=fuel, shortcuts=False)
     fast = strategic_optimum(lat, conf, fuel=fuel)
     for opt in (plain, fast):
@@ -105,7 +115,10 @@ def test_highs_and_cbc_agree():
     for conf in space.sample(5, 3):
         a = strategic_optimum(HEX2, conf, fuel=10, shortcuts=False, solver="cbc")
         b = strategic_optimum(HEX2, conf, fuel=10, shortcuts=False, solver="highs")
-        assert (a.status, a.total) == (b.status, b.total) == (OPTIMAL, a.total)
+        # The total a second way (the exact shortcuts, then at most one MIP), not a.total itself.
+        expected = strategic_optimum(HEX2, conf, fuel=10).total
+        assert expected is not None
+        assert (a.status, a.total) == (b.status, b.total) == (OPTIMAL, expected)
 
 
 def _head_on():
@@ -170,7 +183,8 @@ def test_priorities_change_the_plan_not_the_optimum():
         opt, plan = resolver.plan_for(Scenario.of(HEX2, conf, prio))
         assert plan_is_valid(HEX2, conf, plan, fuel=20)
         totals.add((opt.total, plan.total))
-    assert len(totals) == 1
+    expected = strategic_optimum(HEX2, conf, fuel=20).total
+    assert expected is not None and totals == {(expected, expected)}
 
 
 def test_bad_solver_is_a_one_line_error():

@@ -25,6 +25,8 @@ from models.traffic import flight_plans as all_plans
 from resolvers.implicit import ImplicitResolver, implicit_decision
 from resolvers.rules import DEFAULT_RULES, HEAD_ON, STAND_ON, RightOfWay
 
+from .helpers import Hits
+
 H2 = hex_lattice(2)
 FIND = settings(derandomize=True, database=None, max_examples=3000, suppress_health_check=list(HealthCheck))
 #: The paper's table with 180° standing on: every head-on pair collides.
@@ -157,11 +159,18 @@ def test_conflicts_are_geometrically_possible(conflict):
     assert conflict.kind == "vertex" or (a_j - a_i) % 6 == 3  # only opposite moves swap
 
 
+#: Both sides may answer "no conflict": count the examples where they agree on some.
+CONFLICTS_FOUND = Hits(8, "a state with a conflict")
+
+
+@CONFLICTS_FOUND.require
 @settings(max_examples=100)
 @given(states(H2, (2, 5)))
 def test_conflict_between_agrees_with_the_implicit_decision(pair):
     scenario, state = pair
     listed = set(implicit_decision(scenario, state).conflicts)
+    if listed:
+        CONFLICTS_FOUND()
     found = {
         (i, j)
         for i in range(scenario.n)
