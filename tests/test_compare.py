@@ -9,7 +9,14 @@ import pytest
 
 from checkers.cli.check_safety import main as check_safety
 from checkers.cli.compare_resolvers import main as compare
-from checkers.report.claims import RunSummary, evaluate_claims, load_summary, render_report
+from checkers.report.claims import VERDICTS, RunSummary, evaluate_claims, load_summary, render_report
+from checkers.report.fuel import FuelCurve, fuel_loads, outcome_at_fuel, strategic_fuel_curve
+from checkers.results import run_configuration
+from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE, LossOfSeparation
+from models.lattice import parse_lattice
+from models.traffic import Configuration, ConfigurationSpace
+from resolvers.registry import make_resolver
+from resolvers.strategic import StrategicResolver
 from checkers.campaigns.store import ResultStore
 from checkers.traces.format import load_trace, replay
 
@@ -60,27 +67,167 @@ def test_our_model_breaks_the_fuel_emergency_and_speed_claims():
 
 def test_missing_runs_are_not_judged():
     [claim] = evaluate_claims([summary("implicit", 3, ineff=1.1)], [3, 4])
-    assert claim.holds is None
+    assert claim.holds is None and claim.verdict == "not tested"
+
+
+TWO_N_CLAIMS = ("The implicit fuel-emergency probability changes little", "Implicit loses separation only with")
+
+
+@pytest.mark.parametrize("ns", [[3], [3, 3], [4]])
+def test_one_number_of_aircraft_leaves_the_two_n_claims_not_tested(ns):
+    # Numbers that would make every claim hold with two N (as in the test above).
+    runs = [summary("implicit", 3, ineff=1.20, fe=0.010, los=0.002, secs=2e-3),
+            summary("collaborative", 3, ineff=1.10, secs=0.8e-3), summary("strategic", 3, ineff=1.05, secs=0.5)]
+    runs = [RunSummary(**{**r.__dict__, "n": ns[0]}) for r in runs]
+    claims = evaluate_claims(runs, ns, {str(ns[0]): {"k": 5, "seconds_mean": 1.0}})
+    two_n = [c for c in claims if c.text.startswith(TWO_N_CLAIMS)]
+    assert len(two_n) == 2 and all(c.holds is None and "needs two numbers of aircraft" in c.evidence for c in two_n)
+    assert "between 3 and 3" not in " ".join(c.text for c in claims)
+    assert all(c.holds is True for c in claims if c not in two_n)  # the rest is judged, and holds
+    assert {c.verdict for c in claims} == {VERDICTS[True], VERDICTS[None]}
+
+
+def test_nobody_losing_separation_below_the_papers_n_is_not_tested_but_at_it_does_not_hold():
+    def runs(n):
+        return [summary("implicit", n, ineff=1.2), summary("collaborative", n, ineff=1.1),
+                summary("strategic", n, ineff=1.05)]
+
+    def only_implicit(ns, rs):
+        return next(c for c in evaluate_claims(rs, ns) if c.text.startswith("Only implicit resolution loses"))
+
+    assert only_implicit([3], runs(3)).holds is None
+    assert only_implicit([3, 4], runs(3) + runs(4)).holds is False
+    lossy = runs(3) + [summary("implicit", 4, ineff=1.2, los=0.001)] + runs(4)[1:]
+    assert only_implicit([3, 4], lossy).holds is True
+
+
+def test_plain_mip_claim_is_not_tested_without_its_timings():
+    runs = [summary(r, n, ineff=1.1) for n in (3, 4) for r in ("implicit", "collaborative", "strategic")]
+    [mip] = [c for c in evaluate_claims(runs, [3, 4]) if "plain MIP" in c.text]
+    assert mip.holds is None
+
+
+# -- fuel curve ---------------------------------------------------------------------------
+HEX2 = parse_lattice("hex:2")
+
+
+def test_outcome_at_fuel_by_hand():
+    conf = ConfigurationSpace(HEX2, 2).unrank(0)
+    safe = lambda flown: summary_result(conf, SAFE, flown)  # noqa: E731
+    assert [outcome_at_fuel(safe((4, 6)), f) for f in (4, 5, 6, 20)] == [FUEL_EMERGENCY, FUEL_EMERGENCY, SAFE, SAFE]
+    los = summary_result(conf, LOSS_OF_SEPARATION, (3, 3), LossOfSeparation(3, (0, 1), "vertex", 0))
+    assert [outcome_at_fuel(los, f) for f in (2, 3, 4)] == [FUEL_EMERGENCY, LOSS_OF_SEPARATION, LOSS_OF_SEPARATION]
+    assert outcome_at_fuel(summary_result(conf, FUEL_EMERGENCY, (20, 20)), 4) == FUEL_EMERGENCY
+
+
+def summary_result(conf, outcome, flown, los=None):
+    from checkers.results import ConfigResult
+
+    return ConfigResult(conf, outcome, "late" if outcome == FUEL_EMERGENCY else None, flown, los, 0.0)
+
+
+@pytest.mark.parametrize("resolver", ["implicit", "collaborative", "collaborative-greedy"])
+def test_curve_read_off_one_run_is_the_run_at_each_fuel(resolver):
+    """Derived a second way: every configuration simulated again at every fuel load."""
+    space = ConfigurationSpace(HEX2, 3)
+    fuels = fuel_loads(space, fuel=20)
+    assert fuels == tuple(range(4, 21))  # hex:2: every plan of length >= 4 is 4 long
+    res = make_resolver(resolver)
+    curve, direct = FuelCurve(fuels), [0] * len(fuels)
+    for conf in space.sample(300, 5):
+        curve.add(run_configuration(HEX2, conf, res, fuel=20))
+        for k, f in enumerate(fuels[:4]):  # above 7 nobody is late (checked below)
+            direct[k] += run_configuration(HEX2, conf, res, fuel=f).outcome == FUEL_EMERGENCY
+    assert curve.configurations == 300
+    assert curve.emergencies[:4] == direct[:4]
+    assert curve.emergencies[0] > curve.emergencies[1] > 0  # the check saw fuel emergencies
+    assert curve.emergencies[4:] == [0] * (len(fuels) - 4)
+
+
+def test_strategic_curve_is_the_resolver_run_at_each_fuel():
+    space = ConfigurationSpace(HEX2, 3)
+    indices = space.sample_indices(25, 3)
+    fuels = (4, 5, 6)
+    doc = strategic_fuel_curve(space, indices, fuels=fuels, set_text="sample")
+    direct = [sum(run_configuration(HEX2, space.unrank(i), StrategicResolver(fuel=f), fuel=f).outcome == FUEL_EMERGENCY
+                  for i in indices) for f in fuels]
+    assert doc["fuel_emergency"] == direct and doc["configurations"] == 25
+    assert direct[0] > 0  # some need a detour, so fuel 4 is short
+
+
+def test_head_on_pair_runs_out_of_fuel_only_at_the_plan_length():
+    # Along the row r = 0 both shortest paths meet: one aircraft must detour one edge.
+    conf = Configuration.from_coords(HEX2, [((-2, 0), (2, 0)), ((2, 0), (-2, 0))])
+    space = ConfigurationSpace(HEX2, 2)
+    index = next(i for i in range(len(space)) if space.unrank(i).plans == conf.plans)
+    doc = strategic_fuel_curve(space, [index], fuels=(4, 5, 6), set_text="one")
+    assert doc["fuel_emergency"] == [1, 0, 0]
 
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
     store = out / "store.sqlite"
-    args = ["--n", "2", "--slow-sample", "30", "--mip-sample", "1", "--large-n", "--workers", "1",
+    args = ["--n", "2", "--slow-sample", "30", "--mip-sample", "1", "--fuel-sample", "40", "--workers", "1",
             "--no-progress", "--store", str(store), "-o", str(out)]
-    assert compare(args) == 0  # nothing in the main runs loses separation with 2 aircraft
+    # Nothing in the main runs loses separation with 2 aircraft, but one N leaves claims
+    # not tested: exit 3, not 0.
+    assert compare(args) == 3
     return out, args, store
 
 
 def test_report_files_links_and_figures(report):
     out, _, _ = report
     index = (out / "index.md").read_text()
-    for fig in ("fig4_inefficiency", "fig5_fuel_emergency", "fig6_loss_of_separation", "fig7_compute_seconds", "equity_n2"):
+    figures = ("fig4_inefficiency", "fig5_fuel_emergency", "fig5_fuel_curve", "fig6_loss_of_separation",
+               "fig7_compute_seconds", "equity_n2")
+    for fig in figures:
         assert (out / f"{fig}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     links = re.findall(r"\]\(([^)]+)\)", index)
-    assert links and all((out / link).is_file() for link in links)
+    assert len(links) >= len(figures) and all((out / link).is_file() for link in links)
     assert "| Only implicit resolution has fuel emergencies (Fig. 5) | **does not hold** |" in index
+    verdicts = dict(re.findall(r"^\| ([^|]+?) \| (\*\*holds\*\*|\*\*does not hold\*\*|not tested) \|", index, re.M))
+    assert len(verdicts) == 11
+    two_n = {text: v for text, v in verdicts.items() if text.startswith(TWO_N_CLAIMS)}
+    assert len(two_n) == 2 and set(two_n.values()) == {"not tested"}
+
+
+def test_report_fuel_curves(report):
+    out, _, _ = report
+    runs = {r["label"]: r for r in json.loads((out / "summary.json").read_text())["runs"] if r["group"] == "main"}
+    assert set(runs) == {"implicit", "collaborative", "strategic"}
+    for label, run in runs.items():
+        curve = run["fuel_curve"]
+        assert curve["fuels"] == list(range(4, 21))
+        # At the run's own fuel the curve is the run's P(fuel emergency) (derived both ways).
+        assert curve["p_fuel_emergency"][-1] == run["metrics"]["p_fuel_emergency"] or label == "strategic"
+        assert curve["fuel_emergency"] == sorted(curve["fuel_emergency"], reverse=True)  # less fuel, more emergencies
+        assert curve["fuel_emergency"][0] > 0
+    assert runs["strategic"]["fuel_curve"]["configurations"] == 40
+    assert runs["implicit"]["fuel_curve"]["configurations"] == 1050
+
+
+def test_summary_lines_and_exit_status_say_what_was_tested(tmp_path, capsys):
+    base = ["--n", "2", "--slow-sample", "20", "--no-oracle", "--mip-sample", "0", "--no-variants", "--no-fuel-curve",
+            "--workers", "1", "--no-progress"]
+    # Fuel 4 is every plan's length: a detour is a fuel emergency, so exit 1 whatever was tested.
+    assert compare([*base, "--fuel", "4", "-o", str(tmp_path / "short")]) == 1
+    out = capsys.readouterr().out
+    assert "exit 1: lost separation or ran out of fuel at fuel 4: N=2 implicit, N=2 collaborative" in out
+    assert compare([*base, "-o", str(tmp_path / "one")]) == 3
+    out = capsys.readouterr().out
+    # Not tested: the two two-N claims, "only implicit loses separation" (nobody does with
+    # 2 aircraft; the paper's losses are at 4) and the plain MIP (--mip-sample 0).
+    assert re.search(r"claims: \d+ hold, \d+ do not hold, 4 not tested \(of 10\)", out), out
+    assert out.count("not tested  ") == 4 and "exit 3:" in out
+
+
+def test_help_documents_the_exit_status_and_the_costs(capsys):
+    assert compare(["--help"]) == 0
+    text = capsys.readouterr().out
+    for needle in ("exit status:", "  3  report written", "--slow-sample all", "--large-n 5 6", "--fuel-sample all",
+                   "--no-fuel-curve"):
+        assert needle in text, needle
 
 
 def test_report_numbers_are_the_check_safety_numbers(report, capsys):
@@ -107,7 +254,7 @@ def test_variant_counterexample_trace_replays(report):
 
 def test_rerun_with_the_store_recomputes_nothing(report):
     out, args, store = report
-    assert compare(args) == 0
+    assert compare(args) == 3
     with ResultStore(store) as s:
         computed = s._db.execute(
             "SELECT campaign, computed FROM sessions ORDER BY id").fetchall()
