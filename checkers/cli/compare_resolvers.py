@@ -32,13 +32,15 @@ one by one (holds / does not hold / not tested), measure optimality gaps against
 oracle, P(fuel emergency) against the fuel load, rule-set variants and equity, and write
 a Markdown report with PNG figures and counterexample traces.
 
-The defaults finish in about a minute for N = 3 and in a few minutes for N = 3 4 on two
-cores (hex:2; strategic and the oracle on a sample where a space has more than 15,000
-configurations).  The long campaigns are opt-in; their cost on two cores (hex:2):
-  --slow-sample all   strategic and the oracle exhaustive: N = 4 adds ~10 min
-  --large-n 5         implicit and collaborative at N = 5: ~5 min (--large-sample K to sample)
-  --large-n 5 6       N = 6 on top: ~1 h (collaborative 3.5 M configurations)
-  --fuel-sample all   strategic's fuel curve exhaustive: ~2 min at N = 3, ~1 h at N = 4
+Cost (hex:2, 2 cores shared with other jobs, load ~10; an idle machine is ~4x faster):
+the default N = 3 took 4 min, --n 3 4 took 20 min (strategic and the oracle sampled
+where a space has more than 15,000 configurations: N = 4).  Opt-in campaigns, at the
+rates measured in those runs:
+  --slow-sample all   strategic and the oracle exhaustive: N = 4 adds ~1 h
+  --large-n 5         implicit (explicit engine) and collaborative at N = 5: ~15 min
+  --large-n 5 6       N = 6 on top: ~1.5 h more (--large-sample K samples collaborative)
+  --fuel-sample all   strategic's fuel curve exhaustive: ~5 min at N = 3, ~2 h at N = 4
+  --no-variants       saves ~40 s at N = 3, ~6 min at N = 4
 """
 
 EPILOG = """\
@@ -53,8 +55,8 @@ A claim the paper makes that does not hold in our model is a finding of the repo
 a failure of the command: it never changes the exit status.
 
 examples:
-  compare-resolvers --n 3 -o report/                    # about a minute
-  compare-resolvers --n 3 4 -o report/                  # a few minutes
+  compare-resolvers --n 3 -o report/                    # minutes
+  compare-resolvers --n 3 4 -o report/                  # 5-20 minutes
   compare-resolvers --n 3 4 --slow-sample all --store campaign.sqlite -o docs/report
   compare-resolvers --n 3 --no-variants --large-n 5 --scheduler tcp://127.0.0.1:8786 -o report/
 """
@@ -80,19 +82,19 @@ def build_parser() -> Parser:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of every sample (default 0)")
     p.add_argument("--no-oracle", dest="oracle", action="store_false", help="skip the optimality gaps")
     p.add_argument("--mip-sample", type=int, default=5, metavar="K",
-                   help="time the plain MIP (no shortcuts, ~0.5 s each) on K configurations per N (default 5; 0 skips)")
+                   help="time the plain MIP (no shortcuts, 0.5-1 s each on an idle core) on K configurations per N "
+                        "(default 5; 0 skips)")
     p.add_argument("--no-variants", dest="variants", action="store_false",
-                   help="skip the rule-set variants (4 extra campaigns per N: ~10 s at N = 3, ~1.5 min at N = 4)")
+                   help="skip the rule-set variants (4 extra campaigns per N)")
     p.add_argument("--large-n", type=positive_int, nargs="*", metavar="N", default=[],
-                   help="larger N for implicit and collaborative (default none; 5 6 on hex:2 is about an hour)")
+                   help="larger N for implicit and collaborative (default none; see the costs above)")
     p.add_argument("--large-sample", type=positive_int, metavar="K",
                    help="collaborative at the larger N on a sample of K (implicit stays exhaustive: it has a fast engine)")
     p.add_argument("--no-fuel-curve", dest="fuel_curve", action="store_false",
                    help="skip P(fuel emergency) against the fuel load (implicit and collaborative cost nothing extra; "
                         "strategic solves its sample again at lower fuel)")
     p.add_argument("--fuel-sample", type=sample_size, default=1000, metavar="K",
-                   help="strategic's fuel curve on a sample of K configurations per N (default 1000, ~10 s at N = 3; "
-                        "'all': exhaustive)")
+                   help="strategic's fuel curve on a sample of K configurations per N (default 1000; 'all': exhaustive)")
     p.add_argument("--note", action="append", default=[], metavar="TEXT",
                    help="a note for the report's Notes section (repeatable): the machine, the occasion")
     p.add_argument("--workers", type=positive_int, metavar="K", help="local worker processes (default: every local core)")

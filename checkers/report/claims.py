@@ -251,10 +251,15 @@ def _fuel_curve_figure(path: Path, runs: Sequence[RunSummary]) -> None:
     for r in runs:
         c = r.fuel_curve
         label = f"{r.label}, {r.n} aircraft" + ("" if c["set"] == "exhaustive" else f" ({c['set']})")
-        ax.plot(c["fuels"], [100 * p for p in c["p_fuel_emergency"]], styles[ns.index(r.n) % len(styles)],
-                color=colours[r.label], marker="o", markersize=3, label=label)
+        # Log scale: the curve falls by orders of magnitude within a few edges; 0 is not drawn.
+        ax.plot(c["fuels"], [100 * p if p > 0 else float("nan") for p in c["p_fuel_emergency"]],
+                styles[ns.index(r.n) % len(styles)], color=colours[r.label], marker="o", markersize=3, label=label)
+    ax.set_yscale("log")
+    fuels = runs[0].fuel_curve["fuels"]
+    ax.set_xlim(fuels[0] - 0.5, fuels[-1] + 0.5)  # every fuel load, also those where nobody runs out
+    ax.set_xticks(fuels[::2] if len(fuels) > 10 else fuels)
     ax.set_xlabel("fuel load (edges)")
-    ax.set_ylabel("% of configurations")
+    ax.set_ylabel("% of configurations (log; 0 not drawn)")
     ax.set_title("Figure 5 as a curve: P(fuel emergency) against the fuel load")
     ax.legend(fontsize=7)
     fig.tight_layout()
