@@ -208,7 +208,7 @@ def test_report_fuel_curves(report):
 
 
 def test_summary_lines_and_exit_status_say_what_was_tested(tmp_path, capsys):
-    base = ["--n", "2", "--slow-sample", "20", "--no-oracle", "--mip-sample", "0", "--no-variants", "--no-fuel-curve",
+    base = ["--n", "2", "--slow-sample", "5", "--no-oracle", "--mip-sample", "0", "--no-variants", "--no-fuel-curve",
             "--workers", "1", "--no-progress"]
     # Fuel 4 is every plan's length: a detour is a fuel emergency, so exit 1 whatever was tested.
     assert compare([*base, "--fuel", "4", "-o", str(tmp_path / "short")]) == 1

@@ -38,7 +38,7 @@ def loses_separation(resolver, scenario) -> bool:
 
 
 # -- lattices ---------------------------------------------------------------------------
-@settings(max_examples=60)
+@settings(max_examples=60, deadline=None)  # lattice building can exceed 200 ms on a shared machine
 @given(lattices(max_obstacles=4, min_origins=2))
 def test_lattices_are_connected_shapes_minus_obstacles_with_enough_origins(lat):
     base_spec = lat.spec.split("-minus-")[0]
