@@ -254,7 +254,12 @@ def test_variant_counterexample_trace_replays(report):
 
 def test_rerun_with_the_store_recomputes_nothing(report):
     out, args, store = report
+    before = json.loads((out / "summary.json").read_text())["runs"]
     assert compare(args) == 3
+    after = json.loads((out / "summary.json").read_text())["runs"]
+    # Results read back from the store give the same outcomes and fuel curves.
+    assert [(r["label"], r["metrics"]["outcomes"], r["fuel_curve"]) for r in after] == \
+        [(r["label"], r["metrics"]["outcomes"], r["fuel_curve"]) for r in before]
     with ResultStore(store) as s:
         computed = s._db.execute(
             "SELECT campaign, computed FROM sessions ORDER BY id").fetchall()

@@ -36,6 +36,7 @@ PAIRWISE_MUTANTS = {
 }
 
 #: name -> (mutant, number of N = 3 configurations of hex:2 that lose separation)
+# regression pin: 132 and 703 are counts this program measured, not derived independently
 EXPLORER_MUTANTS = {
     "give-way-turns-left": (DEFAULT_RULES.with_(give_way_turn=1, name="left"), 132),
     "no-re-choice": (DEFAULT_RULES.with_(rechoice=(), name="no-rechoice"), 703),

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 from models.lattice import Lattice
 from models.traffic import ConfigurationSpace
@@ -27,6 +27,9 @@ from checkers.report.claims import RunSummary
 from checkers.report.fuel import FuelCurve, fuel_independent, strategic_fuel_curve
 from checkers.traces.format import run_to_trace, trace_filename, write_trace
 
+if TYPE_CHECKING:
+    from checkers.campaigns.store import ResultStore
+
 __all__ = ["MAIN_RESOLVERS", "VARIANTS", "Spec", "default_specs", "run_spec", "oracle_records",
            "plain_mip_seconds", "strategic_curve"]
 
@@ -35,9 +38,14 @@ MAIN_RESOLVERS = ("implicit", "collaborative", "strategic")
 SLOW = ("strategic",)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Spec:
-    """One campaign of the report: a resolver (and rule set) at one N."""
+    """One campaign of the report: a resolver (and rule set) at one N.
+
+    ``group`` places it in the report (``main``: the three resolvers the claims judge,
+    ``variant``, ``large``); ``engine`` is the campaign engine; ``sample`` a sample size
+    (``None``: exhaustive, as is any sample at least the size of the space).
+    """
 
     label: str
     resolver: str
@@ -57,6 +65,7 @@ def _rules(**changes) -> RightOfWay:
     return DEFAULT_RULES.with_(**changes)
 
 
+#: ``(label, resolver, rules)`` of the rule-set variants run beside the main resolvers.
 VARIANTS = (
     ("collaborative-greedy (no backtracking)", "collaborative-greedy", None),
     ("collaborative-dynamic (dynamic priority)", "collaborative-dynamic", None),
@@ -82,17 +91,20 @@ def default_specs(
     ``slow_sample`` samples the strategic runs (``None``: exhaustive); ``large_sample``
     the collaborative ones at ``large_ns`` (implicit stays exhaustive: it has a fast engine).
     """
-    specs = [Spec(r, r, n, sample=slow_sample if r in SLOW else None) for n in ns for r in MAIN_RESOLVERS]
+    specs = [Spec(label=r, resolver=r, n=n, sample=slow_sample if r in SLOW else None)
+             for n in ns for r in MAIN_RESOLVERS]
     if variants:
-        specs += [Spec(label, r, n, "variant", rules, _engine_for(r, rules)) for n in ns for label, r, rules in VARIANTS]
+        specs += [Spec(label=label, resolver=r, n=n, group="variant", rules=rules, engine=_engine_for(r, rules))
+                  for n in ns for label, r, rules in VARIANTS]
     for n in large_ns:
         # Implicit has a fast engine and stays exhaustive; collaborative may be sampled.
-        specs += [Spec("implicit", "implicit", n, "large", None, "explicit"),
-                  Spec("collaborative", "collaborative", n, "large", None, "simulate", large_sample)]
+        specs += [Spec(label="implicit", resolver="implicit", n=n, group="large", engine="explicit"),
+                  Spec(label="collaborative", resolver="collaborative", n=n, group="large", sample=large_sample)]
     return specs
 
 
 def _indices(space: ConfigurationSpace, sample: int | None, seed: int) -> tuple[Sequence[int], str]:
+    """The indices to run (every one, or a seeded sample of ``sample``) and how the report names the set."""
     if sample is None or sample >= len(space):
         return range(len(space)), "exhaustive"
     return space.sample_indices(sample, seed), f"sample of {sample:,} (seed {seed})"
@@ -114,7 +126,7 @@ def _trace(out: Path, spec: Spec, lattice: Lattice, result: ConfigResult, resolv
 
 def run_spec(
     spec: Spec, *, lattice: Lattice, fuel: int, min_len: int, seed: int, out: Path, executor: Executor,
-    store, oracle: dict | None, show: bool, fuels: Sequence[int] = (), desc: str | None = None,
+    store: "ResultStore | None", oracle: dict | None, show: bool, fuels: Sequence[int] = (), desc: str | None = None,
 ) -> RunSummary:
     """Run one campaign; tally outcomes, equity, oracle gaps; write one trace per violation kind.
 
