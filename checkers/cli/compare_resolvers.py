@@ -33,7 +33,7 @@ oracle, P(fuel emergency) against the fuel load, rule-set variants and equity, a
 a Markdown report with PNG figures and counterexample traces.
 
 Cost (hex:2, 2 cores shared with other jobs, load ~10; an idle machine is ~4x faster):
-the default N = 3 took 4 min, --n 3 4 took 20 min (strategic and the oracle sampled
+the default N = 3 took 1.5-4 min, --n 3 4 took 20 min (strategic and the oracle sampled
 where a space has more than 15,000 configurations: N = 4).  Opt-in campaigns, at the
 rates measured in those runs:
   --slow-sample all   strategic and the oracle exhaustive: N = 4 adds ~1 h
@@ -55,7 +55,7 @@ A claim the paper makes that does not hold in our model is a finding of the repo
 a failure of the command: it never changes the exit status.
 
 examples:
-  compare-resolvers --n 3 -o report/                    # minutes
+  compare-resolvers --n 3 -o report/                    # 1.5-4 minutes
   compare-resolvers --n 3 4 -o report/                  # 5-20 minutes
   compare-resolvers --n 3 4 --slow-sample all --store campaign.sqlite -o docs/report
   compare-resolvers --n 3 --no-variants --large-n 5 --scheduler tcp://127.0.0.1:8786 -o report/
@@ -148,11 +148,9 @@ def _main(argv: list[str] | None = None) -> int:
                                             desc=label(f"N={n} MIP oracle"))
         if args.mip_sample > 0:
             for n in ns:
-                desc = label(f"N={n} plain MIP on {args.mip_sample}")
-                if show:
-                    print(desc, file=sys.stderr, flush=True)
                 plain_mip[str(n)] = plain_mip_seconds(lattice, n, fuel=args.fuel, min_len=args.min_len,
-                                                      k=args.mip_sample, seed=args.seed)
+                                                      k=args.mip_sample, seed=args.seed, show=show,
+                                                      desc=label(f"N={n} plain MIP (timing)"))
         for spec in specs:
             runs.append(run_spec(spec, lattice=lattice, fuel=args.fuel, min_len=args.min_len, seed=args.seed, out=out,
                                  executor=executor, store=store, oracle=oracles.get(spec.n) if spec.group == "main" else None,

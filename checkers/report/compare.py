@@ -185,16 +185,18 @@ def oracle_records(lattice: Lattice, n: int, *, fuel: int, min_len: int, sample:
     return {"records": records, "set": set_text}
 
 
-def plain_mip_seconds(lattice: Lattice, n: int, *, fuel: int, min_len: int, k: int, seed: int) -> dict:
+def plain_mip_seconds(lattice: Lattice, n: int, *, fuel: int, min_len: int, k: int, seed: int, show: bool = False,
+                      desc: str | None = None) -> dict:
     """Mean seconds of the strategic MIP alone (no exact shortcuts) on ``k`` sampled configurations."""
     import time
 
+    from checkers.progress import progress
     from resolvers.strategic import strategic_optimum
 
     space = ConfigurationSpace(lattice, n, min_len=min_len)
     indices, _ = _indices(space, k, seed)
     total = 0.0
-    for i in indices:
+    for i in progress(indices, total=len(indices), enabled=show, desc=desc or f"N={n} plain MIP"):
         start = time.perf_counter()
         strategic_optimum(lattice, space.unrank(i), fuel=fuel, shortcuts=False)
         total += time.perf_counter() - start
