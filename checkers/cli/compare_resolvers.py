@@ -32,15 +32,15 @@ one by one (holds / does not hold / not tested), measure optimality gaps against
 oracle, P(fuel emergency) against the fuel load, rule-set variants and equity, and write
 a Markdown report with PNG figures and counterexample traces.
 
-Cost (hex:2, 2 cores shared with other jobs, load ~10; an idle machine is ~4x faster):
-the default N = 3 took 1.5-4 min, --n 3 4 took 20 min (strategic and the oracle sampled
-where a space has more than 15,000 configurations: N = 4).  Opt-in campaigns, at the
-rates measured in those runs:
-  --slow-sample all   strategic and the oracle exhaustive: N = 4 adds ~1 h
-  --large-n 5         implicit (explicit engine) and collaborative at N = 5: ~15 min
-  --large-n 5 6       N = 6 on top: ~1.5 h more (--large-sample K samples collaborative)
-  --fuel-sample all   strategic's fuel curve exhaustive: ~5 min at N = 3, ~2 h at N = 4
-  --no-variants       saves ~40 s at N = 3, ~6 min at N = 4
+Cost (hex:2, 2 cores shared with other jobs, load 8-13; an idle machine is faster):
+the default N = 3 took 1.5-4 min, --n 3 4 took 13-20 min (strategic and the oracle
+sampled where a space has more than 15,000 configurations: N = 4).  Opt-in campaigns,
+extrapolated from the rates measured in those runs:
+  --slow-sample all   strategic and the oracle exhaustive: N = 4 adds 35-60 min
+  --large-n 5         implicit (explicit engine) and collaborative at N = 5: 8-15 min
+  --large-n 5 6       N = 6 on top: 40-90 min more (--large-sample K samples collaborative)
+  --fuel-sample all   strategic's fuel curve exhaustive: 3-5 min at N = 3, 1-2 h at N = 4
+  --no-variants       saves 30-80 s at N = 3, 4-6 min at N = 4
 """
 
 EPILOG = """\
@@ -56,7 +56,7 @@ a failure of the command: it never changes the exit status.
 
 examples:
   compare-resolvers --n 3 -o report/                    # 1.5-4 minutes
-  compare-resolvers --n 3 4 -o report/                  # 5-20 minutes
+  compare-resolvers --n 3 4 -o report/                  # 13-20 minutes
   compare-resolvers --n 3 4 --slow-sample all --store campaign.sqlite -o docs/report
   compare-resolvers --n 3 --no-variants --large-n 5 --scheduler tcp://127.0.0.1:8786 -o report/
 """
