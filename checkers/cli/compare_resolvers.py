@@ -33,7 +33,7 @@ oracle, P(fuel emergency) against the fuel load, rule-set variants and equity, a
 a Markdown report with PNG figures and counterexample traces.
 
 Cost (hex:2, 2 cores shared with other jobs, load 8-13; an idle machine is faster):
-the default N = 3 took 1.5-4 min, --n 3 4 took 13-20 min (strategic and the oracle
+the default N = 3 took 1.5-4 min, --n 3 4 took 12.5-20 min (strategic and the oracle
 sampled where a space has more than 15,000 configurations: N = 4).  Opt-in campaigns,
 extrapolated from the rates measured in those runs:
   --slow-sample all   strategic and the oracle exhaustive: N = 4 adds 35-60 min
@@ -56,7 +56,7 @@ a failure of the command: it never changes the exit status.
 
 examples:
   compare-resolvers --n 3 -o report/                    # 1.5-4 minutes
-  compare-resolvers --n 3 4 -o report/                  # 13-20 minutes
+  compare-resolvers --n 3 4 -o report/                  # 12.5-20 minutes
   compare-resolvers --n 3 4 --slow-sample all --store campaign.sqlite -o docs/report
   compare-resolvers --n 3 --no-variants --large-n 5 --scheduler tcp://127.0.0.1:8786 -o report/
 """
