@@ -232,7 +232,7 @@ def test_a_preferred_engine_takes_auto_and_is_skipped_with_its_reason_when_missi
 def test_registry_names_engines_and_refuses_unknown_ones():
     load_builtin()
     assert list(base.ENGINES)[:5] == ["kernel", "summary", "explicit", "simulate", "smt"]
-    assert list(base.BUILTIN) == ["kernel", "summary", "explicit", "simulate", "smt"]
+    assert list(base.BUILTIN) == ["kernel", "summary", "explicit", "simulate", "smt", "spin"]
     with pytest.raises(OptionError, match="unknown engine 'warp' \\(available: auto, kernel, summary, explicit, simulate, smt"):
         engine_named("warp")
 
