@@ -28,6 +28,7 @@ from models.errors import OptionError
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
+from resolvers.registry import make_resolver
 from resolvers.rules import load_rules
 
 ALL_STAND_ON = '[angles]\n60 = "stand_on"\n120 = "stand_on"\n180 = "stand_on"\n'
@@ -120,15 +121,17 @@ def test_summary_engine_tally_and_traces_equal_the_simulators(tmp_path, capsys, 
 def test_auto_explains_its_choice_on_stderr_and_in_json(tmp_path, capsys):
     code, s, err = _run(capsys, "--n", "2", "--results", str(tmp_path / "r.jsonl"))
     assert code == 0
-    line = "check-safety: auto: chose explicit (skipped summary: summary only: no per-configuration records " \
-           "(--results, --oracle))"
+    kernel = s["engine_choice"]["skipped"][0]  # the compiled kernel leaves small spaces to the explorer
+    assert kernel["engine"] == "kernel" and ("1,050 configurations" in kernel["reason"] or "numba" in kernel["reason"])
+    line = f"check-safety: auto: chose explicit (skipped kernel: {kernel['reason']}; summary: summary only: " \
+           "no per-configuration records (--results, --oracle))"
     assert err.strip() == line
-    assert s["engine_choice"] == {"engine": "explicit", "auto": True, "skipped": [
+    assert s["engine_choice"] == {"engine": "explicit", "auto": True, "skipped": [kernel,
         {"engine": "summary", "reason": "summary only: no per-configuration records (--results, --oracle)"}]}
-    code, s, err = _run(capsys, "--n", "2", "--resolver", "collaborative", "--sample", "50")
+    code, s, err = _run(capsys, "--n", "2", "--resolver", "collaborative-dynamic", "--sample", "50")
     assert code == 0 and s["engine"] == "simulate"
-    assert [k["engine"] for k in s["engine_choice"]["skipped"]] == ["summary", "explicit"]
-    assert "no vectorised step for the collaborative resolver" in err
+    assert [k["engine"] for k in s["engine_choice"]["skipped"]] == ["kernel", "summary", "explicit"]
+    assert "no vectorised step for the collaborative-dynamic resolver" in err
     code, s, err = _run(capsys, "--n", "2", "--engine", "summary")
     assert err == "" and s["engine_choice"] == {"engine": "summary", "auto": False, "skipped": []}
 
@@ -210,6 +213,7 @@ def test_a_verdict_only_engine_runs_through_the_same_command(registry, tmp_path,
 
 
 def test_a_preferred_engine_takes_auto_and_is_skipped_with_its_reason_when_missing(registry, tmp_path, capsys):
+    registry.pop("kernel", None)  # the real compiled kernel would decline this small space first
     kernel = register(FakeKernel(), before="summary")
     assert list(registry)[:2] == ["fake-kernel", "summary"]
     out = tmp_path / "k.jsonl"
@@ -227,9 +231,9 @@ def test_a_preferred_engine_takes_auto_and_is_skipped_with_its_reason_when_missi
 
 def test_registry_names_engines_and_refuses_unknown_ones():
     load_builtin()
-    assert list(base.ENGINES)[:4] == ["summary", "explicit", "simulate", "smt"]
-    assert list(base.BUILTIN) == ["summary", "explicit", "simulate", "smt", "spin"]
-    with pytest.raises(OptionError, match="unknown engine 'warp' \\(available: auto, summary, explicit, simulate, smt"):
+    assert list(base.ENGINES)[:5] == ["kernel", "summary", "explicit", "simulate", "smt"]
+    assert list(base.BUILTIN) == ["kernel", "summary", "explicit", "simulate", "smt", "spin"]
+    with pytest.raises(OptionError, match="unknown engine 'warp' \\(available: auto, kernel, summary, explicit, simulate, smt"):
         engine_named("warp")
 
 
@@ -242,16 +246,19 @@ def _request(**changes) -> Request:
 
 
 def test_choose_walks_the_preference_order_with_reasons():
+    collaborative = dict(resolver=make_resolver("collaborative-dynamic"), resolver_name="collaborative-dynamic")
     picks = {
         "summary": _request(),
         "explicit": _request(records=True),
-        "simulate": _request(records=True, workers=2),
+        "kernel": _request(records=True, workers=2),  # the compiled kernel on 2 threads
+        "simulate": _request(records=True, workers=2, **collaborative),
     }
     for expected, request in picks.items():
         assert choose(request).engine.name == expected
-    passed = choose(_request(store="x.sqlite")).passed_over
-    assert [name for name, _ in passed] == ["summary", "explicit"]
-    assert passed[0][1] == "runs in this process: no --store or --scheduler"
+    assert choose(_request(store="x.sqlite")).engine.name == "kernel"  # as campaign chunks
+    passed = choose(_request(store="x.sqlite", **collaborative)).passed_over
+    assert [name for name, _ in passed] == ["kernel", "summary", "explicit"]
+    assert passed[1][1] == "runs in this process: no --store or --scheduler"
 
 
 def test_report_verdict_follows_the_tally_and_is_checked():

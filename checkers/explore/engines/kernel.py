@@ -1,0 +1,162 @@
+"""The ``kernel`` engine: the implicit resolver compiled (numba), in constant memory.
+
+First in ``--engine auto``'s order: it takes every implicit-resolver request with
+``lookahead = 1`` on any lattice when numba is installed, and says why otherwise (numba
+missing, another resolver, ``lookahead = 2``), so auto takes the next engine.
+
+* Local runs (with or without ``--workers K``: K threads, default every local core) fly
+  chunks of configurations in native code in this process; summaries never build a
+  Python object per configuration and ``--results`` streams chunk by chunk, so memory
+  does not grow with the space.
+* ``--store`` / ``--scheduler`` run the same configurations as campaign chunks through the
+  kernel's chunk engine (:mod:`checkers.explore.chunks`), on local cores or a Dask
+  cluster, resumable.
+* An exhaustive summary on ``--scheduler`` without ``--store`` or records goes to the
+  cluster as summary tasks (slices of indices in, a few numbers out): the path for
+  spaces of billions (hex:3, N = 4).
+"""
+
+from __future__ import annotations
+
+import resource
+
+from checkers.explore.engines._campaign import exclusive_options, run_as_campaign
+from checkers.explore.engines.base import ENGINES, Engine, OnResult, Recorder, Report, Request, register
+from checkers.progress import progress_bar
+
+__all__ = ["KernelEngine"]
+
+
+#: Below this many configurations a local run goes to the vectorised explorer: measured
+#: whole-process CPU time, N = 3: summary 0.48 s, kernel 1.55 s; N = 4: 1.59 s and 1.70 s.
+SMALL = 50_000
+
+
+def _peak_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
+
+
+class KernelEngine(Engine):
+    name = "kernel"
+    description = ("compiled kernel (numba) for the implicit and collaborative resolvers: native code, constant "
+                   "memory, local threads "
+                   "(--workers), or campaign chunks with --store / --scheduler")
+
+    def unavailable(self) -> str | None:
+        from checkers.explore import kernel
+
+        return kernel.unavailable()
+
+    def refuses(self, request: Request) -> str | None:
+        from checkers.explore import kernel
+
+        return exclusive_options(request) or kernel.refuses(
+            resolver=request.resolver, lattice=request.lattice, n=request.n, space_size=len(request.space))
+
+    def declines(self, request: Request) -> str | None:
+        from checkers.explore.explicit import fast_batch
+
+        if request.total < SMALL and request.local and fast_batch(request.lattice, request.resolver, request.n):
+            return (f"{request.total:,} configurations: the vectorised explorer finishes first "
+                    "(the kernel's fixed cost is loading numba, about 0.8 s of CPU)")
+        return None
+
+    def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
+        if request.scheduler is not None and request.store is None and not request.records and request.exhaustive:
+            return self._on_cluster(request)
+        if request.store is not None or request.scheduler is not None:
+            return run_as_campaign(request, "kernel", on_result)
+        from checkers.explore import kernel
+
+        threads = kernel._threads(request.workers)
+        compile_seconds = kernel.ensure_compiled()
+        bar = progress_bar(total=request.total, enabled=request.progress,
+                           desc=f"N={request.n} {request.resolver_name} kernel")
+        indices = None if request.exhaustive else request.indices
+        try:
+            if not request.records:
+                s = kernel.summarise(request.space, request.resolver, fuel=request.fuel, indices=indices,
+                                     workers=threads, max_violations=request.max_violations, on_finished=bar.update)
+                report = Report(s.tally, s.first_violation, {k: v for k, v in s.violations.items() if v},
+                                complete=s.complete)
+                fallbacks, seconds = s.overflow, s.seconds
+            else:
+                recorder = Recorder(request, on_result)
+                complete = True
+                try:
+                    for r in kernel.results(request.space, request.resolver, fuel=request.fuel, indices=indices,
+                                            workers=threads):
+                        recorder.add(r)
+                        bar.update(1)
+                except KeyboardInterrupt:
+                    complete = False
+                report = recorder.report(complete=complete)
+                fallbacks, seconds = None, recorder.tally.compute_seconds
+        finally:
+            bar.close()
+        done = report.tally.configurations
+        figures = {
+            "threads": threads,
+            "us_per_configuration": 1e6 * seconds / done if done else None,
+            "compile_seconds": round(compile_seconds, 3),
+            "peak_memory_mb": round(_peak_mib(), 1),
+        }
+        if fallbacks:
+            figures["simulator_fallbacks"] = fallbacks
+        report.stats = {"kernel": figures}
+        us = f"{figures['us_per_configuration']:.2f} µs / configuration" if done else "no configuration"
+        report.lines = [f"  kernel               {us}, {threads} thread(s), peak memory {figures['peak_memory_mb']:.0f} MiB"
+                        + (f", {fallbacks} run(s) handed to the simulator" if fallbacks else "")]
+        return report
+
+    def _on_cluster(self, request: Request) -> Report:
+        """An exhaustive summary on a Dask cluster: slices of indices as summary tasks.
+
+        Each task (:func:`checkers.explore.kernel.summarise_slice`) takes plain values and
+        returns a few numbers, so the cluster ships kilobytes per slice instead of one
+        record per configuration (the campaign path, used with ``--store``, records or
+        samples).  Slices finish in any order; the merged tally is the same.
+        """
+        from checkers.campaigns.executors import DaskExecutor
+        from checkers.explore import kernel
+
+        executor = DaskExecutor(address=request.scheduler)  # one-line OptionError if unreachable
+        client = executor._client
+        total = request.total
+        step = max(10_000, min(5_000_000, -(-total // (16 * executor.workers))))
+        lattice = request.lattice
+        common = dict(vertices=lattice.coords, lattice_spec=lattice.spec, n=request.n, min_len=request.min_len,
+                      fuel=request.fuel, resolver=request.resolver, max_violations=request.max_violations)
+        bar = progress_bar(total=total, enabled=request.progress, desc=f"N={request.n} {request.resolver_name} kernel/dask")
+        done: list[dict] = []
+        complete = True
+        futures = []
+        try:
+            from distributed import as_completed
+
+            futures = [client.submit(kernel.summarise_slice, **common, start=a, stop=min(a + step, total), pure=False)
+                       for a in range(0, total, step)]
+            for future in as_completed(futures):
+                part = future.result()
+                done.append(part)
+                bar.update(part["stop"] - part["start"])
+        except KeyboardInterrupt:
+            complete = False
+            client.cancel(futures)
+        finally:
+            bar.close()
+            executor.close()
+        merged = kernel.merge_slices(lattice, done, max_violations=request.max_violations)
+        if not complete:  # the first violations of a partial run are only those of the slices that finished
+            merged.violations = {}
+        report = Report(merged.tally, merged.first_violation, {k: v for k, v in merged.violations.items() if v},
+                        complete=complete)
+        report.stats = {"kernel": {"cluster_workers": executor.workers, "tasks": len(futures), "slice": step,
+                                   "us_per_configuration": 1e6 * merged.seconds / max(1, merged.tally.configurations)}}
+        report.lines = [f"  kernel on Dask       {len(futures)} summary tasks of {step:,} on {executor.workers} worker "
+                        f"thread(s), {report.stats['kernel']['us_per_configuration']:.2f} µs / configuration in the tasks"]
+        return report
+
+
+# First in the order of preference, whichever engine module was imported first.
+register(KernelEngine(), before=next(iter(ENGINES), None))
