@@ -21,8 +21,12 @@ Two arguments, tried in order:
    gives a real counterexample; unreachable makes ``s`` and every state of its backward
    closure proved unreachable, so they are blocked and the query repeated.
 
-Before the induction, real counterexamples are looked for directly by bounded model
-checking from every configuration at once (:func:`proofs.bmc.bmc_symbolic`, depth
+Before the induction (finite lattices, when the one-step claim fails), real
+counterexamples are looked for directly: first by flying configurations in canonical
+order with the executable resolver and confirming the first loss with per-configuration
+bounded model checking (:func:`search_by_flight`; ``hex:2``, N = 4: configuration 7961 in
+about a second), then, unless every configuration was flown without a loss, by bounded
+model checking from every configuration at once (:func:`proofs.bmc.bmc_symbolic`, depth
 ``search_depth``).
 """
 
@@ -34,15 +38,16 @@ from dataclasses import dataclass, field
 import z3
 
 from models.dynamics import LOSS_OF_SEPARATION, Run, simulate
+from models.errors import InvalidMoveError
 from models.lattice import Lattice
 from models.state import Scenario
-from models.traffic import Configuration, ConfigurationSpace, FlightPlan
+from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import RightOfWay
 
 from .concrete import model_coord, model_int
 from .encoding import Geometry, LatticeGeometry, SymState, const_pos, fresh_pos, fresh_state, num, same, transition
-from .bmc import bmc_symbolic
+from .bmc import ConformanceError, bmc_configurations, bmc_symbolic
 from .history import flagged_history
 from .reach import REACHABLE, UNREACHABLE, Reachability, classify_state
 from .smtlib import Obligation
@@ -51,7 +56,7 @@ from .step import COUNTEREXAMPLE as STEP_CEX
 from .step import PROVED as STEP_PROVED
 from .step import StepResult, prove_step
 
-__all__ = ["PROVED", "REFUTED", "UNKNOWN", "FlaggedState", "SafetyResult", "prove_safety"]
+__all__ = ["PROVED", "REFUTED", "UNKNOWN", "FlaggedState", "FlightSearch", "SafetyResult", "prove_safety", "search_by_flight"]
 
 PROVED = "proved"
 REFUTED = "refuted"
@@ -132,12 +137,61 @@ def _is_state(sym: SymState, lattice: Lattice, st, dests) -> z3.BoolRef:
     return z3.And(parts)
 
 
-def _configuration_run(lattice, rules, model, start: SymState, min_len, fuel) -> Run:
-    plans = tuple(FlightPlan(lattice.vertex(*model_coord(model, start.positions[k])),
-                             lattice.vertex(*model_coord(model, start.dests[k]))) for k in range(start.n))
-    conf = Configuration(plans, ConfigurationSpace(lattice, len(plans), min_len=min_len).rank(plans))
-    scenario = Scenario.of(lattice, conf)
-    return simulate(scenario, ImplicitResolver(rules=rules).policy(scenario), fuel=fuel)
+@dataclass(frozen=True)
+class FlightSearch:
+    """The refutation search by flight: how many configurations were flown, the first loss."""
+
+    flown: int
+    total: int
+    seconds: float
+    run: Run | None  # the first loss in canonical order, confirmed by Z3
+    smt_seconds: float = 0.0  # the per-configuration BMC that confirmed it
+
+    @property
+    def complete(self) -> bool:
+        return self.run is None and self.flown == self.total
+
+
+def search_by_flight(
+    *, lattice: Lattice, rules: RightOfWay, n: int, limit: int, min_len: int = 4, fuel: int = 20,
+    timeout: float = 600.0,
+) -> FlightSearch:
+    """Fly configurations in canonical order with the executable resolver, stop at the
+    first loss of separation, and confirm it with Z3.
+
+    The confirmation is bounded model checking of that one configuration
+    (:func:`proofs.bmc.bmc_configurations`, depth = the loss time): the SMT encoding must
+    find the same loss at the same step, else :class:`proofs.bmc.ConformanceError` — so
+    the counterexample is a run of the executable rules *and* of the encoding.  Flying
+    is about 0.1 ms per configuration on ``hex:2`` (N = 4: configuration 7961 in under a
+    second), where per-configuration BMC costs 35-45 ms and symbolic BMC of all 122,415
+    configurations at depth 4 did not answer in 17 minutes.  ``limit`` bounds the number
+    flown (``0``: none).  Complexity: ``O(limit · fuel · N²)``.
+    """
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    resolver = ImplicitResolver(rules=rules)
+    start = time.perf_counter()
+    flown = 0
+    for index in range(min(limit, len(space))):
+        conf = space.unrank(index)
+        scenario = Scenario.of(lattice, conf)
+        flown += 1
+        try:
+            run = simulate(scenario, resolver.policy(scenario), fuel=fuel)
+        except (InvalidMoveError, StopIteration):  # a broken fallback: not a loss, keep going
+            continue
+        if run.los is None:
+            continue
+        seconds = time.perf_counter() - start
+        smt_start = time.perf_counter()
+        confirmed = [f for _, f, _ in bmc_configurations(lattice=lattice, rules=rules, configurations=[conf],
+                                                          depth=run.los.t, fuel=fuel, timeout=timeout)]
+        finding = confirmed[0]
+        if finding is None or finding.kind != LOSS_OF_SEPARATION or finding.t != run.los.t:
+            raise ConformanceError(f"configuration {index}: the simulator loses separation at t = {run.los.t}, "
+                                   f"the SMT encoding finds {finding}")
+        return FlightSearch(flown, len(space), seconds, finding.run, time.perf_counter() - smt_start)
+    return FlightSearch(flown, len(space), time.perf_counter() - start, None)
 
 
 def prove_safety(
@@ -152,11 +206,14 @@ def prove_safety(
     min_len: int = 4,
     fuel: int = 20,
     horizon: int = 6,
+    search_configurations: int = 200_000,
 ) -> SafetyResult:
     """Prove, refute, or fail to decide whole-run safety of ``n`` aircraft.
 
     ``lattice=None`` is the plane (argument 1 only; a CTI there is classified within
-    ``horizon`` steps back).  ``timeout`` is per query, seconds.
+    ``horizon`` steps back).  ``timeout`` is per query, seconds.  On a finite lattice
+    whose one-step claim fails, the first ``search_configurations`` configurations in
+    canonical order are flown first (:func:`search_by_flight`).
     """
     steps: list[StepResult] = []
     queries: list[Query] = []
@@ -187,7 +244,7 @@ def prove_safety(
                             tuple(queries), tuple(steps), run=run, cti=cti, cti_reachability=reach,
                             obligations=tuple(obligations), reason="the one-step claim fails; history facts need a finite lattice")
     return _by_history(lattice, rules, n, timeout, search_depth, max_depth, max_ctis, min_len, fuel,
-                       queries, steps, obligations)
+                       queries, steps, obligations, search_configurations)
 
 
 def _bad_system(geometry: Geometry, rules: RightOfWay, n: int):
@@ -197,7 +254,8 @@ def _bad_system(geometry: Geometry, rules: RightOfWay, n: int):
     return s, z3.And(s.well_formed(geometry), z3.Or(step.any_loss, step.any_invalid))
 
 
-def _by_history(lattice, rules, n, timeout, search_depth, max_depth, max_ctis, min_len, fuel, queries, steps, obligations):
+def _by_history(lattice, rules, n, timeout, search_depth, max_depth, max_ctis, min_len, fuel, queries, steps, obligations,
+                search_configurations):
     geometry = LatticeGeometry(lattice)
     s, bad = _bad_system(geometry, rules, n)
     solver = z3.SolverFor("QF_BV")
@@ -210,8 +268,23 @@ def _by_history(lattice, rules, n, timeout, search_depth, max_depth, max_ctis, m
         queries.append(Query(name, str(result), time.perf_counter() - start))
         return result
 
-    # 1. real counterexamples: bounded model checking forward from every configuration.
-    if search_depth > 0:
+    # 1. real counterexamples: fly configurations in canonical order (first loss, confirmed
+    # by Z3), then bounded model checking forward from every configuration at once.
+    flight = None
+    if search_configurations > 0:
+        flight = search_by_flight(lattice=lattice, rules=rules, n=n, limit=search_configurations,
+                                  min_len=min_len, fuel=fuel, timeout=timeout)
+        queries.append(Query(f"flight of {flight.flown:,} of {flight.total:,} configurations in canonical order"
+                             + (", first loss confirmed by per-configuration BMC" if flight.run else ""),
+                             "sat" if flight.run else "unsat", flight.seconds + flight.smt_seconds))
+        if flight.run is not None:
+            conf = flight.run.scenario.configuration
+            return SafetyResult(lattice.spec, n, rules, REFUTED,
+                                f"configuration {conf.index} (first in canonical order) loses separation; "
+                                "flown by the simulator and confirmed by bounded model checking",
+                                tuple(queries), tuple(steps), run=flight.run, obligations=tuple(obligations))
+    # Every configuration flown to the end without a loss: symbolic BMC cannot add a finding.
+    if search_depth > 0 and not (flight is not None and flight.complete and search_depth <= fuel):
         start = time.perf_counter()
         found = bmc_symbolic(lattice=lattice, rules=rules, n=n, depth=search_depth, min_len=min_len, fuel=fuel,
                              max_findings=1, timeout=timeout)

@@ -50,6 +50,10 @@ def _cvc5(text: str, timeout: float) -> str:
     tm = cvc5.TermManager()
     solver = cvc5.Solver(tm)
     solver.setOption("tlimit-per", str(max(1, int(timeout * 1000))))
+    if "(set-logic QF_BV)" in text:
+        # Eager bit-blasting: cvc5's default (lazy) bit-vector solver did not decide the
+        # hex:2 one-step obligation in 300 s; eagerly blasted it does in about 10-25 s.
+        solver.setOption("bitblast", "eager")
     parser = cvc5.InputParser(solver)
     parser.setStringInput(cvc5.InputLanguage.SMT_LIB_2_6, text, "obligation")
     symbols = parser.getSymbolManager()

@@ -118,7 +118,7 @@ def prove_step(
         claim=CLAIM.format(n=n) + f"\non {geometry.name}, rules {rules.name!r}",
         assertions=tuple(assertions),
     )
-    solver = z3.SolverFor("QF_BV") if lattice is not None else z3.Solver()
+    solver = z3.SolverFor("QF_BV") if isinstance(geometry.sort, z3.BitVecSortRef) else z3.Solver()
     solver.set("timeout", max(1, int(timeout * 1000)))
     solver.add(*assertions)
     box = _box(state, PLANE_BOX) if lattice is None else None

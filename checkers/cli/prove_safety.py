@@ -23,7 +23,10 @@ Prove with Z3 that every run of N aircraft under the implicit rules, from every
 configuration, keeps separation for ever (no fuel bound), or find a real counterexample.
 
 1. If the one-step claim (prove-step) holds for every K = 2..N, it is inductive: proved.
-2. Else, on a finite lattice: bounded model checking from every configuration
+2. Else, on a finite lattice: the first --search-configurations configurations in
+   canonical order are flown by the simulator, stopping at the first loss, which
+   per-configuration bounded model checking (Z3) must confirm; unless every
+   configuration was flown, bounded model checking from every configuration at once
    (--search-depth steps) looks for a real loss; then induction with histories: no state
    whose step loses separation has a J-step loss-free past (or a shorter one from a
    configuration), J = 1..--max-depth. A counterexample to induction (CTI) is classified
@@ -49,6 +52,8 @@ def build_parser() -> Parser:
     add_where(p)
     p.add_argument("--search-depth", type=nonnegative_int, default=4, metavar="D",
                    help="bounded model checking depth for real counterexamples (default 4; 0 skips)")
+    p.add_argument("--search-configurations", type=nonnegative_int, default=200_000, metavar="M",
+                   help="configurations flown in canonical order looking for a real loss (default 200000; 0 skips)")
     p.add_argument("--max-depth", type=int_at_least(1), default=1, metavar="J", help="history depth of the induction (default 1)")
     p.add_argument("--max-ctis", type=int_at_least(0), default=20, metavar="M", help="unreachable CTIs blocked per depth (default 20)")
     p.add_argument("--min-len", type=int_at_least(1), default=4, metavar="L", help="minimum plan length (default 4)")
@@ -95,7 +100,8 @@ def _main(argv: list[str] | None = None) -> int:
 
         ConfigurationSpace(lattice, args.n, min_len=args.min_len)  # N too large: one-line error
     result = prove_safety(lattice=lattice, rules=rules, n=args.n, timeout=args.timeout, search_depth=args.search_depth,
-                          max_depth=args.max_depth, max_ctis=args.max_ctis, min_len=args.min_len, fuel=args.fuel)
+                          max_depth=args.max_depth, max_ctis=args.max_ctis,
+                          search_configurations=args.search_configurations, min_len=args.min_len, fuel=args.fuel)
     smt2 = write_smt2(args.smt2, list(result.obligations))
     trace = None
     if result.run is not None and args.trace_out:
