@@ -1,12 +1,14 @@
 """prove-safety: proved on the plane by the inductive one-step theorem; on hex:2 never
 refuted at N = 3, refuted at N = 4 by a configuration that replays."""
 
+import json
+
 import pytest
 
 from checkers.cli.prove_safety import main
 from checkers.traces.format import load_trace, replay
 from models.lattice import parse_lattice
-from proofs.safety import PROVED, REFUTED, UNKNOWN, prove_safety
+from proofs.safety import PROVED, UNKNOWN, prove_safety, search_by_flight
 from resolvers.rules import DEFAULT_RULES
 
 HEX2 = parse_lattice("hex:2")
@@ -18,28 +20,59 @@ def test_two_aircraft_are_proved_safe_on_hex2_and_the_plane():
         assert r.status == PROVED and [q.status for q in r.queries] == ["unsat"]
 
 
+@pytest.mark.slow
 def test_n3_on_hex2_is_not_refuted_at_depth_one():
     r = prove_safety(lattice=HEX2, rules=DEFAULT_RULES, n=3, timeout=300, search_depth=1, max_depth=1, max_ctis=2)
     assert r.status == UNKNOWN and r.run is None
+    # every one of the 13,840 configurations flown, no loss; so no symbolic BMC query
+    assert [q.name for q in r.queries[:3]] == ["step K=2", "step K=3", "flight of 13,840 of 13,840 configurations in canonical order"]
+    assert [q.status for q in r.queries[:3]] == ["unsat", "sat", "unsat"]
+    assert not any(q.name.startswith("BMC") for q in r.queries)
     assert r.blocked == 2 and r.cti is not None
     assert r.cti_reachability.verdict == "unreachable"
 
 
-@pytest.mark.slow
-def test_three_aircraft_are_proved_safe_on_the_plane(capsys):
-    assert main(["--n", "3", "--unbounded"]) == 0
+def test_flight_search_respects_its_limit_and_is_complete_without_a_loss():
+    # N = 4: configurations 0..7960 have no loss (7961 is the first; the CLI test below)
+    short = search_by_flight(lattice=HEX2, rules=DEFAULT_RULES, n=4, limit=7961)
+    assert short.run is None and short.flown == 7961 and short.total == 122_415 and not short.complete
+    # N = 3: every configuration flown, none loses separation (the explorer agrees)
+    every = search_by_flight(lattice=HEX2, rules=DEFAULT_RULES, n=3, limit=200_000)
+    assert every.run is None and every.flown == every.total == 13_840 and every.complete
 
 
-@pytest.mark.slow
-def test_n4_on_hex2_is_refuted_by_a_replayable_configuration(tmp_path):
-    out = tmp_path / "loss.json"
-    assert main(["--n", "4", "--search-depth", "4", "--trace-out", str(out)]) == 1
+def test_n4_on_hex2_is_refuted_by_a_replayable_configuration(tmp_path, capsys):
+    out, smt = tmp_path / "loss.json", tmp_path / "smt"
+    assert main(["--n", "4", "--trace-out", str(out), "--smt2", str(smt), "--json"]) == 1
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["status"] == "refuted" and doc["configuration"] == 7961
+    assert [q["status"] for q in doc["queries"]] == ["unsat", "sat", "sat"]
     trace = load_trace(out)
     assert "start" not in trace.document and trace.document["violation"]["kind"] == "loss_of_separation"
+    assert trace.document["violation"]["t"] == 4
     assert replay(trace) == []
+    # --smt2: the one-step obligations decided on the way, with z3's verdicts
+    files = sorted(p.name for p in smt.iterdir())
+    assert files == ["step-n2-hex_2.smt2", "step-n3-hex_2.smt2"]
+    assert "(set-info :status unsat)" in (smt / files[0]).read_text()
+    assert "(set-info :status sat)" in (smt / files[1]).read_text()
+    assert sorted(doc["smt2"]) == sorted(str(smt / f) for f in files)
 
 
-def test_cli_bad_input(capsys):
+@pytest.mark.slow
+def test_three_aircraft_are_proved_safe_on_the_plane(tmp_path, capsys):
+    smt = tmp_path / "smt"
+    assert main(["--n", "3", "--unbounded", "--smt2", str(smt)]) == 0
+    assert capsys.readouterr().out.splitlines()[-1].startswith("proved: the one-step theorem holds for K = 2..3")
+    assert sorted(p.name for p in smt.iterdir()) == ["step-n2-unbounded_plane.smt2", "step-n3-unbounded_plane.smt2"]
+
+
+def test_cli_bad_input(tmp_path, capsys):
     assert main(["--n", "13"]) == 2
     err = capsys.readouterr().err
     assert "larger than lattice hex:2 allows" in err and len(err.strip().splitlines()) == 1
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["--n", "2", "--smt2", str(blocker)]) == 2
+    assert "exists and is not a directory" in capsys.readouterr().err
+    assert blocker.read_text() == "x"
