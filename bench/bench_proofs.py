@@ -1,7 +1,10 @@
 """Solver times of the Z3 proofs: prove-pairwise per geometry, BMC per configuration and
-symbolic.  Prints numbers; asserts nothing (speed targets live here, not in tests).
+symbolic; prove-step / prove-safety / prove-live (issue 13); and the SMT-LIB re-check of
+each obligation by every installed solver (z3, cvc5).  Prints numbers; asserts nothing
+(speed targets live here, not in tests).
 
     python3 bench/bench_proofs.py [--bmc-sample K] [--symbolic-depth D] [--all-n3]
+    python3 bench/bench_proofs.py --only issue13 [--recheck-timeout S]
 """
 
 from __future__ import annotations
@@ -12,7 +15,12 @@ import time
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from proofs.bmc import bmc_configurations, bmc_symbolic
+from proofs.liveness import prove_live
 from proofs.pairwise import prove_pairwise
+from proofs.safety import prove_safety
+from proofs.smtlib import logic_of, to_smt2
+from proofs.solvers import check_smt2, installed_solvers
+from proofs.step import prove_step
 from resolvers.rules import DEFAULT_RULES
 
 
@@ -21,7 +29,12 @@ def main() -> None:
     p.add_argument("--bmc-sample", type=int, default=1000)
     p.add_argument("--symbolic-depth", type=int, default=3)
     p.add_argument("--all-n3", action="store_true", help="per-configuration BMC of all 13,840 N=3 configurations")
+    p.add_argument("--only", choices=("all", "issue13"), default="all")
+    p.add_argument("--recheck-timeout", type=float, default=300.0)
     args = p.parse_args()
+    issue13(args.recheck_timeout)
+    if args.only == "issue13":
+        return
     for spec in ("hex:2", "para:5x4", "hex:4", None):
         lattice = None if spec is None else parse_lattice(spec)
         r = prove_pairwise(lattice=lattice, rules=DEFAULT_RULES)
@@ -46,6 +59,34 @@ def main() -> None:
         r = bmc_symbolic(lattice=hex2, rules=DEFAULT_RULES, n=3, depth=depth)
         print(f"bmc symbolic N=3 all 13,840 configurations depth {depth}: findings {len(r.findings)}, "
               f"clear depths {r.clear_depths}, {r.seconds:.1f} s")
+
+
+def _timed(f, **kw):
+    start = time.perf_counter()
+    r = f(**kw)
+    return r, time.perf_counter() - start
+
+
+def issue13(recheck_timeout: float) -> None:
+    hex2 = parse_lattice("hex:2")
+    obligations = []
+    for lattice, n in ((hex2, 2), (hex2, 3), (None, 2), (None, 3)):
+        r, wall = _timed(prove_step, lattice=lattice, rules=DEFAULT_RULES, n=n)
+        obligations.append(r.obligation)
+        print(f"prove-step --n {n} {r.geometry:<16} {r.status:<15} solver {r.seconds:.2f} s, wall {wall:.2f} s")
+    for lattice, n in ((hex2, 4), (None, 3)):
+        r, wall = _timed(prove_safety, lattice=lattice, rules=DEFAULT_RULES, n=n)
+        conf = "" if r.run is None else f" (configuration {r.run.scenario.configuration.index}, loss at t = {r.run.los.t})"
+        print(f"prove-safety --n {n} {r.geometry:<16} {r.status}{conf}: solver {r.seconds:.2f} s, wall {wall:.2f} s; "
+              + "; ".join(f"{q.name} {q.status} {q.seconds:.2f} s" for q in r.queries))
+    r, wall = _timed(prove_live, lattice=None, rules=DEFAULT_RULES)
+    obligations += list(r.smt)
+    print(f"prove-live --n 2 {r.geometry:<16} {r.status}: solver {r.seconds:.2f} s, wall {wall:.2f} s")
+    for ob in obligations:
+        text = to_smt2(ob)
+        answers = [check_smt2(text, solver=s, timeout=recheck_timeout) for s in installed_solvers()]
+        print(f"re-check {ob.name:<28} {logic_of(ob):<7} z3 said {ob.expected:<6} "
+              + ", ".join(f"{a.solver} {a.verdict} {a.seconds:.2f} s" for a in answers))
 
 
 if __name__ == "__main__":
