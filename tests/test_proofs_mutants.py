@@ -91,3 +91,18 @@ def test_reversed_re_choice_order_survives_n3_and_is_caught_at_n4_by_bmc():
     [(_, default, _)] = bmc_configurations(lattice=HEX2, rules=DEFAULT_RULES, configurations=[conf], depth=20)
     assert mutant is not None and mutant.kind == LOSS_OF_SEPARATION
     assert default is None
+
+
+def test_changed_fallback_order_is_invisible_to_the_plane_proof_and_at_n3():
+    # The fallback list is reached only when the give-way move leaves the lattice: never
+    # on the plane, so prove-step --n 3 --unbounded proves the mutant too (it cannot refute
+    # it), and on hex:2 at N = 3 no run tells the orders apart. Measured (docs/proofs.md):
+    # at N = 4 on hex:2 the mutant loses separation in 79 configurations, the default in
+    # 130 (both first at 7961) — only enumeration tells them apart.
+    from proofs.step import PROVED as STEP_PROVED
+    from proofs.step import prove_step
+
+    rules = DEFAULT_RULES.with_(fallback=tuple(reversed(DEFAULT_RULES.fallback)), name="reversed-fallback")
+    assert rules.fallback != DEFAULT_RULES.fallback
+    assert prove_step(lattice=None, rules=rules, n=3, timeout=300).status == STEP_PROVED
+    assert _n3_losses(rules) == 0
