@@ -206,7 +206,7 @@ def prove_safety(
     min_len: int = 4,
     fuel: int = 20,
     horizon: int = 6,
-    search_configurations: int = 200_000,
+    search_configurations: int = 1_000_000,
 ) -> SafetyResult:
     """Prove, refute, or fail to decide whole-run safety of ``n`` aircraft.
 

@@ -42,7 +42,7 @@ counterexample to induction is printed as a state).
 examples:
   prove-safety --n 3 --unbounded
   prove-safety --n 4 --lattice hex:2 --trace-out loss.json
-  prove-safety --n 3 --lattice hex:3 --search-depth 5
+  prove-safety --n 3 --lattice hex:3     # refuted: configuration 838888 (about 3 min)
 """
 
 
@@ -52,8 +52,8 @@ def build_parser() -> Parser:
     add_where(p)
     p.add_argument("--search-depth", type=nonnegative_int, default=4, metavar="D",
                    help="bounded model checking depth for real counterexamples (default 4; 0 skips)")
-    p.add_argument("--search-configurations", type=nonnegative_int, default=200_000, metavar="M",
-                   help="configurations flown in canonical order looking for a real loss (default 200000; 0 skips)")
+    p.add_argument("--search-configurations", type=nonnegative_int, default=1_000_000, metavar="M",
+                   help="configurations flown in canonical order looking for a real loss (default 1000000; hex:3 at N = 3 needs 838889; 0 skips)")
     p.add_argument("--max-depth", type=int_at_least(1), default=1, metavar="J", help="history depth of the induction (default 1)")
     p.add_argument("--max-ctis", type=int_at_least(0), default=20, metavar="M", help="unreachable CTIs blocked per depth (default 20)")
     p.add_argument("--min-len", type=int_at_least(1), default=4, metavar="L", help="minimum plan length (default 4)")
