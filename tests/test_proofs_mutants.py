@@ -87,9 +87,17 @@ def test_reversed_re_choice_order_survives_n3_and_is_caught_at_n4_by_bmc():
     assert prove_pairwise(lattice=HEX2, rules=rules, timeout=60).status == PROVED
     assert _n3_losses(rules) == 0
     conf = ConfigurationSpace(HEX2, 4).unrank(1820)
-    [(_, mutant, _)] = bmc_configurations(lattice=HEX2, rules=rules, configurations=[conf], depth=20)
-    [(_, default, _)] = bmc_configurations(lattice=HEX2, rules=DEFAULT_RULES, configurations=[conf], depth=20)
-    assert mutant is not None and mutant.kind == LOSS_OF_SEPARATION
+    # Depth 6 covers the default's whole run (everyone has landed at t = 5: checked below);
+    # the mutant loses separation at t = 3. (Depth 20 cost ~20 s for the same answer.)
+    [(_, mutant, _)] = bmc_configurations(lattice=HEX2, rules=rules, configurations=[conf], depth=6)
+    [(_, default, _)] = bmc_configurations(lattice=HEX2, rules=DEFAULT_RULES, configurations=[conf], depth=6)
+    assert mutant is not None and mutant.kind == LOSS_OF_SEPARATION and mutant.t == 3
+    from models.dynamics import simulate
+    from models.state import Scenario
+
+    scenario = Scenario.of(HEX2, conf)
+    run = simulate(scenario, ImplicitResolver().policy(scenario), fuel=20)
+    assert run.outcome == SAFE and run.end_t == 5
     assert default is None
 
 
