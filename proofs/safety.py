@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Callable, Iterable
 
 import z3
 
@@ -154,7 +155,7 @@ class FlightSearch:
 
 def search_by_flight(
     *, lattice: Lattice, rules: RightOfWay, n: int, limit: int, min_len: int = 4, fuel: int = 20,
-    timeout: float = 600.0,
+    timeout: float = 600.0, progress: Callable[[Iterable[int], int], Iterable[int]] | None = None,
 ) -> FlightSearch:
     """Fly configurations in canonical order with the executable resolver, stop at the
     first loss of separation, and confirm it with Z3.
@@ -166,13 +167,16 @@ def search_by_flight(
     is about 0.1 ms per configuration on ``hex:2`` (N = 4: configuration 7961 in under a
     second), where per-configuration BMC costs 35-45 ms and symbolic BMC of all 122,415
     configurations at depth 4 did not answer in 17 minutes.  ``limit`` bounds the number
-    flown (``0``: none).  Complexity: ``O(limit · fuel · N²)``.
+    flown (``0``: none); ``progress(indices, total)`` may wrap the index loop (a progress
+    bar: the CLI passes one).  Complexity: ``O(limit · fuel · N²)``.
     """
     space = ConfigurationSpace(lattice, n, min_len=min_len)
     resolver = ImplicitResolver(rules=rules)
     start = time.perf_counter()
     flown = 0
-    for index in range(min(limit, len(space))):
+    count = min(limit, len(space))
+    indices: Iterable[int] = range(count) if progress is None else progress(range(count), count)
+    for index in indices:
         conf = space.unrank(index)
         scenario = Scenario.of(lattice, conf)
         flown += 1
@@ -207,6 +211,7 @@ def prove_safety(
     fuel: int = 20,
     horizon: int = 6,
     search_configurations: int = 1_000_000,
+    progress: Callable[[Iterable[int], int], Iterable[int]] | None = None,
 ) -> SafetyResult:
     """Prove, refute, or fail to decide whole-run safety of ``n`` aircraft.
 
@@ -244,7 +249,7 @@ def prove_safety(
                             tuple(queries), tuple(steps), run=run, cti=cti, cti_reachability=reach,
                             obligations=tuple(obligations), reason="the one-step claim fails; history facts need a finite lattice")
     return _by_history(lattice, rules, n, timeout, search_depth, max_depth, max_ctis, min_len, fuel,
-                       queries, steps, obligations, search_configurations)
+                       queries, steps, obligations, search_configurations, progress)
 
 
 def _bad_system(geometry: Geometry, rules: RightOfWay, n: int):
@@ -255,7 +260,7 @@ def _bad_system(geometry: Geometry, rules: RightOfWay, n: int):
 
 
 def _by_history(lattice, rules, n, timeout, search_depth, max_depth, max_ctis, min_len, fuel, queries, steps, obligations,
-                search_configurations):
+                search_configurations, progress=None):
     geometry = LatticeGeometry(lattice)
     s, bad = _bad_system(geometry, rules, n)
     solver = z3.SolverFor("QF_BV")
@@ -273,7 +278,7 @@ def _by_history(lattice, rules, n, timeout, search_depth, max_depth, max_ctis, m
     flight = None
     if search_configurations > 0:
         flight = search_by_flight(lattice=lattice, rules=rules, n=n, limit=search_configurations,
-                                  min_len=min_len, fuel=fuel, timeout=timeout)
+                                  min_len=min_len, fuel=fuel, timeout=timeout, progress=progress)
         queries.append(Query(f"flight of {flight.flown:,} of {flight.total:,} configurations in canonical order"
                              + (", first loss confirmed by per-configuration BMC" if flight.run else ""),
                              "sat" if flight.run else "unsat", flight.seconds + flight.smt_seconds))

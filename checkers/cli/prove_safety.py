@@ -9,6 +9,7 @@ from pathlib import Path
 
 from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, int_at_least, nonnegative_int
 from checkers.cli.proofs_common import EXIT_UNKNOWN, add_where, check_smt2_dir, reachability_lines, where, write_smt2
+from checkers.progress import progress, show_progress
 from checkers.traces.format import run_to_trace, write_trace
 from models.errors import OptionError
 from resolvers.rules import load_rules
@@ -58,6 +59,8 @@ def build_parser() -> Parser:
     p.add_argument("--max-ctis", type=int_at_least(0), default=20, metavar="M", help="unreachable CTIs blocked per depth (default 20)")
     p.add_argument("--min-len", type=int_at_least(1), default=4, metavar="L", help="minimum plan length (default 4)")
     p.add_argument("--fuel", type=int_at_least(1), default=20, metavar="F", help="fuel of the runs written (default 20)")
+    p.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress of the flight search")
+    p.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
     p.add_argument("--trace-out", metavar="FILE", help="write a real counterexample as an aam-trace/1 trace")
     return p
 
@@ -99,9 +102,12 @@ def _main(argv: list[str] | None = None) -> int:
         from models.traffic import ConfigurationSpace
 
         ConfigurationSpace(lattice, args.n, min_len=args.min_len)  # N too large: one-line error
+    show = show_progress(args.progress, json_output=args.json)
     result = prove_safety(lattice=lattice, rules=rules, n=args.n, timeout=args.timeout, search_depth=args.search_depth,
                           max_depth=args.max_depth, max_ctis=args.max_ctis,
-                          search_configurations=args.search_configurations, min_len=args.min_len, fuel=args.fuel)
+                          search_configurations=args.search_configurations,
+                          min_len=args.min_len, fuel=args.fuel,
+                          progress=lambda items, total: progress(items, total=total, enabled=show, desc="flight search"))
     smt2 = write_smt2(args.smt2, list(result.obligations))
     trace = None
     if result.run is not None and args.trace_out:
