@@ -78,21 +78,25 @@ def test_cli_bad_input(tmp_path, capsys):
     assert blocker.read_text() == "x"
 
 
-def test_the_first_hex3_loss_is_confirmed_by_bmc_and_is_a_boundary_effect():
+@pytest.mark.parametrize("spec, index, wide", [("hex:3", 838888, "hex:7"), ("hex:4", 1536704523, "hex:8")])
+def test_the_hex3_and_hex4_refutations_are_confirmed_by_bmc_and_are_boundary_effects(spec, index, wide):
     # prove-safety --n 3 --lattice hex:3 flies 838,889 configurations (about 3 min) and
-    # stops at 838888; here that configuration alone: Z3 BMC finds the same loss, and
-    # the same plans flown on hex:7 (no edge nearby) are safe.
+    # stops at 838888; on hex:4 the flight of 1,000,000 finds none and the third
+    # counterexample to induction is reachable, from 1536704523 (about 9 min). Here those
+    # configurations alone: Z3 BMC finds the same loss (t = 4, aircraft 1 and 2), and the
+    # same plans flown on a lattice twice as wide (no edge nearby) are safe.
     from models.dynamics import simulate
     from models.state import Scenario
     from models.traffic import Configuration, ConfigurationSpace, FlightPlan
     from proofs.bmc import bmc_configurations
     from resolvers.implicit import ImplicitResolver
 
-    hex3, hex7 = parse_lattice("hex:3"), parse_lattice("hex:7")
-    conf = ConfigurationSpace(hex3, 3).unrank(838888)
-    [(_, finding, _)] = bmc_configurations(lattice=hex3, rules=DEFAULT_RULES, configurations=[conf], depth=4)
+    small, large = parse_lattice(spec), parse_lattice(wide)
+    conf = ConfigurationSpace(small, 3).unrank(index)
+    [(_, finding, _)] = bmc_configurations(lattice=small, rules=DEFAULT_RULES, configurations=[conf], depth=4)
     assert finding is not None and finding.kind == "loss_of_separation" and finding.t == 4
     assert finding.run.los.aircraft == (1, 2)
-    plans = tuple(FlightPlan(hex7.vertex(*hex3.coords[p.origin]), hex7.vertex(*hex3.coords[p.destination])) for p in conf.plans)
-    scenario = Scenario.of(hex7, Configuration(plans, ConfigurationSpace(hex7, 3).rank(plans)))
+    plans = tuple(FlightPlan(large.vertex(*small.coords[p.origin]), large.vertex(*small.coords[p.destination]))
+                  for p in conf.plans)
+    scenario = Scenario.of(large, Configuration(plans, ConfigurationSpace(large, 3).rank(plans)))
     assert simulate(scenario, ImplicitResolver().policy(scenario), fuel=30).outcome == "safe"
