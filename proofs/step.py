@@ -15,7 +15,7 @@ One query of the negation: ``unsat`` is the proof.  A model is a counterexample 
 each is then classified by :func:`proofs.reach.classify_state` (reachable from a
 configuration, or not), and while they are unreachable the state is blocked and the
 query repeated, to look for a reachable one.  Optional ``facts`` (see
-:mod:`proofs.invariants`) restrict the search to states every reachable state
+:func:`proofs.history.airborne_history`, ``prove-step --history J``) restrict the search to states every reachable state
 satisfies, which cannot hide a reachable counterexample.
 """
 
