@@ -15,8 +15,8 @@ One query of the negation: ``unsat`` is the proof.  A model is a counterexample 
 each is then classified by :func:`proofs.reach.classify_state` (reachable from a
 configuration, or not), and while they are unreachable the state is blocked and the
 query repeated, to look for a reachable one.  Optional ``facts`` (see
-:func:`proofs.history.airborne_history`, ``prove-step --history J``) restrict the search to states every reachable state
-satisfies, which cannot hide a reachable counterexample.
+:func:`proofs.history.airborne_history`, ``prove-step --history J``) restrict the search
+to states every reachable state satisfies, which cannot hide a reachable counterexample.
 """
 
 from __future__ import annotations
