@@ -44,7 +44,7 @@ from resolvers.implicit import ImplicitResolver
 from resolvers.rules import RightOfWay
 
 from .concrete import model_coord
-from .encoding import LatticeGeometry, SymState, const_pos, fresh_pos, fresh_state, initial_plan_constraint, same, transition
+from .encoding import LatticeGeometry, SymState, fresh_pos, fresh_state, initial_plan_constraint, transition
 
 __all__ = ["INVALID_MOVE", "Finding", "BmcResult", "ConformanceError", "SolverUnknown", "bmc_symbolic", "bmc_configurations"]
 

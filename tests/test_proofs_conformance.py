@@ -20,7 +20,7 @@ from models.navigation import nav_table
 from models.state import Scenario, State
 from models.traffic import Configuration, FlightPlan
 from proofs.concrete import concrete_state, evaluate_step
-from proofs.encoding import LatticeGeometry, const_pos, fresh_pos, fresh_state, nav, num, transition, value_of, var
+from proofs.encoding import LatticeGeometry, fresh_pos, fresh_state, nav, num, transition, value_of, var
 from resolvers.implicit import implicit_decision
 from resolvers.rules import DEFAULT_RULES
 
