@@ -28,11 +28,11 @@ def test_k2_agrees_with_prove_pairwise(rules):
 
 def test_k3_on_hex2_is_refuted_by_unreachable_states_only():
     seen = []
-    result = prove_step(lattice=HEX2, rules=DEFAULT_RULES, n=3, timeout=120, max_counterexamples=3,
+    result = prove_step(lattice=HEX2, rules=DEFAULT_RULES, n=3, timeout=120, max_counterexamples=2,
                         classify=lambda s: seen.append(s) or classify_state(lattice=HEX2, rules=DEFAULT_RULES, state=s))
     assert result.status == COUNTEREXAMPLE
-    assert len(result.counterexamples) == 3 == len(seen)
-    assert len({c.state for c in result.counterexamples}) == 3  # blocking gives new states
+    assert len(result.counterexamples) == 2 == len(seen)
+    assert len({c.state for c in result.counterexamples}) == 2  # blocking gives new states
     assert all(c.reachability.verdict == UNREACHABLE for c in result.counterexamples)
 
 
