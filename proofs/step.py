@@ -15,8 +15,8 @@ One query of the negation: ``unsat`` is the proof.  A model is a counterexample 
 each is then classified by :func:`proofs.reach.classify_state` (reachable from a
 configuration, or not), and while they are unreachable the state is blocked and the
 query repeated, to look for a reachable one.  Optional ``facts`` (see
-:mod:`proofs.invariants`) restrict the search to states every reachable state
-satisfies, which cannot hide a reachable counterexample.
+:func:`proofs.history.airborne_history`, ``prove-step --history J``) restrict the search
+to states every reachable state satisfies, which cannot hide a reachable counterexample.
 """
 
 from __future__ import annotations
@@ -118,7 +118,7 @@ def prove_step(
         claim=CLAIM.format(n=n) + f"\non {geometry.name}, rules {rules.name!r}",
         assertions=tuple(assertions),
     )
-    solver = z3.SolverFor("QF_BV") if lattice is not None else z3.Solver()
+    solver = z3.SolverFor("QF_BV") if isinstance(geometry.sort, z3.BitVecSortRef) else z3.Solver()
     solver.set("timeout", max(1, int(timeout * 1000)))
     solver.add(*assertions)
     box = _box(state, PLANE_BOX) if lattice is None else None

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, int_at_least, nonnegative_int
 from checkers.cli.proofs_common import EXIT_UNKNOWN, add_where, check_smt2_dir, reachability_lines, where, write_smt2
+from checkers.progress import progress, show_progress
 from checkers.traces.format import run_to_trace, write_trace
 from models.errors import OptionError
 from resolvers.rules import load_rules
@@ -23,7 +24,10 @@ Prove with Z3 that every run of N aircraft under the implicit rules, from every
 configuration, keeps separation for ever (no fuel bound), or find a real counterexample.
 
 1. If the one-step claim (prove-step) holds for every K = 2..N, it is inductive: proved.
-2. Else, on a finite lattice: bounded model checking from every configuration
+2. Else, on a finite lattice: the first --search-configurations configurations in
+   canonical order are flown by the simulator, stopping at the first loss, which
+   per-configuration bounded model checking (Z3) must confirm; unless every
+   configuration was flown, bounded model checking from every configuration at once
    (--search-depth steps) looks for a real loss; then induction with histories: no state
    whose step loses separation has a J-step loss-free past (or a shorter one from a
    configuration), J = 1..--max-depth. A counterexample to induction (CTI) is classified
@@ -39,7 +43,7 @@ counterexample to induction is printed as a state).
 examples:
   prove-safety --n 3 --unbounded
   prove-safety --n 4 --lattice hex:2 --trace-out loss.json
-  prove-safety --n 3 --lattice hex:3 --search-depth 5
+  prove-safety --n 3 --lattice hex:3     # refuted: configuration 838888 (about 3 min)
 """
 
 
@@ -49,10 +53,14 @@ def build_parser() -> Parser:
     add_where(p)
     p.add_argument("--search-depth", type=nonnegative_int, default=4, metavar="D",
                    help="bounded model checking depth for real counterexamples (default 4; 0 skips)")
+    p.add_argument("--search-configurations", type=nonnegative_int, default=1_000_000, metavar="M",
+                   help="configurations flown in canonical order looking for a real loss (default 1000000; hex:3 at N = 3 needs 838889; 0 skips)")
     p.add_argument("--max-depth", type=int_at_least(1), default=1, metavar="J", help="history depth of the induction (default 1)")
     p.add_argument("--max-ctis", type=int_at_least(0), default=20, metavar="M", help="unreachable CTIs blocked per depth (default 20)")
     p.add_argument("--min-len", type=int_at_least(1), default=4, metavar="L", help="minimum plan length (default 4)")
     p.add_argument("--fuel", type=int_at_least(1), default=20, metavar="F", help="fuel of the runs written (default 20)")
+    p.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress of the flight search")
+    p.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
     p.add_argument("--trace-out", metavar="FILE", help="write a real counterexample as an aam-trace/1 trace")
     return p
 
@@ -94,8 +102,12 @@ def _main(argv: list[str] | None = None) -> int:
         from models.traffic import ConfigurationSpace
 
         ConfigurationSpace(lattice, args.n, min_len=args.min_len)  # N too large: one-line error
+    show = show_progress(args.progress, json_output=args.json)
     result = prove_safety(lattice=lattice, rules=rules, n=args.n, timeout=args.timeout, search_depth=args.search_depth,
-                          max_depth=args.max_depth, max_ctis=args.max_ctis, min_len=args.min_len, fuel=args.fuel)
+                          max_depth=args.max_depth, max_ctis=args.max_ctis,
+                          search_configurations=args.search_configurations,
+                          min_len=args.min_len, fuel=args.fuel,
+                          progress=lambda items, total: progress(items, total=total, enabled=show, desc="flight search"))
     smt2 = write_smt2(args.smt2, list(result.obligations))
     trace = None
     if result.run is not None and args.trace_out:
