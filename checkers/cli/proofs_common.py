@@ -8,12 +8,14 @@ from pathlib import Path
 from models.errors import OptionError
 from models.lattice import parse_lattice
 
+from checkers.cli.common import EXIT_INCONCLUSIVE
 from proofs.smtlib import Obligation, write_obligations
 
 __all__ = ["EXIT_UNKNOWN", "add_where", "where", "write_smt2", "reachability_lines"]
 
 #: The solver could not decide (``unknown`` or timeout): neither proved nor refuted.
-EXIT_UNKNOWN = 3
+#: The one exit status 3 of every command (:data:`checkers.cli.common.EXIT_INCONCLUSIVE`).
+EXIT_UNKNOWN = EXIT_INCONCLUSIVE
 
 
 def add_where(p: argparse.ArgumentParser) -> None:
