@@ -1,0 +1,141 @@
+"""``design-rules``: search a space of right-of-way tables for the safest, most efficient one."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from models.errors import OptionError
+from models.lattice import parse_lattice
+from models.traffic import ConfigurationSpace
+
+from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, int_at_least, nonnegative_int, positive_int
+from checkers.design.output import fmt_evaluation, write_outputs
+from checkers.design.search import DesignStore, run_search
+from checkers.design.space import default_space, load_space
+
+__all__ = ["main", "build_parser"]
+
+DESCRIPTION = """\
+Search a space of right-of-way tables of the implicit resolver (angle actions, head-on
+set and reference, give-way turn, re-choice order and length, fallback, look-ahead).
+
+Every candidate is first put to the Z3 pairwise proof on the lattice (two aircraft never
+lose separation; exactly one gives way in every conflict): a refuted candidate is pruned.
+The survivors are evaluated exhaustively at the smallest N, and only those with the fewest
+violations there (at most --keep) go on to the next, dearer N.  Writes into DIR:
+
+  index.md          the ranking: losses / fuel emergencies / inefficiency per N, proof status
+  pareto.png        violations against inefficiency, one panel per N
+  candidates.jsonl  one record per candidate with its full rule table
+  best-1.toml ...   the best tables as rules files (check-safety --rules DIR/best-1.toml)
+
+The space is a TOML/JSON file of blocks of axes (docs/design.md); the default space
+(--show-space prints its size) runs in about half an hour on hex:2 with --n 3 4 5.
+"""
+
+EPILOG = """\
+exit status: 0 the best table has no violation at any N evaluated, 1 every table
+reaching the last N violates there (the ranking is still written), 2 usage or input
+error (nothing written), 130 interrupted (nothing written; --store keeps the progress).
+
+examples:
+  design-rules --n 3 4 -o design/
+  design-rules --n 3 4 5 -o design/ --store design.sqlite     # interrupt and rerun: it resumes
+  design-rules --n 3 4 -o out/ --space my-space.toml --keep 50
+  design-rules --show-space
+"""
+
+
+def build_parser() -> Parser:
+    p = Parser(prog="design-rules", description=DESCRIPTION, epilog=EPILOG,
+               formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--n", type=int_at_least(2), nargs="+", default=[3, 4], metavar="N",
+                   help="numbers of aircraft, evaluated in increasing order (default 3 4)")
+    p.add_argument("-o", "--out", metavar="DIR", help="output directory (created if missing)")
+    p.add_argument("--space", metavar="FILE", help="rule space file (TOML or JSON; default: the built-in space)")
+    p.add_argument("--store", metavar="FILE", help="SQLite cache of proofs and evaluations: a rerun resumes from it")
+    p.add_argument("--keep", type=positive_int, nargs="+", default=[400, 25], metavar="K",
+                   help="at most K candidates advance from each N to the next, one K per step "
+                        "(default 400 25; the last K repeats)")
+    p.add_argument("--lattice", default="hex:2", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
+    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
+    p.add_argument("--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length (default 4)")
+    p.add_argument("--proof-timeout", type=positive_int, default=60, metavar="S",
+                   help="seconds per Z3 obligation (default 60); unknown is recorded, never pruned")
+    p.add_argument("--limit", type=nonnegative_int, metavar="K", help="only the first K candidates of the space (a quick look)")
+    p.add_argument("--show-space", action="store_true", help="print the space's blocks and size, and exit")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    return p
+
+
+def _main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    space = load_space(args.space) if args.space else default_space()
+    if args.show_space:
+        sizes = space.size_by_block()
+        for block, k in sizes.items():
+            print(f"{block}: {k}")
+        print(f"distinct tables: {len(space.candidates())}")
+        return EXIT_HOLDS
+    if not args.out:
+        raise OptionError("-o/--out DIR is required (where the ranking is written)")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise OptionError(f"-o {out}: exists and is not a directory")
+    ns = sorted(set(args.n))
+    lattice = parse_lattice(args.lattice)
+    for n in ns:
+        ConfigurationSpace(lattice, n, min_len=args.min_len)  # N too large for the lattice: exit 2 now
+    keep = list(args.keep) + [args.keep[-1]] * max(0, len(ns) - 1 - len(args.keep))
+    if args.limit is not None:
+        cands = space.candidates()[: args.limit]
+        space = _Limited(space, cands)
+    store = DesignStore(args.store) if args.store else None
+    try:
+        result = run_search(space, lattice=lattice, ns=ns, fuel=args.fuel, min_len=args.min_len, keep=keep[: len(ns) - 1],
+                            store=store, progress=not args.quiet,
+                            proof_timeout=float(args.proof_timeout))
+    except KeyboardInterrupt:
+        print("design-rules: interrupted; nothing written" + (f" (progress kept in {args.store})" if store else ""),
+              file=sys.stderr)
+        return 130
+    finally:
+        if store:
+            store.close()
+    write_outputs(result, out)
+    best = result.best
+    last = ns[-1]
+    print(f"design-rules: {len(result.ranked)} candidates, {sum(r.pruned for r in result.ranked)} pruned by the "
+          f"pairwise proof, {len(result.reached(last))} evaluated at N = {last}; {result.seconds:.0f} s; wrote {out}/index.md")
+    if best is None:
+        print("design-rules: no candidate survived the pairwise proof")
+        return EXIT_VIOLATION
+    cells = ", ".join(f"N = {n}: {fmt_evaluation(best.evaluations.get(n))}" for n in ns)
+    print(f"best: {best.candidate.name} ({best.candidate.label}); {cells} (losses / fuel emergencies / inefficiency)")
+    clean = all(e.violations == 0 for e in best.evaluations.values()) and last in best.evaluations
+    return EXIT_HOLDS if clean else EXIT_VIOLATION
+
+
+class _Limited:
+    """A space cut to its first candidates (``--limit``): same name, blocks and description."""
+
+    def __init__(self, space, cands) -> None:
+        self._space, self._cands = space, cands
+        self.name, self.description, self.source = space.name, space.description, space.source
+
+    def candidates(self):
+        return list(self._cands)
+
+    def size_by_block(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for c in self._cands:
+            out[c.block] = out.get(c.block, 0) + 1
+        return out
+
+
+main = entry_point("design-rules", _main)
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,194 @@
+"""What ``design-rules`` writes: index.md, pareto.png, candidates.jsonl, best-*.toml.
+
+Every file is written under a temporary name and renamed into place once all are ready,
+so a failed or interrupted search leaves the files of an earlier run as they were.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Sequence
+
+from resolvers.rules import RightOfWay
+
+from checkers.design.search import CandidateResult, SearchResult
+
+__all__ = ["rules_toml", "write_outputs", "fmt_evaluation", "BEST_COUNT"]
+
+#: How many of the top candidates are written as rules files.
+BEST_COUNT = 3
+
+
+def _toml_str(s: str) -> str:
+    return json.dumps(s, ensure_ascii=False)  # a JSON string is a valid TOML basic string
+
+
+def rules_toml(rules: RightOfWay, *, comment: Sequence[str] = ()) -> str:
+    """A rules file (TOML) for ``rules``, loadable by :func:`resolvers.rules.load_rules`."""
+    doc = rules.to_dict()
+    lines = [f"# {c}" if c else "#" for c in comment]
+    lines.append(f"name = {_toml_str(doc['name'])}")
+    if "lookahead" in doc:
+        lines.append(f"lookahead = {doc['lookahead']}")
+    lines += ["", "[angles]"] + [f"{a} = {_toml_str(act)}" for a, act in doc["angles"].items()]
+    ho = doc["head_on"]
+    lines += ["", "[head_on]", f"give_way_headings = {ho['give_way_headings']}", f"reference = {_toml_str(ho['reference'])}"]
+    mv = doc["manoeuvre"]
+    lines += ["", "[manoeuvre]", f"give_way_turn = {mv['give_way_turn']}", f"rechoice = {mv['rechoice']}",
+              f"fallback = {mv['fallback']}", ""]
+    return "\n".join(lines)
+
+
+def fmt_evaluation(e) -> str:
+    if e is None:
+        return "–"
+    ineff = "–" if e.inefficiency is None else f"{e.inefficiency:.4f}"
+    return f"{e.loss_of_separation} / {e.livelock + e.late} / {ineff}"
+
+
+def _proof_cell(r: CandidateResult) -> str:
+    p = r.proof
+    if p["status"] == "counterexample":
+        failed = [k for k, v in p.get("obligations", {}).items() if v == "counterexample"]
+        via = f" (as {p['shared_with']})" if p.get("shared_with") else ""
+        return f"refuted: {', '.join(failed)}{via}"
+    return p["status"]
+
+
+def _index_md(res: SearchResult, best_files: list[tuple[str, CandidateResult]]) -> str:
+    ns = res.ns
+    pruned = sum(r.pruned for r in res.ranked)
+    lines = [
+        f"# design-rules: space {res.space.name!r}",
+        "",
+        res.space.description or "",
+        "",
+        f"Lattice `{res.lattice.spec}`, fuel {res.fuel}, plans of length ≥ {res.min_len}; "
+        f"N = {', '.join(map(str, ns))} "
+        f"({', '.join(f'{res.configurations[n]:,} configurations at N = {n}' for n in ns)}).",
+        "",
+        f"* candidates: {len(res.ranked)} distinct tables "
+        f"({', '.join(f'{b}: {k}' for b, k in res.space.size_by_block().items())} before de-duplication)",
+        f"* pruned by the Z3 pairwise proof on `{res.lattice.spec}`: {pruned}",
+    ]
+    for i, n in enumerate(ns):
+        reached = res.reached(n)
+        zero = sum(r.evaluations[n].violations == 0 for r in reached)
+        lines.append(f"* evaluated exhaustively at N = {n}: {len(reached)} ({zero} with no violation)")
+    if res.keep:
+        lines.append(f"* advancing between N stages: the fewest violations, at most {', '.join(map(str, res.keep))}")
+    lines += [f"* search time: {res.seconds:.0f} s ({res.from_store} results from the store)", ""]
+    best = res.best
+    if best is not None:
+        lines += ["## Best table", "", f"`{best.candidate.name}` — {best.candidate.label}", ""]
+        for n in ns:
+            e = best.evaluations.get(n)
+            if e is not None:
+                lines.append(f"* N = {n}: {e.loss_of_separation:,} losses of separation, {e.livelock:,} livelocks, "
+                             f"{e.late:,} late of {e.configurations:,}; inefficiency "
+                             f"{'–' if e.inefficiency is None else f'{e.inefficiency:.4f}'}")
+        lines += [f"* proof: {_proof_cell(best)}", ""]
+    if best_files:
+        lines += ["Rules files (for `check-safety --rules FILE`): "
+                  + ", ".join(f"[`{f}`]({f})" for f, _ in best_files), ""]
+    lines += [
+        "## Ranking",
+        "",
+        "Each N column: losses of separation / fuel emergencies (livelock + late) / inefficiency. "
+        "Ranked by the largest N reached, then violations and inefficiency from the largest N down.",
+        "",
+        "| rank | name | change from the paper's table | proof | " + " | ".join(f"N = {n}" for n in ns) + " |",
+        "|---:|---|---|---|" + "---|" * len(ns),
+    ]
+    shown = [r for r in res.ranked if r.evaluations]
+    for rank, r in enumerate(shown, 1):
+        cells = [str(rank), f"`{r.candidate.name}`", r.candidate.label, _proof_cell(r)]
+        cells += [fmt_evaluation(r.evaluations.get(n)) for n in ns]
+        lines.append("| " + " | ".join(cells) + " |")
+    pruned_rows = [r for r in res.ranked if r.pruned]
+    if pruned_rows:
+        lines += ["", f"## Pruned by the pairwise proof ({len(pruned_rows)})", "",
+                  "| name | change from the paper's table | proof |", "|---|---|---|"]
+        lines += [f"| `{r.candidate.name}` | {r.candidate.label} | {_proof_cell(r)} |" for r in pruned_rows]
+    lines.append("")
+    return "\n".join(lines)
+
+
+def _pareto(res: SearchResult, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = [n for n in res.ns if res.reached(n)]
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.2), squeeze=False)
+    for ax, n in zip(axes[0], panels):
+        pts = [(r.evaluations[n].inefficiency, r.evaluations[n].violations, r) for r in res.reached(n)
+               if r.evaluations[n].inefficiency is not None]
+        xs = [p[0] for p in pts]
+        ys = [p[1] for p in pts]
+        ax.scatter(xs, ys, s=12, alpha=0.55, label="candidates")
+        front, best_y = [], math.inf
+        for x, y, r in sorted(pts, key=lambda p: (p[0], p[1])):
+            if y < best_y:
+                front.append((x, y))
+                best_y = y
+        if front:
+            ax.plot(*zip(*front), "r-o", ms=4, lw=1, label="Pareto front")
+        paper = [p for p in pts if p[2].candidate.name == "paper-default"]
+        if paper:
+            ax.scatter([paper[0][0]], [paper[0][1]], marker="*", s=160, c="k", label="paper's table", zorder=3)
+        ax.set_xlabel("inefficiency (Σ flown / shortest, pooled)")
+        ax.set_ylabel("losses of separation + fuel emergencies")
+        ax.set_title(f"N = {n}: {len(pts)} rule sets ({res.configurations[n]:,} configurations)")
+        if max(ys, default=0) > 50:
+            ax.set_yscale("symlog", linthresh=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"design-rules, space {res.space.name!r} on {res.lattice.spec}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+
+
+def write_outputs(res: SearchResult, out_dir: str | Path) -> list[Path]:
+    """Write the four outputs into ``out_dir`` (created if missing); returns the paths written."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    staged: list[tuple[Path, Path]] = []
+
+    def stage(name: str) -> Path:
+        final = out / name
+        tmp = out / f".{name}.tmp-{os.getpid()}"
+        staged.append((tmp, final))
+        return tmp
+
+    try:
+        with stage("candidates.jsonl").open("w") as fh:
+            rank = 0
+            for r in res.ranked:
+                rank += 0 if r.pruned or not r.evaluations else 1
+                fh.write(json.dumps(r.to_json(rank=rank if r.evaluations and not r.pruned else None)) + "\n")
+        best_files = []
+        top = [r for r in res.ranked if r.evaluations and not r.pruned][:BEST_COUNT]
+        for k, r in enumerate(top, 1):
+            fname = f"best-{k}.toml"
+            comment = [f"design-rules rank {k} of space {res.space.name!r} on {res.lattice.spec}: {r.candidate.label}"]
+            comment += [f"N = {n}: {fmt_evaluation(r.evaluations.get(n))} (losses / fuel emergencies / inefficiency)"
+                        for n in res.ns if n in r.evaluations]
+            comment.append(f"pairwise proof: {_proof_cell(r)}")
+            stage(fname).write_text(rules_toml(r.candidate.rules, comment=comment))
+            best_files.append((fname, r))
+        if any(res.reached(n) for n in res.ns):
+            _pareto(res, stage("pareto.png"))
+        stage("index.md").write_text(_index_md(res, best_files))
+    except BaseException:
+        for tmp, _ in staged:
+            tmp.unlink(missing_ok=True)
+        raise
+    for tmp, final in staged:
+        os.replace(tmp, final)
+    return [final for _, final in staged]

@@ -1,0 +1,246 @@
+"""The search of ``design-rules``: prove, evaluate by growing N, rank.
+
+Stages, each on the survivors of the previous one:
+
+1. **pairwise proof** (:func:`proofs.pairwise.prove_pairwise` on the search's lattice): a
+   candidate with a counterexample is pruned (two aircraft can lose separation, or a
+   conflict has no single give-way aircraft).  The ``give_way`` obligation reads only the
+   angle actions and the head-on rule (not the manoeuvre, not the look-ahead), so once a
+   table part is refuted every candidate sharing it is pruned without another solver call
+   (recorded as ``shared_with``).  ``lookahead = 2`` is outside the Z3 encoding: such a
+   candidate is recorded ``not encoded`` and is evaluated, not pruned.
+2. **exhaustive N stages** (:func:`checkers.design.evaluate.evaluate_rules`), smallest N first.
+   Into each further stage advance the candidates with the fewest violations (losses of
+   separation + fuel emergencies) at the previous N, at most ``keep`` of them (ties by
+   inefficiency) — so N = 3 prunes before the dearer N = 4.
+
+The ranking orders by the largest N reached, then, from the largest N down, by
+violations then inefficiency.  Results are cached per (lattice, fuel, minimum length,
+table, stage) in an optional SQLite :class:`DesignStore`, so an interrupted search
+resumes where it stopped, and a different space reuses every table already evaluated.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+from models.errors import OptionError
+from models.lattice import Lattice
+from models.traffic import ConfigurationSpace
+from proofs.pairwise import COUNTEREXAMPLE, PROVED, prove_pairwise
+
+from checkers.design.evaluate import Evaluation, engine_for, evaluate_rules
+from checkers.design.space import Candidate, RuleSpace
+from checkers.progress import progress_bar
+
+__all__ = ["NOT_ENCODED", "CandidateResult", "SearchResult", "DesignStore", "run_search", "rank_key"]
+
+NOT_ENCODED = "not encoded"
+
+
+@dataclass
+class CandidateResult:
+    """What the search learnt about one candidate."""
+
+    candidate: Candidate
+    proof: dict
+    evaluations: dict[int, Evaluation] = field(default_factory=dict)
+    stopped: str | None = None  # why it went no further (None: it reached the last stage)
+
+    @property
+    def pruned(self) -> bool:
+        return self.proof["status"] == COUNTEREXAMPLE
+
+    def to_json(self, *, rank: int | None) -> dict:
+        return {
+            "rank": rank,
+            "name": self.candidate.name,
+            "block": self.candidate.block,
+            "label": self.candidate.label,
+            "proof": self.proof,
+            "evaluations": {str(n): e.to_json() for n, e in sorted(self.evaluations.items())},
+            "stopped": self.stopped,
+            "rules": self.candidate.rules.to_dict(),
+        }
+
+
+@dataclass
+class SearchResult:
+    space: RuleSpace
+    lattice: Lattice
+    ns: tuple[int, ...]
+    fuel: int
+    min_len: int
+    keep: tuple[int, ...]
+    ranked: list[CandidateResult]
+    seconds: float
+    configurations: dict[int, int]
+    from_store: int = 0
+
+    @property
+    def best(self) -> CandidateResult | None:
+        return next((r for r in self.ranked if not r.pruned and r.evaluations), None)
+
+    def reached(self, n: int) -> list[CandidateResult]:
+        return [r for r in self.ranked if n in r.evaluations]
+
+
+def _table_key(cand: Candidate) -> str:
+    r = cand.rules
+    return json.dumps([r.actions, sorted(r.head_on_give_way), r.head_on_reference])
+
+
+class DesignStore:
+    """SQLite cache of proof and evaluation records, keyed by setting, table and stage.
+
+    A record is written as soon as it is computed (one transaction each), so killing the
+    search loses at most the candidate in flight.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        try:
+            self._db = sqlite3.connect(str(path))
+            self._db.execute(
+                "CREATE TABLE IF NOT EXISTS design (setting TEXT, rules TEXT, stage TEXT, doc TEXT, "
+                "PRIMARY KEY (setting, rules, stage))"
+            )
+            self._db.commit()
+        except sqlite3.DatabaseError as exc:
+            raise OptionError(f"--store {path}: not a usable SQLite file ({exc})") from None
+
+    def get(self, setting: str, rules: str, stage: str) -> dict | None:
+        row = self._db.execute(
+            "SELECT doc FROM design WHERE setting = ? AND rules = ? AND stage = ?", (setting, rules, stage)
+        ).fetchone()
+        return None if row is None else json.loads(row[0])
+
+    def put(self, setting: str, rules: str, stage: str, doc: dict) -> None:
+        self._db.execute("INSERT OR REPLACE INTO design VALUES (?, ?, ?, ?)", (setting, rules, stage, json.dumps(doc)))
+        self._db.commit()
+
+    def close(self) -> None:
+        self._db.close()
+
+
+def rank_key(result: CandidateResult, ns: Sequence[int]) -> tuple:
+    """Smaller is better: deepest N reached first, then violations and inefficiency from the largest N down."""
+    key: list = [result.pruned, -max(result.evaluations, default=0)]
+    for n in sorted(ns, reverse=True):
+        e = result.evaluations.get(n)
+        key += [math.inf, math.inf, math.inf] if e is None else [
+            e.violations, e.loss_of_separation, e.inefficiency if e.inefficiency is not None else math.inf]
+    return (*key, result.candidate.name)
+
+
+def _prove(cand: Candidate, lattice: Lattice, refuted_tables: dict[str, str], timeout: float) -> dict:
+    if cand.rules.lookahead != 1:
+        return {"status": NOT_ENCODED, "obligations": {}, "seconds": 0.0,
+                "reason": "the Z3 encoding covers lookahead = 1 only"}
+    shared = refuted_tables.get(_table_key(cand))
+    if shared is not None:
+        return {"status": COUNTEREXAMPLE, "obligations": {"give_way": COUNTEREXAMPLE}, "seconds": 0.0,
+                "shared_with": shared}
+    result = prove_pairwise(lattice=lattice, rules=cand.rules, timeout=timeout)
+    doc = {"status": result.status, "obligations": {o.name: o.status for o in result.obligations},
+           "seconds": round(result.seconds, 4)}
+    cex = next((o.counterexample for o in result.obligations if o.counterexample is not None), None)
+    if cex is not None:
+        doc["counterexample"] = cex.to_json()
+    return doc
+
+
+def _advancing(results: list[CandidateResult], n: int, keep: int) -> list[CandidateResult]:
+    evaluated = [r for r in results if n in r.evaluations]
+    if not evaluated:
+        return []
+    fewest = min(r.evaluations[n].violations for r in evaluated)
+    best = [r for r in evaluated if r.evaluations[n].violations == fewest]
+    best.sort(key=lambda r: (r.evaluations[n].inefficiency or math.inf, r.candidate.name))
+    return best[:keep]
+
+
+def run_search(
+    space: RuleSpace,
+    *,
+    lattice: Lattice,
+    ns: Sequence[int],
+    fuel: int = 20,
+    min_len: int = 4,
+    keep: Sequence[int] = (),
+    store: DesignStore | None = None,
+    progress: bool = False,
+    proof_timeout: float = 60.0,
+) -> SearchResult:
+    """Run every stage and return the ranking.
+
+    ``ns`` ascending, distinct; ``keep[i]`` caps the candidates advancing from ``ns[i]`` to
+    ``ns[i + 1]`` (missing: no cap).  Complexity: one proof per distinct table part
+    refuted plus one per surviving candidate, then one exhaustive exploration per
+    (candidate, N) evaluated.
+    """
+    start = time.perf_counter()
+    ns = tuple(ns)
+    setting = json.dumps({"lattice": lattice.spec, "coords": list(lattice.coords), "fuel": fuel, "min_len": min_len})
+    candidates = space.candidates()
+    from_store = 0
+
+    # -- stage 1: pairwise proofs --------------------------------------------------------
+    results: list[CandidateResult] = []
+    refuted: dict[str, str] = {}
+    bar = progress_bar(total=len(candidates), enabled=progress, desc="pairwise proofs (rule sets)")
+    for cand in candidates:
+        doc = store.get(setting, cand.key, "proof") if store else None
+        if doc is None:
+            doc = _prove(cand, lattice, refuted, proof_timeout)
+            if store:
+                store.put(setting, cand.key, "proof", doc)
+        else:
+            from_store += 1
+        if doc.get("obligations", {}).get("give_way") == COUNTEREXAMPLE and "shared_with" not in doc:
+            refuted.setdefault(_table_key(cand), cand.name)
+        result = CandidateResult(cand, doc)
+        if result.pruned:
+            result.stopped = "pairwise counterexample"
+        results.append(result)
+        bar.update(1)
+    bar.close()
+
+    # -- stages 2..: exhaustive evaluation by growing N ------------------------------------
+    sizes = {n: len(ConfigurationSpace(lattice, n, min_len=min_len)) for n in ns}
+    alive = [r for r in results if not r.pruned]
+    for i, n in enumerate(ns):
+        if i > 0:
+            cap = keep[i - 1] if i - 1 < len(keep) else len(alive)
+            advancing = _advancing(alive, ns[i - 1], cap)
+            chosen = {id(r) for r in advancing}
+            for r in alive:
+                if id(r) not in chosen and r.stopped is None:
+                    r.stopped = f"not among the best at N = {ns[i - 1]}"
+            alive = advancing
+        bar = progress_bar(total=len(alive) * sizes[n], enabled=progress, desc=f"N = {n}, {len(alive)} rule sets")
+        for r in alive:
+            doc = store.get(setting, r.candidate.key, f"n={n}") if store else None
+            if doc is not None:
+                r.evaluations[n] = Evaluation.from_json(doc)
+                from_store += 1
+                bar.update(sizes[n])
+                continue
+            vectorised = engine_for(r.candidate.rules, lattice, n) == "vectorised"
+            e = evaluate_rules(r.candidate.rules, lattice=lattice, n=n, fuel=fuel, min_len=min_len,
+                               on_finished=bar.update if vectorised else None)
+            if not vectorised:
+                bar.update(sizes[n])
+            r.evaluations[n] = e
+            if store:
+                store.put(setting, r.candidate.key, f"n={n}", e.to_json())
+        bar.close()
+
+    ranked = sorted(results, key=lambda r: rank_key(r, ns))
+    return SearchResult(space, lattice, ns, fuel, min_len, tuple(keep), ranked, time.perf_counter() - start,
+                        sizes, from_store)
