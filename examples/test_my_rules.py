@@ -14,10 +14,19 @@ AAM_MAX_N      most aircraft per drawn configuration; default 3 (the paper's tab
                to 3 on hex:2 and loses separation in 130 of 122,415 configurations of 4)
 AAM_MAX_RATIO  allowed Σ landing times over the optimum's; default 1.5 (the paper's table
                reaches exactly 1.5 on hex:2 with 3 aircraft, 1.25 with 2)
+AAM_EXHAUSTIVE_N  check *every* configuration of up to this many aircraft; default 3
+               (on hex:2: 1,050 + 13,840 configurations of 2 and 3, in well under a second)
 AAM_EXAMPLES   hypothesis examples per test; default 300
 AAM_TRACE_DIR  where failing properties write their counterexample traces
 
-Each test draws inputs with ``checkers.strategies`` and checks one ready-made property
+Random examples miss rare faults (a table losing separation in 60 of 13,840
+configurations passes hundreds of them), so the suite does two things more: it checks
+every configuration of up to AAM_EXHAUSTIVE_N aircraft exhaustively
+(``checkers.testing.exhaustive``, failing with the counterexample of fewest aircraft and
+steps), and it draws configurations whose nominal paths meet
+(``conflicting_configurations``), where the faults are.
+
+The other tests draw inputs with ``checkers.strategies`` and check one ready-made property
 of ``checkers.properties``.  When a property fails, hypothesis shrinks the input to a
 small counterexample and the failure message ends with the path of an ``aam-trace/1``
 trace: ``check-trace PATH`` replays it, ``show-trace PATH`` draws it.
@@ -38,7 +47,8 @@ from checkers.testing.properties import (
     assert_not_worse_than_optimal,
     assert_safe,
 )
-from checkers.testing.strategies import configurations, conflicts, reachable_states, states
+from checkers.testing.exhaustive import assert_exhaustively_safe
+from checkers.testing.strategies import configurations, conflicting_configurations, conflicts, reachable_states, states
 from models.lattice import parse_lattice
 from models.state import Scenario
 from resolvers.implicit import ImplicitResolver
@@ -50,6 +60,7 @@ LATTICE = parse_lattice(os.environ.get("AAM_LATTICE", "hex:2"))
 RESOLVER = ImplicitResolver(rules=RULES)
 MAX_N = int(os.environ.get("AAM_MAX_N", "3"))
 MAX_RATIO = float(os.environ.get("AAM_MAX_RATIO", "1.5"))
+EXHAUSTIVE_N = int(os.environ.get("AAM_EXHAUSTIVE_N", "3"))
 FUEL = 20
 
 # derandomize: the same examples on every run, so a CI failure reproduces on your laptop;
@@ -68,6 +79,21 @@ RULE_SETTINGS = settings(
 #: (One aircraft alone cannot lose separation: start at two.)
 #: A (min, max) pair rather than st.integers: hypothesis then deletes whole aircraft.
 CONFIGURATIONS = configurations(LATTICE, (min(2, MAX_N), MAX_N))
+
+
+#: Configurations whose nominal paths meet: two aircraft at least, each meeting another.
+CONFLICTING = conflicting_configurations(LATTICE, (2, max(2, MAX_N)))
+
+
+# -- every small configuration, exhaustively ---------------------------------------------
+def test_every_configuration_of_few_aircraft_is_safe() -> None:
+    """Every configuration of 1..AAM_EXHAUSTIVE_N aircraft lands everyone, without a loss.
+
+    Not a sample: all of them, through the explorer.  A failure names how many violate and
+    gives the shortest counterexample of the fewest aircraft as a trace.
+    """
+    reports = assert_exhaustively_safe(RESOLVER, LATTICE, max_n=EXHAUSTIVE_N, fuel=FUEL)
+    assert reports, f"no N in 1..{EXHAUSTIVE_N} fits on {LATTICE.spec}: nothing was checked"
 
 
 # -- the rule table alone ---------------------------------------------------------------
@@ -93,6 +119,13 @@ def test_moves_are_lattice_edges_in_any_state(pair) -> None:
 def test_no_loss_of_separation_from_take_off(configuration) -> None:
     """Fly the configuration from t = 0 to the end: no two aircraft ever lose separation."""
     assert_keeps_separation(RESOLVER, Scenario.of(LATTICE, configuration), fuel=FUEL)
+
+
+@RULE_SETTINGS
+@given(CONFLICTING)
+def test_conflicting_configurations_are_safe(configuration) -> None:
+    """Aircraft whose nominal paths meet: everyone lands within the fuel, no loss of separation."""
+    assert_safe(RESOLVER, Scenario.of(LATTICE, configuration), fuel=FUEL)
 
 
 @RULE_SETTINGS

@@ -33,7 +33,7 @@ def run_suite(tmp_path: Path, rules: Path | None) -> subprocess.CompletedProcess
 def test_the_example_suite_passes_on_the_paper_rules(tmp_path):
     result = run_suite(tmp_path, None)
     assert result.returncode == 0, result.stdout[-3000:]
-    assert "6 passed" in result.stdout
+    assert "8 passed" in result.stdout
     assert not (tmp_path / "traces").exists() or not any((tmp_path / "traces").iterdir())
 
 
@@ -47,7 +47,11 @@ def test_the_example_suite_fails_on_the_weak_rules(weak_run):
     _, result = weak_run
     assert result.returncode == 1
     out = result.stdout
-    assert "4 failed, 2 passed" in out
+    assert "6 failed, 2 passed" in out
+    # The exhaustive small-N test and the conflict-biased strategy (issue 14) catch it too.
+    assert ("assert_exhaustively_safe: 21 of 1,050 configurations of N=2 on hex:2 violate (21 loss_of_separation)"
+            in out)
+    assert re.search(r"(Falsifying example|Failing test case): test_conflicting_configurations_are_safe", out)
     assert "assert_exactly_one_gives_way: neither gives way in a vertex conflict under rules 'weak-forgot-300'" in out
     assert "assert_keeps_separation: aircraft 0 and 1 lose separation" in out
     # hypothesis < 6.16x says "Falsifying example", newer releases "Failing test case"

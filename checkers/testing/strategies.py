@@ -21,6 +21,8 @@ strategy                                   draws
 :func:`reachable_states` (resolver, ...)   ``(Scenario, State)`` reached by a resolver
 :func:`rule_tables`                        a :class:`~resolvers.rules.RightOfWay` variant
 :func:`conflicts`                          a pairwise :class:`~checkers.testing.properties.Conflict`
+:func:`conflicting_configurations`         a configuration whose nominal paths meet (biased
+                                           towards conflicts: where rare faults live)
 =========================================  ===============================================
 
 ``lattice`` may be a :class:`Lattice` or a strategy of lattices wherever the result
@@ -66,6 +68,8 @@ __all__ = [
     "rule_tables",
     "conflicts",
     "plan_groups",
+    "nominal_path",
+    "conflicting_configurations",
 ]
 
 LatticeArg = "Lattice | SearchStrategy[Lattice]"
@@ -468,3 +472,103 @@ def conflicts() -> SearchStrategy[Conflict]:
         )
 
     return draw_conflict()
+
+
+# -- biased towards conflicts -----------------------------------------------------------
+def nominal_path(lattice: Lattice, plan: FlightPlan) -> tuple[int, ...]:
+    """Where the aircraft of ``plan`` is at t = 0, 1, ... flying alone (its nominal moves),
+    its destination last (at its landing time).  SPEC §4 navigation, :math:`O(L)`."""
+    from models.navigation import initial_table, nav_table
+
+    V = lattice.size
+    nav = nav_table(lattice)
+    p, h, dest = plan.origin, initial_table(lattice)[plan.origin * V + plan.destination], plan.destination
+    path = [p]
+    while p != dest and len(path) <= 4 * V:  # navigation reaches dest; the bound only guards a bug
+        h = nav[(p * 6 + h) * V + dest]
+        p = lattice.neighbour(p, h)
+        path.append(p)
+    return tuple(path)
+
+
+def _paths_meet(a: tuple[int, ...], b: tuple[int, ...], slack: int) -> bool:
+    """Same vertex at times at most ``slack`` apart, or a swap along an edge in one step."""
+    times: dict[int, list[int]] = {}
+    for t, v in enumerate(b):
+        times.setdefault(v, []).append(t)
+    for t, v in enumerate(a):
+        if any(abs(t - u) <= slack for u in times.get(v, ())):
+            return True
+    return any(a[t - 1] == b[t] and b[t - 1] == a[t] for t in range(1, min(len(a), len(b))))
+
+
+@lru_cache(maxsize=64)
+def _meeting_plans(lattice: Lattice, min_len: int, slack: int):
+    plans = tuple(p for g in plan_groups(lattice, min_len) for p in g)
+    paths = [nominal_path(lattice, p) for p in plans]
+    meets: list[list[int]] = [[] for _ in plans]
+    pairs = []
+    for i in range(len(plans)):
+        for j in range(i + 1, len(plans)):
+            if plans[i].origin != plans[j].origin and _paths_meet(paths[i], paths[j], slack):
+                meets[i].append(j)
+                meets[j].append(i)
+                pairs.append((i, j))
+    return plans, tuple(tuple(m) for m in meets), tuple(pairs)
+
+
+def conflicting_configurations(
+    lattice: Lattice, n: CountArg = (2, 3), *, min_len: int = 4, slack: int = 0
+) -> SearchStrategy[Configuration]:
+    """A configuration in which every aircraft's nominal path meets another's.
+
+    Uniform configurations rarely conflict (most aircraft on ``hex:2`` fly past each other),
+    so a rule fault that needs two or three aircraft to meet is rarely drawn.  Here a
+    meeting pair is drawn first, then each further aircraft among the plans whose nominal
+    path (:func:`nominal_path`, flying alone) meets one already drawn — a chain of
+    conflicts, the shape of the three-aircraft faults the kit's mutants have.  Paths
+    *meet* when they are at the same vertex at times at most ``slack`` apart (0: the same
+    time, a nominal conflict; 1 also catches the near misses a give-way turn can turn
+    into conflicts) or swap along an edge.  If no meeting plan has a free origin, any
+    plan does (the configuration still has its meeting pair).
+
+    ``n`` as in :func:`configurations`, at least 2.  Shrinks towards two aircraft and the
+    first meeting pair (lowest plan ids).  The result is canonical, with its index.
+
+    Raises
+    ------
+    ConfigurationError
+        If no two plans of the lattice meet, or ``n`` is impossible on it.
+    """
+    lat = _fixed_lattice(lattice, "conflicting_configurations")
+    bounds = _bounds(n)
+    if bounds is not None and bounds[0] < 2:
+        raise ConfigurationError(f"conflicting_configurations needs at least 2 aircraft, not {bounds[0]}")
+    plans, meets, pairs = _meeting_plans(lat, min_len, slack)
+    if not pairs:
+        raise ConfigurationError(f"no two nominal paths meet on {lat.spec} (plans of length ≥ {min_len}, slack {slack})")
+    origins = len(plan_groups(lat, min_len))
+    if bounds is not None and bounds[0] > origins:
+        raise ConfigurationError(f"N={bounds[0]} is impossible on {lat.spec}: {origins} vertices have a plan")
+
+    @st.composite
+    def draw_conflicting(draw) -> Configuration:
+        if bounds is None:
+            k = draw(n)
+            if not 2 <= k <= origins:
+                reject()
+        else:
+            k = draw(st.integers(bounds[0], min(bounds[1], origins)))
+        i, j = draw(st.sampled_from(pairs))
+        chosen = [i, j]
+        used = {plans[i].origin, plans[j].origin}
+        while len(chosen) < k:
+            near = sorted({m for c in chosen for m in meets[c] if plans[m].origin not in used})
+            pool = near or [m for m in range(len(plans)) if plans[m].origin not in used]
+            m = draw(st.sampled_from(pool))
+            chosen.append(m)
+            used.add(plans[m].origin)
+        ordered = tuple(sorted(plans[c] for c in chosen))
+        return Configuration(ordered, _space(lat, len(ordered), min_len).rank(ordered))
+
+    return draw_conflicting()
