@@ -243,6 +243,10 @@ def _expand(axes: Mapping[str, list]) -> Iterator[dict]:
         for key, value in zip(plain, combo):
             if key == "lookahead":
                 doc["lookahead"] = value
+            elif key.startswith("angles."):
+                # An angle the block does not name keeps the paper's action (a rules file
+                # would make it stand on): start from the paper's angle table.
+                doc.setdefault("angles", dict(default["angles"]))[key.split(".")[1]] = value
             else:
                 section, field = key.split(".")
                 doc.setdefault(section, {})[field] = value
