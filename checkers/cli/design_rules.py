@@ -66,7 +66,9 @@ def build_parser() -> Parser:
                    help="seconds per Z3 obligation (default 60); unknown is recorded, never pruned")
     p.add_argument("--limit", type=nonnegative_int, metavar="K", help="only the first K candidates of the space (a quick look)")
     p.add_argument("--show-space", action="store_true", help="print the space's blocks and size, and exit")
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bars on stderr (default: when stderr is a terminal)")
+    p.add_argument("--quiet", action="store_true", help="same as --no-progress")
     return p
 
 
@@ -95,7 +97,7 @@ def _main(argv: list[str] | None = None) -> int:
     store = DesignStore(args.store) if args.store else None
     try:
         result = run_search(space, lattice=lattice, ns=ns, fuel=args.fuel, min_len=args.min_len, keep=keep[: len(ns) - 1],
-                            store=store, progress=not args.quiet,
+                            store=store, progress=(sys.stderr.isatty() if args.progress is None else args.progress) and not args.quiet,
                             proof_timeout=float(args.proof_timeout))
     except KeyboardInterrupt:
         print("design-rules: interrupted; nothing written" + (f" (progress kept in {args.store})" if store else ""),
