@@ -37,12 +37,12 @@ name = "angles"
 def test_the_default_space_sizes():
     space = default_space()
     assert space.size_by_block() == {"angle actions": 48, "head-on rule": 40, "manoeuvre": 328,
-                                     "mirrored table": 96, "look-ahead": 4}
+                                     "mirrored table": 96, "look-ahead": 10}
     cands = space.candidates()
     # The paper's table is in the first three blocks; it is kept once, under its own name.
-    assert len(cands) == 513 == len({c.key for c in cands})
+    assert len(cands) == 519 == len({c.key for c in cands})
     assert [c.name for c in cands].count("paper-default") == 1
-    assert sum(c.rules.lookahead == 2 for c in cands) == 4
+    assert sum(c.rules.lookahead == 2 for c in cands) == 10
     # The manoeuvre block: every ordered choice of 0-3 turns of the four left after the give-way turn.
     one_turn = [c for c in cands if c.block == "manoeuvre" and c.rules.give_way_turn == -1
                 and c.rules.fallback == DEFAULT_RULES.fallback]

@@ -64,6 +64,9 @@ def build_parser() -> Parser:
     p.add_argument("--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length (default 4)")
     p.add_argument("--proof-timeout", type=positive_int, default=60, metavar="S",
                    help="seconds per Z3 obligation (default 60); unknown is recorded, never pruned")
+    p.add_argument("--generic-max-n", type=positive_int, default=4, metavar="N",
+                   help="evaluate tables the vectorised path cannot (lookahead = 2: the generic explorer, "
+                        "~40 s at N = 4) up to N only (default 4)")
     p.add_argument("--limit", type=nonnegative_int, metavar="K", help="only the first K candidates of the space (a quick look)")
     p.add_argument("--show-space", action="store_true", help="print the space's blocks and size, and exit")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -98,7 +101,7 @@ def _main(argv: list[str] | None = None) -> int:
     try:
         result = run_search(space, lattice=lattice, ns=ns, fuel=args.fuel, min_len=args.min_len, keep=keep[: len(ns) - 1],
                             store=store, progress=(sys.stderr.isatty() if args.progress is None else args.progress) and not args.quiet,
-                            proof_timeout=float(args.proof_timeout))
+                            proof_timeout=float(args.proof_timeout), generic_max_n=args.generic_max_n)
     except KeyboardInterrupt:
         print("design-rules: interrupted; nothing written" + (f" (progress kept in {args.store})" if store else ""),
               file=sys.stderr)
@@ -116,6 +119,11 @@ def _main(argv: list[str] | None = None) -> int:
         return EXIT_VIOLATION
     cells = ", ".join(f"N = {n}: {fmt_evaluation(best.evaluations.get(n))}" for n in ns)
     print(f"best: {best.candidate.name} ({best.candidate.label}); {cells} (losses / fuel emergencies / inefficiency)")
+    for n in ns:
+        b = result.best_at(n)
+        if b is not None and b is not best:
+            print(f"fewest violations at N = {n}: {b.candidate.name} ({b.candidate.label}); "
+                  f"{fmt_evaluation(b.evaluations[n])}")
     clean = all(e.violations == 0 for e in best.evaluations.values()) and last in best.evaluations
     return EXIT_HOLDS if clean else EXIT_VIOLATION
 

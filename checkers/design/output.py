@@ -91,6 +91,24 @@ def _index_md(res: SearchResult, best_files: list[tuple[str, CandidateResult]]) 
                              f"{e.late:,} late of {e.configurations:,}; inefficiency "
                              f"{'–' if e.inefficiency is None else f'{e.inefficiency:.4f}'}")
         lines += [f"* proof: {_proof_cell(best)}", ""]
+    lines += ["## Fewest violations at each N", "",
+              "| N | name | change from the paper's table | losses / fuel emergencies / inefficiency |",
+              "|---:|---|---|---|"]
+    for n in ns:
+        b = res.best_at(n)
+        if b is not None:
+            lines.append(f"| {n} | `{b.candidate.name}` | {b.candidate.label} | {fmt_evaluation(b.evaluations[n])} |")
+    paper = next((r for r in res.ranked if r.candidate.name == "paper-default"), None)
+    if paper is not None and paper.evaluations:
+        lines += ["", "The paper's table: " + ", ".join(
+            f"N = {n}: {fmt_evaluation(paper.evaluations.get(n))}" for n in ns if n in paper.evaluations) + "."]
+    stopped = {}
+    for r in res.ranked:
+        if r.stopped and r.stopped.startswith("not evaluated"):
+            stopped[r.stopped] = stopped.get(r.stopped, 0) + 1
+    for why, k in stopped.items():
+        lines.append(f"* {k} candidate(s) {why}")
+    lines.append("")
     if best_files:
         lines += ["Rules files (for `check-safety --rules FILE`): "
                   + ", ".join(f"[`{f}`]({f})" for f, _ in best_files), ""]

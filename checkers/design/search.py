@@ -10,9 +10,12 @@ Stages, each on the survivors of the previous one:
    (recorded as ``shared_with``).  ``lookahead = 2`` is outside the Z3 encoding: such a
    candidate is recorded ``not encoded`` and is evaluated, not pruned.
 2. **exhaustive N stages** (:func:`checkers.design.evaluate.evaluate_rules`), smallest N first.
-   Into each further stage advance the candidates with the fewest violations (losses of
-   separation + fuel emergencies) at the previous N, at most ``keep`` of them (ties by
-   inefficiency) — so N = 3 prunes before the dearer N = 4.
+   Into each further stage advance the candidates with no violation (losses of separation +
+   fuel emergencies) at the previous N, at most ``keep`` of them by inefficiency — so N = 3
+   prunes before the dearer N = 4; if none is violation-free, the ``keep`` best by
+   violations then inefficiency.  A candidate the vectorised path cannot evaluate
+   (``lookahead = 2``) is evaluated up to ``generic_max_n`` only (the generic explorer at
+   N = 5 takes many minutes per table here); it is recorded as stopped, not dropped silently.
 
 The ranking orders by the largest N reached, then, from the largest N down, by
 violations then inefficiency.  Results are cached per (lattice, fuel, minimum length,
@@ -90,6 +93,12 @@ class SearchResult:
     def reached(self, n: int) -> list[CandidateResult]:
         return [r for r in self.ranked if n in r.evaluations]
 
+    def best_at(self, n: int) -> CandidateResult | None:
+        """The fewest violations at ``n``, then the least inefficiency (whatever happened at other N)."""
+        reached = self.reached(n)
+        return min(reached, key=lambda r: (r.evaluations[n].violations, r.evaluations[n].inefficiency or math.inf,
+                                           r.candidate.name), default=None)
+
 
 def _table_key(cand: Candidate) -> str:
     r = cand.rules
@@ -156,13 +165,13 @@ def _prove(cand: Candidate, lattice: Lattice, refuted_tables: dict[str, str], ti
 
 
 def _advancing(results: list[CandidateResult], n: int, keep: int) -> list[CandidateResult]:
+    """Those with no violation at ``n`` if any (at most ``keep``, by inefficiency), else the
+    ``keep`` best by violations then inefficiency."""
     evaluated = [r for r in results if n in r.evaluations]
-    if not evaluated:
-        return []
-    fewest = min(r.evaluations[n].violations for r in evaluated)
-    best = [r for r in evaluated if r.evaluations[n].violations == fewest]
-    best.sort(key=lambda r: (r.evaluations[n].inefficiency or math.inf, r.candidate.name))
-    return best[:keep]
+    order = sorted(evaluated, key=lambda r: (r.evaluations[n].violations,
+                                             r.evaluations[n].inefficiency or math.inf, r.candidate.name))
+    clean = [r for r in order if r.evaluations[n].violations == 0]
+    return (clean or order)[:keep]
 
 
 def run_search(
@@ -176,6 +185,7 @@ def run_search(
     store: DesignStore | None = None,
     progress: bool = False,
     proof_timeout: float = 60.0,
+    generic_max_n: int = 4,
 ) -> SearchResult:
     """Run every stage and return the ranking.
 
@@ -215,6 +225,11 @@ def run_search(
     sizes = {n: len(ConfigurationSpace(lattice, n, min_len=min_len)) for n in ns}
     alive = [r for r in results if not r.pruned]
     for i, n in enumerate(ns):
+        slow = [r for r in alive if n > generic_max_n and engine_for(r.candidate.rules, lattice, n) != "vectorised"]
+        for r in slow:
+            r.stopped = f"not evaluated at N = {n}: needs the generic explorer (generic_max_n = {generic_max_n})"
+        slow_ids = {id(r) for r in slow}
+        alive = [r for r in alive if id(r) not in slow_ids]
         if i > 0:
             cap = keep[i - 1] if i - 1 < len(keep) else len(alive)
             advancing = _advancing(alive, ns[i - 1], cap)

@@ -275,8 +275,7 @@ DEFAULT_SPACE: dict = {
     "description": (
         "Around the paper's table: the angle actions (pruned by Z3), every head-on set and "
         "reference, then the manoeuvre: give-way turn x every re-choice order of length 0-3 "
-        "x two fallbacks, and the two-step look-ahead on the paper's table and its best-known "
-        "re-choice orders."
+        "x two fallbacks, and the two-step look-ahead with five re-choice orders x the two fallbacks."
     ),
     "block": [
         {
@@ -314,7 +313,8 @@ DEFAULT_SPACE: dict = {
             "lookahead": [2],
             "manoeuvre": {
                 "give_way_turn": [-60],
-                "rechoice": [[-120, 60, 120], [60, -120, 120], [120, 60, -120], [-120, 120, 60]],
+                "rechoice": [[-120, 60, 120], [60, -120, 120], [120, 60, -120], [-120, 120, 60], [60, 120, -120]],
+                "fallback": [_PAPER_FALLBACK, [0]],
             },
         },
     ],
