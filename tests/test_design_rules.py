@@ -185,3 +185,20 @@ def test_known_n4_figures():
     assert evaluate_rules(DEFAULT_RULES, lattice=HEX2, n=4).loss_of_separation == 130
     assert evaluate_rules(DEFAULT_RULES.with_(rechoice=(2, 1, -2)), lattice=HEX2, n=4).loss_of_separation == 224
     assert evaluate_rules(DEFAULT_RULES.with_(lookahead=2), lattice=HEX2, n=4).loss_of_separation == 49
+
+
+def test_advancing_takes_the_violation_free_else_the_k_best():
+    from checkers.design.evaluate import Evaluation
+    from checkers.design.search import CandidateResult, _advancing
+
+    cands = parse_space({"block": [{"manoeuvre": {"rechoice": [[-120], [60], [120], [180]]}}]}).candidates()
+
+    def result(cand, violations, ineff):
+        e = Evaluation(n=4, configurations=10, safe=10 - violations, loss_of_separation=violations, livelock=0,
+                       late=0, inefficiency=ineff, engine="vectorised", seconds=0.0)
+        return CandidateResult(cand, {"status": "proved"}, {4: e})
+
+    a, b, c, d = (result(x, v, i) for x, v, i in zip(cands, [0, 3, 0, 1], [1.2, 1.0, 1.1, 1.0]))
+    assert _advancing([a, b, c, d], 4, 5) == [c, a]  # only the violation-free, by inefficiency
+    assert _advancing([a, b, c, d], 4, 1) == [c]
+    assert _advancing([b, d], 4, 5) == [d, b] and _advancing([b, d], 4, 1) == [d]  # nobody clean: the best
