@@ -187,18 +187,22 @@ def test_known_n4_figures():
     assert evaluate_rules(DEFAULT_RULES.with_(lookahead=2), lattice=HEX2, n=4).loss_of_separation == 49
 
 
-def test_advancing_takes_the_violation_free_else_the_k_best():
+def test_advancing_takes_the_k_best_and_ranking_puts_small_n_first():
     from checkers.design.evaluate import Evaluation
-    from checkers.design.search import CandidateResult, _advancing
+    from checkers.design.search import CandidateResult, _advancing, rank_key
 
     cands = parse_space({"block": [{"manoeuvre": {"rechoice": [[-120], [60], [120], [180]]}}]}).candidates()
 
-    def result(cand, violations, ineff):
-        e = Evaluation(n=4, configurations=10, safe=10 - violations, loss_of_separation=violations, livelock=0,
-                       late=0, inefficiency=ineff, engine="vectorised", seconds=0.0)
-        return CandidateResult(cand, {"status": "proved"}, {4: e})
+    def ev(n, violations, ineff):
+        return Evaluation(n=n, configurations=10, safe=10 - violations, loss_of_separation=violations, livelock=0,
+                          late=0, inefficiency=ineff, engine="vectorised", seconds=0.0)
 
-    a, b, c, d = (result(x, v, i) for x, v, i in zip(cands, [0, 3, 0, 1], [1.2, 1.0, 1.1, 1.0]))
-    assert _advancing([a, b, c, d], 4, 5) == [c, a]  # only the violation-free, by inefficiency
-    assert _advancing([a, b, c, d], 4, 1) == [c]
-    assert _advancing([b, d], 4, 5) == [d, b] and _advancing([b, d], 4, 1) == [d]  # nobody clean: the best
+    a, b, c, d = (CandidateResult(x, {"status": "proved"}, {3: ev(3, v, i)})
+                  for x, v, i in zip(cands, [0, 3, 0, 1], [1.2, 1.0, 1.1, 1.0]))
+    assert _advancing([a, b, c, d], 3, 3) == [c, a, d]
+    assert _advancing([a, b, c, d], 3, 1) == [c]
+    # c clean at N = 3 and 4; a clean at 3, fewer at 5 but one loss at 4; d fails at 3.
+    c.evaluations.update({4: ev(4, 0, 1.3), 5: ev(5, 9, 1.4)})
+    a.evaluations.update({4: ev(4, 1, 1.2), 5: ev(5, 2, 1.3)})
+    ranked = sorted([d, a, b, c], key=lambda r: rank_key(r, [3, 4, 5]))
+    assert ranked == [c, a, d, b]

@@ -23,8 +23,10 @@ set and reference, give-way turn, re-choice order and length, fallback, look-ahe
 
 Every candidate is first put to the Z3 pairwise proof on the lattice (two aircraft never
 lose separation; exactly one gives way in every conflict): a refuted candidate is pruned.
-The survivors are evaluated exhaustively at the smallest N, and only those with the fewest
-violations there (at most --keep) go on to the next, dearer N.  Writes into DIR:
+The survivors are evaluated exhaustively at the smallest N, and only the --keep best there
+(fewest violations, then least inefficiency) go on to the next, dearer N.  The ranking puts
+safety with fewer aircraft first: violations at each N from the smallest up, then
+inefficiency.  Writes into DIR:
 
   index.md          the ranking: losses / fuel emergencies / inefficiency per N, proof status
   pareto.png        violations against inefficiency, one panel per N
@@ -56,9 +58,9 @@ def build_parser() -> Parser:
     p.add_argument("-o", "--out", metavar="DIR", help="output directory (created if missing)")
     p.add_argument("--space", metavar="FILE", help="rule space file (TOML or JSON; default: the built-in space)")
     p.add_argument("--store", metavar="FILE", help="SQLite cache of proofs and evaluations: a rerun resumes from it")
-    p.add_argument("--keep", type=positive_int, nargs="+", default=[400, 25], metavar="K",
+    p.add_argument("--keep", type=positive_int, nargs="+", default=[200, 25], metavar="K",
                    help="at most K candidates advance from each N to the next, one K per step "
-                        "(default 400 25; the last K repeats)")
+                        "(default 200 25; the last K repeats): the fewest violations, then the least inefficiency")
     p.add_argument("--lattice", default="hex:2", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
     p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
     p.add_argument("--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length (default 4)")

@@ -79,7 +79,8 @@ def _index_md(res: SearchResult, best_files: list[tuple[str, CandidateResult]]) 
         zero = sum(r.evaluations[n].violations == 0 for r in reached)
         lines.append(f"* evaluated exhaustively at N = {n}: {len(reached)} ({zero} with no violation)")
     if res.keep:
-        lines.append(f"* advancing between N stages: the fewest violations, at most {', '.join(map(str, res.keep))}")
+        lines.append(f"* advancing between N stages: the best {', '.join(map(str, res.keep))} "
+                     "(fewest violations, then least inefficiency)")
     lines += [f"* search time: {res.seconds:.0f} s ({res.from_store} results from the store)", ""]
     best = res.best
     if best is not None:
@@ -116,7 +117,8 @@ def _index_md(res: SearchResult, best_files: list[tuple[str, CandidateResult]]) 
         "## Ranking",
         "",
         "Each N column: losses of separation / fuel emergencies (livelock + late) / inefficiency. "
-        "Ranked by the largest N reached, then violations and inefficiency from the largest N down.",
+        "Ranked by violations at each N from the smallest up (not evaluated: worst), then inefficiency "
+        "from the largest N down.",
         "",
         "| rank | name | change from the paper's table | proof | " + " | ".join(f"N = {n}" for n in ns) + " |",
         "|---:|---|---|---|" + "---|" * len(ns),

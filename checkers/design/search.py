@@ -10,15 +10,15 @@ Stages, each on the survivors of the previous one:
    (recorded as ``shared_with``).  ``lookahead = 2`` is outside the Z3 encoding: such a
    candidate is recorded ``not encoded`` and is evaluated, not pruned.
 2. **exhaustive N stages** (:func:`checkers.design.evaluate.evaluate_rules`), smallest N first.
-   Into each further stage advance the candidates with no violation (losses of separation +
-   fuel emergencies) at the previous N, at most ``keep`` of them by inefficiency — so N = 3
-   prunes before the dearer N = 4; if none is violation-free, the ``keep`` best by
-   violations then inefficiency.  A candidate the vectorised path cannot evaluate
+   Into each further stage advance the ``keep`` best at the previous N (fewest violations —
+   losses of separation + fuel emergencies —, then least inefficiency), so N = 3 prunes
+   before the dearer N = 4.  A candidate the vectorised path cannot evaluate
    (``lookahead = 2``) is evaluated up to ``generic_max_n`` only (the generic explorer at
    N = 5 takes many minutes per table here); it is recorded as stopped, not dropped silently.
 
-The ranking orders by the largest N reached, then, from the largest N down, by
-violations then inefficiency.  Results are cached per (lattice, fuel, minimum length,
+The ranking orders by violations at each N from the smallest up (a table that fails with
+three aircraft is worse than any that does not; not evaluated counts as worst), then by
+inefficiency from the largest N down.  Results are cached per (lattice, fuel, minimum length,
 table, stage) in an optional SQLite :class:`DesignStore`, so an interrupted search
 resumes where it stopped, and a different space reuses every table already evaluated.
 """
@@ -138,12 +138,15 @@ class DesignStore:
 
 
 def rank_key(result: CandidateResult, ns: Sequence[int]) -> tuple:
-    """Smaller is better: deepest N reached first, then violations and inefficiency from the largest N down."""
-    key: list = [result.pruned, -max(result.evaluations, default=0)]
+    """Smaller is better: violations at each N from the smallest up (not evaluated: worst), then
+    inefficiency from the largest N evaluated down — safety with fewer aircraft comes first."""
+    key: list = [result.pruned]
+    for n in sorted(ns):
+        e = result.evaluations.get(n)
+        key += [math.inf, math.inf] if e is None else [e.violations, e.loss_of_separation]
     for n in sorted(ns, reverse=True):
         e = result.evaluations.get(n)
-        key += [math.inf, math.inf, math.inf] if e is None else [
-            e.violations, e.loss_of_separation, e.inefficiency if e.inefficiency is not None else math.inf]
+        key.append(math.inf if e is None or e.inefficiency is None else e.inefficiency)
     return (*key, result.candidate.name)
 
 
@@ -165,13 +168,11 @@ def _prove(cand: Candidate, lattice: Lattice, refuted_tables: dict[str, str], ti
 
 
 def _advancing(results: list[CandidateResult], n: int, keep: int) -> list[CandidateResult]:
-    """Those with no violation at ``n`` if any (at most ``keep``, by inefficiency), else the
-    ``keep`` best by violations then inefficiency."""
+    """The ``keep`` best at ``n``: fewest violations, then least inefficiency."""
     evaluated = [r for r in results if n in r.evaluations]
-    order = sorted(evaluated, key=lambda r: (r.evaluations[n].violations,
-                                             r.evaluations[n].inefficiency or math.inf, r.candidate.name))
-    clean = [r for r in order if r.evaluations[n].violations == 0]
-    return (clean or order)[:keep]
+    evaluated.sort(key=lambda r: (r.evaluations[n].violations, r.evaluations[n].inefficiency or math.inf,
+                                  r.candidate.name))
+    return evaluated[:keep]
 
 
 def run_search(
@@ -225,14 +226,14 @@ def run_search(
     sizes = {n: len(ConfigurationSpace(lattice, n, min_len=min_len)) for n in ns}
     alive = [r for r in results if not r.pruned]
     for i, n in enumerate(ns):
-        slow = [r for r in alive if n > generic_max_n and engine_for(r.candidate.rules, lattice, n) != "vectorised"]
-        for r in slow:
-            r.stopped = f"not evaluated at N = {n}: needs the generic explorer (generic_max_n = {generic_max_n})"
-        slow_ids = {id(r) for r in slow}
-        alive = [r for r in alive if id(r) not in slow_ids]
+        slow = {id(r) for r in alive
+                if n > generic_max_n and engine_for(r.candidate.rules, lattice, n) != "vectorised"}
         if i > 0:
             cap = keep[i - 1] if i - 1 < len(keep) else len(alive)
-            advancing = _advancing(alive, ns[i - 1], cap)
+            for r in _advancing(alive, ns[i - 1], cap):
+                if id(r) in slow:  # would advance, but only the generic explorer can fly it
+                    r.stopped = f"not evaluated at N = {n}: needs the generic explorer (--generic-max-n {generic_max_n})"
+            advancing = _advancing([r for r in alive if id(r) not in slow], ns[i - 1], cap)
             chosen = {id(r) for r in advancing}
             for r in alive:
                 if id(r) not in chosen and r.stopped is None:
