@@ -81,7 +81,13 @@ def _index_md(res: SearchResult, best_files: list[tuple[str, CandidateResult]]) 
     if res.keep:
         lines.append(f"* advancing between N stages: the best {', '.join(map(str, res.keep))} "
                      "(fewest violations, then least inefficiency)")
-    lines += [f"* search time: {res.seconds:.0f} s ({res.from_store} results from the store)", ""]
+    summed = sum(r.proof.get("seconds", 0.0) for r in res.ranked) + sum(
+        e.seconds for r in res.ranked for e in r.evaluations.values())
+    lines += [f"* search time: {res.seconds:.0f} s wall clock ({res.from_store} results from the store); "
+              f"compute summed over every proof and evaluation, stored ones included: {summed:.0f} s "
+              f"(proof solver time {sum(r.proof.get('seconds', 0.0) for r in res.ranked):.0f} s; "
+              + ", ".join(f"N = {n}: {sum(r.evaluations[n].seconds for r in res.reached(n)):.0f} s" for n in ns)
+              + ")", ""]
     best = res.best
     if best is not None:
         lines += ["## Best table", "", f"`{best.candidate.name}` — {best.candidate.label}", ""]
