@@ -111,7 +111,7 @@ def test_the_shortest_counterexample_has_the_fewest_aircraft_and_steps(tmp_path,
     resolver = ImplicitResolver(rules=BY_NAME["turn-right-120"])
     lat = hex_lattice(2)
     report = violating_indices(resolver, lat, 3)
-    assert report.count == 60 and report.engine == "vectorised"
+    assert report.count == 60 and report.engine == "summary"
     run = shortest_counterexample(resolver, lat, report)
     # Independently: no violating configuration loses separation earlier (every one simulated).
     from checkers.results import run_configuration

@@ -1,22 +1,25 @@
 """One rule set, every configuration of one N: the only place that chooses the engine.
 
-:func:`evaluate_rules` is what ``design-rules`` (and ``diff-rules``' totals) call; when the
-engine registry (:mod:`checkers.explore.engines`) or a compiled kernel lands, this is the
-one function to switch.  Today:
+:func:`evaluate_rules` is what ``design-rules`` calls.  It asks the engine registry
+(:func:`checkers.explore.engines.base.choose`, as ``check-safety --engine auto``) for the
+fastest engine that can run an exhaustive, summary-only, in-process request, so a faster
+engine (the compiled kernel) is used as soon as it is registered.  Today that is:
 
-* ``lookahead = 1``: the vectorised summary (:func:`checkers.explore.fast_summary.summarise`,
-  ``hex:2``: N = 3 in ~0.15 s, N = 4 in ~2.5 s, N = 5 in ~10 s measured on the shared machine);
+* ``lookahead = 1``: ``summary``, the vectorised explorer (``hex:2``: N = 3 in ~0.15 s,
+  N = 4 in ~2.5 s, N = 5 in ~10 s measured on the shared machine);
 * ``lookahead = 2``: :class:`~resolvers.implicit_batch.ImplicitBatch` has no two-step look-ahead,
-  so the resolver offers no batch decision and the summary does not apply; these rule sets go
-  through the explorer's generic path (the Python resolver state by state: N = 3 in ~5 s,
-  N = 4 in ~40 s) — same results, slower.  Nothing is approximated.
+  so ``summary`` refuses, ``explicit`` declines (no vectorised step) and ``simulate`` runs
+  the reference simulator once per configuration (the Python resolver: N = 3 in ~3 s, N = 4
+  in ~40 s, like the explorer's generic path) — same results, slower.  Nothing is approximated.
+
+Records stored before the registry was used name the engine ``vectorised`` (= ``summary``)
+or ``generic explorer`` (= ``explicit`` on its generic path).
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
-from typing import Callable
 
 from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE
 from models.lattice import Lattice
@@ -24,11 +27,12 @@ from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import RightOfWay
 
-from checkers.explore.explicit import explicit_engine
-from checkers.explore.fast_summary import summarise
-from checkers.results import Tally
+from checkers.explore.engines.base import Request, choose
 
-__all__ = ["Evaluation", "evaluate_rules", "engine_for"]
+__all__ = ["Evaluation", "evaluate_rules", "engine_for", "is_fast", "FAST_ENGINES"]
+
+#: Engines that fly a rule set without the Python resolver per state (the rest are far slower).
+FAST_ENGINES = frozenset({"summary", "kernel", "vectorised"})
 
 
 @dataclass(frozen=True)
@@ -58,11 +62,21 @@ class Evaluation:
         return cls(**doc)
 
 
-def engine_for(rules: RightOfWay, lattice: Lattice, n: int) -> str:
-    """The engine :func:`evaluate_rules` will use: ``"vectorised"`` or ``"generic explorer"``."""
-    from checkers.explore.explicit import fast_batch
+def _request(rules: RightOfWay, lattice: Lattice, n: int, fuel: int, min_len: int) -> Request:
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    return Request(lattice=lattice, space=space, resolver=ImplicitResolver(rules=rules), resolver_name="implicit",
+                   fuel=fuel, min_len=min_len, indices=range(len(space)), exhaustive=True, max_violations=1)
 
-    return "vectorised" if fast_batch(lattice, ImplicitResolver(rules=rules), n) is not None else "generic explorer"
+
+def engine_for(rules: RightOfWay, lattice: Lattice, n: int, *, fuel: int = 20, min_len: int = 4) -> str:
+    """The name of the engine :func:`evaluate_rules` will use (``summary``, ``explicit``, ...)."""
+    return choose(_request(rules, lattice, n, fuel, min_len)).engine.name
+
+
+def is_fast(rules: RightOfWay, lattice: Lattice, n: int) -> bool:
+    """Whether the chosen engine flies the rule set without the Python resolver per state
+    (today: not for ``lookahead = 2``, which only ``explicit``'s generic path runs)."""
+    return engine_for(rules, lattice, n) in FAST_ENGINES
 
 
 def evaluate_rules(
@@ -72,29 +86,24 @@ def evaluate_rules(
     n: int,
     fuel: int = 20,
     min_len: int = 4,
-    on_finished: Callable[[int], None] | None = None,
+    engine: str = "auto",
 ) -> Evaluation:
     """Every configuration of ``n`` aircraft on ``lattice`` under ``rules``, summarised.
 
-    Complexity: one exhaustive exploration of the space (see the module docstring for times).
+    ``engine``: a registry name, or ``"auto"`` (the first that can).  Complexity: one
+    exhaustive exploration of the space (see the module docstring for times).
     """
-    space = ConfigurationSpace(lattice, n, min_len=min_len)
-    resolver = ImplicitResolver(rules=rules)
+    request = _request(rules, lattice, n, fuel, min_len)
+    choice = choose(request, engine)
     start = time.perf_counter()
-    summary = summarise(space, resolver, fuel=fuel, on_finished=on_finished)
-    if summary is not None:
-        tally, engine = summary.tally, "vectorised"
-        losses = summary.violations[LOSS_OF_SEPARATION]
-        first_loss = int(losses[0]) if losses.size else None
-    else:
-        tally, engine, first_loss = Tally(lattice), "generic explorer", None
-        for result in explicit_engine(lattice=lattice, configurations=space, resolver=resolver, fuel=fuel,
-                                      on_finished=on_finished):
-            tally.add(result)
-            if first_loss is None and result.outcome == LOSS_OF_SEPARATION:
-                first_loss = result.index
+    report = choice.engine.run(request)
+    seconds = time.perf_counter() - start
+    tally = report.tally
+    if tally is None or not report.complete:
+        raise RuntimeError(f"engine {choice.engine.name} gave no complete tally")  # not a summary engine
     out = tally.outcomes
-    assert out[SAFE] + out[LOSS_OF_SEPARATION] + out[FUEL_EMERGENCY] == tally.configurations
+    assert out[SAFE] + out[LOSS_OF_SEPARATION] + out[FUEL_EMERGENCY] == tally.configurations == len(request.space)
+    losses = report.violations.get(LOSS_OF_SEPARATION) or [None]
     return Evaluation(
         n=n,
         configurations=tally.configurations,
@@ -103,7 +112,7 @@ def evaluate_rules(
         livelock=out[LIVELOCK],
         late=out[LATE],
         inefficiency=tally.inefficiency,
-        engine=engine,
-        seconds=time.perf_counter() - start,
-        first_loss=first_loss,
+        engine=choice.engine.name,
+        seconds=seconds,
+        first_loss=losses[0],
     )

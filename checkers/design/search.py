@@ -38,7 +38,7 @@ from models.lattice import Lattice
 from models.traffic import ConfigurationSpace
 from proofs.pairwise import COUNTEREXAMPLE, PROVED, prove_pairwise
 
-from checkers.design.evaluate import Evaluation, engine_for, evaluate_rules
+from checkers.design.evaluate import Evaluation, evaluate_rules, is_fast
 from checkers.design.space import Candidate, RuleSpace
 from checkers.progress import progress_bar
 
@@ -226,8 +226,7 @@ def run_search(
     sizes = {n: len(ConfigurationSpace(lattice, n, min_len=min_len)) for n in ns}
     alive = [r for r in results if not r.pruned]
     for i, n in enumerate(ns):
-        slow = {id(r) for r in alive
-                if n > generic_max_n and engine_for(r.candidate.rules, lattice, n) != "vectorised"}
+        slow = {id(r) for r in alive if n > generic_max_n and not is_fast(r.candidate.rules, lattice, n)}
         if i > 0:
             cap = keep[i - 1] if i - 1 < len(keep) else len(alive)
             for r in _advancing(alive, ns[i - 1], cap):
@@ -247,11 +246,8 @@ def run_search(
                 from_store += 1
                 bar.update(sizes[n])
                 continue
-            vectorised = engine_for(r.candidate.rules, lattice, n) == "vectorised"
-            e = evaluate_rules(r.candidate.rules, lattice=lattice, n=n, fuel=fuel, min_len=min_len,
-                               on_finished=bar.update if vectorised else None)
-            if not vectorised:
-                bar.update(sizes[n])
+            e = evaluate_rules(r.candidate.rules, lattice=lattice, n=n, fuel=fuel, min_len=min_len)
+            bar.update(sizes[n])
             r.evaluations[n] = e
             if store:
                 store.put(setting, r.candidate.key, f"n={n}", e.to_json())

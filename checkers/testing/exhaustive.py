@@ -13,7 +13,7 @@ has the **fewest aircraft**, and among those the **fewest steps** to the violati
 of separation at ``t``; a livelock when its cycle closes; a late landing at the fuel), ties
 by configuration index — written as a replayable ``aam-trace/1`` trace, as every property of
 the kit.  Complexity: one exhaustive exploration per ``N`` (N = 3 on ``hex:2``: ~0.15 s with
-the vectorised path; a resolver without it goes through the generic explorer, seconds),
+the vectorised path; a resolver without it goes through a slower engine, seconds),
 then one simulation per violating configuration of the smallest failing ``N`` (at most
 ``max_replays`` of them, in index order).
 """
@@ -30,8 +30,6 @@ from models.state import Scenario
 from models.traffic import ConfigurationSpace
 from resolvers.base import Resolver
 
-from checkers.explore.explicit import explicit_engine
-from checkers.explore.fast_summary import summarise
 from checkers.testing.properties import _fail, _rules_name, _run_trace
 
 __all__ = ["ExhaustiveReport", "violating_indices", "shortest_counterexample", "assert_exhaustively_safe"]
@@ -54,20 +52,24 @@ class ExhaustiveReport:
 def violating_indices(resolver: Resolver, lattice: Lattice, n: int, *, fuel: int = 20, min_len: int = 4) -> ExhaustiveReport:
     """Every configuration of ``n`` aircraft checked by the fastest engine that applies.
 
-    The vectorised summary when the resolver has a batch decision (the implicit rules with
-    ``lookahead = 1``), else the explicit explorer's generic path — the same results, slower.
+    The engine registry's choice for an exhaustive, summary-only, in-process check (as
+    ``check-safety --engine auto``): the vectorised ``summary`` engine when the resolver has
+    a batch decision (the implicit rules with ``lookahead = 1``), else a slower one with the
+    same results.  A faster engine registered later (the compiled kernel) is used as is.
     """
+    from checkers.explore.engines.base import Request, choose
+
     space = ConfigurationSpace(lattice, n, min_len=min_len)
-    summary = summarise(space, resolver, fuel=fuel)
-    if summary is not None:
-        viol = {k: tuple(int(i) for i in v) for k, v in summary.violations.items()}
-        return ExhaustiveReport(n, len(space), viol, "vectorised")
-    viol: dict[str, list[int]] = {LOSS_OF_SEPARATION: [], LIVELOCK: [], FUEL_EMERGENCY: []}
-    for result in explicit_engine(lattice=lattice, configurations=space, resolver=resolver, fuel=fuel):
-        kind = result.violation
-        if kind is not None:
-            viol[kind].append(result.index)
-    return ExhaustiveReport(n, len(space), {k: tuple(v) for k, v in viol.items()}, "generic explorer")
+    request = Request(lattice=lattice, space=space, resolver=resolver, resolver_name=resolver.name, fuel=fuel,
+                      min_len=min_len, indices=range(len(space)), exhaustive=True, max_violations=len(space))
+    choice = choose(request)
+    report = choice.engine.run(request)
+    if report.tally is None or not report.complete:
+        raise RuntimeError(f"engine {choice.engine.name} gave no complete tally")
+    viol = {kind: tuple(sorted(int(i) for i in report.violations.get(kind, ())))
+            for kind in (LOSS_OF_SEPARATION, LIVELOCK, FUEL_EMERGENCY)}
+    assert sum(map(len, viol.values())) == report.tally.violations  # every violation listed, none lost
+    return ExhaustiveReport(n, len(space), viol, choice.engine.name)
 
 
 def _steps(run: Run) -> int:
