@@ -67,7 +67,7 @@ def build_parser() -> Parser:
     p.add_argument("--proof-timeout", type=positive_int, default=60, metavar="S",
                    help="seconds per Z3 obligation (default 60); unknown is recorded, never pruned")
     p.add_argument("--generic-max-n", type=positive_int, default=4, metavar="N",
-                   help="evaluate tables the vectorised path cannot (lookahead = 2: the generic explorer, "
+                   help="evaluate tables the vectorised path cannot (lookahead = 2: no vectorised step, "
                         "~40 s at N = 4) up to N only (default 4)")
     p.add_argument("--limit", type=nonnegative_int, metavar="K", help="only the first K candidates of the space (a quick look)")
     p.add_argument("--show-space", action="store_true", help="print the space's blocks and size, and exit")
