@@ -1,0 +1,118 @@
+"""One rule set, every configuration of one N: the only place that chooses the engine.
+
+:func:`evaluate_rules` is what ``design-rules`` calls.  It asks the engine registry
+(:func:`checkers.explore.engines.base.choose`, as ``check-safety --engine auto``) for the
+fastest engine that can run an exhaustive, summary-only, in-process request, so a faster
+engine (the compiled kernel) is used as soon as it is registered.  Today that is:
+
+* ``lookahead = 1``: ``summary``, the vectorised explorer (``hex:2``: N = 3 in ~0.15 s,
+  N = 4 in ~2.5 s, N = 5 in ~10 s measured on the shared machine);
+* ``lookahead = 2``: :class:`~resolvers.implicit_batch.ImplicitBatch` has no two-step look-ahead,
+  so ``summary`` refuses, ``explicit`` declines (no vectorised step) and ``simulate`` runs
+  the reference simulator once per configuration (the Python resolver: N = 3 in ~3 s, N = 4
+  in ~40 s, like the explorer's generic path) — same results, slower.  Nothing is approximated.
+
+Records stored before the registry was used name the engine ``vectorised`` (= ``summary``)
+or ``generic explorer`` (= ``explicit`` on its generic path).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE
+from models.lattice import Lattice
+from models.traffic import ConfigurationSpace
+from resolvers.implicit import ImplicitResolver
+from resolvers.rules import RightOfWay
+
+from checkers.explore.engines.base import Request, choose
+
+__all__ = ["Evaluation", "evaluate_rules", "engine_for", "is_fast", "FAST_ENGINES"]
+
+#: Engines that fly a rule set without the Python resolver per state (the rest are far slower).
+FAST_ENGINES = frozenset({"summary", "kernel", "vectorised"})
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The SPEC §8 summary of one rule set over every configuration of ``n`` aircraft."""
+
+    n: int
+    configurations: int
+    safe: int
+    loss_of_separation: int
+    livelock: int
+    late: int
+    inefficiency: float | None
+    engine: str
+    seconds: float
+    first_loss: int | None = None
+
+    @property
+    def violations(self) -> int:
+        return self.loss_of_separation + self.livelock + self.late
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, doc: dict) -> "Evaluation":
+        return cls(**doc)
+
+
+def _request(rules: RightOfWay, lattice: Lattice, n: int, fuel: int, min_len: int) -> Request:
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    return Request(lattice=lattice, space=space, resolver=ImplicitResolver(rules=rules), resolver_name="implicit",
+                   fuel=fuel, min_len=min_len, indices=range(len(space)), exhaustive=True, max_violations=1)
+
+
+def engine_for(rules: RightOfWay, lattice: Lattice, n: int, *, fuel: int = 20, min_len: int = 4) -> str:
+    """The name of the engine :func:`evaluate_rules` will use (``summary``, ``explicit``, ...)."""
+    return choose(_request(rules, lattice, n, fuel, min_len)).engine.name
+
+
+def is_fast(rules: RightOfWay, lattice: Lattice, n: int) -> bool:
+    """Whether the chosen engine flies the rule set without the Python resolver per state
+    (today: not for ``lookahead = 2``, which only ``explicit``'s generic path runs)."""
+    return engine_for(rules, lattice, n) in FAST_ENGINES
+
+
+def evaluate_rules(
+    rules: RightOfWay,
+    *,
+    lattice: Lattice,
+    n: int,
+    fuel: int = 20,
+    min_len: int = 4,
+    engine: str = "auto",
+) -> Evaluation:
+    """Every configuration of ``n`` aircraft on ``lattice`` under ``rules``, summarised.
+
+    ``engine``: a registry name, or ``"auto"`` (the first that can).  Complexity: one
+    exhaustive exploration of the space (see the module docstring for times).
+    """
+    request = _request(rules, lattice, n, fuel, min_len)
+    choice = choose(request, engine)
+    start = time.perf_counter()
+    report = choice.engine.run(request)
+    seconds = time.perf_counter() - start
+    tally = report.tally
+    if tally is None or not report.complete:
+        raise RuntimeError(f"engine {choice.engine.name} gave no complete tally")  # not a summary engine
+    out = tally.outcomes
+    assert out[SAFE] + out[LOSS_OF_SEPARATION] + out[FUEL_EMERGENCY] == tally.configurations == len(request.space)
+    losses = report.violations.get(LOSS_OF_SEPARATION) or [None]
+    return Evaluation(
+        n=n,
+        configurations=tally.configurations,
+        safe=out[SAFE],
+        loss_of_separation=out[LOSS_OF_SEPARATION],
+        livelock=out[LIVELOCK],
+        late=out[LATE],
+        inefficiency=tally.inefficiency,
+        engine=choice.engine.name,
+        seconds=seconds,
+        first_loss=losses[0],
+    )
