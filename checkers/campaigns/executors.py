@@ -16,6 +16,10 @@ from __future__ import annotations
 
 import math
 import os
+import re
+import signal
+import sys
+import threading
 from collections import deque
 from typing import Iterable, Iterator, Protocol, Sequence
 
@@ -35,6 +39,9 @@ __all__ = [
     "local_cores",
     "run_campaign",
     "default_chunk_size",
+    "parse_scheduler_address",
+    "die_with_parent",
+    "MAX_LOCAL_WORKERS",
 ]
 
 #: Below this many configurations a pool costs more than it saves: run in-process.
@@ -89,15 +96,56 @@ def _windowed(submit, wait_one, tasks: Iterable[Task], window: int):
         yield no, result
 
 
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent: int | None = None) -> None:
+    """Make this (child) process die when its parent does, even by SIGKILL; ignore Ctrl-C.
+
+    A worker of a killed ``check-safety`` would otherwise run on (re-parented to init)
+    until its chunk — and, for a pool, its queue — is done.  On Linux the kernel sends
+    SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``); elsewhere a daemon thread
+    polls ``os.getppid()``.  Ctrl-C reaches every process of the terminal's group: the
+    parent handles it (closes the pool, prints the partial summary), so the workers ignore
+    it instead of printing a traceback each.  Used as the pool's ``initializer``.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid() if parent is None else parent
+    armed = False
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            armed = libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0
+        except (OSError, AttributeError):  # pragma: no cover - no libc prctl
+            armed = False
+    if os.getppid() != parent:  # the parent died before the prctl took effect
+        os._exit(1)
+    if not armed:  # pragma: no cover - not Linux
+        def watch() -> None:
+            import time
+
+            while os.getppid() == parent:
+                time.sleep(0.5)
+            os._exit(1)
+
+        threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
 class LocalExecutor:
-    """A process pool on the local cores (fork start: workers inherit loaded modules)."""
+    """A process pool on the local cores (fork start: workers inherit loaded modules).
+
+    Workers die with the parent (:func:`die_with_parent`), whatever kills it.
+    """
 
     def __init__(self, *, workers: int) -> None:
         import concurrent.futures as cf
         import multiprocessing
 
         self.workers = workers
-        self._pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"))
+        self._pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"),
+                                            initializer=die_with_parent, initargs=(os.getpid(),))
 
     def map_unordered(self, job: Job, tasks: Iterable[Task]) -> Iterator[tuple[int, list[ConfigResult]]]:
         import concurrent.futures as cf
@@ -117,14 +165,16 @@ class DaskExecutor:
     """The same chunks on a Dask distributed cluster (``tcp://HOST:PORT``)."""
 
     def __init__(self, *, address: str) -> None:
+        address = parse_scheduler_address(address)
         try:
             from distributed import Client
         except ImportError:  # pragma: no cover - dask is a declared dependency
             raise OptionError("--scheduler needs the Python package 'distributed' (pip install 'dask[distributed]')") from None
         try:
             self._client = Client(address, timeout=10)
-        except (OSError, TimeoutError) as exc:
-            raise OptionError(f"cannot connect to Dask scheduler {address}: {exc}") from None
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            text = " ".join(str(exc).split()) or type(exc).__name__
+            raise OptionError(f"cannot connect to Dask scheduler {address}: {text}") from None
         self.workers = max(1, sum(self._client.nthreads().values()))
 
     def map_unordered(self, job: Job, tasks: Iterable[Task]) -> Iterator[tuple[int, list[ConfigResult]]]:
@@ -148,6 +198,31 @@ class DaskExecutor:
         self._client.close()
 
 
+_ADDRESS = re.compile(r"(?P<scheme>[a-z]+)://(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):(?P<port>[^/]*)")
+
+
+def parse_scheduler_address(text: str) -> str:
+    """``tcp://HOST:PORT`` (or ``tls://``) checked before Dask sees it.
+
+    Dask answers ``garbage``, ``tcp://``, ``http://…`` or a port that is not a number with
+    a ``ValueError`` traceback; here each is one line (:class:`OptionError`).
+    """
+    text = text.strip()
+    m = _ADDRESS.fullmatch(text)
+    if m is None:
+        raise OptionError(f"--scheduler {text!r}: expected tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786)")
+    if m["scheme"] not in ("tcp", "tls"):
+        raise OptionError(f"--scheduler {text!r}: scheme {m['scheme']}:// is not a Dask scheduler's; use tcp:// or tls://")
+    port = m["port"]
+    if not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise OptionError(f"--scheduler {text!r}: port {port!r} is not a number in 1..65535")
+    return text
+
+
+#: More local processes than this is a typo (``--workers 100000``), not a machine.
+MAX_LOCAL_WORKERS = 512
+
+
 def local_cores() -> int:
     """Cores this process may run on."""
     try:
@@ -166,7 +241,11 @@ def make_executor(*, workers: int | None = None, scheduler: str | None = None, t
         if workers is not None:
             raise OptionError("--workers and --scheduler are exclusive: the cluster decides its workers")
         return DaskExecutor(address=scheduler)
+    if workers is not None and workers > MAX_LOCAL_WORKERS:
+        raise OptionError(f"--workers {workers}: at most {MAX_LOCAL_WORKERS} local processes")
     k = local_cores() if workers is None else workers
+    # No more processes than chunks: each would fork for nothing.
+    k = min(k, max(1, math.ceil(total / default_chunk_size(total, k))))
     if k <= 1 or total < INLINE_BELOW:
         return InlineExecutor()
     return LocalExecutor(workers=k)

@@ -18,6 +18,7 @@ of the input, so its output is the same whatever the number of workers.
 from __future__ import annotations
 
 import multiprocessing
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Iterator, Sequence
@@ -71,7 +72,10 @@ def oracle_of(
 _WORKER: dict = {}
 
 
-def _init_worker(spec: str, coords: tuple, n: int, min_len: int, options: dict) -> None:
+def _init_worker(spec: str, coords: tuple, n: int, min_len: int, options: dict, parent: int | None = None) -> None:
+    from checkers.campaigns.executors import die_with_parent
+
+    die_with_parent(parent)  # no orphan solving on after the command is killed
     # Each worker rebuilds the lattice once (its tables are O(V^2)) and unranks indices.
     lattice = Lattice(spec, coords)
     _WORKER.update(lattice=lattice, space=ConfigurationSpace(lattice, n, min_len=min_len), options=options)
@@ -104,7 +108,7 @@ def oracle_stream(
             yield oracle_of(lattice, space.unrank(i), **options)
         return
     ctx = multiprocessing.get_context("fork")
-    initargs = (lattice.spec, tuple(lattice.coords), space.n, space.min_len, options)
+    initargs = (lattice.spec, tuple(lattice.coords), space.n, space.min_len, options, os.getpid())
     with ctx.Pool(workers, initializer=_init_worker, initargs=initargs) as pool:
         yield from pool.imap(_task, indices, chunksize=chunk_size)
 

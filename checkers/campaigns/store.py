@@ -14,12 +14,20 @@ Schema (version 1)::
     results(campaign, idx, outcome, subkind, flown JSON, los JSON, seconds, session)
 
 ``seconds`` is wall time and differs from run to run; everything else is deterministic.
+
+One writer at a time: an open store holds an exclusive ``flock`` on its file, and a
+second run on it is refused ("in use") instead of failing half way on a duplicate row.
+A file that is not one of our stores — text, a foreign SQLite database, a device — is
+refused before SQLite writes a byte to it.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
 import sqlite3
+import stat
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable
@@ -36,6 +44,8 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["ResultStore", "SCHEMA_VERSION"]
 
 SCHEMA_VERSION = 1
+_TABLES = {"meta", "campaigns", "sessions", "results"}
+_SQLITE_MAGIC = b"SQLite format 3\x00"
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
@@ -63,6 +73,55 @@ def _los_value(text: str | None) -> LossOfSeparation | None:
     return LossOfSeparation(t, tuple(pair), kind, vertex, None if edge is None else tuple(edge))
 
 
+def _inspect(path: Path, what: str) -> bool:
+    """Refuse ``path`` unless it is one of our stores or may become one (``True``: new).
+
+    Read-only: a text file is recognised by its first bytes, an SQLite file by its tables
+    (opened ``mode=ro``), so a refused file is left byte for byte as it was.
+    """
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        parent = path.parent if str(path.parent) else Path(".")
+        if not parent.is_dir():
+            raise OptionError(f"{what}: directory {parent} does not exist") from None
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise OptionError(f"{what}: cannot create files in {parent}") from None
+        return True
+    except OSError as exc:
+        raise OptionError(f"{what}: {exc.strerror}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise OptionError(f"{what}: is a directory")
+    if not stat.S_ISREG(st.st_mode):
+        raise OptionError(f"{what}: not a regular file")
+    if st.st_size == 0:
+        return True  # an empty file is an empty SQLite database: a new store
+    try:
+        with open(path, "rb") as f:
+            head = f.read(len(_SQLITE_MAGIC))
+    except OSError as exc:
+        raise OptionError(f"{what}: cannot read: {exc.strerror}") from None
+    if head != _SQLITE_MAGIC:
+        raise OptionError(f"{what}: not a results store (not an SQLite file); left untouched")
+    try:
+        db = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        try:
+            tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            version = db.execute("SELECT value FROM meta WHERE key='schema'").fetchone() if "meta" in tables else None
+        finally:
+            db.close()
+    except sqlite3.DatabaseError as exc:
+        raise OptionError(f"{what}: not a usable SQLite results store ({exc}); left untouched") from None
+    if not tables:
+        return False  # an SQLite file with nothing in it yet
+    if "meta" not in tables or not tables <= _TABLES:
+        listed = ", ".join(sorted(tables)[:5]) + (", ..." if len(tables) > 5 else "")
+        raise OptionError(f"{what}: an SQLite database that is not a results store (tables {listed}); left untouched")
+    if version is not None and version[0] != str(SCHEMA_VERSION):
+        raise OptionError(f"{what}: schema version {version[0]}, expected {SCHEMA_VERSION}; left untouched")
+    return False
+
+
 class ResultStore:
     """An open results database.
 
@@ -72,8 +131,21 @@ class ResultStore:
         If the file cannot be opened or is not a results store of this version.
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, *, option: str = "--store") -> None:
         self.path = Path(path)
+        self._lock_fd: int | None = None
+        self._db: sqlite3.Connection | None = None
+        what = f"{option} {path}"
+        new = _inspect(self.path, what)
+        try:
+            self._lock_fd = os.open(self.path, os.O_RDWR | (os.O_CREAT if new else 0), 0o666)
+        except OSError as exc:
+            raise OptionError(f"{what}: cannot open: {exc.strerror}") from None
+        try:
+            fcntl.flock(self._lock_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._release()
+            raise OptionError(f"{what}: store in use by another run (one campaign writer per store at a time)") from None
         try:
             # isolation_level=None: we issue BEGIN/COMMIT ourselves, one per chunk.
             self._db = sqlite3.connect(str(self.path), isolation_level=None, timeout=30)
@@ -83,10 +155,24 @@ class ResultStore:
             if row is None:
                 self._db.execute("INSERT INTO meta VALUES ('schema', ?)", (str(SCHEMA_VERSION),))
             elif row[0] != str(SCHEMA_VERSION):
-                raise OptionError(f"--store {path}: schema version {row[0]}, expected {SCHEMA_VERSION}")
+                raise OptionError(f"{what}: schema version {row[0]}, expected {SCHEMA_VERSION}")
         except sqlite3.DatabaseError as exc:
-            raise OptionError(f"--store {path}: not a usable SQLite results store ({exc})") from None
+            self._release()
+            raise OptionError(f"{what}: not a usable SQLite results store ({exc})") from None
+        except BaseException:
+            self._release()
+            raise
         self._known: set[str] = set()
+
+    def _release(self) -> None:
+        # The SQLite connection first: closing any descriptor of the file drops the
+        # process's POSIX locks on it, SQLite's included.
+        if self._db is not None:
+            self._db.close()
+            self._db = None
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+            self._lock_fd = None
 
     # -- campaigns and sessions ------------------------------------------------------
     def _campaign(self, job: "Job") -> str:
@@ -161,7 +247,7 @@ class ResultStore:
         return [dict(zip(("id", "planned", "already", "computed", "finished"), r)) for r in cur]
 
     def close(self) -> None:
-        self._db.close()
+        self._release()
 
     def __enter__(self) -> "ResultStore":
         return self

@@ -6,9 +6,20 @@ import argparse
 import json
 import sys
 
-from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point
+from checkers.cli.common import (
+    EXIT_HOLDS,
+    EXIT_INTERRUPTED,
+    EXIT_VIOLATION,
+    Parser,
+    atomic_path,
+    check_distinct,
+    check_output_file,
+    emit,
+    entry_point,
+    positive_float,
+    positive_int,
+)
 from checkers.traces.format import run_to_trace, write_trace
-from models.errors import OptionError
 from models.lattice import parse_lattice
 from resolvers.rules import load_rules
 
@@ -51,8 +62,8 @@ def build_parser() -> Parser:
     where.add_argument("--lattice", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
     where.add_argument("--unbounded", action="store_true", help="the unbounded plane (integer coordinates, no boundary)")
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON); default the paper's table")
-    p.add_argument("--timeout", type=float, default=120.0, metavar="S", help="solver time limit per obligation, seconds (default 120)")
-    p.add_argument("--fuel", type=int, default=20, metavar="F", help="fuel of the counterexample trace's run (default 20)")
+    p.add_argument("--timeout", type=positive_float, default=120.0, metavar="S", help="solver time limit per obligation, seconds (default 120)")
+    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="fuel of the counterexample trace's run (default 20)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--trace-out", metavar="FILE", help="write the counterexample as an aam-trace/1 trace")
     return p
@@ -77,13 +88,20 @@ def _format(result: PairwiseResult) -> str:
 
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if args.timeout <= 0:
-        raise OptionError(f"--timeout must be > 0, got {args.timeout}")
-    if args.fuel < 1:
-        raise OptionError(f"--fuel must be ≥ 1, got {args.fuel}")
+    if args.trace_out is not None:  # refused now, not after the proof
+        check_output_file(args.trace_out, option="--trace-out")
+        check_distinct(outputs={"--trace-out": args.trace_out}, inputs={"--rules": args.rules, "--lattice": args.lattice})
     rules = load_rules(args.rules)
     lattice = None if args.unbounded else parse_lattice(args.lattice or "hex:2")
-    result = prove_pairwise(lattice=lattice, rules=rules, timeout=args.timeout)
+    try:
+        result = prove_pairwise(lattice=lattice, rules=rules, timeout=args.timeout)
+    except KeyboardInterrupt:  # Z3's "interrupted from keyboard" included (checkers.cli.common)
+        if args.json:
+            emit(json.dumps({"status": "interrupted", "rules": rules.name, "trace": None}))
+        else:
+            emit(f"prove-pairwise: rules {rules.name!r}: interrupted before every obligation was decided: not proved")
+        print("prove-pairwise: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     trace_path = None
     cex = next((o for o in result.obligations if o.counterexample is not None), None)
     if cex is not None and args.trace_out:
@@ -91,13 +109,15 @@ def _main(argv: list[str] | None = None) -> int:
         run = counterexample_run(cex.counterexample, lattice=lat, rules=rules, fuel=args.fuel)
         trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict())
         trace["property"] = {"obligation": cex.name, "claim": cex.description, "geometry": result.geometry}
-        trace_path = str(write_trace(args.trace_out, trace))
+        with atomic_path(args.trace_out, option="--trace-out") as tmp:  # complete, or not at all
+            write_trace(tmp, trace)
+        trace_path = args.trace_out
     if args.json:
-        print(json.dumps({**result.to_json(), "trace": trace_path}))
+        emit(json.dumps({**result.to_json(), "trace": trace_path}))
     else:
-        print(_format(result))
+        emit(_format(result))
         if trace_path:
-            print(f"counterexample trace written to {trace_path} (replay: check-trace {trace_path})")
+            emit(f"counterexample trace written to {trace_path} (replay: check-trace {trace_path})")
     if result.status == PROVED:
         return EXIT_HOLDS
     return EXIT_VIOLATION if result.status == COUNTEREXAMPLE else EXIT_UNKNOWN

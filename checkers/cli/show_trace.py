@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from models.errors import OptionError
 
-from checkers.cli.common import EXIT_HOLDS, Parser, entry_point
+from checkers.cli.common import EXIT_HOLDS, Parser, atomic_path, check_distinct, check_output_file, emit, entry_point
 from checkers.traces.format import load_trace
 
 __all__ = ["main", "show_trace_main"]
@@ -20,20 +20,27 @@ def _show(argv: list[str] | None = None) -> int:
     p.add_argument("-o", "--output", metavar="OUT.png|OUT.svg", help="draw the lattice with every path")
     p.add_argument("--animate", metavar="OUT.gif|OUT.html", help="one frame per time step (GIF, or HTML with a slider)")
     args = p.parse_args(argv)
-    for path, kinds in ((args.output, (".png", ".svg")), (args.animate, (".gif", ".html"))):
+    for option, path, kinds in (("-o", args.output, (".png", ".svg")), ("--animate", args.animate, (".gif", ".html"))):
         if path is not None and not path.lower().endswith(kinds):
             raise OptionError(f"{path}: the file name must end in {' or '.join(kinds)}")
+        if path is not None:  # before anything is read or drawn: /proc/x.png, a missing directory
+            check_output_file(path, option=option)
+    check_distinct(outputs={"-o": args.output, "--animate": args.animate}, inputs={"the trace": args.trace})
     doc = load_trace(args.trace).document
     from checkers.traces import draw
 
     if args.output is None and args.animate is None:
-        print(draw.text_table(doc))
+        emit(draw.text_table(doc))
         return EXIT_HOLDS
-    if args.output is not None:
-        print(f"show-trace: wrote {draw.draw_trace(doc, args.output)}")
+    if args.output is not None:  # drawn into a temporary file, renamed into place when complete
+        with atomic_path(args.output, option="-o") as tmp:
+            draw.draw_trace(doc, tmp)
+        emit(f"show-trace: wrote {args.output}")
     if args.animate is not None:
         make = draw.animate_gif if args.animate.lower().endswith(".gif") else draw.html_slider
-        print(f"show-trace: wrote {make(doc, args.animate)}")
+        with atomic_path(args.animate, option="--animate") as tmp:
+            make(doc, tmp)
+        emit(f"show-trace: wrote {args.animate}")
     return EXIT_HOLDS
 
 

@@ -22,7 +22,7 @@ from typing import Any
 
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION, Run, simulate
 from models.errors import AAMError, TraceError
-from models.lattice import Lattice, parse_lattice
+from models.lattice import MAX_VERTICES, Lattice, parse_lattice
 from models.state import Scenario, State, initial_state
 from models.traffic import Configuration, FlightPlan
 
@@ -141,8 +141,105 @@ def _need(doc: dict, key: str, kind: type | tuple[type, ...], source: str):
     return val
 
 
+#: Violation kinds a trace may carry (``invalid_move``: checkers.testing.properties, proofs.bmc).
+VIOLATION_KINDS = (LOSS_OF_SEPARATION, LIVELOCK, FUEL_EMERGENCY, "invalid_move")
+#: A trace file larger than this is refused unread (``/dev/zero`` would never end).
+MAX_TRACE_BYTES = 64 * 1024 * 1024
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _type(v: Any) -> str:
+    return "null" if v is None else type(v).__name__
+
+
+def _optional(doc: dict, key: str, kind: type | tuple[type, ...], source: str) -> None:
+    """``doc[key]`` is absent, null or of ``kind`` (never a bool standing for an int)."""
+    val = doc.get(key)
+    if val is not None and (not isinstance(val, kind) or isinstance(val, bool)):
+        raise TraceError(f"{source}: key {key!r} has the wrong type ({_type(val)})")
+
+
+def _count(doc: dict, key: str, source: str, *, minimum: int, optional: bool = False) -> None:
+    """``doc[key]`` is an integer ``≥ minimum`` (or absent/null when ``optional``)."""
+    val = doc.get(key)
+    if val is None and optional:
+        return
+    if not _is_int(val) or val < minimum:
+        raise TraceError(f"{source}: {key!r} must be an integer ≥ {minimum}, got {val!r}")
+
+
+def _coord(v: Any) -> bool:
+    return isinstance(v, list) and len(v) == 2 and _is_int(v[0]) and _is_int(v[1])
+
+
+def _check_steps(steps: list, n: int, lattice: Lattice, source: str) -> None:
+    """Every step ``{"t": k, "positions": [...n], "headings": [...n]}``: ``t`` its own index,
+    a position a lattice vertex or null, a heading a direction 0..5 or null."""
+    if not steps:
+        raise TraceError(f"{source}: 'steps' is empty")
+    for k, s in enumerate(steps):
+        if not isinstance(s, dict) or not isinstance(s.get("positions"), list) or not isinstance(s.get("headings"), list):
+            raise TraceError(f"{source}: every step needs 'positions' and 'headings' lists")
+        if not _is_int(s.get("t")) or s["t"] != k:
+            raise TraceError(f"{source}: step {k}: 't' must be {k}, got {s.get('t')!r}")
+        pos, heads = s["positions"], s["headings"]
+        if len(pos) != n or len(heads) != n:
+            raise TraceError(f"{source}: step {k}: {len(pos)} positions and {len(heads)} headings for {n} aircraft")
+        for a, (p, h) in enumerate(zip(pos, heads)):
+            if p is not None and not (_coord(p) and lattice.has(*p)):
+                raise TraceError(f"{source}: step {k}, aircraft {a}: position {p!r} is not a vertex of {lattice.spec}")
+            if h is not None and not (_is_int(h) and 0 <= h < 6):
+                raise TraceError(f"{source}: step {k}, aircraft {a}: heading {h!r} is not a direction 0..5")
+
+
+def _check_violation(v: Any, n: int, source: str) -> None:
+    """The fields a reader (check-trace, show-trace) relies on, per kind."""
+    if v is None:
+        return
+    where = f"{source}: violation"
+    if not isinstance(v, dict):
+        raise TraceError(f"{where} must be an object or null, got {_type(v)}")
+    if v.get("kind") not in VIOLATION_KINDS:
+        raise TraceError(f"{where}: kind {v.get('kind')!r} is not one of {', '.join(VIOLATION_KINDS)}")
+    _count(v, "t", where, minimum=0)
+    aircraft = v.get("aircraft", [] if v["kind"] == "invalid_move" else None)
+    if not isinstance(aircraft, list) or not all(_is_int(a) and 0 <= a < n for a in aircraft):
+        raise TraceError(f"{where}: 'aircraft' must list aircraft numbers 0..{n - 1}, got {aircraft!r}")
+    kind = v["kind"]
+    if kind == LOSS_OF_SEPARATION:
+        if len(aircraft) != 2:
+            raise TraceError(f"{where}: a loss of separation involves 2 aircraft, got {aircraft!r}")
+        if v.get("conflict") == "vertex":
+            if not _coord(v.get("vertex")):
+                raise TraceError(f"{where}: 'vertex' must be [q, r], got {v.get('vertex')!r}")
+        elif v.get("conflict") == "edge":
+            edge = v.get("edge")
+            if not (isinstance(edge, list) and len(edge) == 2 and all(map(_coord, edge))):
+                raise TraceError(f"{where}: 'edge' must be [[q, r], [q, r]], got {edge!r}")
+        else:
+            raise TraceError(f"{where}: 'conflict' must be 'vertex' or 'edge', got {v.get('conflict')!r}")
+        _optional(v, "all", list, where)
+    elif kind == LIVELOCK:
+        _count(v, "cycle_start", where, minimum=0)
+    elif kind == FUEL_EMERGENCY:
+        _optional(v, "subkind", str, where)
+        _count(v, "continuation_end", where, minimum=0, optional=True)
+    else:
+        _optional(v, "problem", str, where)
+        _optional(v, "moves", list, where)
+
+
 def parse_trace(doc: Any, *, source: str = "trace") -> Trace:
-    """Validate a trace document; :class:`TraceError` names the first problem."""
+    """Validate a trace document; :class:`TraceError` names the first problem.
+
+    Every key a reader uses is checked for type and range (a priority ``"high"``, a
+    heading 7, a position off the lattice, a step whose ``t`` is not its index), so
+    ``check-trace`` and ``show-trace`` fail with one line instead of a traceback.
+    Keys this module does not know are left to their readers.
+    """
     if not isinstance(doc, dict):
         raise TraceError(f"{source}: a trace must be a JSON object")
     if doc.get("format") != FORMAT:
@@ -150,14 +247,27 @@ def parse_trace(doc: Any, *, source: str = "trace") -> Trace:
     spec = _need(doc, "lattice", str, source)
     try:
         if "vertices" in doc:
-            lattice = Lattice(spec, tuple(tuple(v) if isinstance(v, list) else v for v in doc["vertices"]))
+            vertices = doc["vertices"]
+            if not isinstance(vertices, list) or not all(map(_coord, vertices)):
+                raise TraceError(f"{source}: 'vertices' must be a list of [q, r] integer pairs")
+            if len(vertices) > MAX_VERTICES:
+                raise TraceError(f"{source}: {len(vertices):,} vertices, more than {MAX_VERTICES:,}")
+            lattice = Lattice(spec, tuple(tuple(v) for v in vertices))
         else:
             lattice = parse_lattice(spec)
+    except TraceError:
+        raise
     except AAMError as exc:
         raise TraceError(f"{source}: bad lattice: {exc}") from None
     fuel = _need(doc, "fuel", int, source)
     if fuel < 1:
         raise TraceError(f"{source}: fuel must be ≥ 1")
+    _count(doc, "min_len", source, minimum=1, optional=True)
+    _count(doc, "index", source, minimum=0, optional=True)
+    for key in ("outcome", "subkind"):
+        _optional(doc, key, str, source)
+    for key in ("rules", "resolver_options", "property"):
+        _optional(doc, key, dict, source)
     aircraft = _need(doc, "aircraft", list, source)
     if not aircraft:
         raise TraceError(f"{source}: no aircraft")
@@ -165,21 +275,27 @@ def parse_trace(doc: Any, *, source: str = "trace") -> Trace:
     for k, a in enumerate(aircraft):
         if not isinstance(a, dict):
             raise TraceError(f"{source}: aircraft {k} is not an object")
+        if not _is_int(a.get("id")) or a["id"] != k:
+            raise TraceError(f"{source}: aircraft {k} has id {a.get('id')!r}, expected {k}")
+        o, d = _need(a, "origin", list, source), _need(a, "destination", list, source)
+        if not _coord(o) or not _coord(d):
+            raise TraceError(f"{source}: aircraft {k}: origin and destination must be [q, r] integer pairs")
         try:
-            o, d = _need(a, "origin", list, source), _need(a, "destination", list, source)
             plans.append(FlightPlan(lattice.vertex(*o), lattice.vertex(*d)))
-        except (AAMError, TypeError) as exc:
+        except (AAMError, TypeError, ValueError) as exc:
             raise TraceError(f"{source}: aircraft {k}: {exc}") from None
-        prios.append(a.get("priority", k))
+        priority = a.get("priority", k)
+        if not _is_int(priority):
+            raise TraceError(f"{source}: aircraft {k}: priority must be an integer, got {priority!r}")
+        prios.append(priority)
     try:
         configuration = Configuration(tuple(plans), doc.get("index"))
         scenario = Scenario.of(lattice, configuration, prios)
-    except (AAMError, ValueError) as exc:
+    except (AAMError, ValueError, TypeError) as exc:
         raise TraceError(f"{source}: {exc}") from None
     steps = _need(doc, "steps", list, source)
-    for s in steps:
-        if not isinstance(s, dict) or not isinstance(s.get("positions"), list) or not isinstance(s.get("headings"), list):
-            raise TraceError(f"{source}: every step needs 'positions' and 'headings' lists")
+    _check_steps(steps, len(plans), lattice, source)
+    _check_violation(doc.get("violation"), len(plans), source)
     _need(doc, "resolver", str, source)
     start = _parse_start(doc["start"], lattice, len(plans), source) if doc.get("start") is not None else None
     return Trace(doc, lattice, scenario, fuel, start)
@@ -201,6 +317,8 @@ def _parse_start(start: Any, lattice: Lattice, n: int, source: str) -> State:
             continue
         if isinstance(h, bool) or not isinstance(h, int) or not 0 <= h < 6:
             raise TraceError(f"{source}: start of aircraft {k}: heading {h!r} is not a direction 0..5")
+        if not _coord(p):
+            raise TraceError(f"{source}: start of aircraft {k}: position {p!r} is not [q, r]")
         try:
             positions.append(lattice.vertex(*p))
         except (AAMError, TypeError) as exc:
@@ -211,11 +329,18 @@ def _parse_start(start: Any, lattice: Lattice, n: int, source: str) -> State:
 def load_trace(path: str | Path) -> Trace:
     """Read and validate a trace file (:class:`TraceError` on any problem)."""
     try:
-        doc = json.loads(Path(path).read_text())
+        with open(path, "rb") as f:
+            data = f.read(MAX_TRACE_BYTES + 1)
     except OSError as exc:
         raise TraceError(f"cannot read trace {path}: {exc.strerror}") from None
+    if len(data) > MAX_TRACE_BYTES:
+        raise TraceError(f"trace {path} is larger than {MAX_TRACE_BYTES // 2**20} MiB: not a trace")
+    try:
+        doc = json.loads(data.decode("utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise TraceError(f"trace {path} is not valid JSON: {exc}") from None
+    except RecursionError:
+        raise TraceError(f"trace {path} is nested too deeply to be a trace") from None
     return parse_trace(doc, source=str(path))
 
 
