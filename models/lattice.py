@@ -290,6 +290,8 @@ def parse_lattice(spec: str) -> Lattice:
         raise LatticeError(f"cannot read lattice file {spec}: {exc}") from None
     except json.JSONDecodeError as exc:
         raise LatticeError(f"lattice file {spec} is not valid JSON: {exc}") from None
+    except RecursionError:  # [[[[... : json recurses per level
+        raise LatticeError(f"lattice file {spec} is nested too deeply to be a vertex list") from None
     if isinstance(data, dict):
         if set(data) - {"vertices", "name", "description"} or "vertices" not in data:
             raise LatticeError(

@@ -240,7 +240,11 @@ def load_rules(path: str | Path | None) -> RightOfWay:
         return DEFAULT_RULES
     p = Path(path)
     try:
-        text = p.read_text()
+        with open(p, "rb") as f:  # bounded: --rules /dev/zero must not read for ever
+            raw = f.read(_MAX_RULES_BYTES + 1)
+        if len(raw) > _MAX_RULES_BYTES:
+            raise RulesError(f"rules file {path} is larger than {_MAX_RULES_BYTES // 2**20} MiB: not a rules file")
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise RulesError(f"cannot read rules file {path}: {exc.strerror if isinstance(exc, OSError) else exc}") from None
     try:
@@ -252,4 +256,9 @@ def load_rules(path: str | Path | None) -> RightOfWay:
         raise RulesError(f"rules file {path} is not valid TOML: {exc}") from None
     except json.JSONDecodeError as exc:
         raise RulesError(f"rules file {path} is not valid JSON: {exc}") from None
+    except RecursionError:
+        raise RulesError(f"rules file {path} is nested too deeply to be a rules file") from None
     return RightOfWay.from_dict(data, source=str(path))
+
+
+_MAX_RULES_BYTES = 1 << 20
