@@ -23,6 +23,7 @@ refused before SQLite writes a byte to it.
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import json
 import os
@@ -41,7 +42,7 @@ from checkers.results import ConfigResult
 if TYPE_CHECKING:  # pragma: no cover
     from checkers.campaigns.jobs import Job
 
-__all__ = ["ResultStore", "SCHEMA_VERSION"]
+__all__ = ["ResultStore", "SCHEMA_VERSION", "check_store_path"]
 
 SCHEMA_VERSION = 1
 _TABLES = {"meta", "campaigns", "sessions", "results"}
@@ -122,6 +123,11 @@ def _inspect(path: Path, what: str) -> bool:
     return False
 
 
+def check_store_path(path: str | Path, *, option: str = "--store") -> None:
+    """Refuse ``path`` as a store now (:class:`OptionError`), without creating or changing it."""
+    _inspect(Path(path), f"{option} {path}")
+
+
 class ResultStore:
     """An open results database.
 
@@ -136,9 +142,9 @@ class ResultStore:
         self._lock_fd: int | None = None
         self._db: sqlite3.Connection | None = None
         what = f"{option} {path}"
-        new = _inspect(self.path, what)
+        new = _inspect(self.path, what) and not self.path.exists()
         try:
-            self._lock_fd = os.open(self.path, os.O_RDWR | (os.O_CREAT if new else 0), 0o666)
+            self._lock_fd = os.open(self.path, os.O_RDWR | (os.O_CREAT | os.O_EXCL if new else 0), 0o666)
         except OSError as exc:
             raise OptionError(f"{what}: cannot open: {exc.strerror}") from None
         try:
@@ -156,11 +162,14 @@ class ResultStore:
                 self._db.execute("INSERT INTO meta VALUES ('schema', ?)", (str(SCHEMA_VERSION),))
             elif row[0] != str(SCHEMA_VERSION):
                 raise OptionError(f"{what}: schema version {row[0]}, expected {SCHEMA_VERSION}")
-        except sqlite3.DatabaseError as exc:
+        except BaseException as exc:
             self._release()
-            raise OptionError(f"{what}: not a usable SQLite results store ({exc})") from None
-        except BaseException:
-            self._release()
+            if new:  # a refused new store leaves nothing behind
+                for suffix in ("", "-wal", "-shm", "-journal"):
+                    with contextlib.suppress(OSError):
+                        os.unlink(f"{self.path}{suffix}")
+            if isinstance(exc, sqlite3.DatabaseError):
+                raise OptionError(f"{what}: not a usable SQLite results store ({exc})") from None
             raise
         self._known: set[str] = set()
 

@@ -13,8 +13,17 @@ from models.errors import OptionError
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 
-from checkers.campaigns.executors import make_executor
-from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, positive_int
+from checkers.campaigns.executors import make_executor, parse_scheduler_address
+from checkers.campaigns.store import ResultStore, check_store_path
+from checkers.cli.common import (
+    EXIT_HOLDS,
+    EXIT_VIOLATION,
+    Parser,
+    check_distinct,
+    check_output_dir,
+    entry_point,
+    positive_int,
+)
 from checkers.report.claims import RunSummary, evaluate_claims, render_report
 from checkers.report.compare import _oracle, _plain_mip, default_specs, run_spec
 
@@ -75,18 +84,28 @@ def _main(argv: list[str] | None = None) -> int:
     large = args.large_n if args.large_n is not None else ([5, 6] if lattice.spec == "hex:2" else [])
     for n in ns + list(large):
         ConfigurationSpace(lattice, n, min_len=args.min_len)  # fail early, one line, on an impossible N
-    out = Path(args.output)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OptionError(f"cannot create report directory {out}: {exc.strerror}") from None
+    if args.mip_sample < 0:
+        raise OptionError(f"--mip-sample must be ≥ 0, got {args.mip_sample}")
+    # Everything is checked before anything is created: a refused run leaves no report
+    # directory and no store behind.
+    out = check_output_dir(args.output, option="-o")
+    if args.scheduler is not None:
+        parse_scheduler_address(args.scheduler)
+    check_distinct(outputs={"--store": args.store, "-o": args.output}, inputs={"--lattice": args.lattice})
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     store = None
     if args.store is not None:
-        from checkers.campaigns.store import ResultStore
-
-        store = ResultStore(args.store)
+        check_store_path(args.store)
     executor = make_executor(workers=args.workers, scheduler=args.scheduler, total=10**9)
+    try:
+        if args.store is not None:
+            store = ResultStore(args.store)
+        out.mkdir(parents=True, exist_ok=True)
+    except BaseException:
+        executor.close()
+        if store is not None:
+            store.close()
+        raise
     from checkers.campaigns.executors import local_cores
 
     oracle_workers = args.workers or local_cores()
