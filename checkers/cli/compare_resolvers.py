@@ -15,6 +15,7 @@ from models.traffic import ConfigurationSpace
 
 from checkers.campaigns.executors import make_executor, parse_scheduler_address
 from checkers.campaigns.store import ResultStore, check_store_path
+from checkers.progress import show_progress
 from checkers.cli.common import (
     EXIT_HOLDS,
     EXIT_VIOLATION,
@@ -92,7 +93,7 @@ def _main(argv: list[str] | None = None) -> int:
     if args.scheduler is not None:
         parse_scheduler_address(args.scheduler)
     check_distinct(outputs={"--store": args.store, "-o": args.output}, inputs={"--lattice": args.lattice})
-    show = args.progress if args.progress is not None else sys.stderr.isatty()
+    show = show_progress(args.progress)
     store = None
     if args.store is not None:
         check_store_path(args.store)

@@ -8,6 +8,7 @@ import sys
 
 from checkers.cli.common import (
     EXIT_HOLDS,
+    EXIT_INCONCLUSIVE,
     EXIT_INTERRUPTED,
     EXIT_VIOLATION,
     Parser,
@@ -28,7 +29,7 @@ from proofs.pairwise import COUNTEREXAMPLE, PROVED, PairwiseResult, counterexamp
 __all__ = ["main", "build_parser", "EXIT_UNKNOWN"]
 
 #: The solver could not decide (``unknown`` or timeout): neither proved nor refuted.
-EXIT_UNKNOWN = 3
+EXIT_UNKNOWN = EXIT_INCONCLUSIVE
 
 DESCRIPTION = """\
 Prove with Z3 that the implicit right-of-way rules keep any two aircraft separated.
@@ -107,7 +108,7 @@ def _main(argv: list[str] | None = None) -> int:
     if cex is not None and args.trace_out:
         lat = lattice if lattice is not None else trace_lattice(cex.counterexample)
         run = counterexample_run(cex.counterexample, lattice=lat, rules=rules, fuel=args.fuel)
-        trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict())
+        trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict(), decisions=True)
         trace["property"] = {"obligation": cex.name, "claim": cex.description, "geometry": result.geometry}
         with atomic_path(args.trace_out, option="--trace-out") as tmp:  # complete, or not at all
             write_trace(tmp, trace)
