@@ -16,7 +16,20 @@ from resolvers.rules import load_rules
 
 from checkers.campaigns.oracle import OracleTally, gap_fields
 from checkers.cli.common import (
-    EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_INTERRUPTED, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int,
+    EXIT_HOLDS,
+    EXIT_INCONCLUSIVE,
+    EXIT_INTERRUPTED,
+    EXIT_VIOLATION,
+    AtomicText,
+    Parser,
+    check_distinct,
+    check_output_dir,
+    check_output_file,
+    emit,
+    entry_point,
+    nonnegative_int,
+    positive_float,
+    positive_int,
 )
 from checkers.explore.engines import ENGINES, HOLDS, VIOLATION, Request, choose, engine_options, load_builtin
 from checkers.progress import show_progress
@@ -108,12 +121,12 @@ def build_parser() -> Parser:
     p.add_argument(
         "--max-traces",
         type=nonnegative_int,
-        default=5,
+        default=None,
         metavar="K",
-        help="traces per violation kind (loss_of_separation, livelock, fuel_emergency); default 5",
+        help="with --traces: traces per violation kind (loss_of_separation, livelock, fuel_emergency); default 5",
     )
     p.add_argument("--sample", type=positive_int, metavar="K", help="check K configurations drawn without replacement")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of --sample (default 0)")
+    p.add_argument("--seed", type=int, default=None, metavar="S", help="seed of --sample (default 0)")
     p.add_argument(
         "--workers", type=positive_int, metavar="K", help="local worker processes (default: every local core)"
     )
@@ -135,12 +148,13 @@ def build_parser() -> Parser:
         help="also compute the strategic optimum of every configuration (SPEC §7) and each run's gap to it",
     )
     p.add_argument(
-        "--solver", default="cbc", choices=("cbc", "highs"),
+        "--solver", default=None, choices=("cbc", "highs"),
         help="MIP solver of the strategic resolver and --oracle (default cbc)",
     )
     p.add_argument(
-        "--time-limit", type=float, default=60.0, metavar="S",
-        help="seconds per MIP solve; a solve stopped by it is reported as unknown (default 60)",
+        "--time-limit", type=positive_float, default=None, metavar="S",
+        help="with the strategic resolver or --oracle: seconds per MIP solve; a solve stopped by it is "
+        "reported as unknown (default 60)",
     )
     prog = p.add_mutually_exclusive_group()
     prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress")
@@ -179,15 +193,15 @@ def _format_summary(summary: dict, sample: str, report) -> str:
         lines += _format_oracle(summary["oracle"])
     if summary.get("traces"):
         lines.append(f"  traces written       {len(summary['traces']):>10}  ({summary['traces_dir']})")
-    if report.headline is not None:
+    if not report.complete and report.verdict != VIOLATION:  # never HOLDS (nor UNKNOWN) for a partial run
+        lines.append(f"INTERRUPTED: no violation in the {n:,} configurations checked before the interrupt; no verdict")
+    elif report.headline is not None:
         lines.append(report.headline)
     elif report.verdict == VIOLATION:
         o = summary["outcomes"]
         first = summary.get("first_violation")
         lines.append(f"VIOLATION: {o[LOSS_OF_SEPARATION]:,} loss of separation, {o[FUEL_EMERGENCY]:,} fuel emergency"
                      + (f"; first at configuration {first}" if first is not None else ""))
-    elif report.verdict == HOLDS and not report.complete:
-        lines.append(f"INTERRUPTED: no violation in the {n:,} configurations checked before the interrupt")
     elif report.verdict == HOLDS:
         lines.append("HOLDS: no loss of separation and no fuel emergency in any configuration checked")
     else:
@@ -231,6 +245,8 @@ def _format_oracle(o: dict) -> list[str]:
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     started = time.perf_counter()
+    _refuse_unused_options(args)
+    _check_outputs(args)  # before any input is read at length, any file opened or created
     lattice = parse_lattice(args.lattice)
     space = ConfigurationSpace(lattice, args.n, min_len=args.min_len)
     resolver = _resolver(args)
@@ -260,21 +276,30 @@ def _main(argv: list[str] | None = None) -> int:
         options=options,
     )
     choice = choose(request, args.engine)  # refuses before any file is opened or created
-    traces = _trace_writer(args, lattice, resolver)
-    results_file = _open_output(args.results)
+    store = _open_store(args.store)
+    try:
+        results_file = AtomicText(args.results, option="--results") if args.results is not None else None
+        traces = _trace_writer(args, lattice, resolver)
+    except BaseException:
+        if store is not None:
+            store.close()
+        raise
     oracle = OracleTally() if args.oracle else None
     on_result = _recorder(args, lattice, space, indices, results_file, oracle) if request.records else None
-    store = _open_store(args.store)
     if choice.automatic:  # after every input error (an error is one line on stderr)
         print(f"check-safety: {choice.explain()}", file=sys.stderr)
+    failed = True
     try:
         report = choice.engine.run(replace(request, store=store), on_result=on_result)
+        failed = False
     except KeyboardInterrupt:  # an engine that keeps no partial figures (ours return them)
+        failed = False  # the records written so far are kept, as for any interrupted run
+        emit(f"check-safety: INTERRUPTED before a verdict ({choice.engine.name} kept no partial result)")
         print(f"check-safety: interrupted ({choice.engine.name} kept no partial result)", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:
         if results_file is not None:
-            results_file.close()
+            results_file.discard() if failed else results_file.commit()
         if store is not None:
             store.close()
     traces.add_report(report, space)
@@ -282,10 +307,12 @@ def _main(argv: list[str] | None = None) -> int:
     summary = _summary(args, lattice, space, resolver, choice, report, traces, oracle, started)
     if report.complete:  # a verdict engine that does not count them covered the request
         summary.setdefault("configurations", len(indices))
+    elif report.verdict != VIOLATION:  # never a "holds" for a run that did not finish
+        summary["verdict"] = "interrupted"
     if args.json:
-        print(json.dumps(summary))
+        emit(json.dumps(summary))
     else:
-        print(_format_summary(summary, sample_text, report))
+        emit(_format_summary(summary, sample_text, report))
     if not report.complete:
         checked = summary.get("configurations", 0)
         print(f"check-safety: interrupted after {checked:,} of {len(indices):,} configurations", file=sys.stderr)
@@ -295,6 +322,57 @@ def _main(argv: list[str] | None = None) -> int:
             print(f"check-safety: error: oracle inconsistency: {message}", file=sys.stderr)
         return EXIT_INCONCLUSIVE
     return {VIOLATION: EXIT_VIOLATION, HOLDS: EXIT_HOLDS}.get(report.verdict, EXIT_INCONCLUSIVE)
+
+
+#: Defaults of the options that are refused where they would be ignored (``None`` = not given).
+DEFAULTS = {"max_traces": 5, "seed": 0, "solver": "cbc", "time_limit": 60.0}
+
+
+def _refuse_unused_options(args) -> None:
+    """An option this run cannot honour is an error (one line), never silently ignored;
+    then the defaults of those given as ``None``.  Engine-specific options (``--depth``)
+    are the engine registry's to refuse."""
+    if args.max_traces is not None and args.traces is None:
+        raise OptionError("--max-traces limits --traces: give --traces DIR too")
+    if args.seed is not None and args.sample is None:
+        raise OptionError("--seed is the seed of --sample: give --sample K too")
+    if args.resolver != "strategic" and not args.oracle:
+        for name in ("solver", "time_limit"):
+            if getattr(args, name) is not None:
+                raise OptionError(f"--{name.replace('_', '-')} is for the strategic resolver and --oracle only")
+    if args.all_priorities:
+        for name in ("results", "store", "scheduler", "workers", "oracle"):
+            if getattr(args, name):
+                raise OptionError(f"--all-priorities runs the explicit-state explorer in this process: it takes no "
+                                  f"--{name} (it has no per-configuration records and no campaign layer)")
+    if args.scheduler is not None:
+        from checkers.campaigns.executors import parse_scheduler_address
+
+        parse_scheduler_address(args.scheduler)
+    if args.workers is not None:
+        from checkers.campaigns.executors import MAX_LOCAL_WORKERS
+
+        if args.workers > MAX_LOCAL_WORKERS:
+            raise OptionError(f"--workers {args.workers}: at most {MAX_LOCAL_WORKERS} local processes")
+    for name, value in DEFAULTS.items():
+        if getattr(args, name) is None:
+            setattr(args, name, value)
+
+
+def _check_outputs(args) -> None:
+    """Every output path refused now, not after the run: a directory, a missing or read-only
+    directory, a store that is not ours or is in use, two outputs that are one file, an output
+    that is an input (``--store X --results X``, ``--results rules.toml``)."""
+    if args.results is not None:
+        check_output_file(args.results, option="--results")
+    if args.traces is not None:
+        check_output_dir(args.traces, option="--traces")
+    if args.store is not None:
+        from checkers.campaigns.store import check_store_path
+
+        check_store_path(args.store)
+    check_distinct(outputs={"--results": args.results, "--store": args.store, "--traces": args.traces},
+                   inputs={"--rules": args.rules, "--lattice": args.lattice})
 
 
 def _summary(args, lattice, space, resolver, choice, report, traces, oracle, started: float) -> dict:
@@ -328,8 +406,6 @@ def _resolver(args):
     options = {}
     if args.rules is not None:
         options["rules"] = load_rules(args.rules)
-    if not args.time_limit > 0:
-        raise OptionError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
     if args.resolver == "strategic":  # the planner must know the fuel it plans within
         options.update(fuel=args.fuel, solver=args.solver, time_limit=args.time_limit)
     return make_resolver(args.resolver, **options)
@@ -367,15 +443,6 @@ def _optima(args, space, indices):
     workers = 1 if args.scheduler is None and (k <= 1 or len(indices) < INLINE_BELOW) else k
     return oracle_stream(space, indices, fuel=args.fuel, solver=args.solver, time_limit=args.time_limit,
                          workers=max(1, workers))
-
-
-def _open_output(path: str | None):
-    if path is None:
-        return None
-    try:
-        return open(path, "w", buffering=1)
-    except OSError as exc:
-        raise OptionError(f"cannot write --results {path}: {exc.strerror}") from None
 
 
 def _open_store(path: str | None):

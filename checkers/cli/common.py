@@ -145,11 +145,11 @@ def check_output_file(path: str | os.PathLike, *, option: str) -> Path:
     what = f"{option} {text}"
     if not text:
         raise OptionError(f"{option}: empty file name")
-    target = Path(os.path.realpath(text))  # a symlink's target is what gets replaced
-    if _special(target):
-        if not os.access(target, os.W_OK):
+    if _special(Path(text)):  # before resolving: /dev/stdout resolves to /proc/PID/fd/pipe:[…]
+        if not os.access(text, os.W_OK):
             raise OptionError(f"{what}: not writable")
-        return target
+        return Path(text)
+    target = Path(os.path.realpath(text))  # a symlink's target is what gets replaced
     if target.is_dir():
         raise OptionError(f"{what}: is a directory")
     if target.exists():

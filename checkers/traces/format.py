@@ -25,6 +25,7 @@ recomputes the records and requires them identical (see :mod:`checkers.traces.ex
 
 from __future__ import annotations
 
+import contextlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -149,8 +150,26 @@ def trace_filename(kind: str, index: int | None, priorities: tuple[int, ...] | N
 
 
 def write_trace(path: str | Path, trace: dict) -> Path:
+    """Write ``trace`` to ``path`` whole or not at all (a temporary file renamed into place)."""
+    import os
+    import tempfile
+
     path = Path(path)
-    path.write_text(json.dumps(trace, indent=1) + "\n")
+    text = json.dumps(trace, indent=1) + "\n"
+    if path.exists() and not path.is_file():  # /dev/stdout, a FIFO: written in place
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
     return path
 
 

@@ -35,7 +35,7 @@ class ExplicitEngine(Engine):
         return too_big(request)
 
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
-        if request.store is not None or request.scheduler is not None:
+        if not request.local:  # --store, --scheduler or --workers: honoured by the campaign layer
             return run_as_campaign(request, "explicit", on_result)
         summary = SummaryEngine()
         if summary.refuses(request) is None:

@@ -43,6 +43,8 @@ class SmtEngine(Engine):
             return "--smt-search symbolic searches the whole space; it does not take --sample"
         if request.records:
             return "answers whether a violation exists within the depth: no per-configuration records"
+        if not request.local:
+            return "runs in this process: no --store, --scheduler or --workers (it has no campaign layer)"
         return None
 
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
@@ -57,12 +59,17 @@ class SmtEngine(Engine):
         findings, unknown, solver_seconds, checked, complete = [], [], 0.0, 0, True
         if search == "symbolic":
             limit = max(request.max_violations, 1)
-            result = bmc_symbolic(lattice=request.lattice, rules=rules, n=request.n, depth=depth,
-                                  min_len=request.min_len, fuel=request.fuel, max_findings=limit)
-            findings = list(result.findings)
-            solver_seconds, checked = result.seconds, len(space)
             set_text = f"symbolic: all {len(space):,} at once, stops after {limit} finding(s)"
-            unknown = [f"depth {k}: {why}" for k, why in result.unknown]
+            try:
+                result = bmc_symbolic(lattice=request.lattice, rules=rules, n=request.n, depth=depth,
+                                      min_len=request.min_len, fuel=request.fuel, max_findings=limit)
+            except KeyboardInterrupt:  # Z3's own Ctrl-C included (checkers.cli.common): no depth is known decided
+                complete = False
+                set_text += "; interrupted before the last depth"
+            else:
+                findings = list(result.findings)
+                solver_seconds, checked = result.seconds, len(space)
+                unknown = [f"depth {k}: {why}" for k, why in result.unknown]
         else:
             confs = (space.unrank(i) for i in request.indices)
             stream = bmc_configurations(lattice=request.lattice, rules=rules, configurations=confs, depth=depth,

@@ -44,13 +44,13 @@ class SummaryEngine(Engine):
             return "summary only: no per-configuration records (--results, --oracle)"
         if request.store is not None or request.scheduler is not None:
             return "runs in this process: no --store or --scheduler"
+        if request.workers is not None:
+            return "runs in this process: no --workers"
         if fast_batch(request.lattice, request.resolver, request.n) is None:
             return f"no vectorised step for the {request.resolver_name} resolver on this lattice and N"
         return None
 
     def declines(self, request: Request) -> str | None:
-        if request.workers is not None:
-            return "--workers asks for worker processes"
         return too_big(request)
 
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
