@@ -142,7 +142,7 @@ def check_output_file(path: str | os.PathLike, *, option: str) -> Path:
     Nothing is created or changed.
     """
     text = os.fspath(path)
-    what = f"{option} {text}"
+    what = f"cannot write {option} {text}"
     if not text:
         raise OptionError(f"{option}: empty file name")
     if _special(Path(text)):  # before resolving: /dev/stdout resolves to /proc/PID/fd/pipe:[…]
@@ -172,7 +172,7 @@ def check_output_dir(path: str | os.PathLike, *, option: str) -> Path:
     created: the caller makes the directory when it writes its first file.
     """
     text = os.fspath(path)
-    what = f"{option} {text}"
+    what = f"cannot write into {option} {text}"
     if not text:
         raise OptionError(f"{option}: empty directory name")
     target = Path(os.path.realpath(text))
