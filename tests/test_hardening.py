@@ -1,0 +1,458 @@
+"""Regression tests for issue 11: every bad input one line and exit 2, nothing on disk
+destroyed, no masked verdict, no orphan process, one writer per store, interrupts 130.
+
+One test per case of the issue, and per defect found the same way since.  Most run the
+command in-process (``main(argv)``); pipes, signals and process trees need a subprocess.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from checkers.campaigns.executors import parse_scheduler_address
+from checkers.campaigns.store import ResultStore
+from checkers.cli.check_safety import main as check_safety
+from checkers.cli.check_trace import main as check_trace
+from checkers.cli.common import AtomicText, entry_point, guard_z3_interrupts
+from checkers.cli.compare_resolvers import main as compare_resolvers
+from checkers.cli.prove_pairwise import main as prove_pairwise
+from checkers.cli.show_trace import main as show_trace
+from models.errors import OptionError
+
+ROOT = Path(__file__).resolve().parent.parent
+LOS = ROOT / "docs" / "traces" / "loss_of_separation-n4-00007961.json"
+WEAK = ROOT / "examples" / "weak-rules.toml"
+ENV = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+
+
+def one_line_error(capsys, words: str = "") -> str:
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert words in lines[0], lines[0]
+    return lines[0]
+
+
+def _fingerprint(*paths: Path) -> list[bytes | None]:
+    return [p.read_bytes() if p.exists() else None for p in paths]
+
+
+def _command(module: str, *args: str) -> list[str]:
+    return [sys.executable, "-c", f"import sys; from {module} import main; sys.exit(main())", *args]
+
+
+def _popen(argv: list[str], **kw) -> subprocess.Popen:
+    # SIGINT back to its default in the child: a shell that started pytest in the
+    # background leaves it ignored, and Python would then never raise KeyboardInterrupt.
+    return subprocess.Popen(argv, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kw)
+
+
+# -- malformed --scheduler addresses ------------------------------------------------------
+@pytest.mark.parametrize("address", ["garbage", "tcp://", "http://127.0.0.1:8786", "tcp://127.0.0.1:abc",
+                                     "tcp://127.0.0.1:70000", "tcp://:8786", ""])
+def test_a_malformed_scheduler_address_is_one_line(address, capsys):
+    assert check_safety(["--n", "2", "--scheduler", address]) == 2
+    one_line_error(capsys, "--scheduler")
+    with pytest.raises(OptionError):
+        parse_scheduler_address(address)
+
+
+def test_a_wellformed_scheduler_address_passes():
+    assert parse_scheduler_address(" tcp://127.0.0.1:8786 ") == "tcp://127.0.0.1:8786"
+    assert parse_scheduler_address("tls://[::1]:8786") == "tls://[::1]:8786"
+
+
+# -- output paths refused before any work -------------------------------------------------
+@pytest.mark.parametrize("argv", [["-o", "/proc/aam-x.png"], ["-o", "/nonexistent/x.png"], ["--animate", "/proc/x.gif"],
+                                  ["-o", "{dir}/sub/x.svg"], ["-o", "{dir}"]])
+def test_show_trace_refuses_an_unwritable_output(argv, tmp_path, capsys):
+    (tmp_path / "x.png").mkdir()
+    argv = [a.replace("{dir}", str(tmp_path)) if a != "{dir}" else str(tmp_path / "x.png") for a in argv]
+    assert show_trace([str(LOS), *argv]) == 2
+    one_line_error(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.png"]
+
+
+def test_show_trace_writes_its_picture_whole(tmp_path, capsys):
+    out = tmp_path / "pic.svg"
+    out.write_text("old")
+    assert show_trace([str(LOS), "-o", str(out)]) == 0
+    assert out.read_text().lstrip().startswith("<?xml") and [p.name for p in tmp_path.iterdir()] == ["pic.svg"]
+
+
+def test_prove_pairwise_refuses_its_trace_output_before_the_proof(capsys):
+    started = time.perf_counter()
+    assert prove_pairwise(["--rules", str(WEAK), "--trace-out", "/nonexistent/x.json"]) == 2
+    one_line_error(capsys, "--trace-out")
+    assert time.perf_counter() - started < 5  # refused up front, not after Z3
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "-1", "0", "x"])
+def test_prove_pairwise_timeout_must_be_a_finite_positive_number(value, capsys):
+    assert prove_pairwise(["--timeout", value]) == 2
+    one_line_error(capsys, "--timeout")
+
+
+def test_prove_pairwise_does_not_overwrite_its_rules(tmp_path, capsys):
+    rules = tmp_path / "r.toml"
+    rules.write_bytes(WEAK.read_bytes())
+    assert prove_pairwise(["--rules", str(rules), "--trace-out", str(rules)]) == 2
+    one_line_error(capsys, "--rules")
+    assert rules.read_bytes() == WEAK.read_bytes()
+
+
+# -- traces that are valid JSON with a wrong field ----------------------------------------
+@pytest.mark.parametrize("edit", [
+    lambda d: d["aircraft"][0].__setitem__("priority", "high"),
+    lambda d: d["aircraft"][1].__setitem__("priority", None),
+    lambda d: d["aircraft"][0].pop("id"),
+    lambda d: d["steps"][0]["positions"].__setitem__(0, "high"),
+    lambda d: d["steps"][1]["headings"].__setitem__(0, 7),
+    lambda d: d["steps"][2].__setitem__("t", "two"),
+    lambda d: d["steps"][0]["positions"].__setitem__(0, [9, 9]),
+    lambda d: d["violation"].pop("kind"),
+    lambda d: d["violation"].__setitem__("aircraft", [1, 99]),
+    lambda d: d.__setitem__("violation", "boom"),
+    lambda d: d.__setitem__("vertices", 7),
+    lambda d: d.__setitem__("fuel", True),
+    lambda d: d.__setitem__("index", -4),
+])
+def test_a_trace_with_a_wrong_field_is_one_line_for_both_commands(edit, tmp_path, capsys):
+    doc = json.loads(LOS.read_text())
+    edit(doc)
+    path = tmp_path / "t.json"
+    path.write_text(json.dumps(doc))
+    for command in (check_trace, show_trace):
+        assert command([str(path)]) == 2
+        one_line_error(capsys, "t.json")
+
+
+def test_check_trace_of_an_endless_file_is_refused(capsys):
+    assert check_trace(["/dev/zero"]) == 2
+    one_line_error(capsys, "larger than")
+
+
+@pytest.mark.parametrize("option, suffix", [("--rules", ".json"), ("--lattice", ".json")])
+def test_deeply_nested_input_is_one_line(option, suffix, tmp_path, capsys):
+    path = tmp_path / f"deep{suffix}"
+    path.write_text("[" * 100_000)
+    assert check_safety(["--n", "2", option, str(path)]) == 2
+    one_line_error(capsys, "nested too deeply")
+
+
+def test_rules_from_an_endless_device_are_refused(capsys):
+    assert check_safety(["--n", "2", "--rules", "/dev/zero"]) == 2
+    one_line_error(capsys, "larger than")
+
+
+# -- data loss ------------------------------------------------------------------------------
+def test_a_refused_store_leaves_the_results_file_alone(tmp_path, capsys):
+    keep, store = tmp_path / "keep.jsonl", tmp_path / "not-a-store.txt"
+    keep.write_text("precious\n")
+    store.write_text("not a store\n")
+    assert check_safety(["--n", "2", "--results", str(keep), "--store", str(store)]) == 2
+    one_line_error(capsys, "--store")
+    assert keep.read_text() == "precious\n" and store.read_text() == "not a store\n"
+
+
+def test_results_and_store_cannot_be_one_file(tmp_path, capsys):
+    store = tmp_path / "s.sqlite"
+    assert check_safety(["--n", "2", "--store", str(store), "--no-progress"]) == 0
+    capsys.readouterr()
+    before = store.read_bytes()
+    assert check_safety(["--n", "2", "--store", str(store), "--results", str(store)]) == 2
+    one_line_error(capsys, "same file")
+    assert store.read_bytes() == before
+
+
+def test_results_cannot_overwrite_the_rules(tmp_path, capsys):
+    rules = tmp_path / "r.toml"
+    rules.write_bytes(WEAK.read_bytes())
+    assert check_safety(["--n", "2", "--rules", str(rules), "--results", str(rules)]) == 2
+    one_line_error(capsys, "--rules")
+    assert rules.read_bytes() == WEAK.read_bytes()
+
+
+def test_a_failed_run_leaves_an_old_results_file_as_it_was(tmp_path, capsys):
+    results = tmp_path / "r.jsonl"
+    results.write_text("old\n")
+    assert check_safety(["--n", "2", "--results", str(results), "--traces", "/proc/aam-t"]) == 2
+    one_line_error(capsys, "--traces")
+    assert results.read_text() == "old\n" and [p.name for p in tmp_path.iterdir()] == ["r.jsonl"]
+
+
+def test_a_refused_run_creates_no_traces_directory(tmp_path, capsys):
+    traces = tmp_path / "new" / "traces"
+    assert check_safety(["--n", "2", "--traces", str(traces), "--store", str(tmp_path / "dir-missing" / "s")]) == 2
+    one_line_error(capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_results_file_is_replaced_whole(tmp_path, capsys):
+    results = tmp_path / "r.jsonl"
+    results.write_text("old\n")
+    assert check_safety(["--n", "2", "--results", str(results), "--no-progress"]) == 0
+    lines = results.read_text().splitlines()
+    assert len(lines) == 1050 and json.loads(lines[0])["index"] == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["r.jsonl"]  # no temporary file left
+
+
+def test_compare_resolvers_refused_creates_nothing(tmp_path, capsys):
+    foreign = tmp_path / "f.sqlite"
+    foreign.write_text("text")
+    assert compare_resolvers(["--n", "2", "-o", str(tmp_path / "report"), "--store", str(foreign)]) == 2
+    one_line_error(capsys, "--store")
+    assert [p.name for p in tmp_path.iterdir()] == ["f.sqlite"]
+
+
+# -- masked verdicts --------------------------------------------------------------------
+def test_a_closed_pipe_does_not_turn_a_violation_into_0():
+    # The pipeline's status is head's; ask bash for check-safety's own.
+    proc = subprocess.run(["bash", "-c", f"{sys.executable} -m checkers --n 4 --results /dev/stdout --no-progress "
+                           "| head -1 > /dev/null; echo ${PIPESTATUS[0]}"], env=ENV, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.stdout.strip() == "1", proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_crash_is_inconclusive_not_a_violation(capsys):
+    def boom(argv):
+        raise RuntimeError("a bug")
+
+    assert entry_point("demo", boom)([]) == 3
+    err = capsys.readouterr().err
+    assert "RuntimeError: a bug" in err and err.strip().splitlines()[-1].startswith("demo: internal error")
+
+
+def test_a_broken_pipe_before_the_verdict_is_inconclusive(capsys):
+    def closed(argv):
+        raise BrokenPipeError
+
+    assert entry_point("demo", closed)([]) == 3
+
+
+def test_an_interrupt_anywhere_is_130_in_one_line(capsys):
+    def interrupted(argv):
+        raise KeyboardInterrupt
+
+    assert entry_point("demo", interrupted)([]) == 130
+    assert capsys.readouterr().err == "demo: interrupted\n"
+
+
+def test_atomic_text_keeps_the_old_file_until_commit(tmp_path):
+    target = tmp_path / "out.txt"
+    target.write_text("old")
+    out = AtomicText(target, option="--out")
+    out.write("new")
+    assert target.read_text() == "old"
+    out.discard()
+    assert target.read_text() == "old" and [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+    with AtomicText(target, option="--out") as out:
+        out.write("new")
+    assert target.read_text() == "new" and [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+
+
+# -- options a mode cannot honour --------------------------------------------------------
+@pytest.mark.parametrize("extra", [["--results", "{tmp}/r.jsonl"], ["--store", "{tmp}/s.sqlite"], ["--oracle"],
+                                   ["--scheduler", "tcp://127.0.0.1:8786"], ["--workers", "2"]])
+def test_all_priorities_refuses_what_it_cannot_honour(extra, tmp_path, capsys):
+    extra = [e.replace("{tmp}", str(tmp_path)) for e in extra]
+    assert check_safety(["--n", "2", "--all-priorities", *extra]) == 2
+    one_line_error(capsys, "--all-priorities")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("extra", [["--results", "{tmp}/r.jsonl"], ["--store", "{tmp}/s.sqlite"], ["--oracle"],
+                                   ["--scheduler", "tcp://127.0.0.1:8786"], ["--workers", "2"]])
+def test_smt_refuses_what_it_cannot_honour(extra, tmp_path, capsys):
+    extra = [e.replace("{tmp}", str(tmp_path)) for e in extra]
+    assert check_safety(["--n", "2", "--engine", "smt", "--depth", "1", *extra]) == 2
+    one_line_error(capsys, "--engine smt")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--seed", "3"], "--sample"),
+    (["--max-traces", "3"], "--traces"),
+    (["--time-limit", "5"], "strategic"),
+    (["--solver", "highs"], "strategic"),
+    (["--engine", "summary", "--workers", "2"], "--workers"),
+    (["--workers", "100000"], "at most"),
+])
+def test_an_option_that_would_be_ignored_is_refused(argv, words, capsys):
+    assert check_safety(["--n", "2", *argv]) == 2
+    one_line_error(capsys, words)
+
+
+# -- stores ------------------------------------------------------------------------------
+def test_a_foreign_sqlite_file_is_refused_and_left_byte_for_byte(tmp_path, capsys):
+    foreign = tmp_path / "app.sqlite"
+    db = sqlite3.connect(foreign)
+    db.execute("CREATE TABLE users (name TEXT)")
+    db.execute("INSERT INTO users VALUES ('ann')")
+    db.commit()
+    db.close()
+    before = foreign.read_bytes()
+    assert check_safety(["--n", "2", "--store", str(foreign)]) == 2
+    one_line_error(capsys, "not a results store")
+    assert foreign.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == ["app.sqlite"]
+
+
+def test_one_writer_per_store(tmp_path, capsys):
+    path = tmp_path / "s.sqlite"
+    with ResultStore(path):
+        assert check_safety(["--n", "2", "--store", str(path)]) == 2
+        one_line_error(capsys, "in use")
+    assert check_safety(["--n", "2", "--store", str(path), "--no-progress"]) == 0  # free again once closed
+
+
+def test_two_processes_on_one_store(tmp_path):
+    path = tmp_path / "s.sqlite"
+    args = ["--n", "4", "--sample", "12000", "--seed", "5", "--resolver", "collaborative", "--engine", "simulate",
+            "--workers", "1", "--no-progress", "--store", str(path)]
+    first = _popen([sys.executable, "-m", "checkers", *args])
+    try:
+        deadline = time.monotonic() + 60
+        while not path.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)
+        assert first.poll() is None, "the first run ended before the second started"
+        second = subprocess.run([sys.executable, "-m", "checkers", *args], env=ENV, capture_output=True, text=True,
+                                timeout=120)
+        assert second.returncode == 2 and "in use" in second.stderr and "Traceback" not in second.stderr
+        assert len(second.stderr.strip().splitlines()) == 1
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.communicate(timeout=120)
+    assert first.returncode == 130
+
+
+# -- processes die with their parent -----------------------------------------------------
+def _children(pid: int) -> set[int]:
+    kids = set()
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                kids.add(int(entry))
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_sigkill_of_the_parent_leaves_no_pool_worker():
+    proc = subprocess.Popen([sys.executable, "-m", "checkers", "--n", "4", "--sample", "20000", "--resolver",
+                             "collaborative", "--engine", "simulate", "--workers", "2", "--no-progress"],
+                            env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        workers: set[int] = set()
+        while len(workers) < 2 and time.monotonic() < deadline:
+            assert proc.poll() is None, "the run ended before it could be killed"
+            workers = _children(proc.pid)
+            time.sleep(0.05)
+        assert len(workers) >= 2
+    finally:
+        proc.kill()
+        proc.wait()
+    deadline = time.monotonic() + 10
+    while any(map(_alive, workers)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    left = [w for w in workers if _alive(w)]
+    for w in left:  # do not leave them behind if the test fails
+        os.kill(w, signal.SIGKILL)
+    assert not left, f"workers {left} outlived their parent"
+
+
+# -- interrupts --------------------------------------------------------------------------
+def _interrupt_when(proc: subprocess.Popen, ready, timeout: float = 60) -> tuple[str, str]:
+    """Send SIGINT once ``ready()`` (or the stderr's first bytes) says the run is under way."""
+    deadline = time.monotonic() + timeout
+    while not ready() and time.monotonic() < deadline:
+        assert proc.poll() is None, "the run ended before it could be interrupted"
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    return proc.communicate(timeout=120)
+
+
+def _after(seconds: float):
+    start = time.monotonic()
+    return lambda: time.monotonic() - start >= seconds
+
+
+@pytest.mark.parametrize("extra", [[], ["--smt-search", "symbolic", "--depth", "6"]], ids=["configurations", "symbolic"])
+def test_ctrl_c_during_smt_is_130_with_a_partial_summary(extra):
+    argv = [sys.executable, "-m", "checkers", "--n", "3", "--engine", "smt", "--no-progress", *extra]
+    proc = _popen(argv)
+    out, err = _interrupt_when(proc, _after(4))
+    assert proc.returncode == 130, (out, err)
+    assert "Traceback" not in err and "INTERRUPTED" in out and "HOLDS" not in out
+    assert "UNKNOWN" not in out
+
+
+def test_ctrl_c_before_any_configuration_never_says_holds():
+    proc = _popen([sys.executable, "-m", "checkers", "--n", "5", "--engine", "explicit", "--results", "/dev/null",
+                   "--no-progress"])
+    out, err = _interrupt_when(proc, _after(1.0))
+    assert proc.returncode == 130 and "Traceback" not in err
+    assert "HOLDS" not in out
+
+
+def test_ctrl_c_during_prove_pairwise_is_130_not_unknown():
+    # hex:10 takes ~25 s of solver time: interrupted inside a Z3 query (Z3 catches the
+    # signal itself and used to answer "unknown"; the next obligation then ran on).
+    proc = _popen(_command("checkers.cli.prove_pairwise", "--lattice", "hex:10", "--timeout", "600"))
+    started = time.monotonic()
+    out, err = _interrupt_when(proc, _after(4))
+    assert proc.returncode == 130, (out, err)
+    assert "Traceback" not in err and "unknown" not in out and "interrupted" in out and "not proved" in out
+    assert time.monotonic() - started < 15  # stopped, not run to the end
+
+
+def test_z3_swallowing_ctrl_c_becomes_an_interrupt():
+    z3 = pytest.importorskip("z3")
+    guard_z3_interrupts()
+    x, y, z = z3.BitVecs("x y z", 64)
+    solver = z3.Solver()
+    solver.add(x * y * z == 0x123456789ABCDEF1FF, x > 1, y > 1, z > 1, x * y != z * z + 3, x % 7 == 3)
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    started = time.perf_counter()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            solver.check()
+    finally:
+        timer.cancel()
+    assert time.perf_counter() - started < 30
+
+
+def test_sigterm_is_an_interrupt_too():
+    proc = _popen([sys.executable, "-m", "checkers", "--n", "4", "--engine", "simulate", "--workers", "1",
+                   "--resolver", "collaborative", "--no-progress"])
+    time.sleep(3)
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "Traceback" not in err and "HOLDS" not in out
