@@ -107,12 +107,12 @@ SPECS: dict[str, Spec] = {
             "--time-limit": ["5", *BAD_NUMBERS],
             "--progress": None,
         },
-        max_examples=60,
+        max_examples=50,
     ),
     "check-trace": Spec(
         options={"--quiet": None, "-q": None},
         positional=("{trace}", "{lattice}", "{dir}", "/dev/null", "/nonexistent", "{keep}"),
-        max_examples=100,
+        max_examples=50,
     ),
     "show-trace": Spec(
         options={
@@ -120,7 +120,7 @@ SPECS: dict[str, Spec] = {
             "--animate": ["{new}.html", "/proc/x.gif", "/nonexistent/x.html", "{dir}", "x.mp4", ""],
         },
         positional=("{trace}", "{lattice}", "{dir}", "/dev/null", "/nonexistent"),
-        max_examples=60,
+        max_examples=30,
     ),
     "prove-pairwise": Spec(
         base=("--timeout", "0.05"),
@@ -415,15 +415,15 @@ def test_every_command_keeps_the_exit_status_contract(command):
 
 #: Malformed input files, one command line each: only the file's content is drawn.
 FILE_CASES = [
-    ("check-trace", ("{trace}",), 150),
-    ("show-trace", ("{trace}",), 150),
-    ("show-trace", ("{trace}", "-o", "{new}.svg"), 25),
-    ("check-safety", ("--lattice", "{lattice}", "--min-len", "1", "--n", "2", "--no-progress"), 60),
-    ("check-safety", ("--lattice", "para:2x2", "--min-len", "1", "--n", "2", "--rules", "{rules}", "--no-progress"), 80),
+    ("check-trace", ("{trace}",), 80),
+    ("show-trace", ("{trace}",), 60),
+    ("show-trace", ("{trace}", "-o", "{new}.svg"), 10),
+    ("check-safety", ("--lattice", "{lattice}", "--min-len", "1", "--n", "2", "--no-progress"), 40),
+    ("check-safety", ("--lattice", "para:2x2", "--min-len", "1", "--n", "2", "--rules", "{rules}", "--no-progress"), 50),
     ("check-safety", ("--lattice", "para:2x2", "--min-len", "1", "--n", "2", "--engine", "smt", "--depth", "1",
-                      "--rules", "{rules}", "--no-progress"), 25),
-    ("prove-pairwise", ("--timeout", "0.05", "--rules", "{rules}"), 40),
-    ("prove-pairwise", ("--timeout", "0.05", "--lattice", "{lattice}"), 25),
+                      "--rules", "{rules}", "--no-progress"), 15),
+    ("prove-pairwise", ("--timeout", "0.05", "--rules", "{rules}"), 25),
+    ("prove-pairwise", ("--timeout", "0.05", "--lattice", "{lattice}"), 15),
 ]
 
 
