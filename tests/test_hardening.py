@@ -456,3 +456,26 @@ def test_sigterm_is_an_interrupt_too():
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130 and "Traceback" not in err and "HOLDS" not in out
+
+
+def test_ctrl_c_to_the_whole_group_during_the_oracle_pool_is_one_clean_130(tmp_path):
+    """A terminal's Ctrl-C reaches every process of its group: the pool workers (which
+    inherit the command's SIGTERM handler) must die quietly, not print tracebacks."""
+    results = tmp_path / "o.jsonl"
+    proc = subprocess.Popen([sys.executable, "-m", "checkers", "--n", "3", "--oracle", "--no-progress",
+                             "--results", str(results)], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, preexec_fn=lambda: (signal.signal(signal.SIGINT, signal.SIG_DFL), os.setpgid(0, 0)))
+    try:
+        deadline = time.monotonic() + 60
+        while (not results.parent.exists() or not any(tmp_path.iterdir())) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(3)
+        assert proc.poll() is None, "the run ended before it could be interrupted"
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    assert "INTERRUPTED" in out and "HOLDS" not in out
+    assert results.exists() and results.read_text().count("\n") > 0  # the partial records are kept

@@ -107,9 +107,14 @@ def die_with_parent(parent: int | None = None) -> None:
     SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``); elsewhere a daemon thread
     polls ``os.getppid()``.  Ctrl-C reaches every process of the terminal's group: the
     parent handles it (closes the pool, prints the partial summary), so the workers ignore
-    it instead of printing a traceback each.  Used as the pool's ``initializer``.
+    it instead of printing a traceback each, and SIGTERM (how a pool is shut down) kills it
+    outright.  Used as the pool's ``initializer``.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # A fork inherits the command's handlers (SIGTERM/SIGHUP -> interrupt, checkers.cli.common):
+    # a worker the pool terminates must just die, not print a KeyboardInterrupt traceback.
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
     parent = os.getppid() if parent is None else parent
     armed = False
     if sys.platform.startswith("linux"):

@@ -73,7 +73,10 @@ def _results_page(args) -> str:
             raise OptionError(f"{args.results}:{number}: not a check-safety --results record ({exc})") from None
         if len(rows) >= args.max:
             continue
-        scenario = Scenario.of(lattice, Configuration(plans, rec.get("index")), prios)
+        try:
+            scenario = Scenario.of(lattice, Configuration(plans, rec.get("index")), prios)
+        except (TypeError, ValueError) as exc:  # priorities not a permutation, a bad index
+            raise OptionError(f"{args.results}:{number}: not a check-safety --results record ({exc})") from None
         run = simulate(scenario, resolver.policy(scenario), fuel=args.fuel)
         if run.outcome != rec["outcome"]:
             raise OptionError(f"{args.results}:{number}: configuration {rec.get('index')} is {run.outcome} with these "
