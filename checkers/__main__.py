@@ -1,9 +1,4 @@
-import sys
+import runpy
 
-try:  # Ctrl-C while the modules load (a second or so) is an interrupt too, not a traceback
-    from checkers.cli.check_safety import main
-except KeyboardInterrupt:
-    print("check-safety: interrupted", file=sys.stderr)
-    sys.exit(130)
-
-sys.exit(main())
+# `python -m checkers` is check-safety (the command-line module owns sys.exit).
+runpy.run_module("checkers.cli.check_safety", run_name="__main__", alter_sys=True)
