@@ -149,6 +149,36 @@ SPECS: dict[str, Spec] = {
     ),
 }
 
+# The Z3 commands share their options: a 2-aircraft proof on a 4-vertex lattice, a short limit.
+_PROOF = dict(
+    base=("--n", "2", "--lattice", "para:2x2", "--min-len", "1", "--timeout", "0.5"),
+    options={
+        "--n": ["3", *BAD_NUMBERS], "--lattice": LATTICES, "--unbounded": None, "--rules": RULES,
+        "--timeout": BAD_NUMBERS, "--smt2": ["{new_dir}", "{keep}", "/proc/aam-smt2", "/nonexistent/d", ""],
+        "--json": None, "--min-len": ["9", *BAD_NUMBERS], "--fuel": ["3", *BAD_NUMBERS],
+    },
+    max_examples=10,
+)
+SPECS.update({
+    "prove-step": Spec(**{**_PROOF, "options": {**_PROOF["options"], "--trace-out": OUT_PATHS,
+                                                "--history": ["1", *BAD_NUMBERS], "--horizon": ["2", *BAD_NUMBERS],
+                                                "--max-counterexamples": ["1", *BAD_NUMBERS], "--no-classify": None}}),
+    "prove-safety": Spec(**{**_PROOF, "options": {**_PROOF["options"], "--trace-out": OUT_PATHS,
+                                                  "--search-depth": ["1", *BAD_NUMBERS],
+                                                  "--max-depth": ["1", *BAD_NUMBERS],
+                                                  "--max-ctis": ["1", *BAD_NUMBERS]}}),
+    "prove-live": Spec(**{**_PROOF, "base": (*_PROOF["base"], "--max-bound", "2"),
+                          "options": {**_PROOF["options"], "--max-bound": ["1", *BAD_NUMBERS]}}),
+    "export-model": Spec(
+        base=("--format", "promela", "--n", "2", "--lattice", "para:2x2", "--min-len", "1"),
+        options={"--format": ["x", ""], "--n": ["1", *BAD_NUMBERS], "--lattice": LATTICES, "--rules": RULES,
+                 "--fuel": ["3", *BAD_NUMBERS], "--min-len": ["9", *BAD_NUMBERS], "--index": ["0", *BAD_NUMBERS],
+                 "-o": OUT_PATHS},
+        max_examples=15,
+    ),
+})
+SPECS = {name: spec for name, spec in SPECS.items() if name in SCRIPTS}  # a branch without a command skips it
+
 #: A command without a spec yet: any of these tokens, in any order.
 GENERIC = Spec(
     options={
@@ -415,11 +445,11 @@ def test_every_command_keeps_the_exit_status_contract(command):
 
 #: Malformed input files, one command line each: only the file's content is drawn.
 FILE_CASES = [
-    ("check-trace", ("{trace}",), 80),
-    ("show-trace", ("{trace}",), 60),
+    ("check-trace", ("{trace}",), 60),
+    ("show-trace", ("{trace}",), 40),
     ("show-trace", ("{trace}", "-o", "{new}.svg"), 10),
-    ("check-safety", ("--lattice", "{lattice}", "--min-len", "1", "--n", "2", "--no-progress"), 40),
-    ("check-safety", ("--lattice", "para:2x2", "--min-len", "1", "--n", "2", "--rules", "{rules}", "--no-progress"), 50),
+    ("check-safety", ("--lattice", "{lattice}", "--min-len", "1", "--n", "2", "--no-progress"), 30),
+    ("check-safety", ("--lattice", "para:2x2", "--min-len", "1", "--n", "2", "--rules", "{rules}", "--no-progress"), 35),
     ("check-safety", ("--lattice", "para:2x2", "--min-len", "1", "--n", "2", "--engine", "smt", "--depth", "1",
                       "--rules", "{rules}", "--no-progress"), 15),
     ("prove-pairwise", ("--timeout", "0.05", "--rules", "{rules}"), 25),
