@@ -479,3 +479,46 @@ def test_ctrl_c_to_the_whole_group_during_the_oracle_pool_is_one_clean_130(tmp_p
     assert proc.returncode == 130 and "Traceback" not in err, err
     assert "INTERRUPTED" in out and "HOLDS" not in out
     assert results.exists() and results.read_text().count("\n") > 0  # the partial records are kept
+
+
+# -- the commands merged since (prove-step, prove-safety, prove-live, export-model) --------
+def _main_of(command: str):
+    import importlib
+
+    try:
+        return importlib.import_module(f"checkers.cli.{command.replace('-', '_')}").main
+    except ImportError:
+        pytest.skip(f"{command} is not on this branch")
+
+
+@pytest.mark.parametrize("command", ["prove-step", "prove-safety"])
+def test_a_proof_never_writes_its_trace_over_the_rules(command, tmp_path, capsys):
+    rules = tmp_path / "weak.toml"
+    rules.write_bytes(WEAK.read_bytes())
+    main = _main_of(command)
+    assert main(["--n", "2", "--lattice", "para:2x2", "--min-len", "1", "--rules", str(rules),
+                 "--trace-out", str(rules)]) == 2
+    one_line_error(capsys, "--rules")
+    assert rules.read_bytes() == WEAK.read_bytes()
+
+
+@pytest.mark.parametrize("command", ["prove-step", "prove-safety", "prove-live"])
+@pytest.mark.parametrize("argv", [["--timeout", "nan"], ["--timeout", "inf"], ["--smt2", "/proc/aam-smt2"]])
+def test_proof_options_are_checked_before_the_proof(command, argv, capsys):
+    assert _main_of(command)(["--n", "2", "--lattice", "para:2x2", "--min-len", "1", *argv]) == 2
+    one_line_error(capsys)
+
+
+def test_a_proof_trace_output_is_checked_before_the_proof(capsys):
+    main = _main_of("prove-step")
+    assert main(["--n", "2", "--rules", str(WEAK), "--trace-out", "/nonexistent/x.json"]) == 2
+    assert ".tmp" not in one_line_error(capsys, "/nonexistent")
+
+
+def test_export_model_never_writes_over_its_rules(tmp_path, capsys):
+    rules = tmp_path / "weak.toml"
+    rules.write_bytes(WEAK.read_bytes())
+    main = _main_of("export-model")
+    assert main(["--format", "promela", "--n", "2", "--rules", str(rules), "-o", str(rules)]) == 2
+    one_line_error(capsys, "--rules")
+    assert rules.read_bytes() == WEAK.read_bytes()

@@ -8,6 +8,8 @@ import tempfile
 from pathlib import Path
 
 from checkers.cli.common import (
+    check_distinct,
+    check_output_file,
     EXIT_HOLDS,
     Parser,
     entry_point,
@@ -68,6 +70,9 @@ def build_parser() -> Parser:
 
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.output is not None:  # refused before the model is built, and never over an input
+        check_output_file(args.output, option="-o")
+        check_distinct(outputs={"-o": args.output}, inputs={"--rules": args.rules, "--lattice": args.lattice})
     lattice = parse_lattice(args.lattice)
     rules = load_rules(args.rules)
     command = "export-model " + " ".join(sys.argv[1:] if argv is None else argv)
