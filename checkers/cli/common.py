@@ -46,6 +46,7 @@ __all__ = [
     "positive_int",
     "nonnegative_int",
     "positive_float",
+    "check_seconds",
     "check_output_file",
     "check_output_dir",
     "check_distinct",
@@ -98,6 +99,17 @@ def int_at_least(minimum: int) -> Callable[[str], int]:
 
 positive_int = int_at_least(1)
 nonnegative_int = int_at_least(0)
+
+
+def check_seconds(value: float, *, option: str) -> float:
+    """``value`` if it is a finite number of seconds > 0; else :class:`OptionError` naming ``option``.
+
+    (For options parsed as ``float``: ``nan``, ``inf`` and ``-1`` parse, and a solver then
+    fails deep inside with a traceback.)
+    """
+    if not math.isfinite(value) or value <= 0:
+        raise OptionError(f"{option} must be > 0 and finite, got {value}")
+    return value
 
 
 def positive_float(text: str) -> float:

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from models.errors import OptionError
-from checkers.cli.common import check_distinct, check_output_dir, check_output_file, positive_float
+from checkers.cli.common import check_distinct, check_output_dir, check_output_file, check_seconds
 from models.lattice import parse_lattice
 
 from proofs.smtlib import Obligation, write_obligations
@@ -22,7 +22,7 @@ def add_where(p: argparse.ArgumentParser) -> None:
     where_.add_argument("--lattice", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
     where_.add_argument("--unbounded", action="store_true", help="the unbounded plane (integer coordinates, no boundary)")
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON); default the paper's table")
-    p.add_argument("--timeout", type=positive_float, default=600.0, metavar="S", help="solver time limit per query, seconds (default 600)")
+    p.add_argument("--timeout", type=float, default=600.0, metavar="S", help="solver time limit per query, seconds (default 600)")
     p.add_argument("--smt2", metavar="DIR", help="write every proof obligation as an SMT-LIB 2 file into DIR")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
@@ -31,8 +31,7 @@ def where(args):
     """The lattice (``None``: the plane), after every output was checked: none may be an
     input (``--trace-out rules.toml`` overwrote the rules), each must be writable — before
     the proof, not after it."""
-    if args.timeout <= 0:
-        raise OptionError(f"--timeout must be > 0, got {args.timeout}")
+    check_seconds(args.timeout, option="--timeout")
     trace_out = getattr(args, "trace_out", None)
     if trace_out is not None:
         check_output_file(trace_out, option="--trace-out")

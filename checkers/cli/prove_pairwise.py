@@ -17,7 +17,7 @@ from checkers.cli.common import (
     check_output_file,
     emit,
     entry_point,
-    positive_float,
+    check_seconds,
     positive_int,
 )
 from checkers.traces.format import run_to_trace, write_trace
@@ -63,7 +63,7 @@ def build_parser() -> Parser:
     where.add_argument("--lattice", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
     where.add_argument("--unbounded", action="store_true", help="the unbounded plane (integer coordinates, no boundary)")
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON); default the paper's table")
-    p.add_argument("--timeout", type=positive_float, default=120.0, metavar="S", help="solver time limit per obligation, seconds (default 120)")
+    p.add_argument("--timeout", type=float, default=120.0, metavar="S", help="solver time limit per obligation, seconds (default 120)")
     p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="fuel of the counterexample trace's run (default 20)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--trace-out", metavar="FILE", help="write the counterexample as an aam-trace/1 trace")
@@ -89,6 +89,7 @@ def _format(result: PairwiseResult) -> str:
 
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    check_seconds(args.timeout, option="--timeout")
     if args.trace_out is not None:  # refused now, not after the proof
         check_output_file(args.trace_out, option="--trace-out")
         check_distinct(outputs={"--trace-out": args.trace_out}, inputs={"--rules": args.rules, "--lattice": args.lattice})
