@@ -137,7 +137,7 @@ SPECS: dict[str, Spec] = {
     ),
     "compare-resolvers": Spec(
         base=("--n", "2", "--lattice", "para:2x2", "--min-len", "1", "--no-progress", "--no-oracle", "--mip-sample",
-              "0", "--no-variants", "--large-n"),
+              "0", "--no-variants", "--no-fuel-curve"),
         options={"-o": ["{new_dir}", "{dir}"], "--slow-sample": ["2"], "--seed": ["0"]},
         must_refuse={
             "--n": BAD_NUMBERS, "--lattice": ["hex:0", "para:0x0", "hex:x", "{trace}", "/dev/null", "{dir}"],
