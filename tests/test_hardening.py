@@ -406,18 +406,33 @@ def _after(seconds: float):
 def test_ctrl_c_during_smt_is_130_with_a_partial_summary(extra):
     argv = [sys.executable, "-m", "checkers", "--n", "3", "--engine", "smt", "--no-progress", *extra]
     proc = _popen(argv)
-    out, err = _interrupt_when(proc, _after(4))
+    out, err = _interrupt_when(proc, _after(6))  # past the module loading, inside the encoding or a query
     assert proc.returncode == 130, (out, err)
     assert "Traceback" not in err and "INTERRUPTED" in out and "HOLDS" not in out
     assert "UNKNOWN" not in out
 
 
-def test_ctrl_c_before_any_configuration_never_says_holds():
+def test_an_early_ctrl_c_never_says_holds():
     proc = _popen([sys.executable, "-m", "checkers", "--n", "5", "--engine", "explicit", "--results", "/dev/null",
                    "--no-progress"])
-    out, err = _interrupt_when(proc, _after(1.0))
+    out, err = _interrupt_when(proc, _after(3))
     assert proc.returncode == 130 and "Traceback" not in err
-    assert "HOLDS" not in out
+    assert "HOLDS" not in out and "INTERRUPTED" in out
+
+
+def test_an_interrupt_before_any_configuration_is_checked_is_not_holds(monkeypatch, capsys):
+    import checkers.explore.fast_summary as fast_summary
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(fast_summary, "summarise", interrupted)
+    assert check_safety(["--n", "3", "--no-progress"]) == 130
+    out = capsys.readouterr().out
+    assert "HOLDS" not in out and "INTERRUPTED" in out and "0 configurations checked" in out
+    assert check_safety(["--n", "3", "--no-progress", "--json"]) == 130
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["verdict"] == "interrupted" and summary["complete"] is False
 
 
 def test_ctrl_c_during_prove_pairwise_is_130_not_unknown():

@@ -344,8 +344,36 @@ def atomic_path(path: str | os.PathLike, *, option: str) -> Iterator[Path]:
 
 
 # -- signals ----------------------------------------------------------------------------
+class _Interrupted:
+    """Set by the first interrupt of a run.  A KeyboardInterrupt can land where Python drops
+    it (a Z3 object's ``__del__``: "Exception ignored") or turns it into another error
+    (``ctypes.ArgumentError``); the flag keeps the interrupt from being lost either way."""
+
+    flag = False
+
+
 def _raise_interrupt(signum, frame):  # noqa: ARG001 - signal API
+    _Interrupted.flag = True
     raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+@contextlib.contextmanager
+def _interrupts_remembered() -> Iterator[None]:
+    """Ctrl-C raises KeyboardInterrupt as usual, and is remembered (:class:`_Interrupted`).
+    A SIGINT the caller ignores (``nohup``, a background job) stays ignored."""
+    _Interrupted.flag = False
+    try:
+        previous = signal.getsignal(signal.SIGINT)
+        if previous is signal.default_int_handler:
+            signal.signal(signal.SIGINT, _raise_interrupt)
+    except (ValueError, OSError):  # not the main thread
+        previous = None
+    try:
+        yield
+    finally:
+        if previous is signal.default_int_handler:
+            with contextlib.suppress(ValueError, OSError):
+                signal.signal(signal.SIGINT, previous)
 
 
 @contextlib.contextmanager
@@ -379,9 +407,14 @@ def _patch_z3(module) -> None:
         original = cls.check
 
         def check(self, *args, _original=original, **kwargs):
+            if _Interrupted.flag:  # an interrupt Python dropped (in a __del__): honour it now
+                raise KeyboardInterrupt("interrupted")
             result = _original(self, *args, **kwargs)
             if str(result) == "unknown" and self.reason_unknown() == Z3_INTERRUPTED:
+                _Interrupted.flag = True
                 raise KeyboardInterrupt(Z3_INTERRUPTED)
+            if _Interrupted.flag:
+                raise KeyboardInterrupt("interrupted")
             return result
 
         check._aam_interrupts = True  # type: ignore[attr-defined]
@@ -434,7 +467,7 @@ def entry_point(prog: str, main: Callable[[list[str] | None], int]) -> Callable[
 
     def run(argv: list[str] | None = None) -> int:
         guard_z3_interrupts()
-        with _terminations_interrupt():
+        with _terminations_interrupt(), _interrupts_remembered():
             try:
                 return main(argv)
             except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
@@ -462,6 +495,9 @@ def entry_point(prog: str, main: Callable[[list[str] | None], int]) -> Callable[
                 print(f"{prog}: error:{where} {one_line(exc.strerror or exc)}", file=sys.stderr)
                 return EXIT_USAGE
             except Exception:  # a bug: keep its traceback, but never exit 1 ("violation")
+                if _Interrupted.flag:  # the interrupt surfaced as another error (ctypes.ArgumentError)
+                    print(f"{prog}: interrupted", file=sys.stderr)
+                    return EXIT_INTERRUPTED
                 import traceback
 
                 traceback.print_exc()
