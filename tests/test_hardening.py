@@ -446,21 +446,24 @@ def test_ctrl_c_during_prove_pairwise_is_130_not_unknown():
     assert time.monotonic() - started < 15  # stopped, not run to the end
 
 
-def test_z3_swallowing_ctrl_c_becomes_an_interrupt():
+def test_ctrl_c_inside_a_z3_query_interrupts_it(capsys):
+    """Z3 used to catch the signal itself and answer "unknown"; now the query stops and the
+    command exits 130 (the watcher thread interrupts Z3, the main thread raises)."""
     z3 = pytest.importorskip("z3")
     guard_z3_interrupts()
-    x, y, z = z3.BitVecs("x y z", 64)
-    solver = z3.Solver()
-    solver.add(x * y * z == 0x123456789ABCDEF1FF, x > 1, y > 1, z > 1, x * y != z * z + 3, x % 7 == 3)
-    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
+
+    def hard_query(argv):
+        x, y, z = z3.BitVecs("x y z", 64)
+        solver = z3.Solver()
+        solver.add(x * y * z == 0x123456789ABCDEF1FF, x > 1, y > 1, z > 1, x * y != z * z + 3, x % 7 == 3)
+        threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+        solver.check()
+        return 0
+
     started = time.perf_counter()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            solver.check()
-    finally:
-        timer.cancel()
-    assert time.perf_counter() - started < 30
+    assert entry_point("demo", hard_query)([]) == 130
+    assert time.perf_counter() - started < 20
+    assert capsys.readouterr().err == "demo: interrupted\n"
 
 
 def test_sigterm_is_an_interrupt_too():

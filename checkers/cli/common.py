@@ -357,23 +357,58 @@ def _raise_interrupt(signum, frame):  # noqa: ARG001 - signal API
     raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
+def _interrupt_z3_on_signals(receiver) -> None:
+    """The watcher thread: a signal's byte on the wake-up socket interrupts a running Z3
+    query (Z3's own Ctrl-C handler is off, see :func:`_patch_z3`), so the main thread
+    returns from C and raises the KeyboardInterrupt at once."""
+    stops = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+    while True:
+        try:
+            data = receiver.recv(64)
+        except OSError:
+            return
+        if not data:
+            return
+        z3mod = sys.modules.get("z3.z3")
+        if z3mod is not None and stops & set(data):
+            with contextlib.suppress(Exception):
+                z3mod.main_ctx().interrupt()
+
+
 @contextlib.contextmanager
 def _interrupts_remembered() -> Iterator[None]:
-    """Ctrl-C raises KeyboardInterrupt as usual, and is remembered (:class:`_Interrupted`).
-    A SIGINT the caller ignores (``nohup``, a background job) stays ignored."""
+    """Ctrl-C raises KeyboardInterrupt as usual, and is remembered (:class:`_Interrupted`);
+    a Z3 query under way is interrupted by a watcher thread.  A SIGINT the caller ignores
+    (``nohup``, a background job) stays ignored."""
+    import socket
+    import threading
+
     _Interrupted.flag = False
+    previous = wakeup = None
+    receiver = sender = None
     try:
         previous = signal.getsignal(signal.SIGINT)
         if previous is signal.default_int_handler:
             signal.signal(signal.SIGINT, _raise_interrupt)
-    except (ValueError, OSError):  # not the main thread
-        previous = None
+        receiver, sender = socket.socketpair()
+        sender.setblocking(False)
+        wakeup = signal.set_wakeup_fd(sender.fileno(), warn_on_full_buffer=False)
+        threading.Thread(target=_interrupt_z3_on_signals, args=(receiver,), name="z3-interrupt", daemon=True).start()
+    except (ValueError, OSError):  # not the main thread: Python's own handling only
+        pass
     try:
         yield
     finally:
-        if previous is signal.default_int_handler:
-            with contextlib.suppress(ValueError, OSError):
+        with contextlib.suppress(ValueError, OSError):
+            if wakeup is not None:
+                signal.set_wakeup_fd(wakeup)
+            if previous is signal.default_int_handler:
                 signal.signal(signal.SIGINT, previous)
+        for sock in (sender, receiver):
+            if sock is not None:
+                with contextlib.suppress(OSError):
+                    sock.shutdown(socket.SHUT_RDWR)
+                sock.close()
 
 
 @contextlib.contextmanager
@@ -409,6 +444,10 @@ def _patch_z3(module) -> None:
         def check(self, *args, _original=original, **kwargs):
             if _Interrupted.flag:  # an interrupt Python dropped (in a __del__): honour it now
                 raise KeyboardInterrupt("interrupted")
+            # Z3's own SIGINT handler would swallow a Ctrl-C that lands as a query ends;
+            # with it off the signal reaches Python, and the watcher thread interrupts Z3.
+            with contextlib.suppress(Exception):
+                self.set("ctrl_c", False)
             result = _original(self, *args, **kwargs)
             if str(result) == "unknown" and self.reason_unknown() == Z3_INTERRUPTED:
                 _Interrupted.flag = True
