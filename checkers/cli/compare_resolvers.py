@@ -14,9 +14,19 @@ from models.errors import OptionError
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 
-from checkers.campaigns.executors import local_cores, make_executor
+from checkers.campaigns.executors import local_cores, make_executor, parse_scheduler_address
+from checkers.campaigns.store import ResultStore, check_store_path
 from checkers.progress import show_progress
-from checkers.cli.common import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_VIOLATION, Parser, entry_point, positive_int
+from checkers.cli.common import (
+    EXIT_HOLDS,
+    EXIT_INCONCLUSIVE,
+    EXIT_VIOLATION,
+    Parser,
+    check_distinct,
+    check_output_dir,
+    entry_point,
+    positive_int,
+)
 from checkers.report.claims import RunSummary, evaluate_claims, render_report
 from checkers.report.compare import default_specs, oracle_records, plain_mip_seconds, run_spec, strategic_curve
 from checkers.report.fuel import fuel_loads
@@ -112,18 +122,28 @@ def _main(argv: list[str] | None = None) -> int:
     large = sorted(set(args.large_n))
     spaces = {n: ConfigurationSpace(lattice, n, min_len=args.min_len) for n in ns + large}  # fail early, one line
     fuels = fuel_loads(spaces[ns[0]], fuel=args.fuel) if args.fuel_curve else ()
-    out = Path(args.output)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OptionError(f"cannot create report directory {out}: {exc.strerror}") from None
+    if args.mip_sample < 0:
+        raise OptionError(f"--mip-sample must be ≥ 0, got {args.mip_sample}")
+    # Everything is checked before anything is created: a refused run leaves no report
+    # directory and no store behind.
+    out = check_output_dir(args.output, option="-o")
+    if args.scheduler is not None:
+        parse_scheduler_address(args.scheduler)
+    check_distinct(outputs={"--store": args.store, "-o": args.output}, inputs={"--lattice": args.lattice})
     show = show_progress(args.progress)
     store = None
     if args.store is not None:
-        from checkers.campaigns.store import ResultStore
-
-        store = ResultStore(args.store)
+        check_store_path(args.store)
     executor = make_executor(workers=args.workers, scheduler=args.scheduler, total=10**9)
+    try:
+        if args.store is not None:
+            store = ResultStore(args.store)
+        out.mkdir(parents=True, exist_ok=True)
+    except BaseException:
+        executor.close()
+        if store is not None:
+            store.close()
+        raise
     oracle_workers = args.workers or local_cores()
     specs = default_specs(ns, slow_sample=args.slow_sample, variants=args.variants, large_ns=large,
                           large_sample=args.large_sample)

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from models.errors import OptionError
+from checkers.cli.common import check_distinct, check_output_dir, check_output_file, check_seconds
 from models.lattice import parse_lattice
 
 from checkers.cli.common import EXIT_INCONCLUSIVE
@@ -29,8 +30,17 @@ def add_where(p: argparse.ArgumentParser) -> None:
 
 
 def where(args):
-    if args.timeout <= 0:
-        raise OptionError(f"--timeout must be > 0, got {args.timeout}")
+    """The lattice (``None``: the plane), after every output was checked: none may be an
+    input (``--trace-out rules.toml`` overwrote the rules), each must be writable — before
+    the proof, not after it."""
+    check_seconds(args.timeout, option="--timeout")
+    trace_out = getattr(args, "trace_out", None)
+    if trace_out is not None:
+        check_output_file(trace_out, option="--trace-out")
+    if args.smt2 is not None:
+        check_output_dir(args.smt2, option="--smt2")
+    check_distinct(outputs={"--trace-out": trace_out, "--smt2": args.smt2},
+                   inputs={"--rules": args.rules, "--lattice": args.lattice})
     return None if args.unbounded else parse_lattice(args.lattice or "hex:2")
 
 

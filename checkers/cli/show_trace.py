@@ -16,7 +16,16 @@ from pathlib import Path
 
 from models.errors import OptionError
 
-from checkers.cli.common import EXIT_HOLDS, Parser, entry_point
+from checkers.cli.common import (
+    EXIT_HOLDS,
+    AtomicText,
+    Parser,
+    atomic_path,
+    check_distinct,
+    check_output_file,
+    emit,
+    entry_point,
+)
 from checkers.traces.format import load_trace
 
 __all__ = ["main", "show_trace_main"]
@@ -64,7 +73,10 @@ def _results_page(args) -> str:
             raise OptionError(f"{args.results}:{number}: not a check-safety --results record ({exc})") from None
         if len(rows) >= args.max:
             continue
-        scenario = Scenario.of(lattice, Configuration(plans, rec.get("index")), prios)
+        try:
+            scenario = Scenario.of(lattice, Configuration(plans, rec.get("index")), prios)
+        except (TypeError, ValueError) as exc:  # priorities not a permutation, a bad index
+            raise OptionError(f"{args.results}:{number}: not a check-safety --results record ({exc})") from None
         run = simulate(scenario, resolver.policy(scenario), fuel=args.fuel)
         if run.outcome != rec["outcome"]:
             raise OptionError(f"{args.results}:{number}: configuration {rec.get('index')} is {run.outcome} with these "
@@ -93,17 +105,24 @@ def _show(argv: list[str] | None = None) -> int:
     p.add_argument("--animate", metavar="OUT.gif|OUT.html", help="one frame per time step (GIF, or HTML with a slider "
                    "over PNG frames; --html is the interactive page)")
     args = p.parse_args(argv)
-    for path, kinds in ((args.output, (".png", ".svg")), (args.animate, (".gif", ".html")), (args.html, (".html", ".htm"))):
+    outputs = (("-o", args.output, (".png", ".svg")), ("--animate", args.animate, (".gif", ".html")),
+               ("--html", args.html, (".html", ".htm")))
+    for option, path, kinds in outputs:
         if path is not None and not path.lower().endswith(kinds):
             raise OptionError(f"{path}: the file name must end in {' or '.join(kinds)}")
+        if path is not None:  # before anything is read or drawn: /proc/x.png, a missing directory
+            check_output_file(path, option=option)
+    check_distinct(outputs={o: path for o, path, _ in outputs},
+                   inputs={"the trace": args.trace, "--results": args.results, "--rules": args.rules})
     if args.results is not None:
         if args.html is None or args.trace is not None or args.explain or args.output or args.animate:
             raise OptionError("--results goes with --html OUT.html only (no trace file)")
         if args.fuel < 1 or args.max < 1:
             raise OptionError("--fuel and --max must be ≥ 1")
         page = _results_page(args)
-        Path(args.html).write_text(page)
-        print(f"show-trace: wrote {args.html}")
+        with AtomicText(args.html, option="--html") as out:
+            out.write(page)
+        emit(f"show-trace: wrote {args.html}")
         return EXIT_HOLDS
     if args.trace is None:
         raise OptionError("a trace FILE is needed (or --html OUT.html --results R.jsonl)")
@@ -114,21 +133,26 @@ def _show(argv: list[str] | None = None) -> int:
     if args.explain:
         from checkers.traces.explain import explain
 
-        print(explain(trace))
+        emit(explain(trace))
     if args.html is not None:
         from checkers.traces.html import viewer_page
 
         page = viewer_page(trace)
-        Path(args.html).write_text(page)
-        print(f"show-trace: wrote {args.html}")
+        with AtomicText(args.html, option="--html") as out:
+            out.write(page)
+        emit(f"show-trace: wrote {args.html}")
     if not (args.explain or args.html or args.output or args.animate):
-        print(draw.text_table(doc))
+        emit(draw.text_table(doc))
         return EXIT_HOLDS
-    if args.output is not None:
-        print(f"show-trace: wrote {draw.draw_trace(doc, args.output)}")
+    if args.output is not None:  # drawn into a temporary file, renamed into place when complete
+        with atomic_path(args.output, option="-o") as tmp:
+            draw.draw_trace(doc, tmp)
+        emit(f"show-trace: wrote {args.output}")
     if args.animate is not None:
         make = draw.animate_gif if args.animate.lower().endswith(".gif") else draw.html_slider
-        print(f"show-trace: wrote {make(doc, args.animate)}")
+        with atomic_path(args.animate, option="--animate") as tmp:
+            make(doc, tmp)
+        emit(f"show-trace: wrote {args.animate}")
     return EXIT_HOLDS
 
 
