@@ -480,7 +480,8 @@ def test_ctrl_c_to_the_whole_group_during_the_oracle_pool_is_one_clean_130(tmp_p
     """A terminal's Ctrl-C reaches every process of its group: the pool workers (which
     inherit the command's SIGTERM handler) must die quietly, not print tracebacks."""
     results = tmp_path / "o.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "checkers", "--n", "3", "--oracle", "--no-progress",
+    # N = 4: its oracle takes minutes, so the run is surely still going 3 s in (N = 3 can finish).
+    proc = subprocess.Popen([sys.executable, "-m", "checkers", "--n", "4", "--oracle", "--no-progress",
                              "--results", str(results)], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, preexec_fn=lambda: (signal.signal(signal.SIGINT, signal.SIG_DFL), os.setpgid(0, 0)))
     try:

@@ -30,6 +30,7 @@ import os
 import sqlite3
 import stat
 import time
+import weakref
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable
 
@@ -128,6 +129,27 @@ def check_store_path(path: str | Path, *, option: str = "--store") -> None:
     _inspect(Path(path), f"{option} {path}")
 
 
+#: Every open store of this process.  A forked child (a pool worker) inherits the lock's
+#: descriptor, and an ``flock`` lasts while any descriptor of it is open: a worker that
+#: outlives the run by a moment would keep the store "in use" for the next run.  Children
+#: close their copies at once (the parent's lock is unaffected) and never write the store.
+_OPEN: "weakref.WeakSet[ResultStore]" = weakref.WeakSet()
+
+
+def _forget_in_child() -> None:
+    for store in list(_OPEN):
+        if store._lock_fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(store._lock_fd)
+            store._lock_fd = None
+        # store._db stays as it is: closing the parent's SQLite connection from a child
+        # could checkpoint the parent's WAL; pool workers leave by os._exit, unfinalised.
+    _OPEN.clear()
+
+
+os.register_at_fork(after_in_child=_forget_in_child)
+
+
 class ResultStore:
     """An open results database.
 
@@ -172,6 +194,7 @@ class ResultStore:
                 raise OptionError(f"{what}: not a usable SQLite results store ({exc})") from None
             raise
         self._known: set[str] = set()
+        _OPEN.add(self)
 
     def _release(self) -> None:
         # The SQLite connection first: closing any descriptor of the file drops the
