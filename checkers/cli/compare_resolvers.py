@@ -6,7 +6,6 @@ import argparse
 import shlex
 import sys
 from dataclasses import replace
-from pathlib import Path
 from typing import Sequence
 
 from models.dynamics import LOSS_OF_SEPARATION

@@ -12,11 +12,20 @@ from models.lattice import parse_lattice
 from checkers.cli.common import EXIT_INCONCLUSIVE
 from proofs.smtlib import Obligation, write_obligations
 
-__all__ = ["EXIT_UNKNOWN", "add_where", "where", "write_smt2", "reachability_lines"]
+__all__ = ["EXIT_UNKNOWN", "proof_exit", "add_where", "where", "write_smt2", "reachability_lines"]
 
 #: The solver could not decide (``unknown`` or timeout): neither proved nor refuted.
 #: The one exit status 3 of every command (:data:`checkers.cli.common.EXIT_INCONCLUSIVE`).
 EXIT_UNKNOWN = EXIT_INCONCLUSIVE
+
+
+def proof_exit(status: str, *, proved: str, refuted: str, proved_holds: bool = True) -> int:
+    """The exit status of a proof: 0 ``proved`` (when ``proved_holds``), 1 ``refuted``, 3 anything else."""
+    from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION
+
+    if status == proved and proved_holds:
+        return EXIT_HOLDS
+    return EXIT_VIOLATION if status == refuted else EXIT_UNKNOWN
 
 
 def add_where(p: argparse.ArgumentParser) -> None:

@@ -6,8 +6,8 @@ import argparse
 import json
 import sys
 
-from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, int_at_least
-from checkers.cli.proofs_common import EXIT_UNKNOWN, add_where, check_smt2_dir, where, write_smt2
+from checkers.cli.common import Parser, entry_point, int_at_least
+from checkers.cli.proofs_common import add_where, proof_exit, check_smt2_dir, where, write_smt2
 from models.errors import OptionError
 from resolvers.rules import load_rules
 
@@ -90,9 +90,9 @@ def _main(argv: list[str] | None = None) -> int:
         }))
     else:
         print(_format(result))
-    if result.status == "proved" and (lattice is None or result.bound is not None):
-        return EXIT_HOLDS
-    return EXIT_VIOLATION if result.status == "counterexample" else EXIT_UNKNOWN
+    # On a lattice the bound is part of the claim: proved without a bound is not "holds".
+    return proof_exit(result.status, proved="proved", refuted="counterexample",
+                      proved_holds=lattice is None or result.bound is not None)
 
 
 main = entry_point("prove-live", _main)

@@ -6,11 +6,10 @@ import argparse
 import json
 import sys
 
+from checkers.cli.proofs_common import proof_exit
 from checkers.cli.common import (
-    EXIT_HOLDS,
     EXIT_INCONCLUSIVE,
     EXIT_INTERRUPTED,
-    EXIT_VIOLATION,
     Parser,
     atomic_path,
     check_distinct,
@@ -120,9 +119,7 @@ def _main(argv: list[str] | None = None) -> int:
         emit(_format(result))
         if trace_path:
             emit(f"counterexample trace written to {trace_path} (replay: check-trace {trace_path})")
-    if result.status == PROVED:
-        return EXIT_HOLDS
-    return EXIT_VIOLATION if result.status == COUNTEREXAMPLE else EXIT_UNKNOWN
+    return proof_exit(result.status, proved=PROVED, refuted=COUNTEREXAMPLE)
 
 
 main = entry_point("prove-pairwise", _main)

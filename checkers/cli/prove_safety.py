@@ -7,8 +7,8 @@ import json
 import sys
 from pathlib import Path
 
-from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, int_at_least, nonnegative_int
-from checkers.cli.proofs_common import EXIT_UNKNOWN, add_where, check_smt2_dir, reachability_lines, where, write_smt2
+from checkers.cli.common import Parser, entry_point, int_at_least, nonnegative_int
+from checkers.cli.proofs_common import add_where, proof_exit, check_smt2_dir, reachability_lines, where, write_smt2
 from checkers.progress import progress, show_progress
 from checkers.traces.format import run_to_trace, write_trace
 from models.errors import OptionError
@@ -126,9 +126,7 @@ def _main(argv: list[str] | None = None) -> int:
         }))
     else:
         print(_format(result, trace))
-    if result.status == PROVED:
-        return EXIT_HOLDS
-    return EXIT_VIOLATION if result.status == REFUTED else EXIT_UNKNOWN
+    return proof_exit(result.status, proved=PROVED, refuted=REFUTED)
 
 
 main = entry_point("prove-safety", _main)

@@ -7,8 +7,8 @@ import json
 import sys
 from pathlib import Path
 
-from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, int_at_least, nonnegative_int
-from checkers.cli.proofs_common import EXIT_UNKNOWN, add_where, check_smt2_dir, reachability_lines, where, write_smt2
+from checkers.cli.common import Parser, entry_point, int_at_least, nonnegative_int
+from checkers.cli.proofs_common import add_where, proof_exit, check_smt2_dir, reachability_lines, where, write_smt2
 from checkers.traces.format import run_to_trace, write_trace
 from models.dynamics import simulate
 from models.errors import OptionError
@@ -152,9 +152,7 @@ def _main(argv: list[str] | None = None) -> int:
         print(json.dumps(doc))
     else:
         print(_format(result, traces))
-    if result.status == PROVED:
-        return EXIT_HOLDS
-    return EXIT_VIOLATION if result.status == COUNTEREXAMPLE else EXIT_UNKNOWN
+    return proof_exit(result.status, proved=PROVED, refuted=COUNTEREXAMPLE)
 
 
 main = entry_point("prove-step", _main)

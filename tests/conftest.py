@@ -1,0 +1,27 @@
+"""Test-suite options.
+
+Tests marked ``slow`` (long exhaustive runs, second-solver re-checks, whole-space SPIN
+checks) are skipped unless asked for, so that the README's test command stays within
+minutes on 2 cores: ``python3 -m pytest --run-slow`` (or ``AAM_RUN_SLOW=1``) runs them too,
+and ``.ci/run`` runs them after the default suite.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--run-slow", action="store_true", default=False,
+                     help="also run the tests marked slow (minutes each; .ci/run does)")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if config.getoption("--run-slow") or os.environ.get("AAM_RUN_SLOW") == "1":
+        return
+    skip = pytest.mark.skip(reason="slow: run with --run-slow (or AAM_RUN_SLOW=1)")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
