@@ -45,3 +45,6 @@ def _check(argv: list[str] | None = None) -> int:
 
 
 main = check_trace_main = entry_point("check-trace", _check)
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -12,6 +12,7 @@ from models.traffic import ConfigurationSpace
 
 from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, int_at_least, nonnegative_int, positive_int
 from checkers.design.output import fmt_evaluation, write_outputs
+from checkers.cli.common import check_output_dir, check_output_file
 from checkers.design.search import DesignStore, run_search
 from checkers.design.space import default_space, load_space
 
@@ -89,8 +90,10 @@ def _main(argv: list[str] | None = None) -> int:
     if not args.out:
         raise OptionError("-o/--out DIR is required (where the ranking is written)")
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise OptionError(f"-o {out}: exists and is not a directory")
+    # Refused now, not after half an hour of search: /proc/x, a file, a folder that takes no files.
+    check_output_dir(out, option="-o")
+    if args.store:
+        check_output_file(args.store, option="--store")
     ns = sorted(set(args.n))
     lattice = parse_lattice(args.lattice)
     for n in ns:

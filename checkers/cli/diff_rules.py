@@ -16,6 +16,7 @@ from checkers.design.diff import BROKEN, CHANGED, FIXED, diff_rules
 from checkers.progress import progress_bar
 from checkers.results import run_configuration
 from checkers.traces.format import run_to_trace, trace_filename, write_trace
+from checkers.cli.common import check_output_dir
 from resolvers.implicit import ImplicitResolver
 
 __all__ = ["main", "build_parser", "rules_arg"]
@@ -104,8 +105,7 @@ def _main(argv: list[str] | None = None) -> int:
     traces_dir = None
     if args.traces:
         traces_dir = Path(args.traces)
-        if traces_dir.exists() and not traces_dir.is_dir():
-            raise OptionError(f"--traces {traces_dir}: exists and is not a directory")
+        check_output_dir(traces_dir, option="--traces")  # before the (long) comparison runs
     from models.traffic import ConfigurationSpace
 
     total = len(ConfigurationSpace(lattice, args.n, min_len=args.min_len))  # bad N: exit 2 here

@@ -11,6 +11,8 @@ counterexamples of a ``check-safety --results`` file, each opening its viewer.
 
 from __future__ import annotations
 
+import sys
+
 import json
 from pathlib import Path
 
@@ -157,3 +159,6 @@ def _show(argv: list[str] | None = None) -> int:
 
 
 main = show_trace_main = entry_point("show-trace", _show)
+
+if __name__ == "__main__":
+    sys.exit(main())
