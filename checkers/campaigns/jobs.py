@@ -16,7 +16,7 @@ from models.lattice import Lattice
 from models.traffic import ConfigurationSpace
 from resolvers.base import Resolver
 
-from checkers.explore.chunks import ENGINES
+from checkers.explore.chunks import CHUNK_ENGINES
 from checkers.results import ConfigResult
 
 __all__ = ["Job", "run_chunk"]
@@ -46,10 +46,10 @@ class Job:
         cls, *, lattice: Lattice, n: int, min_len: int, fuel: int, resolver_name: str, resolver: Resolver,
         engine: str = "simulate",
     ) -> "Job":
-        if engine not in ENGINES:
-            raise OptionError(f"unknown engine {engine!r} (available: {', '.join(sorted(ENGINES))})")
+        if engine not in CHUNK_ENGINES:
+            raise OptionError(f"unknown engine {engine!r} (available: {', '.join(sorted(CHUNK_ENGINES))})")
         return cls(lattice.spec, tuple(lattice.coords), n, min_len, fuel, resolver_name, resolver, engine,
-                   ENGINES[engine][0])
+                   CHUNK_ENGINES[engine][0])
 
     def describe(self) -> dict:
         """The parameters that determine every result: the store's campaign identity."""

@@ -3,7 +3,7 @@
 A *chunk engine* turns an iterable of configurations into a stream of
 :class:`~checkers.results.ConfigResult`, in the order given.  The plain engine,
 ``simulate``, runs the reference simulator once per configuration; faster engines (the
-explicit-state explorer) register in :data:`ENGINES` and must produce the same results,
+explicit-state explorer) register in :data:`CHUNK_ENGINES` (not the engine registry of :mod:`checkers.explore.engines`: these are what one chunk runs) and must produce the same results,
 configuration by configuration.  Chunk engines are keyword-only callables with the
 signature of :func:`simulate_engine`, picklable by reference (a Dask worker imports them).
 
@@ -20,7 +20,7 @@ from resolvers.base import Resolver
 
 from checkers.results import ConfigResult, run_configuration
 
-__all__ = ["ENGINES", "ChunkEngine", "register_engine", "simulate_engine"]
+__all__ = ["CHUNK_ENGINES", "ChunkEngine", "register_chunk_engine", "simulate_engine"]
 
 
 def simulate_engine(
@@ -33,13 +33,13 @@ def simulate_engine(
 
 ChunkEngine = Callable[..., Iterator[ConfigResult]]
 #: name -> (engine, one-line description).
-ENGINES: dict[str, tuple[ChunkEngine, str]] = {
+CHUNK_ENGINES: dict[str, tuple[ChunkEngine, str]] = {
     "simulate": (simulate_engine, "reference simulator, one run per configuration"),
 }
 
 
-def register_engine(name: str, engine: ChunkEngine, description: str) -> None:
-    ENGINES[name] = (engine, description)
+def register_chunk_engine(name: str, engine: ChunkEngine, description: str) -> None:
+    CHUNK_ENGINES[name] = (engine, description)
 
 
 def _explicit_engine(**kwargs) -> Iterator[ConfigResult]:
@@ -49,7 +49,7 @@ def _explicit_engine(**kwargs) -> Iterator[ConfigResult]:
     return explicit_engine(**kwargs)
 
 
-register_engine("explicit", _explicit_engine, "explicit-state explorer: shared visited set, vectorised where it can")
+register_chunk_engine("explicit", _explicit_engine, "explicit-state explorer: shared visited set, vectorised where it can")
 
 
 def _kernel_engine(**kwargs) -> Iterator[ConfigResult]:
@@ -59,4 +59,4 @@ def _kernel_engine(**kwargs) -> Iterator[ConfigResult]:
     return kernel_engine(**kwargs)
 
 
-register_engine("kernel", _kernel_engine, "compiled kernel (numba), implicit resolver; anything else goes to the simulator")
+register_chunk_engine("kernel", _kernel_engine, "compiled kernel (numba), implicit resolver; anything else goes to the simulator")
