@@ -7,15 +7,13 @@ import json
 import sys
 from pathlib import Path
 
-from models.errors import OptionError
 from models.lattice import parse_lattice
 from resolvers.rules import DEFAULT_RULES, RightOfWay, load_rules
 
 from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int
 from checkers.design.diff import BROKEN, CHANGED, FIXED, diff_rules
 from checkers.progress import progress_bar
-from checkers.results import run_configuration
-from checkers.traces.format import run_to_trace, trace_filename, write_trace
+from checkers.traces.writer import write_counterexample
 from checkers.cli.common import check_output_dir
 from resolvers.implicit import ImplicitResolver
 
@@ -125,11 +123,10 @@ def _main(argv: list[str] | None = None) -> int:
     if traces_dir is not None and diff.broken_results:
         traces_dir.mkdir(parents=True, exist_ok=True)
         resolver = ImplicitResolver(rules=b)
-        for result in diff.broken_results:
-            run = run_configuration(lattice, result.configuration, resolver, fuel=args.fuel).run
-            trace = run_to_trace(run, resolver="implicit", rules=b.to_dict(), min_len=args.min_len)
-            path = traces_dir / trace_filename(result.violation, result.index)
-            write_trace(path, trace)
+        for result in diff.broken_results:  # the one counterexample writer (re-simulates under B)
+            path = write_counterexample(traces_dir, kind=result.violation, configuration=result.configuration,
+                                        lattice=lattice, resolver=resolver, resolver_name="implicit",
+                                        fuel=args.fuel, min_len=args.min_len)
             written.append(str(path))
     doc["traces"] = written
     print(json.dumps(doc) if args.json else _format(doc))

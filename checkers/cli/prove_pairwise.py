@@ -11,7 +11,6 @@ from checkers.cli.common import (
     EXIT_INCONCLUSIVE,
     EXIT_INTERRUPTED,
     Parser,
-    atomic_path,
     check_distinct,
     check_output_file,
     emit,
@@ -110,8 +109,7 @@ def _main(argv: list[str] | None = None) -> int:
         run = counterexample_run(cex.counterexample, lattice=lat, rules=rules, fuel=args.fuel)
         trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict(), decisions=True)
         trace["property"] = {"obligation": cex.name, "claim": cex.description, "geometry": result.geometry}
-        with atomic_path(args.trace_out, option="--trace-out") as tmp:  # complete, or not at all
-            write_trace(tmp, trace)
+        write_trace(args.trace_out, trace)  # complete, or not at all (a temporary file renamed into place)
         trace_path = args.trace_out
     if args.json:
         emit(json.dumps({**result.to_json(), "trace": trace_path}))

@@ -111,7 +111,8 @@ def _main(argv: list[str] | None = None) -> int:
     smt2 = write_smt2(args.smt2, list(result.obligations))
     trace = None
     if result.run is not None and args.trace_out:
-        doc = run_to_trace(result.run, resolver="implicit", rules=rules.to_dict(), min_len=args.min_len)
+        doc = run_to_trace(result.run, resolver="implicit", rules=rules.to_dict(), min_len=args.min_len,
+                           decisions=True)  # as every counterexample: show-trace --explain reads them
         doc["property"] = {"claim": f"every run of {args.n} aircraft keeps separation", "geometry": result.geometry}
         trace = str(write_trace(args.trace_out, doc))
     if args.json:

@@ -129,13 +129,14 @@ def _main(argv: list[str] | None = None) -> int:
         lat = lattice if lattice is not None else embedding_lattice(chosen.state)
         scenario = scenario_of(lat, chosen.state)
         run = simulate(scenario, ImplicitResolver(rules=rules).policy(scenario), fuel=args.fuel, start=state_of(lat, chosen.state))
-        trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict())
+        trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict(), decisions=True)
         trace["property"] = {"obligation": f"step-n{args.n}", "claim": result.claim, "geometry": result.geometry}
         traces.append(str(write_trace(args.trace_out, trace)))
         reach = chosen.reachability
         if reach is not None and reach.verdict == REACHABLE and reach.run is not None:
             path = Path(args.trace_out)
-            full = run_to_trace(reach.run, resolver="implicit", rules=rules.to_dict(), min_len=args.min_len)
+            full = run_to_trace(reach.run, resolver="implicit", rules=rules.to_dict(), min_len=args.min_len,
+                                decisions=True)
             traces.append(str(write_trace(path.with_name(path.stem + "-from-configuration" + path.suffix), full)))
     if args.json:
         doc = {
