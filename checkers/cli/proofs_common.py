@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from models.errors import OptionError
 from checkers.cli.common import check_distinct, check_output_dir, check_output_file, check_seconds
@@ -28,13 +27,16 @@ def proof_exit(status: str, *, proved: str, refuted: str, proved_holds: bool = T
     return EXIT_VIOLATION if status == refuted else EXIT_UNKNOWN
 
 
-def add_where(p: argparse.ArgumentParser) -> None:
+def add_where(p: argparse.ArgumentParser, *, timeout: float = 600.0, smt2: bool = True) -> None:
+    """The options every prove-* command shares: where, which rules, solver time, output."""
     where_ = p.add_mutually_exclusive_group()
     where_.add_argument("--lattice", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
     where_.add_argument("--unbounded", action="store_true", help="the unbounded plane (integer coordinates, no boundary)")
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON); default the paper's table")
-    p.add_argument("--timeout", type=float, default=600.0, metavar="S", help="solver time limit per query, seconds (default 600)")
-    p.add_argument("--smt2", metavar="DIR", help="write every proof obligation as an SMT-LIB 2 file into DIR")
+    p.add_argument("--timeout", type=float, default=timeout, metavar="S",
+                   help=f"solver time limit per query, seconds (default {timeout:g})")
+    if smt2:
+        p.add_argument("--smt2", metavar="DIR", help="write every proof obligation as an SMT-LIB 2 file into DIR")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
 
@@ -44,19 +46,14 @@ def where(args):
     the proof, not after it."""
     check_seconds(args.timeout, option="--timeout")
     trace_out = getattr(args, "trace_out", None)
+    smt2 = getattr(args, "smt2", None)
     if trace_out is not None:
         check_output_file(trace_out, option="--trace-out")
-    if args.smt2 is not None:
-        check_output_dir(args.smt2, option="--smt2")
-    check_distinct(outputs={"--trace-out": trace_out, "--smt2": args.smt2},
+    if smt2 is not None:  # also refuses an existing file that is not a directory
+        check_output_dir(smt2, option="--smt2")
+    check_distinct(outputs={"--trace-out": trace_out, "--smt2": smt2},
                    inputs={"--rules": args.rules, "--lattice": args.lattice})
     return None if args.unbounded else parse_lattice(args.lattice or "hex:2")
-
-
-def check_smt2_dir(directory: str | None) -> None:
-    """Refuse an --smt2 path that exists and is not a directory, before any work."""
-    if directory is not None and Path(directory).exists() and not Path(directory).is_dir():
-        raise OptionError(f"--smt2 {directory}: exists and is not a directory")
 
 
 def write_smt2(directory: str | None, obligations: list[Obligation]) -> list[str]:

@@ -7,7 +7,7 @@ import json
 import sys
 
 from checkers.cli.common import Parser, entry_point, int_at_least
-from checkers.cli.proofs_common import add_where, proof_exit, check_smt2_dir, where, write_smt2
+from checkers.cli.proofs_common import add_where, proof_exit, where, write_smt2
 from models.errors import OptionError
 from resolvers.rules import load_rules
 
@@ -72,7 +72,6 @@ def _main(argv: list[str] | None = None) -> int:
     if args.n != 2:
         raise OptionError(f"prove-live covers two aircraft only, not --n {args.n}")
     lattice = where(args)
-    check_smt2_dir(args.smt2)
     rules = load_rules(args.rules)
     require_encodable(rules)
     result = prove_live(lattice=lattice, rules=rules, timeout=args.timeout, min_len=args.min_len, max_bound=args.max_bound)

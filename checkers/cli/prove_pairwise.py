@@ -6,20 +6,16 @@ import argparse
 import json
 import sys
 
-from checkers.cli.proofs_common import proof_exit
+from checkers.cli.proofs_common import add_where, proof_exit, where
 from checkers.cli.common import (
     EXIT_INCONCLUSIVE,
     EXIT_INTERRUPTED,
     Parser,
-    check_distinct,
-    check_output_file,
     emit,
     entry_point,
-    check_seconds,
     positive_int,
 )
 from checkers.traces.format import run_to_trace, write_trace
-from models.lattice import parse_lattice
 from resolvers.rules import load_rules
 
 from proofs.pairwise import COUNTEREXAMPLE, PROVED, PairwiseResult, counterexample_run, prove_pairwise, trace_lattice
@@ -57,13 +53,8 @@ def build_parser() -> Parser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    where = p.add_mutually_exclusive_group()
-    where.add_argument("--lattice", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
-    where.add_argument("--unbounded", action="store_true", help="the unbounded plane (integer coordinates, no boundary)")
-    p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON); default the paper's table")
-    p.add_argument("--timeout", type=float, default=120.0, metavar="S", help="solver time limit per obligation, seconds (default 120)")
+    add_where(p, timeout=120.0, smt2=False)
     p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="fuel of the counterexample trace's run (default 20)")
-    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--trace-out", metavar="FILE", help="write the counterexample as an aam-trace/1 trace")
     return p
 
@@ -87,12 +78,8 @@ def _format(result: PairwiseResult) -> str:
 
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    check_seconds(args.timeout, option="--timeout")
-    if args.trace_out is not None:  # refused now, not after the proof
-        check_output_file(args.trace_out, option="--trace-out")
-        check_distinct(outputs={"--trace-out": args.trace_out}, inputs={"--rules": args.rules, "--lattice": args.lattice})
+    lattice = where(args)  # outputs refused now, not after the proof
     rules = load_rules(args.rules)
-    lattice = None if args.unbounded else parse_lattice(args.lattice or "hex:2")
     try:
         result = prove_pairwise(lattice=lattice, rules=rules, timeout=args.timeout)
     except KeyboardInterrupt:  # Z3's "interrupted from keyboard" included (checkers.cli.common)

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from checkers.cli.common import Parser, entry_point, int_at_least, nonnegative_int
-from checkers.cli.proofs_common import add_where, proof_exit, check_smt2_dir, reachability_lines, where, write_smt2
+from checkers.cli.proofs_common import add_where, proof_exit, reachability_lines, where, write_smt2
 from checkers.progress import progress, show_progress
 from checkers.traces.format import run_to_trace, write_trace
 from models.errors import OptionError
@@ -93,7 +93,6 @@ def _format(r: SafetyResult, trace: str | None) -> str:
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     lattice = where(args)
-    check_smt2_dir(args.smt2)
     if args.trace_out and Path(args.trace_out).is_dir():
         raise OptionError(f"--trace-out {args.trace_out} is a directory")
     rules = load_rules(args.rules)

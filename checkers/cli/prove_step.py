@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from checkers.cli.common import Parser, entry_point, int_at_least, nonnegative_int
-from checkers.cli.proofs_common import add_where, proof_exit, check_smt2_dir, reachability_lines, where, write_smt2
+from checkers.cli.proofs_common import add_where, proof_exit, reachability_lines, where, write_smt2
 from checkers.traces.format import run_to_trace, write_trace
 from models.dynamics import simulate
 from models.errors import OptionError
@@ -106,7 +106,6 @@ def _main(argv: list[str] | None = None) -> int:
     lattice = where(args)
     if args.history and lattice is None:
         raise OptionError("--history needs a finite lattice (the initial headings are read from its table)")
-    check_smt2_dir(args.smt2)
     if args.trace_out and Path(args.trace_out).is_dir():
         raise OptionError(f"--trace-out {args.trace_out} is a directory")
     rules = load_rules(args.rules)
