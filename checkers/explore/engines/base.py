@@ -307,7 +307,9 @@ def choose(request: Request, name: str = "auto") -> EngineChoice:
     for engine in ENGINES.values():
         if not engine.automatic:
             continue
-        why = engine.unavailable() or engine._refusal(request) or engine.declines(request)
+        # What the request alone decides first: unavailable() may import a heavy dependency
+        # (the kernel's numba, ~0.2-0.8 s) that a declined engine never needs.
+        why = engine._refusal(request) or engine.declines(request) or engine.unavailable()
         if why is None:
             return EngineChoice(engine, tuple(passed), automatic=True)
         passed.append((engine.name, why))
