@@ -70,8 +70,11 @@ def test_records_and_witness_traces_equal_the_explorers(tmp_path, capsys):
     assert files and all(doc["disturbance"]["kind"] == "delay" for doc in files.values())
 
 
-def test_a_store_is_refused_with_the_reason(capsys, tmp_path):
-    code = main(["--n", "2", "--delays", "1", "--engine", "kernel", "--store", str(tmp_path / "s.db")])
+def test_a_store_with_records_is_refused_with_the_reason(capsys, tmp_path):
+    # Robustness through the store keeps summaries (tests/test_store.py); records are refused.
+    code = main(["--n", "2", "--delays", "1", "--engine", "kernel", "--store", str(tmp_path / "s.db"),
+                 "--results", str(tmp_path / "r.jsonl")])
     err = capsys.readouterr().err
-    assert code == 2 and "no --store or --scheduler" in err and len(err.strip().splitlines()) == 1
-    assert not (tmp_path / "s.db").exists()
+    assert code == 2 and "keep summaries" in err and "no --results, --oracle" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "s.db").exists() and not (tmp_path / "r.jsonl").exists()

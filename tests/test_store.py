@@ -1,7 +1,7 @@
 """The results store at kernel speed: chunk tallies, resume after SIGKILL, old and foreign files.
 
 A kernel summary with ``--store`` keeps per chunk its tally and one row per violation
-(schema 2); these tests pin that a resumed run skips finished chunks and reports the summary
+(schema 3); these tests pin that a resumed run skips finished chunks and reports the summary
 of an uninterrupted one, that a tally-only campaign refuses ``--results``, that a version-1
 store is migrated in place in one transaction, and that files that are not our stores are
 refused in one line and left byte for byte.
@@ -168,13 +168,97 @@ def test_dask_cluster_through_the_store_equals_the_local_run(tmp_path, capsys):
     assert _core(remote) == _core(again) == _core(local)
 
 
+# -- robustness (SPEC §10) through the store and the scheduler ----------------------------------
+def _traces(path: Path) -> dict:
+    return {p.name: json.loads(p.read_text()) for p in sorted(path.iterdir())}
+
+
+def _comparable(summary: dict) -> dict:
+    out = _core(summary)
+    out.pop("traces_dir", None)
+    out.pop("engine_choice", None)
+    out["traces"] = [Path(t).name for t in out["traces"]]
+    return out
+
+
+@pytest.mark.parametrize("disturbance", [["--delays", "1"], ["--noncompliant", "any"]])
+def test_robustness_through_the_store_equals_the_in_process_run_and_resumes(tmp_path, capsys, disturbance):
+    common = ["--n", "3", *disturbance, "--engine", "kernel", "--max-traces", "2"]
+    code, local, _ = _run(capsys, *common, "--traces", str(tmp_path / "local"))
+    store = tmp_path / "r.sqlite"
+    code2, stored, _ = _run(capsys, *common, "--store", str(store), "--traces", str(tmp_path / "stored"))
+    code3, again, _ = _run(capsys, *common, "--store", str(store), "--traces", str(tmp_path / "again"))
+    assert code == code2 == code3 == 1
+    r = local["robustness"]
+    assert r["configurations"] == 13_840 and r["loss_of_separation"] == (12_189 if disturbance[0] == "--delays" else 10_503)
+    assert _comparable(stored) == _comparable(again) == _comparable(local)
+    assert _traces(tmp_path / "stored") == _traces(tmp_path / "again") == _traces(tmp_path / "local")
+    assert len(_traces(tmp_path / "local")) == 2  # two LoS witnesses: the loop compared something
+    assert stored["store"]["chunks_computed"] == 2 and again["store"] == {**stored["store"], "chunks_resumed": 2,
+                                                                          "chunks_computed": 0}
+    # per chunk: every undisturbed violation (none at N = 3) and the first 1,000 non-robust of each kind
+    assert stored["store"]["violations_stored"] == 2000
+
+
+def test_a_robustness_campaign_is_its_own_campaign_in_the_store(tmp_path, capsys):
+    store = tmp_path / "s.sqlite"
+    args = ["--n", "4", "--sample", "12000", "--seed", "2", "--engine", "kernel", "--store", str(store)]
+    _, plain, _ = _run(capsys, *args)
+    _, robust, _ = _run(capsys, *args, "--delays", "1")
+    assert plain["store"]["chunks_computed"] == robust["store"]["chunks_computed"] == 2  # not resumed from the other
+    assert _core(plain)["outcomes"] == _core(robust)["outcomes"] and "robustness" not in plain
+    with ResultStore(store) as s:
+        assert s._db.execute("SELECT COUNT(DISTINCT campaign) FROM chunks").fetchone()[0] == 2
+
+
+def test_sigkilled_robustness_run_resumes_to_the_uninterrupted_summary(tmp_path, capsys):
+    killed = tmp_path / "killed.sqlite"
+    args = ["--n", "4", "--sample", "40000", "--seed", "2", "--delays", "1", "--engine", "kernel", "--workers", "1"]
+    proc = subprocess.Popen([sys.executable, "-m", "checkers", *args, "--no-progress", "--store", str(killed)],
+                            cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 180
+        while _finished_chunks(killed) < 1:
+            assert proc.poll() is None, "the run ended before it could be killed"
+            assert time.monotonic() < deadline, "no chunk committed"
+            time.sleep(0.01)
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    done = _finished_chunks(killed)
+    assert 1 <= done < 4  # 40,000 configurations are 4 chunks
+    code, resumed, _ = _run(capsys, *args, "--store", str(killed))
+    code2, whole, _ = _run(capsys, *args)  # in this process, no store
+    assert resumed["store"]["chunks_resumed"] >= done and resumed["store"]["chunks"] == 4
+    assert code == code2 == 1 and _core(resumed) == _core(whole)
+    assert whole["robustness"]["configurations"] == 40_000 and whole["robustness"]["loss_of_separation"] > 0
+
+
+def test_robustness_on_a_dask_cluster_equals_the_local_run(tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    common = ["--n", "3", "--sample", "4000", "--seed", "6", "--noncompliant", "any", "--engine", "kernel"]
+    local = _run(capsys, *common)[1]
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        code, remote, _ = _run(capsys, *common, "--scheduler", cluster.scheduler_address)
+        code2, stored, _ = _run(capsys, *common, "--scheduler", cluster.scheduler_address,
+                                "--store", str(tmp_path / "d.sqlite"))
+    assert code == code2 == 1 and stored["store"]["chunks_computed"] == 1
+    assert remote["kernel"]["cluster_workers"] == 2
+    assert _core(remote) == _core(stored) == _core(local)
+    assert local["robustness"]["configurations"] == 4000 and len(local["robustness"]["by_aircraft"]) == 3
+
+
 # -- old stores ----------------------------------------------------------------------------
 def _v1_store(path: Path, capsys) -> None:
     """A version-1 store: a per-configuration campaign, then the version-2 tables dropped."""
     assert _run(capsys, "--n", "3", "--sample", "300", "--seed", "1", "--engine", "simulate",
                 "--store", str(path))[0] == 0
     db = sqlite3.connect(path)
-    db.executescript("DROP TABLE chunks; DROP TABLE violations; DELETE FROM meta WHERE key = 'application';"
+    db.executescript("DROP TABLE chunks; DROP TABLE violations; DROP TABLE robust_violations;"
+                     "DELETE FROM meta WHERE key = 'application';"
                      "UPDATE meta SET value = '1' WHERE key = 'schema';")
     db.close()
 
@@ -191,6 +275,21 @@ def test_a_version_1_store_is_read_and_migrated_in_place(tmp_path, capsys):
         tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
     assert sessions == [(0, 300), (300, 0)]  # the old records were read back, none recomputed
     assert {"chunks", "violations"} <= tables
+
+
+def test_a_version_2_store_is_resumed_and_migrated_in_place(tmp_path, capsys):
+    path = tmp_path / "v2.sqlite"
+    args = ["--n", "4", "--sample", "30000", "--seed", "3", "--engine", "kernel", "--store", str(path)]
+    _, first, _ = _run(capsys, *args)
+    db = sqlite3.connect(path)  # what version 2 wrote: the same, without the robust_violations table
+    db.executescript("DROP TABLE robust_violations; UPDATE meta SET value = '2' WHERE key = 'schema';")
+    db.close()
+    _, again, _ = _run(capsys, *args)
+    assert again["store"]["chunks_resumed"] == 3 and _core(again) == _core(first)
+    with sqlite3.connect(path) as db:
+        assert db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone() == (str(SCHEMA_VERSION),)
+        assert db.execute("SELECT COUNT(*) FROM robust_violations").fetchone() == (0,)
+    assert SCHEMA_VERSION == 3
 
 
 def test_a_failed_migration_leaves_version_1(tmp_path, capsys, monkeypatch):

@@ -25,7 +25,7 @@ from typing import Iterable, Iterator, Protocol, Sequence
 
 from models.errors import OptionError
 
-from checkers.campaigns.jobs import Job, _context, run_chunk, tally_chunk
+from checkers.campaigns.jobs import Job, _context, robust_chunk, run_chunk, tally_chunk
 from checkers.campaigns.store import ResultStore
 from checkers.progress import progress_bar
 from checkers.results import ConfigResult, Tally
@@ -365,6 +365,9 @@ class TallyCampaign:
     ``violations``: the first ``max_violations`` indices of each kind, ascending, over the
     chunks in canonical order (stored and fresh alike).  ``resumed``: chunks read back from
     the store; ``computed``: chunks flown in this run; ``seconds``: their kernel time.
+    ``robust`` (a robustness campaign, :func:`~checkers.campaigns.jobs.robust_chunk`): the
+    chunks' robustness figures added up, ``None`` otherwise; its first non-robust indices
+    are in ``violations`` under ``robust_loss_of_separation`` / ``robust_fuel_emergency``.
     """
 
     tally: Tally
@@ -376,13 +379,27 @@ class TallyCampaign:
     seconds: float
     overflow: int
     stored_violations: int
+    robust: dict | None = None
+
+
+def _add_robust(total: dict | None, part: dict) -> dict:
+    """``total`` + one chunk's robustness figures (counts add; ``by_aircraft`` pairs add)."""
+    if total is None:
+        total = {k: (None if v is None else [[0, 0] for _ in v]) if k == "by_aircraft" else 0 for k, v in part.items()}
+    for k, v in part.items():
+        if k == "by_aircraft":
+            if v is not None:
+                total[k] = [[a + c, b + d] for (a, b), (c, d) in zip(total[k], v)]
+        else:
+            total[k] += v
+    return total
 
 
 def run_tally_campaign(
     job: Job,
     indices: Sequence[int],
     *,
-    store: ResultStore,
+    store: ResultStore | None,
     executor: Executor,
     threads: int = 1,
     max_violations: int = 5,
@@ -397,6 +414,9 @@ def run_tally_campaign(
     in this process on ``threads`` kernel threads (an :class:`InlineExecutor`) or as tasks on
     a Dask cluster (one thread each).  ``check()`` is called after every chunk (raises
     ``KeyboardInterrupt`` to stop: the chunks committed so far are the partial result).
+    A ``job`` with a ``disturbance`` runs :func:`~checkers.campaigns.jobs.robust_chunk`
+    chunks (the robustness figures too).  ``store`` ``None``: the same chunks, kept in
+    memory only (a robustness check on ``--scheduler`` without ``--store``).
 
     Complexity: memory :math:`O(\\text{chunk}·N + V_c)` for the violations ``V_c`` of one chunk;
     the store grows by one row per chunk and one small row per violation.
@@ -404,24 +424,32 @@ def run_tally_campaign(
     from functools import partial
 
     m = max(0, max_violations)
+    chunk_fn = tally_chunk if job.disturbance is None else robust_chunk
     chunks = _chunks(indices, tally_chunk_size(len(indices)))
-    known = store.tallies(job)
+    known = store.tallies(job) if store is not None else {}
     plans = [(no, chunk, chunk_digest(chunk)) for no, chunk in enumerate(chunks)]
     have = {no: known[d] for no, _, d in plans if d in known}
     already = sum(len(chunk) for no, chunk, _ in plans if no in have)
-    session = store.begin_session(job, planned=len(indices), already=already)
+    session = store.begin_session(job, planned=len(indices), already=already) if store is not None else None
     bar = progress_bar(total=len(indices), initial=already, enabled=show_progress, desc=desc)
-    fn = partial(tally_chunk, threads=threads) if isinstance(executor, InlineExecutor) else tally_chunk
+    fn = partial(chunk_fn, threads=threads) if isinstance(executor, InlineExecutor) else chunk_fn
     fresh: dict[int, tuple[dict, dict[str, list[int]]]] = {}
-    seconds, overflow, complete = 0.0, 0, True
+    seconds, overflow, complete, fresh_violations = 0.0, 0, True, 0
     try:
         for no, part in executor.map_unordered(job, ((no, c) for no, c, _ in plans if no not in have), fn=fn):
             if not part["complete"]:  # a Ctrl-C reached the kernel inside the chunk: not a whole chunk
                 raise KeyboardInterrupt
             _, chunk, digest = plans[no]
-            store.add_tally(job, digest=digest, lo=chunk[0], hi=chunk[-1], count=len(chunk), tally=part["tally"],
-                            violations=part["violations"], seconds=part["seconds"], session=session)
-            fresh[no] = (part["tally"], {k: v[:m] for k, v in part["violations"].items()})
+            fields = dict(part["tally"])
+            violations = dict(part["violations"])
+            if "robust" in part:
+                fields["robust"] = part["robust"]
+                violations.update(part["robust_violations"])
+            if store is not None:
+                store.add_tally(job, digest=digest, lo=chunk[0], hi=chunk[-1], count=len(chunk), tally=fields,
+                                violations=violations, seconds=part["seconds"], session=session)
+            fresh_violations += sum(len(v) for v in violations.values())
+            fresh[no] = (fields, {k: v[:m] for k, v in violations.items()})
             seconds += part["seconds"]
             overflow += part["overflow"]
             bar.update(len(chunk))
@@ -431,9 +459,14 @@ def run_tally_campaign(
         complete = False
     finally:
         bar.close()
-        store.end_session(session)
+        if store is not None:
+            store.end_session(session)
     tally = Tally(_context(job)[0])
-    firsts: dict[str, list[int]] = {"loss_of_separation": [], "livelock": [], "fuel_emergency": []}
+    kinds = ["loss_of_separation", "livelock", "fuel_emergency"]
+    if job.disturbance is not None:
+        kinds += ["robust_loss_of_separation", "robust_fuel_emergency"]
+    firsts: dict[str, list[int]] = {kind: [] for kind in kinds}
+    robust = None
     for no, _, _ in plans:
         if no in have:
             cid, fields = have[no]
@@ -442,8 +475,13 @@ def run_tally_campaign(
             fields, found = fresh[no]
         else:
             continue  # not done (interrupted)
+        fields = dict(fields)
+        if job.disturbance is not None:
+            robust = _add_robust(robust, fields.pop("robust"))
         tally.merge(**fields)
         for kind, idx in found.items():
-            firsts[kind] = (firsts[kind] + list(idx))[:m]
+            if kind in firsts:
+                firsts[kind] = (firsts[kind] + list(idx))[:m]
     return TallyCampaign(tally, {k: v for k, v in firsts.items() if v}, complete and len(have) + len(fresh) == len(plans),
-                         len(plans), len(have), len(fresh), seconds, overflow, store.violation_count(job))
+                         len(plans), len(have), len(fresh), seconds, overflow,
+                         store.violation_count(job) if store is not None else fresh_violations, robust)

@@ -19,7 +19,7 @@ from resolvers.base import Resolver
 from checkers.explore.chunks import CHUNK_ENGINES
 from checkers.results import ConfigResult
 
-__all__ = ["Job", "run_chunk", "tally_chunk"]
+__all__ = ["Job", "run_chunk", "tally_chunk", "robust_chunk", "ROBUST_KEPT"]
 
 
 @dataclass(frozen=True)
@@ -44,16 +44,18 @@ class Job:
     min_distance: float | None = None
     #: Measure each result's ``min_distance`` (``check-safety --margins``).
     margins: bool = False
+    #: The disturbance of a robustness campaign (SPEC §10: ``Delays`` / ``NonCompliance``), if any.
+    disturbance: object = field(default=None, compare=False)
 
     @classmethod
     def of(
         cls, *, lattice: Lattice, n: int, min_len: int, fuel: int, resolver_name: str, resolver: Resolver,
-        engine: str = "simulate", min_distance: float | None = None, margins: bool = False,
+        engine: str = "simulate", min_distance: float | None = None, margins: bool = False, disturbance=None,
     ) -> "Job":
         if engine not in CHUNK_ENGINES:
             raise OptionError(f"unknown engine {engine!r} (available: {', '.join(sorted(CHUNK_ENGINES))})")
         return cls(lattice.spec, tuple(lattice.coords), n, min_len, fuel, resolver_name, resolver, engine,
-                   CHUNK_ENGINES[engine][0], min_distance, margins)
+                   CHUNK_ENGINES[engine][0], min_distance, margins, disturbance)
 
     def describe(self) -> dict:
         """The parameters that determine every result: the store's campaign identity."""
@@ -68,6 +70,7 @@ class Job:
             # only when set, so that the campaigns of stores written before the rule keep their keys
             **({"min_distance": self.min_distance} if self.min_distance is not None else {}),
             **({"margins": True} if self.margins else {}),
+            **({"disturbance": self.disturbance.as_dict()} if self.disturbance is not None else {}),
         }
 
     @cached_property
@@ -127,3 +130,37 @@ def tally_chunk(job: Job, indices: Sequence[int], threads: int = 1) -> dict:
         "violations": {k: list(v) for k, v in s.violations.items()},
         "seconds": s.seconds, "overflow": s.overflow, "complete": s.complete,
     }
+
+
+#: Non-robust indices a stored robustness chunk keeps per kind (the first, ascending).  Not
+#: every one, unlike the undisturbed violations: under one delay almost every configuration
+#: of a dense space is non-robust (3,468,757 of 3,468,844 at hex:2 N = 6), and the counts are
+#: in the chunk's figures; the first few are what the witness traces need.
+ROBUST_KEPT = 1000
+
+
+def robust_chunk(job: Job, indices: Sequence[int], threads: int = 1) -> dict:
+    """:func:`tally_chunk` of ``job`` plus its robustness under ``job.disturbance`` (SPEC §10).
+
+    Adds ``robust``: the chunk's figures (``configurations``, ``loss_of_separation``,
+    ``fuel_emergency``, ``robust``, ``by_aircraft`` for non-compliance as ``[LoS, fuel
+    emergency]`` pairs per aircraft tried, ``one_delay_schedules`` and ``schedules_flown``
+    for delays), and ``robust_violations``: the first :data:`ROBUST_KEPT` non-robust indices
+    of each kind.  Both on the compiled kernel (:mod:`checkers.explore.kernel.disturbance`);
+    memory :math:`O(\\text{chunk}·(N+K))`.
+    """
+    from checkers.explore.kernel.disturbance import robust_summary
+
+    part = tally_chunk(job, indices, threads)
+    if not part["complete"]:
+        return part
+    _, space = _context(job)
+    r = robust_summary(space, job.resolver, fuel=job.fuel, disturbance=job.disturbance, indices=indices,
+                       workers=threads, max_violations=ROBUST_KEPT)
+    part["complete"] = r.complete
+    part["seconds"] += r.seconds
+    part["robust"] = {"configurations": r.configurations, "loss_of_separation": r.loss_of_separation,
+                      "fuel_emergency": r.fuel_emergency, "robust": r.robust, "by_aircraft": r.by_aircraft,
+                      "one_delay_schedules": r.one_delay_schedules, "schedules_flown": r.schedules_flown}
+    part["robust_violations"] = {f"robust_{kind}": list(v) for kind, v in r.first.items()}
+    return part

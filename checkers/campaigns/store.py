@@ -13,14 +13,19 @@ A campaign keeps one of two things:
   its SPEC §8 tally (the :meth:`~checkers.results.Tally.merge` fields, as JSON) and one
   small row per violating configuration (index and kind: 1 loss of separation,
   2 livelock, 3 late), enough for the first violations and their traces (re-simulated).
+  A robustness campaign (``--delays`` / ``--noncompliant``) adds its figures to the chunk's
+  tally (key ``robust``) and the first non-robust indices of each kind (4 through a LoS
+  witness, 5 through a fuel-emergency one; :data:`checkers.campaigns.jobs.ROBUST_KEPT`
+  per chunk, since almost every configuration of a dense space is non-robust).
   A chunk is identified by a digest of its indices, so a resumed run with the same options
   skips exactly the chunks already done.  This is what keeps ``--store`` at kernel speed:
   the writes are a few rows per chunk, not one Python record per configuration.
 
 Every chunk is one transaction, so a killed run (even by SIGKILL) leaves only whole chunks.
 
-Schema (version 2; version 1 is version 2 without ``chunks`` / ``violations`` and is
-migrated in place in one transaction when opened for writing)::
+Schema (version 3; version 1 is version 2 without ``chunks`` / ``violations``, version 2
+is version 3 without ``robust_violations``; older versions are migrated in place in one
+transaction when opened for writing)::
 
     meta(key PRIMARY KEY, value)                      schema = 2, application = aam-verify results store
     campaigns(key PRIMARY KEY, description JSON)
@@ -28,6 +33,7 @@ migrated in place in one transaction when opened for writing)::
     results(campaign, idx, outcome, subkind, flown JSON, los JSON, seconds, session)
     chunks(id PRIMARY KEY, campaign, digest, lo, hi, count, tally JSON, seconds, session)
     violations(chunk, idx, kind)                      WITHOUT ROWID, key (chunk, idx)
+    robust_violations(chunk, idx, kind)               WITHOUT ROWID, key (chunk, kind, idx)
 
 ``seconds`` is wall time and differs from run to run; everything else is deterministic.
 
@@ -61,17 +67,20 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["ResultStore", "SCHEMA_VERSION", "KIND_CODES", "check_store_path"]
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 #: The versions this code opens: older ones are migrated in place (one transaction).
-_READABLE = {1, 2}
-_TABLES = {"meta", "campaigns", "sessions", "results", "chunks", "violations"}
+_READABLE = {1, 2, 3}
+_TABLES = {"meta", "campaigns", "sessions", "results", "chunks", "violations", "robust_violations"}
 _APPLICATION = "aam-verify results store"
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 #: Tables of the other SQLite files this toolkit writes: named in the refusal.
 _OTHER_STORES = {frozenset({"design"}): "a design-rules store (design-rules --store)"}
 #: Violation kinds of the ``violations`` table (the kernel's outcome codes).
-KIND_CODES = {"loss_of_separation": 1, "livelock": 2, "fuel_emergency": 3}
+KIND_CODES = {"loss_of_separation": 1, "livelock": 2, "fuel_emergency": 3,
+              # a robustness campaign's (SPEC §10): non-robust through a LoS / fuel-emergency witness
+              "robust_loss_of_separation": 4, "robust_fuel_emergency": 5}
 KIND_NAMES = {v: k for k, v in KIND_CODES.items()}
+_ROBUST_CODE = KIND_CODES["robust_loss_of_separation"]  # this code and above: table robust_violations
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
@@ -85,13 +94,17 @@ CREATE TABLE IF NOT EXISTS results (
     PRIMARY KEY (campaign, idx)) WITHOUT ROWID;
 """
 
-#: What version 2 adds to version 1 (statements run one by one inside one transaction).
+#: What versions 2 and 3 add to version 1 (statements run one by one inside one transaction).
 _V2_TABLES = (
     """CREATE TABLE IF NOT EXISTS chunks (
     id INTEGER PRIMARY KEY, campaign TEXT NOT NULL, digest TEXT NOT NULL, lo INTEGER NOT NULL, hi INTEGER NOT NULL,
     count INTEGER NOT NULL, tally TEXT NOT NULL, seconds REAL, session INTEGER, UNIQUE (campaign, digest))""",
     """CREATE TABLE IF NOT EXISTS violations (
     chunk INTEGER NOT NULL, idx INTEGER NOT NULL, kind INTEGER NOT NULL, PRIMARY KEY (chunk, idx)) WITHOUT ROWID""",
+    # version 3: a robustness chunk's first non-robust configurations; a configuration can be
+    # non-robust through both kinds, and an undisturbed violation as well, hence a table apart
+    """CREATE TABLE IF NOT EXISTS robust_violations (
+    chunk INTEGER NOT NULL, idx INTEGER NOT NULL, kind INTEGER NOT NULL, PRIMARY KEY (chunk, kind, idx)) WITHOUT ROWID""",
 )
 
 
@@ -396,6 +409,8 @@ class ResultStore:
         """
         key = self._campaign(job)
         rows = sorted((int(i), KIND_CODES[kind]) for kind, idx in violations.items() for i in idx)
+        robust = [(i, k) for i, k in rows if k >= _ROBUST_CODE]
+        rows = [(i, k) for i, k in rows if k < _ROBUST_CODE]
         self._db.execute("BEGIN IMMEDIATE")
         try:
             cur = self._db.execute(
@@ -404,6 +419,7 @@ class ResultStore:
                 (key, digest, lo, hi, count, json.dumps(tally, sort_keys=True), seconds, session))
             cid = int(cur.lastrowid)
             self._db.executemany("INSERT INTO violations VALUES (?, ?, ?)", ((cid, i, k) for i, k in rows))
+            self._db.executemany("INSERT INTO robust_violations VALUES (?, ?, ?)", ((cid, i, k) for i, k in robust))
             if session is not None:
                 self._db.execute("UPDATE sessions SET computed = computed + ? WHERE id = ?", (count, session))
         except BaseException:
@@ -416,15 +432,18 @@ class ResultStore:
         """The first ``limit`` violating indices of each kind in a stored chunk, ascending."""
         out = {}
         for name, code in KIND_CODES.items():
-            rows = self._db.execute("SELECT idx FROM violations WHERE chunk = ? AND kind = ? ORDER BY idx LIMIT ?",
+            table = "robust_violations" if code >= _ROBUST_CODE else "violations"
+            rows = self._db.execute(f"SELECT idx FROM {table} WHERE chunk = ? AND kind = ? ORDER BY idx LIMIT ?",
                                     (chunk, code, limit))
             out[name] = [r[0] for r in rows]
         return out
 
     def violation_count(self, job: "Job") -> int:
-        """Violation rows stored for ``job`` (every violating configuration of its chunks)."""
-        return self._db.execute("SELECT COUNT(*) FROM violations WHERE chunk IN (SELECT id FROM chunks WHERE "
-                                "campaign = ?)", (job.key,)).fetchone()[0]
+        """Violation rows stored for ``job``: every violating configuration of its chunks (and the
+        first non-robust ones of a robustness campaign's chunks)."""
+        return sum(self._db.execute(f"SELECT COUNT(*) FROM {table} WHERE chunk IN (SELECT id FROM chunks WHERE "
+                                    "campaign = ?)", (job.key,)).fetchone()[0]
+                   for table in ("violations", "robust_violations"))
 
     def rows(self, job: "Job") -> list[tuple]:
         """Every deterministic column of ``job``'s results, ascending (for comparisons)."""

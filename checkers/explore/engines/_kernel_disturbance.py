@@ -11,7 +11,9 @@ configuration with ``robust`` set.
 
 Without records nothing is built per configuration: the undisturbed summary
 (:func:`checkers.explore.kernel.summarise`) and :func:`robust_summary` count chunk by
-chunk in native code and NumPy, so memory does not grow with the space.
+chunk in native code and NumPy, so memory does not grow with the space.  With ``--store``
+and/or ``--scheduler`` the same figures come from campaign chunks
+(:func:`checkers.campaigns.jobs.robust_chunk`), committed as they finish and resumable.
 """
 
 from __future__ import annotations
@@ -33,8 +35,15 @@ KINDS = (LOSS_OF_SEPARATION, FUEL_EMERGENCY)
 
 def refuses_request(request) -> str | None:
     """Why the kernel cannot run this disturbance request, else ``None`` (the resolver is checked apart)."""
-    if request.store is not None or request.scheduler is not None:
-        return "with a disturbance it runs in this process: no {store} or {scheduler}"
+    from checkers.campaigns.jobs import ROBUST_KEPT
+
+    campaign = request.store is not None or request.scheduler is not None
+    if campaign and request.records:
+        return ("with a disturbance, {store} and {scheduler} keep summaries (per chunk its figures and its "
+                "first non-robust configurations): no {records}")
+    if campaign and request.max_violations > ROBUST_KEPT:
+        return (f"with a disturbance, {{store}} and {{scheduler}} keep the first {ROBUST_KEPT:,} non-robust "
+                f"configurations of each chunk: at most {ROBUST_KEPT:,} {{max_traces}}")
     return refuses_disturbance(request.disturbance, n=request.n)
 
 
@@ -56,6 +65,8 @@ def run_disturbed(request, on_result: Callable | None = None):
     from checkers.explore.kernel.disturbance import ensure_disturbance_compiled
     from checkers.progress import progress_bar
 
+    if request.store is not None or request.scheduler is not None:
+        return _run_campaign(request)
     d = request.disturbance
     space, resolver, fuel = request.space, request.resolver, request.fuel
     threads = kernel.thread_count(request.workers)
@@ -113,3 +124,71 @@ def run_disturbed(request, on_result: Callable | None = None):
     return Report(undisturbed, tally.first, {}, stats=stats, complete=complete,
                   verdict=VIOLATION if tally.configurations > tally.robust else HOLDS,
                   witnesses={kind: found for kind, found in tally.witnesses.items() if found})
+
+
+def _run_campaign(request):
+    """A disturbance summary through the campaign layer: ``--store`` (resumable) and/or ``--scheduler``.
+
+    The chunks are :func:`checkers.campaigns.jobs.robust_chunk` (the undisturbed tally and
+    the robustness figures of each chunk, on the kernel): on this machine's threads, or as
+    tasks on a Dask cluster; with a store, each finished chunk is committed, so a rerun with
+    the same options skips it.  Signals are held to the end of a chunk.  The report is the
+    in-process one's (:func:`run_disturbed` without records).
+    """
+    from checkers.campaigns.executors import DaskExecutor, InlineExecutor, run_tally_campaign
+    from checkers.campaigns.jobs import Job
+    from checkers.explore import kernel
+    from checkers.explore.engines.base import HOLDS, VIOLATION, ChunkInterrupts, Report
+    from checkers.explore.kernel.disturbance import ensure_disturbance_compiled
+    from checkers.results import Tally
+
+    d = request.disturbance
+    job = Job.of(lattice=request.lattice, n=request.n, min_len=request.min_len, fuel=request.fuel,
+                 resolver_name=request.resolver_name, resolver=request.resolver, engine="kernel", disturbance=d)
+    threads = kernel.thread_count(request.workers)
+    what = "delays" if isinstance(d, Delays) else "non-compliance"
+    with ChunkInterrupts() as interrupts:
+        try:
+            compile_seconds = kernel.ensure_compiled() + ensure_disturbance_compiled()
+            interrupts.check()
+        except KeyboardInterrupt:
+            return Report(Tally(request.lattice), complete=False)
+        executor = DaskExecutor(address=request.scheduler) if request.scheduler is not None else InlineExecutor()
+        try:
+            got = run_tally_campaign(job, request.indices, store=request.store, executor=executor, threads=threads,
+                                     max_violations=request.max_violations, show_progress=request.progress,
+                                     desc=f"N={request.n} {request.resolver_name} kernel/store, {what}",
+                                     check=interrupts.check)
+        finally:
+            executor.close()
+    tally = _tally(d, request.n, request.max_violations)
+    r = got.robust or {}
+    tally.configurations = r.get("configurations", 0)
+    tally.robust = r.get("robust", 0)
+    tally.counts = {LOSS_OF_SEPARATION: r.get("loss_of_separation", 0), FUEL_EMERGENCY: r.get("fuel_emergency", 0)}
+    if tally.by_aircraft is not None and r.get("by_aircraft") is not None:
+        for i, (los, fe) in zip(d.candidates(request.n), r["by_aircraft"]):
+            tally.by_aircraft[i] = {LOSS_OF_SEPARATION: los, FUEL_EMERGENCY: fe}
+    first = {kind: got.violations.get(f"robust_{kind}", []) for kind in KINDS}
+    firsts = [v[0] for v in first.values() if v]
+    tally.first = min(firsts) if firsts else None
+    wanted = sorted({i for v in first.values() for i in v})
+    found = {x.index: x for x in robust_results(request.space, request.resolver, fuel=request.fuel, disturbance=d,
+                                                indices=wanted)} if wanted else {}
+    tally.witnesses = {kind: [found[i] for i in first[kind]] for kind in KINDS}
+    done = tally.configurations
+    figures = {"threads": threads if request.scheduler is None else None, "compile_seconds": round(compile_seconds, 3),
+               "us_per_configuration": 1e6 * got.seconds / done if done and got.computed else None,
+               "peak_memory_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)}
+    if request.scheduler is not None:
+        figures["cluster_workers"] = executor.workers
+    if isinstance(d, Delays):
+        figures["one_delay_schedules"] = r.get("one_delay_schedules", 0)
+        figures["schedules_flown"] = r.get("schedules_flown", 0)
+    stats = {"disturbance": d.as_dict(), "robustness": tally.as_dict(), "kernel": figures}
+    if request.store is not None:
+        stats["store"] = {"chunks": got.chunks, "chunks_resumed": got.resumed, "chunks_computed": got.computed,
+                          "violations_stored": got.stored_violations}
+    return Report(got.tally, tally.first, {}, stats=stats, complete=got.complete,
+                  verdict=VIOLATION if tally.configurations > tally.robust else HOLDS,
+                  witnesses={kind: w for kind, w in tally.witnesses.items() if w})
