@@ -248,12 +248,25 @@ def _decide_collaborative(n, pos, head, dest, air, by_rank, V, nbrs, nav, copt, 
 
 @njit(cache=True, nogil=True, inline="always")
 def _key(n, pos, head, air, per_word, bits, hist, t):
-    """Pack the collective state (airborne set, positions, headings) into ``hist[t]``."""
-    for w in range(hist.shape[1]):
-        hist[t, w] = 0
+    """Pack the collective state (airborne set, positions, headings) into ``hist[t]``.
+
+    Aircraft ``k`` takes bits ``bits·(k mod per_word)`` of word ``k // per_word``; the
+    slots are counted along, not divided out, since this runs every step of every run.
+    """
+    w = 0
+    shift = 0
+    acc = np.int64(0)
     for k in range(n):
         c = pos[k] * 6 + head[k] + 1 if air[k] else 0
-        hist[t, k // per_word] |= np.int64(c) << np.int64(bits * (k % per_word))
+        acc |= np.int64(c) << np.int64(shift)
+        shift += bits
+        if shift == bits * per_word:
+            hist[t, w] = acc
+            w += 1
+            shift = 0
+            acc = np.int64(0)
+    if shift:
+        hist[t, w] = acc
 
 
 @njit(cache=True, nogil=True)
@@ -266,48 +279,22 @@ def unrank_block(indices, n, ways, gstart, glen, plans):
             plans[c, k] = plan[k]
 
 
-@njit(cache=True, nogil=True)
-def fly_rows(
+@njit(cache=True, nogil=True, _nrt=False)
+def _fly_rows_core(
     plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, turn, rech, fb,
     per_word, bits, words, max_steps, mode, copt, ccnt, look, code, flown, los,
     margins, thr, cq, cr, mind,
+    pos, head, dest, air, nom, tgt, give, m1t, mv, arr, landed_at, hist, owner, thead, tnext, order, base, claimed,
+    rank, next_r, by_rank, nom2, tgt2,
 ):
-    """Fly every configuration ``plans[c]`` (plan ids into ``plan_o`` / ``plan_d``).
+    """:func:`fly_rows` with its scratch arrays given: the hot loop, with no reference counting.
 
-    ``mode``: 0 the implicit rules (``gw``, ``turn``, ``rech``, ``fb``; ``look``: lookahead
-    2), 1 the collaborative round with backtracking, 2 without (``copt``, ``ccnt``).
-    ``code[c]``: outcome code; ``flown[c, k]``: SPEC §8's flown; ``los[c]``: the first loss
-    of separation (t = -1 if none; also kept for a loss after the fuel, which is late, as
-    the simulator's run keeps it).  Margins (:mod:`._margins`): with ``margins``,
-    ``mind[c]`` is the run's squared min_distance over the steps within the fuel (``inf``:
-    none); ``thr > 0`` is the min-distance rule ``D²`` (a pair closer than ``D`` is a
-    ``distance`` loss); ``cq``/``cr`` the vertices' axial coordinates.  Complexity: per configuration
-    :math:`O(T·N)` for ``T`` steps, plus :math:`O(T^2·W)` for the repetition check within
-    a landing epoch (``W`` packed words of state).
+    Compiled without numba's runtime (``_nrt=False``: it allocates nothing).  With it, each
+    step's inlined ``_decide`` took and released a reference to every array it was given:
+    atomic increments that were 16 % of the time on one thread (measured with perf at
+    N = 10), and, with two threads flying the same tables, a cache line bounced between
+    the cores at every step.
     """
-    pos = np.empty(n, np.int64)
-    head = np.empty(n, np.int64)
-    dest = np.empty(n, np.int64)
-    air = np.empty(n, np.uint8)
-    nom = np.empty(n, np.int64)
-    tgt = np.empty(n, np.int64)
-    give = np.empty(n, np.uint8)
-    m1t = np.empty(n, np.int64)
-    mv = np.empty(n, np.int64)
-    arr = np.empty(n, np.int64)
-    landed_at = np.empty(n, np.int64)
-    hist = np.zeros((max_steps + 1, words), np.int64)
-    owner = np.full(V, -1, np.int64)
-    thead = np.full(V, -1, np.int64)
-    tnext = np.empty(n, np.int64)
-    order = np.empty(n, np.int64)
-    base = np.empty(n, np.int64)
-    claimed = np.empty(n, np.int64)
-    rank = np.empty(n, np.int64)
-    next_r = np.empty(n + 1, np.int64)
-    by_rank = np.empty(n, np.int64)
-    nom2 = np.empty(n, np.int64)
-    tgt2 = np.empty(n, np.int64)
     for k in range(n):
         by_rank[prio[k]] = k
     for c in range(plans.shape[0]):
@@ -465,6 +452,55 @@ def fly_rows(
             code[c] = LATE
 
 
+
+@njit(cache=True, nogil=True)
+def fly_rows(
+    plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, turn, rech, fb,
+    per_word, bits, words, max_steps, mode, copt, ccnt, look, code, flown, los,
+    margins, thr, cq, cr, mind,
+):
+    """Fly every configuration ``plans[c]`` (plan ids into ``plan_o`` / ``plan_d``).
+
+    ``mode``: 0 the implicit rules (``gw``, ``turn``, ``rech``, ``fb``; ``look``: lookahead
+    2), 1 the collaborative round with backtracking, 2 without (``copt``, ``ccnt``).
+    ``code[c]``: outcome code; ``flown[c, k]``: SPEC §8's flown; ``los[c]``: the first loss
+    of separation (t = -1 if none; also kept for a loss after the fuel, which is late, as
+    the simulator's run keeps it).  Margins (:mod:`._margins`): with ``margins``,
+    ``mind[c]`` is the run's squared min_distance over the steps within the fuel (``inf``:
+    none); ``thr > 0`` is the min-distance rule ``D²`` (a pair closer than ``D`` is a
+    ``distance`` loss); ``cq``/``cr`` the vertices' axial coordinates.  Complexity: per configuration
+    :math:`O(T·N)` for ``T`` steps, plus :math:`O(T^2·W)` for the repetition check within
+    a landing epoch (``W`` packed words of state).
+    """
+    pos = np.empty(n, np.int64)
+    head = np.empty(n, np.int64)
+    dest = np.empty(n, np.int64)
+    air = np.empty(n, np.uint8)
+    nom = np.empty(n, np.int64)
+    tgt = np.empty(n, np.int64)
+    give = np.empty(n, np.uint8)
+    m1t = np.empty(n, np.int64)
+    mv = np.empty(n, np.int64)
+    arr = np.empty(n, np.int64)
+    landed_at = np.empty(n, np.int64)
+    hist = np.zeros((max_steps + 1, words), np.int64)
+    owner = np.full(V, -1, np.int64)
+    thead = np.full(V, -1, np.int64)
+    tnext = np.empty(n, np.int64)
+    order = np.empty(n, np.int64)
+    base = np.empty(n, np.int64)
+    claimed = np.empty(n, np.int64)
+    rank = np.empty(n, np.int64)
+    next_r = np.empty(n + 1, np.int64)
+    by_rank = np.empty(n, np.int64)
+    nom2 = np.empty(n, np.int64)
+    tgt2 = np.empty(n, np.int64)
+    _fly_rows_core(plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, turn, rech, fb, per_word, bits, words,
+                   max_steps, mode, copt, ccnt, look, code, flown, los, margins, thr, cq, cr, mind,
+                   pos, head, dest, air, nom, tgt, give, m1t, mv, arr, landed_at, hist, owner, thead, tnext, order,
+                   base, claimed, rank, next_r, by_rank, nom2, tgt2)
+
+
 @njit(cache=True, nogil=True)
 def tally_block(code, flown, plans, plan_len, counts, flown_by_dist):
     """Add a block's outcomes to ``counts[code]`` and flown per plan length (kept runs only)."""
@@ -506,7 +542,7 @@ def tally_block(code, flown, plans, plan_len, counts, flown_by_dist):
 R_SAFE, R_LOSS, R_FUEL = 0, 1, 2
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)  # no reference counting per step: see _fly_rows_core
 def _fly_level(P, H, lv, t0, mask, nc, fuel, n, dest, prio, by_rank, V, nbrs, nav, gw, turn, rech, fb, mode,
                copt, ccnt, look, S):
     """Fly level ``lv`` from its state at ``t0`` to the end of the run; (outcome, end time).
