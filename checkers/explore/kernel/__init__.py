@@ -240,19 +240,26 @@ def _fly(tables, indices: np.ndarray, fuel: int, block: _Block, margins: tuple) 
              *margins, block.mind)
 
 
-def _fly_parallel(pool, tables, indices: np.ndarray, fuel: int, block: _Block, workers: int, margins: tuple) -> None:
-    """Fly ``indices`` into ``block`` on ``workers`` threads (the kernel holds no GIL)."""
+def _fly_submit(pool, tables, indices: np.ndarray, fuel: int, block: _Block, workers: int, margins: tuple) -> list:
+    """Start flying ``indices`` into ``block`` on the pool's threads; the futures to wait for.
+
+    Without a pool (one thread) or for a small block it flies here and now (no futures).
+    """
     C = len(indices)
     if pool is None or workers <= 1 or C < 2048:
         _fly(tables, indices, fuel, block, margins)
-        return
+        return []
     # Many small slices, so a slow slice (long runs cluster by index) does not idle a core.
     cuts = np.linspace(0, C, 4 * workers + 1).astype(np.int64)
-    futures = [
+    return [
         pool.submit(_fly, tables, indices[a:b], fuel, block.part(a, b), margins)
         for a, b in zip(cuts[:-1], cuts[1:]) if b > a
     ]
-    for f in futures:
+
+
+def _fly_parallel(pool, tables, indices: np.ndarray, fuel: int, block: _Block, workers: int, margins: tuple) -> None:
+    """Fly ``indices`` into ``block`` on ``workers`` threads (the kernel holds no GIL)."""
+    for f in _fly_submit(pool, tables, indices, fuel, block, workers, margins):
         f.result()
 
 
@@ -339,7 +346,10 @@ def summarise(
     tables = _tables(space, resolver, priorities=priorities)
     total = len(space) if indices is None else len(indices)
     k = _threads(workers)
-    block = _Block.empty(min(chunk, max(total, 1)), space.n)
+    size = min(chunk, max(total, 1))
+    # Two blocks: the threads fly the next chunk while this one is tallied, so no core waits
+    # at the end of a chunk for the other's last slice.
+    blocks = (_Block.empty(size, space.n), _Block.empty(size, space.n))
     counts = np.zeros(5, np.int64)
     flown_by_dist = np.zeros(int(tables.plan_len.max()) + 1, np.int64)
     firsts: dict[str, list[int]] = {LOSS_OF_SEPARATION: [], LIVELOCK: [], FUEL_EMERGENCY: []}
@@ -349,25 +359,36 @@ def summarise(
     pool = ThreadPoolExecutor(max_workers=k) if k > 1 else None
     margin_args = margins.args(lattice)
     closest = Tally(lattice)  # only its min_distance / min_distance_count
+
+    def count(idx: np.ndarray, b: _Block, futures: list) -> None:
+        for f in futures:
+            f.result()
+        _compiled.tally_block(b.code, b.flown, b.plans, tables.plan_len, counts, flown_by_dist)
+        if margins.measure:
+            closest.add_closest(**_closest_of_safe(b))
+        for code, kind in kinds:
+            if len(firsts[kind]) < max_violations:
+                hit = np.flatnonzero(b.code == code)[: max_violations - len(firsts[kind])]
+                firsts[kind].extend(int(i) for i in idx[hit])
+        if counts[4]:  # runs too long for the kernel: the reference simulator decides them
+            for c in np.flatnonzero(b.code == 4):
+                fallback.append(run_configuration(lattice, space.unrank(int(idx[c])), resolver, fuel=fuel,
+                                                  min_distance=margins.min_distance, margins=margins.measure))
+            counts[4] = 0
+        if on_finished is not None:
+            on_finished(len(idx))
+
+    in_flight = None
     try:
-        for idx in _chunks(indices, len(space), chunk):
-            b = block.view(len(idx))
-            _fly_parallel(pool, tables, idx, fuel, b, k, margin_args)
-            _compiled.tally_block(b.code, b.flown, b.plans, tables.plan_len, counts, flown_by_dist)
-            if margins.measure:
-                closest.add_closest(**_closest_of_safe(b))
-            for code, kind in kinds:
-                if len(firsts[kind]) < max_violations:
-                    hit = np.flatnonzero(b.code == code)[: max_violations - len(firsts[kind])]
-                    firsts[kind].extend(int(i) for i in idx[hit])
-            if counts[4]:  # runs too long for the kernel: the reference simulator decides them
-                for c in np.flatnonzero(b.code == 4):
-                    fallback.append(run_configuration(lattice, space.unrank(int(idx[c])), resolver, fuel=fuel,
-                                                      min_distance=margins.min_distance, margins=margins.measure))
-                counts[4] = 0
-            if on_finished is not None:
-                on_finished(len(idx))
-    except KeyboardInterrupt:
+        for turn, idx in enumerate(_chunks(indices, len(space), chunk)):
+            b = blocks[turn % 2].view(len(idx))
+            started = (idx, b, _fly_submit(pool, tables, idx, fuel, b, k, margin_args))
+            if in_flight is not None:
+                count(*in_flight)
+            in_flight = started
+        if in_flight is not None:
+            count(*in_flight)
+    except KeyboardInterrupt:  # the chunk in flight is flown (the pool waits for it) but not counted
         complete = False
     finally:
         if pool is not None:
