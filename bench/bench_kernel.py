@@ -5,6 +5,7 @@ is shared by several developers, so prefer the ratios, measured in the same run)
 
     python3 bench/bench_kernel.py rates   [--lattice hex:2] [--n 2-12] [--sample K] [--plain K]
     python3 bench/bench_kernel.py process [--repeat 5]          # whole `check-safety --n 4` process
+    python3 bench/bench_kernel.py profile [--lattice hex:2] [--n 2-12] [--sample K]   # where the sweep's time goes, by N
     python3 bench/bench_kernel.py sweep   [--lattice hex:2] [--n 2-12] [--workers 2] [--out FILE.json]
     python3 bench/bench_kernel.py hex3    [--sample4 K] [--dask-slice K]
     python3 bench/bench_kernel.py priorities [--n 4]          # every priority order (--all-priorities)
@@ -15,6 +16,10 @@ sample of each N, and of the reference simulator on a smaller sample of the same
 configurations, with the ratio.  ``sweep``: every configuration of every N, exhaustive,
 with the findings (configurations, losses of separation, fuel emergencies, inefficiency),
 wall time and the process's peak memory; ``--out`` keeps them as JSON for ``figure``.
+``profile``: for each N, on one thread and a seeded sample, the kernel's CPU time per
+configuration and per step flown, the mean run length (steps until landing or loss), the
+outcome mix, the time spent unranking, and each N's share of the projected whole sweep
+(per-configuration cost × configurations): where the sweep's time goes, before optimising.
 ``hex3``: hex:3 N = 3 exhaustive; N = 4: rate, a large sample, the projection for a
 Dask cluster, and a slice of N = 4 run through a Dask LocalCluster (the campaign layer with
 the kernel's chunk engine).
@@ -29,6 +34,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -99,6 +106,44 @@ def process(args) -> None:
     subprocess.run([sys.executable, "-c", "import numba, numpy"], cwd=ROOT)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     print(f"python -c 'import numba, numpy' alone: CPU {(after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime):.2f} s")
+
+
+def profile(args) -> None:
+    from checkers.explore.kernel import _compiled
+
+    lattice = parse_lattice(args.lattice)
+    kernel.ensure_compiled()
+    rng = np.random.default_rng(1)
+    rows = []
+    for n in _ns(args.n):
+        space = ConfigurationSpace(lattice, n)
+        tables = kernel.resolver_tables(space, IMPLICIT)
+        m = min(args.sample, len(space))
+        idx = np.sort(rng.choice(len(space), m, replace=False)).astype(np.int64)
+        b = kernel._Block.empty(m, n)
+        margins = kernel.Margins().args(lattice)
+        cpu = time.process_time()
+        _compiled.unrank_block(idx, n, tables.ways, tables.gstart, tables.glen, b.plans)
+        unrank = time.process_time() - cpu
+        best = float("inf")
+        for _ in range(3):  # the best of three: the machine is shared
+            cpu = time.process_time()
+            _compiled.fly_rows(b.plans, tables.plan_o, tables.plan_d, *tables.rules_args(20), b.code, b.flown, b.los,
+                               *margins, b.mind)
+            best = min(best, time.process_time() - cpu)
+        steps = np.where(b.code == 1, b.los[:, 0], b.flown.max(axis=1))
+        los = b.code == 1
+        rows.append((n, len(space), m, 1e6 * unrank / m, 1e6 * best / m, steps.mean(),
+                     1e6 * best / max(1, steps.sum()), los.mean(), steps[los].mean() if los.any() else 0.0))
+    total = sum(r[1] * r[4] for r in rows)
+    print(f"# where the sweep's time goes on {lattice.spec}: implicit, fuel 20, one thread, samples (seed 1)")
+    print("| N | configurations | share of the sweep | µs/config | µs/step | steps per run | loss of separation "
+          "(at step) | unrank µs/config |")
+    print("|---|---|---|---|---|---|---|---|")
+    for n, size, m, un, per, mean, step, lfrac, lstep in rows:
+        print(f"| {n} | {size:,} | {100 * size * per / total:.1f} % | {per:.3f} | {step:.3f} | {mean:.2f} | "
+              f"{100 * lfrac:.1f} % ({lstep:.2f}) | {un:.3f} |")
+    print(f"projected sweep: {total / 1e6:.0f} s of CPU on one thread ({total / 2e6 / 60:.1f} min on 2 cores)")
 
 
 def sweep(args) -> None:
@@ -280,6 +325,10 @@ def main() -> None:
     r.add_argument("--plain", type=int, default=400)
     pr = sub.add_parser("process")
     pr.add_argument("--repeat", type=int, default=5)
+    q = sub.add_parser("profile")
+    q.add_argument("--lattice", default="hex:2")
+    q.add_argument("--n", default="2-12")
+    q.add_argument("--sample", type=int, default=200_000)
     s = sub.add_parser("sweep")
     s.add_argument("--lattice", default="hex:2")
     s.add_argument("--n", default="2-12")
@@ -296,7 +345,7 @@ def main() -> None:
     f.add_argument("--sweep", required=True)
     f.add_argument("-o", "--output", default=str(ROOT / "docs" / "report" / "fig_scale.png"))
     args = p.parse_args()
-    {"rates": rates, "process": process, "sweep": sweep, "hex3": hex3, "priorities": priorities,
+    {"rates": rates, "process": process, "profile": profile, "sweep": sweep, "hex3": hex3, "priorities": priorities,
      "figure": figure}[args.cmd](args)
 
 

@@ -67,16 +67,15 @@ def _finished_chunks(path: Path) -> int:
         return 0
 
 
-# -- resume --------------------------------------------------------------------------------
-def test_sigkilled_process_group_resumes_to_the_uninterrupted_summary(tmp_path, capsys):
-    killed, clean = tmp_path / "killed.sqlite", tmp_path / "clean.sqlite"
-    args = ["--n", "5", "--sample", "200000", "--seed", "1", "--engine", "kernel", "--workers", "1"]
-    proc = subprocess.Popen([sys.executable, "-m", "checkers", *args, "--no-progress", "--store", str(killed)],
+def _kill_after_a_chunk(args: list[str], store: Path) -> int:
+    """Run check-safety ``args`` with ``--store store`` in a process group, SIGKILL the whole group
+    once a chunk is committed; the chunks committed by then."""
+    proc = subprocess.Popen([sys.executable, "-m", "checkers", *args, "--no-progress", "--store", str(store)],
                             cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:
-        deadline = time.monotonic() + 120
-        while _finished_chunks(killed) < 1:
+        deadline = time.monotonic() + 180
+        while _finished_chunks(store) < 1:
             assert proc.poll() is None, "the run ended before it could be killed"
             assert time.monotonic() < deadline, "no chunk committed"
             time.sleep(0.01)
@@ -84,7 +83,14 @@ def test_sigkilled_process_group_resumes_to_the_uninterrupted_summary(tmp_path, 
     finally:
         proc.wait()
     assert proc.returncode == -signal.SIGKILL
-    done = _finished_chunks(killed)
+    return _finished_chunks(store)
+
+
+# -- resume --------------------------------------------------------------------------------
+def test_sigkilled_process_group_resumes_to_the_uninterrupted_summary(tmp_path, capsys):
+    killed, clean = tmp_path / "killed.sqlite", tmp_path / "clean.sqlite"
+    args = ["--n", "5", "--sample", "200000", "--seed", "1", "--engine", "kernel", "--workers", "1"]
+    done = _kill_after_a_chunk(args, killed)
     planned = 200_000 // tally_chunk_size(200_000)
     assert planned == 20
     assert 1 <= done < planned  # killed half way, with whole chunks behind
@@ -214,20 +220,7 @@ def test_a_robustness_campaign_is_its_own_campaign_in_the_store(tmp_path, capsys
 def test_sigkilled_robustness_run_resumes_to_the_uninterrupted_summary(tmp_path, capsys):
     killed = tmp_path / "killed.sqlite"
     args = ["--n", "4", "--sample", "40000", "--seed", "2", "--delays", "1", "--engine", "kernel", "--workers", "1"]
-    proc = subprocess.Popen([sys.executable, "-m", "checkers", *args, "--no-progress", "--store", str(killed)],
-                            cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    try:
-        deadline = time.monotonic() + 180
-        while _finished_chunks(killed) < 1:
-            assert proc.poll() is None, "the run ended before it could be killed"
-            assert time.monotonic() < deadline, "no chunk committed"
-            time.sleep(0.01)
-        os.killpg(proc.pid, signal.SIGKILL)
-    finally:
-        proc.wait()
-    assert proc.returncode == -signal.SIGKILL
-    done = _finished_chunks(killed)
+    done = _kill_after_a_chunk(args, killed)
     assert 1 <= done < 4  # 40,000 configurations are 4 chunks
     code, resumed, _ = _run(capsys, *args, "--store", str(killed))
     code2, whole, _ = _run(capsys, *args)  # in this process, no store

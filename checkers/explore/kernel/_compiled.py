@@ -472,29 +472,12 @@ def fly_rows(
     :math:`O(T·N)` for ``T`` steps, plus :math:`O(T^2·W)` for the repetition check within
     a landing epoch (``W`` packed words of state).
     """
-    pos = np.empty(n, np.int64)
-    head = np.empty(n, np.int64)
+    pos, head, air, arr, _, nom, tgt, give, m1t, mv, owner, thead, tnext, order, base, claimed, rank, next_r, \
+        nom2, tgt2 = _scratch(n, V)
     dest = np.empty(n, np.int64)
-    air = np.empty(n, np.uint8)
-    nom = np.empty(n, np.int64)
-    tgt = np.empty(n, np.int64)
-    give = np.empty(n, np.uint8)
-    m1t = np.empty(n, np.int64)
-    mv = np.empty(n, np.int64)
-    arr = np.empty(n, np.int64)
     landed_at = np.empty(n, np.int64)
     hist = np.zeros((max_steps + 1, words), np.int64)
-    owner = np.full(V, -1, np.int64)
-    thead = np.full(V, -1, np.int64)
-    tnext = np.empty(n, np.int64)
-    order = np.empty(n, np.int64)
-    base = np.empty(n, np.int64)
-    claimed = np.empty(n, np.int64)
-    rank = np.empty(n, np.int64)
-    next_r = np.empty(n + 1, np.int64)
     by_rank = np.empty(n, np.int64)
-    nom2 = np.empty(n, np.int64)
-    tgt2 = np.empty(n, np.int64)
     _fly_rows_core(plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, turn, rech, fb, per_word, bits, words,
                    max_steps, mode, copt, ccnt, look, code, flown, los, margins, thr, cq, cr, mind,
                    pos, head, dest, air, nom, tgt, give, m1t, mv, arr, landed_at, hist, owner, thead, tnext, order,
@@ -612,7 +595,7 @@ def _fly_level(P, H, lv, t0, mask, nc, fuel, n, dest, prio, by_rank, V, nbrs, na
 
 @njit(cache=True, nogil=True)
 def _scratch(n, V):
-    """The per-thread scratch arrays of one disturbed run (allocated once per block)."""
+    """The per-thread scratch arrays of one run (allocated once per block; :func:`fly_rows` too)."""
     return (np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.uint8), np.empty(n, np.int64),
             np.zeros(n, np.uint8), np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.uint8),
             np.empty(n, np.int64), np.empty(n, np.int64), np.full(V, -1, np.int64), np.full(V, -1, np.int64),
