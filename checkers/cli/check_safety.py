@@ -58,6 +58,7 @@ examples:
   check-safety --n 6 --sample 2000 --seed 1
   check-safety --n 3 --rules my-rules.toml --lattice para:5x4
   check-safety --n 5 --store n5.sqlite          # kill it and run it again: it resumes
+  check-safety --n 6 --delays 1 --store n6-delays.sqlite   # robustness, resumable too
   check-safety --n 6 --scheduler tcp://127.0.0.1:8786
   check-safety --n 4 --margins --json            # min_distance: how close the safe ones come (edges)
   check-safety --n 4 --min-distance 0.87        # closer than 0.87 edge is a loss of separation
@@ -161,7 +162,9 @@ def build_parser() -> Parser:
         help="SQLite file the results are written to as they arrive, chunk by chunk; rerun with the same options to "
              "resume (finished chunks are not recomputed, even after a kill).  The kernel's summaries keep per chunk "
              "its tally and one row per violation (about the kernel's speed); per-configuration records are kept "
-             "only with --results/--oracle, and a store kept without them refuses a resume that asks for them",
+             "only with --results/--oracle, and a store kept without them refuses a resume that asks for them.  "
+             "With --delays/--noncompliant each chunk also keeps its robustness figures and its first 1,000 "
+             "non-robust configurations of each kind (summaries only: no --results)",
     )
     p.add_argument(
         "--all-priorities",
