@@ -28,6 +28,18 @@ SAFE, LOSS, LIVELOCK, LATE, OVERFLOW = 0, 1, 2, 3, 4
 LOS_FIELDS = 8
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _ix(x):
+    """``x`` (an index known to be ``>= 0``: a vertex, a direction, an aircraft) as unsigned.
+
+    numba handles a negative signed index as counted from the end: two instructions and a
+    reload of the array's length at every access, and registers the hot loop runs short of.
+    An unsigned index skips that; the lookup tables of the decision (``nav``, ``nbrs``, ``gw``)
+    and the occupancy lists are read this way: 12 % of the kernel's time at N = 10.
+    """
+    return np.uint64(x)
+
+
 @njit(cache=True, nogil=True)
 def _unrank(index, n, ways, gstart, glen, plan):
     """Plan indices of configuration ``index`` (:meth:`ConfigurationSpace.unrank`)."""
@@ -63,35 +75,35 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
     for k in range(n):
         give[k] = 0
         if air[k]:
-            a = nav[(pos[k] * 6 + head[k]) * V + dest[k]]
+            a = nav[_ix((pos[k] * 6 + head[k]) * V + dest[k])]
             nom[k] = a
-            u = nbrs[pos[k] * 6 + a]
+            u = nbrs[_ix(pos[k] * 6 + a)]
             tgt[k] = u
             mv[k] = a
             if u != -1:
-                tnext[k] = thead[u]
-                thead[u] = k
+                tnext[_ix(k)] = thead[_ix(u)]
+                thead[_ix(u)] = k
     for i in range(n):
         if not air[i]:
             continue
         ti = tgt[i]
         if ti == -1:
             continue
-        j = thead[ti]
+        j = thead[_ix(ti)]
         while j != -1:  # vertex conflicts: everyone else heading for ti
-            if j != i and gw[nom[i], nom[j], head[i]]:
+            if j != i and gw[_ix(nom[i]), _ix(nom[j]), _ix(head[i])]:
                 give[i] = 1
                 any_give = True
                 break
-            j = tnext[j]
+            j = tnext[_ix(j)]
         if not give[i]:
-            j = owner[ti]  # swap: the aircraft at ti heading for i's position
-            if j != -1 and tgt[j] == pos[i] and gw[nom[i], nom[j], head[i]]:
+            j = owner[_ix(ti)]  # swap: the aircraft at ti heading for i's position
+            if j != -1 and tgt[j] == pos[i] and gw[_ix(nom[i]), _ix(nom[j]), _ix(head[i])]:
                 give[i] = 1
                 any_give = True
     for k in range(n):
         if air[k] and tgt[k] != -1:
-            thead[tgt[k]] = -1
+            thead[_ix(tgt[k])] = -1
     if look:
         # Second nominal moves: from the target, heading the nominal move; none for an
         # aircraft whose target is its destination (it lands).  The table is read at the
@@ -99,9 +111,9 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
         for k in range(n):
             tgt2[k] = -1
             if air[k] and tgt[k] != -1 and tgt[k] != dest[k]:
-                b = nav[(tgt[k] * 6 + nom[k]) * V + dest[k]]
+                b = nav[_ix((tgt[k] * 6 + nom[k]) * V + dest[k])]
                 nom2[k] = b
-                tgt2[k] = nbrs[tgt[k] * 6 + b]
+                tgt2[k] = nbrs[_ix(tgt[k] * 6 + b)]
         for i in range(n):
             if tgt2[i] == -1:
                 continue
@@ -111,10 +123,10 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
                 if tgt[i] == tgt[j] or (tgt[i] == pos[j] and tgt[j] == pos[i]):
                     continue  # already a conflict of the coming moves
                 if tgt2[i] == tgt2[j] or (tgt2[i] == tgt[j] and tgt2[j] == tgt[i]):
-                    if gw[nom2[i], nom2[j], nom[i]]:
+                    if gw[_ix(nom2[i]), _ix(nom2[j]), _ix(nom[i])]:
                         give[i] = 1
                         any_give = True
-                    if gw[nom2[j], nom2[i], nom[j]]:
+                    if gw[_ix(nom2[j]), _ix(nom2[i]), _ix(nom[j])]:
                         give[j] = 1
                         any_give = True
     if not any_give:
@@ -123,7 +135,7 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
     for k in range(n):
         if air[k]:
             if give[k]:
-                m1t[k] = nbrs[pos[k] * 6 + (nom[k] + turn) % 6]
+                m1t[k] = nbrs[_ix(pos[k] * 6 + (nom[k] + turn) % 6)]
             else:
                 m1t[k] = tgt[k]
         else:
@@ -151,7 +163,7 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
         found = False
         for s in rech:
             d = (a + s) % 6
-            u2 = nbrs[pi * 6 + d]
+            u2 = nbrs[_ix(pi * 6 + d)]
             if u2 == -1:
                 continue
             free = True
@@ -169,7 +181,7 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
         if not found and m1t[i] == -1:
             for s in fb:
                 d = (a + s) % 6
-                if nbrs[pi * 6 + d] != -1:
+                if nbrs[_ix(pi * 6 + d)] != -1:
                     mv[i] = d
                     break
 
@@ -319,7 +331,7 @@ def _fly_rows_core(
         while True:
             for k in range(n):
                 if air[k]:
-                    owner[pos[k]] = k
+                    owner[_ix(pos[k])] = k
             if mode == 0:
                 _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv,
                         owner, thead, tnext, look, nom2, tgt2)
@@ -329,22 +341,22 @@ def _fly_rows_core(
             hit = False
             for k in range(n):
                 if air[k]:
-                    u = nbrs[pos[k] * 6 + mv[k]]
+                    u = nbrs[_ix(pos[k] * 6 + mv[k])]
                     arr[k] = u
-                    if thead[u] != -1:
+                    if thead[_ix(u)] != -1:
                         hit = True
-                    thead[u] = k
+                    thead[_ix(u)] = k
             if not hit:
                 for k in range(n):
                     if air[k]:
-                        j = owner[arr[k]]
+                        j = owner[_ix(arr[k])]
                         if j != -1 and j != k and arr[j] == pos[k]:
                             hit = True
                             break
             for k in range(n):
                 if air[k]:
-                    owner[pos[k]] = -1
-                    thead[arr[k]] = -1
+                    owner[_ix(pos[k])] = -1
+                    thead[_ix(arr[k])] = -1
             t += 1
             if margins or thr > 0:
                 step_sq, below = step_closest(n, air, pos, arr, cq, cr, thr, max(closest, thr) if margins else thr)
@@ -553,7 +565,7 @@ def _fly_level(P, H, lv, t0, mask, nc, fuel, n, dest, prio, by_rank, V, nbrs, na
         # helper that itself inlines _decide, and a call per step would slow both hot loops.
         for k in range(n):
             if air[k]:
-                owner[pos[k]] = k
+                owner[_ix(pos[k])] = k
         if mode == 0:
             _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv,
                     owner, thead, tnext, look, nom2, tgt2)
@@ -562,13 +574,13 @@ def _fly_level(P, H, lv, t0, mask, nc, fuel, n, dest, prio, by_rank, V, nbrs, na
                                   order, base, claimed, rank, next_r, mv)
         for k in range(n):
             if air[k]:
-                owner[pos[k]] = -1
+                owner[_ix(pos[k])] = -1
         if nc >= 0 and air[nc]:  # flies its nominal move; the others decided as if it complied
-            mv[nc] = nav[(pos[nc] * 6 + head[nc]) * V + dest[nc]]
+            mv[nc] = nav[_ix((pos[nc] * 6 + head[nc]) * V + dest[nc])]
         for k in range(n):
             if air[k]:
                 late[k] = 1 if (t == t0 and mask[k]) else 0
-                arr[k] = pos[k] if late[k] else nbrs[pos[k] * 6 + mv[k]]
+                arr[k] = pos[k] if late[k] else nbrs[_ix(pos[k] * 6 + mv[k])]
         t += 1
         # Separation (SPEC §3): the same vertex, or a swap; a delayed aircraft swaps with nobody
         # since its arrival is its position.
