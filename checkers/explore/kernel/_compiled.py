@@ -91,14 +91,14 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
             continue
         j = thead[_ix(ti)]
         while j != -1:  # vertex conflicts: everyone else heading for ti
-            if j != i and gw[_ix(nom[i]), _ix(nom[j]), _ix(head[i])]:
+            if j != i and gw[_ix(nom[i]), _ix(nom[_ix(j)]), _ix(head[i])]:
                 give[i] = 1
                 any_give = True
                 break
             j = tnext[_ix(j)]
         if not give[i]:
             j = owner[_ix(ti)]  # swap: the aircraft at ti heading for i's position
-            if j != -1 and tgt[j] == pos[i] and gw[_ix(nom[i]), _ix(nom[j]), _ix(head[i])]:
+            if j != -1 and tgt[_ix(j)] == pos[i] and gw[_ix(nom[i]), _ix(nom[_ix(j)]), _ix(head[i])]:
                 give[i] = 1
                 any_give = True
     for k in range(n):
@@ -350,7 +350,7 @@ def _fly_rows_core(
                 for k in range(n):
                     if air[k]:
                         j = owner[_ix(arr[k])]
-                        if j != -1 and j != k and arr[j] == pos[k]:
+                        if j != -1 and j != k and arr[_ix(j)] == pos[k]:
                             hit = True
                             break
             for k in range(n):
