@@ -67,6 +67,16 @@ def _finished_chunks(path: Path) -> int:
         return 0
 
 
+def _job(n: int):
+    """The campaign of ``check-safety --n n --engine kernel`` on hex:2 (the store's key of its chunks)."""
+    from checkers.campaigns.jobs import Job
+    from models.lattice import hex_lattice
+    from resolvers.implicit import ImplicitResolver
+
+    return Job.of(lattice=hex_lattice(2), n=n, min_len=4, fuel=20, resolver_name="implicit",
+                  resolver=ImplicitResolver(), engine="kernel")
+
+
 def _kill_after_a_chunk(args: list[str], store: Path) -> int:
     """Run check-safety ``args`` with ``--store store`` in a process group, SIGKILL the whole group
     once a chunk is committed; the chunks committed by then."""
@@ -104,11 +114,12 @@ def test_sigkilled_process_group_resumes_to_the_uninterrupted_summary(tmp_path, 
     assert _core(resumed) == _core(whole)
     violations = resumed["outcomes"]["loss_of_separation"] + resumed["outcomes"]["fuel_emergency"]
     assert violations > 0 and resumed["configurations"] == 200_000
-    # every violation has its row, in both stores, the same
+    # every violation is kept, in both stores, the same
+    job = _job(5)
     with ResultStore(killed) as a, ResultStore(clean) as b:
-        rows = [s._db.execute("SELECT v.idx, v.kind FROM violations v JOIN chunks c ON v.chunk = c.id "
-                              "ORDER BY v.idx").fetchall() for s in (a, b)]
-    assert rows[0] == rows[1] and len(rows[0]) == violations
+        kept = [s.violations(job) for s in (a, b)]
+    assert kept[0] == kept[1] and sum(len(v) for v in kept[0].values()) == violations
+    assert kept[0]["loss_of_separation"] == sorted(kept[0]["loss_of_separation"])
 
 
 def test_resume_skips_every_chunk_and_on_other_cores(tmp_path, capsys):
@@ -202,8 +213,8 @@ def test_robustness_through_the_store_equals_the_in_process_run_and_resumes(tmp_
     assert len(_traces(tmp_path / "local")) == 2  # two LoS witnesses: the loop compared something
     assert stored["store"]["chunks_computed"] == 2 and again["store"] == {**stored["store"], "chunks_resumed": 2,
                                                                           "chunks_computed": 0}
-    # per chunk: every undisturbed violation (none at N = 3) and the first 1,000 non-robust of each kind
-    assert stored["store"]["violations_stored"] == 2000
+    # every undisturbed violation (none at N = 3) and every non-robust configuration, by kind
+    assert stored["store"]["violations_stored"] == r["loss_of_separation"] + r["fuel_emergency"]
 
 
 def test_a_robustness_campaign_is_its_own_campaign_in_the_store(tmp_path, capsys):
@@ -250,7 +261,7 @@ def _v1_store(path: Path, capsys) -> None:
     assert _run(capsys, "--n", "3", "--sample", "300", "--seed", "1", "--engine", "simulate",
                 "--store", str(path))[0] == 0
     db = sqlite3.connect(path)
-    db.executescript("DROP TABLE chunks; DROP TABLE violations; DROP TABLE robust_violations;"
+    db.executescript("DROP TABLE chunks; DROP TABLE violation_sets;"
                      "DELETE FROM meta WHERE key = 'application';"
                      "UPDATE meta SET value = '1' WHERE key = 'schema';")
     db.close()
@@ -267,22 +278,42 @@ def test_a_version_1_store_is_read_and_migrated_in_place(tmp_path, capsys):
         sessions = db.execute("SELECT already, computed FROM sessions ORDER BY id").fetchall()
         tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
     assert sessions == [(0, 300), (300, 0)]  # the old records were read back, none recomputed
-    assert {"chunks", "violations"} <= tables
+    assert {"chunks", "violation_sets"} <= tables and "violations" not in tables
 
 
 def test_a_version_2_store_is_resumed_and_migrated_in_place(tmp_path, capsys):
+    from checkers.campaigns.store import unpack_indices
+
     path = tmp_path / "v2.sqlite"
-    args = ["--n", "4", "--sample", "30000", "--seed", "3", "--engine", "kernel", "--store", str(path)]
+    args = ["--n", "5", "--sample", "30000", "--seed", "3", "--engine", "kernel", "--store", str(path)]
     _, first, _ = _run(capsys, *args)
-    db = sqlite3.connect(path)  # what version 2 wrote: the same, without the robust_violations table
-    db.executescript("DROP TABLE robust_violations; UPDATE meta SET value = '2' WHERE key = 'schema';")
+    with ResultStore(path) as store:
+        before = store.violations(_job(5))
+    db = sqlite3.connect(path)  # what version 2 wrote: one row per violation
+    db.execute("CREATE TABLE violations (chunk INTEGER NOT NULL, idx INTEGER NOT NULL, kind INTEGER NOT NULL, "
+               "PRIMARY KEY (chunk, idx)) WITHOUT ROWID")
+    for chunk, kind, blob in db.execute("SELECT chunk, kind, indices FROM violation_sets").fetchall():
+        db.executemany("INSERT INTO violations VALUES (?, ?, ?)", ((chunk, int(i), kind) for i in unpack_indices(blob)))
+    db.executescript("DROP TABLE violation_sets; UPDATE meta SET value = '2' WHERE key = 'schema';")
+    db.commit()
     db.close()
     _, again, _ = _run(capsys, *args)
     assert again["store"]["chunks_resumed"] == 3 and _core(again) == _core(first)
     with sqlite3.connect(path) as db:
         assert db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone() == (str(SCHEMA_VERSION),)
-        assert db.execute("SELECT COUNT(*) FROM robust_violations").fetchone() == (0,)
-    assert SCHEMA_VERSION == 3
+        tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    with ResultStore(path) as store:
+        assert store.violations(_job(5)) == before
+    assert "violations" not in tables and SCHEMA_VERSION == 3
+    assert len(before["loss_of_separation"]) == first["outcomes"]["loss_of_separation"] > 0
+
+
+def test_indices_are_packed_and_unpacked_exactly():
+    from checkers.campaigns.store import pack_indices, unpack_indices
+
+    for idx in ([], [0], [5, 6, 7, 1_000_000], list(range(3, 3_000_000_000, 997_000_003)), [2**62 - 1]):
+        assert unpack_indices(pack_indices(idx)).tolist() == idx
+    assert len(pack_indices(list(range(100_000)))) < 8 * 100_000 // 50  # consecutive ones: a fraction of 8 bytes each
 
 
 def test_a_failed_migration_leaves_version_1(tmp_path, capsys, monkeypatch):
@@ -290,7 +321,7 @@ def test_a_failed_migration_leaves_version_1(tmp_path, capsys, monkeypatch):
 
     path = tmp_path / "old.sqlite"
     _v1_store(path, capsys)
-    monkeypatch.setattr(store_module, "_V2_TABLES", (*store_module._V2_TABLES, "CREATE TABLE broken (x"))
+    monkeypatch.setattr(store_module, "_CHUNK_TABLES", (*store_module._CHUNK_TABLES, "CREATE TABLE broken (x"))
     with pytest.raises(Exception):
         ResultStore(path)
     with sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True) as db:

@@ -69,13 +69,37 @@ class Executor(Protocol):
 
 
 class InlineExecutor:
-    """Chunks run one after the other in this process (tests, small runs, profiling)."""
+    """Chunks run one after the other in this process (tests, small runs, profiling).
+
+    With ``ahead`` the next chunk is computed on a helper thread while the caller handles
+    the one yielded (the kernel's stored summaries: its native threads release the GIL,
+    so they fly chunk ``k+1`` while chunk ``k`` is committed to the store).  Results still
+    come in task order; closing the iterator early waits for the chunk in flight, whose
+    result is dropped.
+    """
 
     workers = 1
 
+    def __init__(self, *, ahead: bool = False) -> None:
+        self.ahead = ahead
+
     def map_unordered(self, job: Job, tasks: Iterable[Task], *, fn=run_chunk) -> Iterator[tuple[int, object]]:
-        for no, indices in tasks:
-            yield no, fn(job, indices)
+        if not self.ahead:
+            for no, indices in tasks:
+                yield no, fn(job, indices)
+            return
+        from concurrent.futures import ThreadPoolExecutor
+
+        it = iter(tasks)
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="chunk-ahead") as helper:
+            task = next(it, None)
+            pending = None if task is None else (task[0], helper.submit(fn, job, task[1]))
+            while pending is not None:
+                no, future = pending
+                result = future.result()
+                task = next(it, None)
+                pending = None if task is None else (task[0], helper.submit(fn, job, task[1]))
+                yield no, result
 
     def close(self) -> None:
         pass

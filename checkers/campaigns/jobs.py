@@ -19,7 +19,7 @@ from resolvers.base import Resolver
 from checkers.explore.chunks import CHUNK_ENGINES
 from checkers.results import ConfigResult
 
-__all__ = ["Job", "run_chunk", "tally_chunk", "robust_chunk", "ROBUST_KEPT"]
+__all__ = ["Job", "run_chunk", "tally_chunk", "robust_chunk", "share_context"]
 
 
 @dataclass(frozen=True)
@@ -93,6 +93,16 @@ def _context(job: Job) -> tuple[Lattice, ConfigurationSpace]:
     return ctx
 
 
+def share_context(job: Job, lattice: Lattice, space: ConfigurationSpace) -> None:
+    """Let chunks of ``job`` run in this process use the caller's lattice and space.
+
+    (Instead of rebuilding them from the job: the same vertices, but new objects whose
+    navigation and kernel tables would be built again.)  For in-process executors only; a
+    worker elsewhere builds its own from the job.
+    """
+    _CONTEXT.setdefault(job.key, (lattice, space))
+
+
 def run_chunk(job: Job, indices: Sequence[int]) -> list[ConfigResult]:
     """Run the configurations ``indices`` of ``job``; results in the order given.
 
@@ -132,21 +142,14 @@ def tally_chunk(job: Job, indices: Sequence[int], threads: int = 1) -> dict:
     }
 
 
-#: Non-robust indices a stored robustness chunk keeps per kind (the first, ascending).  Not
-#: every one, unlike the undisturbed violations: under one delay almost every configuration
-#: of a dense space is non-robust (3,468,757 of 3,468,844 at hex:2 N = 6), and the counts are
-#: in the chunk's figures; the first few are what the witness traces need.
-ROBUST_KEPT = 1000
-
-
 def robust_chunk(job: Job, indices: Sequence[int], threads: int = 1) -> dict:
     """:func:`tally_chunk` of ``job`` plus its robustness under ``job.disturbance`` (SPEC §10).
 
     Adds ``robust``: the chunk's figures (``configurations``, ``loss_of_separation``,
     ``fuel_emergency``, ``robust``, ``by_aircraft`` for non-compliance as ``[LoS, fuel
     emergency]`` pairs per aircraft tried, ``one_delay_schedules`` and ``schedules_flown``
-    for delays), and ``robust_violations``: the first :data:`ROBUST_KEPT` non-robust indices
-    of each kind.  Both on the compiled kernel (:mod:`checkers.explore.kernel.disturbance`);
+    for delays), and ``robust_violations``: every non-robust index of each kind, ascending.
+    Both on the compiled kernel (:mod:`checkers.explore.kernel.disturbance`);
     memory :math:`O(\\text{chunk}·(N+K))`.
     """
     from checkers.explore.kernel.disturbance import robust_summary
@@ -156,7 +159,7 @@ def robust_chunk(job: Job, indices: Sequence[int], threads: int = 1) -> dict:
         return part
     _, space = _context(job)
     r = robust_summary(space, job.resolver, fuel=job.fuel, disturbance=job.disturbance, indices=indices,
-                       workers=threads, max_violations=ROBUST_KEPT)
+                       workers=threads, max_violations=len(indices))
     part["complete"] = r.complete
     part["seconds"] += r.seconds
     part["robust"] = {"configurations": r.configurations, "loss_of_separation": r.loss_of_separation,

@@ -9,31 +9,32 @@ A campaign keeps one of two things:
   ``(campaign, configuration index)``, inserted, never replaced (a resumed campaign that
   tried to recompute a stored result would fail loudly instead of silently doing the work
   twice);
-* **chunk tallies** (``chunks`` and ``violations``), the kernel's summary path: per chunk
-  its SPEC §8 tally (the :meth:`~checkers.results.Tally.merge` fields, as JSON) and one
-  small row per violating configuration (index and kind: 1 loss of separation,
-  2 livelock, 3 late), enough for the first violations and their traces (re-simulated).
+* **chunk tallies** (``chunks`` and ``violation_sets``), the kernel's summary path: per
+  chunk its SPEC §8 tally (the :meth:`~checkers.results.Tally.merge` fields, as JSON) and,
+  per kind (1 loss of separation, 2 livelock, 3 late), the indices of every violating
+  configuration, packed (ascending, as zlib-compressed little-endian int64 differences):
+  enough for the first violations and their traces (re-simulated), at about a byte per
+  violation instead of a row (a row cost 4 µs to insert: a million violations at hex:2
+  N = 7 made ``--store`` 1.5× the run without it).
   A robustness campaign (``--delays`` / ``--noncompliant``) adds its figures to the chunk's
-  tally (key ``robust``) and the first non-robust indices of each kind (4 through a LoS
-  witness, 5 through a fuel-emergency one; :data:`checkers.campaigns.jobs.ROBUST_KEPT`
-  per chunk, since almost every configuration of a dense space is non-robust).
+  tally (key ``robust``) and the non-robust indices of each kind (4 through a LoS witness,
+  5 through a fuel-emergency one).
   A chunk is identified by a digest of its indices, so a resumed run with the same options
   skips exactly the chunks already done.  This is what keeps ``--store`` at kernel speed:
   the writes are a few rows per chunk, not one Python record per configuration.
 
 Every chunk is one transaction, so a killed run (even by SIGKILL) leaves only whole chunks.
 
-Schema (version 3; version 1 is version 2 without ``chunks`` / ``violations``, version 2
-is version 3 without ``robust_violations``; older versions are migrated in place in one
-transaction when opened for writing)::
+Schema (version 3; version 1 has no ``chunks`` and no violations, version 2 kept one row
+per violation in ``violations(chunk, idx, kind)``; older versions are migrated in place in
+one transaction when opened for writing)::
 
     meta(key PRIMARY KEY, value)                      schema = 2, application = aam-verify results store
     campaigns(key PRIMARY KEY, description JSON)
     sessions(id PRIMARY KEY, campaign, started, finished, planned, already, computed)
     results(campaign, idx, outcome, subkind, flown JSON, los JSON, seconds, session)
     chunks(id PRIMARY KEY, campaign, digest, lo, hi, count, tally JSON, seconds, session)
-    violations(chunk, idx, kind)                      WITHOUT ROWID, key (chunk, idx)
-    robust_violations(chunk, idx, kind)               WITHOUT ROWID, key (chunk, kind, idx)
+    violation_sets(chunk, kind, count, indices BLOB)  WITHOUT ROWID, key (chunk, kind)
 
 ``seconds`` is wall time and differs from run to run; everything else is deterministic.
 
@@ -47,14 +48,18 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import itertools
 import json
 import os
 import sqlite3
 import stat
 import time
 import weakref
+import zlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable, Sequence
+
+import numpy as np
 
 from models.dynamics import LossOfSeparation
 from models.errors import OptionError
@@ -65,22 +70,22 @@ from checkers.results import ConfigResult
 if TYPE_CHECKING:  # pragma: no cover
     from checkers.campaigns.jobs import Job
 
-__all__ = ["ResultStore", "SCHEMA_VERSION", "KIND_CODES", "check_store_path"]
+__all__ = ["ResultStore", "SCHEMA_VERSION", "KIND_CODES", "check_store_path", "pack_indices", "unpack_indices"]
 
 SCHEMA_VERSION = 3
 #: The versions this code opens: older ones are migrated in place (one transaction).
 _READABLE = {1, 2, 3}
-_TABLES = {"meta", "campaigns", "sessions", "results", "chunks", "violations", "robust_violations"}
+#: Every table a store of a readable version may hold (``violations``: version 2's, migrated).
+_TABLES = {"meta", "campaigns", "sessions", "results", "chunks", "violations", "violation_sets"}
 _APPLICATION = "aam-verify results store"
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 #: Tables of the other SQLite files this toolkit writes: named in the refusal.
 _OTHER_STORES = {frozenset({"design"}): "a design-rules store (design-rules --store)"}
-#: Violation kinds of the ``violations`` table (the kernel's outcome codes).
+#: Violation kinds of ``violation_sets`` (the kernel's outcome codes, then a robustness campaign's).
 KIND_CODES = {"loss_of_separation": 1, "livelock": 2, "fuel_emergency": 3,
               # a robustness campaign's (SPEC §10): non-robust through a LoS / fuel-emergency witness
               "robust_loss_of_separation": 4, "robust_fuel_emergency": 5}
 KIND_NAMES = {v: k for k, v in KIND_CODES.items()}
-_ROBUST_CODE = KIND_CODES["robust_loss_of_separation"]  # this code and above: table robust_violations
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
@@ -94,18 +99,39 @@ CREATE TABLE IF NOT EXISTS results (
     PRIMARY KEY (campaign, idx)) WITHOUT ROWID;
 """
 
-#: What versions 2 and 3 add to version 1 (statements run one by one inside one transaction).
-_V2_TABLES = (
+#: The chunk tables, what version 3 adds to version 1 (statements run one by one inside one transaction).
+_CHUNK_TABLES = (
     """CREATE TABLE IF NOT EXISTS chunks (
     id INTEGER PRIMARY KEY, campaign TEXT NOT NULL, digest TEXT NOT NULL, lo INTEGER NOT NULL, hi INTEGER NOT NULL,
     count INTEGER NOT NULL, tally TEXT NOT NULL, seconds REAL, session INTEGER, UNIQUE (campaign, digest))""",
-    """CREATE TABLE IF NOT EXISTS violations (
-    chunk INTEGER NOT NULL, idx INTEGER NOT NULL, kind INTEGER NOT NULL, PRIMARY KEY (chunk, idx)) WITHOUT ROWID""",
-    # version 3: a robustness chunk's first non-robust configurations; a configuration can be
-    # non-robust through both kinds, and an undisturbed violation as well, hence a table apart
-    """CREATE TABLE IF NOT EXISTS robust_violations (
-    chunk INTEGER NOT NULL, idx INTEGER NOT NULL, kind INTEGER NOT NULL, PRIMARY KEY (chunk, kind, idx)) WITHOUT ROWID""",
+    """CREATE TABLE IF NOT EXISTS violation_sets (
+    chunk INTEGER NOT NULL, kind INTEGER NOT NULL, count INTEGER NOT NULL, indices BLOB NOT NULL,
+    PRIMARY KEY (chunk, kind)) WITHOUT ROWID""",
 )
+
+
+def pack_indices(indices: Sequence[int]) -> bytes:
+    """Ascending indices as zlib-compressed little-endian int64 differences (the first from 0).
+
+    :math:`O(V)`; consecutive violations differ by small numbers, so a million of them take
+    about a megabyte (hex:2 N = 7: 1,122,309 in 64 chunks).
+    """
+    arr = np.asarray(indices, dtype=np.int64)
+    return zlib.compress(np.diff(arr, prepend=np.int64(0)).astype("<i8").tobytes(), 1)
+
+
+def unpack_indices(blob: bytes) -> np.ndarray:
+    """The indices :func:`pack_indices` packed, ascending (an int64 array)."""
+    return np.cumsum(np.frombuffer(zlib.decompress(blob), dtype="<i8"), dtype=np.int64)
+
+
+def _pack_version_2(db: sqlite3.Connection) -> None:
+    """Pack version 2's ``violations`` rows into ``violation_sets`` and drop the table (inside the caller's transaction)."""
+    rows = db.execute("SELECT chunk, kind, idx FROM violations ORDER BY chunk, kind, idx").fetchall()
+    for (chunk, kind), group in itertools.groupby(rows, key=lambda r: (r[0], r[1])):
+        idx = [r[2] for r in group]
+        db.execute("INSERT INTO violation_sets VALUES (?, ?, ?, ?)", (chunk, kind, len(idx), pack_indices(idx)))
+    db.execute("DROP TABLE violations")
 
 
 def _los_row(los: LossOfSeparation | None) -> str | None:
@@ -291,7 +317,10 @@ class ResultStore:
         _OPEN.add(self)
 
     def _create_or_migrate(self, what: str) -> int | None:
-        """Create the tables of a new store, or bring a version-1 store to version 2.
+        """Create the tables of a new store, or bring a version-1 or version-2 store to version 3.
+
+        Version 2's one row per violation is packed into ``violation_sets``, chunk by chunk
+        and kind by kind, and its ``violations`` table dropped.
 
         All in one transaction (SQLite's DDL is transactional): a store is never left half
         migrated, whatever kills the process.  Returns the version migrated from, if any.
@@ -308,8 +337,10 @@ class ResultStore:
             for statement in _SCHEMA.split(";"):
                 if statement.strip():
                     db.execute(statement)
-            for statement in _V2_TABLES:
+            for statement in _CHUNK_TABLES:
                 db.execute(statement)
+            if "violations" in tables:  # version 2
+                _pack_version_2(db)
             db.execute("INSERT OR REPLACE INTO meta VALUES ('schema', ?)", (str(SCHEMA_VERSION),))
             db.execute("INSERT OR REPLACE INTO meta VALUES ('application', ?)", (_APPLICATION,))
         except BaseException:
@@ -405,12 +436,11 @@ class ResultStore:
     ) -> int:
         """Insert one chunk's tally and its violations (``kind -> indices``) in one transaction.
 
-        Returns the chunk's id.  :math:`O(V \\log V)` for ``V`` violations (one small row each).
+        Each kind's indices must be ascending.  Returns the chunk's id.  :math:`O(V)` for ``V``
+        violations (one packed row per kind).
         """
         key = self._campaign(job)
-        rows = sorted((int(i), KIND_CODES[kind]) for kind, idx in violations.items() for i in idx)
-        robust = [(i, k) for i, k in rows if k >= _ROBUST_CODE]
-        rows = [(i, k) for i, k in rows if k < _ROBUST_CODE]
+        sets = [(KIND_CODES[kind], len(idx), pack_indices(idx)) for kind, idx in violations.items() if len(idx)]
         self._db.execute("BEGIN IMMEDIATE")
         try:
             cur = self._db.execute(
@@ -418,8 +448,8 @@ class ResultStore:
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                 (key, digest, lo, hi, count, json.dumps(tally, sort_keys=True), seconds, session))
             cid = int(cur.lastrowid)
-            self._db.executemany("INSERT INTO violations VALUES (?, ?, ?)", ((cid, i, k) for i, k in rows))
-            self._db.executemany("INSERT INTO robust_violations VALUES (?, ?, ?)", ((cid, i, k) for i, k in robust))
+            self._db.executemany("INSERT INTO violation_sets VALUES (?, ?, ?, ?)",
+                                 ((cid, code, count, blob) for code, count, blob in sets))
             if session is not None:
                 self._db.execute("UPDATE sessions SET computed = computed + ? WHERE id = ?", (count, session))
         except BaseException:
@@ -430,20 +460,24 @@ class ResultStore:
 
     def first_violations(self, chunk: int, *, limit: int) -> dict[str, list[int]]:
         """The first ``limit`` violating indices of each kind in a stored chunk, ascending."""
-        out = {}
-        for name, code in KIND_CODES.items():
-            table = "robust_violations" if code >= _ROBUST_CODE else "violations"
-            rows = self._db.execute(f"SELECT idx FROM {table} WHERE chunk = ? AND kind = ? ORDER BY idx LIMIT ?",
-                                    (chunk, code, limit))
-            out[name] = [r[0] for r in rows]
+        out = {name: [] for name in KIND_CODES}
+        for code, blob in self._db.execute("SELECT kind, indices FROM violation_sets WHERE chunk = ?", (chunk,)):
+            out[KIND_NAMES[code]] = unpack_indices(blob)[:limit].tolist()
+        return out
+
+    def violations(self, job: "Job") -> dict[str, list[int]]:
+        """Every stored violating index of ``job``, by kind, ascending.  :math:`O(V)`."""
+        out: dict[str, list[int]] = {}
+        rows = self._db.execute("SELECT v.kind, v.indices FROM violation_sets v JOIN chunks c ON v.chunk = c.id "
+                                "WHERE c.campaign = ? ORDER BY c.lo", (job.key,))
+        for code, blob in rows:
+            out.setdefault(KIND_NAMES[code], []).extend(unpack_indices(blob).tolist())
         return out
 
     def violation_count(self, job: "Job") -> int:
-        """Violation rows stored for ``job``: every violating configuration of its chunks (and the
-        first non-robust ones of a robustness campaign's chunks)."""
-        return sum(self._db.execute(f"SELECT COUNT(*) FROM {table} WHERE chunk IN (SELECT id FROM chunks WHERE "
-                                    "campaign = ?)", (job.key,)).fetchone()[0]
-                   for table in ("violations", "robust_violations"))
+        """Violations stored for ``job``: every violating configuration of its chunks, of each kind."""
+        return self._db.execute("SELECT COALESCE(SUM(v.count), 0) FROM violation_sets v JOIN chunks c ON "
+                                "v.chunk = c.id WHERE c.campaign = ?", (job.key,)).fetchone()[0]
 
     def rows(self, job: "Job") -> list[tuple]:
         """Every deterministic column of ``job``'s results, ascending (for comparisons)."""

@@ -163,8 +163,8 @@ def build_parser() -> Parser:
              "resume (finished chunks are not recomputed, even after a kill).  The kernel's summaries keep per chunk "
              "its tally and one row per violation (about the kernel's speed); per-configuration records are kept "
              "only with --results/--oracle, and a store kept without them refuses a resume that asks for them.  "
-             "With --delays/--noncompliant each chunk also keeps its robustness figures and its first 1,000 "
-             "non-robust configurations of each kind (summaries only: no --results)",
+             "With --delays/--noncompliant each chunk also keeps its robustness figures and its non-robust "
+             "configurations (summaries only: no --results)",
     )
     p.add_argument(
         "--all-priorities",

@@ -35,15 +35,9 @@ KINDS = (LOSS_OF_SEPARATION, FUEL_EMERGENCY)
 
 def refuses_request(request) -> str | None:
     """Why the kernel cannot run this disturbance request, else ``None`` (the resolver is checked apart)."""
-    from checkers.campaigns.jobs import ROBUST_KEPT
-
-    campaign = request.store is not None or request.scheduler is not None
-    if campaign and request.records:
+    if (request.store is not None or request.scheduler is not None) and request.records:
         return ("with a disturbance, {store} and {scheduler} keep summaries (per chunk its figures and its "
-                "first non-robust configurations): no {records}")
-    if campaign and request.max_violations > ROBUST_KEPT:
-        return (f"with a disturbance, {{store}} and {{scheduler}} keep the first {ROBUST_KEPT:,} non-robust "
-                f"configurations of each chunk: at most {ROBUST_KEPT:,} {{max_traces}}")
+                "non-robust configurations): no {records}")
     return refuses_disturbance(request.disturbance, n=request.n)
 
 
@@ -136,7 +130,7 @@ def _run_campaign(request):
     in-process one's (:func:`run_disturbed` without records).
     """
     from checkers.campaigns.executors import DaskExecutor, InlineExecutor, run_tally_campaign
-    from checkers.campaigns.jobs import Job
+    from checkers.campaigns.jobs import Job, share_context
     from checkers.explore import kernel
     from checkers.explore.engines.base import HOLDS, VIOLATION, ChunkInterrupts, Report
     from checkers.explore.kernel.disturbance import ensure_disturbance_compiled
@@ -146,6 +140,8 @@ def _run_campaign(request):
     job = Job.of(lattice=request.lattice, n=request.n, min_len=request.min_len, fuel=request.fuel,
                  resolver_name=request.resolver_name, resolver=request.resolver, engine="kernel", disturbance=d)
     threads = kernel.thread_count(request.workers)
+    if request.scheduler is None:
+        share_context(job, request.lattice, request.space)
     what = "delays" if isinstance(d, Delays) else "non-compliance"
     with ChunkInterrupts() as interrupts:
         try:
@@ -153,7 +149,7 @@ def _run_campaign(request):
             interrupts.check()
         except KeyboardInterrupt:
             return Report(Tally(request.lattice), complete=False)
-        executor = DaskExecutor(address=request.scheduler) if request.scheduler is not None else InlineExecutor()
+        executor = DaskExecutor(address=request.scheduler) if request.scheduler is not None else InlineExecutor(ahead=True)
         try:
             got = run_tally_campaign(job, request.indices, store=request.store, executor=executor, threads=threads,
                                      max_violations=request.max_violations, show_progress=request.progress,

@@ -164,13 +164,15 @@ class KernelEngine(Engine):
         is what is counted.
         """
         from checkers.campaigns.executors import DaskExecutor, InlineExecutor, run_tally_campaign
-        from checkers.campaigns.jobs import Job
+        from checkers.campaigns.jobs import Job, share_context
         from checkers.explore import kernel
 
         job = Job.of(lattice=request.lattice, n=request.n, min_len=request.min_len, fuel=request.fuel,
                      resolver_name=request.resolver_name, resolver=request.resolver, engine="kernel",
                      min_distance=request.min_distance, margins=request.margins)
         threads = kernel.thread_count(request.workers)
+        if request.scheduler is None:
+            share_context(job, request.lattice, request.space)
         with ChunkInterrupts() as interrupts:
             try:
                 compile_seconds = kernel.ensure_compiled()
@@ -178,7 +180,7 @@ class KernelEngine(Engine):
             except KeyboardInterrupt:
                 return Report(Tally(request.lattice), complete=False)
             executor = (DaskExecutor(address=request.scheduler) if request.scheduler is not None
-                        else InlineExecutor())
+                        else InlineExecutor(ahead=True))
             try:
                 got = run_tally_campaign(job, request.indices, store=request.store, executor=executor,
                                          threads=threads, max_violations=request.max_violations,

@@ -31,6 +31,7 @@ import os
 import sys
 import threading
 import time
+import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Callable, Iterable, Iterator, Sequence
@@ -110,12 +111,26 @@ def _mode(resolver) -> int | None:
     return {ImplicitResolver: 0, CollaborativeResolver: 1, CollaborativeGreedyResolver: 2}.get(type(resolver))
 
 
+#: Tables already built per space (weakly: they go with it), keyed by mode, rules and priorities.
+#: A stored campaign summarises its chunks one call each: at hex:2 N = 6 a chunk is 54,201
+#: configurations, 33 ms of kernel, and rebuilding the tables cost 11 ms of it.
+_BUILT: "weakref.WeakKeyDictionary[ConfigurationSpace, dict]" = weakref.WeakKeyDictionary()
+
+
 def _tables(space, resolver, **kwargs):
     from checkers.explore.kernel.tables import build_tables
     from resolvers.rules import DEFAULT_RULES
 
     mode = _mode(resolver)
-    return build_tables(space, resolver.rules if mode == 0 else DEFAULT_RULES, mode=mode, **kwargs)
+    rules = resolver.rules if mode == 0 else DEFAULT_RULES
+    if space is None or set(kwargs) - {"priorities"}:
+        return build_tables(space, rules, mode=mode, **kwargs)
+    prio = kwargs.get("priorities")
+    key = (mode, rules, None if prio is None else tuple(prio))
+    built = _BUILT.setdefault(space, {})
+    if key not in built:
+        built[key] = build_tables(space, rules, mode=mode, **kwargs)
+    return built[key]
 
 
 # -- compilation ---------------------------------------------------------------------
@@ -249,8 +264,9 @@ def _fly_submit(pool, tables, indices: np.ndarray, fuel: int, block: _Block, wor
     if pool is None or workers <= 1 or C < 2048:
         _fly(tables, indices, fuel, block, margins)
         return []
-    # Many small slices, so a slow slice (long runs cluster by index) does not idle a core.
-    cuts = np.linspace(0, C, 4 * workers + 1).astype(np.int64)
+    # Many small slices (at least 4 per thread, at most about 4,096 configurations each), so a
+    # slow slice (long runs cluster by index) does not leave a core idle at the block's end.
+    cuts = np.linspace(0, C, max(4 * workers, C // 4096) + 1).astype(np.int64)
     return [
         pool.submit(_fly, tables, indices[a:b], fuel, block.part(a, b), margins)
         for a, b in zip(cuts[:-1], cuts[1:]) if b > a
@@ -295,6 +311,26 @@ class KernelSummary:
     def first_violation(self) -> int | None:
         firsts = [v[0] for v in self.violations.values() if v]
         return min(firsts) if firsts else None
+
+
+_POOLS: dict[int, ThreadPoolExecutor] = {}
+_POOLS_LOCK = threading.Lock()
+
+
+def _pool(k: int) -> ThreadPoolExecutor | None:
+    """The process's pool of ``k`` kernel threads (``None`` for one: it flies in the caller).
+
+    Kept from call to call: a stored campaign summarises each of its chunks in a call of
+    its own, and should not pay for new threads and a drained pool every time.  Calls may
+    share it (each waits for its own slices only).
+    """
+    if k <= 1:
+        return None
+    with _POOLS_LOCK:
+        pool = _POOLS.get(k)
+        if pool is None:
+            pool = _POOLS[k] = ThreadPoolExecutor(max_workers=k, thread_name_prefix=f"kernel-{k}")
+        return pool
 
 
 def _threads(workers: int | None) -> int:
@@ -356,7 +392,7 @@ def summarise(
     kinds = ((1, LOSS_OF_SEPARATION), (2, LIVELOCK), (3, FUEL_EMERGENCY))
     fallback: list[ConfigResult] = []
     complete = True
-    pool = ThreadPoolExecutor(max_workers=k) if k > 1 else None
+    pool = _pool(k)
     margin_args = margins.args(lattice)
     closest = Tally(lattice)  # only its min_distance / min_distance_count
 
@@ -369,7 +405,7 @@ def summarise(
         for code, kind in kinds:
             if len(firsts[kind]) < max_violations:
                 hit = np.flatnonzero(b.code == code)[: max_violations - len(firsts[kind])]
-                firsts[kind].extend(int(i) for i in idx[hit])
+                firsts[kind].extend(idx[hit].tolist())
         if counts[4]:  # runs too long for the kernel: the reference simulator decides them
             for c in np.flatnonzero(b.code == 4):
                 fallback.append(run_configuration(lattice, space.unrank(int(idx[c])), resolver, fuel=fuel,
@@ -378,7 +414,7 @@ def summarise(
         if on_finished is not None:
             on_finished(len(idx))
 
-    in_flight = None
+    in_flight = started = None
     try:
         for turn, idx in enumerate(_chunks(indices, len(space), chunk)):
             b = blocks[turn % 2].view(len(idx))
@@ -388,11 +424,12 @@ def summarise(
             in_flight = started
         if in_flight is not None:
             count(*in_flight)
-    except KeyboardInterrupt:  # the chunk in flight is flown (the pool waits for it) but not counted
+    except KeyboardInterrupt:  # the chunk in flight is flown (waited for below) but not counted
         complete = False
     finally:
-        if pool is not None:
-            pool.shutdown(wait=True)
+        for part in (in_flight, started):  # nothing of this call left running on the shared threads
+            for f in part[2] if part is not None else ():
+                f.exception()
     seconds = time.perf_counter() - start
     tally = Tally(lattice)
     kept = int(counts[0] + counts[2] + counts[3])

@@ -318,7 +318,7 @@ def robust_summary(
             for kind, hit in ((LOSS_OF_SEPARATION, los), (FUEL_EMERGENCY, fe)):
                 need = max_violations - len(out.first[kind])
                 if need > 0:
-                    out.first[kind].extend(int(i) for i in idx[np.flatnonzero(hit)[:need]])
+                    out.first[kind].extend(idx[np.flatnonzero(hit)[:need]].tolist())
             if on_finished is not None:
                 on_finished(len(idx))
     except KeyboardInterrupt:
