@@ -237,6 +237,10 @@ def test_bad_min_distance_is_one_line_exit_2(value, capsys):
 @pytest.mark.parametrize("engine, option", [("smt", "--min-distance=0.6"), ("spin", "--margins"),
                                             ("smt", "--margins"), ("spin", "--min-distance=0.6")])
 def test_model_checkers_refuse_margins(engine, option, capsys):
+    import shutil
+
+    if engine == "spin" and shutil.which("spin") is None:
+        pytest.skip("spin is not installed: the engine refuses for that first (apt-get install spin)")
     assert check_safety(["--n", "2", "--engine", engine, option]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and ("--min-distance" in err[0] or "--margins" in err[0])

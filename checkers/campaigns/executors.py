@@ -88,10 +88,10 @@ class InlineExecutor:
             for no, indices in tasks:
                 yield no, fn(job, indices)
             return
-        from concurrent.futures import ThreadPoolExecutor
+        from checkers.explore.kernel import worker_pool
 
         it = iter(tasks)
-        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="chunk-ahead") as helper:
+        with worker_pool(1, "chunk-ahead") as helper:
             task = next(it, None)
             pending = None if task is None else (task[0], helper.submit(fn, job, task[1]))
             while pending is not None:

@@ -28,6 +28,7 @@ from __future__ import annotations
 import itertools
 import math
 import os
+import signal
 import sys
 import threading
 import time
@@ -60,6 +61,8 @@ __all__ = [
     "thread_count",
     "CHUNK",
     "Margins",
+    "signals_to_the_main_thread",
+    "worker_pool",
 ]
 
 #: Configurations per chunk: the unit of memory (about 40 bytes + 4·N per configuration)
@@ -313,6 +316,24 @@ class KernelSummary:
         return min(firsts) if firsts else None
 
 
+def signals_to_the_main_thread() -> None:
+    """Block SIGINT, SIGTERM and SIGHUP in the calling (worker) thread.
+
+    A signal sent to the process goes to any thread that does not block it.  Python runs
+    its handler in the main thread in any case, but only a signal delivered to the main
+    thread wakes it from a wait (``future.result()``): with kernel threads that outlive a
+    call, a Ctrl-C could land on one of them and be noticed only when the chunk ended.
+    The initializer of every kernel worker thread.
+    """
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM, signal.SIGHUP})
+
+
+def worker_pool(k: int, name: str) -> ThreadPoolExecutor:
+    """A pool of ``k`` threads that leave the process's signals to the main thread."""
+    return ThreadPoolExecutor(max_workers=k, thread_name_prefix=name, initializer=signals_to_the_main_thread)
+
+
 _POOLS: dict[int, ThreadPoolExecutor] = {}
 _POOLS_LOCK = threading.Lock()
 
@@ -329,7 +350,7 @@ def _pool(k: int) -> ThreadPoolExecutor | None:
     with _POOLS_LOCK:
         pool = _POOLS.get(k)
         if pool is None:
-            pool = _POOLS[k] = ThreadPoolExecutor(max_workers=k, thread_name_prefix=f"kernel-{k}")
+            pool = _POOLS[k] = worker_pool(k, f"kernel-{k}")
         return pool
 
 
@@ -560,7 +581,7 @@ def results(
     total = len(space) if indices is None else len(indices)
     block = _Block.empty(min(chunk, max(total, 1)), space.n)
     k = _threads(workers)
-    pool = ThreadPoolExecutor(max_workers=k) if k > 1 else None
+    pool = worker_pool(k, "kernel-records") if k > 1 else None
     margin_args = margins.args(lattice)
     try:
         for idx in _chunks(indices, len(space), chunk):

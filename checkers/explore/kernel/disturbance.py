@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Callable, Iterator, Sequence
 
@@ -168,7 +167,7 @@ def _blocks(space: ConfigurationSpace, resolver, *, fuel: int, disturbance: Dist
     budget = disturbance.budget if isinstance(disturbance, Delays) else 0
     block = _Block.empty(min(chunk, max(total, 1)), space.n, budget)
     k = kernel.thread_count(workers)
-    pool = ThreadPoolExecutor(max_workers=k) if k > 1 else None
+    pool = kernel.worker_pool(k, "kernel-disturbance") if k > 1 else None
     try:
         for idx in kernel.index_chunks(indices, len(space), chunk):
             b = block.view(0, len(idx))
