@@ -25,3 +25,20 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip)
+
+
+@pytest.fixture(autouse=True)
+def _one_run_per_test():
+    """Each test starts as a new command would: with no interrupt remembered.
+
+    A run that is interrupted keeps the fact for the rest of the process
+    (``checkers.interrupts``: a Ctrl-C Python dropped must not be lost), which is right for a
+    command — it ends there — but in the suite a test that sends itself SIGINT would make
+    the next Z3 query of another test raise KeyboardInterrupt and end the session early.
+    """
+    yield
+    import sys
+
+    module = sys.modules.get("checkers.interrupts")
+    if module is not None:
+        module._Interrupted.flag = False

@@ -428,22 +428,24 @@ def test_no_private_attribute_is_reached_across_modules():
 
 
 def test_chunk_interrupts_hold_a_signal_to_the_next_check_and_a_second_one_raises():
-    import os
     import signal
+
+    import time
 
     before = signal.getsignal(signal.SIGINT)
     with base.ChunkInterrupts() as held:
-        os.kill(os.getpid(), signal.SIGINT)  # delivered to this (main) thread at the next bytecode
-        for _ in range(1000):
-            if held.pending:
-                break
+        # signal.raise_signal: to this (main) thread, handled at the next bytecode; the wait
+        # only bounds a lost signal (a sleep returns early to run the handler)
+        signal.raise_signal(signal.SIGINT)
+        deadline = time.monotonic() + 5
+        while not held.pending and time.monotonic() < deadline:
+            time.sleep(0.001)
         assert held.pending  # held, not raised mid-chunk
         with pytest.raises(KeyboardInterrupt):
             held.check()
         with pytest.raises(KeyboardInterrupt):  # the user insists: at once
-            os.kill(os.getpid(), signal.SIGINT)
-            for _ in range(1000):
-                pass
+            signal.raise_signal(signal.SIGINT)
+            time.sleep(5)
     assert signal.getsignal(signal.SIGINT) is before
     with base.ChunkInterrupts() as quiet:
         quiet.check()  # nothing pending: no exception
