@@ -433,7 +433,7 @@ def run_tally_campaign(
 ) -> TallyCampaign:
     """Summarise ``indices`` with the kernel in stored chunks; skip the chunks ``store`` has.
 
-    Each finished chunk is committed at once (its tally and one row per violation, one
+    Each finished chunk is committed at once (its tally and its violations, packed: one
     transaction), so a run killed by any signal resumes from its last commit.  Chunks run
     in this process on ``threads`` kernel threads (an :class:`InlineExecutor`) or as tasks on
     a Dask cluster (one thread each).  ``check()`` is called after every chunk (raises
@@ -443,7 +443,7 @@ def run_tally_campaign(
     memory only (a robustness check on ``--scheduler`` without ``--store``).
 
     Complexity: memory :math:`O(\\text{chunk}·N + V_c)` for the violations ``V_c`` of one chunk;
-    the store grows by one row per chunk and one small row per violation.
+    the store grows by one row per chunk and one packed row per kind of violation in it.
     """
     from functools import partial
 

@@ -161,8 +161,9 @@ def build_parser() -> Parser:
         "--store", metavar="FILE",
         help="SQLite file the results are written to as they arrive, chunk by chunk; rerun with the same options to "
              "resume (finished chunks are not recomputed, even after a kill).  The kernel's summaries keep per chunk "
-             "its tally and one row per violation (about the kernel's speed); per-configuration records are kept "
-             "only with --results/--oracle, and a store kept without them refuses a resume that asks for them.  "
+             "its tally and its violations' indices, packed (about the kernel's speed); per-configuration records "
+             "are kept only with --results/--oracle, and a store kept without them refuses a resume that asks for "
+             "them.  "
              "With --delays/--noncompliant each chunk also keeps its robustness figures and its non-robust "
              "configurations (summaries only: no --results)",
     )

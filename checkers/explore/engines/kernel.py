@@ -10,7 +10,7 @@ collaborative request on any lattice when numba is installed, and says why other
   chunks of configurations in native code in this process; summaries never build a
   Python object per configuration and ``--results`` streams chunk by chunk, so memory
   does not grow with the space.
-* ``--store`` without records keeps per chunk its tally and one small row per violation
+* ``--store`` without records keeps per chunk its tally and its violations' indices, packed
   (:func:`checkers.campaigns.executors.run_tally_campaign`): chunks run here on the
   kernel's threads, or as tasks on a Dask cluster with ``--scheduler``; resumable, at
   kernel speed.
