@@ -13,6 +13,17 @@ import os
 import pytest
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    # Started as a background job of a non-interactive shell (`cmd &`), the suite inherits
+    # SIGINT ignored — and so would every command it starts, which the Ctrl-C tests need to
+    # interrupt.  The commands rightly leave an ignored SIGINT ignored (nohup), so the suite
+    # puts Python's own handling back for itself and its children.
+    import signal
+
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption("--run-slow", action="store_true", default=False,
                      help="also run the tests marked slow (minutes each; .ci/run does)")
