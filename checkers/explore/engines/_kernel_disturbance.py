@@ -83,14 +83,8 @@ def run_disturbed(request, on_result: Callable | None = None):
                                   if isinstance(d, NonCompliance) else None, first={k: [] for k in KINDS},
                                   complete=False)
             undisturbed, complete, seconds = u.tally, u.complete and s.complete, u.seconds + s.seconds
-            tally.configurations, tally.robust, tally.first = s.configurations, s.robust, s.first_violation
-            tally.counts = {LOSS_OF_SEPARATION: s.loss_of_separation, FUEL_EMERGENCY: s.fuel_emergency}
-            if tally.by_aircraft is not None:
-                for i, (los, fe) in zip(d.candidates(request.n), s.by_aircraft):
-                    tally.by_aircraft[i] = {LOSS_OF_SEPARATION: los, FUEL_EMERGENCY: fe}
-            wanted = sorted({i for kind in KINDS for i in s.first[kind]})
-            found = {r.index: r for r in robust_results(space, resolver, fuel=fuel, disturbance=d, indices=wanted)}
-            tally.witnesses = {kind: [found[i] for i in s.first[kind]] for kind in KINDS}
+            _fill(tally, request, configurations=s.configurations, robust=s.robust, los=s.loss_of_separation,
+                  fe=s.fuel_emergency, by_aircraft=s.by_aircraft, first=s.first)
             if isinstance(d, Delays):
                 figures["one_delay_schedules"] = s.one_delay_schedules
                 figures["schedules_flown"] = s.schedules_flown
@@ -120,6 +114,27 @@ def run_disturbed(request, on_result: Callable | None = None):
                   witnesses={kind: found for kind, found in tally.witnesses.items() if found})
 
 
+def _fill(tally, request, *, configurations: int, robust: int, los: int, fe: int, by_aircraft, first: dict) -> None:
+    """Put the robustness figures into ``tally`` (a :class:`~checkers.results.RobustTally`).
+
+    ``first[kind]``: the first non-robust indices of each kind, ascending; their
+    :class:`~models.disturbance.RobustResult` (the witnesses the command re-flies) are
+    computed here, on the kernel.  ``by_aircraft``: ``[LoS, fuel emergency]`` per aircraft tried.
+    """
+    d = request.disturbance
+    tally.configurations, tally.robust = configurations, robust
+    tally.counts = {LOSS_OF_SEPARATION: los, FUEL_EMERGENCY: fe}
+    firsts = [v[0] for v in first.values() if v]
+    tally.first = min(firsts) if firsts else None
+    if tally.by_aircraft is not None and by_aircraft is not None:
+        for i, (a, b) in zip(d.candidates(request.n), by_aircraft):
+            tally.by_aircraft[i] = {LOSS_OF_SEPARATION: a, FUEL_EMERGENCY: b}
+    wanted = sorted({i for kind in KINDS for i in first[kind]})
+    found = {r.index: r for r in robust_results(request.space, request.resolver, fuel=request.fuel, disturbance=d,
+                                                indices=wanted)} if wanted else {}
+    tally.witnesses = {kind: [found[i] for i in first[kind]] for kind in KINDS}
+
+
 def _run_campaign(request):
     """A disturbance summary through the campaign layer: ``--store`` (resumable) and/or ``--scheduler``.
 
@@ -129,62 +144,32 @@ def _run_campaign(request):
     the same options skips it.  Signals are held to the end of a chunk.  The report is the
     in-process one's (:func:`run_disturbed` without records).
     """
-    from checkers.campaigns.executors import DaskExecutor, InlineExecutor, run_tally_campaign
-    from checkers.campaigns.jobs import Job, share_context
+    from checkers.campaigns.jobs import Job
     from checkers.explore import kernel
-    from checkers.explore.engines.base import HOLDS, VIOLATION, ChunkInterrupts, Report
+    from checkers.explore.engines._campaign import run_tally_chunks, store_stats
+    from checkers.explore.engines.base import HOLDS, VIOLATION, Report
     from checkers.explore.kernel.disturbance import ensure_disturbance_compiled
     from checkers.results import Tally
 
     d = request.disturbance
     job = Job.of(lattice=request.lattice, n=request.n, min_len=request.min_len, fuel=request.fuel,
                  resolver_name=request.resolver_name, resolver=request.resolver, engine="kernel", disturbance=d)
-    threads = kernel.thread_count(request.workers)
-    if request.scheduler is None:
-        share_context(job, request.lattice, request.space)
     what = "delays" if isinstance(d, Delays) else "non-compliance"
-    with ChunkInterrupts() as interrupts:
-        try:
-            compile_seconds = kernel.ensure_compiled() + ensure_disturbance_compiled()
-            interrupts.check()
-        except KeyboardInterrupt:
-            return Report(Tally(request.lattice), complete=False)
-        executor = DaskExecutor(address=request.scheduler) if request.scheduler is not None else InlineExecutor(ahead=True)
-        try:
-            got = run_tally_campaign(job, request.indices, store=request.store, executor=executor, threads=threads,
-                                     max_violations=request.max_violations, show_progress=request.progress,
-                                     desc=f"N={request.n} {request.resolver_name} kernel/store, {what}",
-                                     check=interrupts.check)
-        finally:
-            executor.close()
+    got, figures = run_tally_chunks(request, job, compile=lambda: kernel.ensure_compiled() + ensure_disturbance_compiled(),
+                                    desc=f"N={request.n} {request.resolver_name} kernel/store, {what}")
+    if got is None:
+        return Report(Tally(request.lattice), complete=False)
     tally = _tally(d, request.n, request.max_violations)
     r = got.robust or {}
-    tally.configurations = r.get("configurations", 0)
-    tally.robust = r.get("robust", 0)
-    tally.counts = {LOSS_OF_SEPARATION: r.get("loss_of_separation", 0), FUEL_EMERGENCY: r.get("fuel_emergency", 0)}
-    if tally.by_aircraft is not None and r.get("by_aircraft") is not None:
-        for i, (los, fe) in zip(d.candidates(request.n), r["by_aircraft"]):
-            tally.by_aircraft[i] = {LOSS_OF_SEPARATION: los, FUEL_EMERGENCY: fe}
-    first = {kind: got.violations.get(f"robust_{kind}", []) for kind in KINDS}
-    firsts = [v[0] for v in first.values() if v]
-    tally.first = min(firsts) if firsts else None
-    wanted = sorted({i for v in first.values() for i in v})
-    found = {x.index: x for x in robust_results(request.space, request.resolver, fuel=request.fuel, disturbance=d,
-                                                indices=wanted)} if wanted else {}
-    tally.witnesses = {kind: [found[i] for i in first[kind]] for kind in KINDS}
-    done = tally.configurations
-    figures = {"threads": threads if request.scheduler is None else None, "compile_seconds": round(compile_seconds, 3),
-               "us_per_configuration": 1e6 * got.seconds / done if done and got.computed else None,
-               "peak_memory_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)}
-    if request.scheduler is not None:
-        figures["cluster_workers"] = executor.workers
+    _fill(tally, request, configurations=r.get("configurations", 0), robust=r.get("robust", 0),
+          los=r.get("loss_of_separation", 0), fe=r.get("fuel_emergency", 0), by_aircraft=r.get("by_aircraft"),
+          first={kind: got.violations.get(f"robust_{kind}", []) for kind in KINDS})
     if isinstance(d, Delays):
         figures["one_delay_schedules"] = r.get("one_delay_schedules", 0)
         figures["schedules_flown"] = r.get("schedules_flown", 0)
     stats = {"disturbance": d.as_dict(), "robustness": tally.as_dict(), "kernel": figures}
     if request.store is not None:
-        stats["store"] = {"chunks": got.chunks, "chunks_resumed": got.resumed, "chunks_computed": got.computed,
-                          "violations_stored": got.stored_violations}
+        stats["store"] = store_stats(got)
     return Report(got.tally, tally.first, {}, stats=stats, complete=got.complete,
                   verdict=VIOLATION if tally.configurations > tally.robust else HOLDS,
                   witnesses={kind: w for kind, w in tally.witnesses.items() if w})

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import resource
 
-from checkers.explore.engines._campaign import exclusive_options, run_as_campaign
+from checkers.explore.engines._campaign import exclusive_options, run_as_campaign, run_tally_chunks, store_stats
 from checkers.explore.engines.base import (
     ENGINES,
     ChunkInterrupts,
@@ -163,48 +163,21 @@ class KernelEngine(Engine):
         chunk is a Dask task.  Signals are held to the end of a chunk, so what is committed
         is what is counted.
         """
-        from checkers.campaigns.executors import DaskExecutor, InlineExecutor, run_tally_campaign
-        from checkers.campaigns.jobs import Job, share_context
+        from checkers.campaigns.jobs import Job
         from checkers.explore import kernel
 
         job = Job.of(lattice=request.lattice, n=request.n, min_len=request.min_len, fuel=request.fuel,
                      resolver_name=request.resolver_name, resolver=request.resolver, engine="kernel",
                      min_distance=request.min_distance, margins=request.margins)
-        threads = kernel.thread_count(request.workers)
-        if request.scheduler is None:
-            share_context(job, request.lattice, request.space)
-        with ChunkInterrupts() as interrupts:
-            try:
-                compile_seconds = kernel.ensure_compiled()
-                interrupts.check()
-            except KeyboardInterrupt:
-                return Report(Tally(request.lattice), complete=False)
-            executor = (DaskExecutor(address=request.scheduler) if request.scheduler is not None
-                        else InlineExecutor(ahead=True))
-            try:
-                got = run_tally_campaign(job, request.indices, store=request.store, executor=executor,
-                                         threads=threads, max_violations=request.max_violations,
-                                         show_progress=request.progress,
-                                         desc=f"N={request.n} {request.resolver_name} kernel/store",
-                                         check=interrupts.check)
-            finally:
-                executor.close()
+        got, figures = run_tally_chunks(request, job, compile=kernel.ensure_compiled,
+                                        desc=f"N={request.n} {request.resolver_name} kernel/store")
+        if got is None:
+            return Report(Tally(request.lattice), complete=False)
         first = min((v[0] for v in got.violations.values() if v), default=None)
         report = Report(got.tally, first, got.violations, complete=got.complete)
-        done = got.tally.configurations
-        figures = {
-            "threads": threads if request.scheduler is None else None,
-            "us_per_configuration": 1e6 * got.seconds / done if done and got.computed else None,
-            "compile_seconds": round(compile_seconds, 3),
-            "peak_memory_mb": round(_peak_mib(), 1),
-        }
-        if request.scheduler is not None:
-            figures["cluster_workers"] = executor.workers
         if got.overflow:
             figures["simulator_fallbacks"] = got.overflow
-        report.stats = {"kernel": figures,
-                        "store": {"chunks": got.chunks, "chunks_resumed": got.resumed, "chunks_computed": got.computed,
-                                  "violations_stored": got.stored_violations}}
+        report.stats = {"kernel": figures, "store": store_stats(got)}
         return report
 
     def _on_cluster(self, request: Request) -> Report:
