@@ -113,13 +113,13 @@ def int_at_least(minimum: int) -> Callable[[str], int]:
 
 
 positive_int = int_at_least(1)
+nonnegative_int = int_at_least(0)
 
 
 def sample_size(text: str) -> int | None:
     """A sample-size option (``--fuel-sample``, ``--robustness-sample`` ...): a positive count,
     or ``all`` (exhaustive, ``None``)."""
     return None if text == "all" else positive_int(text)
-nonnegative_int = int_at_least(0)
 
 
 def check_seconds(value: float, *, option: str) -> float:
