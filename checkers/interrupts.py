@@ -27,6 +27,12 @@ piece below answers a failure that was seen (``git log -S _Interrupted``, ``-S c
   numba's compiler (which swallowed it) or in a thread pool's wait: :class:`ChunkInterrupts`
   holds the signals and the engine checks between chunks (issue 21's kernel Ctrl-C).
 
+* **Interrupts held through a first compile.**  A signal that landed inside numba's
+  compiler (in llvmlite's object-cache callback) left the function's code library
+  half-built, and every later call in the process failed (issue 27, found by a test's
+  SIGALRM on a clean machine).  :func:`deferred_interrupts` holds every signal until the
+  compile is done and cached, then raises one ``KeyboardInterrupt``.
+
 Not covered: a Ctrl-C while a command module is still being imported (before
 :func:`run_interruptible` is entered, e.g. the first second of ``prove-pairwise`` on a
 loaded machine, while ``proofs`` loads z3) ends with Python's own KeyboardInterrupt
@@ -48,7 +54,8 @@ import signal
 import sys
 from typing import Iterator
 
-__all__ = ["ChunkInterrupts", "Z3_INTERRUPTED", "guard_z3_interrupts", "interrupted", "is_interrupt", "run_interruptible"]
+__all__ = ["ChunkInterrupts", "Z3_INTERRUPTED", "deferred_interrupts", "guard_z3_interrupts", "interrupted", "is_interrupt",
+           "run_interruptible"]
 
 
 class _Interrupted:
@@ -259,12 +266,15 @@ class ChunkInterrupts:
 
     SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
 
-    def __init__(self) -> None:
+    def __init__(self, *, insist: bool = True) -> None:
+        #: ``insist``: a second signal raises at once.  Off where raising can only do harm
+        #: (:func:`deferred_interrupts`: inside numba's compiler).
+        self.insist = insist
         self.pending = False
         self._saved: dict = {}
 
     def _hold(self, signum, frame) -> None:  # noqa: ARG002 - signal API
-        if self.pending:
+        if self.pending and self.insist:
             raise KeyboardInterrupt("interrupted twice")
         self.pending = True
 
@@ -296,3 +306,25 @@ class ChunkInterrupts:
             except (ValueError, OSError, TypeError):  # pragma: no cover - restored from the main thread
                 pass
         self._saved.clear()
+
+
+@contextlib.contextmanager
+def deferred_interrupts() -> Iterator[None]:
+    """Ctrl-C, SIGTERM and SIGHUP held for the whole block, then raised as one
+    ``KeyboardInterrupt`` after it (however many arrived).
+
+    For numba's first compile of a kernel: an exception raised inside the compiler lands in
+    llvmlite's C callbacks and leaves the function's code library half-built, so that every
+    later call in the process fails ("no compiled object yet for <Library ...>"; issue 27).
+    A compile takes seconds, so holding the signal that long is the lesser harm.  Only the
+    main thread can hold signals; elsewhere this only raises afterwards for a signal that
+    arrived.
+    """
+    held = ChunkInterrupts(insist=False)
+    try:
+        with held:
+            yield
+    finally:
+        if held.pending:  # also when the block failed: the run was interrupted all the same
+            _Interrupted.flag = True
+    held.check()

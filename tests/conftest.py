@@ -24,6 +24,28 @@ def pytest_configure(config: pytest.Config) -> None:
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Every numba kernel compiled (or loaded from its cache) once, before any test runs.
+
+    On a new machine the first compile takes a minute or more on 2 cores.  Left to the
+    tests, it fell inside whichever test came first: inside a subprocess's time limit, or
+    inside an in-process time budget (issue 27).  Children inherit the cache (numba's
+    ``__pycache__`` beside the sources, or ``NUMBA_CACHE_DIR``), so they load it.
+    """
+    try:
+        from checkers.explore.kernel import ensure_compiled, unavailable
+    except ImportError:  # a branch without the kernel
+        return
+    if unavailable() is not None:  # no numba: the kernel's tests skip
+        return
+    from checkers.explore.kernel.disturbance import ensure_disturbance_compiled
+    from checkers.probability.warm import ensure_probability_compiled
+
+    ensure_compiled(announce=True)
+    ensure_disturbance_compiled(announce=True)
+    ensure_probability_compiled(announce=True)
+
+
 def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption("--run-slow", action="store_true", default=False,
                      help="also run the tests marked slow (minutes each; .ci/run does)")

@@ -427,25 +427,70 @@ def test_no_private_attribute_is_reached_across_modules():
     assert found == []
 
 
+_HELD = """
+import signal, sys, time
+from checkers.explore.engines import base
+from checkers.interrupts import deferred_interrupts
+before = signal.getsignal(signal.SIGINT)
+with base.ChunkInterrupts() as held:
+    print("ready 1", flush=True)
+    deadline = time.monotonic() + 30
+    while not held.pending and time.monotonic() < deadline:
+        time.sleep(0.001)
+    print("held" if held.pending else "not held", flush=True)  # held, not raised mid-chunk
+    try:
+        held.check()
+        print("check passed")
+    except KeyboardInterrupt:
+        print("check raised", flush=True)
+    try:
+        print("ready 2", flush=True)
+        time.sleep(30)
+        print("second not raised")
+    except KeyboardInterrupt:
+        print("second raised", flush=True)  # the user insists: at once
+print("restored" if signal.getsignal(signal.SIGINT) is before else "not restored", flush=True)
+try:
+    with deferred_interrupts():  # inside a compile: every signal held to the end of the block
+        print("ready 3", flush=True)
+        time.sleep(1.0)
+        print("ready 4", flush=True)
+        time.sleep(1.0)
+        print("block ended", flush=True)
+    print("deferred not raised")
+except KeyboardInterrupt:
+    print("deferred raised", flush=True)
+"""
+
+
 def test_chunk_interrupts_hold_a_signal_to_the_next_check_and_a_second_one_raises():
+    """In a child process (no test sends a signal to its own process: issue 27): the first
+    SIGINT is held to the next check, a second raises at once; under ``deferred_interrupts``
+    two signals are both held to the end of the block, then raise once."""
+    import os
     import signal
+    import subprocess
+    import sys
 
-    import time
+    root = Path(__file__).resolve().parent.parent
+    env = {**os.environ, "PYTHONPATH": str(root) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    proc = subprocess.Popen([sys.executable, "-c", _HELD], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    lines = []
+    try:
+        for line in proc.stdout:
+            lines.append(line.strip())
+            if line.startswith("ready"):
+                proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert lines == ["ready 1", "held", "check raised", "ready 2", "second raised", "restored", "ready 3", "ready 4",
+                     "block ended", "deferred raised"], (lines, proc.stderr.read())
+    assert proc.returncode == 0
 
-    before = signal.getsignal(signal.SIGINT)
-    with base.ChunkInterrupts() as held:
-        # signal.raise_signal: to this (main) thread, handled at the next bytecode; the wait
-        # only bounds a lost signal (a sleep returns early to run the handler)
-        signal.raise_signal(signal.SIGINT)
-        deadline = time.monotonic() + 5
-        while not held.pending and time.monotonic() < deadline:
-            time.sleep(0.001)
-        assert held.pending  # held, not raised mid-chunk
-        with pytest.raises(KeyboardInterrupt):
-            held.check()
-        with pytest.raises(KeyboardInterrupt):  # the user insists: at once
-            signal.raise_signal(signal.SIGINT)
-            time.sleep(5)
-    assert signal.getsignal(signal.SIGINT) is before
+
+def test_chunk_interrupts_check_nothing_pending():
     with base.ChunkInterrupts() as quiet:
         quiet.check()  # nothing pending: no exception

@@ -3,6 +3,7 @@
 The exit-status contract (docs/errors.md), for any argument vector:
 
 * the status is one of 0, 1, 2, 3 (130 only on an interrupt, which the fuzz never sends);
+* a value that must be refused is refused within :data:`BUDGET` seconds;
 * no ``Traceback`` on stderr, whatever the status;
 * on 2, exactly one line on stderr, and the sandbox directory is exactly as before: no
   file changed, none created or removed.
@@ -11,8 +12,8 @@ The commands are read from ``pyproject.toml`` ``[project.scripts]``: one merged 
 fuzzed with :data:`GENERIC` until it gets its own entry in :data:`SPECS` (add one: a cheap
 valid ``base`` and its options' odd values); one whose module is not importable on this
 branch is skipped.  Commands run in-process (``main(argv)``, stdout and stderr captured),
-each example under a :data:`BUDGET`-second alarm; the subprocess cases (pipes, signals)
-are in ``tests/test_hardening.py``.
+each example timed (no alarm: no signal is ever sent to the test process, see
+:func:`run_in_process`); the subprocess cases (pipes, signals) are in ``tests/test_hardening.py``.
 
 Input files are drawn too: lattice JSON, rules (TOML or JSON) and traces (the committed
 ones with one field set to a value of the wrong type or range, or deleted), binary junk,
@@ -28,7 +29,6 @@ import importlib
 import io
 import json
 import os
-import signal
 import sqlite3
 import tempfile
 import time
@@ -340,12 +340,20 @@ class Sandbox:
 
 
 # -- running a command in-process -------------------------------------------------------
-class _Slow(BaseException):
-    """The example ran past :data:`BUDGET` (raised by SIGALRM)."""
+# No signal is sent to this process to cut an example short (issue 27): a SIGALRM that
+# landed inside numba's first compile, in an llvmlite C callback, left the kernel broken
+# for the rest of the session.  The compiled kernels are built first (:func:`_compiled_first`),
+# then each example is timed as it runs: one that takes more than BUDGET counts as slow.
+@pytest.fixture(scope="module", autouse=True)
+def _compiled_first():
+    """Every numba kernel a fuzzed command may call, compiled (or loaded) before any timing."""
+    from checkers.explore.kernel import ensure_compiled
+    from checkers.explore.kernel.disturbance import ensure_disturbance_compiled
+    from checkers.probability.warm import ensure_probability_compiled
 
-
-def _alarm(signum, frame):  # noqa: ARG001
-    raise _Slow
+    ensure_compiled(announce=False)
+    ensure_disturbance_compiled(announce=False)
+    ensure_probability_compiled(announce=False)
 
 
 @dataclass
@@ -355,21 +363,16 @@ class Outcome:
     err: str
     seconds: float
 
+    @property
+    def slow(self) -> bool:
+        return self.seconds > BUDGET
+
 
 def run_in_process(main: Callable[[list[str]], int], argv: list[str]) -> Outcome:
     out, err = io.StringIO(), io.StringIO()
-    previous = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, BUDGET)
     started = time.perf_counter()
-    status: int | None = None
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            status = main(argv)
-    except _Slow:
-        status = None
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = main(argv)
     return Outcome(status, out.getvalue(), err.getvalue(), time.perf_counter() - started)
 
 
@@ -413,10 +416,12 @@ def _check(command: str, main, spec: Spec, tokens: list[str], files: dict, seen:
         after = box.snapshot()
     seen["examples"] += 1
     where = f"{command} {argv!r}\nstderr: {outcome.err[-2000:]}"
-    if outcome.status is None:
+    if outcome.slow:
         seen["slow"] += 1
-        assert not spec.must_refuse, f"not refused within {BUDGET} s: {where}"
-        return
+        assert not spec.must_refuse, f"not refused within {BUDGET} s ({outcome.seconds:.1f} s): {where}"
+    if os.environ.get("AAM_FUZZ_TIMES"):  # where the fuzz's time goes: one line per example
+        with open(os.environ["AAM_FUZZ_TIMES"], "a") as log:
+            log.write(f"{outcome.seconds:.2f}\t{outcome.status}\t{command} {' '.join(tokens)}\n")
     seen[outcome.status] = seen.get(outcome.status, 0) + 1
     assert outcome.status in (0, 1, 2, 3), f"exit {outcome.status}: {where}"
     assert "Traceback" not in outcome.err, where

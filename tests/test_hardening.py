@@ -483,24 +483,35 @@ def test_ctrl_c_during_prove_pairwise_is_130_not_unknown():
     assert time.monotonic() - started < 15  # stopped, not run to the end
 
 
-def test_ctrl_c_inside_a_z3_query_interrupts_it(capsys):
+_HARD_QUERY = """
+import sys, z3
+from checkers.cli.common import entry_point, guard_z3_interrupts
+guard_z3_interrupts()
+def hard_query(argv):
+    x, y, z = z3.BitVecs("x y z", 64)
+    solver = z3.Solver()
+    solver.add(x * y * z == 0x123456789ABCDEF1FF, x > 1, y > 1, z > 1, x * y != z * z + 3, x % 7 == 3)
+    print("querying", file=sys.stderr, flush=True)
+    print(solver.check())
+    return 0
+sys.exit(entry_point("demo", hard_query)([]))
+"""
+
+
+def test_ctrl_c_inside_a_z3_query_interrupts_it():
     """Z3 used to catch the signal itself and answer "unknown"; now the query stops and the
-    command exits 130 (the watcher thread interrupts Z3, the main thread raises)."""
-    z3 = pytest.importorskip("z3")
-    guard_z3_interrupts()
-
-    def hard_query(argv):
-        x, y, z = z3.BitVecs("x y z", 64)
-        solver = z3.Solver()
-        solver.add(x * y * z == 0x123456789ABCDEF1FF, x > 1, y > 1, z > 1, x * y != z * z + 3, x % 7 == 3)
-        threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
-        solver.check()
-        return 0
-
-    started = time.perf_counter()
-    assert entry_point("demo", hard_query)([]) == 130
-    assert time.perf_counter() - started < 20
-    assert capsys.readouterr().err == "demo: interrupted\n"
+    command exits 130 (the watcher thread interrupts Z3, the main thread raises).  The
+    signal goes to a child process, never to the test's own (issue 27)."""
+    pytest.importorskip("z3")
+    proc = _popen([sys.executable, "-c", _HARD_QUERY])
+    started = time.monotonic()
+    assert proc.stderr.readline() == "querying\n"  # in the query (it takes minutes)
+    time.sleep(0.5)
+    assert proc.poll() is None, "the query ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and time.monotonic() - started < 30, (out, err)
+    assert err == "demo: interrupted\n" and out == "", (out, err)
 
 
 def test_sigterm_is_an_interrupt_too():

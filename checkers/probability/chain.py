@@ -181,10 +181,10 @@ def _rules_tuple(a: dict) -> tuple:
 
 def compiled_chain(scenario: Scenario, resolver, *, fuel: int, arguments: dict | None = None) -> Chain:
     """The chain of ``scenario`` built in native code (see :func:`compiled_refusal`)."""
-    from checkers.explore.kernel import ensure_compiled
     from checkers.probability import _compiled
+    from checkers.probability.warm import ensure_probability_compiled
 
-    ensure_compiled()
+    ensure_probability_compiled()
     if arguments is None:
         from checkers.explore.kernel import _tables
 

@@ -68,10 +68,10 @@ class ExactEngine(ProbabilityEngine):
 
     # -- compiled, floats: blocks of configurations in native code --------------------
     def _compiled_blocks(self, request: ProbabilityRequest) -> Iterator[ConfigProbability]:
-        from checkers.explore.kernel import ensure_compiled
         from checkers.probability import _compiled
+        from checkers.probability.warm import ensure_probability_compiled
 
-        ensure_compiled()
+        ensure_probability_compiled()
         args = kernel_arguments(request.space, request.resolver, request.fuel)
         tb = args["tables"]
         rules = _rules_tuple(args)

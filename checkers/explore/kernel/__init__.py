@@ -141,41 +141,87 @@ _COMPILED = threading.Lock()
 _ready = False
 
 
-def _cache_present(names: Sequence[str]) -> bool:
+def _cache_present(names: Sequence[str], module=None) -> bool:
     """Whether numba's cache holds machine code of every compiled function in ``names``."""
-    from checkers.explore.kernel import _compiled
-
+    if module is None:
+        from checkers.explore.kernel import _compiled as module
     try:
         from pathlib import Path
 
-        path = Path(_compiled.fly_rows._cache.cache_path)
+        path = Path(getattr(module, names[0])._cache.cache_path)
         return all(any(path.glob(f"*{name}*.nbi")) for name in names)
     except Exception:  # pragma: no cover - numba internals moved: announce to be safe
         return False
 
 
-def compile_announced(what: str, names: Sequence[str], warm: Callable[[], None], *, announce: bool) -> float:
-    """Run ``warm()`` (the first calls of the compiled functions ``names``); seconds spent.
+def _drop_cache(module) -> int:
+    """Delete numba's cache files of ``module`` (index and machine code); how many."""
+    from pathlib import Path
+
+    dropped = 0
+    for name in dir(module):
+        cache = getattr(getattr(module, name), "_cache", None)
+        path = getattr(cache, "cache_path", None)
+        if path is None:
+            continue
+        stem = Path(module.__file__).stem
+        for file in Path(path).glob(f"{stem}.*.nb[ic]"):
+            try:
+                file.unlink()
+                dropped += 1
+            except OSError:
+                pass
+        break  # one cache directory per module
+    return dropped
+
+
+def _cache_misses(names: Sequence[str], module) -> int:
+    """Compiles of ``names`` that found no usable cache, so far in this process."""
+    try:
+        return sum(sum(getattr(module, name).stats.cache_misses.values()) for name in names)
+    except AttributeError:  # pragma: no cover - numba internals moved
+        return 0
+
+
+def compile_announced(what: str, names: Sequence[str], warm: Callable[[], None], *, announce: bool,
+                      module=None) -> float:
+    """Run ``warm()`` (the first calls of the compiled functions ``names`` of ``module``,
+    by default the kernel's ``_compiled``); seconds spent.
 
     A compilation (no cache yet: first run after install or after the kernel changed) is
     announced on stderr before it starts, since it takes about ten seconds, and its time
     after it ends (also when a stale cache was recompiled).
-    """
-    from checkers.explore.kernel import _compiled
 
-    cached = _cache_present(names)
-    if announce and not cached:
-        print(f"aam-verify: compiling the {what} (first run only, about 10 s; numba caches it)...",
-              file=sys.stderr, flush=True)
-    start = time.perf_counter()
-    warm()
-    seconds = time.perf_counter() - start
-    try:  # a stale cache (the kernel changed since) is recompiled: say so afterwards
-        missed = any(getattr(_compiled, name).stats.cache_misses for name in names)
-    except AttributeError:  # pragma: no cover - numba internals moved
-        missed = False
-    if announce and (not cached or missed):
-        print(f"aam-verify: {what} compiled in {seconds:.1f} s (cached for later runs)", file=sys.stderr, flush=True)
+    Ctrl-C, SIGTERM and SIGHUP are held until ``warm()`` returns (:func:`deferred_interrupts`):
+    an exception raised inside numba's compiler leaves the function broken for the rest of
+    the process.  If ``warm()`` fails all the same (an unreadable cache file), the module's
+    cache files are dropped and it is tried once more, which compiles from the source.
+    A held interrupt is raised when the compile is done (and cached); the caller's "ready"
+    flag stays unset, so the next call loads the cache (no announcement) and goes on.
+    """
+    from checkers.interrupts import deferred_interrupts
+
+    if module is None:
+        from checkers.explore.kernel import _compiled as module
+    with deferred_interrupts():  # from before the announcement: a signal after it is held too
+        cached = _cache_present(names, module)
+        if announce and not cached:
+            print(f"aam-verify: compiling the {what} (first run only, about 10 s; numba caches it)...",
+                  file=sys.stderr, flush=True)
+        misses_before = _cache_misses(names, module)
+        start = time.perf_counter()
+        try:
+            warm()
+        except Exception:
+            if not _drop_cache(module):
+                raise
+            warm()
+        seconds = time.perf_counter() - start
+        # a stale cache (the kernel changed since) is recompiled: say so afterwards
+        missed = _cache_misses(names, module) > misses_before
+        if announce and (not cached or missed):
+            print(f"aam-verify: {what} compiled in {seconds:.1f} s (cached for later runs)", file=sys.stderr,
+                  flush=True)
     return seconds
 
 
