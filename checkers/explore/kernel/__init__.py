@@ -206,7 +206,7 @@ def compile_announced(what: str, names: Sequence[str], warm: Callable[[], None],
     with deferred_interrupts():  # from before the announcement: a signal after it is held too
         cached = _cache_present(names, module)
         if announce and not cached:
-            print(f"aam-verify: compiling the {what} (first run only, about 10 s; numba caches it)...",
+            print(f"aam-verify: compiling the {what} (first run only, 10 s to 2 min; numba caches it)...",
                   file=sys.stderr, flush=True)
         misses_before = _cache_misses(names, module)
         start = time.perf_counter()
