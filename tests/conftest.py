@@ -39,7 +39,7 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     if unavailable() is not None:  # no numba: the kernel's tests skip
         return
     from checkers.explore.kernel.disturbance import ensure_disturbance_compiled
-    from checkers.probability.warm import ensure_probability_compiled
+    from checkers.probability.chain import ensure_probability_compiled
 
     ensure_compiled(announce=True)
     ensure_disturbance_compiled(announce=True)

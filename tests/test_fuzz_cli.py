@@ -349,7 +349,7 @@ def _compiled_first():
     """Every numba kernel a fuzzed command may call, compiled (or loaded) before any timing."""
     from checkers.explore.kernel import ensure_compiled
     from checkers.explore.kernel.disturbance import ensure_disturbance_compiled
-    from checkers.probability.warm import ensure_probability_compiled
+    from checkers.probability.chain import ensure_probability_compiled
 
     ensure_compiled(announce=False)
     ensure_disturbance_compiled(announce=False)

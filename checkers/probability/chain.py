@@ -19,6 +19,7 @@ bits ``k·b …``: ``p·6 + h + 1``, 0 once landed).
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Sequence
@@ -30,7 +31,7 @@ from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE
 from models.state import Scenario, State, initial_state
 
 __all__ = ["Chain", "LOS", "SAFE_END", "FUEL", "reference_chain", "compiled_chain", "compiled_refusal",
-           "key_bits", "pack", "solve_floats", "solve_exact", "branch_weights"]
+           "ensure_probability_compiled", "key_bits", "pack", "solve_floats", "solve_exact", "branch_weights"]
 
 #: Absorbing children of a branch; a state of the chain is an index >= 0.
 LOS, SAFE_END, FUEL = -1, -2, -3
@@ -182,7 +183,6 @@ def _rules_tuple(a: dict) -> tuple:
 def compiled_chain(scenario: Scenario, resolver, *, fuel: int, arguments: dict | None = None) -> Chain:
     """The chain of ``scenario`` built in native code (see :func:`compiled_refusal`)."""
     from checkers.probability import _compiled
-    from checkers.probability.warm import ensure_probability_compiled
 
     ensure_probability_compiled()
     if arguments is None:
@@ -263,3 +263,47 @@ def solve_exact(chain: Chain, p: Fraction) -> tuple[Fraction, Fraction]:
         los[s], fe[s] = x, y
     d0 = b ** (n * F)
     return Fraction(los[0], d0), Fraction(fe[0], d0)
+
+
+# -- compiled once per process ------------------------------------------------------
+# The probability kernel's functions used to compile on their first call, wherever that
+# fell: inside a worker thread, or under a signal that landed in numba's compiler and left
+# the function broken for the rest of the process (issue 27).
+_LOCK = threading.Lock()
+_ready = False
+
+
+def ensure_probability_compiled(*, announce: bool = True) -> float:
+    """Compile (or load from numba's cache) the probability kernel once; seconds spent.
+
+    Complexity: a few seconds the first time on a machine (numba's cache), then a load.
+    """
+    global _ready
+    with _LOCK:
+        if _ready:
+            return 0.0
+        from checkers.explore.kernel import compile_announced, ensure_compiled
+        from checkers.probability import _compiled
+        from models.lattice import hex_lattice
+        from models.traffic import ConfigurationSpace
+        from resolvers.registry import make_resolver
+
+        seconds = ensure_compiled(announce=announce)
+
+        def warm() -> None:  # the calls compiled_chain, solve_floats and ExactEngine make
+            space = ConfigurationSpace(hex_lattice(1), 2, min_len=1)
+            args = kernel_arguments(space, make_resolver("implicit"), 3)
+            rules = _rules_tuple(args)
+            weights = branch_weights([0.1], 2)
+            S, _, _, _, first, _, child, mask = _compiled.explore(2, np.array([0, 1]), np.array([1, 0]), *rules)
+            _compiled.solve(S, first, child, mask, weights, _compiled.popcounts(2), np.empty((S, 1)),
+                            np.empty((S, 1)))
+            tb = args["tables"]
+            out = [np.empty((1, 1)), np.empty((1, 1)), np.empty(1, np.int64), np.empty(1, np.int64)]
+            _compiled.block(np.zeros(1, np.int64), 2, tb.ways, tb.gstart, tb.glen, tb.plan_o, tb.plan_d, *rules,
+                            weights, *out)
+
+        seconds += compile_announced("probability kernel", ("explore", "solve", "block"), warm, announce=announce,
+                                     module=_compiled)
+        _ready = True
+        return seconds

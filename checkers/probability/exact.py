@@ -24,6 +24,7 @@ from checkers.probability.chain import (
     branch_weights,
     compiled_chain,
     compiled_refusal,
+    ensure_probability_compiled,
     kernel_arguments,
     reference_chain,
     solve_exact,
@@ -69,7 +70,6 @@ class ExactEngine(ProbabilityEngine):
     # -- compiled, floats: blocks of configurations in native code --------------------
     def _compiled_blocks(self, request: ProbabilityRequest) -> Iterator[ConfigProbability]:
         from checkers.probability import _compiled
-        from checkers.probability.warm import ensure_probability_compiled
 
         ensure_probability_compiled()
         args = kernel_arguments(request.space, request.resolver, request.fuel)
