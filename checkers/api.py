@@ -117,6 +117,15 @@ class SafetyOptions:
     delays: int | None = None
     #: SPEC §10: one non-compliant aircraft, ``"any"`` (each in turn) or an aircraft number.
     noncompliant: int | str | None = None
+    #: Statistical model checking (docs/smc.md): ``smc`` with one of ``epsilon``, ``max_p_los``,
+    #: ``relative_error``; ``confidence`` (0.95), ``indifference`` (R/10), ``max_samples`` (10⁶).
+    smc: bool = False
+    confidence: float | None = None
+    epsilon: float | None = None
+    max_p_los: float | None = None
+    indifference: float | None = None
+    relative_error: float | None = None
+    max_samples: int | None = None
 
 
 #: Defaults of the options that are refused where they would be ignored (``None`` = not given).
@@ -157,7 +166,7 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
         raise OptionError(spell("{engine} and {resolver} are names (strings)", spelling))
     if o.max_traces is not None and o.traces is None:
         raise OptionError(spell("{max_traces} limits {traces}: give {traces:DIR} too", spelling))
-    if o.seed is not None and o.sample is None:
+    if o.seed is not None and o.sample is None and not o.smc:
         raise OptionError(spell("{seed} is the seed of {sample}: give {sample:K} too", spelling))
     if o.resolver != "strategic" and not o.oracle:
         for name in ("solver", "time_limit"):
@@ -473,7 +482,7 @@ def _recompute_records(r: _Run) -> Iterator[dict]:
     # The chunk engine of the engine that ran (the summary engine's explorer streams as ``explicit``).
     name = {"summary": "explicit"}.get(r.choice.engine.name, r.choice.engine.name)
     engine, _ = CHUNK_ENGINES[name if name in CHUNK_ENGINES else "simulate"]
-    exhaustive = o.sample is None and len(indices) == len(r.space)
+    exhaustive = o.sample is None and len(indices) == r.space.count
     confs = iter(r.space) if exhaustive else (r.space.unrank(i) for i in indices)
     results = engine(lattice=lattice, configurations=confs, resolver=r.resolver, fuel=o.fuel)
     optima = _optima(o, r.space, indices) if o.oracle else None
@@ -579,11 +588,16 @@ def run_safety(options: SafetyOptions, *, spelling: Mapping[str, str] | None = N
 
     started = time.perf_counter()
     o = safety_options(options, spelling=spelling)
+    from checkers.smc.run import smc_options
+
+    smc = smc_options(o, spelling=spelling)
     _check_outputs(o, spelling)  # before any input is read at length, any file opened or created
     lattice = _lattice(o.lattice)
     space = ConfigurationSpace(lattice, o.n, min_len=o.min_len)
     resolver = _resolver(o)
-    indices = range(len(space)) if o.sample is None else space.sample_indices(o.sample, o.seed)
+    if smc is not None:
+        return _run_smc(o, smc, space, resolver, started, spelling)
+    indices = range(space.count) if o.sample is None else space.sample_indices(o.sample, o.seed)
     engine_opts = {k: v for k in engine_options() if (v := getattr(o, k, None)) is not None and v is not False}
     request = Request(space=space, resolver=resolver, fuel=o.fuel, indices=indices,
                       records=o.results is not None or o.oracle, store=o.store, scheduler=o.scheduler,
@@ -663,6 +677,39 @@ def _execute(o: SafetyOptions, request, choice, started: float, spelling) -> Saf
                         oracle_errors=errors, _run=_Run(report=report, summary=summary, oracle_errors=errors, **context))
 
 
+def _run_smc(o: SafetyOptions, smc, space, resolver, started: float, spelling) -> SafetyReport:
+    """``smc``: :func:`checkers.smc.run.run_smc`, its records and traces written as for any check."""
+    from checkers.atomic import AtomicText
+    from checkers.explore.engines.base import EngineChoice, engine_named
+    from checkers.smc.run import run_smc
+    from checkers.traces.writer import TraceWriter, traces_folder
+
+    disturbance = disturbance_from(o.delays, o.noncompliant, o.n, spelling=spelling)
+    results_file = AtomicText(o.results, option=spell("{results}", spelling)) if o.results is not None else None
+    traces = TraceWriter(traces_folder(o.traces, option=spell("{traces}", spelling)), lattice=space.lattice,
+                         resolver=resolver, resolver_name=resolver.name, fuel=o.fuel, min_len=o.min_len,
+                         max_per_kind=o.max_traces)
+    try:
+        got = run_smc(options=o, smc=smc, space=space, resolver=resolver, disturbance=disturbance, spelling=spelling,
+                      started=started, traces=traces,
+                      on_record=None if results_file is None else
+                      lambda r: results_file.write(json.dumps(record_json(r, space.lattice)) + "\n"))
+    except BaseException:
+        if results_file is not None:
+            results_file.discard()
+        raise
+    if results_file is not None:
+        results_file.commit()
+    summary = got.summary
+    summary.update(traces=traces.written, traces_dir=None if traces.folder is None else str(traces.folder),
+                   engine_choice={"engine": summary["engine"], "auto": o.engine == "auto", "skipped": []})
+    choice = EngineChoice(engine_named(summary["engine"]), automatic=o.engine == "auto")
+    run = _Run(options=o, space=space, resolver=resolver, indices=range(summary["configurations"]), choice=choice,
+               report=None, summary=summary, results_path=None if o.results is None else Path(o.results))
+    return SafetyReport(summary["verdict"], dict(summary.get("outcomes", {})), summary["configurations"],
+                        summary["first_violation"], summary["engine"], summary["engine_choice"], _run=run)
+
+
 def _summary(o, lattice, space, resolver, choice, report, traces, oracle, started: float, spelling) -> dict:
     """The ``--json`` summary: the run's parameters, the engine's figures, what was written."""
     rules_doc = resolver.describe()
@@ -680,7 +727,7 @@ def _summary(o, lattice, space, resolver, choice, report, traces, oracle, starte
         "engine_choice": choice.as_dict(spelling),
         "verdict": report.verdict,
         "rules": rules_doc.get("name") if isinstance(rules_doc, dict) else None,
-        "space": len(space),
+        "space": space.count,
         "sample": None if o.sample is None else {"k": o.sample, "seed": o.seed},
         "first_violation": report.first_violation,
         "traces": traces.written,

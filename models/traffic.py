@@ -18,7 +18,11 @@ from typing import Iterator, Sequence
 from .errors import ConfigurationError
 from .lattice import Lattice
 
-__all__ = ["FlightPlan", "Configuration", "ConfigurationSpace", "flight_plans"]
+__all__ = ["FlightPlan", "Configuration", "ConfigurationSpace", "flight_plans", "SAMPLE_RANGE_LIMIT"]
+
+#: From this many configurations on, ``len(range(count))`` overflows a C ``ssize_t`` and
+#: :meth:`ConfigurationSpace.sample_indices` draws by ``randrange`` instead (SPEC §2).
+SAMPLE_RANGE_LIMIT = 1 << 63
 
 
 @dataclass(frozen=True, order=True)
@@ -132,11 +136,14 @@ class ConfigurationSpace:
         return self._completions
 
     def __len__(self) -> int:
-        return self._completions[self.n][0]
+        # Python's len() stops at 2**63 - 1 (OverflowError beyond): use :attr:`count` there.
+        return self.count
 
     @property
     def count(self) -> int:
-        return len(self)
+        """The number of configurations, an exact integer of any size (``len()`` overflows
+        from 2⁶³ on)."""
+        return self._completions[self.n][0]
 
     def __iter__(self) -> Iterator[Configuration]:
         groups = self.groups
@@ -172,7 +179,7 @@ class ConfigurationSpace:
         plan_o = np.array([p.origin for p in self.plans], dtype=np.int64)
         plan_d = np.array([p.destination for p in self.plans], dtype=np.int64)
         if indices is not None:
-            idx = np.array([[self.plans.index(p) for p in self.unrank(i).plans] for i in indices], dtype=np.int64)
+            idx = np.array([self.plan_ids(i) for i in indices], dtype=np.int64)
             idx = idx.reshape(len(indices), self.n)
         else:
             starts = []
@@ -200,26 +207,8 @@ class ConfigurationSpace:
         return plan_o[idx], plan_d[idx]
 
     def unrank(self, index: int) -> Configuration:
-        """The configuration at canonical position ``index``.  Complexity :math:`O(N·G)`."""
-        total = len(self)
-        if not 0 <= index < total:
-            raise ConfigurationError(f"configuration index {index} is out of range 0..{total - 1}")
-        ways = self._completions
-        rest = index
-        chosen: list[FlightPlan] = []
-        g = 0
-        for k in range(self.n, 0, -1):
-            while True:
-                block = ways[k - 1][g + 1]
-                group = self.groups[g]
-                if rest < block * len(group):
-                    chosen.append(group[rest // block])
-                    rest %= block
-                    g += 1
-                    break
-                rest -= block * len(group)
-                g += 1
-        return Configuration(tuple(chosen), index)
+        """The configuration at canonical position ``index``.  Complexity :math:`O(N + G)`."""
+        return Configuration(tuple(self.plans[p] for p in self.plan_ids(index)), index)
 
     def rank(self, plans: Sequence[FlightPlan]) -> int:
         """The canonical index of a configuration given by its plans (inverse of
@@ -245,12 +234,66 @@ class ConfigurationSpace:
             g = gc + 1
         return index
 
+    def plan_ids(self, index: int) -> list[int]:
+        """Positions in :attr:`plans` of configuration ``index``'s plans, canonical order.
+
+        :meth:`unrank` without building the configuration: exact integers whatever the size
+        of the space (the compiled kernel's input for spaces beyond its 64-bit indices).
+        Complexity :math:`O(N + G)` big-integer operations.
+        """
+        total = self.count
+        if not 0 <= index < total:
+            raise ConfigurationError(f"configuration index {index} is out of range 0..{total - 1}")
+        ways = self._completions
+        starts = self._group_starts
+        rest = index
+        out: list[int] = []
+        g = 0
+        for k in range(self.n, 0, -1):
+            row = ways[k - 1]
+            while True:
+                block = row[g + 1]
+                size = len(self.groups[g])
+                if rest < block * size:
+                    q, rest = divmod(rest, block)
+                    out.append(starts[g] + q)
+                    g += 1
+                    break
+                rest -= block * size
+                g += 1
+        return out
+
+    @cached_property
+    def _group_starts(self) -> list[int]:
+        starts, first = [], 0
+        for group in self.groups:
+            starts.append(first)
+            first += len(group)
+        return starts
+
     def sample_indices(self, k: int, seed: int) -> list[int]:
-        """``sorted(random.Random(seed).sample(range(count), k))`` (SPEC §2)."""
-        total = len(self)
+        """``K`` distinct indices, ascending, reproducible by ``seed`` (SPEC §2).
+
+        Below :data:`SAMPLE_RANGE_LIMIT` (2⁶³) configurations:
+        ``sorted(random.Random(seed).sample(range(count), k))``, SPEC §2's rule.  At or beyond
+        it (where ``len(range(count))`` overflows): the sorted list of the first ``k`` distinct
+        values drawn one by one by ``random.Random(seed).randrange(count)``.  Exact integers.
+
+        Raises
+        ------
+        ConfigurationError
+            If ``k`` is not in ``1..count``.
+        """
+        total = self.count
         if not 1 <= k <= total:
             raise ConfigurationError(f"sample size must be in 1..{total}, got {k}")
-        return sorted(random.Random(seed).sample(range(total), k))
+        rng = random.Random(seed)
+        if total < SAMPLE_RANGE_LIMIT:
+            return sorted(rng.sample(range(total), k))
+        seen: set[int] = set()
+        while len(seen) < k:  # k <= the sample bound, far below count: few repeats
+            seen.add(rng.randrange(total))
+        return sorted(seen)
 
     def sample(self, k: int, seed: int) -> Iterator[Configuration]:
         """A reproducible sample of ``k`` configurations, in canonical order."""

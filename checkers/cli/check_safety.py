@@ -200,10 +200,92 @@ def build_parser() -> Parser:
         "segments, although lattice-separated (los.kind \"distance\"); lattice separation alone guarantees 1/2 "
         "(prove-margin).  Works without --margins; the SMT and SPIN engines refuse it",
     )
+    _smc_arguments(p)
     prog = p.add_mutually_exclusive_group()
     prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress")
     prog.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
     return p
+
+
+def _smc_arguments(p) -> None:
+    """The ``--smc`` options (docs/smc.md); their values are checked by :func:`checkers.smc.run.smc_options`."""
+    from checkers.smc.run import DEFAULT_MAX_SAMPLES
+    from checkers.smc.sampler import CHUNK
+
+    g = p.add_argument_group(
+        "statistical model checking (--smc, docs/smc.md)",
+        f"independent uniform configurations of the whole space (any size), drawn in chunks of {CHUNK:,} seeded "
+        "by --seed S and the chunk number, so the figures do not depend on the number of workers (--scheduler, "
+        "--store resumes).  Exit status: with --epsilon or --relative-error 1 if a sampled configuration violates, "
+        "else 0; with --max-p-los 0 accepted, 1 rejected, 3 undecided within --max-samples.  --json adds 'estimate'")
+    g.add_argument("--smc", action="store_true", help="statistical model checking with one of the three modes below")
+    g.add_argument("--confidence", metavar="C", default=None,
+                   help="confidence of every --smc mode, 0 < C < 1 (default 0.95); the SPRT's alpha = beta = 1 - C")
+    g.add_argument("--epsilon", metavar="E", default=None,
+                   help="intervals of half-width E (0 < E < 1) for P(LoS) and P(FE), each with coverage >= C, from "
+                        "the Okamoto (Chernoff-Hoeffding) sample size ceil(ln(2/(1-C)) / (2 E^2)) fixed in advance")
+    g.add_argument("--max-p-los", metavar="R", default=None,
+                   help="Wald's SPRT of P(LoS) <= R (0 < R < 1): exit 0 accepted, 1 rejected, 3 undecided")
+    g.add_argument("--indifference", metavar="D", default=None,
+                   help="with --max-p-los: the indifference region [R - D, R + D] (default D = R/10)")
+    g.add_argument("--relative-error", metavar="Q", default=None,
+                   help="for rare events: an interval [lo, hi] of P(LoS) with hi - lo <= 2 Q p (0 < Q < 1), coverage "
+                        ">= C (sequential Clopper-Pearson, union bound over doubling checkpoints); not with --epsilon")
+    g.add_argument("--max-samples", type=positive_int, default=None, metavar="K",
+                   help=f"the sample budget of --smc (default {DEFAULT_MAX_SAMPLES:,})")
+
+
+def _format_smc(summary: dict) -> str:
+    """The readable summary of an ``--smc`` run."""
+    e = summary["estimate"]
+    s = summary["smc"]
+    lines = [
+        f"check-safety --smc: {summary['resolver']} resolver on {summary['lattice']} ({summary['vertices']} vertices), "
+        f"N={summary['n']}, fuel {summary['fuel']}, minimum plan length {summary['min_len']}",
+        f"  space                {summary['space']:,} configurations",
+        f"  samples              {e['samples']:>10,}  (independent uniform, seed {summary['seed']}, {s['chunks_flown']} "
+        f"chunk(s) flown, {s['chunks_stored']} read from the store; {summary['engine']})",
+    ]
+    lines += _format_tally(summary)
+    if summary.get("robustness") is not None:
+        from checkers.robustness.engine import robust_lines
+
+        lines += robust_lines(summary)
+    what = "not robust: " if summary.get("robustness") is not None else ""
+
+    def interval(x) -> str:
+        return "n/a" if x is None else f"[{x[0]:.6g}, {x[1]:.6g}]"
+
+    if e["p_loss_of_separation"] is not None:
+        lines.append(f"  P({what}LoS)            {e['p_loss_of_separation']:>10.6g}  {interval(e['interval'])} at "
+                     f"confidence {e['confidence']}")
+        lines.append(f"  P({what}FE)             {e['p_fuel_emergency']:>10.6g}  {interval(e['interval_fe'])}")
+    lines.append(f"  method               {e['method']}")
+    if "test" in e:
+        t = e["test"]
+        lines.append(f"  SPRT                 {t['hypothesis']}: {t['decision'].upper()} (indifference "
+                     f"[{t['p0']:.6g}, {t['p1']:.6g}], log-likelihood ratio {t['llr']:.3f})")
+    if "plain_samples" in e:
+        plain = "n/a" if e["plain_samples"] is None else f"{e['plain_samples']:,}"
+        lines.append(f"  relative error       {'reached' if e['reached'] else 'NOT reached within --max-samples'}; "
+                     f"plain Monte Carlo would need about {plain} samples for the same guarantee")
+    lines += _fuel_lines(summary)
+    lines.append(f"  elapsed              {summary['elapsed_seconds']:>10.2f} s")
+    if not summary["complete"]:
+        lines.append("INTERRUPTED: the estimate covers the samples flown before the interrupt")
+    elif s["mode"] == "max_p_los":
+        lines.append({"holds": "HOLDS (SPRT accepted)", "violation": "VIOLATION (SPRT rejected)"}.get(
+            summary["verdict"], "UNKNOWN: the SPRT did not decide within --max-samples"))
+    elif summary["verdict"] == "violation":
+        lines.append(f"VIOLATION: a sampled configuration violates; first at configuration {summary['first_violation']}")
+    else:
+        lines.append("HOLDS: no loss of separation and no fuel emergency in any configuration sampled")
+    return "\n".join(lines)
+
+
+def _fuel_lines(summary: dict) -> list[str]:
+    note = summary.get("fuel_note")
+    return [] if note is None else [f"  NOTE                 {note}"]
 
 
 def _format_summary(summary: dict, sample: str, report, *, max_violations: int = 5) -> str:
@@ -508,6 +590,8 @@ def _options(args) -> SafetyOptions:
 def _check(args, *, collect: list | None = None) -> int:
     """One N: the whole check (:func:`checkers.api.run_safety`); the summary is printed, or appended to ``collect``."""
     report = run_safety(_options(args), spelling=FLAGS)
+    if args.smc:
+        return _smc_exit(args, report, collect)
     if report.choice.automatic:  # with the result, after every input error (an error is one line on stderr)
         print(f"check-safety: {report.choice.explain(FLAGS)}", file=sys.stderr)
     name = report.engine
@@ -518,7 +602,7 @@ def _check(args, *, collect: list | None = None) -> int:
     summary = report.to_dict()
     o = report.options
     sample_text = ("exhaustive" if o.sample is None
-                   else f"sample of {report.checked:,} of {len(report.space):,}, seed {o.seed}")
+                   else f"sample of {report.checked:,} of {report.space.count:,}, seed {o.seed}")
     if o.all_priorities:
         from checkers.cli.all_priorities import format_all_priorities
 
@@ -539,6 +623,18 @@ def _check(args, *, collect: list | None = None) -> int:
             print(f"check-safety: error: oracle inconsistency: {message}", file=sys.stderr)
         return EXIT_INCONCLUSIVE
     return {VIOLATION: EXIT_VIOLATION, HOLDS: EXIT_HOLDS}.get(report.verdict, EXIT_INCONCLUSIVE)
+
+
+def _smc_exit(args, report, collect) -> int:
+    """Print an ``--smc`` summary; its exit status (docs/smc.md)."""
+    summary = report.to_dict()
+    if collect is not None:
+        collect.append(summary)
+    else:
+        emit(json.dumps(summary) if args.json else _format_smc(summary))
+    if not summary["complete"]:
+        return EXIT_INTERRUPTED
+    return {"holds": EXIT_HOLDS, "violation": EXIT_VIOLATION}.get(summary["verdict"], EXIT_INCONCLUSIVE)
 
 
 main = entry_point("check-safety", _main)

@@ -112,7 +112,7 @@ class Request:
         if self.min_distance is not None:
             parse_min_distance(self.min_distance, name="min_distance")  # OptionError outside (0, 1]
 
-        size = len(self.space)
+        size = self.space.count
         if self.indices is None:
             object.__setattr__(self, "indices", range(size))
         if not isinstance(self.fuel, int) or self.fuel < 1:
@@ -153,7 +153,7 @@ class Request:
     @property
     def exhaustive(self) -> bool:
         """Every configuration of the space, in canonical order (``indices`` is the whole range)."""
-        return isinstance(self.indices, range) and self.indices == range(len(self.space))
+        return isinstance(self.indices, range) and self.indices == range(self.space.count)
 
     @property
     def total(self) -> int:
@@ -360,6 +360,8 @@ OPTION_NAMES = frozenset({
     "records", "store", "scheduler", "workers", "sample", "seed", "engine", "depth", "smt_search", "fuel", "min_len",
     "max_violations", "max_traces", "traces", "results", "oracle", "solver", "time_limit", "resolver", "rules",
     "lattice", "n", "all_priorities", "indices", "progress", "margins", "min_distance", "delays", "noncompliant",
+    # statistical model checking (check-safety --smc)
+    "smc", "confidence", "epsilon", "max_p_los", "indifference", "relative_error", "max_samples",
     # the proofs' options (prove_step, prove_safety)
     "timeout", "trace_out", "smt2", "history", "horizon", "max_counterexamples", "search_depth",
     "search_configurations", "max_depth", "max_ctis", "unbounded",

@@ -69,7 +69,7 @@ class KernelEngine(Engine):
         from checkers.explore import kernel
 
         why = exclusive_options(request) or kernel.refuses(
-            resolver=request.resolver, lattice=request.lattice, n=request.n, space_size=len(request.space))
+            resolver=request.resolver, lattice=request.lattice, n=request.n, space_size=request.space.count, fuel=request.fuel)
         if why is None and request.disturbance is not None:
             from checkers.explore.engines._kernel_disturbance import refuses_request
 

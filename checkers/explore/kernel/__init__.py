@@ -43,6 +43,7 @@ from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, 
 from models.traffic import Configuration, ConfigurationSpace
 
 from checkers.results import ConfigResult, Tally, closest_of_safe, run_configuration
+from checkers.explore.kernel.tables import MAX_SPACE
 
 __all__ = [
     "unavailable",
@@ -62,14 +63,27 @@ __all__ = [
     "CHUNK",
     "Margins",
     "signals_to_the_main_thread",
+    "beyond_types",
+    "unrank_rows",
+    "MAX_SPACE",
+    "MAX_VERTICES",
+    "MAX_AIRCRAFT",
+    "MAX_FUEL",
     "worker_pool",
 ]
 
 #: Configurations per chunk: the unit of memory (about 40 bytes + 4·N per configuration)
 #: and of progress reporting.
 CHUNK = 1 << 17
-#: The largest space the kernel indexes (int64 indices and completion counts).
-MAX_SPACE = 1 << 62
+#: The kernel's data-type bounds (:func:`beyond_types`).  ``6·V`` must fit a packed slot of
+#: 20 bits (:func:`~checkers.explore.kernel.tables.build_tables`), and the navigation table
+#: takes ``6·V²`` bytes (25 MB at this bound, hex:23 has 1,657 vertices).
+MAX_VERTICES = 2048
+#: Aircraft per configuration: every per-aircraft array is int64 and the collective state
+#: ``⌈N / per_word⌉`` packed words; 255 keeps a run's history under 8 MB per thread.
+MAX_AIRCRAFT = 255
+#: ``flown`` is int16 (a landing time is at most the fuel).
+MAX_FUEL = 32_767
 
 _CODES = (SAFE, LOSS_OF_SEPARATION, LIVELOCK, LATE)
 
@@ -85,11 +99,12 @@ def unavailable() -> str | None:
     return None
 
 
-def refuses(*, resolver, lattice, n: int, space_size: int | None = None) -> str | None:
+def refuses(*, resolver, lattice, n: int, space_size: int | None = None, fuel: int | None = None) -> str | None:
     """Why the kernel cannot run ``resolver`` on ``lattice`` with ``n`` aircraft, else ``None``.
 
     The kernel implements the implicit resolver of SPEC §5 (``lookahead`` 1 and 2) and the
-    collaborative rounds; it reads any rule table, lattice and N within int64 indices.
+    collaborative rounds; it reads any rule table, and any lattice, N and fuel within its
+    data types (:func:`beyond_types`), in spaces of any size (``space_size`` is not a bound).
     """
     mode = _mode(resolver)
     if mode is None:
@@ -99,10 +114,25 @@ def refuses(*, resolver, lattice, n: int, space_size: int | None = None) -> str 
     if mode == 0 and getattr(rules, "following", "legal") != "legal":
         return (f"rules {rules.name!r} use following = {rules.following!r} (no following, SPEC §5); "
                 "the kernel implements following = 'legal' only")
-    if space_size is not None and space_size >= MAX_SPACE:
-        return f"{space_size:,} configurations exceed the kernel's 64-bit indices"
-    if lattice.size * 6 >= 1 << 20:
-        return f"lattice {lattice.spec} has too many vertices for the kernel's packed states"
+    return beyond_types(lattice=lattice, n=n, fuel=fuel)
+
+
+def beyond_types(*, lattice, n: int, fuel: int | None = None) -> str | None:
+    """Why ``lattice``, ``n`` (and ``fuel``) exceed the kernel's data types, else ``None``.
+
+    The bounds (docs/kernel.md, "Bounds"): at most :data:`MAX_VERTICES` vertices (a packed
+    slot holds ``6·V`` in 20 bits; the navigation table is ``6·V²`` bytes), at most
+    :data:`MAX_AIRCRAFT` aircraft, and a fuel of at most :data:`MAX_FUEL` (``flown`` is
+    int16).  Spaces of any size are flown: from :data:`MAX_SPACE` configurations on the
+    indices are unranked in Python (exact integers) and the kernel flies the plan rows.
+    """
+    if lattice.size > MAX_VERTICES:
+        return (f"lattice {lattice.spec} has {lattice.size:,} vertices, more than the kernel's {MAX_VERTICES:,} "
+                "(packed states, 6·V² navigation table)")
+    if n > MAX_AIRCRAFT:
+        return f"N={n} is more than the kernel's {MAX_AIRCRAFT} aircraft"
+    if fuel is not None and fuel > MAX_FUEL:
+        return f"fuel {fuel} is more than the kernel's {MAX_FUEL} (flown is a 16-bit count)"
     return None
 
 
@@ -249,11 +279,26 @@ class Margins:
         return (self.measure, thr, *coordinate_tables(lattice))
 
 
+def unrank_rows(tables, indices: np.ndarray, plans: np.ndarray) -> None:
+    """``plans[c]``: the plan ids of configuration ``indices[c]``.
+
+    In native code for int64 ``indices``; an object array (a space of :data:`MAX_SPACE` or
+    more configurations, :func:`index_chunks`) is unranked in Python with exact integers.
+    """
+    from checkers.explore.kernel._compiled import unrank_block
+
+    if indices.dtype == object:
+        unrank = tables.plan_ids()
+        plans[:] = [unrank(int(i)) for i in indices]
+    else:
+        unrank_block(indices, tables.n, tables.ways, tables.gstart, tables.glen, plans)
+
+
 def _fly(tables, indices: np.ndarray, fuel: int, block: _Block, margins: tuple) -> None:
     """Unrank ``indices`` into ``block.plans`` and fly them (native code, GIL released)."""
-    from checkers.explore.kernel._compiled import fly_rows, unrank_block
+    from checkers.explore.kernel._compiled import fly_rows
 
-    unrank_block(indices, tables.n, tables.ways, tables.gstart, tables.glen, block.plans)
+    unrank_rows(tables, indices, block.plans)
     fly_rows(block.plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), block.code, block.flown, block.los,
              *margins, block.mind)
 
@@ -283,12 +328,14 @@ def _fly_parallel(pool, tables, indices: np.ndarray, fuel: int, block: _Block, w
 
 
 def _chunks(indices: Sequence[int] | None, total: int, size: int) -> Iterator[np.ndarray]:
+    """int64 arrays of indices; object arrays (Python integers) for a space of :data:`MAX_SPACE` or more."""
+    dtype = object if total >= MAX_SPACE else np.int64
     if indices is None or isinstance(indices, range) and indices.step == 1:
         lo, hi = (0, total) if indices is None else (indices.start, indices.stop)
         for a in range(lo, hi, size):
-            yield np.arange(a, min(a + size, hi), dtype=np.int64)
+            yield np.array(range(a, min(a + size, hi)), dtype=dtype)
         return
-    arr = np.asarray(indices, dtype=np.int64)
+    arr = np.asarray(indices, dtype=dtype)
     for a in range(0, len(arr), size):
         yield arr[a : a + size]
 
@@ -401,7 +448,7 @@ def summarise(
     start = time.perf_counter()
     lattice = space.lattice
     tables = _tables(space, resolver, priorities=priorities)
-    total = len(space) if indices is None else len(indices)
+    total = space.count if indices is None else len(indices)
     k = _threads(workers)
     size = min(chunk, max(total, 1))
     # Two blocks: the threads fly the next chunk while this one is tallied, so no core waits
@@ -437,7 +484,7 @@ def summarise(
 
     in_flight = started = None
     try:
-        for turn, idx in enumerate(_chunks(indices, len(space), chunk)):
+        for turn, idx in enumerate(_chunks(indices, space.count, chunk)):
             b = blocks[turn % 2].view(len(idx))
             started = (idx, b, _fly_submit(pool, tables, idx, fuel, b, k, margin_args))
             if in_flight is not None:
@@ -578,13 +625,13 @@ def results(
     lattice = space.lattice
     tables = _tables(space, resolver, priorities=priorities)
     plans = space.plans
-    total = len(space) if indices is None else len(indices)
+    total = space.count if indices is None else len(indices)
     block = _Block.empty(min(chunk, max(total, 1)), space.n)
     k = _threads(workers)
     pool = worker_pool(k, "kernel-records") if k > 1 else None
     margin_args = margins.args(lattice)
     try:
-        for idx in _chunks(indices, len(space), chunk):
+        for idx in _chunks(indices, space.count, chunk):
             b = block.view(len(idx))
             start = time.perf_counter()
             _fly_parallel(pool, tables, idx, fuel, b, k, margin_args)

@@ -123,10 +123,10 @@ class _Block:
 
 def _fly(tables, indices: np.ndarray, fuel: int, disturbance: Disturbance, block: _Block) -> None:
     """Unrank ``indices`` into ``block.plans`` and answer ``disturbance`` for each (GIL released)."""
-    from checkers.explore.kernel._compiled import unrank_block
+    from checkers.explore.kernel import unrank_rows
     from checkers.explore.kernel._compiled import noncompliant_rows, witness_rows
 
-    unrank_block(indices, tables.n, tables.ways, tables.gstart, tables.glen, block.plans)
+    unrank_rows(tables, indices, block.plans)
     common = (block.plans, tables.plan_o, tables.plan_d, tables.n, tables.prio, fuel, tables.V, tables.nbrs,
               tables.nav, tables.init, tables.gw, tables.turn, tables.rech, tables.fb, tables.mode, tables.copt,
               tables.ccnt, tables.look)
@@ -158,18 +158,18 @@ def _blocks(space: ConfigurationSpace, resolver, *, fuel: int, disturbance: Dist
     from checkers.explore import kernel
 
     why = kernel.unavailable() or kernel.refuses(resolver=resolver, lattice=space.lattice, n=space.n,
-                                                 space_size=len(space)) or refuses_disturbance(disturbance, n=space.n)
+                                                 space_size=space.count) or refuses_disturbance(disturbance, n=space.n)
     if why is not None:
         raise OptionError(why)
     ensure_disturbance_compiled()
     tables = kernel.resolver_tables(space, resolver, priorities=priorities)
-    total = len(space) if indices is None else len(indices)
+    total = space.count if indices is None else len(indices)
     budget = disturbance.budget if isinstance(disturbance, Delays) else 0
     block = _Block.empty(min(chunk, max(total, 1)), space.n, budget)
     k = kernel.thread_count(workers)
     pool = kernel.worker_pool(k, "kernel-disturbance") if k > 1 else None
     try:
-        for idx in kernel.index_chunks(indices, len(space), chunk):
+        for idx in kernel.index_chunks(indices, space.count, chunk):
             b = block.view(0, len(idx))
             b.nco[:] = -1
             _fly_parallel(pool, tables, idx, fuel, disturbance, b, k)

@@ -10,8 +10,9 @@ Nothing about the paper's table or ``hex:2`` is written here.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -20,7 +21,11 @@ from models.navigation import initial_table, nav_table
 from models.traffic import ConfigurationSpace
 from resolvers.rules import RightOfWay
 
-__all__ = ["KernelTables", "build_tables", "MAX_STEPS"]
+__all__ = ["KernelTables", "build_tables", "MAX_STEPS", "MAX_SPACE"]
+
+#: From this many configurations on, indices and completion counts do not fit the kernel's
+#: int64: it takes plan rows unranked in Python (:meth:`ConfigurationSpace.plan_ids`) instead.
+MAX_SPACE = 1 << 62
 
 #: Steps of one run the kernel keeps for the repetition check; a run that is still going
 #: after this many (never seen on hex:2 or hex:3) is re-run by the reference simulator.
@@ -55,6 +60,9 @@ class KernelTables:
     copt: np.ndarray | None = None  # ((V*6)*V, 6) int8: ranked option directions (collaborative)
     ccnt: np.ndarray | None = None  # ((V*6)*V,) int8: number of options
     look: int = 0  # 1: the implicit rules' lookahead = 2 (second nominal moves give way now)
+    #: Beyond int64 (a space of 2**62 configurations or more): ``ways`` is empty and this
+    #: (a weak reference to :meth:`ConfigurationSpace.plan_ids`) unranks an index into plan ids in Python.
+    plan_ids: Callable[[], Callable[[int], list[int]]] | None = None
 
     def rules_args(self, fuel: int) -> tuple:
         """The arguments of ``fly_rows`` between ``plan_d`` and the outputs."""
@@ -116,11 +124,14 @@ def build_tables(
         for group in space.groups:
             starts.append(first)
             first += len(group)
-        ways = np.asarray(space.completions, dtype=np.int64)
+        huge = space.count >= MAX_SPACE  # completion counts beyond int64
+        ways = (np.zeros((n + 1, len(space.groups) + 1), dtype=np.int64) if huge
+                else np.asarray(space.completions, dtype=np.int64))
         gstart = np.asarray(starts, dtype=np.int64)
         glen = np.asarray([len(g) for g in space.groups], dtype=np.int64)
         pairs = [(p.origin, p.destination) for p in space.plans]
     else:
+        huge = False
         ways = np.zeros((n + 1, 1), dtype=np.int64)
         gstart = glen = np.zeros(0, dtype=np.int64)
         pairs = [(o, d) for o in range(V) for d in range(V)]
@@ -149,6 +160,7 @@ def build_tables(
         max_steps=MAX_STEPS if max_steps is None else max_steps,
         mode=mode,
         look=int(mode == 0 and rules.lookahead == 2),
+        plan_ids=weakref.WeakMethod(space.plan_ids) if huge else None,  # weak: the tables are cached per space
         **dict(zip(("copt", "ccnt"), collaborative_options(lattice) if mode else
                    (np.zeros((1, 6), dtype=np.int8), np.zeros(1, dtype=np.int8)))),
     )
