@@ -245,7 +245,7 @@ class ConfigurationSpace:
         if not 0 <= index < total:
             raise ConfigurationError(f"configuration index {index} is out of range 0..{total - 1}")
         ways = self._completions
-        starts = self._group_starts
+        starts = self.group_starts
         rest = index
         out: list[int] = []
         g = 0
@@ -263,8 +263,31 @@ class ConfigurationSpace:
                 g += 1
         return out
 
+    def index_of(self, plan_ids: Sequence[int]) -> int:
+        """The canonical index of the configuration of plans ``plan_ids`` (positions in
+        :attr:`plans`, ascending, distinct origins): :meth:`rank` without building the plans.
+        Complexity :math:`O(N + G)` big-integer operations."""
+        ways = self._completions
+        starts = self.group_starts
+        group = self.group_of
+        index, g = 0, 0
+        for k, pid in zip(range(self.n, 0, -1), plan_ids):
+            gc = group[pid]
+            row = ways[k - 1]
+            for x in range(g, gc):
+                index += len(self.groups[x]) * row[x + 1]
+            index += (pid - starts[gc]) * row[gc + 1]
+            g = gc + 1
+        return index
+
     @cached_property
-    def _group_starts(self) -> list[int]:
+    def group_of(self) -> list[int]:
+        """The origin group of each plan of :attr:`plans`."""
+        return [g for g, group in enumerate(self.groups) for _ in group]
+
+    @cached_property
+    def group_starts(self) -> list[int]:
+        """The position in :attr:`plans` of each origin group's first plan."""
         starts, first = [], 0
         for group in self.groups:
             starts.append(first)

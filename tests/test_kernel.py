@@ -211,7 +211,11 @@ def test_refusals_name_the_reason():
     assert kernel.refuses(resolver=make_resolver("collaborative"), lattice=HEX2, n=4) is None
     why = kernel.refuses(resolver=make_resolver("collaborative-dynamic"), lattice=HEX2, n=4)
     assert "implicit and collaborative resolvers only, not collaborative-dynamic" in why
-    assert "64-bit" in kernel.refuses(resolver=IMPLICIT, lattice=HEX2, n=4, space_size=1 << 63)
+    # issue 34: a space of any size is flown (indices beyond int64 are unranked in Python);
+    # the bounds are the kernel's data types (lattice, N, fuel)
+    assert kernel.refuses(resolver=IMPLICIT, lattice=HEX2, n=4, space_size=1 << 63) is None
+    assert "32767" in kernel.refuses(resolver=IMPLICIT, lattice=HEX2, n=4, fuel=kernel.MAX_FUEL + 1)
+    assert "255 aircraft" in kernel.refuses(resolver=IMPLICIT, lattice=HEX2, n=kernel.MAX_AIRCRAFT + 1)
 
 
 def test_chunk_engine_hands_what_it_refuses_to_the_simulator():

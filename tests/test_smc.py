@@ -206,3 +206,55 @@ def test_bad_input_is_one_line_exit_2(argv, words, capsys):
     assert main([*argv, "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0]
+
+
+# -- the importance sampler of --relative-error ------------------------------------------------
+def test_conflict_weight_is_the_sum_of_conflicting_pairs_over_every_configuration():
+    from checkers.smc.conflicts import conflicting_pairs, pair_sampler
+
+    space = ConfigurationSpace(parse_lattice("hex:2"), 3)
+    sampler = pair_sampler(space, ImplicitResolver())
+    total = checked = 0
+    for conf in space:
+        total += conflicting_pairs(sampler, space.plan_ids(conf.index))
+        checked += 1
+    assert checked == 13_840 and total == sampler.total > 0
+    rng = random.Random(3)
+    for _ in range(200):  # every draw is a configuration with a conflict, ranked exactly
+        ids, m = sampler.draw(rng)
+        assert m >= 1 and space.plan_ids(space.index_of(ids)) == ids
+
+
+@pytest.mark.parametrize("rules", ["default", "lookahead", "no-following"])
+def test_every_loss_of_separation_has_a_conflicting_nominal_pair(rules):
+    from pathlib import Path
+
+    from checkers.explore.chunks import CHUNK_ENGINES
+    from checkers.smc.conflicts import conflicting_pairs, pair_sampler
+    from resolvers.rules import DEFAULT_RULES, load_rules
+
+    table = {"default": DEFAULT_RULES, "lookahead": DEFAULT_RULES.with_(lookahead=2),
+             "no-following": load_rules(str(Path(__file__).parent.parent / "docs/design-robustness/most-robust.toml"))}
+    resolver = ImplicitResolver(rules=table[rules])
+    space = ConfigurationSpace(parse_lattice("hex:2"), 4)
+    sampler = pair_sampler(space, resolver)
+    # the kernel flies the first two; it hands the no-following table to the reference simulator
+    confs = [space.unrank(i) for i in space.sample_indices(2000 if rules == "no-following" else 15_000, 8)]
+    losses = 0
+    engine = CHUNK_ENGINES["kernel"][0]
+    for r in engine(lattice=space.lattice, configurations=confs, resolver=resolver, fuel=20):
+        if r.outcome == "loss_of_separation":
+            losses += 1
+            assert conflicting_pairs(sampler, space.plan_ids(r.index)) >= 1
+    assert losses >= 5
+
+
+@pytest.mark.slow
+def test_importance_sampled_interval_contains_the_exact_value_at_hex3_n3():
+    los, count = EXACT["hex:3", 3]
+    d = check_safety(3, lattice="hex:3", smc=True, relative_error=0.5, confidence=0.9, seed=1).to_dict()
+    e = d["estimate"]
+    assert e["variance_reduction"]["mean_conflicting_pairs"] < 1 and e["reached"]
+    lo, hi = e["interval"]
+    assert lo <= los / count <= hi and hi - lo <= 2 * 0.5 * e["p_loss_of_separation"] + 1e-15
+    assert e["samples"] < e["plain_samples"]

@@ -28,7 +28,7 @@ from models.errors import OptionError
 from checkers.explore.engines.base import HOLDS, UNKNOWN, VIOLATION, spell
 from checkers.results import RobustTally, Tally
 from checkers.smc import stats
-from checkers.smc.sampler import CHUNK, SmcJob, chunk_engine, fly_chunk, share_space
+from checkers.smc.sampler import CHUNK, SmcJob, chunk_engine, fly_samples, share_space
 
 __all__ = ["SmcOptions", "smc_options", "run_smc", "SmcResult", "MODES", "DEFAULT_MAX_SAMPLES"]
 
@@ -134,14 +134,19 @@ def _events(result, disturbed: bool) -> tuple[bool, bool]:
     return result.outcome == LOSS_OF_SEPARATION, result.outcome == FUEL_EMERGENCY
 
 
-def chunk_figures(results: list, lattice, *, disturbed: bool) -> dict:
-    """A chunk's figures as plain data: its tally, robustness and where its events are (offsets)."""
+def chunk_figures(results: list, lattice, *, disturbed: bool, coins: list[bool] | None = None) -> dict:
+    """A chunk's figures as plain data: its tally, robustness and where its events are (offsets).
+
+    With ``coins`` (importance sampling) an event counts where its coin came up too (``Z``).
+    """
     tally = Tally(lattice)
     los, fe = [], []
     robust = {"configurations": 0, LOSS_OF_SEPARATION: 0, FUEL_EMERGENCY: 0, "robust": 0}
     for k, r in enumerate(results):
         tally.add(r)
         a, b = _events(r, disturbed)
+        if coins is not None:
+            a, b = a and coins[k], False
         if a:
             los.append(k)
         if b:
@@ -158,12 +163,16 @@ def chunk_figures(results: list, lattice, *, disturbed: bool) -> dict:
             "indices": [r.index for r in results if r.violation is not None or (disturbed and not r.robust.robust)][:5]}
 
 
+def _flown(job: SmcJob, chunk: int, *, size: int = CHUNK, workers: int = 1) -> tuple[dict, list]:
+    """Chunk ``chunk`` flown: its figures and its results."""
+    results, coins = fly_samples(job, chunk, size=size, workers=workers)
+    return chunk_figures(results, _lattice(job), disturbed=job.disturbance is not None, coins=coins), results
+
+
 def _chunk_task(job: SmcJob, chunk: int, keep: bool, size: int = CHUNK) -> tuple[dict, list | None]:
     """A Dask task: one chunk flown; its figures, and its results when records or traces are asked for."""
-    from checkers.smc.sampler import _space
-
-    results = fly_chunk(job, chunk, size=size)
-    return chunk_figures(results, _space(job).lattice, disturbed=job.disturbance is not None), (results if keep else None)
+    figures, results = _flown(job, chunk, size=size)
+    return figures, (results if keep else None)
 
 
 # -- the run ------------------------------------------------------------------------------------
@@ -199,15 +208,17 @@ def run_smc(*, options, smc: SmcOptions, space, resolver, disturbance, spelling=
         if why:
             raise OptionError(spell(f"{{engine}} kernel: {why}", spelling))
         kernel.ensure_compiled()
+    importance, why_plain = _importance(smc, space=space, resolver=resolver, disturbance=disturbance)
     job = SmcJob(lattice_spec=lattice.spec, vertices=tuple(lattice.coords), n=o.n, min_len=o.min_len, fuel=o.fuel,
-                 resolver=resolver, engine=engine, seed=o.seed, disturbance=disturbance)
+                 resolver=resolver, engine=engine, seed=o.seed, disturbance=disturbance,
+                 importance=importance is not None)
     share_space(job, space)
     disturbed = disturbance is not None
     keep = on_record is not None or (traces is not None and traces.folder is not None)
     planned = smc.planned()
     tally = Tally(lattice)
     robust = RobustTally(disturbance, o.n, limit=o.max_traces) if disturbed else None
-    rule = _Rule(smc)
+    rule = _Rule(smc, scale=None if importance is None else importance.mean_conflicts)
     used = los_total = fe_total = 0
     first: int | None = None
     complete = True
@@ -223,10 +234,7 @@ def run_smc(*, options, smc: SmcOptions, space, resolver, disturbance, spelling=
             if stop_at is not None:
                 take = stop_at
             if take < figures["size"]:  # the rule stopped inside this chunk: its figures up to there
-                if results is None:
-                    results = fly_chunk(job, chunk, size=take)
-                results = results[:take]
-                figures = chunk_figures(results, lattice, disturbed=disturbed)
+                figures, results = _flown(job, chunk, size=take, workers=_threads(o.workers))
             _merge(tally, figures["tally"])
             if results is not None:
                 for r in results:
@@ -265,10 +273,34 @@ def run_smc(*, options, smc: SmcOptions, space, resolver, disturbance, spelling=
                 "planned": planned, "scheduler": o.scheduler},
         "estimate": estimate,
     }
+    if smc.mode == "relative_error":
+        estimate["variance_reduction"] = (
+            {"method": "importance sampling over conflicting plan pairs (Karp-Luby-Madras), docs/smc.md",
+             "mean_conflicting_pairs": importance.mean_conflicts, "conflicting_weight": str(importance.total),
+             "samples_are_uniform": False} if importance is not None else {"method": None, "why_not": why_plain})
     if robust is not None:
         summary["disturbance"] = disturbance.as_dict()
         summary["robustness"] = robust.as_dict()
     return SmcResult(summary, decision)
+
+
+def _importance(smc: SmcOptions, *, space, resolver, disturbance):
+    """``(sampler, None)`` when ``--relative-error``'s importance sampler applies and needs fewer
+    samples than plain Monte Carlo (``E[m] < 1``), else ``(None, why not)``."""
+    if smc.mode != "relative_error":
+        return None, None
+    from checkers.smc.conflicts import pair_sampler, refusal
+
+    why = refusal(resolver=resolver, space=space, disturbance=disturbance, min_distance=None)
+    if why is not None:
+        return None, why
+    sampler = pair_sampler(space, resolver)
+    if sampler.total == 0:
+        return None, "no plan pair conflicts: every configuration flies its nominal paths"
+    if sampler.mean_conflicts >= 1:
+        return None, (f"E[conflicting pairs] = {sampler.mean_conflicts:.3f} >= 1: importance sampling would need "
+                      "more samples than plain Monte Carlo")
+    return sampler, None
 
 
 def _merge(tally: Tally, t: dict) -> None:
@@ -325,8 +357,7 @@ def _chunks(job: SmcJob, o, *, planned: int, keep: bool, workers) -> Iterator[tu
                 yield c, got, None, True
                 continue
             size = min(CHUNK, planned - c * CHUNK)  # the last chunk's draws past the plan are never used
-            results = fly_chunk(job, c, size=size, workers=_threads(workers))
-            figures = chunk_figures(results, _lattice(job), disturbed=job.disturbance is not None)
+            figures, results = _flown(job, c, size=size, workers=_threads(workers))
             if store is not None:
                 store.put(c, figures)
             yield c, figures, results if keep else None, False
@@ -389,8 +420,10 @@ def _on_dask(job: SmcJob, address: str, count: int, keep: bool, store, planned: 
 class _Rule:
     """The stopping rule and the estimate of one mode, fed the events in sample order."""
 
-    def __init__(self, smc: SmcOptions) -> None:
+    def __init__(self, smc: SmcOptions, *, scale: float | None = None) -> None:
         self.smc = smc
+        #: importance sampling: P(LoS) = scale · (the mean of the samples' Z)
+        self.scale = scale
         self.decision = stats.UNDECIDED
         self.done = False
         self.los = 0
@@ -453,9 +486,15 @@ class _Rule:
                            "accept_below": s.lower, "reject_above": s.upper, "max_samples": smc.max_samples}
         else:
             level = self.level
-            out["interval"] = list(stats.clopper_pearson(successes=los, samples=samples, delta=level))
-            out["interval_fe"] = list(stats.clopper_pearson(successes=fe, samples=samples, delta=level))
-            p = los / samples
+            c = 1.0 if self.scale is None else self.scale
+            lo, hi = stats.clopper_pearson(successes=los, samples=samples, delta=level)
+            out["interval"] = [c * lo, min(1.0, c * hi)]
+            p = c * los / samples
+            out["p_loss_of_separation"] = p
+            if self.scale is None:
+                out["interval_fe"] = list(stats.clopper_pearson(successes=fe, samples=samples, delta=level))
+            else:  # the importance samples say nothing about fuel emergencies
+                out["p_fuel_emergency"] = None
             out["method"] = ("sequential clopper-pearson: checkpoints at 4096 * 2^j samples, level 1 - delta/2^(j+1) "
                              "at checkpoint j (union bound: coverage >= C at whichever checkpoint stops), stop when "
                              "hi - lo <= 2 Q p")

@@ -24,7 +24,7 @@ from typing import Any
 from models.lattice import Lattice
 from models.traffic import ConfigurationSpace
 
-__all__ = ["CHUNK", "SmcJob", "chunk_indices", "fly_chunk", "chunk_engine"]
+__all__ = ["CHUNK", "SmcJob", "chunk_indices", "fly_chunk", "chunk_engine", "fly_samples"]
 
 #: Samples per chunk: part of the sampling rule (it fixes which stream draws sample ``s``).
 CHUNK = 4096
@@ -49,10 +49,12 @@ class SmcJob:
     engine: str  # "kernel" or "simulate"
     seed: int
     disturbance: Any = None
+    #: ``--relative-error``'s importance sampler (:mod:`checkers.smc.conflicts`) instead of uniform draws.
+    importance: bool = False
 
     def describe(self) -> dict:
         """The parameters that determine every chunk (the store's identity, with the chunk size)."""
-        return {"smc": 1, "chunk": CHUNK, "lattice": self.lattice_spec, "vertices": [list(v) for v in self.vertices],
+        return {"smc": 1, "chunk": CHUNK, "importance": self.importance, "lattice": self.lattice_spec, "vertices": [list(v) for v in self.vertices],
                 "n": self.n, "min_len": self.min_len, "fuel": self.fuel, "seed": self.seed,
                 "resolver": self.resolver.describe(),
                 "disturbance": None if self.disturbance is None else self.disturbance.as_dict()}
@@ -113,3 +115,36 @@ def fly_chunk(job: SmcJob, chunk: int, *, size: int = CHUNK, workers: int = 1) -
     from checkers.robustness.engine import robust_stream
 
     return list(robust_stream(space.lattice, job.resolver, confs, job.disturbance, fuel=job.fuel, n=job.n))
+
+
+def fly_samples(job: SmcJob, chunk: int, *, size: int = CHUNK, workers: int = 1) -> tuple[list, list[bool] | None]:
+    """Chunk ``chunk``: its results, and with ``job.importance`` the coin of each sample.
+
+    Importance-sampled chunk ``c`` draws from ``random.Random(f"aam-verify/smc-is/{S}/{c}")``:
+    per sample a plan pair, the rest of the configuration, then the coin ``Z ~ Bernoulli(1/m)``
+    (:mod:`checkers.smc.conflicts`).
+    """
+    if not job.importance:
+        return fly_chunk(job, chunk, size=size, workers=workers), None
+    from models.traffic import Configuration
+
+    from checkers.smc.conflicts import pair_sampler
+
+    space = _space(job)
+    sampler = pair_sampler(space, job.resolver)
+    rng = random.Random(f"aam-verify/smc-is/{job.seed}/{chunk}")
+    confs, coins = [], []
+    for _ in range(size):
+        ids, m = sampler.draw(rng)
+        coins.append(rng.random() * m < 1)
+        confs.append(Configuration(tuple(space.plans[i] for i in ids), space.index_of(ids)))
+    if job.engine == "kernel":
+        from checkers.explore.kernel import fly_configurations
+
+        results = list(fly_configurations(space.lattice, confs, job.resolver, fuel=job.fuel))
+    else:
+        from checkers.explore.chunks import simulate_engine
+
+        results = list(simulate_engine(lattice=space.lattice, configurations=confs, resolver=job.resolver,
+                                       fuel=job.fuel))
+    return results, coins
