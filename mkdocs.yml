@@ -60,6 +60,7 @@ nav:
       - Findings: findings.md
       - Resolver comparison (report): report/index.md
       - Probabilities under random delays: probability.md
+      - Airspace scale (density): scale.md
       - Rule design (default space): design-default/index.md
       - Rule design (delay robustness): design-robustness/index.md
   - The model:
@@ -68,6 +69,7 @@ nav:
   - Engines and proofs:
       - Explicit-state explorer: explorer.md
       - Compiled kernel: kernel.md
+      - Statistical model checking: smc.md
       - Z3 proofs: proofs.md
       - SPIN: spin.md
       - Rule design: design.md

@@ -386,6 +386,8 @@ class SafetyReport:
             return _read_records(r.results_path)
         if self.options.all_priorities:
             raise OptionError("all_priorities explores every order at once: it has no per-configuration records")
+        if self.options.smc:
+            raise OptionError("smc keeps no records in the report: give results=FILE.jsonl to write them")
         return _recompute_records(r)
 
     @property
@@ -701,6 +703,7 @@ def _run_smc(o: SafetyOptions, smc, space, resolver, started: float, spelling) -
     if results_file is not None:
         results_file.commit()
     summary = got.summary
+    summary.update(fuel_note(space.lattice, o.fuel))
     summary.update(traces=traces.written, traces_dir=None if traces.folder is None else str(traces.folder),
                    engine_choice={"engine": summary["engine"], "auto": o.engine == "auto", "skipped": []})
     choice = EngineChoice(engine_named(summary["engine"]), automatic=o.engine == "auto")
@@ -733,9 +736,20 @@ def _summary(o, lattice, space, resolver, choice, report, traces, oracle, starte
         "traces": traces.written,
         "traces_dir": None if traces.folder is None else str(traces.folder),
         "complete": report.complete,
+        **fuel_note(lattice, o.fuel),
         **report.stats,
         **({"oracle": oracle.summary()} if oracle is not None else {}),
     }
+
+
+def fuel_note(lattice, fuel: int) -> dict:
+    """``{"fuel_note": text}`` when the lattice's diameter exceeds ``fuel`` (plans longer than the
+    fuel cannot land even alone: a fuel emergency by construction), else ``{}`` (issue 34)."""
+    diameter = max(lattice.distances)
+    if diameter <= fuel:
+        return {}
+    return {"fuel_note": f"fuel {fuel} is below the diameter {diameter} of {lattice.spec}: plans longer than {fuel} "
+                         "edges cannot land even alone (a fuel emergency by construction); raise --fuel"}
 
 
 def _metrics(tally, *, margins: bool) -> dict:

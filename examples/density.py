@@ -7,9 +7,13 @@ following: the kernel refuses it, so the reference simulator flies it; E = 0.03,
 samples).  Besides the Okamoto interval, each row keeps the Clopper–Pearson interval of
 its counts (95 %), the sharper one at small P.
 
-    python examples/density.py docs/scale/density.json   # then docs/scale/plot.py draws it
+    python examples/density.py docs/scale/density.jsonl   # appends; points already there are skipped
 
-About 15 minutes on one core of this machine.
+hex:2 to hex:4 at every density; hex:5 to hex:8 at 0.02, 0.05, 0.1, 0.2 and 0.3 with half the
+precision (E = 0.02, resp. 0.05 for the simulator), since this machine was shared.  The
+collaborative round above density 0.2 is left out from hex:4 on: its backtracking search
+grows with the aircraft in one conflict cluster (hex:4, N = 24: about 30 ms per
+configuration against 0.05 ms for the paper's table, so 18,445 samples would take 9 minutes).
 """
 
 from __future__ import annotations
@@ -29,28 +33,39 @@ TABLES = (("paper", dict(resolver="implicit"), 0.01), ("collaborative", dict(res
           ("most-robust", dict(resolver="implicit", rules=str(ROBUST)), 0.03))
 
 
+LARGE = (0.02, 0.05, 0.1, 0.2, 0.3)
+
+
 def main(out: str) -> None:
-    rows = []
+    path = Path(out)
+    done = set()
+    if path.exists():
+        done = {(r["lattice"], r["n"], r["table"]) for r in map(json.loads, path.read_text().splitlines())}
     for radius in RADII:
         vertices = 3 * radius * radius + 3 * radius + 1
         origins = 12 if radius == 2 else vertices  # hex:2: only 12 vertices have a plan of length >= 4
-        ns = sorted({max(2, min(origins, round(d * vertices))) for d in DENSITIES})
+        large = radius >= 5
+        ns = sorted({max(2, min(origins, round(d * vertices))) for d in (LARGE if large else DENSITIES)})
         for n in ns:
             for name, options, eps in TABLES:
+                if (f"hex:{radius}", n, name) in done or radius >= 4 and name == "collaborative" and n / vertices > 0.21:
+                    continue
+                eps = 2 * eps if large else eps
                 start = time.perf_counter()
                 s = check_safety(n, lattice=f"hex:{radius}", smc=True, epsilon=eps, confidence=0.95, seed=1,
                                  **options).to_dict()
                 e = s["estimate"]
                 los = s["outcomes"]["loss_of_separation"]
-                rows.append({"lattice": f"hex:{radius}", "vertices": vertices, "n": n, "density": n / vertices,
+                row = ({"lattice": f"hex:{radius}", "vertices": vertices, "n": n, "density": n / vertices,
                              "table": name, "samples": e["samples"], "loss_of_separation": los,
                              "fuel_emergency": s["outcomes"]["fuel_emergency"],
                              "p_los": e["p_loss_of_separation"], "okamoto": e["interval"],
                              "clopper_pearson": list(clopper_pearson(successes=los, samples=e["samples"], delta=0.05)),
                              "engine": s["engine"], "seconds": round(time.perf_counter() - start, 2)})
-                print(json.dumps(rows[-1]), flush=True)
-    Path(out).write_text(json.dumps(rows, indent=1) + "\n")
+                with path.open("a") as f:
+                    f.write(json.dumps(row) + "\n")
+                print(json.dumps(row), flush=True)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "density.json")
+    main(sys.argv[1] if len(sys.argv) > 1 else "density.jsonl")

@@ -92,7 +92,10 @@ def build_parser() -> Parser:
         help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit)",
     )
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON) for the implicit resolver")
-    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
+    p.add_argument("--fuel", type=positive_int, default=20, metavar="F",
+                   help="edges an aircraft may fly (default 20, SPEC §3).  The default is meaningless on a lattice "
+                        "whose diameter exceeds it (hex:11 and larger): plans longer than the fuel cannot land even "
+                        "alone, and the summary says so (fuel_note)")
     p.add_argument(
         "--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length in edges (default 4)"
     )
@@ -298,6 +301,7 @@ def _format_summary(summary: dict, sample: str, report, *, max_violations: int =
     if report.tally is not None:
         lines += _format_tally(summary)
     lines.append(f"  elapsed              {summary['elapsed_seconds']:>10.2f} s")
+    lines += _fuel_lines(summary)
     lines += _engine_lines(summary, report, max_violations)
     robust = summary.get("robustness") is not None
     if robust:

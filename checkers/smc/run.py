@@ -495,10 +495,15 @@ class _Rule:
                 out["interval_fe"] = list(stats.clopper_pearson(successes=fe, samples=samples, delta=level))
             else:  # the importance samples say nothing about fuel emergencies
                 out["p_fuel_emergency"] = None
-            out["method"] = ("sequential clopper-pearson: checkpoints at 4096 * 2^j samples, level 1 - delta/2^(j+1) "
-                             "at checkpoint j (union bound: coverage >= C at whichever checkpoint stops), stop when "
-                             "hi - lo <= 2 Q p")
+            out["method"] = ("sequential clopper-pearson: checkpoints at 4096 * 2^j samples, level "
+                             "1 - 6 delta / (pi^2 (j+1)^2) at checkpoint j (union bound: coverage >= C at whichever "
+                             "checkpoint stops), stop when hi - lo <= 2 Q p")
             out["relative_error"] = smc.relative_error
             out["reached"] = self.done
-            out["plain_samples"] = stats.plain_relative_samples(p=p, q=smc.relative_error, confidence=smc.confidence)
+            # Plain Monte Carlo under the same sequential rule at the estimated p (beyond the budget: None),
+            # and the fixed size it would need if p were known (normal approximation), for scale.
+            out["plain_samples"] = stats.sequential_need(p=p, q=smc.relative_error, delta=smc.delta, first=CHUNK,
+                                                         budget=2 ** 62)
+            out["plain_samples_if_p_known"] = stats.plain_relative_samples(p=p, q=smc.relative_error,
+                                                                           confidence=smc.confidence)
         return out

@@ -64,16 +64,20 @@ _SPACES: dict[tuple, ConfigurationSpace] = {}
 
 
 def _space(job: SmcJob) -> ConfigurationSpace:
-    # Built once per process (the lattice's tables cost O(V²)); the kernel caches its tables per space.
+    # Built once per process (the lattice's tables cost O(V²)); the kernel caches its tables per
+    # space.  Only the last one is kept: a process running check after check must not grow.
     key = (job.lattice_spec, job.vertices, job.n, job.min_len)
     if key not in _SPACES:
-        _SPACES[key] = ConfigurationSpace(Lattice(job.lattice_spec, job.vertices), job.n, min_len=job.min_len)
+        share_space(job, ConfigurationSpace(Lattice(job.lattice_spec, job.vertices), job.n, min_len=job.min_len))
     return _SPACES[key]
 
 
 def share_space(job: SmcJob, space: ConfigurationSpace) -> None:
     """Let chunks flown in this process use the caller's space (and its cached kernel tables)."""
-    _SPACES.setdefault((job.lattice_spec, job.vertices, job.n, job.min_len), space)
+    key = (job.lattice_spec, job.vertices, job.n, job.min_len)
+    if _SPACES.get(key) is not space:
+        _SPACES.clear()
+        _SPACES[key] = space
 
 
 def chunk_engine(*, resolver, lattice, n: int, fuel: int, disturbance=None) -> str:

@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 
 __all__ = ["okamoto_samples", "okamoto_interval", "clopper_pearson", "Sprt", "ACCEPT", "REJECT", "UNDECIDED",
-           "relative_checkpoints", "plain_relative_samples"]
+           "relative_checkpoints", "plain_relative_samples", "sequential_need"]
 
 ACCEPT, REJECT, UNDECIDED = "accept", "reject", "undecided"
 
@@ -106,15 +106,16 @@ class Sprt:
 def relative_checkpoints(*, first: int, delta: float, budget: int) -> list[tuple[int, float]]:
     """``(n_j, δ_j)``: the sample counts ``first·2^j`` (the last cut to ``budget``) and error budgets.
 
-    ``δ_j = δ·2^−(j+1)`` sums to less than ``δ``: the Clopper–Pearson interval of level
-    ``1 − δ_j`` at checkpoint ``j`` all cover at once with probability at least ``1 − δ``
-    (union bound), so the interval reported where the rule stops covers with probability
-    at least ``C = 1 − δ``, whichever checkpoint that is.
+    ``δ_j = δ·6 / (π²·(j+1)²)`` sums to less than ``δ`` (Σ 1/k² = π²/6): the Clopper–Pearson
+    intervals of level ``1 − δ_j`` at the checkpoints all cover at once with probability at
+    least ``1 − δ`` (union bound), so the interval reported where the rule stops covers with
+    probability at least ``C = 1 − δ``, whichever checkpoint that is.  (The slowly decaying
+    ``1/k²`` costs less at the late checkpoints, where rare events stop, than ``2^−k`` would.)
     """
     out: list[tuple[int, float]] = []
     n, j = first, 0
     while True:
-        out.append((min(n, budget), delta / 2 ** (j + 1)))
+        out.append((min(n, budget), delta * 6 / (math.pi ** 2 * (j + 1) ** 2)))
         if n >= budget:
             return out
         n, j = 2 * n, j + 1
@@ -129,3 +130,21 @@ def plain_relative_samples(*, p: float, q: float, confidence: float) -> int | No
 
     z = NormalDist().inv_cdf(1 - (1 - confidence) / 2)
     return math.ceil(z * z * (1 - p) / (q * q * p))
+
+
+def sequential_need(*, p: float, q: float, delta: float, first: int, budget: int) -> int | None:
+    """The samples plain Monte Carlo would take under the same sequential rule at probability ``p``.
+
+    The first checkpoint of :func:`relative_checkpoints` where the Clopper–Pearson interval of
+    ``round(p·n)`` successes meets ``hi − lo ≤ 2·q·p̂`` (the expected stopping point); ``None``
+    if none within ``budget`` or ``p = 0``.  The yardstick ``--relative-error`` reports.
+    """
+    if p <= 0:
+        return None
+    for n, level in relative_checkpoints(first=first, delta=delta, budget=budget):
+        k = round(p * n)
+        if k:
+            lo, hi = clopper_pearson(successes=k, samples=n, delta=level)
+            if hi - lo <= 2 * q * k / n:
+                return n
+    return None
