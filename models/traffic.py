@@ -10,6 +10,7 @@ lets us count, enumerate and *unrank* without ever touching the rejected combina
 
 from __future__ import annotations
 
+import bisect
 import random
 from dataclasses import dataclass
 from functools import cached_property
@@ -207,7 +208,7 @@ class ConfigurationSpace:
         return plan_o[idx], plan_d[idx]
 
     def unrank(self, index: int) -> Configuration:
-        """The configuration at canonical position ``index``.  Complexity :math:`O(N + G)`."""
+        """The configuration at canonical position ``index``.  Complexity :math:`O(N·\log G)`."""
         return Configuration(tuple(self.plans[p] for p in self.plan_ids(index)), index)
 
     def rank(self, plans: Sequence[FlightPlan]) -> int:
@@ -239,29 +240,32 @@ class ConfigurationSpace:
 
         :meth:`unrank` without building the configuration: exact integers whatever the size
         of the space (the compiled kernel's input for spaces beyond its 64-bit indices).
-        Complexity :math:`O(N + G)` big-integer operations.
+        Complexity :math:`O(N·\log G)` big-integer operations.
         """
         total = self.count
         if not 0 <= index < total:
             raise ConfigurationError(f"configuration index {index} is out of range 0..{total - 1}")
         ways = self._completions
+        negated = self._negated_completions
         starts = self.group_starts
         rest = index
         out: list[int] = []
         g = 0
         for k in range(self.n, 0, -1):
-            row = ways[k - 1]
-            while True:
-                block = row[g + 1]
-                size = len(self.groups[g])
-                if rest < block * size:
-                    q, rest = divmod(rest, block)
-                    out.append(starts[g] + q)
-                    g += 1
-                    break
-                rest -= block * size
-                g += 1
+            # The next aircraft's group is the last g' >= g with ways[k][g] - ways[k][g'] <= rest
+            # (the configurations whose next group is before g' come first): a bisection, since
+            # ways[k][.] does not increase.  O(log G) comparisons instead of a walk over the groups.
+            target = ways[k][g] - rest
+            nxt = bisect.bisect_right(negated[k], -target, g) - 1
+            rest -= ways[k][g] - ways[k][nxt]
+            q, rest = divmod(rest, ways[k - 1][nxt + 1])
+            out.append(starts[nxt] + q)
+            g = nxt + 1
         return out
+
+    @cached_property
+    def _negated_completions(self) -> list[list[int]]:
+        return [[-w for w in row] for row in self._completions]
 
     def index_of(self, plan_ids: Sequence[int]) -> int:
         """The canonical index of the configuration of plans ``plan_ids`` (positions in

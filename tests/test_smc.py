@@ -246,7 +246,7 @@ def test_every_loss_of_separation_has_a_conflicting_nominal_pair(rules):
         if r.outcome == "loss_of_separation":
             losses += 1
             assert conflicting_pairs(sampler, space.plan_ids(r.index)) >= 1
-    assert losses >= 5
+    assert losses >= 3  # 15,000 samples: about 16 (paper), 4 (lookahead 2); 2,000: about 100 (no following)
 
 
 @pytest.mark.slow

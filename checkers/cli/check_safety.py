@@ -48,7 +48,8 @@ robustness; the undisturbed outcomes are still reported.
 
 EPILOG = """\
 exit status: 0 no violation, 1 a loss of separation or fuel emergency was found (with
---delays/--noncompliant: some configuration is not robust),
+--delays/--noncompliant: some configuration is not robust; with --smc --max-p-los: 0 accepted,
+1 rejected, 3 undecided),
 2 usage or input error, 3 inconclusive: an engine answered unknown (--engine smt: Z3), or a
 run contradicts the proven optimum (--oracle: a bug), 130 interrupted.
 
@@ -64,6 +65,8 @@ examples:
   check-safety --n 4 --min-distance 0.87        # closer than 0.87 edge is a loss of separation
   check-safety --n 2 --delays 1 --traces witnesses/   # which configurations one delay breaks
   check-safety --n 3 --noncompliant any --json
+  check-safety --lattice hex:8 --n 40 --fuel 60 --smc --epsilon 0.01 --confidence 0.99   # docs/smc.md
+  check-safety --n 6 --smc --max-p-los 0.01     # Wald's SPRT: exit 1, rejected
 """
 
 
