@@ -586,7 +586,7 @@ check_safety.__signature__ = _signature()
 def run_safety(options: SafetyOptions, *, spelling: Mapping[str, str] | None = None) -> SafetyReport:
     """:func:`check_safety` of ``options``, messages spelled by ``spelling`` (the command's flags)."""
     from checkers.explore.engines import Request, choose, engine_options
-    from models.traffic import ConfigurationSpace
+    from models.traffic import SAMPLE_RANGE_LIMIT, ConfigurationSpace
 
     started = time.perf_counter()
     o = safety_options(options, spelling=spelling)
@@ -599,6 +599,11 @@ def run_safety(options: SafetyOptions, *, spelling: Mapping[str, str] | None = N
     resolver = _resolver(o)
     if smc is not None:
         return _run_smc(o, smc, space, resolver, started, spelling)
+    if space.count >= SAMPLE_RANGE_LIMIT and (o.store is not None or o.scheduler is not None):
+        which = "{store}" if o.store is not None else "{scheduler}"
+        raise OptionError(spell(f"{which}: the campaign layer keeps 64-bit indices, and this space has "
+                                f"{space.count:,} configurations (2**63 or more); use {{smc}}, whose chunks are "
+                                "numbered, with {store} or {scheduler}", spelling))
     indices = range(space.count) if o.sample is None else space.sample_indices(o.sample, o.seed)
     engine_opts = {k: v for k in engine_options() if (v := getattr(o, k, None)) is not None and v is not False}
     request = Request(space=space, resolver=resolver, fuel=o.fuel, indices=indices,

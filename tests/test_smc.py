@@ -282,3 +282,10 @@ def test_smc_writes_records_in_draw_order_and_traces(tmp_path, capsys):
     written = sorted(p.name for p in traces.iterdir())
     assert 1 <= len(written) <= 5 and all(p.startswith("loss_of_separation") for p in written)
     assert "P(LoS)" in capsys.readouterr().out
+
+
+def test_store_beyond_64_bit_indices_is_refused_without_a_file(tmp_path, capsys):
+    store = tmp_path / "h4.sqlite"
+    assert main(["--lattice", "hex:4", "--n", "8", "--sample", "5", "--store", str(store), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "64-bit" in err[0] and not store.exists()
