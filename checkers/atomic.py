@@ -142,7 +142,7 @@ def check_distinct(*, outputs: Mapping[str, Any], inputs: Mapping[str, Any] | No
                 raise OptionError(f"{name} and {other} are the same file ({path}): one would destroy the other")
         for other, ipath in ins:
             if _same(path, ipath):
-                raise OptionError(f"{name} {path} is the {other} input: it would be overwritten")
+                raise OptionError(f"{name} {path} is also an input ({other}): it would be overwritten")
 
 
 # -- the three steps every writer is made of ------------------------------------------------
@@ -228,6 +228,17 @@ class AtomicText(_WholeOrNothing):
             self._file.write(text)
         except BrokenPipeError:
             self.broken = True
+        except OSError as exc:  # a full disk (/dev/full): name the file, as every error does
+            self.discard()
+            raise self._named(exc) from None
+
+    def _named(self, exc: OSError) -> Exception:
+        """``exc`` naming the target: an :class:`OptionError` ``cannot write OPTION PATH: REASON``
+        (or, for a library call without ``option``, the ``OSError`` with its ``filename`` set)."""
+        reason = exc.strerror or str(exc)
+        if self.option is not None:
+            return OptionError(f"cannot write {self.option} {self.target}: {reason}")
+        return OSError(exc.errno, reason, str(self.target))
 
     def commit(self) -> Path:
         """Close and rename into place (idempotent)."""
@@ -237,6 +248,9 @@ class AtomicText(_WholeOrNothing):
             self._file.close()
         except BrokenPipeError:
             self.broken = True
+        except OSError as exc:  # the last buffer did not fit (/dev/full, a full disk)
+            self.discard()
+            raise self._named(exc) from None
         except BaseException:
             self.discard()
             raise

@@ -27,6 +27,7 @@ from checkers.cli.common import (
     entry_point,
     positive_int,
 )
+from checkers.cli.common import FUEL_HELP, fuel_value, runs_value
 from checkers.probability.base import (
     BUILTIN,
     ProbabilityRequest,
@@ -92,15 +93,15 @@ def build_parser() -> Parser:
     p.add_argument("--resolver", default="implicit", metavar="NAME",
                    help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit)")
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON) for the implicit resolver")
-    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
+    p.add_argument("--fuel", type=fuel_value, default=20, metavar="F", help=FUEL_HELP)
     p.add_argument("--min-len", type=positive_int, default=4, metavar="L",
                    help="minimum flight-plan length in edges (default 4)")
     p.add_argument("--engine", default="exact", metavar="NAME", help=f"{', '.join(BUILTIN)} (default exact; see above)")
     p.add_argument("--exact", action="store_true",
                    help="also the exact rationals (p_loss_of_separation_exact \"num/den\"); engines exact and storm")
     p.add_argument("--max-p", metavar="X", help="a verdict: exit 1 if the scenario's P(LoS) exceeds X (decimal or fraction)")
-    p.add_argument("--runs", type=positive_int, metavar="R", help="with --engine simulate: runs per configuration "
-                   "and p (default 1000)")
+    p.add_argument("--runs", type=runs_value, metavar="R", help="with --engine simulate: runs per configuration "
+                   "and p (default 1000, at most 1,000,000,000)")
     p.add_argument("--confidence", type=float, metavar="C", help="with --engine simulate: the intervals' confidence "
                    "level, in (0, 1) (default 0.95)")
     p.add_argument("--json", action="store_true", help="print only the JSON summary (a list when several p)")

@@ -26,6 +26,7 @@ from checkers.cli.common import (
     positive_float,
     positive_int,
 )
+from checkers.cli.common import FUEL_HELP, fuel_value
 from checkers.explore.engines import ENGINES, HOLDS, UNKNOWN, VIOLATION, load_builtin
 from checkers.cli import FLAGS
 from checkers.progress import show_progress
@@ -92,7 +93,7 @@ def build_parser() -> Parser:
         help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit)",
     )
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON) for the implicit resolver")
-    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
+    p.add_argument("--fuel", type=fuel_value, default=20, metavar="F", help=FUEL_HELP)
     p.add_argument(
         "--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length in edges (default 4)"
     )

@@ -40,6 +40,7 @@ from checkers.atomic import (
     write_text,
 )
 from checkers.interrupts import guard_z3_interrupts, interrupted, run_interruptible
+from checkers import limits
 
 __all__ = [
     "EXIT_HOLDS",
@@ -50,6 +51,10 @@ __all__ = [
     "Parser",
     "entry_point",
     "int_at_least",
+    "limited_int",
+    "fuel_value",
+    "runs_value",
+    "FUEL_HELP",
     "positive_int",
     "sample_size",
     "nonnegative_int",
@@ -103,13 +108,37 @@ def int_at_least(minimum: int) -> Callable[[str], int]:
     def parse(text: str) -> int:
         try:
             value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        except ValueError:  # also more than 4,300 digits (Python's limit): too large for any option
+            raise argparse.ArgumentTypeError(f"{limits._short(text)} is not an integer"
+                                             + (" of at most 4,300 digits" if text.strip().isdigit() else "")) from None
         if value < minimum:
-            raise argparse.ArgumentTypeError(f"{value} must be ≥ {minimum}")
+            raise argparse.ArgumentTypeError(f"{limits._short(value)} must be ≥ {minimum}")
         return value
 
     return parse
+
+
+def limited_int(name: str, minimum: int = 1) -> Callable[[str], int]:
+    """An argparse ``type`` for option ``name``: an integer ``≥ minimum`` and at most its bound in
+    :data:`checkers.limits.MAXIMA` (the one table of bounds, shared with the API)."""
+    parse_text = int_at_least(minimum)
+
+    def parse(text: str) -> int:
+        value = parse_text(text)
+        try:
+            return limits.whole(value, name=name, minimum=minimum, spelling={name: ""})
+        except OptionError as exc:
+            raise argparse.ArgumentTypeError(str(exc).strip()) from None
+
+    return parse
+
+
+#: ``--fuel``: 1 .. :data:`checkers.limits.MAX_FUEL`.
+fuel_value = limited_int("fuel")
+#: ``--runs``: 1 .. :data:`checkers.limits.MAX_RUNS`.
+runs_value = limited_int("runs")
+#: The ``--help`` of ``--fuel``, with its bound.
+FUEL_HELP = f"edges an aircraft may fly (default 20, at most {limits.MAX_FUEL:,})"
 
 
 positive_int = int_at_least(1)

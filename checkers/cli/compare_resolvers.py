@@ -27,6 +27,7 @@ from checkers.cli.common import (
     positive_int,
     sample_size,
 )
+from checkers.cli.common import FUEL_HELP, fuel_value
 from checkers.report.claims import RunSummary, evaluate_claims, render_report
 from checkers.report.compare import (
     ROBUSTNESS_RESOLVERS,
@@ -92,7 +93,7 @@ def build_parser() -> Parser:
     p.add_argument("--n", type=positive_int, nargs="+", default=[3], metavar="N",
                    help="numbers of aircraft (default 3; the claims comparing two numbers of aircraft need two, e.g. 3 4)")
     p.add_argument("--lattice", default="hex:2", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
-    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
+    p.add_argument("--fuel", type=fuel_value, default=20, metavar="F", help=FUEL_HELP)
     p.add_argument("--min-len", type=positive_int, default=4, metavar="L", help="minimum plan length (default 4)")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="directory of the report (index.md, PNGs, traces)")
     p.add_argument("--slow-sample", type=sample_size, default=15000, metavar="K",

@@ -11,8 +11,9 @@ from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 
 from checkers.cli.common import EXIT_HOLDS, EXIT_INTERRUPTED, EXIT_VIOLATION, Parser, entry_point, int_at_least, nonnegative_int, positive_int
+from checkers.cli.common import FUEL_HELP, fuel_value
 from checkers.design.output import fmt_evaluation, fmt_robustness, write_outputs
-from checkers.cli.common import check_output_dir, check_output_file, sample_size
+from checkers.cli.common import check_distinct, check_output_dir, check_output_file, sample_size
 from checkers.design.search import DesignStore, run_search
 from checkers.design.space import builtin_space, default_space, load_space
 
@@ -65,7 +66,7 @@ def build_parser() -> Parser:
                    help="at most K candidates advance from each N to the next, one K per step "
                         "(default 200 25; the last K repeats): the fewest violations, then the least inefficiency")
     p.add_argument("--lattice", default="hex:2", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
-    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
+    p.add_argument("--fuel", type=fuel_value, default=20, metavar="F", help=FUEL_HELP)
     p.add_argument("--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length (default 4)")
     p.add_argument("--proof-timeout", type=positive_int, default=60, metavar="S",
                    help="seconds per Z3 obligation (default 60); unknown is recorded, never pruned")
@@ -107,6 +108,8 @@ def _main(argv: list[str] | None = None) -> int:
     check_output_dir(out, option="-o")
     if args.store:
         check_output_file(args.store, option="--store")
+    check_distinct(outputs={"-o": out, "--store": args.store},
+                   inputs={"--space": args.space, "--lattice": args.lattice})
     ns = sorted(set(args.n))
     lattice = parse_lattice(args.lattice)
     for n in ns:

@@ -11,10 +11,11 @@ from models.lattice import parse_lattice
 from resolvers.rules import DEFAULT_RULES, RightOfWay, load_rules
 
 from checkers.cli.common import EXIT_HOLDS, EXIT_INTERRUPTED, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int
+from checkers.cli.common import FUEL_HELP, fuel_value
 from checkers.design.diff import BROKEN, CHANGED, FIXED, diff_rules
 from checkers.progress import progress_bar
 from checkers.traces.writer import write_counterexample
-from checkers.cli.common import check_output_dir
+from checkers.cli.common import check_distinct, check_output_dir
 from resolvers.implicit import ImplicitResolver
 
 __all__ = ["main", "build_parser", "rules_arg"]
@@ -49,7 +50,7 @@ def build_parser() -> Parser:
     p.add_argument("b", metavar="B", help="rule set B: a rules file (TOML/JSON) or `default`")
     p.add_argument("--n", type=positive_int, required=True, metavar="N", help="number of aircraft")
     p.add_argument("--lattice", default="hex:2", metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
-    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
+    p.add_argument("--fuel", type=fuel_value, default=20, metavar="F", help=FUEL_HELP)
     p.add_argument("--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length (default 4)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (keys fixed, broken, changed, examples, ...)")
     p.add_argument("--examples", type=nonnegative_int, default=5, metavar="K", help="examples per class (default 5)")
@@ -104,6 +105,7 @@ def _main(argv: list[str] | None = None) -> int:
     if args.traces:
         traces_dir = Path(args.traces)
         check_output_dir(traces_dir, option="--traces")  # before the (long) comparison runs
+        check_distinct(outputs={"--traces": traces_dir}, inputs={"A": args.a, "B": args.b, "--lattice": args.lattice})
     from models.traffic import ConfigurationSpace
 
     total = len(ConfigurationSpace(lattice, args.n, min_len=args.min_len))  # bad N: exit 2 here

@@ -14,6 +14,7 @@ from checkers.cli.common import (
     positive_int,
     write_text,
 )
+from checkers.cli.common import FUEL_HELP, fuel_value
 from checkers.explore.spin.promela import LIVELOCK_MACRO, promela_model
 from models.errors import OptionError
 from models.lattice import parse_lattice
@@ -65,7 +66,7 @@ def build_parser() -> Parser:
     p.add_argument("--lattice", default="hex:2", metavar="SPEC",
                    help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON); default the paper's")
-    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
+    p.add_argument("--fuel", type=fuel_value, default=20, metavar="F", help=FUEL_HELP)
     p.add_argument("--min-len", type=positive_int, default=4, metavar="L",
                    help="minimum flight-plan length in edges (default 4)")
     p.add_argument("--index", type=nonnegative_int, metavar="I",

@@ -18,8 +18,9 @@ import sys
 
 from models.errors import OptionError
 from checkers.cli.common import EXIT_HOLDS, AtomicText, Parser, check_output_file, emit, entry_point
+from checkers.cli.common import FUEL_HELP, check_distinct, fuel_value, nonnegative_int, positive_int
 
-__all__ = ["main", "add_inputs", "load_input", "Input"]
+__all__ = ["main", "add_inputs", "load_input", "input_files", "Input"]
 
 EPILOG = """\
 exit status: 0 written, 2 usage or input error (unreadable trace, a trace BlueSky cannot fly
@@ -37,12 +38,12 @@ def add_inputs(p: argparse.ArgumentParser) -> None:
     """The trace-or-configuration input and the placement options (shared with replay-bluesky)."""
     p.add_argument("trace", nargs="?", metavar="TRACE", help="an aam-trace/1 file (check-safety --traces)")
     where = p.add_argument_group("a configuration instead of a trace")
-    where.add_argument("--n", type=int, metavar="N", help="number of aircraft (with --index)")
-    where.add_argument("--index", type=int, metavar="I", help="canonical configuration index (SPEC §2)")
+    where.add_argument("--n", type=positive_int, metavar="N", help="number of aircraft (with --index)")
+    where.add_argument("--index", type=nonnegative_int, metavar="I", help="canonical configuration index (SPEC §2)")
     where.add_argument("--lattice", default=None, metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
     where.add_argument("--resolver", default=None, metavar="NAME", help="conflict resolver (default implicit)")
     where.add_argument("--rules", metavar="FILE", help="right-of-way rules file for the implicit resolver")
-    where.add_argument("--fuel", type=int, default=None, metavar="F", help="edges an aircraft may fly (default 20)")
+    where.add_argument("--fuel", type=fuel_value, default=None, metavar="F", help=FUEL_HELP)
     where.add_argument("--min-len", type=int, default=None, metavar="L", help="minimum flight-plan length (default 4)")
     place = p.add_argument_group("placement")
     place.add_argument("--spacing", type=float, default=1000.0, metavar="METRES",
@@ -92,6 +93,12 @@ class Input:
             f"protected zone radius {pl.pz:g} m, look-ahead one step, resolution off",
             "aircraft k is ACk (k = the trace's aircraft number)",
         ]
+
+
+def input_files(args) -> dict:
+    """The files :func:`load_input` reads, by the option naming them (for :func:`check_distinct`:
+    an output must not be one of them)."""
+    return {"TRACE": args.trace, "--rules": args.rules, "--lattice": args.lattice}
 
 
 def load_input(args, prog: str) -> Input:
@@ -149,6 +156,7 @@ def _export(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.output is not None:
         check_output_file(args.output, option="--output")
+        check_distinct(outputs={"--output": args.output}, inputs=input_files(args))
     scenario = load_input(args, "export-scenario")
     text = write_scenario_text(scenario.lines(), header=scenario.header())
     if args.output is None:

@@ -14,6 +14,7 @@ from checkers.cli.common import (
     entry_point,
     positive_int,
 )
+from checkers.cli.common import fuel_value
 from checkers.interrupts import is_interrupt
 from checkers.traces.format import run_to_trace, write_trace
 from models.errors import OptionError
@@ -53,7 +54,7 @@ def build_parser() -> Parser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_where(p, timeout=120.0, smt2=False)
-    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="fuel of the counterexample trace's run (default 20)")
+    p.add_argument("--fuel", type=fuel_value, default=20, metavar="F", help="fuel of the counterexample trace's run (default 20)")
     p.add_argument("--trace-out", metavar="FILE", help="write the counterexample as an aam-trace/1 trace")
     return p
 

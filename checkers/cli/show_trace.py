@@ -28,6 +28,8 @@ from checkers.cli.common import (
     emit,
     entry_point,
 )
+from checkers.cli.common import fuel_value
+from checkers.limits import MAX_FUEL
 from checkers.traces.format import load_trace
 
 __all__ = ["main", "show_trace_main"]
@@ -101,7 +103,8 @@ def _show(argv: list[str] | None = None) -> int:
     p.add_argument("--lattice", default="hex:2", help="with --results: the run's lattice (default hex:2)")
     p.add_argument("--resolver", default="implicit", help="with --results: the run's resolver (default implicit)")
     p.add_argument("--rules", metavar="FILE", help="with --results: the run's rules file (default the paper's table)")
-    p.add_argument("--fuel", type=int, default=20, help="with --results: the run's fuel (default 20)")
+    p.add_argument("--fuel", type=fuel_value, default=20, help="with --results: the run's fuel (default 20, at most "
+                   f"{MAX_FUEL:,})")
     p.add_argument("--max", type=int, default=50, help="with --results: counterexamples on the page (default 50)")
     p.add_argument("-o", "--output", metavar="OUT.png|OUT.svg", help="draw the lattice with every path")
     p.add_argument("--animate", metavar="OUT.gif|OUT.html", help="one frame per time step (GIF, or HTML with a slider "
@@ -115,7 +118,8 @@ def _show(argv: list[str] | None = None) -> int:
         if path is not None:  # before anything is read or drawn: /proc/x.png, a missing directory
             check_output_file(path, option=option)
     check_distinct(outputs={o: path for o, path, _ in outputs},
-                   inputs={"the trace": args.trace, "--results": args.results, "--rules": args.rules})
+                   inputs={"the trace": args.trace, "--results": args.results, "--rules": args.rules,
+                           "--lattice": args.lattice})
     if args.results is not None:
         if args.html is None or args.trace is not None or args.explain or args.output or args.animate:
             raise OptionError("--results goes with --html OUT.html only (no trace file)")
