@@ -33,6 +33,7 @@ from typing import Any, Iterator, Mapping
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
 from models.errors import OptionError
 
+from checkers import limits
 from checkers.explore.engines.base import HOLDS, UNKNOWN, VIOLATION, spell
 
 __all__ = [
@@ -126,8 +127,12 @@ SMT_SEARCHES = ("configurations", "symbolic")
 
 
 def _whole(value: Any, name: str, minimum: int, spelling) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise OptionError(spell(f"{{{name}}} must be a whole number of at least {minimum}, not {value!r}", spelling))
+    """An ``int`` (never text or a bool) ``≥ minimum`` and within its bound (:mod:`checkers.limits`)."""
+    limits.whole(value, name=name, minimum=minimum, spelling=spelling)
+
+
+#: Options that are flags: ``True`` or ``False`` (``"yes"`` is refused, never read as true).
+FLAGS = ("all_priorities", "oracle", "progress", "margins")
 
 
 def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None = None) -> SafetyOptions:
@@ -140,6 +145,8 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
     o = options
     for name in ("n", "fuel", "min_len"):
         _whole(getattr(o, name), name, 1, spelling)
+    for name in FLAGS:
+        limits.flag(getattr(o, name), name=name, spelling=spelling)
     for name, minimum in (("sample", 1), ("workers", 1), ("depth", 1), ("max_traces", 0)):
         if getattr(o, name) is not None:
             _whole(getattr(o, name), name, minimum, spelling)
@@ -166,11 +173,12 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
     if o.min_distance is not None:
         from models.geometry import parse_min_distance
 
-        if isinstance(o.min_distance, bool) or not isinstance(o.min_distance, (int, float, str)):
-            raise OptionError(spell(f"{{min_distance}} must be a number in (0, 1], not {o.min_distance!r}", spelling))
+        limits.number(o.min_distance, name="min_distance", spelling=spelling)  # a number, not its text
         o = replace(o, min_distance=parse_min_distance(o.min_distance, name=spell("{min_distance}", spelling)))
     if o.delays is not None or o.noncompliant is not None:
         disturbance_from(o.delays, o.noncompliant, o.n, spelling=spelling)
+        if o.delays is not None:
+            limits.check_delays(o.delays, n=o.n, fuel=o.fuel, spelling=spelling)
         which = "{delays}" if o.delays is not None else "{noncompliant}"
         for name in ("all_priorities", "oracle"):
             if getattr(o, name):
@@ -246,12 +254,14 @@ def _resolver(o: SafetyOptions):
 
 
 def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
-    """The disturbance of the options ``delays`` (K, an integer >= 1, or its text) and
-    ``noncompliant`` (``"any"``, an aircraft number or its text), ``None`` for neither.
+    """The disturbance of the options ``delays`` (K, an ``int`` >= 1) and ``noncompliant``
+    (``"any"`` or an aircraft number, an ``int``), ``None`` for neither.
 
     :class:`~models.errors.OptionError` (one line, options named as ``spelling`` spells
-    them, see :func:`checkers.explore.engines.base.spell`) for K < 1, K not an integer,
-    an aircraft that is not one of the ``n``, or both options.
+    them, see :func:`checkers.explore.engines.base.spell`) for K < 1, K not an integer
+    (text such as ``"1"`` included: the command parses its text first), an aircraft that
+    is not one of the ``n``, or both options.  K's upper bound (N·F) is
+    :func:`checkers.limits.check_delays`'.
     """
     from models.disturbance import Delays, NonCompliance
 
@@ -263,7 +273,7 @@ def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
     if delays is not None:
         budget = _as_int(delays)
         if budget is None:
-            fail(f"{{delays}} {delays}: K must be an integer >= 1")
+            fail(f"{{delays}} {limits._short(delays)}: K must be an integer >= 1")
         if budget < 1:
             fail(f"{{delays}} {delays}: K must be an integer >= 1 (at most K delays per schedule)")
         return Delays(budget)
@@ -272,23 +282,18 @@ def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
             return NonCompliance(None)
         i = _as_int(noncompliant)
         if i is None:
-            fail(f"{{noncompliant}} {noncompliant}: give 'any' or an aircraft number 0..{n - 1}")
+            fail(f"{{noncompliant}} {limits._short(noncompliant)}: give 'any' or an aircraft number 0..{n - 1}")
         if not 0 <= i < n:
-            fail(f"{{noncompliant}} {i}: not an aircraft of N={n} (aircraft are numbered 0..{n - 1})")
+            fail(f"{{noncompliant}} {limits._short(i)}: not an aircraft of N={n} (aircraft are numbered 0..{n - 1})")
         return NonCompliance(i)
     return None
 
 
 def _as_int(value) -> int | None:
-    """``value`` as an integer if it is one (an int, or text of one), else ``None``."""
-    if isinstance(value, bool):
+    """``value`` if it is an ``int`` (not a ``bool``, not text), else ``None``."""
+    if isinstance(value, bool) or not isinstance(value, int):
         return None
-    if isinstance(value, int):
-        return value
-    try:
-        return int(str(value))
-    except ValueError:
-        return None
+    return value
 
 
 # -- the report -----------------------------------------------------------------------------

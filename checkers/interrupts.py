@@ -48,7 +48,8 @@ import signal
 import sys
 from typing import Iterator
 
-__all__ = ["ChunkInterrupts", "Z3_INTERRUPTED", "guard_z3_interrupts", "interrupted", "is_interrupt", "run_interruptible"]
+__all__ = ["ChunkInterrupts", "Z3_INTERRUPTED", "guard_z3_interrupts", "interrupted", "is_interrupt", "on_stop_signal",
+           "run_interruptible"]
 
 
 class _Interrupted:
@@ -76,10 +77,37 @@ def _interrupt_z3_on_signals(receiver) -> None:
             return
         if not data:
             return
+        if not stops & set(data):
+            continue
+        for hook in list(_STOP_HOOKS):  # compiled loops polling a flag (on_stop_signal)
+            with contextlib.suppress(Exception):
+                hook()
         z3mod = sys.modules.get("z3.z3")
-        if z3mod is not None and stops & set(data):
+        if z3mod is not None:
             with contextlib.suppress(Exception):
                 z3mod.main_ctx().interrupt()
+
+
+#: Called by the watcher thread on SIGINT, SIGTERM or SIGHUP (:func:`on_stop_signal`).
+_STOP_HOOKS: list = []
+
+
+@contextlib.contextmanager
+def on_stop_signal(hook) -> Iterator[None]:
+    """Within the block, ``hook()`` is called from the watcher thread when an interrupt arrives.
+
+    For compiled (numba) loops: Python runs its signal handlers only between bytecodes of
+    the main thread, so a loop in native code never sees Ctrl-C (``check-probability
+    --fuel 1000000000`` once ignored SIGINT and SIGTERM for minutes).  Such a loop releases
+    the GIL (``nogil=True``) and polls a flag that ``hook`` sets; when it returns, the
+    main thread raises the KeyboardInterrupt as usual.  The watcher exists under
+    :func:`run_interruptible` (every command); elsewhere ``hook`` is never called.
+    """
+    _STOP_HOOKS.append(hook)
+    try:
+        yield
+    finally:
+        _STOP_HOOKS.remove(hook)
 
 
 def _remember_unraisable_interrupt(previous):

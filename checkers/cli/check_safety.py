@@ -14,6 +14,7 @@ from models.traffic import ConfigurationSpace
 from resolvers.registry import RESOLVERS
 
 from checkers.api import SafetyOptions, disturbance_from, record_json, run_safety
+from checkers.limits import check_delays
 from checkers.cli.common import (
     EXIT_HOLDS,
     EXIT_INCONCLUSIVE,
@@ -128,14 +129,14 @@ def build_parser() -> Parser:
         "configurations at once per depth (symbolic, for small depths)",
     )
     p.add_argument(
-        "--delays", type=str, default=None, metavar="K",
-        help="worst case under every schedule of at most K delays (K >= 1; a delayed aircraft stays on its vertex for "
+        "--delays", type=positive_int, default=None, metavar="K",
+        help="worst case under every schedule of at most K delays (1 <= K <= N x fuel; a delayed aircraft stays on its vertex for "
         "one step, SPEC §10): exit 1 if some configuration is not robust.  --json adds 'disturbance' and "
         "'robustness'; --results records add each configuration's canonical 'witness' schedules; --traces writes "
         "witness traces (the explicit-state explorer branches on every delay)",
     )
     p.add_argument(
-        "--noncompliant", type=str, default=None, metavar="any|I",
+        "--noncompliant", type=noncompliant_value, default=None, metavar="any|I",
         help="one non-compliant aircraft (it flies its nominal moves whatever its resolver decides, SPEC §10): "
         "each aircraft in turn (any) or aircraft I; exit 1 if some configuration is not robust.  --results records "
         "add one outcome per aircraft ('noncompliant')",
@@ -406,6 +407,18 @@ def _format_oracle(o: dict) -> list[str]:
     return lines
 
 
+def noncompliant_value(text: str) -> int | str:
+    """``--noncompliant``: ``any``, or an aircraft number (checked against N by the API)."""
+    import argparse
+
+    if text == "any":
+        return text
+    try:
+        return nonnegative_int(text)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"give 'any' or an aircraft number ({exc})") from None
+
+
 def n_values(text: str) -> tuple[int, ...]:
     """``--n``: N, a range ``A-B``, or a comma list of both (``2-12``, ``3,5,7``, ``2-4,8``)."""
     import argparse
@@ -447,6 +460,8 @@ def _each_n(args) -> int:
     lattice = parse_lattice(args.lattice)
     for n in args.n:  # every N is valid before anything runs
         disturbance_from(args.delays, args.noncompliant, n, spelling=FLAGS)
+        if args.delays is not None:
+            check_delays(args.delays, n=n, fuel=args.fuel, spelling=FLAGS)
         size = len(ConfigurationSpace(lattice, n, min_len=args.min_len))
         if args.sample is not None and args.sample > size:
             raise ConfigurationError(f"N={n}: sample size must be in 1..{size}, got {args.sample}")

@@ -326,7 +326,7 @@ def _expect(s, i, m, first, child, mask_of, weights, pop, v_los, v_fe):
 
 
 @njit(cache=True, nogil=True)
-def solve_graph(fuel, S, first, child, mask_of, weights, pop, out_los, out_fe):
+def solve_graph(fuel, S, first, child, mask_of, weights, pop, out_los, out_fe, stop=None):
     """``(P_LoS, P_FE)`` from the initial state by backward induction in time over the graph.
 
     ``V_F(s) = (0, 1)`` for every (airborne) state; ``V_t(s) = Σ_e w_e · V_{t+1}(child_e)``
@@ -334,6 +334,8 @@ def solve_graph(fuel, S, first, child, mask_of, weights, pop, out_los, out_fe):
     recursion as :func:`solve` over the unrolled chain, computed for every state at every
     ``t`` (a state not reachable at ``t`` is computed and not used).  ``out_*[i]``: the
     initial state's values at ``t = 0`` for ``weights[i]``.  Complexity :math:`O(F·E·P)`.
+    ``stop`` (a one-element array, see :func:`block`): returns at once, ``out_*`` unset,
+    when ``stop[0]`` is set, checked once per time step.
     """
     P = weights.shape[0]
     cur_l = np.zeros((S, P))
@@ -348,6 +350,8 @@ def solve_graph(fuel, S, first, child, mask_of, weights, pop, out_los, out_fe):
             m += 1
         msz[s] = m
     for t in range(fuel - 1, -1, -1):
+        if stop is not None and stop[0]:  # interrupted (the caller raises KeyboardInterrupt)
+            return
         for s in range(S):
             for i in range(P):
                 new_l[s, i], new_f[s, i] = _expect(s, i, msz[s], first, child, mask_of, weights, pop, cur_l, cur_f)
@@ -391,10 +395,14 @@ def solve(S, first, child, mask_of, weights, pop, p_los, p_fe):
 
 @njit(cache=True, nogil=True)
 def block(indices, n, ways, gstart, glen, plan_o, plan_d, fuel, mode, prio, by_rank, V, nbrs, nav, init, gw, turn,
-          rech, fb, copt, ccnt, bits, weights, out_los, out_fe, out_states, out_branches):
+          rech, fb, copt, ccnt, bits, weights, out_los, out_fe, out_states, out_branches, stop=None):
     """:func:`explore_graph` and :func:`solve_graph` for every configuration ``indices[c]``
     (canonical index, unranked here): ``out_los[c, i]``, ``out_fe[c, i]``, and the size of
-    the state graph (collective states, branches: not the chain's, which repeats them in time)."""
+    the state graph (collective states, branches: not the chain's, which repeats them in time).
+
+    ``stop``: a one-element ``uint8`` array another thread sets on Ctrl-C
+    (:func:`checkers.interrupts.on_stop_signal`): the block returns within one time step,
+    its outputs incomplete, so the caller must check ``stop[0]`` and raise."""
     plan = np.empty(n, np.int64)
     orig = np.empty(n, np.int64)
     dst = np.empty(n, np.int64)
@@ -403,13 +411,15 @@ def block(indices, n, ways, gstart, glen, plan_o, plan_d, fuel, mode, prio, by_r
     lrow = np.empty(P)
     frow = np.empty(P)
     for c in range(indices.shape[0]):
+        if stop is not None and stop[0]:
+            return
         _unrank(indices[c], n, ways, gstart, glen, plan)
         for k in range(n):
             orig[k] = plan_o[plan[k]]
             dst[k] = plan_d[plan[k]]
         S, E, key, first, moves, child, mask_of = explore_graph(
             n, orig, dst, mode, prio, by_rank, V, nbrs, nav, init, gw, turn, rech, fb, copt, ccnt, bits)
-        solve_graph(fuel, S, first, child, mask_of, weights, pop, lrow, frow)
+        solve_graph(fuel, S, first, child, mask_of, weights, pop, lrow, frow, stop)
         for i in range(P):
             out_los[c, i] = lrow[i]
             out_fe[c, i] = frow[i]

@@ -33,6 +33,7 @@ from fractions import Fraction
 from typing import Any, Callable, ClassVar, Iterator, Mapping, Sequence
 
 from models.errors import OptionError
+from checkers.limits import check_probability_text
 from models.lattice import Lattice
 from models.traffic import ConfigurationSpace
 
@@ -200,11 +201,13 @@ def parse_probability(text: str, *, option: str = "--p-delay") -> Fraction:
 
     ``0.1`` is the rational 1/10, not the nearest binary float.  Refused with
     :class:`OptionError` (one line): an empty item, NaN, infinity, a malformed number or
-    fraction, a zero denominator, a value outside ``[0, 1]``.
+    fraction, a zero denominator, a value outside ``[0, 1]``, more digits or a larger exponent
+    than :func:`checkers.limits.check_probability_text` takes.
     """
     item = text.strip()
     if not item:
         raise OptionError(f"{option}: an empty probability (expected a decimal such as 0.05 or a fraction such as 1/20)")
+    check_probability_text(item, option=option)  # 1e-5000: refused before Fraction builds 10**5000
     try:
         value = Fraction(item)
     except ZeroDivisionError:
@@ -228,8 +231,24 @@ def parse_probabilities(text: str, *, option: str = "--p-delay") -> tuple[Fracti
 
 
 def fraction_text(value: Fraction) -> str:
-    """``"num/den"`` (``"0/1"``, ``"1/1"`` included: one shape for every record)."""
-    return f"{value.numerator}/{value.denominator}"
+    """``"num/den"`` (``"0/1"``, ``"1/1"`` included: one shape for every record).
+
+    An exact probability's denominator grows as ``p``'s to the power of the delays in a
+    run: ``--p-delay 1e-1000 --exact`` gives tens of thousands of digits, more than
+    Python's ``str(int)`` writes (4,300): :func:`_decimal` writes them in pieces.
+    """
+    return f"{_decimal(value.numerator)}/{_decimal(value.denominator)}"
+
+
+def _decimal(value: int) -> str:
+    """``str(value)`` for an integer of any size (halves below Python's 4,300-digit limit)."""
+    if value < 0:
+        return "-" + _decimal(-value)
+    if value.bit_length() < 13_000:  # < 3,914 digits
+        return str(value)
+    half = int(value.bit_length() * 0.30103) // 2
+    high, low = divmod(value, 10**half)
+    return _decimal(high) + _decimal(low).rjust(half, "0")
 
 
 class ProbabilityEngine(ABC):

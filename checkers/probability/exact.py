@@ -18,6 +18,7 @@ import numpy as np
 
 from models.state import Scenario
 
+from checkers.interrupts import on_stop_signal
 from checkers.probability.base import ConfigProbability, ProbabilityEngine, ProbabilityRequest, register
 from checkers.probability.chain import (
     _rules_tuple,
@@ -79,15 +80,24 @@ class ExactEngine(ProbabilityEngine):
         P = len(request.p_delay)
         indices = np.asarray(list(request.indices), dtype=np.int64)
 
+        stop = np.zeros(1, np.uint8)  # set by Ctrl-C (on_stop_signal): the compiled loop polls it
+
         def work(chunk: np.ndarray):
             los = np.empty((len(chunk), P))
             fe = np.empty((len(chunk), P))
             states = np.empty(len(chunk), np.int64)
             branches = np.empty(len(chunk), np.int64)
             _compiled.block(chunk, request.n, tb.ways, tb.gstart, tb.glen, tb.plan_o, tb.plan_d, *rules, weights,
-                            los, fe, states, branches)
+                            los, fe, states, branches, stop)
+            if stop[0]:  # the block returned early: its figures are incomplete
+                raise KeyboardInterrupt("interrupted")
             return los, fe, states, branches
 
+        with on_stop_signal(lambda: stop.__setitem__(0, 1)):
+            yield from self._run_blocks(request, indices, work)
+
+    def _run_blocks(self, request: ProbabilityRequest, indices: np.ndarray, work) -> Iterator[ConfigProbability]:
+        """``work`` on blocks of ``indices``, in this thread or on ``request.workers`` threads, in order."""
         size = block_size(request.n)
         chunks = [indices[i:i + size] for i in range(0, len(indices), size)]
         workers = max(1, request.workers or 1)
