@@ -208,6 +208,11 @@ def build_parser() -> Parser:
     return p
 
 
+def _requested(summary: dict) -> int:
+    """How many configurations the check was asked for: the sample's, or the space's."""
+    return summary["sample"]["k"] if summary.get("sample") else summary.get("space", 0)
+
+
 def _format_summary(summary: dict, sample: str, report, *, max_violations: int = 5) -> str:
     n = summary.get("configurations", 0)
     lines = [
@@ -228,7 +233,11 @@ def _format_summary(summary: dict, sample: str, report, *, max_violations: int =
         lines += _format_oracle(summary["oracle"])
     if summary.get("traces"):
         lines.append(f"  traces written       {len(summary['traces']):>10}  ({summary['traces_dir']})")
-    if not report.complete and report.verdict != VIOLATION:  # never HOLDS (nor UNKNOWN) for a partial run
+    if not report.complete and robust:  # two passes, two counts: say both (robust_interrupted)
+        from checkers.robustness.engine import robust_interrupted
+
+        lines.append(robust_interrupted(summary, _requested(summary)))
+    elif not report.complete and report.verdict != VIOLATION:  # never HOLDS (nor UNKNOWN) for a partial run
         lines.append(f"INTERRUPTED: no violation in the {n:,} configurations checked before the interrupt; no verdict")
     elif robust:
         from checkers.robustness.engine import robust_headline
@@ -548,6 +557,8 @@ def _check(args, *, collect: list | None = None) -> int:
         emit(_format_summary(summary, sample_text, report.engine_report, max_violations=o.max_traces))
     if not report.complete:
         checked = summary.get("configurations", 0)
+        if summary.get("robustness") is not None:  # the robustness search is the check: its count
+            checked = summary["robustness"]["configurations"]
         print(f"check-safety: interrupted after {checked:,} of {report.checked:,} configurations", file=sys.stderr)
         return EXIT_INTERRUPTED
     if report.oracle_errors:

@@ -23,7 +23,7 @@ from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION
 from checkers.results import RobustTally  # noqa: F401  (re-exported: it was defined here)
 from checkers.robustness.search import RobustSearch
 
-__all__ = ["RobustTally", "robust_stream", "CHUNK", "robust_record", "robust_lines", "robust_headline"]
+__all__ = ["RobustTally", "robust_stream", "CHUNK", "robust_record", "robust_lines", "robust_headline", "robust_interrupted"]
 
 #: Configurations per chunk (one undisturbed exploration, then their searches).
 CHUNK = 20_000
@@ -118,6 +118,27 @@ def robust_lines(stats: dict) -> list[str]:
         lines.append(f"    search             {s['nodes']:>10,}  nodes, {work}, {s['search_seconds']:.2f} s "
                      f"({s.get('path', 'generic')} path)")
     return lines
+
+
+def robust_interrupted(stats: dict, total: int) -> str:
+    """The last line of an interrupted run under a disturbance: what each pass covered.
+
+    The undisturbed pass (the table above it) and the robustness search run one after the
+    other, so an interrupt leaves them at different counts: the line says both, and how
+    many of the configurations searched are not robust, never "no violation" while the
+    table shows losses (a configuration that fails undisturbed is not robust, its witness
+    the empty schedule, once the search reaches it).
+    """
+    d, r = stats["disturbance"], stats["robustness"]
+    what = (f"{d['budget']} delay{'s' if d['budget'] > 1 else ''}" if d["kind"] == "delay"
+            else "one non-compliant aircraft" + ("" if d["aircraft"] == "any" else f" ({d['aircraft']})"))
+    outcomes = stats.get("outcomes") or {}
+    undisturbed = stats.get("configurations", 0)
+    failed = outcomes.get(LOSS_OF_SEPARATION, 0) + outcomes.get(FUEL_EMERGENCY, 0)
+    bad = r["configurations"] - r["robust"]
+    return (f"INTERRUPTED: robustness to {what} checked for {r['configurations']:,} of {total:,} configurations "
+            f"({bad:,} not robust); the undisturbed pass covered {undisturbed:,} ({failed:,} with a loss of "
+            "separation or a fuel emergency); no verdict")
 
 
 def robust_headline(stats: dict, first: int | None) -> str:
