@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -78,6 +79,28 @@ KINDS = (LOSS_OF_SEPARATION, LIVELOCK, FUEL_EMERGENCY)
 
 
 # -- options ------------------------------------------------------------------------------
+def _refusing_unknown_options(func):
+    """``func`` with a call it cannot bind (an unknown or repeated keyword, a missing argument)
+    refused as :class:`OptionError`, as :func:`check_safety` refuses one, not ``TypeError``."""
+    import functools
+    import inspect
+
+    signature = inspect.signature(func)
+
+    @functools.wraps(func)
+    def checked(*args, **kwargs):
+        try:
+            signature.bind(*args, **kwargs)
+        except TypeError as exc:
+            raise OptionError(f"{func.__name__}(): {exc}") from None
+        return func(*args, **kwargs)
+
+    return checked
+
+
+#: Options that are paths (text or :class:`os.PathLike`), checked before any is opened.
+PATH_OPTIONS = ("results", "traces", "store")
+
 @dataclass(frozen=True, kw_only=True)
 class SafetyOptions:
     """Everything :func:`check_safety` (and ``check-safety``) takes; ``None`` means the default.
@@ -147,6 +170,11 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
         _whole(getattr(o, name), name, 1, spelling)
     for name in FLAGS:
         limits.flag(getattr(o, name), name=name, spelling=spelling)
+    for name in PATH_OPTIONS:
+        value = getattr(o, name)
+        if value is not None and not isinstance(value, (str, os.PathLike)):
+            raise OptionError(spell(f"{{{name}}} must be a path (str or os.PathLike), not {type(value).__name__}",
+                                    spelling))
     for name, minimum in (("sample", 1), ("workers", 1), ("depth", 1), ("max_traces", 0)):
         if getattr(o, name) is not None:
             _whole(getattr(o, name), name, minimum, spelling)
@@ -757,6 +785,7 @@ class TraceCheck:
         return self.valid
 
 
+@_refusing_unknown_options
 def check_trace(trace: Any) -> TraceCheck:
     """Replay an ``aam-trace/1`` counterexample with its executable resolver: ``check-trace``.
 
@@ -847,6 +876,7 @@ class StepReport(_Proof):
         }
 
 
+@_refusing_unknown_options
 def prove_step(n: int = 3, *, lattice: Any = None, unbounded: bool = False, rules: Any = None,
                timeout: float = 600.0, max_counterexamples: int = 20, history: int = 0, classify: bool = True,
                horizon: int = 6, min_len: int = 4, fuel: int = 20, trace_out: Any = None, smt2: Any = None,
@@ -869,6 +899,8 @@ def prove_step(n: int = 3, *, lattice: Any = None, unbounded: bool = False, rule
     for name, value, minimum in (("max_counterexamples", max_counterexamples, 1), ("history", history, 0),
                                  ("horizon", horizon, 1), ("min_len", min_len, 1), ("fuel", fuel, 1)):
         _whole(value, name, minimum, spelling)
+    for name, value in (("unbounded", unbounded), ("classify", classify)):
+        limits.flag(value, name=name, spelling=spelling)
     check_proof_outputs(timeout=timeout, trace_out=trace_out, smt2=smt2, rules=rules, lattice=lattice,
                         spelling=spelling)
     lat = proof_lattice(lattice, unbounded)
@@ -931,6 +963,7 @@ class SafetyProof(_Proof):
         }
 
 
+@_refusing_unknown_options
 def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, rules: Any = None,
                  timeout: float = 600.0, search_depth: int = 4, search_configurations: int = 1_000_000,
                  max_depth: int = 1, max_ctis: int = 20, min_len: int = 4, fuel: int = 20, progress: bool = False,
@@ -950,6 +983,8 @@ def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, ru
                                  ("max_depth", max_depth, 1), ("max_ctis", max_ctis, 0), ("min_len", min_len, 1),
                                  ("fuel", fuel, 1)):
         _whole(value, name, minimum, spelling)
+    for name, value in (("unbounded", unbounded), ("progress", progress)):
+        limits.flag(value, name=name, spelling=spelling)
     check_proof_outputs(timeout=timeout, trace_out=trace_out, smt2=smt2, rules=rules, lattice=lattice,
                         spelling=spelling)
     lat = proof_lattice(lattice, unbounded)

@@ -7,7 +7,6 @@ indexed by id, so that the simulators and the explorer never hash coordinates.
 
 from __future__ import annotations
 
-import json
 import re
 from collections import deque
 from dataclasses import dataclass, field
@@ -288,13 +287,12 @@ def parse_lattice(spec: str) -> Lattice:
             f"unknown lattice {spec!r}: not hex:R, para:WxH, nor an existing JSON file"
         )
     try:
-        data = json.loads(path.read_text())
+        text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
         raise LatticeError(f"cannot read lattice file {spec}: {exc}") from None
-    except json.JSONDecodeError as exc:
-        raise LatticeError(f"lattice file {spec} is not valid JSON: {exc}") from None
-    except RecursionError:  # [[[[... : json recurses per level
-        raise LatticeError(f"lattice file {spec} is nested too deeply to be a vertex list") from None
+    from .jsontext import loads  # duplicate keys, numbers too long, [[[[... (json recurses per level)
+
+    data = loads(text, what=f"lattice file {spec}", kind="vertex list", error=LatticeError)
     if isinstance(data, dict):
         if set(data) - {"vertices", "name", "description"} or "vertices" not in data:
             raise LatticeError(

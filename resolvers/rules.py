@@ -31,12 +31,12 @@ File format (TOML or JSON, the same keys; every section optional, missing ones d
 
 from __future__ import annotations
 
-import json
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
 
+from models import jsontext
 from models.errors import RulesError
 
 __all__ = [
@@ -335,17 +335,18 @@ def load_rules(path: str | Path | None) -> RightOfWay:
         text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise RulesError(f"cannot read rules file {path}: {exc.strerror if isinstance(exc, OSError) else exc}") from None
+    if p.suffix.lower() != ".toml":  # duplicate keys refused, as TOML refuses them
+        return RightOfWay.from_dict(jsontext.loads(text, what=f"rules file {path}", kind="rules file",
+                                                   error=RulesError), source=str(path))
     try:
-        if p.suffix.lower() == ".toml":
-            data = tomllib.loads(text)
-        else:
-            data = json.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise RulesError(f"rules file {path} is not valid TOML: {exc}") from None
-    except json.JSONDecodeError as exc:
-        raise RulesError(f"rules file {path} is not valid JSON: {exc}") from None
     except RecursionError:
         raise RulesError(f"rules file {path} is nested too deeply to be a rules file") from None
+    except ValueError as exc:  # an integer of more than 4,300 digits
+        raise RulesError(f"rules file {path}: a number too long to be any field of a rules file "
+                         f"({str(exc).split(';')[0]})") from None
     return RightOfWay.from_dict(data, source=str(path))
 
 

@@ -157,8 +157,8 @@ def check_seconds(value: float, *, option: str) -> float:
     (For options parsed as ``float``: ``nan``, ``inf`` and ``-1`` parse, and a solver then
     fails deep inside with a traceback.)
     """
-    if not math.isfinite(value) or value <= 0:
-        raise OptionError(f"{option} must be > 0 and finite, got {value}")
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise OptionError(f"{option} must be > 0 and finite, got {value!r}")
     return value
 
 

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from models import jsontext
 from models.disturbance import DisturbedRun, fly
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION, Run, simulate
 from models.errors import AAMError, TraceError
@@ -49,6 +50,7 @@ from models.state import Scenario, State, initial_state
 from models.traffic import Configuration, FlightPlan
 
 from checkers.atomic import write_text
+from checkers.limits import MAX_FUEL
 
 __all__ = ["FORMAT", "run_to_trace", "write_trace", "load_trace", "Trace", "replay", "rerun", "trace_filename",
            "trace_resolver", "first_difference", "disturbance_json", "witness_filename"]
@@ -346,6 +348,7 @@ def parse_trace(doc: Any, *, source: str = "trace") -> Trace:
     """
     if not isinstance(doc, dict):
         raise TraceError(f"{source}: a trace must be a JSON object")
+    _no_huge_integers(doc, source)
     if doc.get("format") != FORMAT:
         raise TraceError(f"{source}: format is {doc.get('format')!r}, expected {FORMAT!r}")
     spec = _need(doc, "lattice", str, source)
@@ -364,8 +367,8 @@ def parse_trace(doc: Any, *, source: str = "trace") -> Trace:
     except AAMError as exc:
         raise TraceError(f"{source}: bad lattice: {exc}") from None
     fuel = _need(doc, "fuel", int, source)
-    if fuel < 1:
-        raise TraceError(f"{source}: fuel must be ≥ 1")
+    if not 1 <= fuel <= MAX_FUEL:
+        raise TraceError(f"{source}: fuel must be in 1..{MAX_FUEL:,} (docs/hardening.md)")
     _count(doc, "min_len", source, minimum=1, optional=True)
     _count(doc, "index", source, minimum=0, optional=True)
     for key in ("outcome", "subkind"):
@@ -406,9 +409,28 @@ def parse_trace(doc: Any, *, source: str = "trace") -> Trace:
     if doc.get("decisions") is not None:
         _parse_decisions(doc["decisions"], len(plans), source)
     schedule, noncompliant = _parse_disturbance(doc.get("disturbance"), len(plans), fuel, source)
+    if doc.get("disturbance") is not None and doc.get("separation") is not None:  # docs/formats.md: one of them
+        raise TraceError(f"{source}: a trace has 'separation' (a perfect world's margins) or 'disturbance' "
+                         "(a witness of SPEC §10), not both")
     if (schedule is not None or noncompliant is not None) and start is not None:
         raise TraceError(f"{source}: a witness trace ('disturbance') starts at the origins: it takes no 'start'")
     return Trace(doc, lattice, scenario, fuel, start, schedule, noncompliant)
+
+
+def _no_huge_integers(doc: Any, source: str) -> None:
+    """Refuse an integer Python cannot write as text (more than 4,300 digits): no field of a
+    trace holds one (``t < fuel``, ``i < N``), and every message that quoted it would fail.
+    A document read from a file cannot have one (:func:`models.jsontext.loads`); a dict
+    from the API can.  :math:`O(\text{size of doc})`, iterative (no recursion limit)."""
+    stack = [doc]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, dict):
+            stack.extend(node.values())
+        elif isinstance(node, list):
+            stack.extend(node)
+        elif isinstance(node, int) and node.bit_length() > 14_000:
+            raise TraceError(f"{source}: a number too long to be any field of a trace (more than 4,000 digits)")
 
 
 def _parse_disturbance(dist: Any, n: int, fuel: int, source: str) -> tuple[tuple | None, int | None]:
@@ -424,6 +446,9 @@ def _parse_disturbance(dist: Any, n: int, fuel: int, source: str) -> tuple[tuple
     if not isinstance(dist, dict):
         raise TraceError(f"{where} must be an object, got {_type(dist)}")
     kind = dist.get("kind")
+    known = {"delay": {"kind", "schedule"}, "noncompliant": {"kind", "aircraft"}}.get(kind, {"kind"})
+    if set(dist) - known:  # as inside 'separation': a key nobody reads is a mistake, not a comment
+        raise TraceError(f"{where}: kind {kind!r} knows only {sorted(known)}, not {sorted(set(dist) - known)}")
     if kind == "noncompliant":
         i = dist.get("aircraft")
         if not _is_int(i) or not 0 <= i < n:
@@ -511,11 +536,10 @@ def load_trace(path: str | Path) -> Trace:
     if len(data) > MAX_TRACE_BYTES:
         raise TraceError(f"trace {path} is larger than {MAX_TRACE_BYTES // 2**20} MiB: not a trace")
     try:
-        doc = json.loads(data.decode("utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
         raise TraceError(f"trace {path} is not valid JSON: {exc}") from None
-    except RecursionError:
-        raise TraceError(f"trace {path} is nested too deeply to be a trace") from None
+    doc = jsontext.loads(text, what=f"trace {path}", kind="trace", error=TraceError)
     return parse_trace(doc, source=str(path))
 
 
