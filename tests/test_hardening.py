@@ -658,3 +658,341 @@ def test_a_single_vertex_lattice_is_an_input_error_for_every_proof(command, word
     if command == "prove_pairwise":  # the smallest lattice with a pair is still proved
         assert main(["--lattice", "hex:1"]) == 0
         assert capsys.readouterr().out.splitlines()[-1].startswith("proved")
+
+
+# -- issue 33: the newer surfaces (probability, robustness, margins, BlueSky export, the API) ----
+# Each table below is one hostile case a line; every test counts the cases it ran, so that a
+# table emptied by mistake fails rather than passes.
+BIG = str(10**30)
+NINES = "9" * 5000  # more digits than Python's int() reads (4,300)
+P = ["--n", "2", "--lattice", "para:2x2", "--min-len", "1"]  # a cheap check-probability / export-model base
+
+
+def _sandbox(tmp_path: Path) -> dict[str, Path]:
+    """The input files a hostile command line names: a trace, rules (TOML, JSON), a lattice."""
+    files = {"trace": tmp_path / "t.json", "rules": tmp_path / "r.toml", "jrules": tmp_path / "r.json",
+             "lattice": tmp_path / "l.json", "html": tmp_path / "t.html"}
+    files["trace"].write_bytes(LOS.read_bytes())
+    files["html"].write_bytes(LOS.read_bytes())  # a trace named like show-trace's --html output
+    files["rules"].write_bytes(WEAK.read_bytes())
+    files["jrules"].write_text('{"name": "j"}')
+    files["lattice"].write_text("[[0, 0], [1, 0], [0, 1], [1, 1]]")
+    return files
+
+
+def _tree(root: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def _refused(command: str, argv: list[str], tmp_path: Path, capsys, words: str = "") -> str:
+    """``command argv`` in-process: exit 2, one line on stderr, no file under ``tmp_path`` changed."""
+    before = _tree(tmp_path)
+    status = _main_of(command)(argv)
+    assert status == 2, (command, argv, status)
+    line = one_line_error(capsys, words)
+    assert status == 2, (command, argv, line)
+    assert _tree(tmp_path) == before, f"{command} {argv} changed a file"
+    return line
+
+
+#: An output that is one of the command's inputs: (command, argv with {file} names, words).
+OUTPUT_IS_INPUT = [
+    ("export-scenario", ["{trace}", "-o", "{trace}"], "TRACE"),
+    ("export-scenario", ["--n", "3", "--index", "0", "--rules", "{rules}", "-o", "{rules}"], "--rules"),
+    ("export-scenario", ["--n", "2", "--index", "0", "--lattice", "{lattice}", "--min-len", "1", "-o", "{lattice}"],
+     "--lattice"),
+    ("export-scenario", ["--n", "3", "--index", "0", "--rules", "{jrules}", "-o", "{jrules}"], "--rules"),
+    ("show-trace", ["{html}", "--html", "{html}"], "the trace"),
+    ("show-trace", ["{trace}", "--html", "{html}", "--lattice", "{html}"], "--lattice"),
+    ("check-probability", [*P, "--p-delay", "0.1", "--rules", "{rules}", "--results", "{rules}"], "--rules"),
+    ("check-probability", ["--n", "2", "--min-len", "1", "--p-delay", "0.1", "--lattice", "{lattice}",
+                           "--results", "{lattice}"], "--lattice"),
+    ("export-model", ["--format", "prism", *P, "--index", "0", "--p-delay", "0.1", "--rules", "{rules}", "-o",
+                      "{rules}"], "--rules"),
+    ("export-model", ["--format", "promela", "--n", "2", "--min-len", "1", "--lattice", "{lattice}", "-o",
+                      "{lattice}"], "--lattice"),
+    ("check-safety", ["--n", "2", "--delays", "1", "--rules", "{rules}", "--results", "{rules}"], "--rules"),
+    ("check-safety", ["--n", "2", "--lattice", "{lattice}", "--min-len", "1", "--store", "{lattice}"], "--store"),
+    ("check-safety", ["--n", "2", "--margins", "--lattice", "{lattice}", "--min-len", "1", "--results", "{lattice}"],
+     "--lattice"),
+    ("prove-step", ["--n", "2", "--rules", "{rules}", "--trace-out", "{rules}"], "--rules"),
+    ("prove-safety", ["--n", "2", "--lattice", "{lattice}", "--min-len", "1", "--trace-out", "{lattice}"], "--lattice"),
+    ("compare-resolvers", ["--n", "2", "--min-len", "1", "--lattice", "{lattice}", "--store", "{lattice}", "-o", "{dir}"], "--store"),
+]
+
+
+def test_no_command_writes_over_one_of_its_inputs(tmp_path, capsys):
+    files = _sandbox(tmp_path)
+    names = {k: str(v) for k, v in files.items()} | {"dir": str(tmp_path / "report")}
+    checked = 0
+    for command, argv, words in OUTPUT_IS_INPUT:
+        _refused(command, [a.format(**names) for a in argv], tmp_path, capsys, words)
+        checked += 1
+    assert checked == len(OUTPUT_IS_INPUT) == 16
+
+
+#: Huge numbers: integers beyond every bound, probabilities with too many digits or too
+#: large an exponent.  (command, argv, words in the one line).
+HUGE_OPTIONS = [
+    ("check-probability", [*P, "--p-delay", "1e-4400"], "exponent"),
+    ("check-probability", [*P, "--p-delay", "1e-99999999"], "exponent"),
+    ("check-probability", [*P, "--p-delay", "0,1e-5000"], "exponent"),
+    ("check-probability", [*P, "--p-delay", "0." + "0" * 1000 + "1"], "digits"),
+    ("check-probability", [*P, "--p-delay", "1/" + "7" * 1001], "digits"),
+    ("check-probability", [*P, "--p-delay", "0.1", "--max-p", "1e-5000"], "exponent"),
+    ("check-probability", [*P, "--p-delay", "0.1", "--fuel", BIG], "--fuel"),
+    ("check-probability", [*P, "--p-delay", "0.1", "--fuel", "32768"], "32,767"),
+    ("check-probability", [*P, "--p-delay", "0.1", "--fuel", NINES], "--fuel"),
+    ("check-probability", [*P, "--p-delay", "0.1", "--engine", "simulate", "--runs", str(10**20)], "--runs"),
+    ("check-probability", [*P, "--p-delay", "0.1", "--engine", "storm", "--fuel", BIG], "--fuel"),
+    ("check-probability", [*P, "--p-delay", "0.1", "--sample", BIG], "sample"),
+    ("check-probability", [*P, "--p-delay", "0.1", "--workers", BIG], "--workers"),
+    ("export-model", ["--format", "prism", *P, "--index", "0", "--p-delay", "1e-5000"], "exponent"),
+    ("export-model", ["--format", "prism", *P, "--index", "0", "--p-delay", "0.1", "--fuel", BIG], "--fuel"),
+    ("export-model", ["--format", "promela", *P, "--fuel", BIG], "--fuel"),
+    ("export-model", ["--format", "promela", *P, "--index", BIG], "index"),
+    ("check-safety", ["--n", "2", "--fuel", BIG], "--fuel"),
+    ("check-safety", ["--n", "2", "--fuel", BIG, "--noncompliant", "any"], "--fuel"),
+    ("check-safety", ["--n", "2", "--fuel", "32768", "--delays", "1"], "32,767"),
+    ("check-safety", ["--n", "2", "--delays", BIG], "--delays"),
+    ("check-safety", ["--n", "2", "--delays", "41"], "N·F"),
+    ("check-safety", ["--n", "2-3", "--delays", "41"], "N·F"),
+    ("check-safety", ["--n", "2", "--delays", NINES], "--delays"),
+    ("check-safety", ["--n", "2", "--noncompliant", BIG], "--noncompliant"),
+    ("check-safety", ["--n", "2", "--noncompliant", NINES], "--noncompliant"),
+    ("check-safety", ["--n", "2", "--sample", BIG], "sample"),
+    ("check-safety", ["--n", "2", "--margins", "--fuel", BIG], "--fuel"),
+    ("check-safety", ["--n", "2", "--min-distance", "1e-5000"], "--min-distance"),
+    ("check-safety", ["--n", "2", "--min-distance", NINES], "--min-distance"),
+    ("export-scenario", ["--n", "2", "--index", BIG], "--index"),
+    ("export-scenario", ["--n", "2", "--index", "0", "--fuel", BIG], "--fuel"),
+    ("export-scenario", ["--n", NINES, "--index", "0"], "--n"),
+    ("export-scenario", ["--n", "2", "--index", "0", "--spacing", "1e999"], "spacing"),
+    ("prove-step", ["--n", "2", "--fuel", BIG], "fuel"),
+    ("prove-safety", ["--n", "2", "--fuel", BIG], "fuel"),
+    ("show-trace", ["--html", "{tmp}/x.html", "--results", "{tmp}/r.jsonl", "--fuel", BIG], "--fuel"),
+]
+
+
+def test_huge_numbers_are_refused_in_one_line(tmp_path, capsys):
+    (tmp_path / "r.jsonl").write_text("")
+    checked = 0
+    for command, argv, words in HUGE_OPTIONS:
+        started = time.perf_counter()
+        _refused(command, [a.replace("{tmp}", str(tmp_path)) for a in argv], tmp_path, capsys, words)
+        assert time.perf_counter() - started < 5, (command, argv)  # refused up front, not after building 10**10**8
+        checked += 1
+    assert checked == len(HUGE_OPTIONS) == 37
+
+
+def _trace_with(tmp_path: Path, name: str, edit, *, text: bool = False) -> Path:
+    doc = json.loads(LOS.read_text())
+    if text:
+        body = edit(json.dumps(doc))
+    else:
+        edit(doc)
+        body = json.dumps(doc)
+    path = tmp_path / name
+    path.write_text(body)
+    return path
+
+
+#: Traces that must be refused by every command that reads one: (file name, edit, words).
+HOSTILE_TRACES = [
+    ("schedule-huge.json", lambda d: d.__setitem__("disturbance", {"kind": "delay", "schedule": [[10**30, 0]]}),
+     "t must be in"),
+    ("schedule-5001.json", lambda s: s.replace('"steps"', '"disturbance": {"kind": "delay", "schedule": [[' + "9" * 5001
+                                               + ', 0]]}, "steps"'), "too long"),
+    ("index-5001.json", lambda s: s.replace('"index": 7961', '"index": ' + "7" * 5001), "too long"),
+    ("fuel-huge.json", lambda d: d.__setitem__("fuel", 10**30), "fuel"),
+    ("aircraft-huge.json", lambda d: d.__setitem__("disturbance", {"kind": "noncompliant", "aircraft": 10**30}),
+     "aircraft"),
+    ("unknown-key.json", lambda d: d.__setitem__("disturbance", {"kind": "delay", "schedule": [], "p": 0.5}),
+     "knows only"),
+    ("unknown-key-nc.json", lambda d: d.__setitem__("disturbance", {"kind": "noncompliant", "aircraft": 0,
+                                                                     "schedule": []}), "knows only"),
+    ("both.json", lambda d: d.update(disturbance={"kind": "delay", "schedule": []}, separation={"min_distance": 0.5}),
+     "not both"),
+    ("duplicate.json", lambda s: s.replace('"fuel": 20', '"fuel": 20, "fuel": 3'), "twice"),
+]
+
+
+def test_hostile_traces_are_one_line_for_every_reader(tmp_path, capsys):
+    checked = 0
+    for name, edit, words in HOSTILE_TRACES:
+        path = _trace_with(tmp_path, name, edit, text="5001" in name or name == "duplicate.json")
+        for command, argv in (("check-trace", [str(path)]), ("show-trace", [str(path)]),
+                              ("export-scenario", [str(path)]),
+                              ("export-scenario", [str(path), "-o", str(tmp_path / "x.scn")])):
+            _refused(command, argv, tmp_path, capsys, words)
+            checked += 1
+    assert checked == 4 * len(HOSTILE_TRACES) == 36
+
+
+@pytest.mark.parametrize("command, argv", [("check-safety", ["--n", "2", "--rules", "{file}"]),
+                                           ("check-probability", [*P, "--p-delay", "0.1", "--rules", "{file}"]),
+                                           ("export-scenario", ["--n", "2", "--index", "0", "--rules", "{file}"])])
+def test_a_json_rules_file_with_a_key_twice_is_refused_as_toml_refuses_it(command, argv, tmp_path, capsys):
+    checked = 0
+    for body in ('{"lookahead": 2, "lookahead": 1}', '{"name": "x", "angles": {"60": "give_way", "60": "stand_on"}}',
+                 '{"name": ' + "1" * 5001 + "}"):
+        path = tmp_path / "dup.json"
+        path.write_text(body)
+        _refused(command, [a.replace("{file}", str(path)) for a in argv], tmp_path, capsys, "dup.json")
+        checked += 1
+    toml = tmp_path / "dup.toml"
+    toml.write_text("lookahead = 2\nlookahead = 1\n")
+    _refused(command, [a.replace("{file}", str(toml)) for a in argv], tmp_path, capsys, "dup.toml")
+    assert checked + 1 == 4
+
+
+def test_a_lattice_file_with_a_key_twice_or_a_huge_number_is_refused(tmp_path, capsys):
+    checked = 0
+    for body in ('{"vertices": [[0, 0], [1, 0]], "vertices": [[0, 0]]}', "[[" + "3" * 5001 + ", 0]]"):
+        (tmp_path / "l.json").write_text(body)
+        _refused("check-safety", ["--n", "2", "--lattice", str(tmp_path / "l.json")], tmp_path, capsys, "l.json")
+        checked += 1
+    assert checked == 2
+
+
+@pytest.mark.parametrize("command, argv", [
+    ("check-safety", ["--n", "2", "--results", "/dev/full", "--no-progress"]),
+    ("check-safety", ["--n", "2", "--delays", "1", "--results", "/dev/full", "--no-progress"]),
+    ("check-probability", [*P, "--p-delay", "0.1", "--results", "/dev/full"]),
+    ("export-model", ["--format", "promela", *P, "-o", "/dev/full"]),
+    ("export-model", ["--format", "prism", *P, "--index", "0", "--p-delay", "0.1", "-o", "/dev/full"]),
+    ("export-scenario", [str(LOS), "-o", "/dev/full"]),
+])
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+def test_a_full_disk_names_the_file(command, argv, capsys):
+    assert _main_of(command)(argv) == 2
+    one_line_error(capsys, "/dev/full: No space left on device")
+
+
+def _api_cases(tmp_path: Path) -> dict[str, object]:
+    from checkers import api
+
+    doc = json.loads(LOS.read_text())
+    huge = _trace_with(tmp_path, "h.json", lambda s: s.replace('"index": 7961', '"index": ' + "7" * 5001), text=True)
+    both = _trace_with(tmp_path, "b.json", lambda d: d.update(disturbance={"kind": "delay", "schedule": []},
+                                                              separation={"min_distance": 0.5}))
+    return {
+        "check_trace(t, bogus=1)": lambda: api.check_trace(doc, bogus=1),
+        "check_trace()": lambda: api.check_trace(),
+        "check_trace(5)": lambda: api.check_trace(5),
+        "check_trace(5001 digits)": lambda: api.check_trace(str(huge)),
+        "check_trace(dict, 5001 digits)": lambda: api.check_trace({**doc, "index": 10**5001}),
+        "check_trace(separation and disturbance)": lambda: api.check_trace(str(both)),
+        "prove_safety(bogus=1)": lambda: api.prove_safety(n=2, bogus=1),
+        "prove_step(bogus=1)": lambda: api.prove_step(n=2, bogus=1),
+        "prove_step(timeout='5')": lambda: api.prove_step(n=2, timeout="5"),
+        "prove_step(classify='no')": lambda: api.prove_step(n=2, classify="no"),
+        "prove_safety(fuel=10**30)": lambda: api.prove_safety(n=2, fuel=10**30),
+        "prove_safety(progress='yes')": lambda: api.prove_safety(n=2, progress="yes"),
+        "check_safety(store=5)": lambda: api.check_safety(n=2, delays=1, store=5),
+        "check_safety(results=5.0)": lambda: api.check_safety(n=2, results=5.0),
+        "check_safety(results='/dev/full')": lambda: api.check_safety(n=2, results="/dev/full"),
+        "check_safety(delays=10**30)": lambda: api.check_safety(n=2, delays=10**30),
+        "check_safety(delays=41)": lambda: api.check_safety(n=2, delays=41),
+        "check_safety(fuel=10**30)": lambda: api.check_safety(n=2, fuel=10**30),
+        "check_safety(fuel=32768)": lambda: api.check_safety(n=2, fuel=32768),
+        "check_safety(delays='1')": lambda: api.check_safety(n=2, delays="1"),
+        "check_safety(delays=True)": lambda: api.check_safety(n=2, delays=True),
+        "check_safety(min_distance='0.5')": lambda: api.check_safety(n=2, min_distance="0.5"),
+        "check_safety(margins='yes')": lambda: api.check_safety(n=2, margins="yes"),
+        "check_safety(oracle=1)": lambda: api.check_safety(n=2, oracle=1),
+        "check_safety(n='3')": lambda: api.check_safety(n="3"),
+        "check_safety(noncompliant='1')": lambda: api.check_safety(n=2, noncompliant="1"),
+        "check_safety(noncompliant=10**30)": lambda: api.check_safety(n=2, noncompliant=10**30),
+        "check_safety(sample=10**30)": lambda: api.check_safety(n=2, sample=10**30),
+        "check_safety(bogus=1)": lambda: api.check_safety(n=2, bogus=1),
+    }
+
+
+def test_the_api_raises_only_its_own_errors(tmp_path):
+    from models.errors import AAMError
+
+    cases = _api_cases(tmp_path)
+    before = _tree(tmp_path)
+    raised = {}
+    for name, call in cases.items():
+        try:
+            call()
+        except AAMError as exc:
+            raised[name] = type(exc).__name__
+            assert "\n" not in str(exc), name
+        # anything else (TypeError, ValueError, OSError, OverflowError) fails the test here
+        else:
+            pytest.fail(f"{name} raised nothing")
+    assert _tree(tmp_path) == before
+    assert len(raised) == len(cases) == 29, raised
+
+
+# -- issue 33: interrupts in compiled loops, and the interrupted robustness summary ---------------
+def _warm(command: str, argv: list[str], capsys) -> None:
+    """Compile (numba caches into __pycache__) in this process, so that the child's run starts
+    at once and the signal lands in the loop, not in the compiler."""
+    assert _main_of(command)(argv) in (0, 1)
+    capsys.readouterr()
+
+
+def test_ctrl_c_reaches_the_compiled_probability_loop(capsys):
+    """One configuration at the largest fuel and 60 probabilities runs about 4 minutes of native
+    code in one call; Ctrl-C 2 s in must end it at once (it was ignored for minutes)."""
+    _warm("check-probability", [*P, "--p-delay", "0.1", "--fuel", "3", "--sample", "1", "--no-progress"], capsys)
+    ps = ",".join(f"{i}/100" for i in range(1, 61))
+    argv = _command("checkers.cli.check_probability", "--n", "4", "--p-delay", ps, "--sample", "1", "--seed", "3",
+                    "--fuel", "32767")
+    started = time.monotonic()
+    code, out, err = _interrupt_once_running(argv, 2.0, bar=True, timeout=60)
+    assert code == 130, (out, err)
+    assert time.monotonic() - started < 45  # uninterrupted: minutes
+    assert "interrupted after 0 of 1 configurations" in err and "Traceback" not in err
+    assert "INTERRUPTED" in out and "no verdict" in out
+
+
+@pytest.mark.slow
+def test_sigterm_reaches_the_compiled_probability_loop_on_threads(capsys):
+    _warm("check-probability", [*P, "--p-delay", "0.1", "--fuel", "3", "--sample", "1", "--no-progress"], capsys)
+    ps = ",".join(f"{i}/100" for i in range(1, 61))
+    proc = _popen(_command("checkers.cli.check_probability", "--n", "4", "--p-delay", ps, "--sample", "2", "--seed",
+                           "3", "--fuel", "32767", "--workers", "2", "--no-progress"))
+    time.sleep(8)
+    assert proc.poll() is None
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and time.monotonic() - sent < 10, (out, err)
+
+
+def test_the_interrupted_robustness_line_says_what_each_pass_covered():
+    from checkers.robustness.engine import robust_interrupted
+
+    summary = {"configurations": 262_144, "outcomes": {"loss_of_separation": 1_904, "fuel_emergency": 0},
+               "disturbance": {"kind": "delay", "budget": 1},
+               "robustness": {"configurations": 32_768, "robust": 59, "loss_of_separation": 32_709,
+                              "fuel_emergency": 0}}
+    line = robust_interrupted(summary, 765_408)
+    assert line == ("INTERRUPTED: robustness to 1 delay checked for 32,768 of 765,408 configurations (32,709 not "
+                    "robust); the undisturbed pass covered 262,144 (1,904 with a loss of separation or a fuel "
+                    "emergency); no verdict")
+    assert "no violation" not in line
+
+
+@pytest.mark.slow
+def test_an_interrupted_robustness_run_agrees_with_itself(capsys):
+    import re
+
+    _warm("check-safety", ["--n", "2", "--delays", "1", "--engine", "kernel", "--no-progress"], capsys)
+    code, out, err = _interrupt_once_running(_command("checkers.cli.check_safety", "--n", "5", "--delays", "1"),
+                                             2.5, bar=True)
+    assert code == 130, (out, err)
+    last = out.strip().splitlines()[-1]
+    m = re.match(r"INTERRUPTED: robustness to 1 delay checked for ([\d,]+) of 765,408 configurations "
+                 r"\(([\d,]+) not robust\); the undisturbed pass covered ([\d,]+) \(([\d,]+) with", last)
+    assert m, last
+    searched, bad, undisturbed, failed = (int(g.replace(",", "")) for g in m.groups())
+    assert f"interrupted after {searched:,} of 765,408 configurations" in err
+    table = dict(re.findall(r"^    (robust|loss of separation|fuel emergency) +([\d,]+)", out, re.M))
+    assert int(table["robust"].replace(",", "")) == searched - bad
+    assert bad <= searched <= undisturbed and f"configurations {undisturbed:>16,}"[-7:] in out

@@ -151,6 +151,11 @@ def _main(argv: list[str] | None = None) -> int:
     if args.results is not None:
         check_output_file(args.results, option="--results")
         check_distinct(outputs={"--results": args.results}, inputs={"--rules": args.rules, "--lattice": args.lattice})
+    if args.workers is not None:  # the bound check-safety's --workers has (threads here, processes there)
+        from checkers.campaigns.executors import MAX_LOCAL_WORKERS
+
+        if args.workers > MAX_LOCAL_WORKERS:
+            raise OptionError(f"--workers {args.workers}: at most {MAX_LOCAL_WORKERS} local threads")
     if args.scheduler is not None:
         from checkers.campaigns.executors import parse_scheduler_address
 

@@ -129,14 +129,14 @@ def build_parser() -> Parser:
         "configurations at once per depth (symbolic, for small depths)",
     )
     p.add_argument(
-        "--delays", type=positive_int, default=None, metavar="K",
+        "--delays", type=integer_or_text, default=None, metavar="K",
         help="worst case under every schedule of at most K delays (1 <= K <= N x fuel; a delayed aircraft stays on its vertex for "
         "one step, SPEC §10): exit 1 if some configuration is not robust.  --json adds 'disturbance' and "
         "'robustness'; --results records add each configuration's canonical 'witness' schedules; --traces writes "
         "witness traces (the explicit-state explorer branches on every delay)",
     )
     p.add_argument(
-        "--noncompliant", type=noncompliant_value, default=None, metavar="any|I",
+        "--noncompliant", type=integer_or_text, default=None, metavar="any|I",
         help="one non-compliant aircraft (it flies its nominal moves whatever its resolver decides, SPEC §10): "
         "each aircraft in turn (any) or aircraft I; exit 1 if some configuration is not robust.  --results records "
         "add one outcome per aircraft ('noncompliant')",
@@ -416,16 +416,13 @@ def _format_oracle(o: dict) -> list[str]:
     return lines
 
 
-def noncompliant_value(text: str) -> int | str:
-    """``--noncompliant``: ``any``, or an aircraft number (checked against N by the API)."""
-    import argparse
-
-    if text == "any":
-        return text
+def integer_or_text(text: str) -> int | str:
+    """``--delays`` and ``--noncompliant``: the integer ``text`` spells, else ``text`` itself
+    (``any``; anything else the API refuses with the option's own message)."""
     try:
-        return nonnegative_int(text)
-    except argparse.ArgumentTypeError as exc:
-        raise argparse.ArgumentTypeError(f"give 'any' or an aircraft number ({exc})") from None
+        return int(text)
+    except ValueError:  # not an integer, or more digits than Python reads
+        return text
 
 
 def n_values(text: str) -> tuple[int, ...]:
