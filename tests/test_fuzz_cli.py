@@ -187,6 +187,47 @@ SPECS.update({
         max_examples=25,
     ),
 })
+# Issue 33: the newer commands and options, with huge integers, huge exponents and outputs
+# that are inputs ({trace}, {rules}, {lattice} among OUT_PATHS).
+HUGE = ["10" * 16, "9" * 5000, "1e999", "32768"]
+HUGE_P = ["1e-4400", "1e-99999999", "0." + "0" * 1001 + "1", "1/" + "3" * 1001, "1e-1000"]
+SPECS["check-safety"].options.update({
+    "--delays": ["1", "2", "41", *BAD_NUMBERS, *HUGE], "--noncompliant": ["any", "0", "1", "5", "x", *HUGE],
+    "--margins": None, "--min-distance": ["0.5", "1", "0", "1.5", "nan", "1e-5000", "x", *HUGE],
+    "--fuel": ["1", "3", *BAD_NUMBERS, *HUGE],
+})
+SPECS["check-probability"].options.update({
+    "--engine": ["exact", "simulate", "storm", "x", ""], "--p-delay": ["1/3", "0,1", *BAD_NUMBERS, "1/0", "0.1,", ",",
+                                                                        *HUGE_P],
+    "--fuel": ["3", *BAD_NUMBERS, *HUGE], "--runs": ["5", *BAD_NUMBERS, *HUGE], "--max-p": ["0.5", *HUGE_P],
+    "--workers": ["2", *BAD_NUMBERS, *HUGE],
+})
+SPECS["export-model"].options.update({
+    "--format": ["promela", "prism", "x", ""], "--p-delay": ["0.1", "1/20", *HUGE_P, "2", "x"],
+    "--fuel": ["3", *BAD_NUMBERS, *HUGE], "--index": ["0", *BAD_NUMBERS, *HUGE], "--resolver": ["implicit", "x"],
+})
+SPECS.update({
+    "export-scenario": Spec(
+        options={"--n": ["2", *BAD_NUMBERS, *HUGE], "--index": ["0", "3", *BAD_NUMBERS, *HUGE],
+                 "--lattice": LATTICES, "--rules": RULES, "--fuel": ["3", *BAD_NUMBERS, *HUGE],
+                 "--min-len": ["1", *BAD_NUMBERS], "--spacing": ["500", *BAD_NUMBERS], "--pz": ["100", *BAD_NUMBERS],
+                 "--step-seconds": ["30", *BAD_NUMBERS], "--format": ["bluesky", "x"], "-o": OUT_PATHS},
+        positional=("{trace}", "{lattice}", "{rules}", "{dir}", "/dev/null", "/nonexistent", ""),
+        max_examples=30,
+    ),
+    "replay-bluesky": Spec(
+        options={"--n": ["2", *BAD_NUMBERS, *HUGE], "--index": ["0", *BAD_NUMBERS, *HUGE], "--lattice": LATTICES,
+                 "--rules": RULES, "--fuel": ["3", *HUGE], "--dt": BAD_NUMBERS, "--spacing": BAD_NUMBERS,
+                 "--pz": BAD_NUMBERS, "--json": None},
+        # refused before BlueSky is imported: one of these on every example (a run would fly it)
+        must_refuse={"--dt": ["0", "-1", "nan", "inf", "x"], "--spacing": ["0", "-1", "nan", "x"],
+                     "--fuel": [*HUGE[:2], "0"], "--n": ["9" * 5000, "x"]},
+        positional=("{trace}", "{lattice}", "{dir}", "/dev/null"),
+        max_examples=15,
+    ),
+    "prove-margin": Spec(options={"--json": None, "--z3": None, "--bogus": None, "--json=1": None},
+                         must_refuse={"--bogus": ["1"], "--z3": ["x"]}, max_examples=8),
+})
 SPECS = {name: spec for name, spec in SPECS.items() if name in SCRIPTS}  # a branch without a command skips it
 
 #: A command without a spec yet: any of these tokens, in any order.
@@ -464,6 +505,16 @@ FILE_CASES = [
                       "--rules", "{rules}", "--no-progress"), 15),
     ("prove-pairwise", ("--timeout", "0.05", "--rules", "{rules}"), 25),
     ("prove-pairwise", ("--timeout", "0.05", "--lattice", "{lattice}"), 15),
+    # issue 33: the newer readers of traces, rules and lattices
+    ("export-scenario", ("{trace}",), 25),
+    ("export-scenario", ("{trace}", "-o", "{new}.scn"), 10),
+    ("export-scenario", ("--n", "2", "--index", "0", "--rules", "{rules}", "-o", "{new}.scn"), 10),
+    ("check-probability", ("--n", "2", "--lattice", "para:2x2", "--min-len", "1", "--fuel", "3", "--p-delay", "0.1",
+                           "--rules", "{rules}"), 15),
+    ("check-probability", ("--n", "2", "--lattice", "{lattice}", "--min-len", "1", "--fuel", "3", "--p-delay", "0.1"),
+     10),
+    ("check-safety", ("--lattice", "para:2x2", "--min-len", "1", "--n", "2", "--delays", "1", "--rules", "{rules}",
+                      "--no-progress"), 15),
 ]
 
 
