@@ -53,6 +53,7 @@ nav:
       - Installation: installation.md
       - Commands: commands.md
       - Exit status and errors: errors.md
+      - Hardening (bounds, hostile input): hardening.md
       - Formats: formats.md
       - Campaigns at scale: campaigns.md
       - The testing kit: testing-kit.md

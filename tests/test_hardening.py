@@ -997,3 +997,13 @@ def test_an_interrupted_robustness_run_agrees_with_itself(capsys):
     table = dict(re.findall(r"^    (robust|loss of separation|fuel emergency) +([\d,]+)", out, re.M))
     assert int(table["robust"].replace(",", "")) == searched - bad
     assert bad <= searched <= undisturbed and f"configurations {undisturbed:>16,}"[-7:] in out
+
+
+def test_the_hardening_page_lists_the_bounds_of_checkers_limits():
+    from checkers.limits import bounds_table
+
+    text = (ROOT / "docs" / "hardening.md").read_text()
+    block = text.split("<!-- bounds: checkers.limits.bounds_table() -->")[1].split("<!-- /bounds -->")[0]
+    rows = [line for line in block.strip().splitlines()[2:]]
+    expected = [f"| `{name}` | {bound} | {why} |" for name, bound, why in bounds_table()]
+    assert rows == expected and len(rows) == 6
