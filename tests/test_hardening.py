@@ -996,7 +996,9 @@ def test_an_interrupted_robustness_run_agrees_with_itself(capsys):
     assert f"interrupted after {searched:,} of 765,408 configurations" in err
     table = dict(re.findall(r"^    (robust|loss of separation|fuel emergency) +([\d,]+)", out, re.M))
     assert int(table["robust"].replace(",", "")) == searched - bad
-    assert bad <= searched <= undisturbed and f"configurations {undisturbed:>16,}"[-7:] in out
+    configurations = re.search(r"^  configurations +([\d,]+)", out, re.M)
+    assert configurations and int(configurations.group(1).replace(",", "")) == undisturbed, out
+    assert bad <= searched <= undisturbed
 
 
 def test_the_hardening_page_lists_the_bounds_of_checkers_limits():
