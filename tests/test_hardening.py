@@ -823,10 +823,11 @@ def test_hostile_traces_are_one_line_for_every_reader(tmp_path, capsys):
         path = _trace_with(tmp_path, name, edit, text="5001" in name or name == "duplicate.json")
         for command, argv in (("check-trace", [str(path)]), ("show-trace", [str(path)]),
                               ("export-scenario", [str(path)]),
-                              ("export-scenario", [str(path), "-o", str(tmp_path / "x.scn")])):
+                              ("export-scenario", [str(path), "-o", str(tmp_path / "x.scn")]),
+                              ("replay-bluesky", [str(path)])):
             _refused(command, argv, tmp_path, capsys, words)
             checked += 1
-    assert checked == 4 * len(HOSTILE_TRACES) == 36
+    assert checked == 5 * len(HOSTILE_TRACES) == 45
 
 
 @pytest.mark.parametrize("command, argv", [("check-safety", ["--n", "2", "--rules", "{file}"]),
