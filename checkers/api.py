@@ -301,7 +301,7 @@ def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
     if delays is not None:
         budget = _as_int(delays)
         if budget is None:
-            fail(f"{{delays}} {limits._short(delays)}: K must be an integer >= 1")
+            fail(f"{{delays}} {limits.brief(delays)}: K must be an integer >= 1")
         if budget < 1:
             fail(f"{{delays}} {delays}: K must be an integer >= 1 (at most K delays per schedule)")
         return Delays(budget)
@@ -310,9 +310,9 @@ def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
             return NonCompliance(None)
         i = _as_int(noncompliant)
         if i is None:
-            fail(f"{{noncompliant}} {limits._short(noncompliant)}: give 'any' or an aircraft number 0..{n - 1}")
+            fail(f"{{noncompliant}} {limits.brief(noncompliant)}: give 'any' or an aircraft number 0..{n - 1}")
         if not 0 <= i < n:
-            fail(f"{{noncompliant}} {limits._short(i)}: not an aircraft of N={n} (aircraft are numbered 0..{n - 1})")
+            fail(f"{{noncompliant}} {limits.brief(i)}: not an aircraft of N={n} (aircraft are numbered 0..{n - 1})")
         return NonCompliance(i)
     return None
 

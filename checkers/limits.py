@@ -52,6 +52,7 @@ __all__ = [
     "check_delays",
     "check_probability_text",
     "bounds_table",
+    "brief",
 ]
 
 #: The kernel stores each aircraft's ``flown`` (≤ F) as an int16.
@@ -88,11 +89,11 @@ def whole(value: Any, *, name: str, minimum: int, maximum: int | None = None,
     if maximum is None:
         maximum = MAXIMA.get(name)
     if isinstance(value, bool) or not isinstance(value, int):
-        raise OptionError(f"{shown} must be a whole number of at least {minimum}, not {_short(value)}")
+        raise OptionError(f"{shown} must be a whole number of at least {minimum}, not {brief(value)}")
     if value < minimum:
-        raise OptionError(f"{shown} must be a whole number of at least {minimum}, not {_short(value)}")
+        raise OptionError(f"{shown} must be a whole number of at least {minimum}, not {brief(value)}")
     if maximum is not None and value > maximum:
-        raise OptionError(f"{shown} {_short(value)} is too large: at most {maximum:,}{_why(name)}")
+        raise OptionError(f"{shown} {brief(value)} is too large: at most {maximum:,}{_why(name)}")
     return value
 
 
@@ -103,8 +104,9 @@ def _why(name: str) -> str:
     }.get(name, "")
 
 
-def _short(value: Any) -> str:
-    """``value`` for a message: a huge integer as its digit count, long text cut."""
+def brief(value: Any) -> str:
+    """``value`` for a one-line message: a huge integer as its digit count (``str`` of one of
+    more than 4,300 digits raises ``ValueError``), long text cut to 60 characters."""
     if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 200:
         if value.bit_length() < 14000:  # str() of more than 4,300 digits raises ValueError
             return f"a {len(str(abs(value))):,}-digit number"
@@ -116,14 +118,14 @@ def _short(value: Any) -> str:
 def number(value: Any, *, name: str, spelling: Mapping[str, str] | None = None) -> float:
     """``value`` if it is an ``int`` or a finite ``float`` (not a ``bool``, not text)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise OptionError(f"{_spelled(name, spelling)} must be a finite number, not {_short(value)}")
+        raise OptionError(f"{_spelled(name, spelling)} must be a finite number, not {brief(value)}")
     return value
 
 
 def flag(value: Any, *, name: str, spelling: Mapping[str, str] | None = None) -> bool:
     """``value`` if it is a ``bool`` (``"yes"`` and ``1`` are refused: a flag is True or False)."""
     if not isinstance(value, bool):
-        raise OptionError(f"{_spelled(name, spelling)} is a flag: True or False, not {_short(value)}")
+        raise OptionError(f"{_spelled(name, spelling)} is a flag: True or False, not {brief(value)}")
     return value
 
 
@@ -137,7 +139,7 @@ def check_delays(k: int, *, n: int, fuel: int, name: str = "delays",
     """``k`` if ``1 ≤ k ≤ N·F`` (:func:`max_delays`); else :class:`OptionError`."""
     whole(k, name=name, minimum=1, maximum=None, spelling=spelling)
     if k > max_delays(n, fuel):
-        raise OptionError(f"{_spelled(name, spelling)} {_short(k)} is too large: a schedule holds at most N·F = "
+        raise OptionError(f"{_spelled(name, spelling)} {brief(k)} is too large: a schedule holds at most N·F = "
                           f"{n}·{fuel} = {max_delays(n, fuel):,} delays (distinct (t, aircraft) pairs, SPEC §10)")
     return k
 
@@ -169,7 +171,7 @@ def check_probability_text(text: str, *, option: str) -> None:
         exp = (m["exp"] or "0").replace("_", "")
         body = exp.lstrip("+-").lstrip("0")
         if len(body) > 6 or (body and int(body) > MAX_PROBABILITY_EXPONENT):
-            raise OptionError(f"{option}: the exponent of {_short(part.strip())} is beyond ±"
+            raise OptionError(f"{option}: the exponent of {brief(part.strip())} is beyond ±"
                               f"{MAX_PROBABILITY_EXPONENT:,} (the smallest power written is 1e-"
                               f"{MAX_PROBABILITY_EXPONENT})")
 

@@ -318,8 +318,8 @@ def _format(docs: list[dict], sample_text: str, report) -> str:
             cells += f"   {100 * doc['confidence']:g}% [{a:.4f}, {b:.4f}] [{c:.4f}, {e:.4f}]"
         lines.append(f"  {label:<16} {cells}")
         if "p_loss_of_separation_exact" in doc:
-            lines.append(f"  {'':<16} exact P(LoS) = {_short(doc['p_loss_of_separation_exact'])}, "
-                         f"P(FE) = {_short(doc['p_fuel_emergency_exact'])}")
+            lines.append(f"  {'':<16} exact P(LoS) = {brief(doc['p_loss_of_separation_exact'])}, "
+                         f"P(FE) = {brief(doc['p_fuel_emergency_exact'])}")
     if "states_mean" in d:
         lines.append(f"  per configuration: {d['states_mean']:,.0f} collective states, {d['branches_mean']:,.0f} delay "
                      f"branches on average (at most {d['states_max']:,} states)")
@@ -348,7 +348,7 @@ def _fmt(x) -> str:
     return "n/a" if x is None else f"{x:.10g}"
 
 
-def _short(text: str, width: int = 60) -> str:
+def brief(text: str, width: int = 60) -> str:
     return text if len(text) <= width else f"{text[:width // 2]}…{text[-width // 4:]} ({len(text)} characters)"
 
 

@@ -109,10 +109,10 @@ def int_at_least(minimum: int) -> Callable[[str], int]:
         try:
             value = int(text)
         except ValueError:  # also more than 4,300 digits (Python's limit): too large for any option
-            raise argparse.ArgumentTypeError(f"{limits._short(text)} is not an integer"
+            raise argparse.ArgumentTypeError(f"{limits.brief(text)} is not an integer"
                                              + (" of at most 4,300 digits" if text.strip().isdigit() else "")) from None
         if value < minimum:
-            raise argparse.ArgumentTypeError(f"{limits._short(value)} must be ≥ {minimum}")
+            raise argparse.ArgumentTypeError(f"{limits.brief(value)} must be ≥ {minimum}")
         return value
 
     return parse
