@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -33,6 +34,7 @@ from typing import Any, Iterator, Mapping
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
 from models.errors import OptionError
 
+from checkers import limits
 from checkers.explore.engines.base import HOLDS, UNKNOWN, VIOLATION, spell
 
 __all__ = [
@@ -77,6 +79,28 @@ KINDS = (LOSS_OF_SEPARATION, LIVELOCK, FUEL_EMERGENCY)
 
 
 # -- options ------------------------------------------------------------------------------
+def _refusing_unknown_options(func):
+    """``func`` with a call it cannot bind (an unknown or repeated keyword, a missing argument)
+    refused as :class:`OptionError`, as :func:`check_safety` refuses one, not ``TypeError``."""
+    import functools
+    import inspect
+
+    signature = inspect.signature(func)
+
+    @functools.wraps(func)
+    def checked(*args, **kwargs):
+        try:
+            signature.bind(*args, **kwargs)
+        except TypeError as exc:
+            raise OptionError(f"{func.__name__}(): {exc}") from None
+        return func(*args, **kwargs)
+
+    return checked
+
+
+#: Options that are paths (text or :class:`os.PathLike`), checked before any is opened.
+PATH_OPTIONS = ("results", "traces", "store")
+
 @dataclass(frozen=True, kw_only=True)
 class SafetyOptions:
     """Everything :func:`check_safety` (and ``check-safety``) takes; ``None`` means the default.
@@ -135,8 +159,12 @@ SMT_SEARCHES = ("configurations", "symbolic")
 
 
 def _whole(value: Any, name: str, minimum: int, spelling) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise OptionError(spell(f"{{{name}}} must be a whole number of at least {minimum}, not {value!r}", spelling))
+    """An ``int`` (never text or a bool) ``≥ minimum`` and within its bound (:mod:`checkers.limits`)."""
+    limits.whole(value, name=name, minimum=minimum, spelling=spelling)
+
+
+#: Options that are flags: ``True`` or ``False`` (``"yes"`` is refused, never read as true).
+FLAGS = ("all_priorities", "oracle", "progress", "margins")
 
 
 def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None = None) -> SafetyOptions:
@@ -149,6 +177,13 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
     o = options
     for name in ("n", "fuel", "min_len"):
         _whole(getattr(o, name), name, 1, spelling)
+    for name in FLAGS:
+        limits.flag(getattr(o, name), name=name, spelling=spelling)
+    for name in PATH_OPTIONS:
+        value = getattr(o, name)
+        if value is not None and not isinstance(value, (str, os.PathLike)):
+            raise OptionError(spell(f"{{{name}}} must be a path (str or os.PathLike), not {type(value).__name__}",
+                                    spelling))
     for name, minimum in (("sample", 1), ("workers", 1), ("depth", 1), ("max_traces", 0)):
         if getattr(o, name) is not None:
             _whole(getattr(o, name), name, minimum, spelling)
@@ -175,11 +210,12 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
     if o.min_distance is not None:
         from models.geometry import parse_min_distance
 
-        if isinstance(o.min_distance, bool) or not isinstance(o.min_distance, (int, float, str)):
-            raise OptionError(spell(f"{{min_distance}} must be a number in (0, 1], not {o.min_distance!r}", spelling))
+        limits.number(o.min_distance, name="min_distance", spelling=spelling)  # a number, not its text
         o = replace(o, min_distance=parse_min_distance(o.min_distance, name=spell("{min_distance}", spelling)))
     if o.delays is not None or o.noncompliant is not None:
         disturbance_from(o.delays, o.noncompliant, o.n, spelling=spelling)
+        if o.delays is not None:
+            limits.check_delays(o.delays, n=o.n, fuel=o.fuel, spelling=spelling)
         which = "{delays}" if o.delays is not None else "{noncompliant}"
         for name in ("all_priorities", "oracle"):
             if getattr(o, name):
@@ -255,12 +291,14 @@ def _resolver(o: SafetyOptions):
 
 
 def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
-    """The disturbance of the options ``delays`` (K, an integer >= 1, or its text) and
-    ``noncompliant`` (``"any"``, an aircraft number or its text), ``None`` for neither.
+    """The disturbance of the options ``delays`` (K, an ``int`` >= 1) and ``noncompliant``
+    (``"any"`` or an aircraft number, an ``int``), ``None`` for neither.
 
     :class:`~models.errors.OptionError` (one line, options named as ``spelling`` spells
-    them, see :func:`checkers.explore.engines.base.spell`) for K < 1, K not an integer,
-    an aircraft that is not one of the ``n``, or both options.
+    them, see :func:`checkers.explore.engines.base.spell`) for K < 1, K not an integer
+    (text such as ``"1"`` included: the command parses its text first), an aircraft that
+    is not one of the ``n``, or both options.  K's upper bound (N·F) is
+    :func:`checkers.limits.check_delays`'.
     """
     from models.disturbance import Delays, NonCompliance
 
@@ -272,7 +310,7 @@ def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
     if delays is not None:
         budget = _as_int(delays)
         if budget is None:
-            fail(f"{{delays}} {delays}: K must be an integer >= 1")
+            fail(f"{{delays}} {limits.brief(delays)}: K must be an integer >= 1")
         if budget < 1:
             fail(f"{{delays}} {delays}: K must be an integer >= 1 (at most K delays per schedule)")
         return Delays(budget)
@@ -281,23 +319,18 @@ def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
             return NonCompliance(None)
         i = _as_int(noncompliant)
         if i is None:
-            fail(f"{{noncompliant}} {noncompliant}: give 'any' or an aircraft number 0..{n - 1}")
+            fail(f"{{noncompliant}} {limits.brief(noncompliant)}: give 'any' or an aircraft number 0..{n - 1}")
         if not 0 <= i < n:
-            fail(f"{{noncompliant}} {i}: not an aircraft of N={n} (aircraft are numbered 0..{n - 1})")
+            fail(f"{{noncompliant}} {limits.brief(i)}: not an aircraft of N={n} (aircraft are numbered 0..{n - 1})")
         return NonCompliance(i)
     return None
 
 
 def _as_int(value) -> int | None:
-    """``value`` as an integer if it is one (an int, or text of one), else ``None``."""
-    if isinstance(value, bool):
+    """``value`` if it is an ``int`` (not a ``bool``, not text), else ``None``."""
+    if isinstance(value, bool) or not isinstance(value, int):
         return None
-    if isinstance(value, int):
-        return value
-    try:
-        return int(str(value))
-    except ValueError:
-        return None
+    return value
 
 
 # -- the report -----------------------------------------------------------------------------
@@ -818,6 +851,7 @@ class TraceCheck:
         return self.valid
 
 
+@_refusing_unknown_options
 def check_trace(trace: Any) -> TraceCheck:
     """Replay an ``aam-trace/1`` counterexample with its executable resolver: ``check-trace``.
 
@@ -908,6 +942,7 @@ class StepReport(_Proof):
         }
 
 
+@_refusing_unknown_options
 def prove_step(n: int = 3, *, lattice: Any = None, unbounded: bool = False, rules: Any = None,
                timeout: float = 600.0, max_counterexamples: int = 20, history: int = 0, classify: bool = True,
                horizon: int = 6, min_len: int = 4, fuel: int = 20, trace_out: Any = None, smt2: Any = None,
@@ -930,6 +965,8 @@ def prove_step(n: int = 3, *, lattice: Any = None, unbounded: bool = False, rule
     for name, value, minimum in (("max_counterexamples", max_counterexamples, 1), ("history", history, 0),
                                  ("horizon", horizon, 1), ("min_len", min_len, 1), ("fuel", fuel, 1)):
         _whole(value, name, minimum, spelling)
+    for name, value in (("unbounded", unbounded), ("classify", classify)):
+        limits.flag(value, name=name, spelling=spelling)
     check_proof_outputs(timeout=timeout, trace_out=trace_out, smt2=smt2, rules=rules, lattice=lattice,
                         spelling=spelling)
     lat = proof_lattice(lattice, unbounded)
@@ -992,6 +1029,7 @@ class SafetyProof(_Proof):
         }
 
 
+@_refusing_unknown_options
 def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, rules: Any = None,
                  timeout: float = 600.0, search_depth: int = 4, search_configurations: int = 1_000_000,
                  max_depth: int = 1, max_ctis: int = 20, min_len: int = 4, fuel: int = 20, progress: bool = False,
@@ -1011,6 +1049,8 @@ def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, ru
                                  ("max_depth", max_depth, 1), ("max_ctis", max_ctis, 0), ("min_len", min_len, 1),
                                  ("fuel", fuel, 1)):
         _whole(value, name, minimum, spelling)
+    for name, value in (("unbounded", unbounded), ("progress", progress)):
+        limits.flag(value, name=name, spelling=spelling)
     check_proof_outputs(timeout=timeout, trace_out=trace_out, smt2=smt2, rules=rules, lattice=lattice,
                         spelling=spelling)
     lat = proof_lattice(lattice, unbounded)

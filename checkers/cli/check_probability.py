@@ -27,6 +27,7 @@ from checkers.cli.common import (
     entry_point,
     positive_int,
 )
+from checkers.cli.common import FUEL_HELP, fuel_value, runs_value
 from checkers.probability.base import (
     BUILTIN,
     ProbabilityRequest,
@@ -92,15 +93,15 @@ def build_parser() -> Parser:
     p.add_argument("--resolver", default="implicit", metavar="NAME",
                    help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit)")
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON) for the implicit resolver")
-    p.add_argument("--fuel", type=positive_int, default=20, metavar="F", help="edges an aircraft may fly (default 20)")
+    p.add_argument("--fuel", type=fuel_value, default=20, metavar="F", help=FUEL_HELP)
     p.add_argument("--min-len", type=positive_int, default=4, metavar="L",
                    help="minimum flight-plan length in edges (default 4)")
     p.add_argument("--engine", default="exact", metavar="NAME", help=f"{', '.join(BUILTIN)} (default exact; see above)")
     p.add_argument("--exact", action="store_true",
                    help="also the exact rationals (p_loss_of_separation_exact \"num/den\"); engines exact and storm")
     p.add_argument("--max-p", metavar="X", help="a verdict: exit 1 if the scenario's P(LoS) exceeds X (decimal or fraction)")
-    p.add_argument("--runs", type=positive_int, metavar="R", help="with --engine simulate: runs per configuration "
-                   "and p (default 1000)")
+    p.add_argument("--runs", type=runs_value, metavar="R", help="with --engine simulate: runs per configuration "
+                   "and p (default 1000, at most 1,000,000,000)")
     p.add_argument("--confidence", type=float, metavar="C", help="with --engine simulate: the intervals' confidence "
                    "level, in (0, 1) (default 0.95)")
     p.add_argument("--json", action="store_true", help="print only the JSON summary (a list when several p)")
@@ -150,6 +151,11 @@ def _main(argv: list[str] | None = None) -> int:
     if args.results is not None:
         check_output_file(args.results, option="--results")
         check_distinct(outputs={"--results": args.results}, inputs={"--rules": args.rules, "--lattice": args.lattice})
+    if args.workers is not None:  # the bound check-safety's --workers has (threads here, processes there)
+        from checkers.campaigns.executors import MAX_LOCAL_WORKERS
+
+        if args.workers > MAX_LOCAL_WORKERS:
+            raise OptionError(f"--workers {args.workers}: at most {MAX_LOCAL_WORKERS} local threads")
     if args.scheduler is not None:
         from checkers.campaigns.executors import parse_scheduler_address
 
@@ -312,8 +318,8 @@ def _format(docs: list[dict], sample_text: str, report) -> str:
             cells += f"   {100 * doc['confidence']:g}% [{a:.4f}, {b:.4f}] [{c:.4f}, {e:.4f}]"
         lines.append(f"  {label:<16} {cells}")
         if "p_loss_of_separation_exact" in doc:
-            lines.append(f"  {'':<16} exact P(LoS) = {_short(doc['p_loss_of_separation_exact'])}, "
-                         f"P(FE) = {_short(doc['p_fuel_emergency_exact'])}")
+            lines.append(f"  {'':<16} exact P(LoS) = {brief(doc['p_loss_of_separation_exact'])}, "
+                         f"P(FE) = {brief(doc['p_fuel_emergency_exact'])}")
     if "states_mean" in d:
         lines.append(f"  per configuration: {d['states_mean']:,.0f} collective states, {d['branches_mean']:,.0f} delay "
                      f"branches on average (at most {d['states_max']:,} states)")
@@ -342,7 +348,7 @@ def _fmt(x) -> str:
     return "n/a" if x is None else f"{x:.10g}"
 
 
-def _short(text: str, width: int = 60) -> str:
+def brief(text: str, width: int = 60) -> str:
     return text if len(text) <= width else f"{text[:width // 2]}…{text[-width // 4:]} ({len(text)} characters)"
 
 

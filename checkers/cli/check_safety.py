@@ -14,6 +14,7 @@ from models.traffic import ConfigurationSpace
 from resolvers.registry import RESOLVERS
 
 from checkers.api import SafetyOptions, disturbance_from, record_json, run_safety
+from checkers.limits import check_delays
 from checkers.cli.common import (
     EXIT_HOLDS,
     EXIT_INCONCLUSIVE,
@@ -26,6 +27,7 @@ from checkers.cli.common import (
     positive_float,
     positive_int,
 )
+from checkers.cli.common import FUEL_HELP, fuel_value
 from checkers.explore.engines import ENGINES, HOLDS, UNKNOWN, VIOLATION, load_builtin
 from checkers.cli import FLAGS
 from checkers.progress import show_progress
@@ -95,10 +97,10 @@ def build_parser() -> Parser:
         help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit)",
     )
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON) for the implicit resolver")
-    p.add_argument("--fuel", type=positive_int, default=20, metavar="F",
-                   help="edges an aircraft may fly (default 20, SPEC §3).  The default is meaningless on a lattice "
-                        "whose diameter exceeds it (hex:11 and larger): plans longer than the fuel cannot land even "
-                        "alone, and the summary says so (fuel_note)")
+    p.add_argument("--fuel", type=fuel_value, default=20, metavar="F",
+                   help=FUEL_HELP + " (SPEC §3).  The default is meaningless on a lattice whose diameter exceeds it "
+                        "(hex:11 and larger): plans longer than the fuel cannot land even alone, and the summary "
+                        "says so (fuel_note)")
     p.add_argument(
         "--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length in edges (default 4)"
     )
@@ -133,14 +135,14 @@ def build_parser() -> Parser:
         "configurations at once per depth (symbolic, for small depths)",
     )
     p.add_argument(
-        "--delays", type=str, default=None, metavar="K",
-        help="worst case under every schedule of at most K delays (K >= 1; a delayed aircraft stays on its vertex for "
+        "--delays", type=integer_or_text, default=None, metavar="K",
+        help="worst case under every schedule of at most K delays (1 <= K <= N x fuel; a delayed aircraft stays on its vertex for "
         "one step, SPEC §10): exit 1 if some configuration is not robust.  --json adds 'disturbance' and "
         "'robustness'; --results records add each configuration's canonical 'witness' schedules; --traces writes "
         "witness traces (the explicit-state explorer branches on every delay)",
     )
     p.add_argument(
-        "--noncompliant", type=str, default=None, metavar="any|I",
+        "--noncompliant", type=integer_or_text, default=None, metavar="any|I",
         help="one non-compliant aircraft (it flies its nominal moves whatever its resolver decides, SPEC §10): "
         "each aircraft in turn (any) or aircraft I; exit 1 if some configuration is not robust.  --results records "
         "add one outcome per aircraft ('noncompliant')",
@@ -294,6 +296,11 @@ def _fuel_lines(summary: dict) -> list[str]:
     return [] if note is None else [f"  NOTE                 {note}"]
 
 
+def _requested(summary: dict) -> int:
+    """How many configurations the check was asked for: the sample's, or the space's."""
+    return summary["sample"]["k"] if summary.get("sample") else summary.get("space", 0)
+
+
 def _format_summary(summary: dict, sample: str, report, *, max_violations: int = 5) -> str:
     n = summary.get("configurations", 0)
     lines = [
@@ -315,7 +322,11 @@ def _format_summary(summary: dict, sample: str, report, *, max_violations: int =
         lines += _format_oracle(summary["oracle"])
     if summary.get("traces"):
         lines.append(f"  traces written       {len(summary['traces']):>10}  ({summary['traces_dir']})")
-    if not report.complete and report.verdict != VIOLATION:  # never HOLDS (nor UNKNOWN) for a partial run
+    if not report.complete and robust:  # two passes, two counts: say both (robust_interrupted)
+        from checkers.robustness.engine import robust_interrupted
+
+        lines.append(robust_interrupted(summary, _requested(summary)))
+    elif not report.complete and report.verdict != VIOLATION:  # never HOLDS (nor UNKNOWN) for a partial run
         lines.append(f"INTERRUPTED: no violation in the {n:,} configurations checked before the interrupt; no verdict")
     elif robust:
         from checkers.robustness.engine import robust_headline
@@ -494,6 +505,15 @@ def _format_oracle(o: dict) -> list[str]:
     return lines
 
 
+def integer_or_text(text: str) -> int | str:
+    """``--delays`` and ``--noncompliant``: the integer ``text`` spells, else ``text`` itself
+    (``any``; anything else the API refuses with the option's own message)."""
+    try:
+        return int(text)
+    except ValueError:  # not an integer, or more digits than Python reads
+        return text
+
+
 def n_values(text: str) -> tuple[int, ...]:
     """``--n``: N, a range ``A-B``, or a comma list of both (``2-12``, ``3,5,7``, ``2-4,8``)."""
     import argparse
@@ -535,6 +555,8 @@ def _each_n(args) -> int:
     lattice = parse_lattice(args.lattice)
     for n in args.n:  # every N is valid before anything runs
         disturbance_from(args.delays, args.noncompliant, n, spelling=FLAGS)
+        if args.delays is not None:
+            check_delays(args.delays, n=n, fuel=args.fuel, spelling=FLAGS)
         size = len(ConfigurationSpace(lattice, n, min_len=args.min_len))
         if args.sample is not None and args.sample > size:
             raise ConfigurationError(f"N={n}: sample size must be in 1..{size}, got {args.sample}")
@@ -623,6 +645,8 @@ def _check(args, *, collect: list | None = None) -> int:
         emit(_format_summary(summary, sample_text, report.engine_report, max_violations=o.max_traces))
     if not report.complete:
         checked = summary.get("configurations", 0)
+        if summary.get("robustness") is not None:  # the robustness search is the check: its count
+            checked = summary["robustness"]["configurations"]
         print(f"check-safety: interrupted after {checked:,} of {report.checked:,} configurations", file=sys.stderr)
         return EXIT_INTERRUPTED
     if report.oracle_errors:
