@@ -208,7 +208,7 @@ class ConfigurationSpace:
         return plan_o[idx], plan_d[idx]
 
     def unrank(self, index: int) -> Configuration:
-        """The configuration at canonical position ``index``.  Complexity :math:`O(N·\log G)`."""
+        r"""The configuration at canonical position ``index``.  Complexity :math:`O(N·\log G)`."""
         return Configuration(tuple(self.plans[p] for p in self.plan_ids(index)), index)
 
     def rank(self, plans: Sequence[FlightPlan]) -> int:
@@ -236,7 +236,7 @@ class ConfigurationSpace:
         return index
 
     def plan_ids(self, index: int) -> list[int]:
-        """Positions in :attr:`plans` of configuration ``index``'s plans, canonical order.
+        r"""Positions in :attr:`plans` of configuration ``index``'s plans, canonical order.
 
         :meth:`unrank` without building the configuration: exact integers whatever the size
         of the space (the compiled kernel's input for spaces beyond its 64-bit indices).
