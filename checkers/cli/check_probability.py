@@ -85,8 +85,18 @@ def build_parser() -> Parser:
     p = Parser(prog="check-probability", description=DESCRIPTION, epilog=EPILOG,
                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--n", type=positive_int, required=True, metavar="N", help="number of aircraft")
-    p.add_argument("--p-delay", required=True, metavar="P[,P2,...]",
-                   help="probability that an airborne aircraft is a step late in a step: decimals or fractions")
+    p.add_argument("--p-delay", metavar="P[,P2,...]",
+                   help="probability that an airborne aircraft is a step late in a step: decimals or fractions "
+                   "(required unless --parametric or --target)")
+    p.add_argument("--parametric", nargs="?", const="delay", metavar="PARAM",
+                   help="P(LoS) and P(FE) as exact polynomials in the delay probability p (PARAM delay, the "
+                   "default; 'lost' needs SPEC §13, not implemented yet): 'p_los_polynomial' in --results, the "
+                   "means with rational coefficients in --json; engines exact and storm; not with --p-delay")
+    p.add_argument("--target", metavar="R", help="implies --parametric: the largest p* with mean P(LoS)(p) <= R on all "
+                   "of [0, p*] (R in (0, 1), decimal or fraction), certified by Sturm sequences, within a relative "
+                   "1e-6 and never above the true value; per configuration in --results")
+    p.add_argument("--at", metavar="P", help="with --parametric: the mean P(LoS), P(FE) and their derivatives d/dp "
+                   "at p = P, exactly (the sensitivity)")
     p.add_argument("--lattice", default="hex:2", metavar="SPEC",
                    help="hex:R, para:WxH or a JSON vertex file (default hex:2, the paper's 19 vertices)")
     p.add_argument("--resolver", default="implicit", metavar="NAME",
@@ -143,7 +153,8 @@ def _engine_options(args) -> dict:
 def _main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     args = build_parser().parse_args(argv)
-    ps = parse_probabilities(args.p_delay)
+    target, at = _parametric_options(args)
+    ps = parse_probabilities(args.p_delay) if args.parametric is None else ()
     max_p = None if args.max_p is None else parse_probability(args.max_p, option="--max-p")
     if args.seed is not None and args.sample is None and args.engine != "simulate":
         raise OptionError("--seed is the seed of --sample (and of --engine simulate): give --sample K too")
@@ -167,11 +178,16 @@ def _main(argv: list[str] | None = None) -> int:
         lattice=lattice, space=space, resolver=resolver, resolver_name=args.resolver, fuel=args.fuel,
         min_len=args.min_len, indices=indices, p_delay=ps, exact=args.exact, workers=args.workers,
         scheduler=args.scheduler, progress=show_progress(args.progress, json_output=args.json),
-        options=_engine_options(args),
+        options=_engine_options(args), parametric=args.parametric,
     )
     engine = engine_named(args.engine, request)  # refuses before any file is opened
     results_file = AtomicText(args.results, option="--results") if args.results is not None else None
-    on_result = _writer(results_file, lattice, space, ps, args.exact) if results_file is not None else None
+    if results_file is None:
+        on_result = None
+    elif args.parametric is not None:
+        on_result = _polynomial_writer(results_file, lattice, space, target)
+    else:
+        on_result = _writer(results_file, lattice, space, ps, args.exact)
     try:
         report = run_probabilities(engine, request, on_result=on_result)
     except BaseException:
@@ -180,6 +196,9 @@ def _main(argv: list[str] | None = None) -> int:
         raise
     if results_file is not None:  # what was computed is kept, interrupted or not
         results_file.commit()
+    if args.parametric is not None:
+        return _parametric_end(args=args, lattice=lattice, space=space, engine=engine, report=report,
+                               target=target, at=at, started=started, sample_text=sample_text, total=len(indices))
     docs = summaries(args=args, lattice=lattice, space=space, engine=engine, report=report, max_p=max_p,
                      elapsed=time.perf_counter() - started, total=len(indices))
     if args.json:
@@ -200,6 +219,141 @@ def _main(argv: list[str] | None = None) -> int:
     if "undecided" in verdicts:
         return EXIT_INCONCLUSIVE
     return EXIT_HOLDS
+
+
+def _parametric_options(args) -> tuple[Fraction | None, Fraction | None]:
+    """Check --parametric / --target / --at against the rest; ``(target, at)``.  Sets
+    ``args.parametric`` to ``"delay"`` when --target implies it."""
+    if args.target is not None and args.parametric is None:
+        args.parametric = "delay"
+    if args.parametric is None:
+        if args.at is not None:
+            raise OptionError("--at P is the point of the sensitivity of --parametric: give --parametric too")
+        if args.p_delay is None:
+            raise OptionError("give --p-delay P (the delay probability), or --parametric / --target R for P(LoS) "
+                              "as a function of p")
+        return None, None
+    if args.parametric == "lost":
+        raise OptionError("--parametric lost: the lost-round probability q needs SPEC §13 (lost coordination "
+                          "messages), which is not implemented yet; --parametric delay is available")
+    if args.parametric != "delay":
+        raise OptionError(f"--parametric {args.parametric!r}: the parameter is 'delay' (the delay probability p)")
+    if args.p_delay is not None:
+        raise OptionError("--parametric makes the delay probability p the unknown: it takes no --p-delay "
+                          "(one parameter at a time; use --at P for the value and slope at one p)")
+    if args.max_p is not None:
+        raise OptionError("--max-p is a verdict at given p: with --parametric use --target R (the largest p with "
+                          "P(LoS) <= R)")
+    if args.exact:
+        raise OptionError("--exact with --parametric: the polynomials are exact already")
+    target = None
+    if args.target is not None:
+        target = parse_probability(args.target, option="--target")
+        if not 0 < target < 1:
+            raise OptionError(f"--target {args.target!r}: the risk budget R must be in (0, 1) (R = 0 allows no "
+                              "loss of separation at all; R >= 1 every p)")
+    at = None if args.at is None else parse_probability(args.at, option="--at")
+    return target, at
+
+
+def _star_fields(star) -> dict:
+    """The ``p_star`` fields of a record or summary (strings "a/b")."""
+    return {"p_star": None if star.value is None else fraction_text(star.value),
+            "p_star_float": None if star.value is None else float(star.value),
+            "p_star_upper": None if star.upper is None else fraction_text(star.upper),
+            "p_star_exact": star.exact, "p_star_reason": star.reason}
+
+
+def _polynomial_writer(out: AtomicText, lattice, space, target: Fraction | None):
+    """``on_result`` of --parametric: one JSON line per configuration, the coefficients as JSON integers."""
+    from checkers.probability.polynomial import p_star
+
+    def on_result(r) -> None:
+        line = {"index": r.index, "aircraft": _aircraft(lattice, space.unrank(r.index)),
+                "p_los_polynomial": list(r.los_polynomial), "p_fe_polynomial": list(r.fe_polynomial),
+                "states": r.states, "branches": r.branches}
+        if target is not None:
+            line.update(_star_fields(p_star(r.los_polynomial, target)))
+        out.write(json.dumps(line) + "\n")
+
+    return on_result
+
+
+def _parametric_end(*, args, lattice, space, engine, report, target, at, started, sample_text, total) -> int:
+    """The --parametric summary (--json or text) and the exit status."""
+    from checkers.probability.polynomial import derivative, evaluate, p_star, poly_text
+
+    means = report.mean_polynomials()
+    doc = {"n": args.n, "parametric": args.parametric, "configurations": report.configurations,
+           "engine": engine.name, "lattice": lattice.spec, "vertices": lattice.size, "resolver": args.resolver,
+           "fuel": args.fuel, "min_len": args.min_len, "space": len(space),
+           "sample": None if args.sample is None else {"k": args.sample, "seed": 0 if args.seed is None else args.seed},
+           "decided": report.decided, "undecided": len(report.undecided), "complete": report.complete}
+    star = None
+    if means is not None:
+        los, fe = means
+        doc["p_loss_of_separation_polynomial"] = [fraction_text(c) for c in los]
+        doc["p_fuel_emergency_polynomial"] = [fraction_text(c) for c in fe]
+        doc["degree_los"], doc["degree_fe"] = len(los) - 1, len(fe) - 1
+        if at is not None:
+            doc["at"] = {"p": fraction_text(at),
+                         **{f"{name}{kind}": fraction_text(evaluate(poly, at))
+                            for name, poly in (("p_loss_of_separation", los), ("p_fuel_emergency", fe))
+                            for kind, poly in (("", poly), ("_derivative", derivative(poly)))}}
+        if target is not None and report.complete:
+            star = p_star(los, target)
+            doc["target"] = fraction_text(target)
+            doc.update(_star_fields(star))
+            doc["p_star_certificate"] = star.certificate
+    doc["elapsed_seconds"] = time.perf_counter() - started
+    doc["engine_seconds"] = report.elapsed
+    if report.decided and report.states:
+        doc["states_mean"] = report.states / report.decided
+        doc["states_max"] = report.max_states
+    doc.update(report.stats)
+    if args.json:
+        emit(json.dumps(doc))
+    else:
+        lines = [f"check-probability --parametric: {args.resolver} resolver on {lattice.spec} ({lattice.size} "
+                 f"vertices), N={args.n}, fuel {args.fuel}, minimum plan length {args.min_len}",
+                 f"  engine {engine.name}, {report.configurations:,} configurations ({sample_text})"]
+        if means is not None:
+            lines.append(f"  mean P(LoS)(p) = {poly_text(means[0])}")
+            lines.append(f"  mean P(FE)(p)  = {poly_text(means[1])}")
+        if "at" in doc:
+            a = doc["at"]
+            lines.append(f"  at p = {a['p']}: P(LoS) = {float(Fraction(a['p_loss_of_separation'])):.10g}, "
+                         f"dP(LoS)/dp = {float(Fraction(a['p_loss_of_separation_derivative'])):.10g}; P(FE) = "
+                         f"{float(Fraction(a['p_fuel_emergency'])):.4g}, dP(FE)/dp = "
+                         f"{float(Fraction(a['p_fuel_emergency_derivative'])):.4g} (exact in --json)")
+        if star is not None:
+            lines += _star_lines(star, target)
+        lines.append(f"  elapsed              {doc['elapsed_seconds']:.2f} s")
+        if not report.complete:
+            lines.append(f"INTERRUPTED: the polynomials are over the {report.configurations:,} configurations finished")
+        emit("\n".join(lines))
+    if not report.complete:
+        print(f"check-probability: interrupted after {report.configurations:,} of {total:,} configurations",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return EXIT_HOLDS
+
+
+def _star_lines(star, target: Fraction) -> list[str]:
+    c = star.certificate
+    if star.value is None:
+        return [f"  p* for R = {float(target):g}: none ({star.reason})"]
+    lo, hi = c.get("interval", [fraction_text(star.value)] * 2)
+    out = [f"  p* for R = {float(target):g}: {float(star.value):.9g} (= {fraction_text(star.value)}"
+           f"{', exact' if star.exact else ''}); the true p* lies in [{lo}, {hi}]",
+           f"  certificate: Q(p) = mean P(LoS)(p) - R, times a positive integer: {len(c['Q_integer_coefficients'])} "
+           f"integer coefficients (in --json); {star.reason}"]
+    if "sturm_roots_in_(0,lo]" in c:
+        out.append(f"    Sturm sequence ({c['sturm_sequence_length']} polynomials) of the odd-multiplicity part of Q "
+                   f"(degree {c['odd_part_degree']}): {c['sturm_roots_in_(0,lo]']} roots in (0, lo], "
+                   f"{c['sturm_roots_in_(lo,hi]']} in (lo, hi]; sign Q(0) = {c['sign_Q(0)']}, Q(lo) = {c['sign_Q(lo)']}, "
+                   f"Q(hi) = {c['sign_Q(hi)']}")
+    return out
 
 
 def _aircraft(lattice, conf) -> list[dict]:

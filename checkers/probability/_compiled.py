@@ -415,3 +415,175 @@ def block(indices, n, ways, gstart, glen, plan_o, plan_d, fuel, mode, prio, by_r
             out_fe[c, i] = frow[i]
         out_states[c] = S
         out_branches[c] = E
+
+
+# -- polynomials in p (check-probability --parametric) ------------------------------
+# The backward induction of :func:`solve_graph` with values that are polynomials in p,
+# kept as coefficient vectors modulo a few moduli: 2^64 (uint64 arithmetic wraps) and
+# primes just below 2^64.  Only additions and subtractions occur (a branch weight
+# p^k (1-p)^(m-k) is k shifts and m-k multiplications by (1 - p), each "subtract the
+# vector shifted by one"), so no product of residues is ever formed.  The integers are
+# put back together by the Chinese remainder theorem in Python (:mod:`.parametric`).
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _addm(a, b, M):
+    """``a + b`` modulo ``M`` (``M = 0``: modulo 2^64, the wrap of uint64)."""
+    s = a + b
+    if M != 0 and (s < a or s >= M):
+        s -= M
+    return s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _subm(a, b, M):
+    """``a - b`` modulo ``M`` (``M = 0``: modulo 2^64)."""
+    d = a - b
+    if M != 0 and a < b:
+        d += M
+    return d
+
+
+@njit(cache=True, nogil=True)
+def coefficient_bound(fuel, S, first, child, mask_of, pop):
+    """Upper bounds on the sum of the absolute values of the coefficients of P_LoS and P_FE.
+
+    The same recursion with every weight ``p^k (1-p)^(m-k)`` replaced by its majorant
+    ``p^k (1+p)^(m-k)`` at ``p = 1``, i.e. ``2^(m-k)``: the power-basis coefficients of a
+    sum of products are bounded in absolute value by those of the majorants' (floats;
+    the caller adds a safety factor for rounding).  Complexity :math:`O(F·E)`.
+    """
+    cur_l = np.zeros(S)
+    cur_f = np.ones(S)
+    new_l = np.empty(S)
+    new_f = np.empty(S)
+    for t in range(fuel - 1, -1, -1):
+        for s in range(S):
+            nb = first[s + 1] - first[s]
+            m = 0
+            while (1 << m) < nb:
+                m += 1
+            a = 0.0
+            f = 0.0
+            for e in range(first[s], first[s + 1]):
+                w = 2.0 ** (m - pop[mask_of[e]])
+                c = child[e]
+                if c >= 0:
+                    a += w * cur_l[c]
+                    f += w * cur_f[c]
+                elif c == LOS:
+                    a += w
+                elif c == FUEL:
+                    f += w
+            new_l[s] = a
+            new_f[s] = f
+        cur_l, new_l = new_l, cur_l
+        cur_f, new_f = new_f, cur_f
+    return cur_l[0], cur_f[0]
+
+
+@njit(cache=True, nogil=True)
+def _reach(fuel, S, first, child):
+    """``reach[t, s]``: graph state ``s`` is reached at time ``t`` (from state 0 at 0)."""
+    reach = np.zeros((fuel, S), np.uint8)
+    reach[0, 0] = 1
+    for t in range(fuel - 1):
+        for s in range(S):
+            if reach[t, s]:
+                for e in range(first[s], first[s + 1]):
+                    c = child[e]
+                    if c >= 0:
+                        reach[t + 1, c] = 1
+    return reach
+
+
+@njit(cache=True, nogil=True)
+def solve_graph_poly(fuel, n, S, first, child, mask_of, pop, moduli, out_los, out_fe):
+    """The coefficients of ``P_LoS`` and ``P_FE`` (power basis in p) modulo each of ``moduli``.
+
+    ``moduli[r]`` (uint64; 0 stands for 2^64).  ``out_los[r, j]``, ``out_fe[r, j]``: the
+    coefficient of ``p^j`` modulo ``moduli[r]``, ``j ≤ n·fuel``.  The recursion of
+    :func:`solve_graph` on the states reached at each ``t`` only; a value at time ``t``
+    has degree at most ``n·(fuel - t)``.  Per state the branches are first added up by
+    their number ``k`` of delayed aircraft, ``A_k``, then ``Σ_k p^k (1-p)^(m-k) A_k`` by
+    the Horner-like ``R ← R·(1-p) + p^k A_k``.  Complexity :math:`O(F·E·N·F)` per modulus.
+    """
+    D = n * fuel + 1
+    R = moduli.shape[0]
+    reach = _reach(fuel, S, first, child)
+    cur_l = np.zeros((S, R, D), np.uint64)
+    cur_f = np.zeros((S, R, D), np.uint64)
+    new_l = np.zeros((S, R, D), np.uint64)
+    new_f = np.zeros((S, R, D), np.uint64)
+    acc_l = np.zeros((n + 1, R, D), np.uint64)
+    acc_f = np.zeros((n + 1, R, D), np.uint64)
+    one = np.uint64(1)
+    zero = np.uint64(0)
+    for t in range(fuel - 1, -1, -1):
+        dc = n * (fuel - t - 1) + 1  # the children's coefficients (degree <= n(F-t-1))
+        dn = n * (fuel - t) + 1
+        last = t + 1 >= fuel
+        for s in range(S):
+            if not reach[t, s]:
+                continue
+            nb = first[s + 1] - first[s]
+            m = 0
+            while (1 << m) < nb:
+                m += 1
+            for k in range(m + 1):
+                for r in range(R):
+                    for j in range(dn):
+                        acc_l[k, r, j] = zero
+                        acc_f[k, r, j] = zero
+            for e in range(first[s], first[s + 1]):
+                k = pop[mask_of[e]]
+                c = child[e]
+                if c >= 0 and last:  # into t = F airborne: a fuel emergency
+                    for r in range(R):
+                        acc_f[k, r, 0] = _addm(acc_f[k, r, 0], one, moduli[r])
+                elif c >= 0:
+                    for r in range(R):
+                        M = moduli[r]
+                        for j in range(dc):
+                            acc_l[k, r, j] = _addm(acc_l[k, r, j], cur_l[c, r, j], M)
+                            acc_f[k, r, j] = _addm(acc_f[k, r, j], cur_f[c, r, j], M)
+                elif c == LOS:
+                    for r in range(R):
+                        acc_l[k, r, 0] = _addm(acc_l[k, r, 0], one, moduli[r])
+                elif c == FUEL:
+                    for r in range(R):
+                        acc_f[k, r, 0] = _addm(acc_f[k, r, 0], one, moduli[r])
+            for r in range(R):
+                M = moduli[r]
+                for j in range(dn):
+                    new_l[s, r, j] = acc_l[0, r, j]
+                    new_f[s, r, j] = acc_f[0, r, j]
+                for k in range(1, m + 1):
+                    # R <- R·(1 - p): coefficient j loses coefficient j-1 (from the top down)
+                    for j in range(dn - 1, 0, -1):
+                        new_l[s, r, j] = _subm(new_l[s, r, j], new_l[s, r, j - 1], M)
+                        new_f[s, r, j] = _subm(new_f[s, r, j], new_f[s, r, j - 1], M)
+                    # R <- R + p^k A_k
+                    for j in range(dn - k):
+                        new_l[s, r, j + k] = _addm(new_l[s, r, j + k], acc_l[k, r, j], M)
+                        new_f[s, r, j + k] = _addm(new_f[s, r, j + k], acc_f[k, r, j], M)
+        cur_l, new_l = new_l, cur_l
+        cur_f, new_f = new_f, cur_f
+    for r in range(R):
+        for j in range(D):
+            out_los[r, j] = cur_l[0, r, j]
+            out_fe[r, j] = cur_f[0, r, j]
+
+
+@njit(cache=True, nogil=True)
+def graph_of(index, n, ways, gstart, glen, plan_o, plan_d, mode, prio, by_rank, V, nbrs, nav, init, gw, turn, rech,
+             fb, copt, ccnt, bits):
+    """:func:`explore_graph` of the configuration of canonical index ``index`` (unranked here)."""
+    plan = np.empty(n, np.int64)
+    orig = np.empty(n, np.int64)
+    dst = np.empty(n, np.int64)
+    _unrank(index, n, ways, gstart, glen, plan)
+    for k in range(n):
+        orig[k] = plan_o[plan[k]]
+        dst[k] = plan_d[plan[k]]
+    return explore_graph(n, orig, dst, mode, prio, by_rank, V, nbrs, nav, init, gw, turn, rech, fb, copt, ccnt, bits)

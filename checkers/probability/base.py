@@ -72,6 +72,9 @@ class ProbabilityRequest:
     scheduler: str | None = None
     progress: bool = False
     options: Mapping[str, Any] = field(default_factory=dict)
+    #: ``"delay"``: the probabilities as polynomials in p (``p_delay`` is then empty);
+    #: ``ConfigProbability.los_polynomial`` / ``fe_polynomial`` (:mod:`.parametric`).
+    parametric: str | None = None
 
     @property
     def n(self) -> int:
@@ -103,6 +106,9 @@ class ConfigProbability:
     branches: int | None = None
     decided: bool = True
     reason: str | None = None
+    #: ``--parametric``: P_LoS and P_FE as integer coefficients of p^0, p^1, ... (trimmed).
+    los_polynomial: tuple[int, ...] | None = None
+    fe_polynomial: tuple[int, ...] | None = None
 
 
 class Undecided(Exception):
@@ -130,6 +136,9 @@ class ProbabilityReport:
     complete: bool = True
     elapsed: float = 0.0
     stats: dict[str, Any] = field(default_factory=dict)
+    #: ``--parametric``: the sums of the configurations' polynomials (integer coefficients).
+    sum_los_polynomial: tuple[int, ...] | None = None
+    sum_fe_polynomial: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         k = len(self.p_delay)
@@ -160,6 +169,11 @@ class ProbabilityReport:
                 self.hits_los[i] += round(r.p_los[i] * r.runs)
                 self.hits_fe[i] += round(r.p_fe[i] * r.runs)
             self.runs += r.runs
+        if r.los_polynomial is not None:
+            from checkers.probability.polynomial import add
+
+            self.sum_los_polynomial = add(self.sum_los_polynomial or (0,), r.los_polynomial)
+            self.sum_fe_polynomial = add(self.sum_fe_polynomial or (0,), r.fe_polynomial)
         if r.states is not None:
             self.states += r.states
             self.branches += r.branches or 0
@@ -170,6 +184,13 @@ class ProbabilityReport:
 
     def mean_fe(self, i: int) -> float:
         return self.sum_fe[i] / self.decided if self.decided else math.nan
+
+    def mean_polynomials(self) -> tuple[tuple[Fraction, ...], tuple[Fraction, ...]] | None:
+        """``--parametric``: the scenario means of P_LoS and P_FE, rational coefficients."""
+        if self.sum_los_polynomial is None or not self.decided:
+            return None
+        return (tuple(Fraction(c, self.decided) for c in self.sum_los_polynomial),
+                tuple(Fraction(c, self.decided) for c in self.sum_fe_polynomial))
 
     def mean_exact(self, i: int) -> tuple[Fraction, Fraction] | None:
         if self.exact_los is None or not self.decided:

@@ -59,7 +59,12 @@ class ExactEngine(ProbabilityEngine):
         why = compiled_refusal(request.resolver, request.lattice, request.n)
         self._stats = {"path": "compiled" if why is None else "reference",
                        **({} if why is None else {"reference_because": why})}
-        if why is not None:
+        if request.parametric is not None:
+            from checkers.probability.parametric import parametric_results
+
+            self._stats["parametric"] = request.parametric
+            yield from parametric_results(request)
+        elif why is not None:
             yield from self._reference(request)
         elif request.exact:
             yield from self._compiled_exact(request)
@@ -128,7 +133,9 @@ class ExactEngine(ProbabilityEngine):
         why = super().refuses(request)
         if why is not None:
             return why
-        if request.workers not in (None, 1) and (request.exact or compiled_refusal(request.resolver, request.lattice,
+        if request.parametric is not None and request.parametric != "delay":
+            return f"--parametric {request.parametric}: only the delay probability (--parametric delay) is a parameter"
+        if request.workers not in (None, 1) and request.parametric is None and (request.exact or compiled_refusal(request.resolver, request.lattice,
                                                                                    request.n) is not None):
             return ("--workers: the exact engine runs rationals (--exact) and resolvers the kernel does not compile "
                     "in this process only; the compiled float path takes --workers")
