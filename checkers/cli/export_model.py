@@ -48,6 +48,7 @@ examples:
   spin -t n3.pml                                                    # replay a trail
   export-model --format promela --n 4 --index 7961 --rules my-rules.toml -o c7961.pml
   export-model --format prism --n 2 --index 0 --p-delay 1/20 -o c0.prism
+  export-model --format prism --parametric --n 2 --index 0 -o c0p.prism   # p undefined
   storm --prism c0.prism --prop 'P=? [F "los"]'                     # or prism c0.prism -pf ...
 
 check-safety --engine spin runs both checks and turns SPIN's trail into a trace.
@@ -71,6 +72,8 @@ def build_parser() -> Parser:
     p.add_argument("--index", type=nonnegative_int, metavar="I",
                    help="only configuration I (canonical index) instead of all of them")
     p.add_argument("--p-delay", metavar="P", help="prism: the delay probability, a decimal or a fraction (1/20)")
+    p.add_argument("--parametric", action="store_true", help="prism: p as an undefined constant (a parametric DTMC "
+                   "for Storm's or PRISM's parametric engine); not with --p-delay")
     p.add_argument("--resolver", default=None, metavar="NAME", help="prism: the conflict resolver (default implicit)")
     p.add_argument("-o", "--output", metavar="FILE", help="write here instead of standard output")
     return p
@@ -83,8 +86,8 @@ def _main(argv: list[str] | None = None) -> int:
         check_distinct(outputs={"-o": args.output}, inputs={"--rules": args.rules, "--lattice": args.lattice})
     if args.format == "prism":
         return _prism(args, argv)
-    if args.p_delay is not None or args.resolver is not None:
-        raise OptionError("--p-delay and --resolver are for --format prism (the Promela model is the implicit rules')")
+    if args.p_delay is not None or args.resolver is not None or args.parametric:
+        raise OptionError("--p-delay, --parametric and --resolver are for --format prism (the Promela model is the implicit rules')")
     lattice = parse_lattice(args.lattice)
     rules = load_rules(args.rules)
     command = "export-model " + " ".join(sys.argv[1:] if argv is None else argv)
@@ -110,11 +113,13 @@ def _prism(args, argv) -> int:
     from checkers.probability.chain import compiled_chain, compiled_refusal, reference_chain
     from checkers.probability.prism import prism_model
 
-    if args.p_delay is None:
-        raise OptionError("--format prism needs --p-delay P (the delay probability, e.g. 0.05 or 1/20)")
+    if args.parametric and args.p_delay is not None:
+        raise OptionError("--parametric leaves p undefined: it takes no --p-delay")
+    if args.p_delay is None and not args.parametric:
+        raise OptionError("--format prism needs --p-delay P (the delay probability, e.g. 0.05 or 1/20) or --parametric")
     if args.index is None:
         raise OptionError("--format prism writes one configuration: give --index I")
-    p = parse_probability(args.p_delay)
+    p = None if args.parametric else parse_probability(args.p_delay)
     lattice = parse_lattice(args.lattice)
     space = ConfigurationSpace(lattice, args.n, min_len=args.min_len)
     if args.index >= len(space):

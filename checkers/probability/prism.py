@@ -8,7 +8,8 @@ heading, how the run ended), each command is one state of the chain with the res
 decided moves in a comment, and each probabilistic branch is a set of delayed aircraft
 with its probability written in ``p``.  Branches that reach the same state are merged
 (their probabilities added: PRISM would add them too).  Labels: ``"los"``, ``"fuel"``,
-``"safe"``.  There is one initial state and no undefined constant.
+``"safe"``.  There is one initial state and no undefined constant, unless ``p`` is left
+undefined (the parametric model).
 """
 
 from __future__ import annotations
@@ -44,9 +45,12 @@ def _probability(counts: Counter, m: int) -> str:
     return " + ".join(terms) if len(terms) == 1 else "(" + " + ".join(terms) + ")"
 
 
-def prism_model(chain: Chain, p: Fraction, *, lattice: Lattice, index: int | None, resolver_name: str,
+def prism_model(chain: Chain, p: Fraction | None, *, lattice: Lattice, index: int | None, resolver_name: str,
                 command: str) -> str:
     """The PRISM text of ``chain`` with the delay probability ``p`` as a constant.
+
+    ``p = None``: ``p`` is an undefined constant (a parametric DTMC: Storm's
+    ``build_model[RationalFunction]``, ``check-probability --engine storm --parametric``).
 
     Complexity: linear in the chain's branches.
     """
@@ -96,7 +100,9 @@ def prism_model(chain: Chain, p: Fraction, *, lattice: Lattice, index: int | Non
         "",
         "dtmc",
         "",
-        f"const double p = {p.numerator}/{p.denominator}; // probability that an airborne aircraft is delayed in a step",
+        (f"const double p = {p.numerator}/{p.denominator}; // probability that an airborne aircraft is delayed in a step"
+         if p is not None else
+         "const double p; // undefined (a parameter): the probability that an airborne aircraft is delayed in a step"),
         "",
         "module traffic",
         "  // end: 0 flying, 1 loss of separation, 2 all landed, 3 fuel emergency (1-3 absorbing)",

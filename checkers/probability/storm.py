@@ -30,7 +30,7 @@ from checkers.probability.chain import (
     reference_chain,
 )
 
-__all__ = ["StormEngine", "dtmc", "check_chain", "INSTALL", "TOLERANCE"]
+__all__ = ["StormEngine", "dtmc", "check_chain", "check_parametric", "parametric_refusal", "INSTALL", "TOLERANCE"]
 
 INSTALL = "stormpy is not installed: pip install 'aam-verify[storm]' (or pip install stormpy; Python >= 3.11, glibc >= 2.34)"
 #: The widest bound gap taken as an answer in sound mode.
@@ -123,6 +123,75 @@ def check_chain(chain: Chain, p, *, properties=None) -> tuple:
     return tuple(out)
 
 
+def parametric_refusal() -> str | None:
+    """Why this stormpy cannot build a parametric DTMC (the evidence), or ``None``."""
+    try:
+        import stormpy
+    except ImportError:
+        return INSTALL
+    family = getattr(stormpy, "build_model", None)
+    try:
+        family[stormpy.RationalFunction]  # the stormpy 2 template family; 1.x had build_parametric_model
+    except (TypeError, KeyError, AttributeError) as exc:
+        if hasattr(stormpy, "build_parametric_model"):
+            return None
+        return (f"this stormpy ({getattr(stormpy, '__version__', '?')}) has no parametric model builder "
+                f"(stormpy.build_model[stormpy.RationalFunction]: {type(exc).__name__}: {exc})")
+    return None
+
+
+def _rational_function_polynomial(value) -> tuple[int, ...]:
+    """Storm's rational function (one variable) as our integer coefficients; it must be a polynomial."""
+    from checkers.probability.polynomial import trim
+
+    coeffs: dict[int, Fraction] = {}
+    for term in value.numerator.polynomial():
+        coeffs[int(term.tdeg)] = coeffs.get(int(term.tdeg), Fraction(0)) + Fraction(str(term.coeff))
+    den = value.denominator
+    if not den.is_constant():
+        raise Undecided(f"Storm's rational function has a non-constant denominator {den}")
+    d = Fraction(str(den.constant_part()))
+    out = [coeffs.get(j, Fraction(0)) / d for j in range(max(coeffs, default=0) + 1)]
+    if any(c.denominator != 1 for c in out):
+        raise Undecided("Storm's polynomial has a non-integer coefficient")
+    return trim([int(c) for c in out])
+
+
+def check_parametric(chain: Chain, *, lattice, resolver_name: str) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """``(P_LoS, P_FE)`` of ``chain`` as polynomials in p from Storm's parametric engine.
+
+    The chain is written with p undefined (:func:`checkers.probability.prism.prism_model`),
+    parsed by Storm's PRISM parser, built over rational functions and checked for
+    ``P=? [F "los"]`` and ``P=? [F "fuel"]``.
+    """
+    import os
+    import tempfile
+
+    import stormpy
+
+    from checkers.probability.prism import prism_model
+
+    text = prism_model(chain, None, lattice=lattice, index=None, resolver_name=resolver_name,
+                       command="check-probability --engine storm --parametric")
+    fd, path = tempfile.mkstemp(suffix=".prism")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        program = stormpy.parse_prism_program(path)
+    finally:
+        os.unlink(path)
+    props = stormpy.parse_properties(PROPERTIES, program)
+    try:
+        model = stormpy.build_model[stormpy.RationalFunction](program, props)
+        out = []
+        for prop in props:
+            result = stormpy.model_checking(model, prop)
+            out.append(_rational_function_polynomial(result.get_value(model.initial_states[0])))
+    except (RuntimeError, stormpy.exceptions.StormError) as exc:
+        raise Undecided(f"Storm: {' '.join(str(exc).split())}") from None
+    return out[0], out[1]
+
+
 class StormEngine(ProbabilityEngine):
     name = "storm"
     description = "the Storm probabilistic model checker (stormpy) on the same DTMC, sound mode (exact with --exact)"
@@ -141,6 +210,11 @@ class StormEngine(ProbabilityEngine):
         why = super().refuses(request)
         if why is None and request.workers not in (None, 1):
             why = "--workers: Storm checks one configuration at a time in this process"
+        if why is None and request.parametric is not None:
+            if request.parametric != "delay":
+                why = f"--parametric {request.parametric}: only the delay probability is a parameter"
+            else:
+                why = parametric_refusal()
         return why
 
     def stats(self) -> dict:
@@ -160,6 +234,21 @@ class StormEngine(ProbabilityEngine):
                 chain = compiled_chain(scenario, request.resolver, fuel=request.fuel, arguments=args)
             else:
                 chain = reference_chain(scenario, request.resolver.disturbed_policy(scenario), fuel=request.fuel)
+            if request.parametric is not None:
+                start = time.perf_counter()
+                try:
+                    los_poly, fe_poly = check_parametric(chain, lattice=request.lattice,
+                                                         resolver_name=request.resolver_name)
+                except Undecided as exc:
+                    yield ConfigProbability(index=index, p_los=(), p_fe=(), decided=False, reason=str(exc),
+                                            states=chain.states, branches=chain.branches)
+                    continue
+                finally:
+                    check += time.perf_counter() - start
+                    self._stats["storm_seconds"] = check
+                yield ConfigProbability(index=index, p_los=(), p_fe=(), los_polynomial=los_poly,
+                                        fe_polynomial=fe_poly, states=chain.states, branches=chain.branches)
+                continue
             los, fe, exact_los, exact_fe = [], [], [], []
             try:
                 for p in request.p_delay:
