@@ -9,7 +9,11 @@ Prints (never asserts):
    N = 3 configurations, per configuration, and our speed-up over it (target >= 100x);
 3. Storm (``--engine storm``) on a seeded N = 3 sample: time per configuration and peak
    memory of the process, beside the exact engine on the same sample;
-4. with ``--n4``: ``check-probability --n 4 --p-delay 0.05``, every configuration (122,415).
+4. with ``--n4``: ``check-probability --n 4 --p-delay 0.05``, every configuration (122,415);
+5. with ``--parametric``: ``check-probability --n 3 --parametric``, every configuration (wall, CPU,
+   peak memory; target <= 60 s) against the point engine at one p on the same configurations,
+   and ``--parametric`` on a seeded N = 4 sample (``--n4-sample``, extrapolated to all 122,415;
+   ``--n4-parametric`` runs all of them: about an hour of CPU).
 
 Usage: ``python3 bench/bench_probability.py [--sample 20] [--storm-sample 200] [--n4] [--workers 1]``.
 The machine may be shared: numbers measured under load are upper bounds.
@@ -126,6 +130,35 @@ def baseline_rss() -> float | None:
     return int(rss.group(1)) / 1024 if rss else None
 
 
+def parametric(args, workers: list[str]) -> None:
+    """Section 5: ``--parametric`` against the point engine at one p."""
+    pdoc, pwall, prss = command(["--n", "3", "--parametric", *workers])
+    pcpu = CPU["last"]
+    doc, wall, rss = command(["--n", "3", "--p-delay", "0.05", *workers])
+    cpu = CPU["last"]
+    k = pdoc["configurations"]
+    print(f"parametric N=3 all {k:,}: {pwall:7.1f} s wall (engine {pdoc['engine_seconds']:.1f} s), {pcpu:.1f} s CPU, "
+          f"{1000 * pdoc['engine_seconds'] / k:.2f} ms/configuration, peak RSS {prss or float('nan'):.0f} MiB; "
+          f"degree {pdoc['degree_los']} (LoS) / {pdoc['degree_fe']} (FE)")
+    print(f"point      N=3 all {doc['configurations']:,} at p = 0.05: {wall:7.1f} s wall (engine "
+          f"{doc['engine_seconds']:.1f} s), {cpu:.1f} s CPU -> --parametric costs "
+          f"{pdoc['engine_seconds'] / doc['engine_seconds']:.1f}x the engine time of one p")
+    sample = ["--sample", str(args.n4_sample), "--seed", str(args.seed)]
+    pdoc, pwall, prss = command(["--n", "4", "--parametric", *sample, *workers])
+    pcpu = CPU["last"]
+    doc, wall, rss = command(["--n", "4", "--p-delay", "0.05", *sample, *workers])
+    k = pdoc["configurations"]
+    per = pdoc["engine_seconds"] / k
+    print(f"parametric N=4 sample {k}: {pwall:7.1f} s wall, {pcpu:.1f} s CPU, {1000 * per:.1f} ms/configuration, "
+          f"peak RSS {prss or float('nan'):.0f} MiB -> all 122,415: about {per * 122415 / 60:.0f} min of engine time "
+          f"on {max(args.workers, 1)} thread(s); the point engine {1000 * doc['engine_seconds'] / k:.2f} "
+          f"ms/configuration ({per / (doc['engine_seconds'] / k):.0f}x)")
+    if args.n4_parametric:
+        pdoc, pwall, prss = command(["--n", "4", "--parametric", *workers])
+        print(f"parametric N=4 all {pdoc['configurations']:,}: {pwall:7.1f} s wall ({CPU['last']:.1f} s CPU), "
+              f"peak RSS {prss or float('nan'):.0f} MiB")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sample", type=int, default=20, help="configurations for the plain recursion (default 20)")
@@ -133,10 +166,16 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--workers", type=int, default=1, help="threads for the exact engine (default 1)")
     ap.add_argument("--n4", action="store_true", help="also every N = 4 configuration (tens of minutes)")
+    ap.add_argument("--parametric", action="store_true", help="only the --parametric figures (section 5)")
+    ap.add_argument("--n4-sample", type=int, default=200, help="N = 4 configurations for --parametric (default 200)")
+    ap.add_argument("--n4-parametric", action="store_true", help="--parametric on every N = 4 configuration")
     args = ap.parse_args()
     print(f"bench_probability: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at start "
           "(a shared machine: upper bounds)")
     workers = ["--workers", str(args.workers)] if args.workers > 1 else []
+    if args.parametric:
+        parametric(args, workers)
+        return
 
     doc, wall, rss = command(["--n", "3", "--p-delay", "0.05", *workers])
     ours = doc["engine_seconds"] / doc["configurations"]

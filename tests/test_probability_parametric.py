@@ -263,13 +263,14 @@ def _storm_or_skip():
 
 def test_storm_parametric_equals_ours_on_a_two_aircraft_sample():
     _storm_or_skip()
-    indices = space(2).sample_indices(8, 11)
+    indices = sorted(set(space(2).sample_indices(8, 11)) | {9})
     ours, storm = polynomials(2, indices), polynomials(2, indices, engine="storm")
+    assert ours[9].los_polynomial == (0,)  # Storm's constant rational function, read too
     for index in indices:
         assert storm[index].decided
         assert storm[index].los_polynomial == ours[index].los_polynomial
         assert storm[index].fe_polynomial == ours[index].fe_polynomial
-    assert len(indices) == 8
+    assert len(indices) == 9
 
 
 @pytest.mark.slow

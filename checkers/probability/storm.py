@@ -145,8 +145,12 @@ def _rational_function_polynomial(value) -> tuple[int, ...]:
     from checkers.probability.polynomial import trim
 
     coeffs: dict[int, Fraction] = {}
-    for term in value.numerator.polynomial():
-        coeffs[int(term.tdeg)] = coeffs.get(int(term.tdeg), Fraction(0)) + Fraction(str(term.coeff))
+    num = value.numerator
+    if num.is_constant():  # Storm's polynomial() refuses a constant (P = 0 for every p, say)
+        coeffs[0] = Fraction(str(num.constant_part()))
+    else:
+        for term in num.polynomial():
+            coeffs[int(term.tdeg)] = coeffs.get(int(term.tdeg), Fraction(0)) + Fraction(str(term.coeff))
     den = value.denominator
     if not den.is_constant():
         raise Undecided(f"Storm's rational function has a non-constant denominator {den}")
