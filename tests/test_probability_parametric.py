@@ -92,8 +92,8 @@ def test_compiled_modular_path_equals_the_plain_integer_induction(n, k):
 
 
 def test_moduli_cover_the_bound():
-    assert moduli_for(0.0) == 1 and moduli_for(2.0**60) == 1 and moduli_for(2.0**62) == 2
-    assert moduli_for(3.0**80) == 3
+    assert moduli_for(0.0) == 1 and moduli_for(2.0**62) == 1 and moduli_for(2.0**63) == 2
+    assert moduli_for(3.0**80) == 2 and moduli_for(3.0**100) == 3
     with pytest.raises(ValueError):
         moduli_for(1e300)
 

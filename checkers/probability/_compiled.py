@@ -498,30 +498,34 @@ def _reach(fuel, S, first, child):
 
 
 @njit(cache=True, nogil=True)
-def solve_graph_poly(fuel, n, S, first, child, mask_of, pop, moduli, out_los, out_fe):
+def solve_graph_poly(fuel, n, S, first, child, mask_of, pop, moduli, counts, out_los, out_fe):
     """The coefficients of ``P_LoS`` and ``P_FE`` (power basis in p) modulo each of ``moduli``.
 
-    ``moduli[r]`` (uint64; 0 stands for 2^64).  ``out_los[r, j]``, ``out_fe[r, j]``: the
-    coefficient of ``p^j`` modulo ``moduli[r]``, ``j ≤ n·fuel``.  The recursion of
-    :func:`solve_graph` on the states reached at each ``t`` only; a value at time ``t``
-    has degree at most ``n·(fuel - t)``.  Per state the branches are first added up by
-    their number ``k`` of delayed aircraft, ``A_k``, then ``Σ_k p^k (1-p)^(m-k) A_k`` by
-    the Horner-like ``R ← R·(1-p) + p^k A_k``.  Complexity :math:`O(F·E·N·F)` per modulus.
+    ``moduli[r]`` (uint64; 0 stands for 2^64); P_LoS is kept modulo the first
+    ``counts[0]`` of them, P_FE modulo the first ``counts[1]`` (their bounds differ).
+    ``out_los[r, j]``, ``out_fe[r, j]``: the coefficient of ``p^j`` modulo ``moduli[r]``,
+    ``j ≤ n·fuel``.  The recursion of
+    :func:`solve_graph` on the states reached at each ``t`` only.  Per state the branches
+    are first added up by their number ``k`` of delayed aircraft, ``A_k``, then
+    ``Σ_k p^k (1-p)^(m-k) A_k`` by ``R ← R·(1-p) + p^k A_k``.  Each value carries its
+    support ``[lo, hi)`` (a fuel emergency needs many delays: its low coefficients are 0),
+    and only the support is touched.  Complexity :math:`O(F·E·N·F)` per modulus at worst.
     """
-    D = n * fuel + 1
+    D = n * fuel + 2
     R = moduli.shape[0]
     reach = _reach(fuel, S, first, child)
-    cur_l = np.zeros((S, R, D), np.uint64)
-    cur_f = np.zeros((S, R, D), np.uint64)
-    new_l = np.zeros((S, R, D), np.uint64)
-    new_f = np.zeros((S, R, D), np.uint64)
-    acc_l = np.zeros((n + 1, R, D), np.uint64)
-    acc_f = np.zeros((n + 1, R, D), np.uint64)
+    cur = np.zeros((2, S, R, D), np.uint64)  # [0]: LoS, [1]: fuel emergency
+    new = np.zeros((2, S, R, D), np.uint64)
+    clo = np.zeros((2, S), np.int64)
+    chi = np.zeros((2, S), np.int64)
+    nlo = np.zeros((2, S), np.int64)
+    nhi = np.zeros((2, S), np.int64)
+    acc = np.zeros((2, n + 1, R, D), np.uint64)
+    alo = np.empty((2, n + 1), np.int64)
+    ahi = np.empty((2, n + 1), np.int64)
     one = np.uint64(1)
     zero = np.uint64(0)
     for t in range(fuel - 1, -1, -1):
-        dc = n * (fuel - t - 1) + 1  # the children's coefficients (degree <= n(F-t-1))
-        dn = n * (fuel - t) + 1
         last = t + 1 >= fuel
         for s in range(S):
             if not reach[t, s]:
@@ -530,49 +534,101 @@ def solve_graph_poly(fuel, n, S, first, child, mask_of, pop, moduli, out_los, ou
             m = 0
             while (1 << m) < nb:
                 m += 1
-            for k in range(m + 1):
-                for r in range(R):
-                    for j in range(dn):
-                        acc_l[k, r, j] = zero
-                        acc_f[k, r, j] = zero
+            for w in range(2):
+                for k in range(m + 1):
+                    alo[w, k] = D
+                    ahi[w, k] = 0
             for e in range(first[s], first[s + 1]):
                 k = pop[mask_of[e]]
                 c = child[e]
-                if c >= 0 and last:  # into t = F airborne: a fuel emergency
-                    for r in range(R):
-                        acc_f[k, r, 0] = _addm(acc_f[k, r, 0], one, moduli[r])
-                elif c >= 0:
-                    for r in range(R):
-                        M = moduli[r]
-                        for j in range(dc):
-                            acc_l[k, r, j] = _addm(acc_l[k, r, j], cur_l[c, r, j], M)
-                            acc_f[k, r, j] = _addm(acc_f[k, r, j], cur_f[c, r, j], M)
-                elif c == LOS:
-                    for r in range(R):
-                        acc_l[k, r, 0] = _addm(acc_l[k, r, 0], one, moduli[r])
-                elif c == FUEL:
-                    for r in range(R):
-                        acc_f[k, r, 0] = _addm(acc_f[k, r, 0], one, moduli[r])
-            for r in range(R):
-                M = moduli[r]
-                for j in range(dn):
-                    new_l[s, r, j] = acc_l[0, r, j]
-                    new_f[s, r, j] = acc_f[0, r, j]
-                for k in range(1, m + 1):
-                    # R <- R·(1 - p): coefficient j loses coefficient j-1 (from the top down)
-                    for j in range(dn - 1, 0, -1):
-                        new_l[s, r, j] = _subm(new_l[s, r, j], new_l[s, r, j - 1], M)
-                        new_f[s, r, j] = _subm(new_f[s, r, j], new_f[s, r, j - 1], M)
-                    # R <- R + p^k A_k
-                    for j in range(dn - k):
-                        new_l[s, r, j + k] = _addm(new_l[s, r, j + k], acc_l[k, r, j], M)
-                        new_f[s, r, j + k] = _addm(new_f[s, r, j + k], acc_f[k, r, j], M)
-        cur_l, new_l = new_l, cur_l
-        cur_f, new_f = new_f, cur_f
-    for r in range(R):
-        for j in range(D):
-            out_los[r, j] = cur_l[0, r, j]
-            out_fe[r, j] = cur_f[0, r, j]
+                if c >= 0 and not last:
+                    for w in range(2):
+                        lo = clo[w, c]
+                        hi = chi[w, c]
+                        if lo >= hi:
+                            continue
+                        if alo[w, k] >= ahi[w, k]:  # first contribution: copy
+                            for r in range(counts[w]):
+                                for j in range(lo, hi):
+                                    acc[w, k, r, j] = cur[w, c, r, j]
+                            alo[w, k] = lo
+                            ahi[w, k] = hi
+                            continue
+                        for r in range(counts[w]):  # widen the support with zeros, then add
+                            for j in range(lo, alo[w, k]):
+                                acc[w, k, r, j] = zero
+                            for j in range(ahi[w, k], hi):
+                                acc[w, k, r, j] = zero
+                        alo[w, k] = min(alo[w, k], lo)
+                        ahi[w, k] = max(ahi[w, k], hi)
+                        for r in range(counts[w]):
+                            M = moduli[r]
+                            if M == 0:  # modulo 2^64: the wrap (a loop the compiler vectorises)
+                                for j in range(lo, hi):
+                                    acc[w, k, r, j] += cur[w, c, r, j]
+                            else:
+                                for j in range(lo, hi):
+                                    a = acc[w, k, r, j]
+                                    x = a + cur[w, c, r, j]
+                                    if x < a or x >= M:
+                                        x -= M
+                                    acc[w, k, r, j] = x
+                else:
+                    w = -1
+                    if c == LOS:
+                        w = 0
+                    elif c == FUEL or c >= 0:  # c >= 0 here: into t = F airborne, a fuel emergency
+                        w = 1
+                    if w < 0:
+                        continue
+                    if alo[w, k] >= ahi[w, k]:
+                        for r in range(counts[w]):
+                            acc[w, k, r, 0] = zero
+                        alo[w, k] = 0
+                        ahi[w, k] = 1
+                    elif alo[w, k] > 0:
+                        for r in range(counts[w]):
+                            for j in range(0, alo[w, k]):
+                                acc[w, k, r, j] = zero
+                        alo[w, k] = 0
+                    for r in range(counts[w]):
+                        acc[w, k, r, 0] = _addm(acc[w, k, r, 0], one, moduli[r])
+            for w in range(2):
+                lo = D
+                hi = 0
+                for k in range(m + 1):
+                    if alo[w, k] < ahi[w, k]:
+                        lo = min(lo, alo[w, k] + k)
+                        hi = max(hi, ahi[w, k] + m)
+                if lo >= hi:
+                    nlo[w, s] = 0
+                    nhi[w, s] = 0
+                    continue
+                for r in range(counts[w]):
+                    M = moduli[r]
+                    for j in range(lo, hi + 1):
+                        new[w, s, r, j] = zero
+                    top = lo  # the running support of R is [lo, top)
+                    for k in range(m + 1):
+                        if k > 0 and top > lo:  # R <- R·(1 - p), from the top down
+                            for j in range(top, lo, -1):
+                                new[w, s, r, j] = _subm(new[w, s, r, j], new[w, s, r, j - 1], M)
+                            top += 1
+                        if alo[w, k] < ahi[w, k]:  # R <- R + p^k A_k
+                            for j in range(alo[w, k], ahi[w, k]):
+                                new[w, s, r, j + k] = _addm(new[w, s, r, j + k], acc[w, k, r, j], M)
+                            top = max(top, ahi[w, k] + k)
+                nlo[w, s] = lo
+                nhi[w, s] = hi
+        cur, new = new, cur
+        clo, nlo = nlo, clo
+        chi, nhi = nhi, chi
+    for r in range(counts[0]):
+        for j in range(D - 1):
+            out_los[r, j] = cur[0, 0, r, j] if clo[0, 0] <= j < chi[0, 0] else zero
+    for r in range(counts[1]):
+        for j in range(D - 1):
+            out_fe[r, j] = cur[1, 0, r, j] if clo[1, 0] <= j < chi[1, 0] else zero
 
 
 @njit(cache=True, nogil=True)

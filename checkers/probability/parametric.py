@@ -49,11 +49,12 @@ def moduli_for(bound: float) -> int:
     """How many of :data:`MODULI` a coefficient of absolute value at most ``bound`` needs.
 
     Their product must exceed ``2·bound + 1`` (the residues then name one integer in
-    ``(-M/2, M/2]``).  ``bound`` is a float from :func:`~._compiled.coefficient_bound`:
-    a factor 4 covers its rounding (relative error far below 1e-6 at these depths).
+    ``(-M/2, M/2]``).  ``bound`` is a float from :func:`~._compiled.coefficient_bound`, a
+    sum of positive terms (no cancellation): its relative rounding error is below
+    ``E·F·2^-53``, far inside the margin ``2^-20`` added here.
     Raises :class:`ValueError` if even all of them are too few.
     """
-    need = 4 * (2 * bound + 1)
+    need = 2 * bound * (1 + 2.0**-20) + 2
     product = 1
     for r, m in enumerate(MODULI, start=1):
         product *= m or 2**64
@@ -98,13 +99,14 @@ def graph_polynomials(index: int, n: int, tables, rules: tuple, fuel: int) -> tu
                                                               tb.plan_d, *rules[1:])
     pop = _compiled.popcounts(n)
     bl, bf = _compiled.coefficient_bound(fuel, S, first, child, mask, pop)
-    r = moduli_for(max(bl, bf))
+    rl, rf = moduli_for(bl), moduli_for(bf)
+    r = max(rl, rf)
     moduli = np.asarray([np.uint64(m) for m in MODULI[:r]], dtype=np.uint64)
     D = n * fuel + 1
     los = np.zeros((r, D), np.uint64)
     fe = np.zeros((r, D), np.uint64)
-    _compiled.solve_graph_poly(fuel, n, S, first, child, mask, pop, moduli, los, fe)
-    return _crt(los, r), _crt(fe, r), int(S), int(E)
+    _compiled.solve_graph_poly(fuel, n, S, first, child, mask, pop, moduli, np.asarray([rl, rf], np.int64), los, fe)
+    return _crt(los, rl), _crt(fe, rf), int(S), int(E)
 
 
 def chain_polynomials(chain: Chain) -> tuple[Poly, Poly]:
