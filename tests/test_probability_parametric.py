@@ -351,3 +351,47 @@ def test_export_model_parametric_leaves_p_undefined(capsys, tmp_path):
     assert export_model.main(["--format", "prism", "--parametric", "--p-delay", "0.1", "--n", "2", "--index",
                               "0"]) == 2
     assert "takes no --p-delay" in capsys.readouterr().err
+
+
+# -- the likeliest LoS history (Viterbi) -----------------------------------------------
+def test_likeliest_history_is_the_most_probable_of_the_short_schedules_and_replays(capsys, tmp_path):
+    from checkers.cli import check_trace
+    from checkers.probability.parametric import configuration_chain, likeliest_schedule
+
+    p = Fraction(1, 10)
+    req = request(2, parametric="delay")
+    resolver = req.resolver
+    checked = 0
+    for index in space(2).sample_indices(25, 13):
+        found = likeliest_schedule(configuration_chain(req, index), p)
+        scenario = Scenario.of(LATTICE, space(2).unrank(index))
+        policy = resolver.disturbed_policy(scenario)
+
+        def probability(run):  # p^K (1-p)^L of the history flown
+            late = sum(len(d) for d in run.delayed)
+            steps = sum(len(run.states[t].airborne) for t in range(run.end_t))
+            return p**late * (1 - p) ** (steps - late)
+
+        brute = [probability(run) for _, run in schedules(scenario, policy, fuel=20, budget=2)
+                 if run.outcome == LOSS_OF_SEPARATION]
+        if found.schedule is None:
+            assert not brute
+            continue
+        run = fly(scenario, policy, fuel=20, schedule=found.schedule)
+        assert run.outcome == LOSS_OF_SEPARATION and probability(run) == found.probability
+        if len(found.schedule) <= 2:
+            assert found.probability == max(brute)
+        else:
+            assert found.probability >= max(brute, default=0)
+        checked += 1
+    assert checked >= 10
+    trace = tmp_path / "likeliest.json"
+    code, out, err = run_cli(capsys, "--n", "2", "--parametric", "--likeliest", "1/10", "--trace", str(trace),
+                             "--sample", "30", "--seed", "4", "--json", "--no-progress")
+    assert code == 0, err
+    best = json.loads(out)["likeliest_los"]
+    assert best["trace"] == str(trace) and Fraction(best["probability"]) > 0
+    assert check_trace.main([str(trace)]) == 0
+    assert "reproduces" in capsys.readouterr().out
+    code, _, err = run_cli(capsys, "--n", "2", "--p-delay", "0.1", "--likeliest", "0.1")
+    assert code == 2 and "goes with --parametric" in err

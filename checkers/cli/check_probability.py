@@ -97,6 +97,11 @@ def build_parser() -> Parser:
                    "1e-6 and never above the true value; per configuration in --results")
     p.add_argument("--at", metavar="P", help="with --parametric: the mean P(LoS), P(FE) and their derivatives d/dp "
                    "at p = P, exactly (the sensitivity)")
+    p.add_argument("--likeliest", metavar="P", help="with --parametric: per configuration the most probable delay "
+                   "history ending in a LoS at p = P (a Viterbi pass over the same chain; in --results), and the "
+                   "likeliest of all in the summary")
+    p.add_argument("--trace", metavar="FILE.json", help="with --likeliest: write the likeliest LoS history of all as "
+                   "a trace (check-trace FILE replays it)")
     p.add_argument("--lattice", default="hex:2", metavar="SPEC",
                    help="hex:R, para:WxH or a JSON vertex file (default hex:2, the paper's 19 vertices)")
     p.add_argument("--resolver", default="implicit", metavar="NAME",
@@ -161,6 +166,10 @@ def _main(argv: list[str] | None = None) -> int:
     if args.results is not None:
         check_output_file(args.results, option="--results")
         check_distinct(outputs={"--results": args.results}, inputs={"--rules": args.rules, "--lattice": args.lattice})
+    if args.trace is not None:
+        check_output_file(args.trace, option="--trace")
+        check_distinct(outputs={"--trace": args.trace, **({"--results": args.results} if args.results else {})},
+                       inputs={"--rules": args.rules, "--lattice": args.lattice})
     if args.scheduler is not None:
         from checkers.campaigns.executors import parse_scheduler_address
 
@@ -182,10 +191,11 @@ def _main(argv: list[str] | None = None) -> int:
     )
     engine = engine_named(args.engine, request)  # refuses before any file is opened
     results_file = AtomicText(args.results, option="--results") if args.results is not None else None
-    if results_file is None:
+    likeliest: dict = {}
+    if args.parametric is not None:
+        on_result = _polynomial_writer(results_file, lattice, space, target, request, args.likeliest, likeliest)
+    elif results_file is None:
         on_result = None
-    elif args.parametric is not None:
-        on_result = _polynomial_writer(results_file, lattice, space, target)
     else:
         on_result = _writer(results_file, lattice, space, ps, args.exact)
     try:
@@ -198,7 +208,8 @@ def _main(argv: list[str] | None = None) -> int:
         results_file.commit()
     if args.parametric is not None:
         return _parametric_end(args=args, lattice=lattice, space=space, engine=engine, report=report,
-                               target=target, at=at, started=started, sample_text=sample_text, total=len(indices))
+                               target=target, at=at, started=started, sample_text=sample_text, total=len(indices),
+                               likeliest=likeliest, resolver=resolver)
     docs = summaries(args=args, lattice=lattice, space=space, engine=engine, report=report, max_p=max_p,
                      elapsed=time.perf_counter() - started, total=len(indices))
     if args.json:
@@ -226,9 +237,12 @@ def _parametric_options(args) -> tuple[Fraction | None, Fraction | None]:
     ``args.parametric`` to ``"delay"`` when --target implies it."""
     if args.target is not None and args.parametric is None:
         args.parametric = "delay"
+    if args.trace is not None and args.likeliest is None:
+        raise OptionError("--trace FILE writes the likeliest LoS history of --likeliest P: give --likeliest too")
     if args.parametric is None:
-        if args.at is not None:
-            raise OptionError("--at P is the point of the sensitivity of --parametric: give --parametric too")
+        if args.at is not None or args.likeliest is not None:
+            raise OptionError(f"{'--at' if args.at is not None else '--likeliest'} P goes with --parametric: give "
+                              "--parametric too")
         if args.p_delay is None:
             raise OptionError("give --p-delay P (the delay probability), or --parametric / --target R for P(LoS) "
                               "as a function of p")
@@ -253,6 +267,11 @@ def _parametric_options(args) -> tuple[Fraction | None, Fraction | None]:
             raise OptionError(f"--target {args.target!r}: the risk budget R must be in (0, 1) (R = 0 allows no "
                               "loss of separation at all; R >= 1 every p)")
     at = None if args.at is None else parse_probability(args.at, option="--at")
+    if args.likeliest is not None:
+        args.likeliest = parse_probability(args.likeliest, option="--likeliest")
+        if not 0 < args.likeliest < 1:
+            raise OptionError(f"--likeliest {args.likeliest}: p must be in (0, 1) (at 0 or 1 one history has all "
+                              "the probability)")
     return target, at
 
 
@@ -264,22 +283,57 @@ def _star_fields(star) -> dict:
             "p_star_exact": star.exact, "p_star_reason": star.reason}
 
 
-def _polynomial_writer(out: AtomicText, lattice, space, target: Fraction | None):
-    """``on_result`` of --parametric: one JSON line per configuration, the coefficients as JSON integers."""
+def _polynomial_writer(out: AtomicText | None, lattice, space, target: Fraction | None, request,
+                       likeliest_p: Fraction | None, best: dict):
+    """``on_result`` of --parametric: one JSON line per configuration (the coefficients as JSON
+    integers) if ``out``; with ``likeliest_p`` the Viterbi pass per configuration, the likeliest
+    of all kept in ``best``."""
+    from checkers.probability.parametric import configuration_chain, likeliest_schedule
     from checkers.probability.polynomial import p_star
 
     def on_result(r) -> None:
+        if r.los_polynomial is None:  # undecided (Storm)
+            line = {"index": r.index, "undecided": r.reason}
+            if out is not None:
+                out.write(json.dumps(line) + "\n")
+            return
         line = {"index": r.index, "aircraft": _aircraft(lattice, space.unrank(r.index)),
                 "p_los_polynomial": list(r.los_polynomial), "p_fe_polynomial": list(r.fe_polynomial),
                 "states": r.states, "branches": r.branches}
-        if target is not None:
+        if target is not None and out is not None:
             line.update(_star_fields(p_star(r.los_polynomial, target)))
-        out.write(json.dumps(line) + "\n")
+        if likeliest_p is not None:
+            found = likeliest_schedule(configuration_chain(request, r.index), likeliest_p)
+            line["likeliest_los_schedule"] = None if found.schedule is None else [list(d) for d in found.schedule]
+            line["likeliest_los_probability"] = fraction_text(found.probability)
+            if found.schedule is not None and found.probability > best.get("probability", Fraction(0)):
+                best.update(index=r.index, schedule=found.schedule, probability=found.probability)
+        if out is not None:
+            out.write(json.dumps(line) + "\n")
 
     return on_result
 
 
-def _parametric_end(*, args, lattice, space, engine, report, target, at, started, sample_text, total) -> int:
+def _likeliest_trace(args, lattice, space, resolver, best: dict) -> str:
+    """Write the likeliest LoS history as a trace (``check-trace`` replays it); its path."""
+    from models.disturbance import fly
+    from models.state import Scenario
+
+    from checkers.traces.format import write_trace
+    from checkers.traces.writer import counterexample_document
+
+    configuration = space.unrank(best["index"])
+    scenario = Scenario.of(lattice, configuration)
+    run = fly(scenario, resolver.disturbed_policy(scenario), fuel=args.fuel, schedule=best["schedule"])
+    if run.outcome != "loss_of_separation":  # the chain and the transition function disagree: a bug, never hidden
+        raise RuntimeError(f"configuration {best['index']}: the likeliest LoS history ends {run.outcome}")
+    doc = counterexample_document(lattice=lattice, configuration=configuration, resolver=resolver,
+                                  resolver_name=args.resolver, fuel=args.fuel, min_len=args.min_len, run=run)
+    return str(write_trace(args.trace, doc))
+
+
+def _parametric_end(*, args, lattice, space, engine, report, target, at, started, sample_text, total, likeliest,
+                    resolver) -> int:
     """The --parametric summary (--json or text) and the exit status."""
     from checkers.probability.polynomial import derivative, evaluate, p_star, poly_text
 
@@ -305,6 +359,12 @@ def _parametric_end(*, args, lattice, space, engine, report, target, at, started
             doc["target"] = fraction_text(target)
             doc.update(_star_fields(star))
             doc["p_star_certificate"] = star.certificate
+    if args.likeliest is not None:
+        doc["likeliest_los"] = None if not likeliest else {
+            "p": fraction_text(args.likeliest), "index": likeliest["index"],
+            "schedule": [list(d) for d in likeliest["schedule"]],
+            "probability": fraction_text(likeliest["probability"]),
+            "trace": _likeliest_trace(args, lattice, space, resolver, likeliest) if args.trace else None}
     doc["elapsed_seconds"] = time.perf_counter() - started
     doc["engine_seconds"] = report.elapsed
     if report.decided and report.states:
@@ -328,6 +388,14 @@ def _parametric_end(*, args, lattice, space, engine, report, target, at, started
                          f"{float(Fraction(a['p_fuel_emergency_derivative'])):.4g} (exact in --json)")
         if star is not None:
             lines += _star_lines(star, target)
+        if doc.get("likeliest_los"):
+            b = doc["likeliest_los"]
+            lines.append(f"  likeliest LoS history at p = {b['p']}: configuration {b['index']}, delays "
+                         f"{b['schedule']} (t, aircraft), probability {float(Fraction(b['probability'])):.6g}"
+                         + (f"; trace {b['trace']}" if b["trace"] else ""))
+        elif args.likeliest is not None:
+            lines.append(f"  likeliest LoS history at p = {fraction_text(args.likeliest)}: none (no configuration "
+                         "can lose separation)")
         lines.append(f"  elapsed              {doc['elapsed_seconds']:.2f} s")
         if not report.complete:
             lines.append(f"INTERRUPTED: the polynomials are over the {report.configurations:,} configurations finished")

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from fractions import Fraction
 from typing import Iterator
 
 import numpy as np
@@ -39,7 +41,8 @@ from checkers.probability.chain import (
 )
 from checkers.probability.polynomial import Poly, trim
 
-__all__ = ["MODULI", "chain_polynomials", "graph_polynomials", "parametric_results", "moduli_for"]
+__all__ = ["MODULI", "chain_polynomials", "graph_polynomials", "parametric_results", "moduli_for", "LikeliestSchedule",
+           "likeliest_schedule", "configuration_chain"]
 
 #: 0 stands for 2^64 (uint64 arithmetic wraps); then the largest primes below 2^64.
 MODULI = (0, 2**64 - 59, 2**64 - 83, 2**64 - 95, 2**64 - 179, 2**64 - 189)
@@ -208,6 +211,70 @@ def parametric_results(request: ProbabilityRequest) -> Iterator[ConfigProbabilit
                     f.cancel()
 
 
+def configuration_chain(request: ProbabilityRequest, index: int) -> Chain:
+    """The chain of configuration ``index`` (compiled where the kernel decides the resolver)."""
+    from checkers.probability.chain import compiled_chain
+
+    scenario = Scenario.of(request.lattice, request.space.unrank(index))
+    if compiled_refusal(request.resolver, request.lattice, request.n) is None:
+        return compiled_chain(scenario, request.resolver, fuel=request.fuel)
+    return reference_chain(scenario, request.resolver.disturbed_policy(scenario), fuel=request.fuel)
+
+
 def _record(index: int, los: Poly, fe: Poly, states: int, branches: int) -> ConfigProbability:
     return ConfigProbability(index=index, p_los=(), p_fe=(), los_polynomial=los, fe_polynomial=fe, states=states,
                              branches=branches)
+
+
+@dataclass(frozen=True)
+class LikeliestSchedule:
+    """The most probable delay history of one configuration that ends in ``kind``, at ``p``.
+
+    ``schedule``: its delays ``(t, aircraft)`` sorted (``models.disturbance.fly`` replays
+    it); ``probability``: the exact probability of that history, ``p^K (1-p)^L``;
+    ``None`` fields when no history ends that way.
+    """
+
+    schedule: tuple[tuple[int, int], ...] | None
+    probability: Fraction
+
+
+def likeliest_schedule(chain: Chain, p: Fraction, *, kind: int = LOS) -> LikeliestSchedule:
+    """The Viterbi pass over ``chain``: the most probable history ending in ``kind`` (:data:`LOS` or :data:`FUEL`).
+
+    The backward induction of :func:`~.chain.solve_exact` with a maximum instead of a sum
+    (integer numerators over ``b^(N(F-t))`` for ``p = a/b``: every comparison exact); ties
+    go to the first branch in the chain's order (fewest delays first within a state, by
+    :func:`models.disturbance.delay_sets`).  Then forward from the initial state along
+    the chosen branches.  Complexity :math:`O(E)` big-integer products.
+    """
+    p = Fraction(p)
+    a, b = p.numerator, p.denominator
+    n, F = chain.scenario.n, chain.fuel
+    pop = [bin(x).count("1") for x in range(1 << n)]
+    weight = [[a**k * (b - a) ** (m - k) * b ** (n - m) for k in range(m + 1)] for m in range(n + 1)]
+    first, child, mask, tt = chain.first.tolist(), chain.child.tolist(), chain.mask.tolist(), chain.t.tolist()
+    best = [0] * chain.states
+    arg = [-1] * chain.states
+    for s in range(chain.states - 1, -1, -1):
+        lo, hi = first[s], first[s + 1]
+        m = (hi - lo).bit_length() - 1
+        end = b ** (n * (F - tt[s] - 1))
+        top, where = 0, -1
+        for e in range(lo, hi):
+            c = child[e]
+            value = best[c] if c >= 0 else (end if c == kind else 0)
+            v = weight[m][pop[mask[e]]] * value
+            if v > top:
+                top, where = v, e
+        best[s], arg[s] = top, where
+    if best[0] == 0:
+        return LikeliestSchedule(None, Fraction(0))
+    schedule, s = [], 0
+    while True:
+        e = arg[s]
+        schedule += [(tt[s], k) for k in chain.delayed(s, e)]
+        if child[e] < 0:
+            break
+        s = child[e]
+    return LikeliestSchedule(tuple(sorted(schedule)), Fraction(best[0], b ** (n * F)))
