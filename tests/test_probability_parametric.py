@@ -395,3 +395,26 @@ def test_likeliest_history_is_the_most_probable_of_the_short_schedules_and_repla
     assert "reproduces" in capsys.readouterr().out
     code, _, err = run_cli(capsys, "--n", "2", "--p-delay", "0.1", "--likeliest", "0.1")
     assert code == 2 and "goes with --parametric" in err
+
+
+def test_per_configuration_p_star_agrees_with_sturm():
+    from checkers.probability.polynomial import p_star_fast
+
+    polys = polynomials(2, space(2).sample_indices(12, 21))
+    checked = 0
+    for r in polys.values():
+        for target in (Fraction(1, 100), Fraction(1, 10000)):
+            fast, sturm = p_star_fast(r.los_polynomial, target), p_star(r.los_polynomial, target)
+            if sturm.value is None:
+                assert fast.value is None
+                continue
+            assert fast.value <= sturm.upper and sturm.value <= fast.upper  # both bracket the one p*
+            assert evaluate(r.los_polynomial, fast.value) <= target
+            assert fast.exact or evaluate(r.los_polynomial, fast.upper) > target
+            checked += 1
+    assert checked >= 12
+    # hand-made: a touching root at 1/4 before the crossing at 3/4 (needs a split or Sturm)
+    q = (Fraction(-3, 64), Fraction(7, 16), Fraction(-5, 4), 1)
+    target = Fraction(1, 10)
+    s = p_star_fast(tuple(c + (target if j == 0 else 0) for j, c in enumerate(q)), target)
+    assert s.value <= Fraction(3, 4) <= s.upper

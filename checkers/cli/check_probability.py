@@ -289,7 +289,7 @@ def _polynomial_writer(out: AtomicText | None, lattice, space, target: Fraction 
     integers) if ``out``; with ``likeliest_p`` the Viterbi pass per configuration, the likeliest
     of all kept in ``best``."""
     from checkers.probability.parametric import configuration_chain, likeliest_schedule
-    from checkers.probability.polynomial import p_star
+    from checkers.probability.polynomial import p_star_fast
 
     def on_result(r) -> None:
         if r.los_polynomial is None:  # undecided (Storm)
@@ -301,7 +301,7 @@ def _polynomial_writer(out: AtomicText | None, lattice, space, target: Fraction 
                 "p_los_polynomial": list(r.los_polynomial), "p_fe_polynomial": list(r.fe_polynomial),
                 "states": r.states, "branches": r.branches}
         if target is not None and out is not None:
-            line.update(_star_fields(p_star(r.los_polynomial, target)))
+            line.update(_star_fields(p_star_fast(r.los_polynomial, target)))
         if likeliest_p is not None:
             found = likeliest_schedule(configuration_chain(request, r.index), likeliest_p)
             line["likeliest_los_schedule"] = None if found.schedule is None else [list(d) for d in found.schedule]

@@ -18,7 +18,11 @@ from resolvers.registry import make_resolver
 
 from checkers.probability.base import ProbabilityRequest, engine_named, fraction_text, run_probabilities
 
-__all__ = ["DEFAULT_PS", "probability_curves", "draw_curves", "curves_markdown"]
+__all__ = ["DEFAULT_PS", "TARGETS", "probability_curves", "draw_curves", "curves_markdown", "parametric_mean",
+           "p_star_markdown"]
+
+#: The risk budgets of the p* tables: 1e-2, 1e-3, 1e-4.
+TARGETS = (Fraction(1, 100), Fraction(1, 1000), Fraction(1, 10000))
 
 #: The p of the curves: 0 … 0.2.
 DEFAULT_PS = tuple(Fraction(x) for x in ("0", "0.01", "0.02", "0.05", "0.1", "0.15", "0.2"))
@@ -101,4 +105,58 @@ def curves_markdown(curves: Sequence[dict]) -> list[str]:
         lines.append(f"| {c['resolver']} | {c['n']} | {conf} | " + " | ".join(cells) + " |")
     lines.append("")
     lines.append("Each cell: P(loss of separation) / P(fuel emergency), the mean over the configurations.")
+    return lines
+
+
+def parametric_mean(lattice: Lattice, *, resolver: str, n: int, rules: str | None = None, fuel: int = 20,
+                    min_len: int = 4, sample: int | None = None, seed: int = 0, workers: int | None = None,
+                    targets: Sequence[Fraction] = TARGETS, progress: bool = False) -> dict:
+    """The scenario mean of P_LoS as a polynomial in p (``--parametric``) and its p* per target.
+
+    ``rules``: a rules file for the implicit resolver (``None``: the paper's table).
+    ``sample``: a seeded sample of at most that many configurations (``None``: all).
+    Returns a JSON-ready dict: ``"p_loss_of_separation_polynomial"`` ("a/b" strings),
+    ``"slope"`` (the p¹ coefficient, a float), ``"p_star"`` per target ("a/b" or ``None``).
+    """
+    from resolvers.rules import load_rules
+
+    from checkers.probability.polynomial import p_star
+
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    if sample is not None and sample < len(space):
+        indices, which = space.sample_indices(sample, seed), {"k": sample, "seed": seed}
+    else:
+        indices, which = range(len(space)), None
+    options = {"rules": load_rules(rules)} if rules is not None else {}
+    if resolver == "strategic":
+        options["fuel"] = fuel
+    request = ProbabilityRequest(lattice=lattice, space=space, resolver=make_resolver(resolver, **options),
+                                 resolver_name=resolver, fuel=fuel, min_len=min_len, indices=indices, p_delay=(),
+                                 workers=workers, progress=progress, parametric="delay")
+    started = time.perf_counter()
+    report = run_probabilities(engine_named("exact", request), request)
+    los, _ = report.mean_polynomials()
+    stars = {fraction_text(r): p_star(los, r) for r in targets}
+    return {"resolver": resolver, "rules": rules, "n": n, "configurations": report.configurations,
+            "space": len(space), "sample": which, "complete": report.complete,
+            "p_loss_of_separation_polynomial": [fraction_text(c) for c in los],
+            "slope": float(los[1]) if len(los) > 1 else 0.0, "at_zero": float(los[0]),
+            "p_star": {k: None if v.value is None else fraction_text(v.value) for k, v in stars.items()},
+            "seconds": time.perf_counter() - started, **report.stats}
+
+
+def p_star_markdown(rows: Sequence[dict]) -> list[str]:
+    """The p* table of :func:`parametric_mean` rows: one row per resolver, rules and N."""
+    if not rows:
+        return []
+    keys = list(rows[0]["p_star"])
+    lines = ["| resolver | rules | N | configurations | P(LoS) at p = 0 | slope at 0 | "
+             + " | ".join(f"p*(R = {float(Fraction(k)):g})" for k in keys) + " |",
+             "|" + "---|" * (6 + len(keys))]
+    for r in rows:
+        conf = f"{r['configurations']:,}" + ("" if r["sample"] is None else f" (sample, seed {r['sample']['seed']})")
+        cells = ["none" if r["p_star"][k] is None else f"{float(Fraction(r['p_star'][k])):.6g}" for k in keys]
+        rules = "the paper's" if r["rules"] is None else Path(r["rules"]).stem
+        lines.append(f"| {r['resolver']} | {rules} | {r['n']} | {conf} | {r['at_zero']:.4g} | {r['slope']:.4g} | "
+                     + " | ".join(cells) + " |")
     return lines

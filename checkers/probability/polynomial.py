@@ -21,7 +21,7 @@ from fractions import Fraction
 from typing import Sequence, Union
 
 __all__ = ["Poly", "trim", "add", "scale", "evaluate", "derivative", "enclosure", "integer_form", "sturm_sequence",
-           "sign_changes", "roots_in", "odd_part", "PStar", "p_star", "poly_text"]
+           "sign_changes", "roots_in", "odd_part", "PStar", "p_star", "p_star_fast", "nonpositive_on", "poly_text"]
 
 Number = Union[int, Fraction]
 Poly = tuple  # of int or Fraction: coefficients of p^0, p^1, ...
@@ -288,6 +288,67 @@ def p_star(poly: Sequence[Number], target: Number, *, rel: Fraction = Fraction(1
         "sign_Q(0)": _sign_at(qi, Fraction(0)), "sign_Q(lo)": _sign_at(qi, lo), "sign_Q(hi)": _sign_at(qi, hi),
     })
     return PStar(lo, hi, False, "Q <= 0 on [0, lo] (no sign change of Q there), Q(hi) > 0", cert)
+
+
+def nonpositive_on(poly: Sequence[int], lo: Fraction, hi: Fraction, *, depth: int = 8) -> bool:
+    """A proof that the integer polynomial ``poly`` is ``≤ 0`` on ``[lo, hi]``, or ``False`` (no proof found).
+
+    Every Bernstein coefficient of ``poly`` on the interval ``≤ 0`` proves it (the
+    polynomial is their combination with non-negative weights); otherwise the interval
+    is halved (de Casteljau), at most ``depth`` times.  Exact: integers on ``[0, hi]``,
+    Fractions after a split.  ``False`` never means the polynomial is positive somewhere.
+    """
+    d = len(poly) - 1
+    lo, hi = Fraction(lo), Fraction(hi)
+    if lo == 0:  # the common case, integers only: C(d,i)·b_i = Σ_j C(d-j, i-j) A_j, A_j = c_j u^j v^(d-j)
+        u, v = hi.numerator, hi.denominator
+        A = [c * u**j * v ** (d - j) for j, c in enumerate(poly)]
+        if all(sum(math.comb(d - j, i - j) * A[j] for j in range(i + 1)) <= 0 for i in range(d + 1)):
+            return True
+    bmin, bmax = enclosure(poly, lo, hi)
+    if bmax <= 0:
+        return True
+    if depth == 0 or bmin > 0:
+        return False
+    mid = (lo + hi) / 2
+    return nonpositive_on(poly, lo, mid, depth=depth - 1) and nonpositive_on(poly, mid, hi, depth=depth - 1)
+
+
+def p_star_fast(poly: Sequence[Number], target: Number, *, rel: Fraction = Fraction(1, 10**6)) -> PStar:
+    """:func:`p_star` for one configuration, usually without Sturm sequences.
+
+    The first sign change of ``Q = poly - target`` is bracketed by exact signs on a
+    geometric grid of dyadic points and bisection; then ``Q ≤ 0`` on ``[0, lo]`` is proved
+    by Bernstein coefficients (:func:`nonpositive_on`) and ``Q(hi) > 0`` is evaluated.
+    Where that proof is not found, :func:`p_star` (Sturm) decides.
+    """
+    target = Fraction(target)
+    q = trim([Fraction(c) - (target if j == 0 else 0) for j, c in enumerate(poly)])
+    qi = integer_form(q)
+    if q[0] >= 0:
+        return p_star(poly, target, rel=rel)
+    grid = [Fraction(1, 2**k) for k in range(40, 0, -1)] + [Fraction(3, 4), Fraction(1)]
+    lo, hi = Fraction(0), None
+    for x in grid:
+        if _sign_at(qi, x) > 0:
+            hi = x
+            break
+        lo = x
+    if hi is None:
+        if nonpositive_on(qi, Fraction(0), Fraction(1)):
+            return PStar(Fraction(1), Fraction(1), True, "Q <= 0 on [0, 1] (Bernstein coefficients)",
+                         {"Q": "P(p) - R", "method": "bernstein", "interval": ["1/1", "1/1"]})
+        return p_star(poly, target, rel=rel)
+    while hi - lo > rel * lo:
+        mid = (lo + hi) / 2
+        if _sign_at(qi, mid) > 0:
+            hi = mid
+        else:
+            lo = mid
+    if nonpositive_on(qi, Fraction(0), lo):
+        return PStar(lo, hi, False, "Q <= 0 on [0, lo] (Bernstein coefficients), Q(hi) > 0",
+                     {"Q": "P(p) - R", "method": "bernstein", "interval": [_frac(lo), _frac(hi)]})
+    return p_star(poly, target, rel=rel)
 
 
 def _frac(x: Fraction) -> str:
