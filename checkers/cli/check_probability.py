@@ -65,6 +65,14 @@ engines (--engine):
 EPILOG = """\
 --p-delay takes decimals or fractions, read exactly (0.1 is 1/10): 0.05, 1/20, 0,0.05,0.1.
 
+--parametric: P(LoS) and P(FE) as exact polynomials in p, per configuration (--results:
+"p_los_polynomial", "p_fe_polynomial", integer coefficients of p^0, p^1, ...) and as scenario
+means ("a/b" coefficients in --json).  --target R: the largest p* with mean P(LoS) <= R on
+[0, p*], with its Sturm certificate (per configuration in --results, by Bernstein
+coefficients).  --at P: value and slope dP/dp at P.  --likeliest P [--trace FILE]: the most
+probable LoS history at P (Viterbi), as a trace check-trace replays.  --parametric lost is
+refused (it needs SPEC §13, not implemented).
+
 exit status: without --max-p the probabilities are figures, not a verdict: 0.  With
 --max-p X: 1 if the scenario's P(LoS) exceeds X at some p (simulate: the interval's lower
 bound exceeds X), else 0.  2 usage or input error, 3 an engine could not decide (Storm
@@ -76,6 +84,10 @@ examples:
   check-probability --n 3 --p-delay 0,0.05,0.1,0.2 --resolver collaborative --json
   check-probability --n 3 --p-delay 0.05 --engine storm --sample 100 --seed 1
   check-probability --n 4 --p-delay 0.05 --max-p 0.2 --workers 2
+  check-probability --n 2 --parametric --results n2poly.jsonl
+  check-probability --n 3 --target 1/1000 --workers 2
+  check-probability --n 2 --parametric --at 0.05 --likeliest 0.05 --trace likeliest.json
+  check-probability --n 2 --parametric --engine storm --sample 10
 """
 
 
