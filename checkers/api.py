@@ -34,6 +34,10 @@ from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
 from models.errors import OptionError
 
 from checkers.explore.engines.base import HOLDS, UNKNOWN, VIOLATION, spell
+from checkers.probability.polynomial import derivative as polynomial_derivative
+from checkers.probability.polynomial import enclosure as polynomial_bounds
+from checkers.probability.polynomial import evaluate as polynomial_value
+from checkers.probability.polynomial import p_star as largest_tolerable_p
 
 __all__ = [
     "check_safety",
@@ -58,6 +62,12 @@ __all__ = [
     "INTERRUPTED",
     "VERDICTS",
     "VARYING_KEYS",
+    "ParametricReport",
+    "probability_polynomials",
+    "polynomial_value",
+    "polynomial_derivative",
+    "polynomial_bounds",
+    "largest_tolerable_p",
 ]
 
 #: A run stopped by Ctrl-C (or SIGTERM) before it covered every configuration.
@@ -997,3 +1007,68 @@ def write_smt2(directory, obligations, spelling=None) -> list[str]:
         return [str(p) for p in write_obligations(directory, obligations)]
     except OSError as exc:
         raise OptionError(spell(f"cannot write {{smt2}} directory {directory}: {exc.strerror}", spelling)) from None
+
+
+# -- probabilities as polynomials in p (check-probability --parametric) ------------------------
+@dataclass(frozen=True)
+class ParametricReport:
+    """P_LoS and P_FE as exact polynomials in the delay probability p (``check-probability --parametric``).
+
+    ``per_configuration[index] = (los, fe)``: integer coefficients of ``p^0, p^1, …``
+    (trimmed; the zero polynomial is ``(0,)``).  ``mean_los`` / ``mean_fe``: the scenario
+    means, :class:`~fractions.Fraction` coefficients.  Evaluate, differentiate and bound
+    them with :func:`polynomial_value`, :func:`polynomial_derivative`,
+    :func:`polynomial_bounds`; :func:`largest_tolerable_p` is ``--target``.
+    """
+
+    n: int
+    resolver: str
+    per_configuration: dict
+    mean_los: tuple
+    mean_fe: tuple
+    complete: bool
+
+
+def probability_polynomials(n: int = 2, *, lattice: Any = "hex:2", resolver: str = "implicit", rules: Any = None,
+                            fuel: int = 20, min_len: int = 4, sample: int | None = None, seed: int = 0,
+                            engine: str = "exact", workers: int | None = None) -> ParametricReport:
+    """``check-probability --parametric`` as a function.
+
+    Parameters
+    ----------
+    n, lattice, resolver, rules, fuel, min_len, sample, seed, engine, workers
+        As the command's options (``rules``: a rules file for the implicit resolver;
+        ``sample``: a seeded sample of that many configurations; ``engine``: exact or storm).
+
+    Returns
+    -------
+    ParametricReport
+
+    Raises
+    ------
+    OptionError
+        An engine that cannot take the request (``simulate``; ``storm`` without its
+        parametric builder), as the command refuses it.
+    """
+    from models.lattice import parse_lattice
+    from models.traffic import ConfigurationSpace
+    from resolvers.registry import make_resolver
+    from resolvers.rules import load_rules
+
+    from checkers.probability.base import ProbabilityRequest, engine_named, run_probabilities
+
+    lat = parse_lattice(lattice) if isinstance(lattice, str) else lattice
+    space = ConfigurationSpace(lat, n, min_len=min_len)
+    indices = space.sample_indices(sample, seed) if sample is not None else range(len(space))
+    options = {"rules": load_rules(rules)} if rules is not None else {}
+    if resolver == "strategic":
+        options["fuel"] = fuel
+    request = ProbabilityRequest(lattice=lat, space=space, resolver=make_resolver(resolver, **options),
+                                 resolver_name=resolver, fuel=fuel, min_len=min_len, indices=indices, p_delay=(),
+                                 workers=workers, parametric="delay")
+    per: dict = {}
+    report = run_probabilities(engine_named(engine, request), request,
+                               on_result=lambda r: per.__setitem__(r.index, (r.los_polynomial, r.fe_polynomial)))
+    means = report.mean_polynomials() or ((0,), (0,))
+    return ParametricReport(n=n, resolver=resolver, per_configuration=per, mean_los=means[0], mean_fe=means[1],
+                            complete=report.complete)

@@ -418,3 +418,24 @@ def test_per_configuration_p_star_agrees_with_sturm():
     target = Fraction(1, 10)
     s = p_star_fast(tuple(c + (target if j == 0 else 0) for j, c in enumerate(q)), target)
     assert s.value <= Fraction(3, 4) <= s.upper
+
+
+def test_api_probability_polynomials():
+    from checkers import api
+
+    rep = api.probability_polynomials(2, sample=5, seed=1)
+    assert len(rep.per_configuration) == 5 and rep.complete
+    total = [Fraction(0)] * 41
+    for los, _ in rep.per_configuration.values():
+        for j, c in enumerate(los):
+            total[j] += c
+    assert rep.mean_los == trim([c / 5 for c in total])
+    x = Fraction(1, 20)
+    lo, hi = api.polynomial_bounds(rep.mean_los, 0, x)
+    assert lo <= api.polynomial_value(rep.mean_los, x) <= hi
+    assert api.polynomial_derivative((0, 3, 1)) == (3, 2)
+    assert api.largest_tolerable_p(rep.mean_los, Fraction(1, 100)).value > 0
+    from models.errors import OptionError
+
+    with pytest.raises(OptionError, match="cannot give it as a function of p"):
+        api.probability_polynomials(2, sample=2, engine="simulate")
