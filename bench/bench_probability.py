@@ -149,10 +149,12 @@ def parametric(args, workers: list[str]) -> None:
     doc, wall, rss = command(["--n", "4", "--p-delay", "0.05", *sample, *workers])
     k = pdoc["configurations"]
     per = pdoc["engine_seconds"] / k
-    print(f"parametric N=4 sample {k}: {pwall:7.1f} s wall, {pcpu:.1f} s CPU, {1000 * per:.1f} ms/configuration, "
-          f"peak RSS {prss or float('nan'):.0f} MiB -> all 122,415: about {per * 122415 / 60:.0f} min of engine time "
-          f"on {max(args.workers, 1)} thread(s); the point engine {1000 * doc['engine_seconds'] / k:.2f} "
-          f"ms/configuration ({per / (doc['engine_seconds'] / k):.0f}x)")
+    cpu_per = pcpu / k  # the whole process's CPU (start-up included): an upper bound per configuration
+    print(f"parametric N=4 sample {k}: {pwall:7.1f} s wall, {pcpu:.1f} s CPU, {1000 * per:.1f} ms/configuration "
+          f"wall, {1000 * cpu_per:.1f} ms CPU, peak RSS {prss or float('nan'):.0f} MiB -> all 122,415: about "
+          f"{cpu_per * 122415 / 60:.0f} min of CPU ({cpu_per * 122415 / 60 / max(args.workers, 1):.0f} min on "
+          f"{max(args.workers, 1)} idle core(s)); the point engine {1000 * doc['engine_seconds'] / k:.2f} "
+          f"ms/configuration wall ({per / (doc['engine_seconds'] / k):.0f}x)")
     if args.n4_parametric:
         pdoc, pwall, prss = command(["--n", "4", "--parametric", *workers])
         print(f"parametric N=4 all {pdoc['configurations']:,}: {pwall:7.1f} s wall ({CPU['last']:.1f} s CPU), "
