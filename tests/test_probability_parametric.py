@@ -439,3 +439,35 @@ def test_api_probability_polynomials():
 
     with pytest.raises(OptionError, match="cannot give it as a function of p"):
         api.probability_polynomials(2, sample=2, engine="simulate")
+
+
+def test_parametric_interrupt_keeps_the_records_and_exits_130(capsys, tmp_path, monkeypatch):
+    from checkers.probability import exact
+
+    original = exact.ExactEngine.results
+
+    def interrupted(self, request):
+        for k, r in enumerate(original(self, request)):
+            if k == 3:
+                raise KeyboardInterrupt
+            yield r
+
+    monkeypatch.setattr(exact.ExactEngine, "results", interrupted)
+    out_file = tmp_path / "r.jsonl"
+    code, out, err = run_cli(capsys, "--n", "2", "--target", "1/100", "--workers", "2", "--results", str(out_file),
+                             "--json", "--no-progress")
+    assert code == 130 and "interrupted after 3 of 1,050" in err
+    doc = json.loads(out)
+    assert doc["complete"] is False and doc["configurations"] == 3 and "p_star" not in doc
+    assert len(out_file.read_text().splitlines()) == 3
+
+
+def test_workers_threads_give_the_same_polynomials():
+    indices = space(3).sample_indices(20, 8)
+    one = polynomials(3, indices)
+    req = request(3, indices=indices, parametric="delay")
+    req = ProbabilityRequest(**{**req.__dict__, "workers": 2})
+    two = {r.index: r for r in engine_named("exact", req).results(req)}
+    assert list(two) == list(indices)
+    assert all(one[i].los_polynomial == two[i].los_polynomial and one[i].fe_polynomial == two[i].fe_polynomial
+               for i in indices)
