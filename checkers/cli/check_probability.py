@@ -428,6 +428,7 @@ def _star_lines(star, target: Fraction) -> list[str]:
            f"{', exact' if star.exact else ''}); the true p* lies in [{lo}, {hi}]",
            f"  certificate: Q(p) = mean P(LoS)(p) - R, times a positive integer: {len(c['Q_integer_coefficients'])} "
            f"integer coefficients (in --json); {star.reason}"]
+    out.append("    Q (integer form, coefficients of p^0, p^1, ...): " + " ".join(c["Q_integer_coefficients"]))
     if "sturm_roots_in_(0,lo]" in c:
         out.append(f"    Sturm sequence ({c['sturm_sequence_length']} polynomials) of the odd-multiplicity part of Q "
                    f"(degree {c['odd_part_degree']}): {c['sturm_roots_in_(0,lo]']} roots in (0, lo], "
