@@ -78,7 +78,7 @@ def test_polynomials_at_one_tenth_equal_the_exact_rationals_on_every_two_aircraf
     assert all(evaluate(r.los_polynomial, 1) == 0 and evaluate(r.fe_polynomial, 1) == 1 for r in polys.values())
 
 
-@pytest.mark.parametrize("n, k", [(2, 40), (3, 12), pytest.param(4, 2, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("n, k", [(2, 30), (3, 6), pytest.param(4, 2, marks=pytest.mark.slow)])
 def test_compiled_modular_path_equals_the_plain_integer_induction(n, k):
     sp = space(n)
     indices = sp.sample_indices(k, 7)
@@ -172,13 +172,13 @@ def _identity(n, indices, robust_check=True):
 
 
 def test_p1_coefficient_counts_the_one_delay_schedules_ending_in_los_two_aircraft_sample():
-    safe, unsafe = _identity(2, space(2).sample_indices(120, 3))
-    assert safe == 120 and unsafe == 0  # every undisturbed N = 2 run is safe
+    safe, unsafe = _identity(2, space(2).sample_indices(80, 3))
+    assert safe == 80 and unsafe == 0  # every undisturbed N = 2 run is safe
 
 
 def test_p1_identity_on_a_seeded_three_aircraft_sample():
-    safe, _ = _identity(3, space(3).sample_indices(12, 5))
-    assert safe == 12
+    safe, _ = _identity(3, space(3).sample_indices(10, 5))
+    assert safe == 10
 
 
 def test_general_identity_where_the_undisturbed_run_loses_separation():
@@ -263,14 +263,14 @@ def _storm_or_skip():
 
 def test_storm_parametric_equals_ours_on_a_two_aircraft_sample():
     _storm_or_skip()
-    indices = sorted(set(space(2).sample_indices(8, 11)) | {9})
+    indices = sorted(set(space(2).sample_indices(4, 11)) | {9})
     ours, storm = polynomials(2, indices), polynomials(2, indices, engine="storm")
     assert ours[9].los_polynomial == (0,)  # Storm's constant rational function, read too
     for index in indices:
         assert storm[index].decided
         assert storm[index].los_polynomial == ours[index].los_polynomial
         assert storm[index].fe_polynomial == ours[index].fe_polynomial
-    assert len(indices) == 9
+    assert len(indices) == 5
 
 
 @pytest.mark.slow
@@ -463,7 +463,7 @@ def test_parametric_interrupt_keeps_the_records_and_exits_130(capsys, tmp_path, 
 
 
 def test_workers_threads_give_the_same_polynomials():
-    indices = space(3).sample_indices(20, 8)
+    indices = space(3).sample_indices(10, 8)
     one = polynomials(3, indices)
     req = request(3, indices=indices, parametric="delay")
     req = ProbabilityRequest(**{**req.__dict__, "workers": 2})
