@@ -471,3 +471,16 @@ def test_workers_threads_give_the_same_polynomials():
     assert list(two) == list(indices)
     assert all(one[i].los_polynomial == two[i].los_polynomial and one[i].fe_polynomial == two[i].fe_polynomial
                for i in indices)
+
+
+def test_storm_without_a_parametric_builder_is_refused_in_one_line(capsys, monkeypatch):
+    pytest.importorskip("stormpy")
+    import stormpy
+
+    from checkers.probability import storm
+
+    monkeypatch.delattr(stormpy, "build_model")  # a wheel without the template family
+    why = storm.parametric_refusal()
+    assert why is not None and "no parametric model builder" in why
+    code, out, err = run_cli(capsys, "--n", "2", "--parametric", "--engine", "storm")
+    assert code == 2 and "no parametric model builder" in err and err.count("\n") == 1 and out == ""
