@@ -484,3 +484,19 @@ def test_storm_without_a_parametric_builder_is_refused_in_one_line(capsys, monke
     assert why is not None and "no parametric model builder" in why
     code, out, err = run_cli(capsys, "--n", "2", "--parametric", "--engine", "storm")
     assert code == 2 and "no parametric model builder" in err and err.count("\n") == 1 and out == ""
+
+
+def test_an_undecided_configuration_exits_3(capsys, monkeypatch):
+    from checkers.probability import exact
+    from checkers.probability.base import ConfigProbability
+
+    original = exact.ExactEngine.results
+
+    def one_undecided(self, request):
+        for k, r in enumerate(original(self, request)):
+            yield ConfigProbability(index=r.index, p_los=(), p_fe=(), decided=False, reason="test") if k == 1 else r
+
+    monkeypatch.setattr(exact.ExactEngine, "results", one_undecided)
+    code, out, err = run_cli(capsys, "--n", "2", "--parametric", "--sample", "3", "--seed", "1", "--json")
+    assert code == 3 and "could not decide" in err
+    assert json.loads(out)["undecided"] == 1

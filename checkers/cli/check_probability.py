@@ -416,6 +416,10 @@ def _parametric_end(*, args, lattice, space, engine, report, target, at, started
         print(f"check-probability: interrupted after {report.configurations:,} of {total:,} configurations",
               file=sys.stderr)
         return EXIT_INTERRUPTED
+    if report.undecided:  # Storm gave no polynomial for some configuration: the means leave it out
+        for index in report.undecided[:5]:
+            print(f"check-probability: configuration {index}: {engine.name} could not decide", file=sys.stderr)
+        return EXIT_INCONCLUSIVE
     return EXIT_HOLDS
 
 
