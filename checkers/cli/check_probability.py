@@ -66,6 +66,14 @@ engines (--engine):
 EPILOG = """\
 --p-delay takes decimals or fractions, read exactly (0.1 is 1/10): 0.05, 1/20, 0,0.05,0.1.
 
+--parametric: P(LoS) and P(FE) as exact polynomials in p, per configuration (--results:
+"p_los_polynomial", "p_fe_polynomial", integer coefficients of p^0, p^1, ...) and as scenario
+means ("a/b" coefficients in --json).  --target R: the largest p* with mean P(LoS) <= R on
+[0, p*], with its Sturm certificate (per configuration in --results, by Bernstein
+coefficients).  --at P: value and slope dP/dp at P.  --likeliest P [--trace FILE]: the most
+probable LoS history at P (Viterbi), as a trace check-trace replays.  --parametric lost is
+refused (it needs SPEC §13, not implemented).
+
 exit status: without --max-p the probabilities are figures, not a verdict: 0.  With
 --max-p X: 1 if the scenario's P(LoS) exceeds X at some p (simulate: the interval's lower
 bound exceeds X), else 0.  2 usage or input error, 3 an engine could not decide (Storm
@@ -77,6 +85,10 @@ examples:
   check-probability --n 3 --p-delay 0,0.05,0.1,0.2 --resolver collaborative --json
   check-probability --n 3 --p-delay 0.05 --engine storm --sample 100 --seed 1
   check-probability --n 4 --p-delay 0.05 --max-p 0.2 --workers 2
+  check-probability --n 2 --parametric --results n2poly.jsonl
+  check-probability --n 3 --target 1/1000 --workers 2
+  check-probability --n 2 --parametric --at 0.05 --likeliest 0.05 --trace likeliest.json
+  check-probability --n 2 --parametric --engine storm --sample 10
 """
 
 
@@ -86,8 +98,23 @@ def build_parser() -> Parser:
     p = Parser(prog="check-probability", description=DESCRIPTION, epilog=EPILOG,
                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--n", type=positive_int, required=True, metavar="N", help="number of aircraft")
-    p.add_argument("--p-delay", required=True, metavar="P[,P2,...]",
-                   help="probability that an airborne aircraft is a step late in a step: decimals or fractions")
+    p.add_argument("--p-delay", metavar="P[,P2,...]",
+                   help="probability that an airborne aircraft is a step late in a step: decimals or fractions "
+                   "(required unless --parametric or --target)")
+    p.add_argument("--parametric", nargs="?", const="delay", metavar="PARAM",
+                   help="P(LoS) and P(FE) as exact polynomials in the delay probability p (PARAM delay, the "
+                   "default; 'lost' needs SPEC §13, not implemented yet): 'p_los_polynomial' in --results, the "
+                   "means with rational coefficients in --json; engines exact and storm; not with --p-delay")
+    p.add_argument("--target", metavar="R", help="implies --parametric: the largest p* with mean P(LoS)(p) <= R on all "
+                   "of [0, p*] (R in (0, 1), decimal or fraction), certified by Sturm sequences, within a relative "
+                   "1e-6 and never above the true value; per configuration in --results")
+    p.add_argument("--at", metavar="P", help="with --parametric: the mean P(LoS), P(FE) and their derivatives d/dp "
+                   "at p = P, exactly (the sensitivity)")
+    p.add_argument("--likeliest", metavar="P", help="with --parametric: per configuration the most probable delay "
+                   "history ending in a LoS at p = P (a Viterbi pass over the same chain; in --results), and the "
+                   "likeliest of all in the summary")
+    p.add_argument("--trace", metavar="FILE.json", help="with --likeliest: write the likeliest LoS history of all as "
+                   "a trace (check-trace FILE replays it)")
     p.add_argument("--lattice", default="hex:2", metavar="SPEC",
                    help="hex:R, para:WxH or a JSON vertex file (default hex:2, the paper's 19 vertices)")
     p.add_argument("--resolver", default="implicit", metavar="NAME",
@@ -144,7 +171,8 @@ def _engine_options(args) -> dict:
 def _main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     args = build_parser().parse_args(argv)
-    ps = parse_probabilities(args.p_delay)
+    target, at = _parametric_options(args)
+    ps = parse_probabilities(args.p_delay) if args.parametric is None else ()
     max_p = None if args.max_p is None else parse_probability(args.max_p, option="--max-p")
     if args.seed is not None and args.sample is None and args.engine != "simulate":
         raise OptionError("--seed is the seed of --sample (and of --engine simulate): give --sample K too")
@@ -156,6 +184,10 @@ def _main(argv: list[str] | None = None) -> int:
 
         if args.workers > MAX_LOCAL_WORKERS:
             raise OptionError(f"--workers {args.workers}: at most {MAX_LOCAL_WORKERS} local threads")
+    if args.trace is not None:
+        check_output_file(args.trace, option="--trace")
+        check_distinct(outputs={"--trace": args.trace, **({"--results": args.results} if args.results else {})},
+                       inputs={"--rules": args.rules, "--lattice": args.lattice})
     if args.scheduler is not None:
         from checkers.campaigns.executors import parse_scheduler_address
 
@@ -173,11 +205,17 @@ def _main(argv: list[str] | None = None) -> int:
         lattice=lattice, space=space, resolver=resolver, resolver_name=args.resolver, fuel=args.fuel,
         min_len=args.min_len, indices=indices, p_delay=ps, exact=args.exact, workers=args.workers,
         scheduler=args.scheduler, progress=show_progress(args.progress, json_output=args.json),
-        options=_engine_options(args),
+        options=_engine_options(args), parametric=args.parametric,
     )
     engine = engine_named(args.engine, request)  # refuses before any file is opened
     results_file = AtomicText(args.results, option="--results") if args.results is not None else None
-    on_result = _writer(results_file, lattice, space, ps, args.exact) if results_file is not None else None
+    likeliest: dict = {}
+    if args.parametric is not None:
+        on_result = _polynomial_writer(results_file, lattice, space, target, request, args.likeliest, likeliest)
+    elif results_file is None:
+        on_result = None
+    else:
+        on_result = _writer(results_file, lattice, space, ps, args.exact)
     try:
         report = run_probabilities(engine, request, on_result=on_result)
     except BaseException:
@@ -186,6 +224,10 @@ def _main(argv: list[str] | None = None) -> int:
         raise
     if results_file is not None:  # what was computed is kept, interrupted or not
         results_file.commit()
+    if args.parametric is not None:
+        return _parametric_end(args=args, lattice=lattice, space=space, engine=engine, report=report,
+                               target=target, at=at, started=started, sample_text=sample_text, total=len(indices),
+                               likeliest=likeliest, resolver=resolver)
     docs = summaries(args=args, lattice=lattice, space=space, engine=engine, report=report, max_p=max_p,
                      elapsed=time.perf_counter() - started, total=len(indices))
     if args.json:
@@ -206,6 +248,203 @@ def _main(argv: list[str] | None = None) -> int:
     if "undecided" in verdicts:
         return EXIT_INCONCLUSIVE
     return EXIT_HOLDS
+
+
+def _parametric_options(args) -> tuple[Fraction | None, Fraction | None]:
+    """Check --parametric / --target / --at against the rest; ``(target, at)``.  Sets
+    ``args.parametric`` to ``"delay"`` when --target implies it."""
+    if args.target is not None and args.parametric is None:
+        args.parametric = "delay"
+    if args.trace is not None and args.likeliest is None:
+        raise OptionError("--trace FILE writes the likeliest LoS history of --likeliest P: give --likeliest too")
+    if args.parametric is None:
+        if args.at is not None or args.likeliest is not None:
+            raise OptionError(f"{'--at' if args.at is not None else '--likeliest'} P goes with --parametric: give "
+                              "--parametric too")
+        if args.p_delay is None:
+            raise OptionError("give --p-delay P (the delay probability), or --parametric / --target R for P(LoS) "
+                              "as a function of p")
+        return None, None
+    if args.parametric == "lost":
+        raise OptionError("--parametric lost: the lost-round probability q needs SPEC §13 (lost coordination "
+                          "messages), which is not implemented yet; --parametric delay is available")
+    if args.parametric != "delay":
+        raise OptionError(f"--parametric {args.parametric!r}: the parameter is 'delay' (the delay probability p)")
+    if args.p_delay is not None:
+        raise OptionError("--parametric makes the delay probability p the unknown: it takes no --p-delay "
+                          "(one parameter at a time; use --at P for the value and slope at one p)")
+    if args.max_p is not None:
+        raise OptionError("--max-p is a verdict at given p: with --parametric use --target R (the largest p with "
+                          "P(LoS) <= R)")
+    if args.exact:
+        raise OptionError("--exact with --parametric: the polynomials are exact already")
+    target = None
+    if args.target is not None:
+        target = parse_probability(args.target, option="--target")
+        if not 0 < target < 1:
+            raise OptionError(f"--target {args.target!r}: the risk budget R must be in (0, 1) (R = 0 allows no "
+                              "loss of separation at all; R >= 1 every p)")
+    at = None if args.at is None else parse_probability(args.at, option="--at")
+    if args.likeliest is not None:
+        args.likeliest = parse_probability(args.likeliest, option="--likeliest")
+        if not 0 < args.likeliest < 1:
+            raise OptionError(f"--likeliest {args.likeliest}: p must be in (0, 1) (at 0 or 1 one history has all "
+                              "the probability)")
+    return target, at
+
+
+def _star_fields(star) -> dict:
+    """The ``p_star`` fields of a record or summary (strings "a/b")."""
+    return {"p_star": None if star.value is None else fraction_text(star.value),
+            "p_star_float": None if star.value is None else float(star.value),
+            "p_star_upper": None if star.upper is None else fraction_text(star.upper),
+            "p_star_exact": star.exact, "p_star_reason": star.reason}
+
+
+def _polynomial_writer(out: AtomicText | None, lattice, space, target: Fraction | None, request,
+                       likeliest_p: Fraction | None, best: dict):
+    """``on_result`` of --parametric: one JSON line per configuration (the coefficients as JSON
+    integers) if ``out``; with ``likeliest_p`` the Viterbi pass per configuration, the likeliest
+    of all kept in ``best``."""
+    from checkers.probability.parametric import configuration_chain, likeliest_schedule
+    from checkers.probability.polynomial import p_star_fast
+
+    def on_result(r) -> None:
+        if r.los_polynomial is None:  # undecided (Storm)
+            line = {"index": r.index, "undecided": r.reason}
+            if out is not None:
+                out.write(json.dumps(line) + "\n")
+            return
+        line = {"index": r.index, "aircraft": _aircraft(lattice, space.unrank(r.index)),
+                "p_los_polynomial": list(r.los_polynomial), "p_fe_polynomial": list(r.fe_polynomial),
+                "states": r.states, "branches": r.branches}
+        if target is not None and out is not None:
+            line.update(_star_fields(p_star_fast(r.los_polynomial, target)))
+        if likeliest_p is not None:
+            found = likeliest_schedule(configuration_chain(request, r.index), likeliest_p)
+            line["likeliest_los_schedule"] = None if found.schedule is None else [list(d) for d in found.schedule]
+            line["likeliest_los_probability"] = fraction_text(found.probability)
+            if found.schedule is not None and found.probability > best.get("probability", Fraction(0)):
+                best.update(index=r.index, schedule=found.schedule, probability=found.probability)
+        if out is not None:
+            out.write(json.dumps(line) + "\n")
+
+    return on_result
+
+
+def _likeliest_trace(args, lattice, space, resolver, best: dict) -> str:
+    """Write the likeliest LoS history as a trace (``check-trace`` replays it); its path."""
+    from models.disturbance import fly
+    from models.state import Scenario
+
+    from checkers.traces.format import write_trace
+    from checkers.traces.writer import counterexample_document
+
+    configuration = space.unrank(best["index"])
+    scenario = Scenario.of(lattice, configuration)
+    run = fly(scenario, resolver.disturbed_policy(scenario), fuel=args.fuel, schedule=best["schedule"])
+    if run.outcome != "loss_of_separation":  # the chain and the transition function disagree: a bug, never hidden
+        raise RuntimeError(f"configuration {best['index']}: the likeliest LoS history ends {run.outcome}")
+    doc = counterexample_document(lattice=lattice, configuration=configuration, resolver=resolver,
+                                  resolver_name=args.resolver, fuel=args.fuel, min_len=args.min_len, run=run)
+    return str(write_trace(args.trace, doc))
+
+
+def _parametric_end(*, args, lattice, space, engine, report, target, at, started, sample_text, total, likeliest,
+                    resolver) -> int:
+    """The --parametric summary (--json or text) and the exit status."""
+    from checkers.probability.polynomial import derivative, evaluate, p_star, poly_text
+
+    means = report.mean_polynomials()
+    doc = {"n": args.n, "parametric": args.parametric, "configurations": report.configurations,
+           "engine": engine.name, "lattice": lattice.spec, "vertices": lattice.size, "resolver": args.resolver,
+           "fuel": args.fuel, "min_len": args.min_len, "space": len(space),
+           "sample": None if args.sample is None else {"k": args.sample, "seed": 0 if args.seed is None else args.seed},
+           "decided": report.decided, "undecided": len(report.undecided), "complete": report.complete}
+    star = None
+    if means is not None:
+        los, fe = means
+        doc["p_loss_of_separation_polynomial"] = [fraction_text(c) for c in los]
+        doc["p_fuel_emergency_polynomial"] = [fraction_text(c) for c in fe]
+        doc["degree_los"], doc["degree_fe"] = len(los) - 1, len(fe) - 1
+        if at is not None:
+            doc["at"] = {"p": fraction_text(at),
+                         **{f"{name}{kind}": fraction_text(evaluate(poly, at))
+                            for name, poly in (("p_loss_of_separation", los), ("p_fuel_emergency", fe))
+                            for kind, poly in (("", poly), ("_derivative", derivative(poly)))}}
+        if target is not None and report.complete:
+            star = p_star(los, target)
+            doc["target"] = fraction_text(target)
+            doc.update(_star_fields(star))
+            doc["p_star_certificate"] = star.certificate
+    if args.likeliest is not None:
+        doc["likeliest_los"] = None if not likeliest else {
+            "p": fraction_text(args.likeliest), "index": likeliest["index"],
+            "schedule": [list(d) for d in likeliest["schedule"]],
+            "probability": fraction_text(likeliest["probability"]),
+            "trace": _likeliest_trace(args, lattice, space, resolver, likeliest) if args.trace else None}
+    doc["elapsed_seconds"] = time.perf_counter() - started
+    doc["engine_seconds"] = report.elapsed
+    if report.decided and report.states:
+        doc["states_mean"] = report.states / report.decided
+        doc["states_max"] = report.max_states
+    doc.update(report.stats)
+    if args.json:
+        emit(json.dumps(doc))
+    else:
+        lines = [f"check-probability --parametric: {args.resolver} resolver on {lattice.spec} ({lattice.size} "
+                 f"vertices), N={args.n}, fuel {args.fuel}, minimum plan length {args.min_len}",
+                 f"  engine {engine.name}, {report.configurations:,} configurations ({sample_text})"]
+        if means is not None:
+            lines.append(f"  mean P(LoS)(p) = {poly_text(means[0])}")
+            lines.append(f"  mean P(FE)(p)  = {poly_text(means[1])}")
+        if "at" in doc:
+            a = doc["at"]
+            lines.append(f"  at p = {a['p']}: P(LoS) = {float(Fraction(a['p_loss_of_separation'])):.10g}, "
+                         f"dP(LoS)/dp = {float(Fraction(a['p_loss_of_separation_derivative'])):.10g}; P(FE) = "
+                         f"{float(Fraction(a['p_fuel_emergency'])):.4g}, dP(FE)/dp = "
+                         f"{float(Fraction(a['p_fuel_emergency_derivative'])):.4g} (exact in --json)")
+        if star is not None:
+            lines += _star_lines(star, target)
+        if doc.get("likeliest_los"):
+            b = doc["likeliest_los"]
+            lines.append(f"  likeliest LoS history at p = {b['p']}: configuration {b['index']}, delays "
+                         f"{b['schedule']} (t, aircraft), probability {float(Fraction(b['probability'])):.6g}"
+                         + (f"; trace {b['trace']}" if b["trace"] else ""))
+        elif args.likeliest is not None:
+            lines.append(f"  likeliest LoS history at p = {fraction_text(args.likeliest)}: none (no configuration "
+                         "can lose separation)")
+        lines.append(f"  elapsed              {doc['elapsed_seconds']:.2f} s")
+        if not report.complete:
+            lines.append(f"INTERRUPTED: the polynomials are over the {report.configurations:,} configurations finished")
+        emit("\n".join(lines))
+    if not report.complete:
+        print(f"check-probability: interrupted after {report.configurations:,} of {total:,} configurations",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if report.undecided:  # Storm gave no polynomial for some configuration: the means leave it out
+        for index in report.undecided[:5]:
+            print(f"check-probability: configuration {index}: {engine.name} could not decide", file=sys.stderr)
+        return EXIT_INCONCLUSIVE
+    return EXIT_HOLDS
+
+
+def _star_lines(star, target: Fraction) -> list[str]:
+    c = star.certificate
+    if star.value is None:
+        return [f"  p* for R = {float(target):g}: none ({star.reason})"]
+    lo, hi = c.get("interval", [fraction_text(star.value)] * 2)
+    out = [f"  p* for R = {float(target):g}: {float(star.value):.9g} (= {fraction_text(star.value)}"
+           f"{', exact' if star.exact else ''}); the true p* lies in [{lo}, {hi}]",
+           f"  certificate: Q(p) = mean P(LoS)(p) - R, times a positive integer: {len(c['Q_integer_coefficients'])} "
+           f"integer coefficients (in --json); {star.reason}"]
+    out.append("    Q (integer form, coefficients of p^0, p^1, ...): " + " ".join(c["Q_integer_coefficients"]))
+    if "sturm_roots_in_(0,lo]" in c:
+        out.append(f"    Sturm sequence ({c['sturm_sequence_length']} polynomials) of the odd-multiplicity part of Q "
+                   f"(degree {c['odd_part_degree']}): {c['sturm_roots_in_(0,lo]']} roots in (0, lo], "
+                   f"{c['sturm_roots_in_(lo,hi]']} in (lo, hi]; sign Q(0) = {c['sign_Q(0)']}, Q(lo) = {c['sign_Q(lo)']}, "
+                   f"Q(hi) = {c['sign_Q(hi)']}")
+    return out
 
 
 def _aircraft(lattice, conf) -> list[dict]:

@@ -425,3 +425,231 @@ def block(indices, n, ways, gstart, glen, plan_o, plan_d, fuel, mode, prio, by_r
             out_fe[c, i] = frow[i]
         out_states[c] = S
         out_branches[c] = E
+
+
+# -- polynomials in p (check-probability --parametric) ------------------------------
+# The backward induction of :func:`solve_graph` with values that are polynomials in p,
+# kept as coefficient vectors modulo a few moduli: 2^64 (uint64 arithmetic wraps) and
+# primes just below 2^64.  Only additions and subtractions occur (a branch weight
+# p^k (1-p)^(m-k) is k shifts and m-k multiplications by (1 - p), each "subtract the
+# vector shifted by one"), so no product of residues is ever formed.  The integers are
+# put back together by the Chinese remainder theorem in Python (:mod:`.parametric`).
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _addm(a, b, M):
+    """``a + b`` modulo ``M`` (``M = 0``: modulo 2^64, the wrap of uint64)."""
+    s = a + b
+    if M != 0 and (s < a or s >= M):
+        s -= M
+    return s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _subm(a, b, M):
+    """``a - b`` modulo ``M`` (``M = 0``: modulo 2^64)."""
+    d = a - b
+    if M != 0 and a < b:
+        d += M
+    return d
+
+
+@njit(cache=True, nogil=True)
+def coefficient_bound(fuel, S, first, child, mask_of, pop):
+    """Upper bounds on the sum of the absolute values of the coefficients of P_LoS and P_FE.
+
+    The same recursion with every weight ``p^k (1-p)^(m-k)`` replaced by its majorant
+    ``p^k (1+p)^(m-k)`` at ``p = 1``, i.e. ``2^(m-k)``: the power-basis coefficients of a
+    sum of products are bounded in absolute value by those of the majorants' (floats;
+    the caller adds a safety factor for rounding).  Complexity :math:`O(F·E)`.
+    """
+    cur_l = np.zeros(S)
+    cur_f = np.ones(S)
+    new_l = np.empty(S)
+    new_f = np.empty(S)
+    for t in range(fuel - 1, -1, -1):
+        for s in range(S):
+            nb = first[s + 1] - first[s]
+            m = 0
+            while (1 << m) < nb:
+                m += 1
+            a = 0.0
+            f = 0.0
+            for e in range(first[s], first[s + 1]):
+                w = 2.0 ** (m - pop[mask_of[e]])
+                c = child[e]
+                if c >= 0:
+                    a += w * cur_l[c]
+                    f += w * cur_f[c]
+                elif c == LOS:
+                    a += w
+                elif c == FUEL:
+                    f += w
+            new_l[s] = a
+            new_f[s] = f
+        cur_l, new_l = new_l, cur_l
+        cur_f, new_f = new_f, cur_f
+    return cur_l[0], cur_f[0]
+
+
+@njit(cache=True, nogil=True)
+def _reach(fuel, S, first, child):
+    """``reach[t, s]``: graph state ``s`` is reached at time ``t`` (from state 0 at 0)."""
+    reach = np.zeros((fuel, S), np.uint8)
+    reach[0, 0] = 1
+    for t in range(fuel - 1):
+        for s in range(S):
+            if reach[t, s]:
+                for e in range(first[s], first[s + 1]):
+                    c = child[e]
+                    if c >= 0:
+                        reach[t + 1, c] = 1
+    return reach
+
+
+@njit(cache=True, nogil=True)
+def solve_graph_poly(fuel, n, S, first, child, mask_of, pop, moduli, counts, out_los, out_fe):
+    """The coefficients of ``P_LoS`` and ``P_FE`` (power basis in p) modulo each of ``moduli``.
+
+    ``moduli[r]`` (uint64; 0 stands for 2^64); P_LoS is kept modulo the first
+    ``counts[0]`` of them, P_FE modulo the first ``counts[1]`` (their bounds differ).
+    ``out_los[r, j]``, ``out_fe[r, j]``: the coefficient of ``p^j`` modulo ``moduli[r]``,
+    ``j ≤ n·fuel``.  The recursion of
+    :func:`solve_graph` on the states reached at each ``t`` only.  Per state the branches
+    are first added up by their number ``k`` of delayed aircraft, ``A_k``, then
+    ``Σ_k p^k (1-p)^(m-k) A_k`` by ``R ← R·(1-p) + p^k A_k``.  Each value carries its
+    support ``[lo, hi)`` (a fuel emergency needs many delays: its low coefficients are 0),
+    and only the support is touched.  Complexity :math:`O(F·E·N·F)` per modulus at worst.
+    """
+    D = n * fuel + 2
+    R = moduli.shape[0]
+    reach = _reach(fuel, S, first, child)
+    cur = np.zeros((2, S, R, D), np.uint64)  # [0]: LoS, [1]: fuel emergency
+    new = np.zeros((2, S, R, D), np.uint64)
+    clo = np.zeros((2, S), np.int64)
+    chi = np.zeros((2, S), np.int64)
+    nlo = np.zeros((2, S), np.int64)
+    nhi = np.zeros((2, S), np.int64)
+    acc = np.zeros((2, n + 1, R, D), np.uint64)
+    alo = np.empty((2, n + 1), np.int64)
+    ahi = np.empty((2, n + 1), np.int64)
+    one = np.uint64(1)
+    zero = np.uint64(0)
+    for t in range(fuel - 1, -1, -1):
+        last = t + 1 >= fuel
+        for s in range(S):
+            if not reach[t, s]:
+                continue
+            nb = first[s + 1] - first[s]
+            m = 0
+            while (1 << m) < nb:
+                m += 1
+            for w in range(2):
+                for k in range(m + 1):
+                    alo[w, k] = D
+                    ahi[w, k] = 0
+            for e in range(first[s], first[s + 1]):
+                k = pop[mask_of[e]]
+                c = child[e]
+                if c >= 0 and not last:
+                    for w in range(2):
+                        lo = clo[w, c]
+                        hi = chi[w, c]
+                        if lo >= hi:
+                            continue
+                        if alo[w, k] >= ahi[w, k]:  # first contribution: copy
+                            for r in range(counts[w]):
+                                for j in range(lo, hi):
+                                    acc[w, k, r, j] = cur[w, c, r, j]
+                            alo[w, k] = lo
+                            ahi[w, k] = hi
+                            continue
+                        for r in range(counts[w]):  # widen the support with zeros, then add
+                            for j in range(lo, alo[w, k]):
+                                acc[w, k, r, j] = zero
+                            for j in range(ahi[w, k], hi):
+                                acc[w, k, r, j] = zero
+                        alo[w, k] = min(alo[w, k], lo)
+                        ahi[w, k] = max(ahi[w, k], hi)
+                        for r in range(counts[w]):
+                            M = moduli[r]
+                            if M == 0:  # modulo 2^64: the wrap (a loop the compiler vectorises)
+                                for j in range(lo, hi):
+                                    acc[w, k, r, j] += cur[w, c, r, j]
+                            else:
+                                for j in range(lo, hi):
+                                    a = acc[w, k, r, j]
+                                    x = a + cur[w, c, r, j]
+                                    if x < a or x >= M:
+                                        x -= M
+                                    acc[w, k, r, j] = x
+                else:
+                    w = -1
+                    if c == LOS:
+                        w = 0
+                    elif c == FUEL or c >= 0:  # c >= 0 here: into t = F airborne, a fuel emergency
+                        w = 1
+                    if w < 0:
+                        continue
+                    if alo[w, k] >= ahi[w, k]:
+                        for r in range(counts[w]):
+                            acc[w, k, r, 0] = zero
+                        alo[w, k] = 0
+                        ahi[w, k] = 1
+                    elif alo[w, k] > 0:
+                        for r in range(counts[w]):
+                            for j in range(0, alo[w, k]):
+                                acc[w, k, r, j] = zero
+                        alo[w, k] = 0
+                    for r in range(counts[w]):
+                        acc[w, k, r, 0] = _addm(acc[w, k, r, 0], one, moduli[r])
+            for w in range(2):
+                lo = D
+                hi = 0
+                for k in range(m + 1):
+                    if alo[w, k] < ahi[w, k]:
+                        lo = min(lo, alo[w, k] + k)
+                        hi = max(hi, ahi[w, k] + m)
+                if lo >= hi:
+                    nlo[w, s] = 0
+                    nhi[w, s] = 0
+                    continue
+                for r in range(counts[w]):
+                    M = moduli[r]
+                    for j in range(lo, hi + 1):
+                        new[w, s, r, j] = zero
+                    top = lo  # the running support of R is [lo, top)
+                    for k in range(m + 1):
+                        if k > 0 and top > lo:  # R <- R·(1 - p), from the top down
+                            for j in range(top, lo, -1):
+                                new[w, s, r, j] = _subm(new[w, s, r, j], new[w, s, r, j - 1], M)
+                            top += 1
+                        if alo[w, k] < ahi[w, k]:  # R <- R + p^k A_k
+                            for j in range(alo[w, k], ahi[w, k]):
+                                new[w, s, r, j + k] = _addm(new[w, s, r, j + k], acc[w, k, r, j], M)
+                            top = max(top, ahi[w, k] + k)
+                nlo[w, s] = lo
+                nhi[w, s] = hi
+        cur, new = new, cur
+        clo, nlo = nlo, clo
+        chi, nhi = nhi, chi
+    for r in range(counts[0]):
+        for j in range(D - 1):
+            out_los[r, j] = cur[0, 0, r, j] if clo[0, 0] <= j < chi[0, 0] else zero
+    for r in range(counts[1]):
+        for j in range(D - 1):
+            out_fe[r, j] = cur[1, 0, r, j] if clo[1, 0] <= j < chi[1, 0] else zero
+
+
+@njit(cache=True, nogil=True)
+def graph_of(index, n, ways, gstart, glen, plan_o, plan_d, mode, prio, by_rank, V, nbrs, nav, init, gw, turn, rech,
+             fb, copt, ccnt, bits):
+    """:func:`explore_graph` of the configuration of canonical index ``index`` (unranked here)."""
+    plan = np.empty(n, np.int64)
+    orig = np.empty(n, np.int64)
+    dst = np.empty(n, np.int64)
+    _unrank(index, n, ways, gstart, glen, plan)
+    for k in range(n):
+        orig[k] = plan_o[plan[k]]
+        dst[k] = plan_d[plan[k]]
+    return explore_graph(n, orig, dst, mode, prio, by_rank, V, nbrs, nav, init, gw, turn, rech, fb, copt, ccnt, bits)
