@@ -912,6 +912,7 @@ class SafetyProof(_Proof):
 
     trace: str | None = None
     smt2: tuple[str, ...] = ()
+    certificate: tuple[str, ...] = ()  # the certificate's files written (--certificate)
 
     def to_dict(self) -> dict:
         r = self.result
@@ -923,18 +924,25 @@ class SafetyProof(_Proof):
             "cti": None if r.cti is None else r.cti.to_json(),
             "cti_reachability": None if r.cti_reachability is None else r.cti_reachability.to_json(),
             "blocked": r.blocked, "trace": self.trace, "smt2": list(self.smt2),
+            "method_used": r.engine, "explanation": list(r.explanation), "certificate": list(self.certificate),
+            "invariant": None if r.invariant_size is None else {"lemmas": r.invariant_size[0],
+                                                                "sub_terms": r.invariant_size[1]},
+            "delays": r.delays, "schedule": None if r.schedule is None else [list(d) for d in r.schedule],
         }
 
 
 def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, rules: Any = None,
                  timeout: float = 600.0, search_depth: int = 4, search_configurations: int = 1_000_000,
                  max_depth: int = 1, max_ctis: int = 20, min_len: int = 4, fuel: int = 20, progress: bool = False,
-                 trace_out: Any = None, smt2: Any = None,
-                 spelling: Mapping[str, str] | None = None) -> SafetyProof:
+                 trace_out: Any = None, smt2: Any = None, method: str = "auto", certificate: Any = None,
+                 delays: int = 0, spelling: Mapping[str, str] | None = None) -> SafetyProof:
     """Prove with Z3 that every run of ``n`` aircraft keeps separation for ever, or find a real
     counterexample: ``prove-safety`` as a function (options named as its long options).
-    ``lattice=None`` is hex:2; ``unbounded=True`` the plane.  Raises the toolkit's errors
-    for bad input.
+    ``lattice=None`` is hex:2; ``unbounded=True`` the plane.  ``method``: ``auto``, ``kind``,
+    ``pdr`` or ``bmc`` (:func:`proofs.safety.prove_safety`); ``certificate``: a directory for
+    a proof's certificate (``.smt2`` obligations, each expected ``unsat``); ``delays=K``: under
+    every schedule of at most K delays (SPEC §10, BMC to the fuel horizon).  Raises the
+    toolkit's errors for bad input.
     """
     from checkers.progress import progress as progress_bar
     from checkers.traces.format import run_to_trace, write_trace
@@ -945,8 +953,10 @@ def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, ru
                                  ("max_depth", max_depth, 1), ("max_ctis", max_ctis, 0), ("min_len", min_len, 1),
                                  ("fuel", fuel, 1)):
         _whole(value, name, minimum, spelling)
+    _whole(delays, "delays", 0, spelling)
+    _proof_method(method, delays, unbounded, spelling)
     check_proof_outputs(timeout=timeout, trace_out=trace_out, smt2=smt2, rules=rules, lattice=lattice,
-                        spelling=spelling)
+                        spelling=spelling, certificate=certificate)
     lat = proof_lattice(lattice, unbounded)
     if trace_out is not None and Path(trace_out).is_dir():
         raise OptionError(spell(f"{{trace_out}} {trace_out} is a directory", spelling))
@@ -955,22 +965,75 @@ def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, ru
         from models.traffic import ConfigurationSpace
 
         ConfigurationSpace(lat, n, min_len=min_len)  # N too large: one-line error
-    result = _prove_safety(lattice=lat, rules=right_of_way, n=n, timeout=timeout, search_depth=search_depth,
-                           max_depth=max_depth, max_ctis=max_ctis, search_configurations=search_configurations,
-                           min_len=min_len, fuel=fuel,
-                           progress=lambda items, total: progress_bar(items, total=total, enabled=progress,
-                                                                      desc="flight search"))
+    bar = lambda items, total: progress_bar(items, total=total, enabled=progress, desc="configurations")  # noqa: E731
+    if delays:
+        from proofs.safety import prove_delays
+
+        result = prove_delays(lattice=lat, rules=right_of_way, n=n, budget=delays, timeout=timeout,
+                              min_len=min_len, fuel=fuel, progress=bar)
+    else:
+        result = _prove_safety(lattice=lat, rules=right_of_way, n=n, method=method, timeout=timeout,
+                               search_depth=search_depth, max_depth=max_depth, max_ctis=max_ctis,
+                               search_configurations=search_configurations, min_len=min_len, fuel=fuel,
+                               progress=bar)
     files = write_smt2(smt2, list(result.obligations), spelling)
+    certified = write_certificate(certificate, result, spelling) if result.status == "proved" else []
     trace = None
     if result.run is not None and trace_out:
         doc = run_to_trace(result.run, resolver="implicit", rules=right_of_way.to_dict(), min_len=min_len,
                            decisions=True)  # as every counterexample: show-trace --explain reads them
         doc["property"] = {"claim": f"every run of {n} aircraft keeps separation", "geometry": result.geometry}
         trace = str(write_trace(trace_out, doc))
-    return SafetyProof(result.status, n, result, trace, tuple(files))
+    return SafetyProof(result.status, n, result, trace, tuple(files), tuple(certified))
 
 
-def check_proof_outputs(*, timeout, trace_out, smt2, rules, lattice, spelling=None) -> None:
+def _proof_method(method, delays, unbounded, spelling) -> None:
+    """Refuse a method that does not apply, with the reason (before any proof runs)."""
+    from proofs.safety import METHODS
+
+    if method not in METHODS:
+        raise OptionError(spell(f"{{method}}: unknown method {method!r} (choose from {', '.join(METHODS)})", spelling))
+    if unbounded and method in ("pdr", "bmc"):
+        raise OptionError(spell(f"{{method}} {method} needs a finite lattice: its initial states are a lattice's "
+                                "configurations and the plane has none (use kind or auto with {unbounded})",
+                                spelling))
+    if delays and method in ("kind", "pdr"):
+        raise OptionError(spell(f"{{delays}} is decided by bounded model checking to the fuel horizon ({{method}} bmc "
+                                f"or auto); the {method} encoding has no delays", spelling))
+    if delays and unbounded:
+        raise OptionError(spell("{delays} needs a finite lattice (bounded model checking of its configurations)",
+                                spelling))
+
+
+def write_certificate(directory, result, spelling=None) -> list[str]:
+    """A proof's certificate into ``directory``: its obligations as ``.smt2`` files (each
+    asserts a negation and must answer ``unsat``) and a ``README.txt`` (with PDR, also
+    ``invariant.txt``); none if ``directory`` is ``None``.  The paths written."""
+    from proofs.smtlib import write_obligations
+
+    if directory is None:
+        return []
+    try:
+        paths = [str(p) for p in write_obligations(directory, result.certificate)]
+        notes = [f"Certificate of: {result.method}", f"{result.geometry}, N = {result.n}, rules {result.rules.name!r}",
+                 "Each .smt2 file asserts the negation of one obligation and ends with (check-sat); every one",
+                 "must answer unsat (e.g. cvc5 FILE or z3 FILE). Files:"]
+        notes += [f"  {Path(p).name}: " + ob.claim.splitlines()[0] for p, ob in zip(paths, result.certificate)]
+        if not result.certificate:
+            notes.append("  (none: this proof rests on states blocked as proved unreachable by backward search)")
+        readme = Path(directory) / "README.txt"
+        readme.write_text("\n".join(notes) + "\n")
+        paths.append(str(readme))
+        if result.invariant is not None:
+            inv = Path(directory) / "invariant.txt"
+            inv.write_text(result.invariant.sexpr() + "\n")
+            paths.append(str(inv))
+        return paths
+    except OSError as exc:
+        raise OptionError(spell(f"cannot write {{certificate}} directory {directory}: {exc.strerror}", spelling)) from None
+
+
+def check_proof_outputs(*, timeout, trace_out, smt2, rules, lattice, spelling=None, certificate=None) -> None:
     """The prove-* checks before the proof: the time limit, every output writable, none an input
     (``trace_out`` once overwrote the rules file) — before the proof, not after it."""
     from checkers.atomic import check_distinct, check_output_dir, check_output_file
@@ -981,8 +1044,11 @@ def check_proof_outputs(*, timeout, trace_out, smt2, rules, lattice, spelling=No
         check_output_file(trace_out, option=spell("{trace_out}", spelling))
     if smt2 is not None:  # also refuses an existing file that is not a directory
         check_output_dir(smt2, option=spell("{smt2}", spelling))
+    if certificate is not None:
+        check_output_dir(certificate, option=spell("{certificate}", spelling))
     path_like = (str, Path)
-    check_distinct(outputs={spell("{trace_out}", spelling): trace_out, spell("{smt2}", spelling): smt2},
+    check_distinct(outputs={spell("{trace_out}", spelling): trace_out, spell("{smt2}", spelling): smt2,
+                            spell("{certificate}", spelling): certificate},
                    inputs={spell("{rules}", spelling): rules if isinstance(rules, path_like) else None,
                            spell("{lattice}", spelling): lattice if isinstance(lattice, path_like) else None})
 

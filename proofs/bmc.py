@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Iterable, Iterator, Sequence
+from typing import Callable, Iterable, Iterator, Sequence
 
 import z3
 
@@ -49,7 +49,7 @@ from .encoding import LatticeGeometry, SymState, fresh_pos, fresh_state, initial
 
 __all__ = [
     "INVALID_MOVE", "Finding", "BmcResult", "ConformanceError", "SolverUnknown", "bmc_symbolic", "bmc_configurations",
-    "DisturbedBmc", "RobustAnswer",
+    "DisturbedBmc", "RobustAnswer", "HorizonResult", "horizon_system", "bmc_horizon",
 ]
 
 INVALID_MOVE = "invalid_move"
@@ -275,6 +275,100 @@ def _confirm(kind: str, k: int, conf: Configuration, cycle_start: int | None, la
     return Finding(kind, k, conf, cycle_start, run)
 
 
+# -- to the fuel horizon: a complete decision -------------------------------------------
+
+
+@dataclass(frozen=True)
+class HorizonResult:
+    """What :func:`bmc_horizon` decided: ``first`` is the first configuration (canonical
+    order) whose run loses separation (or makes an invalid move) within ``fuel`` steps, or
+    ``None`` when the solver proved none does; ``checked`` configurations were decided."""
+
+    fuel: int
+    checked: int
+    total: int
+    first: Finding | None
+    seconds: float
+
+    @property
+    def complete(self) -> bool:
+        return self.first is None and self.checked == self.total
+
+
+def horizon_system(*, lattice: Lattice, rules: RightOfWay, n: int, fuel: int, min_len: int = 4):
+    """The unrolling of ``fuel`` steps from every configuration, asserting a first loss
+    (or invalid move) in some step ``t → t+1 ≤ fuel``: ``unsat`` is safety within fuel.
+
+    Returns ``(initial state, assertions, events, steps)``; ``events[t]`` is "step ``t → t+1``
+    loses separation or makes an invalid move".  The same :func:`_unroll` as every other BMC.
+    """
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    geometry, states, steps, links = _unroll(lattice, rules, n, fuel)
+    s0 = states[0]
+    # "Some step is bad" is sat exactly when a first bad step exists (the unrolling goes on
+    # after a loss, but then the first one is earlier); the first is read off the model.
+    events = tuple(z3.Or(steps[t].any_loss, steps[t].any_invalid) for t in range(fuel))
+    initial = [s0.well_formed(geometry), z3.And(list(s0.airborne))]
+    initial += [initial_plan_constraint(lattice, space.plans, s0.positions[k], s0.dests[k], s0.headings[k])
+                for k in range(n)]
+    for k in range(n - 1):  # canonical order: origin ids increase, i.e. (r, q) increases strictly
+        a, b = s0.positions[k], s0.positions[k + 1]
+        initial.append(z3.Or(a.r < b.r, z3.And(a.r == b.r, a.q < b.q)))
+    return s0, tuple(initial) + tuple(links) + (z3.Or(events),), events, steps
+
+
+def bmc_horizon(
+    *,
+    lattice: Lattice,
+    rules: RightOfWay,
+    n: int,
+    fuel: int = 20,
+    min_len: int = 4,
+    timeout: float = 600.0,
+    progress: Callable[[Iterable[int], int], Iterable[int]] | None = None,
+) -> HorizonResult:
+    """Bounded model checking of every configuration to ``t = fuel``: a complete decision
+    of "no run loses separation within fuel" (every run ends by ``fuel``, SPEC §3).
+
+    One incremental solver holds :func:`horizon_system` once; each configuration, in
+    canonical order, is a ``check`` under the assumptions that select its plans (one
+    query per configuration is far faster than one symbolic query over all of them,
+    whose time grows steeply with depth: module docstring).  Stops at the first
+    violation, re-flown by the simulator (:func:`_confirm`).  ``progress(indices, total)``
+    may wrap the loop.  Raises :class:`SolverUnknown` on a timeout.  Complexity: one
+    query of ``fuel`` unrolled steps per configuration (hex:2, N = 3: about 30-50 ms each).
+    """
+    started = time.perf_counter()
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    s0, assertions, events, steps = horizon_system(lattice=lattice, rules=rules, n=n, fuel=fuel, min_len=min_len)
+    solver = z3.SolverFor("QF_BV")
+    solver.set("timeout", max(1, int(timeout * 1000)))
+    solver.add(*assertions)
+    selectors: dict[tuple[int, FlightPlan], z3.BoolRef] = {}
+
+    def selector(k: int, plan: FlightPlan) -> z3.BoolRef:
+        if (k, plan) not in selectors:
+            b = selectors[k, plan] = z3.Bool(f"plan{k}_{plan.origin}_{plan.destination}")
+            solver.add(z3.Implies(b, _plan_is(lattice, s0, k, plan)))
+        return selectors[k, plan]
+
+    indices: Iterable[int] = range(len(space)) if progress is None else progress(range(len(space)), len(space))
+    checked = 0
+    for index in indices:
+        conf = space.unrank(index)
+        result = solver.check(*[selector(k, p) for k, p in enumerate(conf.plans)])
+        if result == z3.unknown:
+            raise SolverUnknown(f"configuration {index}: solver {solver.reason_unknown()}")
+        checked += 1
+        if result == z3.sat:
+            model = solver.model()
+            t = next(t for t, e in enumerate(events) if z3.is_true(model.eval(e, model_completion=True)))
+            kind = LOSS_OF_SEPARATION if z3.is_true(model.eval(steps[t].any_loss, model_completion=True)) else INVALID_MOVE
+            finding = _confirm(kind, t + 1, conf, None, lattice, rules, fuel)
+            return HorizonResult(fuel, checked, len(space), finding, time.perf_counter() - started)
+    return HorizonResult(fuel, checked, len(space), None, time.perf_counter() - started)
+
+
 # -- disturbances (SPEC §10) -------------------------------------------------------------
 
 
@@ -398,20 +492,25 @@ class DisturbedBmc:
         if not self.budget:
             raise ValueError("this unrolling was built with a delay budget of 0")
         before = self.seconds
-        base = self._select(conf) + [z3.Not(r) for r in self.rogue]
-        found: dict[str, Schedule | None] = {}
-        for kind, want in self.events.items():
-            model = self._check(base + [want, self.bound[self.budget]])
-            if model is None:
-                found[kind] = None
-                continue
-            schedule = self._schedule(model)
-            if canonical:
-                schedule = self._canonical(base + [want], len(schedule))
-            self._confirm(conf, kind, schedule, None)
-            found[kind] = schedule
+        found = {kind: self.witness(conf, kind, canonical=canonical) for kind in self.events}
         return RobustAnswer(conf.index, found[LOSS_OF_SEPARATION], found[FUEL_EMERGENCY], canonical,
                             solver_seconds=self.seconds - before)
+
+    def witness(self, conf: Configuration, kind: str, *, canonical: bool = False) -> Schedule | None:
+        """A schedule of at most ``budget`` delays ending in ``kind`` (the canonical one of
+        SPEC §10 with ``canonical``), re-flown by the reference; ``None`` if none exists."""
+        if not self.budget:
+            raise ValueError("this unrolling was built with a delay budget of 0")
+        base = self._select(conf) + [z3.Not(r) for r in self.rogue]
+        want = self.events[kind]
+        model = self._check(base + [want, self.bound[self.budget]])
+        if model is None:
+            return None
+        schedule = self._schedule(model)
+        if canonical:
+            schedule = self._canonical(base + [want], len(schedule))
+        self._confirm(conf, kind, schedule, None)
+        return schedule
 
     def _canonical(self, base: list, size: int) -> Schedule:
         """The fewest delays, then the lexicographically smallest sorted list (SPEC §10),
