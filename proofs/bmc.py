@@ -50,6 +50,7 @@ from .encoding import LatticeGeometry, SymState, fresh_pos, fresh_state, initial
 __all__ = [
     "INVALID_MOVE", "Finding", "BmcResult", "ConformanceError", "SolverUnknown", "bmc_symbolic", "bmc_configurations",
     "DisturbedBmc", "RobustAnswer", "HorizonResult", "horizon_system", "bmc_horizon",
+    "SEPARATION", "LANDING",
 ]
 
 INVALID_MOVE = "invalid_move"
@@ -295,12 +296,21 @@ class HorizonResult:
         return self.first is None and self.checked == self.total
 
 
-def horizon_system(*, lattice: Lattice, rules: RightOfWay, n: int, fuel: int, min_len: int = 4):
-    """The unrolling of ``fuel`` steps from every configuration, asserting a first loss
-    (or invalid move) in some step ``t → t+1 ≤ fuel``: ``unsat`` is safety within fuel.
+#: The claims :func:`bmc_horizon` decides: no loss of separation (or invalid move) within
+#: fuel; every run that keeps separation lands everyone by ``t = fuel`` (no fuel emergency).
+SEPARATION, LANDING = "separation", "landing"
 
-    Returns ``(initial state, assertions, events, steps)``; ``events[t]`` is "step ``t → t+1``
-    loses separation or makes an invalid move".  The same :func:`_unroll` as every other BMC.
+
+def horizon_system(*, lattice: Lattice, rules: RightOfWay, n: int, fuel: int, min_len: int = 4,
+                   claim: str = SEPARATION):
+    """The unrolling of ``fuel`` steps from every configuration, asserting the negation of
+    ``claim``: ``unsat`` proves it for every configuration.
+
+    ``SEPARATION``: some step ``t → t+1 ≤ fuel`` loses separation or makes an invalid move.
+    ``LANDING``: no step does, and someone is still airborne at ``t = fuel`` (a fuel
+    emergency).  Returns ``(initial state, assertions, events, steps)``; ``events[t]`` is
+    "step ``t → t+1`` loses separation or makes an invalid move".  The same
+    :func:`_unroll` as every other BMC.
     """
     space = ConfigurationSpace(lattice, n, min_len=min_len)
     geometry, states, steps, links = _unroll(lattice, rules, n, fuel)
@@ -314,7 +324,13 @@ def horizon_system(*, lattice: Lattice, rules: RightOfWay, n: int, fuel: int, mi
     for k in range(n - 1):  # canonical order: origin ids increase, i.e. (r, q) increases strictly
         a, b = s0.positions[k], s0.positions[k + 1]
         initial.append(z3.Or(a.r < b.r, z3.And(a.r == b.r, a.q < b.q)))
-    return s0, tuple(initial) + tuple(links) + (z3.Or(events),), events, steps
+    if claim == SEPARATION:
+        negation = z3.Or(events)
+    elif claim == LANDING:
+        negation = z3.And(z3.Not(z3.Or(events)), z3.Or(list(states[fuel].airborne)))
+    else:
+        raise ValueError(f"unknown claim {claim!r}")
+    return s0, tuple(initial) + tuple(links) + (negation,), events, steps
 
 
 def bmc_horizon(
@@ -325,22 +341,25 @@ def bmc_horizon(
     fuel: int = 20,
     min_len: int = 4,
     timeout: float = 600.0,
+    claim: str = SEPARATION,
     progress: Callable[[Iterable[int], int], Iterable[int]] | None = None,
 ) -> HorizonResult:
     """Bounded model checking of every configuration to ``t = fuel``: a complete decision
-    of "no run loses separation within fuel" (every run ends by ``fuel``, SPEC §3).
+    of ``claim`` (:func:`horizon_system`) within fuel, since every run ends by ``fuel`` (SPEC §3).
 
     One incremental solver holds :func:`horizon_system` once; each configuration, in
     canonical order, is a ``check`` under the assumptions that select its plans (one
     query per configuration is far faster than one symbolic query over all of them,
     whose time grows steeply with depth: module docstring).  Stops at the first
-    violation, re-flown by the simulator (:func:`_confirm`).  ``progress(indices, total)``
-    may wrap the loop.  Raises :class:`SolverUnknown` on a timeout.  Complexity: one
-    query of ``fuel`` unrolled steps per configuration (hex:2, N = 3: about 30-50 ms each).
+    violation, re-flown by the simulator, which must agree (else :class:`ConformanceError`).
+    ``progress(indices, total)`` may wrap the loop.  Raises :class:`SolverUnknown` on a
+    timeout.  Complexity: one query of ``fuel`` unrolled steps per configuration (hex:2,
+    N = 3: about 30-60 ms each on the shared machine).
     """
     started = time.perf_counter()
     space = ConfigurationSpace(lattice, n, min_len=min_len)
-    s0, assertions, events, steps = horizon_system(lattice=lattice, rules=rules, n=n, fuel=fuel, min_len=min_len)
+    s0, assertions, events, steps = horizon_system(lattice=lattice, rules=rules, n=n, fuel=fuel, min_len=min_len,
+                                                   claim=claim)
     solver = z3.SolverFor("QF_BV")
     solver.set("timeout", max(1, int(timeout * 1000)))
     solver.add(*assertions)
@@ -361,12 +380,26 @@ def bmc_horizon(
             raise SolverUnknown(f"configuration {index}: solver {solver.reason_unknown()}")
         checked += 1
         if result == z3.sat:
-            model = solver.model()
-            t = next(t for t, e in enumerate(events) if z3.is_true(model.eval(e, model_completion=True)))
-            kind = LOSS_OF_SEPARATION if z3.is_true(model.eval(steps[t].any_loss, model_completion=True)) else INVALID_MOVE
-            finding = _confirm(kind, t + 1, conf, None, lattice, rules, fuel)
+            if claim == LANDING:
+                finding = _confirm_fuel(conf, lattice, rules, fuel)
+            else:
+                model = solver.model()
+                t = next(t for t, e in enumerate(events) if z3.is_true(model.eval(e, model_completion=True)))
+                loss = z3.is_true(model.eval(steps[t].any_loss, model_completion=True))
+                finding = _confirm(LOSS_OF_SEPARATION if loss else INVALID_MOVE, t + 1, conf, None, lattice, rules, fuel)
             return HorizonResult(fuel, checked, len(space), finding, time.perf_counter() - started)
     return HorizonResult(fuel, checked, len(space), None, time.perf_counter() - started)
+
+
+def _confirm_fuel(conf: Configuration, lattice: Lattice, rules: RightOfWay, fuel: int) -> Finding:
+    """Re-fly a configuration BMC found in a fuel emergency; the simulator must agree
+    (its subkind tells a lasso, ``livelock``, from a ``late`` landing)."""
+    scenario = Scenario.of(lattice, conf)
+    run = simulate(scenario, ImplicitResolver(rules=rules).policy(scenario), fuel=fuel)
+    if run.outcome != FUEL_EMERGENCY:
+        raise ConformanceError(f"configuration {conf.index}: SMT finds a fuel emergency at t={fuel}, "
+                               f"the simulator {run.outcome}")
+    return Finding(FUEL_EMERGENCY, fuel, conf, run.cycle_start, run)
 
 
 # -- disturbances (SPEC §10) -------------------------------------------------------------

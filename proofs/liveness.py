@@ -40,7 +40,7 @@ from .states import read_kstate
 from .step import step_system
 from .verdicts import PROVED, answer_of, from_answer, overall
 
-__all__ = ["LiveObligation", "LivenessResult", "prove_live"]
+__all__ = ["LiveObligation", "LivenessResult", "prove_live", "prove_landing"]
 
 
 @dataclass(frozen=True)
@@ -145,3 +145,37 @@ def _tightest_bound(lattice, rules, result: LivenessResult, timeout, min_len, fu
             raise RuntimeError(f"SMT says configuration {conf.index} has extra > {bound}, the simulator {extra} (a bug)")
         witness = run
     return LivenessResult(result.geometry, rules, result.obligations, None, witness, tuple(queries), result.smt)
+
+
+def prove_landing(*, lattice: Lattice, rules: RightOfWay, n: int, timeout: float = 600.0, min_len: int = 4,
+                  fuel: int = 20, progress=None) -> LivenessResult:
+    """``n ≥ 2`` aircraft on a finite lattice: every run that keeps separation lands everyone
+    by ``t = fuel`` — bounded model checking of every configuration to the fuel horizon
+    (:func:`proofs.bmc.bmc_horizon` with the ``LANDING`` claim), complete because every
+    run ends by then.
+
+    A counterexample is the first configuration (canonical order) in a fuel emergency,
+    re-flown by the simulator: a **lasso** when its state repeats (``livelock``, the
+    run's ``cycle_start``), else a late landing.  Proved: the unrolling from every
+    configuration (:func:`proofs.bmc.horizon_system`) is the certificate, in ``smt``.
+    Runs that lose separation are prove-safety's claim, not this one.
+    """
+    from .bmc import LANDING, SolverUnknown, bmc_horizon, horizon_system
+    from .verdicts import COUNTEREXAMPLE, UNKNOWN, UNSAT
+
+    claim = (f"every run of {n} aircraft from every configuration that keeps separation lands everyone by "
+             f"t = {fuel} (no fuel emergency, no lasso)")
+    try:
+        found = bmc_horizon(lattice=lattice, rules=rules, n=n, fuel=fuel, min_len=min_len, timeout=timeout,
+                            claim=LANDING, progress=progress)
+    except SolverUnknown as exc:
+        return LivenessResult(lattice.spec, rules, (LiveObligation("landing", claim + f" ({exc})", UNKNOWN, 0.0),))
+    if found.first is not None:
+        ob = LiveObligation("landing", claim, COUNTEREXAMPLE, found.seconds, found.first.run)
+        return LivenessResult(lattice.spec, rules, (ob,), bound_witness=found.first.run)
+    _, assertions, _, _ = horizon_system(lattice=lattice, rules=rules, n=n, fuel=fuel, min_len=min_len, claim=LANDING)
+    cert = Obligation(f"live-landing-n{n}-{lattice.spec}-to-t{fuel}", claim + f"\non {lattice.spec}, rules {rules.name!r}",
+                      assertions, UNSAT)
+    ob = LiveObligation("landing", claim + f" ({found.checked:,} configurations, BMC to t = {fuel})", PROVED,
+                        found.seconds)
+    return LivenessResult(lattice.spec, rules, (ob,), smt=(cert,))

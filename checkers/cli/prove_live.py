@@ -12,7 +12,9 @@ from models.errors import OptionError
 from resolvers.rules import load_rules
 
 from proofs.encoding import require_encodable
-from proofs.liveness import LivenessResult, prove_live
+from checkers.traces.format import run_to_trace, write_trace
+from models.traffic import ConfigurationSpace
+from proofs.liveness import LivenessResult, prove_landing, prove_live
 from proofs.verdicts import COUNTEREXAMPLE, PROVED
 
 __all__ = ["main", "build_parser"]
@@ -24,29 +26,41 @@ flown <= dist + (the other aircraft's distance); on a finite lattice, also the t
 constant B with flown <= dist + B for each aircraft of every configuration (bounded
 model checking, complete because the ranking bounds every run's length).
 Safety of two aircraft is prove-step --n 2 (the pairwise theorem).
+
+With --n 3 or more (finite lattices only): every run from every configuration that keeps
+separation lands everyone by t = --fuel, by bounded model checking of every configuration
+to the fuel horizon (complete: every run ends by then; about 30-60 ms per configuration).
+Otherwise the first configuration in canonical order with a fuel emergency is printed, a
+lasso (its state repeats: livelock) or a late landing, and --trace-out writes its trace.
+--smt2 DIR writes the unrolling, the proof's certificate (it must answer unsat).
 """
 
 EPILOG = """\
-exit status: 0 proved, 1 an obligation is refuted (the state is printed), 2 usage or
-input error, 3 unknown or timeout.
+exit status: 0 proved, 1 an obligation is refuted (the state or the configuration is
+printed), 2 usage or input error, 3 unknown or timeout.
 
 examples:
   prove-live --n 2
   prove-live --n 2 --unbounded
+  prove-live --n 3                       # hex:2: every run lands (about 10 min)
 """
 
 
 def build_parser() -> Parser:
     p = Parser(prog="prove-live", description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--n", type=int, default=2, metavar="N", help="number of aircraft: only 2 is supported")
+    p.add_argument("--n", type=int_at_least(2), default=2, metavar="N",
+                   help="number of aircraft (default 2; 3 or more on a finite lattice, by BMC to the fuel horizon)")
     add_where(p)
     p.add_argument("--min-len", type=int_at_least(1), default=4, metavar="L", help="minimum plan length (default 4)")
     p.add_argument("--max-bound", type=int_at_least(0), default=8, metavar="B", help="largest B tried (default 8)")
+    p.add_argument("--fuel", type=int_at_least(1), default=20, metavar="F",
+                   help="fuel: the horizon of --n 3 or more (default 20)")
+    p.add_argument("--trace-out", metavar="FILE", help="--n 3 or more: write a fuel-emergency run as an aam-trace/1 trace")
     return p
 
 
 def _format(r: LivenessResult) -> str:
-    lines = [f"prove-live: rules {r.rules.name!r} on {r.geometry}, two aircraft"]
+    lines = [f"prove-live: rules {r.rules.name!r} on {r.geometry}"]
     for o in r.obligations:
         lines.append(f"  {o.status:<14} {o.name:<7} {o.claim}  ({o.seconds:.2f} s)")
         if o.counterexample is not None:
@@ -55,10 +69,18 @@ def _format(r: LivenessResult) -> str:
         lines.append(f"  {verdict:<14} extra distance > {b} for some aircraft of some configuration  ({seconds:.2f} s)")
     if r.bound_witness is not None:
         run = r.bound_witness
+        if run.outcome == "fuel_emergency":
+            conf = run.scenario.configuration
+            lines.append(f"  configuration {conf.index}: fuel emergency at t = {run.fuel} ("
+                         + (f"a lasso: its state at t = {run.end_t} repeats t = {run.cycle_start})" if run.subkind == "livelock"
+                            else f"{run.subkind})"))
+            return "\n".join(lines + [f"{r.status} (solver time {r.seconds:.2f} s)"])
         lat = run.scenario.lattice
         plans = ", ".join(f"{list(lat.coords[p.origin])}→{list(lat.coords[p.destination])}" for p in run.scenario.configuration.plans)
         lines.append(f"  configuration {run.scenario.configuration.index} ({plans}) attains it: flown {list(run.flown)}")
-    if r.status == PROVED:
+    if r.status == PROVED and r.obligations[0].name == "landing":
+        lines.append(f"proved: every run that keeps separation lands everyone within fuel (solver time {r.seconds:.2f} s)")
+    elif r.status == PROVED:
         lines.append("proved: both aircraft land, flown ≤ dist + the other aircraft's dist"
                      + (f"; tightest constant bound B = {r.bound}" if r.bound is not None else
                         ("; no constant bound proved" if r.geometry != "unbounded plane" else "; a constant bound is not proved on the plane"))
@@ -70,13 +92,26 @@ def _format(r: LivenessResult) -> str:
 
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if args.n != 2:
-        raise OptionError(f"prove-live covers two aircraft only, not --n {args.n}")
     lattice = where(args)
+    if args.n != 2 and lattice is None:
+        raise OptionError(f"prove-live --n {args.n} needs a finite lattice (bounded model checking of its "
+                          "configurations); on the plane it covers two aircraft")
     rules = load_rules(args.rules)
     require_encodable(rules)
-    result = prove_live(lattice=lattice, rules=rules, timeout=args.timeout, min_len=args.min_len, max_bound=args.max_bound)
+    if lattice is not None:
+        ConfigurationSpace(lattice, args.n, min_len=args.min_len)  # N too large: one-line error
+    if args.n == 2:
+        result = prove_live(lattice=lattice, rules=rules, timeout=args.timeout, min_len=args.min_len,
+                            max_bound=args.max_bound, fuel=args.fuel)
+    else:
+        result = prove_landing(lattice=lattice, rules=rules, n=args.n, timeout=args.timeout, min_len=args.min_len,
+                               fuel=args.fuel)
     smt2 = write_smt2(args.smt2, list(result.smt))
+    trace = None
+    if args.trace_out and result.bound_witness is not None and args.n > 2:
+        doc = run_to_trace(result.bound_witness, resolver="implicit", rules=rules.to_dict(), min_len=args.min_len,
+                           decisions=True)
+        trace = str(write_trace(args.trace_out, doc))
     if args.json:
         print(json.dumps({
             "geometry": result.geometry, "rules": rules.name, "status": result.status, "solver_seconds": result.seconds,
@@ -86,13 +121,15 @@ def _main(argv: list[str] | None = None) -> int:
             "bound": result.bound,
             "bound_queries": [{"bound": b, "status": v, "seconds": s} for b, v, s in result.bound_queries],
             "witness": None if result.bound_witness is None else result.bound_witness.scenario.configuration.index,
-            "smt2": smt2,
+            "smt2": smt2, "n": args.n, "trace": trace,
         }))
     else:
         print(_format(result))
     # On a lattice the bound is part of the claim: proved without a bound is not "holds".
+    if trace and not args.json:
+        print(f"trace written to {trace} (replay: check-trace {trace})")
     return proof_exit(result.status, proved=PROVED, refuted=COUNTEREXAMPLE,
-                      proved_holds=lattice is None or result.bound is not None)
+                      proved_holds=lattice is None or result.bound is not None or args.n > 2)
 
 
 main = entry_point("prove-live", _main)
