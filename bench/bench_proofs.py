@@ -5,6 +5,10 @@ each obligation by every installed solver (z3, cvc5).  Prints numbers; asserts n
 
     python3 bench/bench_proofs.py [--bmc-sample K] [--symbolic-depth D] [--all-n3]
     python3 bench/bench_proofs.py --only issue13 [--recheck-timeout S]
+    python3 bench/bench_proofs.py --only issue31 [--pdr-timeout S] [--quick]
+
+``--only issue31`` prints the benchmark table of docs/proofs.md (obligation × method:
+k-induction, PDR, BMC to the fuel horizon; verdict, time, invariant size) as Markdown.
 """
 
 from __future__ import annotations
@@ -29,9 +33,14 @@ def main() -> None:
     p.add_argument("--bmc-sample", type=int, default=1000)
     p.add_argument("--symbolic-depth", type=int, default=3)
     p.add_argument("--all-n3", action="store_true", help="per-configuration BMC of all 13,840 N=3 configurations")
-    p.add_argument("--only", choices=("all", "issue13"), default="all")
+    p.add_argument("--only", choices=("all", "issue13", "issue31"), default="all")
     p.add_argument("--recheck-timeout", type=float, default=300.0)
+    p.add_argument("--pdr-timeout", type=float, default=120.0, help="issue31: Spacer's time per case (default 120 s)")
+    p.add_argument("--quick", action="store_true", help="issue31: leave out the cases that take minutes")
     args = p.parse_args()
+    if args.only == "issue31":
+        issue31(args.pdr_timeout, quick=args.quick)
+        return
     issue13(args.recheck_timeout)
     if args.only == "issue13":
         return
@@ -87,6 +96,49 @@ def issue13(recheck_timeout: float) -> None:
         answers = [check_smt2(text, solver=s, timeout=recheck_timeout) for s in installed_solvers()]
         print(f"re-check {ob.name:<28} {logic_of(ob):<7} z3 said {ob.expected:<6} "
               + ", ".join(f"{a.solver} {a.verdict} {a.seconds:.2f} s" for a in answers))
+
+
+def _cell(r, wall: float) -> str:
+    verdict = r.status
+    if r.status == "refuted" and r.run is not None:
+        verdict += f" (configuration {r.run.scenario.configuration.index}, t = {r.run.los.t})"
+    if r.status == "unknown" and r.reason:
+        verdict += " (" + r.reason.split(";")[0].split(" (")[0][:60] + ")"
+    size = "" if r.invariant_size is None else f", invariant {r.invariant_size[0]} lemmas / {r.invariant_size[1]} terms"
+    return f"{verdict}, {wall:.0f} s{size}"
+
+
+def issue31(pdr_timeout: float, *, quick: bool = False) -> None:
+    """The issue-31 table: each case by each method, on this machine, wall-clock seconds."""
+    from proofs.safety import prove_by_bmc, prove_by_pdr, prove_delays, prove_kind
+
+    hex2, hex3 = parse_lattice("hex:2"), parse_lattice("hex:3")
+    cases = [("hex:2, N = 2", hex2, 2), ("hex:2, N = 3", hex2, 3), ("hex:2, N = 4", hex2, 4),
+             ("hex:3, N = 3", hex3, 3), ("plane, K = 3", None, 3)]
+    if quick:
+        cases = [c for c in cases if c[0] in ("hex:2, N = 2", "hex:2, N = 4", "plane, K = 3")]
+    print("| case | k-induction | PDR (Spacer) | BMC to t = F = 20 |")
+    print("|---|---|---|---|")
+    for label, lattice, n in cases:
+        cells = []
+        for method in ("kind", "pdr", "bmc"):
+            if lattice is None and method != "kind":
+                cells.append("n/a (finite lattices only)")
+                continue
+            start = time.perf_counter()
+            if method == "kind":
+                r = prove_kind(lattice=lattice, rules=DEFAULT_RULES, n=n, max_depth=1, max_ctis=20)
+            elif method == "pdr":
+                r = prove_by_pdr(lattice=lattice, rules=DEFAULT_RULES, n=n, timeout=pdr_timeout)
+            else:
+                r = prove_by_bmc(lattice=lattice, rules=DEFAULT_RULES, n=n)
+            cells.append(_cell(r, time.perf_counter() - start))
+        print(f"| {label} | " + " | ".join(cells) + " |", flush=True)
+    start = time.perf_counter()
+    r = prove_delays(lattice=hex2, rules=DEFAULT_RULES, n=2, budget=1)
+    schedule = "" if r.schedule is None else f", delays {[list(d) for d in r.schedule]}"
+    print(f"| hex:2, N = 2, at most 1 delay | n/a (no delays in the encoding) | n/a (no delays in the encoding) | "
+          f"{_cell(r, time.perf_counter() - start)}{schedule} |")
 
 
 if __name__ == "__main__":

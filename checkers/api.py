@@ -935,7 +935,8 @@ def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, ru
                  timeout: float = 600.0, search_depth: int = 4, search_configurations: int = 1_000_000,
                  max_depth: int = 1, max_ctis: int = 20, min_len: int = 4, fuel: int = 20, progress: bool = False,
                  trace_out: Any = None, smt2: Any = None, method: str = "auto", certificate: Any = None,
-                 delays: int = 0, spelling: Mapping[str, str] | None = None) -> SafetyProof:
+                 delays: int = 0, pdr_timeout: float = 60.0,
+                 spelling: Mapping[str, str] | None = None) -> SafetyProof:
     """Prove with Z3 that every run of ``n`` aircraft keeps separation for ever, or find a real
     counterexample: ``prove-safety`` as a function (options named as its long options).
     ``lattice=None`` is hex:2; ``unbounded=True`` the plane.  ``method``: ``auto``, ``kind``,
@@ -955,6 +956,9 @@ def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, ru
         _whole(value, name, minimum, spelling)
     _whole(delays, "delays", 0, spelling)
     _proof_method(method, delays, unbounded, spelling)
+    from checkers.cli.common import check_seconds  # as check_proof_outputs does for the timeout
+
+    check_seconds(pdr_timeout, option=spell("{pdr_timeout}", spelling))
     check_proof_outputs(timeout=timeout, trace_out=trace_out, smt2=smt2, rules=rules, lattice=lattice,
                         spelling=spelling, certificate=certificate)
     lat = proof_lattice(lattice, unbounded)
@@ -975,7 +979,7 @@ def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, ru
         result = _prove_safety(lattice=lat, rules=right_of_way, n=n, method=method, timeout=timeout,
                                search_depth=search_depth, max_depth=max_depth, max_ctis=max_ctis,
                                search_configurations=search_configurations, min_len=min_len, fuel=fuel,
-                               progress=bar)
+                               pdr_timeout=pdr_timeout, progress=bar)
     files = write_smt2(smt2, list(result.obligations), spelling)
     certified = write_certificate(certificate, result, spelling) if result.status == "proved" else []
     trace = None

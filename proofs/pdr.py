@@ -142,7 +142,10 @@ def prove_pdr(*, lattice: Lattice, rules: RightOfWay, n: int, min_len: int = 4, 
     fp.rule(inv(*s_args), system.init)
     fp.rule(inv(*t_args), [inv(*s_args), system.trans])
     start = time.perf_counter()
-    answer = fp.query(z3.And(inv(*s_args), system.bad))
+    try:
+        answer = fp.query(z3.And(inv(*s_args), system.bad))
+    except z3.Z3Exception as exc:  # Spacer raises "canceled" when its timeout strikes
+        return PdrResult(UNKNOWN, time.perf_counter() - start, reason=f"no answer within {timeout:g} s ({exc})")
     seconds = time.perf_counter() - start
     if answer == z3.unknown:
         return PdrResult(UNKNOWN, seconds, reason=fp.reason_unknown())

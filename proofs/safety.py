@@ -485,7 +485,7 @@ def _said(r: SafetyResult) -> str:
 
 def prove_safety(*, lattice: Lattice | None, rules: RightOfWay, n: int, method: str = "auto", timeout: float = 600.0,
                  search_depth: int = 4, max_depth: int = 2, max_ctis: int = 20, min_len: int = 4, fuel: int = 20,
-                 horizon: int = 6, search_configurations: int = 1_000_000,
+                 horizon: int = 6, search_configurations: int = 1_000_000, pdr_timeout: float = 60.0,
                  progress: Callable[[Iterable[int], int], Iterable[int]] | None = None) -> SafetyResult:
     """Prove, refute or (only when a solver gives up) fail to decide whole-run safety of ``n`` aircraft.
 
@@ -493,7 +493,9 @@ def prove_safety(*, lattice: Lattice | None, rules: RightOfWay, n: int, method: 
     (:func:`prove_by_bmc`), or ``auto``: k-induction, then (still unknown, finite lattice)
     PDR, then BMC to the fuel horizon — complete on a finite lattice, so ``auto`` answers
     unknown only when a solver times out.  The result's ``explanation`` lists each step
-    tried and what it found.  PDR and BMC need a finite lattice (``ValueError`` on the plane).
+    tried and what it found.  In ``auto``, PDR has ``pdr_timeout`` seconds (Spacer on this
+    encoding proves N = 2 in seconds but did not decide N = 3 even on para:3x3 in 5 minutes,
+    docs/proofs.md), then BMC decides.  PDR and BMC need a finite lattice (``ValueError`` on the plane).
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r} (one of {', '.join(METHODS)})")
@@ -520,7 +522,7 @@ def prove_safety(*, lattice: Lattice | None, rules: RightOfWay, n: int, method: 
     # The k-induction path flew configurations in canonical order; a complete flight without a
     # loss is reused (PDR's refutation and BMC need not fly them again).
     flight = first.flight if first.flight is not None and first.flight.complete else None
-    second = prove_by_pdr(**common, flight=flight)
+    second = prove_by_pdr(**{**common, "timeout": min(timeout, pdr_timeout)}, flight=flight)
     explanation.append(f"PDR: {_said(second)}")
     if second.status != UNKNOWN:
         return _merge(second, [first], explanation)

@@ -71,6 +71,8 @@ def build_parser() -> Parser:
     add_where(p)
     p.add_argument("--method", default="auto", metavar="M",
                    help="auto (default), kind (k-induction), pdr (IC3/PDR, an invariant) or bmc (to the fuel horizon)")
+    p.add_argument("--pdr-timeout", type=float, default=60.0, metavar="S",
+                   help="auto: seconds PDR may take before BMC decides (default 60; --method pdr uses --timeout)")
     p.add_argument("--certificate", metavar="DIR",
                    help="write a proof's certificate into DIR: .smt2 obligations, each must answer unsat")
     p.add_argument("--delays", type=nonnegative_int, default=0, metavar="K",
@@ -131,6 +133,7 @@ def _main(argv: list[str] | None = None) -> int:
                           max_ctis=args.max_ctis, min_len=args.min_len, fuel=args.fuel,
                           progress=show_progress(args.progress, json_output=args.json), trace_out=args.trace_out,
                           smt2=args.smt2, method=args.method, certificate=args.certificate, delays=args.delays,
+                          pdr_timeout=args.pdr_timeout,
                           spelling=FLAGS)
     print(json.dumps(report.to_dict()) if args.json else _format(report.result, report.trace, report.certificate))
     return proof_exit(report.status, proved=PROVED, refuted=REFUTED)

@@ -362,7 +362,7 @@ OPTION_NAMES = frozenset({
     "lattice", "n", "all_priorities", "indices", "progress", "margins", "min_distance", "delays", "noncompliant",
     # the proofs' options (prove_step, prove_safety)
     "timeout", "trace_out", "smt2", "history", "horizon", "max_counterexamples", "search_depth",
-    "search_configurations", "max_depth", "max_ctis", "unbounded", "method", "certificate",
+    "search_configurations", "max_depth", "max_ctis", "unbounded", "method", "certificate", "pdr_timeout",
 })
 
 
