@@ -171,7 +171,7 @@ def prove_landing(*, lattice: Lattice, rules: RightOfWay, n: int, timeout: float
     except SolverUnknown as exc:
         return LivenessResult(lattice.spec, rules, (LiveObligation("landing", claim + f" ({exc})", UNKNOWN, 0.0),))
     if found.first is not None:
-        ob = LiveObligation("landing", claim, COUNTEREXAMPLE, found.seconds, found.first.run)
+        ob = LiveObligation("landing", claim, COUNTEREXAMPLE, found.seconds)  # the run: bound_witness
         return LivenessResult(lattice.spec, rules, (ob,), bound_witness=found.first.run)
     _, assertions, _, _ = horizon_system(lattice=lattice, rules=rules, n=n, fuel=fuel, min_len=min_len, claim=LANDING)
     cert = Obligation(f"live-landing-n{n}-{lattice.spec}-to-t{fuel}", claim + f"\non {lattice.spec}, rules {rules.name!r}",

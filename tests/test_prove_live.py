@@ -29,6 +29,8 @@ def test_tightest_bound_on_hex2_is_two():
                for k, p in enumerate(r.bound_witness.scenario.configuration.plans)) == 2
 
 
-def test_cli_refuses_other_n(capsys):
-    assert main(["--n", "3"]) == 2
-    assert "two aircraft only" in capsys.readouterr().err
+def test_cli_refuses_three_aircraft_on_the_plane(capsys):
+    # N >= 3 is BMC of a finite lattice's configurations (tests/test_proofs_methods.py)
+    assert main(["--n", "3", "--unbounded"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "prove-live --n 3 needs a finite lattice" in err and len(err.splitlines()) == 1
