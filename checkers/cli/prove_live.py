@@ -29,7 +29,7 @@ Safety of two aircraft is prove-step --n 2 (the pairwise theorem).
 
 With --n 3 or more (finite lattices only): every run from every configuration that keeps
 separation lands everyone by t = --fuel, by bounded model checking of every configuration
-to the fuel horizon (complete: every run ends by then; about 30-60 ms per configuration).
+to the fuel horizon (complete: every run ends by then; about 20-80 ms per configuration).
 Otherwise the first configuration in canonical order with a fuel emergency is printed, a
 lasso (its state repeats: livelock) or a late landing, and --trace-out writes its trace.
 --smt2 DIR writes the unrolling, the proof's certificate (it must answer unsat).
@@ -42,7 +42,7 @@ printed), 2 usage or input error, 3 unknown or timeout.
 examples:
   prove-live --n 2
   prove-live --n 2 --unbounded
-  prove-live --n 3                       # hex:2: every run lands (about 10 min)
+  prove-live --n 3                       # hex:2: every run lands (5-19 min)
 """
 
 

@@ -34,7 +34,7 @@ pdr   IC3/PDR (Z3's Spacer engine on Horn clauses): an inductive invariant, for 
       safety); a reachable loss is located by flying every configuration. Finite lattices.
 bmc   bounded model checking of every configuration to t = --fuel: a complete decision
       within fuel, since every run ends by then (the flight search first finds the first
-      loss, if any, confirmed by BMC). Finite lattices; about 30-60 ms per configuration.
+      loss, if any, confirmed by BMC). Finite lattices; about 30-75 ms per configuration.
 auto  (default) kind, then pdr if unknown, then bmc: on a finite lattice it answers
       unknown only when a solver gives up (--timeout). It prints what each step found.
 
@@ -58,7 +58,7 @@ gave up, or kind's counterexample to induction, printed as a state).
 
 examples:
   prove-safety --n 3 --unbounded
-  prove-safety --n 3 --lattice hex:2 --certificate cert/   # proved (auto: kind, then pdr)
+  prove-safety --n 3 --lattice hex:2 --certificate cert/   # proved by bmc after kind, pdr (6-20 min)
   prove-safety --n 4 --lattice hex:2 --trace-out loss.json
   prove-safety --n 3 --lattice hex:3     # refuted: configuration 838888 (about 3 min)
   prove-safety --n 2 --delays 1 --trace-out witness.json
