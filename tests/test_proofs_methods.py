@@ -1,7 +1,7 @@
 """prove-safety's methods (issue 31): k-induction, PDR with an invariant certificate that a
 second solver re-checks from files, BMC to the fuel horizon, auto, --delays, and prove-live
-for three aircraft.  Small cases here, most of them slow (Spacer and BMC of every
-configuration take tens of seconds on the shared machine); hex:2 N = 3 (minutes) is in
+for three aircraft.  Small cases here (about 25 s by default and 35 s more with the slow
+ones on a quiet moment; several times that under load); hex:2 N = 3 (minutes) is in
 bench/bench_proofs.py and docs/proofs.md."""
 
 from __future__ import annotations
@@ -37,7 +37,6 @@ def pdr_certificate(tmp_path_factory):
     return code, cert
 
 
-@pytest.mark.slow
 def test_pdr_proves_two_aircraft_and_writes_three_self_contained_obligations(pdr_certificate, capsys):
     code, cert = pdr_certificate
     assert code == 0
@@ -52,7 +51,6 @@ def test_pdr_proves_two_aircraft_and_writes_three_self_contained_obligations(pdr
         assert check_smt2(text, solver="z3", timeout=120).verdict == "unsat", name
 
 
-@pytest.mark.slow
 def test_the_pdr_certificate_rechecks_in_cvc5(pdr_certificate):
     if not is_installed("cvc5"):
         pytest.skip("cvc5 is not installed (pip install 'aam-verify[test]')")
@@ -101,7 +99,6 @@ def test_bmc_to_the_horizon_decides_every_configuration_and_writes_its_unrolling
     assert len(solvers) >= 1
 
 
-@pytest.mark.slow
 def test_bmc_to_the_horizon_finds_the_explorers_first_loss():
     # para:2x3 with plans >= 2 edges has losses at N = 3: BMC stops at the explorer's first.
     lattice = parse_lattice("para:2x3")
@@ -116,7 +113,6 @@ def replay_run_is_loss(run) -> bool:
     return run.los is not None and run.outcome == "loss_of_separation"
 
 
-@pytest.mark.slow
 def test_bmc_refutes_hex2_n4_with_the_explorers_first_loss(tmp_path, capsys):
     out = tmp_path / "loss.json"
     assert main(["--n", "4", "--method", "bmc", "--trace-out", str(out), "--json"]) == 1
@@ -150,7 +146,6 @@ def test_auto_goes_on_to_pdr_when_k_induction_is_unknown(monkeypatch):
     assert [e.split(":")[0] for e in r.explanation] == ["auto", "k-induction", "PDR"]
 
 
-@pytest.mark.slow
 def test_delays_refutation_is_check_safetys_canonical_witness_and_replays(tmp_path, capsys):
     out = tmp_path / "witness.json"
     assert main(["--n", "2", "--delays", "1", "--trace-out", str(out), "--json"]) == 1
@@ -165,7 +160,6 @@ def test_delays_refutation_is_check_safetys_canonical_witness_and_replays(tmp_pa
     assert replay(trace) == []
 
 
-@pytest.mark.slow
 def test_the_most_delay_robust_table_loses_separation_at_n3_undisturbed(tmp_path, capsys):
     # docs/design.md: r-b20e1310 (no following) loses separation in 42 configurations at N = 3;
     # prove-safety refutes it with the explorer's first.
