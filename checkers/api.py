@@ -942,8 +942,8 @@ def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, ru
     ``lattice=None`` is hex:2; ``unbounded=True`` the plane.  ``method``: ``auto``, ``kind``,
     ``pdr`` or ``bmc`` (:func:`proofs.safety.prove_safety`); ``certificate``: a directory for
     a proof's certificate (``.smt2`` obligations, each expected ``unsat``); ``delays=K``: under
-    every schedule of at most K delays (SPEC §10, BMC to the fuel horizon).  Raises the
-    toolkit's errors for bad input.
+    every schedule of at most K delays (SPEC §10, BMC to the fuel horizon); ``pdr_timeout``:
+    the seconds ``auto`` gives PDR before BMC.  Raises the toolkit's errors for bad input.
     """
     from checkers.progress import progress as progress_bar
     from checkers.traces.format import run_to_trace, write_trace
