@@ -364,7 +364,7 @@ OPTION_NAMES = frozenset({
     "smc", "confidence", "epsilon", "max_p_los", "indifference", "relative_error", "max_samples",
     # the proofs' options (prove_step, prove_safety)
     "timeout", "trace_out", "smt2", "history", "horizon", "max_counterexamples", "search_depth",
-    "search_configurations", "max_depth", "max_ctis", "unbounded",
+    "search_configurations", "max_depth", "max_ctis", "unbounded", "method", "certificate", "pdr_timeout",
 })
 
 
