@@ -388,6 +388,20 @@ def test_compare_resolvers_probability_section(tmp_path):
     ours = run_probabilities(engine_named("exact", req := request(2, ["0.1"], indices=space(2).sample_indices(20, 2))),
                              req)
     assert curves[0]["p_loss_of_separation"][1] == pytest.approx(ours.mean_los(0), abs=1e-15)
+    # the implicit and collaborative curves are the exact polynomials of the same 20 configurations
+    from checkers.probability.curves import polynomial_curve
+    from checkers.probability.polynomial import evaluate
+
+    drawn = [c for c in curves if "p_loss_of_separation_polynomial" in c]
+    assert [c["resolver"] for c in drawn] == ["implicit", "collaborative"]
+    for c in drawn:
+        poly = [Fraction(x) for x in c["p_loss_of_separation_polynomial"]]
+        assert float(evaluate(poly, Fraction(1, 10))) == pytest.approx(c["p_loss_of_separation"][1], rel=1e-12)
+        assert evaluate(poly, 0) == Fraction(c["p_loss_of_separation"][0])
+        assert set(c["p_star"]) == {"1/100", "1/1000", "1/10000"}
+        xs, ys = polynomial_curve(c["p_loss_of_separation_polynomial"], 0.0, 0.1, points=11)
+        assert xs[0] == 0.0 and xs[-1] == 0.1 and len(ys) == 11 and ys[-1] == pytest.approx(float(evaluate(poly, Fraction(1, 10))))
+    assert "p*(R = 0.01)" in text and "| implicit | the paper's | 2 | 20 (sample, seed 2)" in text
 
 
 def test_an_engine_that_cannot_decide_exits_3(capsys, monkeypatch):

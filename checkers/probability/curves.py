@@ -19,7 +19,7 @@ from resolvers.registry import make_resolver
 from checkers.probability.base import ProbabilityRequest, engine_named, fraction_text, run_probabilities
 
 __all__ = ["DEFAULT_PS", "TARGETS", "probability_curves", "draw_curves", "curves_markdown", "parametric_mean",
-           "p_star_markdown"]
+           "p_star_markdown", "polynomial_curve"]
 
 #: The risk budgets of the p* tables: 1e-2, 1e-3, 1e-4.
 TARGETS = (Fraction(1, 100), Fraction(1, 1000), Fraction(1, 10000))
@@ -78,7 +78,12 @@ def draw_curves(curves: Sequence[dict], path: str | Path) -> None:
         label = f"{c['resolver']} N={c['n']}" + ("" if c["sample"] is None else f" (sample {c['sample']['k']:,})")
         for ax, key in zip(axes, ("p_loss_of_separation", "p_fuel_emergency")):
             pts = [(p, v) for p, v in zip(c["p"], c[key]) if key == "p_loss_of_separation" or v > 0]
-            if pts:  # the fuel panel is logarithmic: its zeros (p = 0) are left out
+            poly = c.get(f"{key}_polynomial")
+            if poly is not None and pts:  # exact: the polynomial itself, the engine's points as markers
+                xs, ys = polynomial_curve(poly, 0.0, max(c["p"]))
+                (line,) = ax.plot(xs, ys, styles.get(c["resolver"], "-."), label=label + " (exact polynomial)")
+                ax.plot(*zip(*pts), linestyle="none", marker=markers.get(c["n"], "x"), color=line.get_color())
+            elif pts:  # the fuel panel is logarithmic: its zeros (p = 0) are left out
                 ax.plot(*zip(*pts), styles.get(c["resolver"], "-."), marker=markers.get(c["n"], "x"), label=label)
     axes[0].set_title("P(loss of separation) under random delays")
     axes[1].set_title("P(fuel emergency) under random delays (log scale)")
@@ -90,6 +95,17 @@ def draw_curves(curves: Sequence[dict], path: str | Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def polynomial_curve(poly: Sequence[str], lo: float, hi: float, *, points: int = 201) -> tuple[list, list]:
+    """``(xs, ys)``: the polynomial (coefficients as "a/b" strings, power basis) evaluated
+    exactly at ``points`` evenly spaced rationals of ``[lo, hi]``, as floats for drawing."""
+    from checkers.probability.polynomial import evaluate
+
+    coeffs = [Fraction(c) for c in poly]
+    lo_q, hi_q = Fraction(lo), Fraction(hi)
+    xs = [lo_q + (hi_q - lo_q) * i / (points - 1) for i in range(points)]
+    return [float(x) for x in xs], [float(evaluate(coeffs, x)) for x in xs]
 
 
 def curves_markdown(curves: Sequence[dict]) -> list[str]:

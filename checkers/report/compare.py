@@ -228,12 +228,25 @@ def probability_section(out: Path, index: Path, lattice: Lattice, *, ns: Sequenc
     ``strategic_sample`` configurations per N."""
     import json
 
-    from checkers.probability.curves import curves_markdown, draw_curves, probability_curves
+    from checkers.probability.curves import (
+        curves_markdown,
+        draw_curves,
+        p_star_markdown,
+        parametric_mean,
+        probability_curves,
+    )
 
     common = dict(ps=ps, fuel=fuel, min_len=min_len, seed=seed, workers=workers, progress=show)
-    curves = []
+    curves, stars = [], []
     for n in ns:
-        curves += probability_curves(lattice, resolvers=("implicit", "collaborative"), ns=[n], sample=sample, **common)
+        pair = probability_curves(lattice, resolvers=("implicit", "collaborative"), ns=[n], sample=sample, **common)
+        for curve in pair:  # the exact polynomial in p (issue 30): the curve drawn, and p* per risk budget
+            mean = parametric_mean(lattice, resolver=curve["resolver"], n=n, fuel=fuel, min_len=min_len,
+                                   sample=sample, seed=seed, workers=workers, progress=show)
+            curve["p_loss_of_separation_polynomial"] = mean["p_loss_of_separation_polynomial"]
+            curve["p_star"] = mean["p_star"]
+            stars.append(mean)
+        curves += pair
         small = strategic_sample if sample is None else min(sample, strategic_sample)
         curves += probability_curves(lattice, resolvers=("strategic",), ns=[n], sample=small, **common)
     draw_curves(curves, out / "fig_probability.png")
@@ -243,7 +256,11 @@ def probability_section(out: Path, index: Path, lattice: Lattice, *, ns: Sequenc
              "exact probabilities (check-probability's exact engine), means over the configurations. The "
              f"strategic resolver follows its plan by each aircraft's progress (at most {strategic_sample} "
              "configurations per N: it runs on the plain Python path).", "",
-             "![fig_probability.png](fig_probability.png)", "", *curves_markdown(curves), ""]
+             "![fig_probability.png](fig_probability.png)", "", *curves_markdown(curves), "",
+             "The implicit and collaborative curves are drawn from the exact polynomial P_LoS(p) of the same "
+             "configurations (check-probability --parametric), not joined between the points; p* is the largest "
+             "delay probability with mean P(LoS) at most R on all of [0, p*] (check-probability --target R).", "",
+             *p_star_markdown(stars), ""]
     with open(index, "a") as f:
         f.write("\n".join(lines))
     return curves
