@@ -118,7 +118,9 @@ def build_parser() -> Parser:
     p.add_argument("--p-delay", metavar="P[,P2,...]", default=None,
                    help="also the curves of P(loss of separation) and P(fuel emergency) against the delay probability "
                    "(SPEC §10, exact engine; implicit, collaborative, and plan-following strategic on at most 200 "
-                   "configurations per N), e.g. 0,0.01,0.02,0.05,0.1,0.15,0.2")
+                   "configurations per N), e.g. 0,0.01,0.02,0.05,0.1,0.15,0.2; the implicit and collaborative "
+                   "curves are drawn from the exact polynomial P_LoS(p), with p* for R = 1e-2, 1e-3, 1e-4 (their "
+                   "--parametric pass costs 5-10x one p)")
     p.add_argument("--p-sample", type=sample_size, default=2000, metavar="K",
                    help="with --p-delay: configurations per N for the curves, or all (default 2000; N=3 all: 1-2 min "
                    "per resolver, N=4 all: 30 min and more per resolver)")
