@@ -10,7 +10,7 @@ from models.lattice import DIRECTION_NAMES, Lattice
 from models.state import Scenario, State
 from models.traffic import Configuration
 
-__all__ = ["scenario_at", "D", "Hits"]
+__all__ = ["scenario_at", "D", "Hits", "interrupt_exact_engine_after"]
 
 #: Direction index by compass name, to keep hand-worked tests readable.
 D = {name: i for i, name in enumerate(DIRECTION_NAMES)}
@@ -60,3 +60,19 @@ class Hits:
                 f"need {self.minimum}: the property was barely exercised")
 
         return run
+
+
+def interrupt_exact_engine_after(monkeypatch, k: int) -> None:
+    """Make the exact probability engine raise ``KeyboardInterrupt`` after its ``k``-th
+    configuration (as a Ctrl-C between two records would), without any signal."""
+    from checkers.probability import exact
+
+    original = exact.ExactEngine.results
+
+    def interrupted(self, request):
+        for i, r in enumerate(original(self, request)):
+            if i == k:
+                raise KeyboardInterrupt
+            yield r
+
+    monkeypatch.setattr(exact.ExactEngine, "results", interrupted)

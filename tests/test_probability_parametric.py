@@ -442,17 +442,9 @@ def test_api_probability_polynomials():
 
 
 def test_parametric_interrupt_keeps_the_records_and_exits_130(capsys, tmp_path, monkeypatch):
-    from checkers.probability import exact
+    from tests.helpers import interrupt_exact_engine_after
 
-    original = exact.ExactEngine.results
-
-    def interrupted(self, request):
-        for k, r in enumerate(original(self, request)):
-            if k == 3:
-                raise KeyboardInterrupt
-            yield r
-
-    monkeypatch.setattr(exact.ExactEngine, "results", interrupted)
+    interrupt_exact_engine_after(monkeypatch, 3)
     out_file = tmp_path / "r.jsonl"
     code, out, err = run_cli(capsys, "--n", "2", "--target", "1/100", "--workers", "2", "--results", str(out_file),
                              "--json", "--no-progress")

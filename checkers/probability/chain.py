@@ -31,7 +31,7 @@ from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE
 from models.state import Scenario, State, initial_state
 
 __all__ = ["Chain", "LOS", "SAFE_END", "FUEL", "reference_chain", "compiled_chain", "compiled_refusal",
-           "ensure_probability_compiled", "key_bits", "pack", "solve_floats", "solve_exact", "branch_weights"]
+           "ensure_probability_compiled", "exact_sweep", "key_bits", "pack", "solve_floats", "solve_exact", "branch_weights"]
 
 #: Absorbing children of a branch; a state of the chain is an index >= 0.
 LOS, SAFE_END, FUEL = -1, -2, -3
@@ -229,6 +229,19 @@ def solve_floats(chain: Chain, ps: Sequence[float]) -> tuple[np.ndarray, np.ndar
     return p_los[0].copy(), p_fe[0].copy()
 
 
+def exact_sweep(chain: Chain, p: Fraction) -> tuple:
+    """What a backward sweep in integer numerators over ``b^(N·(F-t))`` needs, for ``p = a/b``:
+    ``(b, N, F, popcount by mask, weight[m][k], first, child, mask, t)`` as Python lists
+    (:func:`solve_exact`, and the Viterbi pass of :mod:`checkers.probability.parametric`)."""
+    p = Fraction(p)
+    a, b = p.numerator, p.denominator
+    n, F = chain.scenario.n, chain.fuel
+    pop = [bin(x).count("1") for x in range(1 << n)]
+    weight = [[a**k * (b - a) ** (m - k) * b ** (n - m) for k in range(m + 1)] for m in range(n + 1)]
+    return (b, n, F, pop, weight, chain.first.tolist(), chain.child.tolist(), chain.mask.tolist(),
+            chain.t.tolist())
+
+
 def solve_exact(chain: Chain, p: Fraction) -> tuple[Fraction, Fraction]:
     """``(P_LoS, P_FE)`` as exact rationals for a rational ``p = a/b``.
 
@@ -237,12 +250,7 @@ def solve_exact(chain: Chain, p: Fraction) -> tuple[Fraction, Fraction]:
     ``t`` weighs ``a^k (b-a)^(m-k) b^(N-m)`` over ``b^N``.  One reduction at the end; no
     gcd per operation.  Complexity :math:`O(E)` big-integer products.
     """
-    p = Fraction(p)
-    a, b = p.numerator, p.denominator
-    n, F = chain.scenario.n, chain.fuel
-    pop = [bin(x).count("1") for x in range(1 << n)]
-    weight = [[a**k * (b - a) ** (m - k) * b ** (n - m) for k in range(m + 1)] for m in range(n + 1)]
-    first, child, mask, tt = chain.first.tolist(), chain.child.tolist(), chain.mask.tolist(), chain.t.tolist()
+    b, n, F, pop, weight, first, child, mask, tt = exact_sweep(chain, p)
     los = [0] * chain.states
     fe = [0] * chain.states
     for s in range(chain.states - 1, -1, -1):

@@ -36,6 +36,7 @@ from checkers.probability.chain import (
     LOS,
     Chain,
     compiled_refusal,
+    exact_sweep,
     kernel_arguments,
     reference_chain,
 )
@@ -248,12 +249,7 @@ def likeliest_schedule(chain: Chain, p: Fraction, *, kind: int = LOS) -> Likelie
     :func:`models.disturbance.delay_sets`).  Then forward from the initial state along
     the chosen branches.  Complexity :math:`O(E)` big-integer products.
     """
-    p = Fraction(p)
-    a, b = p.numerator, p.denominator
-    n, F = chain.scenario.n, chain.fuel
-    pop = [bin(x).count("1") for x in range(1 << n)]
-    weight = [[a**k * (b - a) ** (m - k) * b ** (n - m) for k in range(m + 1)] for m in range(n + 1)]
-    first, child, mask, tt = chain.first.tolist(), chain.child.tolist(), chain.mask.tolist(), chain.t.tolist()
+    b, n, F, pop, weight, first, child, mask, tt = exact_sweep(chain, p)
     best = [0] * chain.states
     arg = [-1] * chain.states
     for s in range(chain.states - 1, -1, -1):
