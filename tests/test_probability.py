@@ -286,7 +286,7 @@ def test_results_json_and_max_p(capsys, tmp_path):
 
 
 def test_interrupt_keeps_the_records_and_exits_130(capsys, tmp_path, monkeypatch):
-    from tests.helpers import interrupt_exact_engine_after
+    from .helpers import interrupt_exact_engine_after
 
     interrupt_exact_engine_after(monkeypatch, 3)
     out_file = tmp_path / "r.jsonl"

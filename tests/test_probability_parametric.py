@@ -442,7 +442,7 @@ def test_api_probability_polynomials():
 
 
 def test_parametric_interrupt_keeps_the_records_and_exits_130(capsys, tmp_path, monkeypatch):
-    from tests.helpers import interrupt_exact_engine_after
+    from .helpers import interrupt_exact_engine_after
 
     interrupt_exact_engine_after(monkeypatch, 3)
     out_file = tmp_path / "r.jsonl"
