@@ -177,13 +177,13 @@ def check_parametric(chain: Chain, *, lattice, resolver_name: str) -> tuple[tupl
 
     text = prism_model(chain, None, lattice=lattice, index=None, resolver_name=resolver_name,
                        command="check-probability --engine storm --parametric")
-    fd, path = tempfile.mkstemp(suffix=".prism")
-    try:
-        with os.fdopen(fd, "w") as f:
+    # stormpy parses PRISM from a file only: a scratch file of its own directory, removed
+    # with it (an input for Storm, not an output: checkers/atomic.py writes those)
+    with tempfile.TemporaryDirectory(prefix="aam-storm-") as scratch:
+        path = os.path.join(scratch, "model.prism")
+        with open(path, "w") as f:
             f.write(text)
         program = stormpy.parse_prism_program(path)
-    finally:
-        os.unlink(path)
     props = stormpy.parse_properties(PROPERTIES, program)
     try:
         model = stormpy.build_model[stormpy.RationalFunction](program, props)
