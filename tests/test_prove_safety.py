@@ -22,7 +22,9 @@ def test_two_aircraft_are_proved_safe_on_hex2_and_the_plane():
 
 @pytest.mark.slow
 def test_n3_on_hex2_is_not_refuted_at_depth_one():
-    r = prove_safety(lattice=HEX2, rules=DEFAULT_RULES, n=3, timeout=300, search_depth=1, max_depth=1, max_ctis=2)
+    # k-induction on its own (auto would go on to PDR and BMC, and prove it: issue 31)
+    r = prove_safety(lattice=HEX2, rules=DEFAULT_RULES, n=3, method="kind", timeout=300, search_depth=1, max_depth=1,
+                     max_ctis=2)
     assert r.status == UNKNOWN and r.run is None
     # every one of the 13,840 configurations flown, no loss; so no symbolic BMC query
     assert [q.name for q in r.queries[:3]] == ["step K=2", "step K=3", "flight of 13,840 of 13,840 configurations in canonical order"]
