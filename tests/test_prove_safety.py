@@ -65,7 +65,7 @@ def test_n4_on_hex2_is_refuted_by_a_replayable_configuration(tmp_path, capsys):
 def test_three_aircraft_are_proved_safe_on_the_plane(tmp_path, capsys):
     smt = tmp_path / "smt"
     assert main(["--n", "3", "--unbounded", "--smt2", str(smt)]) == 0
-    assert capsys.readouterr().out.splitlines()[-1].startswith("proved: the one-step theorem holds for K = 2..3")
+    assert capsys.readouterr().out.splitlines()[-1].startswith("proved (kind): the one-step theorem holds for K = 2..3")
     assert sorted(p.name for p in smt.iterdir()) == ["step-n2-unbounded_plane.smt2", "step-n3-unbounded_plane.smt2"]
 
 
