@@ -14,7 +14,7 @@ from typing import Callable
 from .errors import InvalidMoveError
 from .geometry import closer_than, distance, pair_min_sq, step_min_sq
 from .lattice import NO_VERTEX
-from .state import Moves, Scenario, State, initial_state
+from .state import HOLD, Moves, Scenario, State, initial_state
 
 __all__ = [
     "Policy",
@@ -143,12 +143,14 @@ def step(
     the one definition of the delay step; every disturbance engine is tested against it.
     ``min_distance``: the min-distance rule of :func:`separation_losses` (``None``: the
     lattice's separation only); a delayed aircraft is a segment of length 0.
+    A move :data:`~models.state.HOLD` (SPEC §11) is flown exactly as a delay: the hold is
+    decided and a delay is suffered, but the step they make is the same.
 
     Raises
     ------
     InvalidMoveError
         If an airborne aircraft has no move, a landed one has one, or a move leaves the
-        lattice (a resolver bug: there are no holds and no exits).
+        lattice (a resolver bug: there are no exits).
     """
     nbrs = scenario.lattice.neighbours
     dests = scenario.destinations
@@ -161,12 +163,12 @@ def step(
             arrived.append(None)
             headings.append(None)
             continue
-        if d is None or not 0 <= d < 6 or nbrs[p * 6 + d] == NO_VERTEX:
+        if d is None or not 0 <= d <= HOLD or (d != HOLD and nbrs[p * 6 + d] == NO_VERTEX):
             raise InvalidMoveError(
                 f"aircraft {k} at {scenario.lattice.coords[p]} was given move {d}, "
                 "which is not a lattice edge"
             )
-        if k in delayed:
+        if d == HOLD or k in delayed:
             arrived.append(p)
             headings.append(state.headings[k])
             continue

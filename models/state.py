@@ -14,9 +14,15 @@ from .lattice import Lattice
 from .navigation import initial_table
 from .traffic import Configuration
 
-__all__ = ["Scenario", "State", "Moves", "initial_state"]
+__all__ = ["Scenario", "State", "Moves", "HOLD", "initial_state"]
 
-#: One direction per aircraft for the coming step; ``None`` for an aircraft not airborne.
+#: The move that keeps an aircraft on its vertex for one step, keeping its heading (SPEC §11).
+#: Directions are ``0..5``, so a hold is the seventh move value; compiled engines use the
+#: same integer, which is why it is not a string here (a plug-in answers ``"hold"``, §12).
+HOLD = 6
+
+#: One move per aircraft for the coming step: a direction ``0..5`` or :data:`HOLD`;
+#: ``None`` for an aircraft not airborne.
 Moves = tuple["int | None", ...]
 
 

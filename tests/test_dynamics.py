@@ -85,3 +85,18 @@ def test_loss_after_fuel_is_a_late_fuel_emergency():
 def test_initial_heading_is_the_first_nominal_move():
     sc, _ = scenario_at(HEX3, [((0, 0), "W", (1, 1))])
     assert initial_state(sc).headings == (D["E"],)  # tie at 30°: clockwise
+
+
+def test_a_hold_keeps_vertex_and_heading_is_entered_by_nobody_and_swaps_with_nobody():
+    from models.state import HOLD
+
+    # 0 holds at (0,0) heading NE; 1 moves W from (1,0) into it: a vertex loss, not an edge one.
+    sc, st = scenario_at(HEX3, [((0, 0), "NE", (3, 0)), ((1, 0), "W", (-3, 0))])
+    res = step(sc, st, (HOLD, D["W"]), 0)
+    assert [(l.kind, l.vertex) for l in res.losses] == [("vertex", HEX3.vertex(0, 0))]
+    assert res.headings[0] == D["NE"] and res.arrived[0] == HEX3.vertex(0, 0)
+    # A hold next to a mover that goes elsewhere loses nothing and costs one step of time.
+    res = step(sc, st, (HOLD, D["E"]), 0)
+    assert res.losses == () and res.state.positions[0] == HEX3.vertex(0, 0)
+    with pytest.raises(InvalidMoveError):
+        step(sc, st, (HOLD + 1, D["E"]), 0)
