@@ -207,8 +207,9 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
     if o.smt_search is not None and o.smt_search not in SMT_SEARCHES:
         raise OptionError(spell(f"{{smt_search}} must be one of {', '.join(SMT_SEARCHES)}, not {o.smt_search!r}",
                                 spelling))
-    if not isinstance(o.engine, str) or not isinstance(o.resolver, str):
-        raise OptionError(spell("{engine} and {resolver} are names (strings)", spelling))
+    if not isinstance(o.engine, str) or not (isinstance(o.resolver, str) or _resolver_object(o.resolver)):
+        raise OptionError(spell("{engine} is a name, {resolver} a name or a resolver object (a plug-in instance with "
+                                "decide(view), docs/plugins.md)", spelling))
     if o.max_traces is not None and o.traces is None:
         raise OptionError(spell("{max_traces} limits {traces}: give {traces:DIR} too", spelling))
     if o.seed is not None and o.sample is None and not o.smc:
@@ -284,10 +285,22 @@ def _lattice(spec):
     raise OptionError(f"lattice must be a spec such as 'hex:2', a vertex file or a Lattice, not {type(spec).__name__}")
 
 
+def _resolver_object(value: Any) -> bool:
+    """Whether ``resolver=`` is an object, not a name: a :class:`~resolvers.base.Resolver` or
+    a plug-in instance (anything with a ``decide`` method, SPEC §12)."""
+    return not isinstance(value, str) and callable(getattr(value, "decide", None))
+
+
 def _resolver(o: SafetyOptions):
+    from resolvers.base import Resolver
+    from resolvers.plugin import wrap_plugin
     from resolvers.registry import make_resolver
     from resolvers.rules import RightOfWay, load_rules
 
+    if _resolver_object(o.resolver):  # SPEC §12: an instance, checked like a named plug-in
+        if o.rules is not None:
+            raise OptionError("rules are for the implicit resolver, not a resolver object")
+        return o.resolver if isinstance(o.resolver, Resolver) else wrap_plugin(o.resolver)
     options: dict[str, Any] = {}
     if isinstance(o.rules, RightOfWay):
         options["rules"] = o.rules
@@ -585,7 +598,9 @@ def check_safety(n: int = 3, **options: Any) -> SafetyReport:
     fuel emergency: ``check-safety`` as a function.
 
     Keyword-only options are those of :class:`SafetyOptions` (the command's long options
-    with underscores): ``lattice="hex:2"``, ``resolver="implicit"``, ``rules=None``,
+    with underscores): ``lattice="hex:2"``, ``resolver="implicit"`` (a built-in name, a plug-in
+    named ``module:Class``, ``path/to/file.py:Class`` or by its entry point, or a plug-in
+    instance: SPEC §12, docs/plugins.md), ``rules=None``,
     ``fuel=20``, ``min_len=4``, ``engine="auto"``, ``sample=None``, ``seed=None``,
     ``workers=None``, ``scheduler=None``, ``store=None``, ``results=None``, ``traces=None``,
     ``max_traces=None`` (5), ``all_priorities=False``, ``oracle=False``, ``solver=None``,
@@ -767,7 +782,7 @@ def _summary(o, lattice, space, resolver, choice, report, traces, oracle, starte
     return {
         "lattice": lattice.spec,
         "n": o.n,
-        "resolver": o.resolver,
+        "resolver": o.resolver if isinstance(o.resolver, str) else resolver.name,
         "fuel": o.fuel,
         "min_len": o.min_len,
         **_metrics(report.tally, margins=bool(o.margins)),
@@ -820,7 +835,7 @@ def _all_priorities_summary(o, report, traces, space, started: float) -> dict:
     return {
         "lattice": space.lattice.spec,
         "n": o.n,
-        "resolver": o.resolver,
+        "resolver": o.resolver if isinstance(o.resolver, str) else resolver.name,
         "fuel": o.fuel,
         "all_priorities": True,
         "configurations": a["configurations"],

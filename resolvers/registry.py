@@ -50,11 +50,22 @@ def make_resolver(name: str, **options: Any) -> Resolver:
     ResolverError
         For an unknown name or a missing optional dependency.
     """
+    if not isinstance(name, str):
+        raise ResolverError(f"a resolver is named by a string, not {type(name).__name__}")
     try:
         entry = RESOLVERS[name]
     except KeyError:
+        from .plugin import is_plugin_spec, load_plugin, plugin_names
+
+        plugins = plugin_names()
+        if is_plugin_spec(name) or name in plugins:  # SPEC §12: module:Class, file.py:Class, entry point
+            if options:
+                raise ResolverError(f"the plug-in {name} is built with no arguments: it takes no option "
+                                    f"{next(iter(options))!r}") from None
+            return load_plugin(name)
         raise ResolverError(
-            f"unknown resolver {name!r} (available: {', '.join(resolver_names())})"
+            f"unknown resolver {name!r} (available: {', '.join(resolver_names() + plugins)}; or a plug-in "
+            "module:Class or path/to/file.py:Class, docs/plugins.md)"
         ) from None
     for mod in entry.requires:
         try:

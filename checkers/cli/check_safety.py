@@ -11,6 +11,7 @@ from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, 
 from models.errors import OptionError
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
+from resolvers.plugin import RECHECK_ONE_IN
 from resolvers.registry import RESOLVERS
 
 from checkers.api import SafetyOptions, disturbance_from, record_json, run_safety
@@ -94,7 +95,13 @@ def build_parser() -> Parser:
         "--resolver",
         default="implicit",
         metavar="NAME",
-        help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit)",
+        help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit), or a plug-in (SPEC §12, "
+             "docs/plugins.md): module:Class, path/to/file.py:Class or a name in the entry-point group "
+             f"aam_verify.resolvers. A plug-in runs on the explicit and simulate engines (auto picks explicit; "
+             f"kernel, smt and spin refuse it); it is asked once per distinct state, and one state in "
+             f"{RECHECK_ONE_IN} (a fixed sample: those whose key hashes to 0 mod {RECHECK_ONE_IN}) is asked twice. "
+             "A plug-in error (a move off the lattice, a missing or extra aircraft, a bad value, an exception in "
+             "decide, two answers for one state) is one line, exit 2",
     )
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON) for the implicit resolver")
     p.add_argument("--fuel", type=fuel_value, default=20, metavar="F",

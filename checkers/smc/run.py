@@ -263,7 +263,8 @@ def run_smc(*, options, smc: SmcOptions, space, resolver, disturbance, spelling=
     else:
         verdict = VIOLATION if los_total + fe_total else HOLDS
     summary = {
-        "lattice": lattice.spec, "n": o.n, "resolver": o.resolver, "fuel": o.fuel, "min_len": o.min_len,
+        "lattice": lattice.spec, "n": o.n, "fuel": o.fuel, "min_len": o.min_len,
+        "resolver": o.resolver if isinstance(o.resolver, str) else resolver.name,
         **{k: v for k, v in tally.metrics().items() if k not in ("min_distance", "min_distance_count")},
         "elapsed_seconds": time.perf_counter() - started,
         "vertices": lattice.size, "engine": engine, "verdict": verdict if complete else "interrupted",

@@ -46,7 +46,7 @@ from models.disturbance import DisturbedRun, fly
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION, Run, simulate
 from models.errors import AAMError, TraceError
 from models.lattice import MAX_VERTICES, Lattice, parse_lattice
-from models.state import Scenario, State, initial_state
+from models.state import HOLD, Scenario, State, initial_state
 from models.traffic import Configuration, FlightPlan
 
 from checkers.atomic import write_text
@@ -497,8 +497,9 @@ def _parse_decisions(decisions: Any, n: int, source: str) -> None:
             if not isinstance(rec, dict):
                 raise TraceError(f"{source}: decisions[{t}].aircraft[{k}] is not an object")
             move = rec.get("move")
-            if isinstance(move, bool) or not isinstance(move, int) or not 0 <= move < 6:
-                raise TraceError(f"{source}: decisions[{t}].aircraft[{k}].move {move!r} is not a direction 0..5")
+            if isinstance(move, bool) or not isinstance(move, int) or not 0 <= move <= HOLD:
+                raise TraceError(f"{source}: decisions[{t}].aircraft[{k}].move {move!r} is not a direction 0..5 "
+                                 f"or {HOLD} (a hold, SPEC §11)")
 
 
 def _parse_start(start: Any, lattice: Lattice, n: int, source: str) -> State:

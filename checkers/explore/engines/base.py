@@ -50,7 +50,7 @@ from resolvers.base import Resolver
 from checkers.interrupts import ChunkInterrupts  # noqa: F401 - re-exported: the engines' name for it
 from checkers.results import ConfigResult, Tally
 
-__all__ = ["margin_refusal", "Request", "Report", "ReadyTrace", "Engine", "ENGINES", "BUILTIN", "Recorder", "register",
+__all__ = ["margin_refusal", "plugin_refusal", "Request", "Report", "ReadyTrace", "Engine", "ENGINES", "BUILTIN", "Recorder", "register",
            "engine_named", "engine_options", "load_builtin", "choose", "EngineChoice", "HOLDS", "VIOLATION", "UNKNOWN",
            "EXPLORER_MAX_CONFIGURATIONS", "OPTION_NAMES", "spell", "ChunkInterrupts"]
 
@@ -171,6 +171,16 @@ def margin_refusal(request: "Request", engine: str) -> str | None:
         return f"the {engine} encoding knows lattice separation only, not the {{min_distance}} rule"
     if request.margins:
         return f"the {engine} encoding does not measure {{margins}} (min_distance)"
+    return None
+
+
+def plugin_refusal(request: "Request", engine: str) -> str | None:
+    """The refusal of an engine that encodes the built-in rules, asked to run a plug-in (SPEC §12)."""
+    from resolvers.plugin import PluginResolver
+
+    if isinstance(request.resolver, PluginResolver):
+        return (f"the {engine} encodes the built-in rule tables, and a plug-in resolver ({request.resolver_name}) "
+                "decides in Python code it cannot translate: use the explicit or simulate engine")
     return None
 
 

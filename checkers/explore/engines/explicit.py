@@ -49,7 +49,7 @@ class ExplicitEngine(Engine):
             return None  # no other engine explores every order
         if not request.local:
             return "{store}, {scheduler} or {workers} ask for the campaign layer"
-        if fast_batch(request.lattice, request.resolver, request.n) is None:
+        if fast_batch(request.lattice, request.resolver, request.n) is None and not _memoised(request):
             return f"no vectorised step for the {request.resolver_name} resolver: no faster than simulate"
         return too_big(request)
 
@@ -130,6 +130,14 @@ class ExplicitEngine(Engine):
             bar.close()
         figures = stats.as_dict()
         return recorder.report(complete=complete, stats={"explorer": figures})
+
+
+def _memoised(request: Request) -> bool:
+    """A plug-in resolver (SPEC §12) memoises its decisions per view: the explorer asks it once
+    per distinct state, where the simulator would ask the memo once per step."""
+    from resolvers.plugin import PluginResolver
+
+    return isinstance(request.resolver, PluginResolver) and too_big(request) is None
 
 
 register(ExplicitEngine())

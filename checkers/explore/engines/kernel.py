@@ -35,6 +35,7 @@ from checkers.explore.engines.base import (
     Recorder,
     Report,
     Request,
+    plugin_refusal,
     register,
 )
 from checkers.progress import progress_bar
@@ -68,7 +69,7 @@ class KernelEngine(Engine):
     def refuses(self, request: Request) -> str | None:
         from checkers.explore import kernel
 
-        why = exclusive_options(request) or kernel.refuses(
+        why = exclusive_options(request) or plugin_refusal(request, "compiled kernel") or kernel.refuses(
             resolver=request.resolver, lattice=request.lattice, n=request.n, space_size=request.space.count, fuel=request.fuel)
         if why is None and request.disturbance is not None:
             from checkers.explore.engines._kernel_disturbance import refuses_request

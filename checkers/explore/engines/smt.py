@@ -11,7 +11,7 @@ against the model) goes to ``Report.runs`` for the trace writer.  z3 is imported
 
 from __future__ import annotations
 
-from checkers.explore.engines.base import (HOLDS, UNKNOWN, VIOLATION, Engine, OnResult, Report, Request, margin_refusal,
+from checkers.explore.engines.base import (HOLDS, UNKNOWN, VIOLATION, Engine, OnResult, Report, Request, margin_refusal, plugin_refusal,
                                             register)
 from checkers.interrupts import is_interrupt
 from checkers.progress import progress
@@ -40,6 +40,8 @@ class SmtEngine(Engine):
 
     def refuses(self, request: Request) -> str | None:
         search = request.options.get("smt_search") or "configurations"
+        if (why := plugin_refusal(request, "Z3 encoding")) is not None:
+            return why
         if request.resolver_name != "implicit":
             return f"encodes the implicit resolver only, not {request.resolver_name!r}"
         if (why := margin_refusal(request, "SMT")) is not None:

@@ -34,6 +34,7 @@ from checkers.explore.engines.base import (
     Report,
     Request,
     margin_refusal,
+    plugin_refusal,
     register,
 )
 
@@ -60,6 +61,8 @@ class SpinEngine(Engine):
     def refuses(self, request: Request) -> str | None:
         from checkers.explore.spin.promela import NONE
 
+        if (why := plugin_refusal(request, "Promela model")) is not None:
+            return why
         if request.resolver_name != "implicit" or not hasattr(request.resolver, "rules"):
             return f"encodes the implicit resolver only, not {request.resolver_name!r}"
         if request.resolver.rules.lookahead != 1:
