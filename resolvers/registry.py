@@ -18,7 +18,7 @@ from models.errors import ResolverError
 
 from .base import Resolver
 
-__all__ = ["register", "make_resolver", "resolver_names", "RESOLVERS"]
+__all__ = ["register", "make_resolver", "as_resolver", "resolver_names", "RESOLVERS"]
 
 
 @dataclass(frozen=True)
@@ -81,6 +81,25 @@ def make_resolver(name: str, **options: Any) -> Resolver:
             raise ResolverError(f"resolver {name!r} does not take the option {key!r}")
     _check_types(name, cls, options)
     return cls(**options)
+
+
+def as_resolver(value: Any) -> Resolver:
+    """A :class:`~resolvers.base.Resolver` from what a user may hand the testing kit or the API:
+    a resolver (returned as it is), a name or plug-in spec (:func:`~resolvers.registry.make_resolver`)
+    or a plug-in instance (:func:`~resolvers.plugin.wrap_plugin`).
+
+    Raises
+    ------
+    ResolverError
+        For an unknown name, a plug-in that does not load, or an object without ``decide``.
+    """
+    if isinstance(value, Resolver):
+        return value
+    if isinstance(value, str):
+        return make_resolver(value)
+    from .plugin import wrap_plugin
+
+    return wrap_plugin(value)
 
 
 def _check_types(name: str, cls: type, options: dict[str, Any]) -> None:

@@ -103,7 +103,7 @@ def _plain_tally(plugin, n):
     return counts, flown_of, ratio_sum, aircraft
 
 
-@pytest.mark.parametrize("n", [2, 3])
+@pytest.mark.parametrize("n", [2, pytest.param(3, marks=pytest.mark.slow)])  # N = 3: ~10-17 s
 def test_example_counts_equal_its_plain_loop(example, n, tmp_path):
     counts, outcome_of, ratio_sum, aircraft = _plain_tally(example.plugin, n)
     assert sum(counts.values()) == {2: 1_050, 3: 13_840}[n]
@@ -403,3 +403,115 @@ def test_traces_name_the_plugin_and_replay(tmp_path, capsys, monkeypatch):
     assert any(a and a["move"] == 6 for d in doc["decisions"] for a in d["aircraft"])  # a hold recorded
     monkeypatch.chdir(tmp_path)  # another directory: the absolute path still finds the plug-in
     assert check_trace_main([str(files[0])]) == 0
+
+
+# -- the other commands ---------------------------------------------------------------------------
+def test_check_probability_at_p_zero_is_the_fraction_that_loses_separation(capsys):
+    """With p = 0 no aircraft is ever delayed: mean P(LoS) is the perfect world's LoS fraction."""
+    from fractions import Fraction
+
+    from checkers.cli.check_probability import main as check_probability_main
+
+    code = check_probability_main(["--no-progress", "--json", "--n", "2", "--resolver", EXAMPLE, "--p-delay", "0",
+                                   "--sample", "30", "--seed", "7"])
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 0 and summary["configurations"] == 30 and summary["decided"] == 30, summary
+    records = list(check_safety(n=2, resolver=EXAMPLE, sample=30, seed=7).records())
+    los = sum(r["outcome"] == "loss_of_separation" for r in records)
+    assert len(records) == 30 and los > 0
+    assert summary["p_loss_of_separation"] == pytest.approx(Fraction(los, 30), abs=1e-15)
+    assert summary["p_fuel_emergency"] == 0
+
+
+def test_show_trace_text_explain_and_picture(tmp_path, capsys):
+    from checkers.cli.show_trace import main as show_trace_main
+
+    check_safety(n=2, resolver=EXAMPLE, traces=str(tmp_path / "t"), max_traces=1)
+    trace = sorted((tmp_path / "t").glob("*.json"))[0]
+    assert show_trace_main([str(trace), "--explain"]) == 0
+    out = capsys.readouterr().out
+    assert "GiveWayByHovering" in out and "LOSS OF SEPARATION" in out
+    assert show_trace_main([str(trace), "-o", str(tmp_path / "p.svg")]) == 0
+    assert (tmp_path / "p.svg").stat().st_size > 1000
+
+
+def test_export_scenario_builds_the_plugin_run(tmp_path, capsys):
+    """export-scenario (BlueSky's .scn) builds the plug-in's run; a hover is refused until the
+    BlueSky export flies holds (issue 28's holds part), with one line."""
+    from checkers.cli.export_scenario import main as export_main
+
+    _write(tmp_path, """
+        class Nominal:
+            def decide(self, view):
+                return {a.index: view.nominal(a.index) for a in view.aircraft}
+    """)
+    out = tmp_path / "c.scn"
+    assert export_main(["--n", "2", "--index", "81", "--resolver", f"{tmp_path / 'mine.py'}:Nominal",
+                        "-o", str(out)]) == 0
+    assert "CRE" in out.read_text()
+    capsys.readouterr()
+    code = export_main(["--n", "2", "--index", "81", "--resolver", EXAMPLE, "-o", str(tmp_path / "h.scn")])
+    err = capsys.readouterr().err
+    assert code in (0, 2)
+    if code == 2:
+        assert len(err.strip().splitlines()) == 1 and "hover" in err
+
+
+def test_testing_kit_takes_a_plugin():
+    from hypothesis import given, settings
+
+    from checkers.testing.exhaustive import violating_indices
+    from checkers.testing.properties import assert_moves_are_edges
+    from checkers.testing.strategies import reachable_states
+
+    report = violating_indices(EXAMPLE, parse_lattice("hex:2"), 2)
+    assert report.count == 66 and report.violations["loss_of_separation"][0] == 81
+    checked = []
+
+    @settings(max_examples=10, deadline=None, database=None)
+    @given(reachable_states(EXAMPLE, parse_lattice("hex:2"), 3))
+    def moves_are_edges(reached):
+        scenario, state = reached
+        assert_moves_are_edges(EXAMPLE, scenario, state)
+        checked.append(state)
+
+    moves_are_edges()
+    assert len(checked) == 10
+
+
+@pytest.mark.slow
+def test_compare_resolvers_runs_a_plugin_beside_the_builtins(tmp_path):
+    from checkers.cli.compare_resolvers import main as compare_main
+
+    out = tmp_path / "rep"
+    code = compare_main(["--n", "2", "-o", str(out), "--no-oracle", "--mip-sample", "0", "--no-variants",
+                         "--no-fuel-curve", "--slow-sample", "10", "--no-progress", "--plugin", EXAMPLE])
+    assert code in (0, 1)
+    index = (out / "index.md").read_text()
+    row = next(line for line in index.splitlines() if line.startswith(f"| {EXAMPLE} | 2 |"))
+    assert "| 1,050 | 984 | 66 |" in row
+    assert list((out / "traces").glob("*GiveWayByHovering-n2/loss_of_separation-00000081.json"))
+
+
+def test_compare_resolvers_refuses_a_plugin_that_does_not_load(tmp_path, capsys):
+    from checkers.cli.compare_resolvers import main as compare_main
+
+    code = compare_main(["--n", "2", "-o", str(tmp_path / "rep"), "--plugin", "nowhere.py:R"])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "no file nowhere.py" in err
+    assert not (tmp_path / "rep").exists()
+
+
+@pytest.mark.slow
+def test_replay_bluesky_flies_a_plugin(tmp_path, capsys):
+    pytest.importorskip("bluesky")
+    from checkers.cli.replay_bluesky import main as replay_main
+
+    _write(tmp_path, """
+        class Nominal:
+            def decide(self, view):
+                return {a.index: view.nominal(a.index) for a in view.aircraft}
+    """)
+    code = replay_main(["--n", "2", "--index", "81", "--resolver", f"{tmp_path / 'mine.py'}:Nominal", "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 1 and report["bluesky_los_pairs"] == [[0, 1]]

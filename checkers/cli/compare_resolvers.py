@@ -31,6 +31,7 @@ from checkers.cli.common import FUEL_HELP, fuel_value
 from checkers.report.claims import RunSummary, evaluate_claims, render_report
 from checkers.report.compare import (
     ROBUSTNESS_RESOLVERS,
+    Spec,
     default_specs,
     oracle_records,
     plain_mip_seconds,
@@ -129,6 +130,10 @@ def build_parser() -> Parser:
                         "one delay and to one non-compliant aircraft (SPEC §10; see the costs above)")
     p.add_argument("--robustness-sample", type=sample_size, default=2000, metavar="K",
                    help="configurations per robustness row where a space has more (default 2000; 'all': exhaustive)")
+    p.add_argument("--plugin", action="append", default=[], metavar="SPEC",
+                   help="a resolver plug-in to run beside the built-in ones (repeatable; SPEC §12, docs/plugins.md): "
+                        "module:Class, path/to/file.py:Class or an entry-point name of aam_verify.resolvers; "
+                        "exhaustive at every --n by the simulator, in the table of variants")
     p.add_argument("--note", action="append", default=[], metavar="TEXT",
                    help="a note for the report's Notes section (repeatable): the machine, the occasion")
     p.add_argument("--workers", type=positive_int, metavar="K", help="local worker processes (default: every local core)")
@@ -155,6 +160,11 @@ def _main(argv: list[str] | None = None) -> int:
         from checkers.probability.base import parse_probabilities
 
         p_delay = parse_probabilities(args.p_delay)
+    from resolvers.registry import make_resolver
+
+    # A plug-in is loaded now (a load error is one line before anything is written); the
+    # campaigns name it as traces do (a file's path made absolute).
+    plugins = [(spec, make_resolver(spec).name) for spec in args.plugin]
     # Everything is checked before anything is created: a refused run leaves no report
     # directory and no store behind.
     out = check_output_dir(args.output, option="-o")
@@ -178,6 +188,7 @@ def _main(argv: list[str] | None = None) -> int:
     oracle_workers = args.workers or local_cores()
     specs = default_specs(ns, slow_sample=args.slow_sample, variants=args.variants, large_ns=large,
                           large_sample=args.large_sample)
+    specs += [Spec(label=label, resolver=name, n=n, group="plugin") for n in ns for label, name in plugins]
     # One numbered bar per step, so a newcomer sees how far the whole report is.
     steps = (len(ns) if args.oracle else 0) + (len(ns) if args.mip_sample > 0 else 0) + len(specs) \
         + (len(ns) if fuels else 0) + (len(ns) * len(ROBUSTNESS_RESOLVERS) if args.robustness else 0)

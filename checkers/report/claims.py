@@ -425,7 +425,7 @@ def _render(files: AtomicFiles, runs: Sequence[RunSummary], *, ns: Sequence[int]
         lines.append(f"| {r.label} | {r.n} | {o.get('set', r.set)} | {o['compared']:,} | {_num(o['gap_mean'])} | {o['gap_max']} | "
                      f"{_num(o['ratio_mean'])} | {o['at_optimum']:,} | {s['optimal']:,} / {s['infeasible']:,} / {s['unknown']:,} | "
                      f"{len(o['errors'])} |")
-    variants = [r for r in runs if r.group in ("variant", "large")]
+    variants = [r for r in runs if r.group in ("variant", "large", "plugin")]  # a plug-in (SPEC §12) beside them
     if variants:
         lines += ["", "## Rule-set variants and larger N", "", context.get("variants_note", ""), "", _OUTCOME_HEAD]
         lines += [_outcomes_row(r, files.directory) for r in variants]

@@ -10,6 +10,8 @@ line is :mod:`checkers.cli.compare_resolvers`.
 
 from __future__ import annotations
 
+import re
+
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Sequence
@@ -60,6 +62,7 @@ class Spec:
     @property
     def slug(self) -> str:
         name = self.label.replace(" ", "-").replace("(", "").replace(")", "").replace(",", "")
+        name = re.sub(r"[^A-Za-z0-9_.-]+", "-", name).strip("-.")  # a plug-in's path and ':' (SPEC §12)
         return f"{name}-n{self.n}"
 
 

@@ -29,6 +29,7 @@ from models.lattice import Lattice
 from models.state import Scenario
 from models.traffic import ConfigurationSpace
 from resolvers.base import Resolver
+from resolvers.registry import as_resolver
 
 from checkers.testing.properties import _fail, _rules_name, _run_trace
 
@@ -57,6 +58,7 @@ def violating_indices(resolver: Resolver, lattice: Lattice, n: int, *, fuel: int
     a batch decision (the implicit rules with ``lookahead = 1``), else a slower one with the
     same results.  A faster engine registered later (the compiled kernel) is used as is.
     """
+    resolver = as_resolver(resolver)  # a name, a plug-in spec or instance too (SPEC §12)
     from checkers.explore.engines.base import Request, choose
 
     space = ConfigurationSpace(lattice, n, min_len=min_len)
@@ -85,6 +87,7 @@ def shortest_counterexample(
     max_replays: int = 5000,
 ) -> Run | None:
     """The violating run of ``report`` with the fewest steps (ties: the lowest index)."""
+    resolver = as_resolver(resolver)  # a name, a plug-in spec or instance too (SPEC §12)
     space = ConfigurationSpace(lattice, report.n, min_len=min_len)
     indices = sorted({i for v in report.violations.values() for i in v})[:max_replays]
     best: tuple[int, int, Run] | None = None
@@ -117,6 +120,7 @@ def assert_exhaustively_safe(
     PropertyFailure
         At the smallest failing N, with its shortest counterexample as a trace.
     """
+    resolver = as_resolver(resolver)  # a name, a plug-in spec or instance too (SPEC §12)
     reports = []
     for n in range(min_n, max_n + 1):
         try:

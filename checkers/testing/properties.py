@@ -40,6 +40,7 @@ from models.lattice import DIRECTION_NAMES
 from models.navigation import nav_table
 from models.state import Moves, Scenario, State, initial_state
 from resolvers.base import Resolver
+from resolvers.registry import as_resolver
 from resolvers.rules import RightOfWay
 
 from checkers.traces.format import run_to_trace, write_trace
@@ -194,6 +195,7 @@ def assert_keeps_separation(
     PropertyFailure
         With the run as a trace.  Cost: one simulation, :math:`O(T·N^2)`.
     """
+    resolver = as_resolver(resolver)  # a name, a plug-in spec or instance too (SPEC §12)
     run, start = _run(resolver, scenario, state, max(fuel, steps or 0))
     los = run.los
     if los is None or (steps is not None and los.t > steps):
@@ -231,6 +233,7 @@ def assert_moves_are_edges(
     ``show-trace`` draws it, and replaying it reproduces the resolver's bug as an
     :class:`~models.errors.InvalidMoveError`.  Cost: one decision.
     """
+    resolver = as_resolver(resolver)  # a name, a plug-in spec or instance too (SPEC §12)
     moves = resolver.decide(scenario, state)
     problem = _bad_move(scenario, state, moves)
     if problem is None:
@@ -285,6 +288,7 @@ def assert_no_livelock_within(
     A repetition is a livelock (the resolver is deterministic, so the run cycles for
     ever); the trace's violation gives the cycle's start.  Cost: one simulation.
     """
+    resolver = as_resolver(resolver)  # a name, a plug-in spec or instance too (SPEC §12)
     run, start = _run(resolver, scenario, state, fuel)
     if run.cycle_start is None or run.end_t > steps:
         return
@@ -310,6 +314,7 @@ def assert_safe(
 
     Cost: one simulation.
     """
+    resolver = as_resolver(resolver)  # a name, a plug-in spec or instance too (SPEC §12)
     run, start = _run(resolver, scenario, state, fuel)
     if run.outcome == SAFE:
         return
@@ -340,6 +345,7 @@ def assert_not_worse_than_optimal(
 
     Cost: one simulation and one optimum (shortest-path shortcuts first, a MIP at worst).
     """
+    resolver = as_resolver(resolver)  # a name, a plug-in spec or instance too (SPEC §12)
     from resolvers.strategic import INFEASIBLE, OPTIMAL, strategic_optimum
 
     optimum = strategic_optimum(scenario.lattice, scenario.configuration, fuel=fuel, solver=solver, time_limit=time_limit)

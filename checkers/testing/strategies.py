@@ -54,6 +54,7 @@ from models.lattice import Lattice, hex_lattice, para_lattice
 from models.state import Scenario, State
 from models.traffic import Configuration, ConfigurationSpace, FlightPlan
 from resolvers.base import Resolver
+from resolvers.registry import as_resolver
 from resolvers.rules import DEFAULT_RULES, GIVE_WAY, HEAD_ON, STAND_ON, RightOfWay
 
 from checkers.testing.properties import Conflict
@@ -388,6 +389,7 @@ def reachable_states(
     loss of separation yet).  ``t`` shrinks towards 0, the initial state.
     Cost: one simulation per draw, :math:`O(T·N^2)`.
     """
+    resolver = as_resolver(resolver)  # a name, a plug-in spec or instance too (SPEC §12)
     scen = scenarios(lattice, n, min_len=min_len, any_priorities=any_priorities)
 
     @st.composite
