@@ -433,6 +433,8 @@ def test_show_trace_text_explain_and_picture(tmp_path, capsys):
     assert "GiveWayByHovering" in out and "LOSS OF SEPARATION" in out
     assert show_trace_main([str(trace), "-o", str(tmp_path / "p.svg")]) == 0
     assert (tmp_path / "p.svg").stat().st_size > 1000
+    assert show_trace_main([str(trace), "--html", str(tmp_path / "v.html")]) == 0  # the viewer
+    assert "holds at (0,1)" in (tmp_path / "v.html").read_text()
 
 
 def test_export_scenario_builds_the_plugin_run(tmp_path, capsys):

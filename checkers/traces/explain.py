@@ -19,6 +19,7 @@ from typing import Any
 
 from models.errors import TraceError
 from models.lattice import DIRECTION_NAMES
+from models.state import HOLD
 
 __all__ = ["aircraft_text", "delays_at", "disturbance_lines", "disturbance_text", "explain", "explain_document",
            "noncompliant_aircraft", "plain_words", "run_decisions", "step_text", "turn_name", "violation_lines",
@@ -77,12 +78,16 @@ def _p(xy) -> str:
 
 
 def _d(direction: int | None) -> str:
+    if direction == HOLD:  # SPEC §11: a decided hover
+        return "hold"
     return "-" if direction is None else DIRECTION_NAMES[direction]
 
 
 def _target(xy, direction: int) -> list[int]:
     from models.lattice import DIRECTIONS
 
+    if direction == HOLD:  # a hold stays on its vertex (SPEC §11)
+        return list(xy)
     dq, dr = DIRECTIONS[direction]
     return [xy[0] + dq, xy[1] + dr]
 
@@ -215,7 +220,10 @@ def aircraft_text(doc: dict, t: int, k: int) -> str:
         lines.append(f"plan {plan['which']} (status {plan['status']}, by {plan['method']}), total {plan['flown']}")
         if rec.get("path"):
             lines.append("path " + " → ".join(_p(v) for v in rec["path"]))
-    lines.append(f"moves {_d(rec['move'])} to {_p(to)}" + (" and lands" if _lands(doc, k, to) else ""))
+    if rec["move"] == HOLD:
+        lines.append(f"holds at {_p(to)}")
+    else:
+        lines.append(f"moves {_d(rec['move'])} to {_p(to)}" + (" and lands" if _lands(doc, k, to) else ""))
     return "\n".join(lines)
 
 
