@@ -28,7 +28,7 @@ import importlib.util
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, NamedTuple
 
 from models.errors import ResolverError
 from models.lattice import NO_VERTEX, Lattice
@@ -59,10 +59,11 @@ class PluginError(ResolverError):
 Vertex = tuple[int, int]
 
 
-@dataclass(frozen=True, slots=True)
-class Aircraft:
+class Aircraft(NamedTuple):
     """One airborne aircraft as a plug-in sees it: ``index`` (its fixed identity), ``position``
-    and ``destination`` as ``(q, r)`` tuples of ints, ``heading`` ``0..5`` (SPEC §3)."""
+    and ``destination`` as ``(q, r)`` tuples of ints, ``heading`` ``0..5`` (SPEC §3).
+
+    Read-only (a named tuple: built once per view at the cost of a tuple)."""
 
     index: int
     position: Vertex
@@ -74,11 +75,12 @@ class LatticeView:
     """The lattice as a plug-in sees it: ``vertices`` (a frozenset of ``(q, r)``), ``step(v, d)``
     and ``dist(u, v)``.  Built once per lattice; it holds no state a plug-in could change."""
 
-    __slots__ = ("_lattice", "_vertices")
+    __slots__ = ("_lattice", "_vertices", "_ids")
 
     def __init__(self, lattice: Lattice) -> None:
         self._lattice = lattice
         self._vertices = frozenset(lattice.coords)
+        self._ids = {c: v for v, c in enumerate(lattice.coords)}
 
     @property
     def vertices(self) -> frozenset[Vertex]:
@@ -87,11 +89,10 @@ class LatticeView:
 
     def _id(self, v: Any) -> int:
         try:
-            q, r = v
-            vid = self._lattice.vertex(int(q), int(r))
-        except (TypeError, ValueError, KeyError):
+            vid = self._ids.get(v if type(v) is tuple else tuple(v))
+        except TypeError:  # not a sequence, or unhashable members
             vid = None
-        if vid is None or vid < 0:
+        if vid is None:
             raise ValueError(f"{v!r} is not a vertex of the lattice")
         return vid
 
@@ -236,18 +237,31 @@ class PluginResolver(Resolver):
 
     def _checked(self, lattice: Lattice, key: Key, raw: Any, where: _Where) -> tuple[tuple[int, int], ...]:
         """The answer as ``(index, move)`` in priority order, or the plug-in error it is."""
-        if not isinstance(raw, Mapping):
+        if type(raw) is not dict and not isinstance(raw, Mapping):  # the ABC check is slow: dict first
             return self._fail(where, "every aircraft", f"decide returned {_short(raw)}, not a mapping from index to move")
-        wanted = [k for k, *_ in key]
-        for k in raw:
-            if k not in wanted or isinstance(k, bool):
-                return self._fail(where, f"aircraft {k!r}", "an extra aircraft in the answer (not airborne)")
+        if len(raw) != len(key):
+            wanted = {k for k, *_ in key}
+            for k in raw:
+                if k not in wanted or isinstance(k, bool):
+                    return self._fail(where, f"aircraft {k!r}", "an extra aircraft in the answer (not airborne)")
+        else:  # as many keys as aircraft: an extra key means a missing one too; say which is extra
+            for k, *_ in key:
+                if k not in raw:
+                    wanted = {k for k, *_ in key}
+                    extra = next((x for x in raw if x not in wanted or isinstance(x, bool)), None)
+                    if extra is not None:
+                        return self._fail(where, f"aircraft {extra!r}", "an extra aircraft in the answer (not airborne)")
         moves = []
         nbrs = lattice.neighbours
         for k, p, _, _ in key:
             if k not in raw:
                 return self._fail(where, f"aircraft {k}", "missing from the answer")
             value = raw[k]
+            if type(value) is int and 0 <= value <= 5:  # the common case, before the slower checks
+                if nbrs[p * 6 + value] == NO_VERTEX:
+                    return self._fail(where, f"aircraft {k}", f"move {value} from {lattice.coords[p]} is off the lattice")
+                moves.append((k, value))
+                continue
             if isinstance(value, str) and value == HOLD_ANSWER:
                 moves.append((k, HOLD))
                 continue
