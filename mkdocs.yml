@@ -57,6 +57,7 @@ nav:
       - Formats: formats.md
       - Campaigns at scale: campaigns.md
       - The testing kit: testing-kit.md
+      - Your own resolver (plug-ins): plugins.md
   - Results:
       - Findings: findings.md
       - Resolver comparison (report): report/index.md

@@ -152,6 +152,23 @@ def test_three_ways_of_naming_give_the_same_resolver(monkeypatch):
     assert outcomes[0] == outcomes[1] == outcomes[2]
 
 
+def test_entry_point_found_by_importlib_metadata(tmp_path, monkeypatch, capsys):
+    """A real entry point: a dist-info folder on sys.path, read by importlib.metadata (as pip installs one)."""
+    import shutil
+    import sys
+
+    shutil.copytree(EXAMPLE_FILE.parent, tmp_path / "aam_hover_ep")
+    info = tmp_path / "aam_hover_ep-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: aam-hover-ep\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[aam_verify.resolvers]\nhover-ep = aam_hover_ep:GiveWayByHovering\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "aam_hover_ep", raising=False)
+    code = check_safety_main(["--no-progress", "--json", "--n", "2", "--resolver", "hover-ep"])
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 1 and summary["resolver"] == "hover-ep" and summary["outcomes"]["loss_of_separation"] == 66
+
+
 def test_an_instance_is_taken_by_the_api(example):
     instance = type(example.plugin)()
     report = check_safety(n=2, resolver=instance)
