@@ -25,11 +25,13 @@ import hashlib
 import numbers
 import importlib
 import importlib.util
+import itertools
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, NamedTuple
 
+from models.dynamics import step
 from models.errors import ResolverError
 from models.lattice import NO_VERTEX, Lattice
 from models.navigation import nav_table
@@ -192,10 +194,7 @@ class PluginResolver(Resolver):
         memo = self._memo.get(lattice)
         if memo is None:
             memo = self._memo[lattice] = {}
-        prio = scenario.priorities
-        order = sorted((k for k, p in enumerate(state.positions) if p is not None), key=prio.__getitem__)
-        dests = scenario.destinations
-        key: Key = tuple((k, state.positions[k], state.headings[k], dests[k]) for k in order)
+        key = _key(scenario, state)
         answer = memo.get(key)
         if answer is None:
             answer = memo[key] = self._answer(lattice, key, _Where(scenario, state))
@@ -277,43 +276,80 @@ class PluginResolver(Resolver):
 
     def _error(self, where: _Where, who: str, what: str) -> PluginError:
         conf = where.scenario.configuration.index
-        t = self._step_of(where)
         return PluginError(f"plug-in {self.spec}: configuration {conf if conf is not None else '(unnumbered)'}, "
-                           f"{'t = ' + str(t) if t is not None else 'a state reached under a disturbance'}, "
-                           f"{who}: {what}")
+                           f"{self._step_of(where)}, {who}: {what}")
 
-    def _step_of(self, where: _Where) -> int | None:
-        """The first time ``where.state`` is reached in the undisturbed run of its scenario.
+    def _step_of(self, where: _Where) -> str:
+        """When ``where.state`` is reached: ``"t = 3"`` on the undisturbed run of its scenario,
+        else ``"t = 3 under a disturbance"``, the earliest time any schedule of delays and
+        non-compliance reaches it (SPEC §10).
 
-        Time is not part of a state, so the step is found again when an error is raised:
-        the run is re-flown from ``t = 0`` with the answers already memoised (SPEC §3).
-        ``None`` when the undisturbed run never reaches it (a disturbed run did).
+        Time is not part of a state, so the step is found again when an error is raised,
+        flying the scenario from ``t = 0`` with the answers already memoised: every state an
+        engine reached before the failing one was answered, so only those are expanded.
         """
-        from models.dynamics import step
-
-        scenario, state = where.scenario, initial_state(where.scenario)
-        memo = self._memo.get(scenario.lattice, {})
-        seen = set()
-        prio = scenario.priorities
-        for t in range(10 * scenario.lattice.size * max(scenario.n, 1) + 100):
+        scenario = where.scenario
+        state, seen, t = initial_state(scenario), set(), 0
+        while state not in seen and not state.all_landed:  # the undisturbed run: one path
             if state == where.state:
-                return t
-            if state.all_landed or state in seen:
-                return None
+                return f"t = {t}"
             seen.add(state)
-            order = sorted((k for k, p in enumerate(state.positions) if p is not None), key=prio.__getitem__)
-            key = tuple((k, state.positions[k], state.headings[k], scenario.destinations[k]) for k in order)
-            answer = memo.get(key)
-            if answer is None:
-                return None  # never answered: the failing state is not on this run
-            moves: list[int | None] = [None] * scenario.n
-            for k, move in answer:
-                moves[k] = move
-            result = step(scenario, state, tuple(moves), t)
+            moves = self._memoised(scenario, state)
+            if moves is None:
+                break
+            result = step(scenario, state, moves, t)
             if result.losses:
-                return None
-            state = result.state
+                break
+            state, t = result.state, t + 1
+        t = self._disturbed_step_of(where)
+        return "a state reached under a disturbance" if t is None else f"t = {t} under a disturbance"
+
+    def _disturbed_step_of(self, where: _Where, limit: int = 200_000) -> int | None:
+        """Breadth-first over every branch of every step (each aircraft flies its decision,
+        is delayed, or flies nominal), memoised states only; ``None`` past ``limit`` states."""
+        scenario = where.scenario
+        nav, V = nav_table(scenario.lattice), scenario.lattice.size
+        frontier, seen, t = [initial_state(scenario)], set(), 0
+        while frontier and len(seen) < limit:
+            following = []
+            for state in frontier:
+                if state == where.state:
+                    return t
+                moves = self._memoised(scenario, state)
+                if moves is None or state in seen:
+                    continue
+                seen.add(state)
+                options = []
+                for k, move in enumerate(moves):
+                    if move is None:
+                        options.append((None,))
+                        continue
+                    p, h, d = state.positions[k], state.headings[k], scenario.destinations[k]
+                    options.append(tuple({move, HOLD, nav[(p * 6 + h) * V + d]}))
+                for choice in itertools.product(*options):
+                    result = step(scenario, state, choice, t)
+                    if not result.losses and not result.state.all_landed:
+                        following.append(result.state)
+            frontier, t = following, t + 1
         return None
+
+    def _memoised(self, scenario: Scenario, state: State) -> Moves | None:
+        """The memoised answer for ``state`` as moves, ``None`` if it was never answered."""
+        answer = self._memo.get(scenario.lattice, {}).get(_key(scenario, state))
+        if answer is None:
+            return None
+        moves: list[int | None] = [None] * scenario.n
+        for k, move in answer:
+            moves[k] = move
+        return tuple(moves)
+
+
+def _key(scenario: Scenario, state: State) -> Key:
+    """What a view of ``state`` holds, as a memo key (see :data:`Key`)."""
+    prio = scenario.priorities
+    order = sorted((k for k, p in enumerate(state.positions) if p is not None), key=prio.__getitem__)
+    dests = scenario.destinations
+    return tuple((k, state.positions[k], state.headings[k], dests[k]) for k in order)
 
 
 def _rebuild(plugin: Any, spec: str) -> PluginResolver:

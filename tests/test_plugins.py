@@ -534,3 +534,24 @@ def test_replay_bluesky_flies_a_plugin(tmp_path, capsys):
     code = replay_main(["--n", "2", "--index", "81", "--resolver", f"{tmp_path / 'mine.py'}:Nominal", "--json"])
     report = json.loads(capsys.readouterr().out)
     assert code == 1 and report["bluesky_los_pairs"] == [[0, 1]]
+
+
+def test_an_error_on_a_state_only_a_delay_reaches_says_so(plugin_dir, capsys):
+    """On hex:2 every plan has length 4, so flying nominal keeps the aircraft's remaining
+    distances equal; unequal ones are reached only when someone is delayed (at t = 1 at the earliest)."""
+    _write(plugin_dir, """
+        class EqualOnly:
+            def decide(self, view):
+                left = {view.lattice.dist(a.position, a.destination) for a in view.aircraft}
+                if len(left) > 1:
+                    raise ValueError("unequal remaining distances")
+                return {a.index: view.nominal(a.index) for a in view.aircraft}
+    """)
+    assert check_safety(n=2, resolver="mine.py:EqualOnly").outcomes["loss_of_separation"] == 432
+    line = _main_error(capsys, "--n", "2", "--resolver", "mine.py:EqualOnly", "--delays", "1")
+    import re
+
+    found = re.search(r"plug-in mine.py:EqualOnly: configuration 0, t = (\d+) under a disturbance, aircraft 0, 1: "
+                      r"decide raised ValueError: unequal remaining distances$", line)
+    assert found, line
+    assert 1 <= int(found.group(1)) <= 3  # the faster aircraft, still airborne, has flown t of its 4 edges
