@@ -180,7 +180,7 @@ class PluginResolver(Resolver):
         # not importable by name); an instance that no spec names is pickled as it is.
         if self.spec.startswith("<"):
             return (_rebuild, (self.plugin, self.spec))
-        return (load_plugin, (self.name,))
+        return (_reload, (self.name, self.spec))
 
     def describe(self) -> dict | None:
         return None
@@ -350,6 +350,13 @@ def _key(scenario: Scenario, state: State) -> Key:
     order = sorted((k for k, p in enumerate(state.positions) if p is not None), key=prio.__getitem__)
     dests = scenario.destinations
     return tuple((k, state.positions[k], state.headings[k], dests[k]) for k in order)
+
+
+def _reload(name: str, spec: str) -> PluginResolver:
+    """The plug-in loaded again by its :attr:`~PluginResolver.name`, its errors quoting ``spec``."""
+    resolver = load_plugin(name)
+    resolver.spec = spec
+    return resolver
 
 
 def _rebuild(plugin: Any, spec: str) -> PluginResolver:

@@ -555,3 +555,18 @@ def test_an_error_on_a_state_only_a_delay_reaches_says_so(plugin_dir, capsys):
                       r"decide raised ValueError: unequal remaining distances$", line)
     assert found, line
     assert 1 <= int(found.group(1)) <= 3  # the faster aircraft, still airborne, has flown t of its 4 edges
+
+
+def test_worker_processes_load_the_plugin_again(plugin_dir, capsys):
+    """With --workers the campaign layer pickles the resolver: a plug-in travels as its name and
+    each worker loads it again; its errors come back as the same one line."""
+    from checkers.campaigns.executors import INLINE_BELOW
+
+    k = INLINE_BELOW + 200  # enough to leave this process
+    here = check_safety(n=3, resolver=EXAMPLE, sample=k, seed=2)
+    there = check_safety(n=3, resolver=EXAMPLE, sample=k, seed=2, workers=2)
+    assert there.engine == "simulate" and there.outcomes == here.outcomes and here.configurations == k
+    _write(plugin_dir, BAD)
+    line = _main_error(capsys, "--n", "3", "--resolver", "mine.py:Raises", "--workers", "2", "--sample", str(k))
+    assert line.startswith("check-safety: error: plug-in mine.py:Raises: configuration "), line
+    assert "decide raised ZeroDivisionError" in line, line
