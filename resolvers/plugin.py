@@ -156,9 +156,9 @@ class PluginResolver(Resolver):
 
     ``spec`` is how it was named (``module:Class``, ``file.py:Class`` or an entry-point name),
     as errors quote it; :attr:`name` is the same with a file's path made absolute, which traces
-    record so that ``check-trace`` can build it again.  ``plugin`` is the plug-in instance.  Decisions depend on the aircraft's indices, so
-    states are not shared between configurations (``canonical_states`` is false); the memo of
-    decisions is.
+    record so that ``check-trace`` can build it again.  ``plugin`` is the plug-in instance.
+    Decisions depend on the aircraft's indices, so states are not shared between
+    configurations (``canonical_states`` is false); the memo of decisions is.
     """
 
     canonical_states = False
@@ -172,6 +172,8 @@ class PluginResolver(Resolver):
         self._decide: Callable[[View], Any] = plugin.decide
         self._memo: dict[Lattice, dict[Key, tuple[tuple[int, int], ...]]] = {}
         self._views: dict[Lattice, LatticeView] = {}
+        self._last: tuple[Lattice | None, dict] = (None, {})
+        self._last_view: tuple = (None, None, None)
         self.asked = 0  # calls of the plug-in's decide (the re-asks included)
         self.rechecked = 0  # views asked a second time
 
@@ -191,9 +193,11 @@ class PluginResolver(Resolver):
     # -- deciding ----------------------------------------------------------------------
     def decide(self, scenario: Scenario, state: State) -> Moves:
         lattice = scenario.lattice
-        memo = self._memo.get(lattice)
-        if memo is None:
-            memo = self._memo[lattice] = {}
+        if lattice is self._last[0]:  # a lattice hashes all its coordinates: skip that per step
+            memo = self._last[1]
+        else:
+            memo = self._memo.setdefault(lattice, {})
+            self._last = (lattice, memo)
         key = _key(scenario, state)
         answer = memo.get(key)
         if answer is None:
@@ -204,11 +208,15 @@ class PluginResolver(Resolver):
         return tuple(moves)
 
     def _view(self, lattice: Lattice, key: Key) -> View:
-        lview = self._views.get(lattice)
-        if lview is None:
-            lview = self._views[lattice] = LatticeView(lattice)
+        if lattice is self._last_view[0]:
+            lview, nav = self._last_view[1], self._last_view[2]
+        else:
+            lview = self._views.get(lattice)
+            if lview is None:
+                lview = self._views[lattice] = LatticeView(lattice)
+            nav = nav_table(lattice)
+            self._last_view = (lattice, lview, nav)
         coords = lattice.coords
-        nav = nav_table(lattice)
         V = lattice.size
         aircraft = tuple(Aircraft(k, coords[p], coords[d], h) for k, p, h, d in key)
         nominal = {k: nav[(p * 6 + h) * V + d] for k, p, h, d in key}
