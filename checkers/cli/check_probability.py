@@ -118,7 +118,9 @@ def build_parser() -> Parser:
     p.add_argument("--lattice", default="hex:2", metavar="SPEC",
                    help="hex:R, para:WxH or a JSON vertex file (default hex:2, the paper's 19 vertices)")
     p.add_argument("--resolver", default="implicit", metavar="NAME",
-                   help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit)")
+                   help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit), or a plug-in "
+                        "module:Class, path/to/file.py:Class or entry-point name (docs/plugins.md: the exact "
+                        "reference engine and simulate run it)")
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON) for the implicit resolver")
     p.add_argument("--fuel", type=fuel_value, default=20, metavar="F", help=FUEL_HELP)
     p.add_argument("--min-len", type=positive_int, default=4, metavar="L",

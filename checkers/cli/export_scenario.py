@@ -41,7 +41,8 @@ def add_inputs(p: argparse.ArgumentParser) -> None:
     where.add_argument("--n", type=positive_int, metavar="N", help="number of aircraft (with --index)")
     where.add_argument("--index", type=nonnegative_int, metavar="I", help="canonical configuration index (SPEC §2)")
     where.add_argument("--lattice", default=None, metavar="SPEC", help="hex:R, para:WxH or a JSON vertex file (default hex:2)")
-    where.add_argument("--resolver", default=None, metavar="NAME", help="conflict resolver (default implicit)")
+    where.add_argument("--resolver", default=None, metavar="NAME", help="conflict resolver (default implicit), or a plug-in module:Class or "
+                       "path/to/file.py:Class (docs/plugins.md)")
     where.add_argument("--rules", metavar="FILE", help="right-of-way rules file for the implicit resolver")
     where.add_argument("--fuel", type=fuel_value, default=None, metavar="F", help=FUEL_HELP)
     where.add_argument("--min-len", type=int, default=None, metavar="L", help="minimum flight-plan length (default 4)")

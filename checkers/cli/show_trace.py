@@ -101,7 +101,8 @@ def _show(argv: list[str] | None = None) -> int:
     p.add_argument("--results", metavar="R.jsonl", help="with --html: a page listing the counterexamples of a check-safety "
                    "--results file (re-simulated with --lattice/--resolver/--rules/--fuel)")
     p.add_argument("--lattice", default="hex:2", help="with --results: the run's lattice (default hex:2)")
-    p.add_argument("--resolver", default="implicit", help="with --results: the run's resolver (default implicit)")
+    p.add_argument("--resolver", default="implicit", help="with --results: the run's resolver (default implicit; a plug-in "
+                   "module:Class or path/to/file.py:Class too, docs/plugins.md)")
     p.add_argument("--rules", metavar="FILE", help="with --results: the run's rules file (default the paper's table)")
     p.add_argument("--fuel", type=fuel_value, default=20, help="with --results: the run's fuel (default 20, at most "
                    f"{MAX_FUEL:,})")
