@@ -103,7 +103,7 @@ def _plain_tally(plugin, n):
     return counts, flown_of, ratio_sum, aircraft
 
 
-@pytest.mark.parametrize("n", [2, pytest.param(3, marks=pytest.mark.slow)])  # N = 3: ~10-17 s
+@pytest.mark.parametrize("n", [2, 3])  # N = 3: 7 s idle, 17 s loaded (the plain loop is most of it)
 def test_example_counts_equal_its_plain_loop(example, n, tmp_path):
     counts, outcome_of, ratio_sum, aircraft = _plain_tally(example.plugin, n)
     assert sum(counts.values()) == {2: 1_050, 3: 13_840}[n]
