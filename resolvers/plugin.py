@@ -101,9 +101,9 @@ class LatticeView:
     def step(self, v: Any, d: int) -> Vertex | None:
         """The neighbour of ``v`` (a tuple or a list) in direction ``d`` (``0..5``), or ``None``
         if it is not in the lattice.  Raises ``ValueError`` for a ``v`` or ``d`` that is not one."""
-        if isinstance(d, bool) or not isinstance(d, int) or not 0 <= d <= 5:
+        if isinstance(d, bool) or not isinstance(d, numbers.Integral) or not 0 <= d <= 5:
             raise ValueError(f"direction {d!r} is not one of 0..5")
-        u = self._lattice.neighbours[self._id(v) * 6 + d]
+        u = self._lattice.neighbours[self._id(v) * 6 + int(d)]
         return None if u == NO_VERTEX else self._lattice.coords[u]
 
     def dist(self, u: Any, v: Any) -> int:

@@ -570,3 +570,16 @@ def test_worker_processes_load_the_plugin_again(plugin_dir, capsys):
     line = _main_error(capsys, "--n", "3", "--resolver", "mine.py:Raises", "--workers", "2", "--sample", str(k))
     assert line.startswith("check-safety: error: plug-in mine.py:Raises: configuration "), line
     assert "decide raised ZeroDivisionError" in line, line
+
+
+def test_numpy_integers_are_directions():
+    """A plug-in that computes with numpy answers numpy integers: they are directions too."""
+    import numpy as np
+
+    class Numpy:
+        def decide(self, view):
+            moves = {a.index: np.int64(view.nominal(a.index)) for a in view.aircraft}
+            assert view.lattice.step(view.aircraft[0].position, np.int8(moves[view.aircraft[0].index])) is not None
+            return moves
+
+    assert check_safety(n=2, resolver=Numpy()).outcomes["loss_of_separation"] == 432
