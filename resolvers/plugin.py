@@ -55,7 +55,14 @@ HOLD_ANSWER = "hold"
 
 
 class PluginError(ResolverError):
-    """A plug-in's load failure or wrong answer (SPEC §12): one line, exit status 2."""
+    """A plug-in's load failure or wrong answer (SPEC §12): one line, exit status 2.
+
+    The message is folded onto one line: it quotes the plug-in's own exception messages,
+    which may hold line breaks.
+    """
+
+    def __init__(self, message: str) -> None:
+        super().__init__(" ".join(str(message).split()))
 
 
 Vertex = tuple[int, int]
@@ -228,8 +235,14 @@ class PluginResolver(Resolver):
             raw = self._decide(self._view(lattice, key))
         except Exception as exc:  # the plug-in's own bug: its type and message, no traceback
             who = ", ".join(str(k) for k, *_ in key)
-            raise self._error(where, f"aircraft {who}", f"decide raised {type(exc).__name__}: {exc}") from None
-        return self._checked(lattice, key, raw, where)
+            raise self._error(where, f"aircraft {who}", f"decide raised {type(exc).__name__}: {_text(exc)}") from None
+        try:
+            return self._checked(lattice, key, raw, where)
+        except PluginError:
+            raise
+        except Exception as exc:  # a mapping of the plug-in's own whose look-ups raise
+            raise self._error(where, "every aircraft", f"reading the answer raised {type(exc).__name__}: "
+                              f"{_text(exc)}") from None
 
     def _answer(self, lattice: Lattice, key: Key, where: _Where) -> tuple[tuple[int, int], ...]:
         answer = self._ask(lattice, key, where)
@@ -396,8 +409,19 @@ def _spell(move: int) -> str:
 
 
 def _short(value: Any) -> str:
-    text = repr(value)
+    try:
+        text = repr(value)
+    except Exception:  # a plug-in's object whose repr fails
+        text = f"<{type(value).__name__}>"
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _text(exc: BaseException) -> str:
+    """An exception's message, even when its ``__str__`` fails."""
+    try:
+        return str(exc)
+    except Exception:
+        return f"<{type(exc).__name__} whose message cannot be shown>"
 
 
 # -- loading ---------------------------------------------------------------------------------
@@ -450,7 +474,7 @@ def load_plugin(spec: str) -> PluginResolver:
     try:
         plugin = cls()
     except Exception as exc:
-        raise PluginError(f"plug-in {spec}: building {cls_name}() raised {type(exc).__name__}: {exc}") from None
+        raise PluginError(f"plug-in {spec}: building {cls_name}() raised {type(exc).__name__}: {_text(exc)}") from None
     return PluginResolver(plugin, spec=spec, name=name)
 
 
@@ -475,7 +499,7 @@ def _import_file(spec: str, where: str):
         loader_spec.loader.exec_module(module)
     except Exception as exc:
         del sys.modules[name]
-        raise PluginError(f"plug-in {spec}: importing {where} raised {type(exc).__name__}: {exc}") from None
+        raise PluginError(f"plug-in {spec}: importing {where} raised {type(exc).__name__}: {_text(exc)}") from None
     return module
 
 
@@ -487,4 +511,4 @@ def _import_module(spec: str, where: str):
             raise PluginError(f"plug-in {spec}: no module named {where!r}") from None
         raise PluginError(f"plug-in {spec}: importing {where} raised ModuleNotFoundError: {exc}") from None
     except Exception as exc:
-        raise PluginError(f"plug-in {spec}: importing {where} raised {type(exc).__name__}: {exc}") from None
+        raise PluginError(f"plug-in {spec}: importing {where} raised {type(exc).__name__}: {_text(exc)}") from None

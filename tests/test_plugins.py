@@ -260,6 +260,34 @@ BAD = """
         def decide(self, view):
             return {a.index: 1 // 0 for a in view.aircraft}
 
+    class Multiline:
+        def decide(self, view):
+            raise ValueError("first line\\nsecond line")
+
+    class BadMapping:
+        def decide(self, view):
+            import collections.abc
+
+            class Broken(collections.abc.Mapping):
+                def __getitem__(self, key):
+                    raise RuntimeError("broken mapping")
+
+                def __iter__(self):
+                    return iter(())
+
+                def __len__(self):
+                    return 2
+
+            return Broken()
+
+    class BadRepr:
+        def decide(self, view):
+            class Odd:
+                def __repr__(self):
+                    raise RuntimeError("no repr")
+
+            return {a.index: Odd() for a in view.aircraft}
+
     class Impure:
         calls = 0
 
@@ -277,6 +305,9 @@ BAD = """
     ("NotAMapping", "every aircraft: decide returned [0, 1], not a mapping"),
     ("Raises", "decide raised ZeroDivisionError: integer division or modulo by zero"),
     ("Impure", "two different answers for the same state"),
+    ("Multiline", "decide raised ValueError: first line second line"),
+    ("BadMapping", "every aircraft: reading the answer raised RuntimeError: broken mapping"),
+    ("BadRepr", "aircraft 0: bad value <Odd>"),
 ])
 def test_plugin_errors_are_one_line_naming_plugin_configuration_step_aircraft(plugin_dir, capsys, cls, words):
     _write(plugin_dir, BAD)
