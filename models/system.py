@@ -97,6 +97,9 @@ class TransitionSystem(ABC):
     shares_states: bool = True
     #: The min-distance rule of the separation check (:func:`models.dynamics.separation_losses`).
     min_distance: float | None = None
+    #: Whether transitions measure their closest approach (``Transition.closest``): an
+    #: :math:`O(N^2)` pass per step that only margins need (``None`` when not measured).
+    measure: bool = True
 
     def __init__(self, lattice: Lattice) -> None:
         self.lattice = lattice
@@ -133,7 +136,7 @@ class TransitionSystem(ABC):
         else:
             target = wrap(result.state)
         return Transition(target, tuple(moves), tuple(result.arrived), tuple(result.landed),
-                          _closest(self.lattice, state.positions, result.arrived))
+                          _closest(self.lattice, state.positions, result.arrived) if self.measure else None)
 
 
 class CanonicalSystem(TransitionSystem):
@@ -223,7 +226,7 @@ class ScenarioSystem(TransitionSystem):
                 tuple(moves[k] for k in slots),
                 tuple(result.arrived[k] for k in slots),
                 tuple(sorted(rank[k] for k in result.landed)),
-                _closest(self.lattice, state.positions, result.arrived),
+                _closest(self.lattice, state.positions, result.arrived) if self.measure else None,
             ),
         )
 
@@ -247,12 +250,14 @@ def _closest(lattice: Lattice, before, after):
     return None if closest is None else closest[0]
 
 
-def system_for(lattice: Lattice, resolver, *, min_distance: float | None = None) -> TransitionSystem:
+def system_for(lattice: Lattice, resolver, *, min_distance: float | None = None, measure: bool = True) -> TransitionSystem:
     """The transition system of ``resolver`` (duck-typed: ``policy`` and optionally
-    ``canonical_states``) on ``lattice``; ``min_distance`` the rule of its separation check."""
+    ``canonical_states``) on ``lattice``; ``min_distance`` the rule of its separation check;
+    ``measure``: transitions carry their closest approach (for margins)."""
     if getattr(resolver, "canonical_states", False):
         system: TransitionSystem = CanonicalSystem(lattice, resolver.policy)
     else:
         system = ScenarioSystem(lattice, resolver.policy)
     system.min_distance = min_distance
+    system.measure = measure
     return system

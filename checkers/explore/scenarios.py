@@ -54,7 +54,7 @@ def explore_scenarios(
 
     ``on_finished(k)``: ``k`` more scenarios have been decided (progress; fast path only).
     ``min_distance``: the min-distance rule (:func:`models.dynamics.separation_losses`);
-    ``margins=False``: the vectorised path skips measuring ``min_distance`` (``None``).
+    ``margins=False``: neither path measures ``min_distance`` (``None``).
     """
     if not scenarios:
         return []
@@ -62,7 +62,8 @@ def explore_scenarios(
     batch = fast_batch(lattice, resolver, n)
     out = []
     if batch is None:
-        explorer = Explorer(system_for(lattice, resolver, min_distance=min_distance))
+        # Without margins the generic path skips measuring closest approaches (~15 % of a step).
+        explorer = Explorer(system_for(lattice, resolver, min_distance=min_distance, measure=margins))
         for o in explorer.explore(scenarios, fuel=fuel):
             out.append((o.outcome, o.subkind, o.flown, o.los, distance(o.min_sq)))
         work = explorer.stats
