@@ -181,6 +181,7 @@ class PluginResolver(Resolver):
         self._views: dict[Lattice, LatticeView] = {}
         self._last: tuple[Lattice | None, dict] = (None, {})
         self._last_view: tuple = (None, None, None)
+        self._plan: tuple = (None, None)
         self.asked = 0  # calls of the plug-in's decide (the re-asks included)
         self.rechecked = 0  # views asked a second time
 
@@ -205,7 +206,9 @@ class PluginResolver(Resolver):
         else:
             memo = self._memo.setdefault(lattice, {})
             self._last = (lattice, memo)
-        key = _key(scenario, state)
+        if scenario is not self._plan[0]:  # a run asks step after step for one scenario
+            self._plan = (scenario, _plan(scenario))
+        key = _key(scenario, state, self._plan[1])
         answer = memo.get(key)
         if answer is None:
             answer = memo[key] = self._answer(lattice, key, _Where(scenario, state))
@@ -365,12 +368,17 @@ class PluginResolver(Resolver):
         return tuple(moves)
 
 
-def _key(scenario: Scenario, state: State) -> Key:
-    """What a view of ``state`` holds, as a memo key (see :data:`Key`)."""
-    prio = scenario.priorities
-    order = sorted((k for k, p in enumerate(state.positions) if p is not None), key=prio.__getitem__)
-    dests = scenario.destinations
-    return tuple((k, state.positions[k], state.headings[k], dests[k]) for k in order)
+def _key(scenario: Scenario, state: State, plan: "tuple[tuple[int, ...], tuple[int, ...]] | None" = None) -> Key:
+    """What a view of ``state`` holds, as a memo key (see :data:`Key`); ``plan`` is
+    :func:`_plan` of ``scenario``, when the caller keeps it."""
+    order, dests = _plan(scenario) if plan is None else plan
+    pos, heads = state.positions, state.headings
+    return tuple((k, pos[k], heads[k], dests[k]) for k in order if pos[k] is not None)
+
+
+def _plan(scenario: Scenario) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Every aircraft in priority order, and the destinations (both fixed for a scenario)."""
+    return tuple(sorted(range(scenario.n), key=scenario.priorities.__getitem__)), scenario.destinations
 
 
 def _reload(name: str, spec: str) -> PluginResolver:
