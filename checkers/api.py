@@ -725,7 +725,7 @@ def _execute(o: SafetyOptions, request, choice, started: float, spelling) -> Saf
         return SafetyReport(INTERRUPTED, {}, 0, None, choice.engine.name, choice.as_dict(spelling),
                             _run=_Run(report=None, summary=summary, **context))
     if o.all_priorities:  # a summary of its own (failing orders, not outcomes)
-        summary = _all_priorities_summary(o, report, traces, space, started)
+        summary = _all_priorities_summary(o, report, traces, space, resolver, started)
         return SafetyReport(report.verdict, {}, summary["configurations"], report.first_violation, choice.engine.name,
                             choice.as_dict(spelling), _run=_Run(report=report, summary=summary, **context))
     else:
@@ -826,7 +826,7 @@ def _metrics(tally, *, margins: bool) -> dict:
     return out
 
 
-def _all_priorities_summary(o, report, traces, space, started: float) -> dict:
+def _all_priorities_summary(o, report, traces, space, resolver, started: float) -> dict:
     """The ``--all-priorities`` summary; a trace per failing order (``traces``)."""
     a = report.stats["all_priorities"]
     for entry in a["failures"]:

@@ -174,6 +174,9 @@ def test_an_instance_is_taken_by_the_api(example):
     report = check_safety(n=2, resolver=instance)
     assert report.outcomes == check_safety(n=2, resolver=EXAMPLE).outcomes
     assert wrap_plugin(instance).name.startswith("aam_plugin_") or wrap_plugin(instance).name.startswith("<")
+    # --all-priorities names the instance's resolver in its own summary (it once raised NameError)
+    every = check_safety(n=2, resolver=instance, all_priorities=True, sample=4)
+    assert every.to_dict()["resolver"] == wrap_plugin(instance).name and every.configurations == 4
 
 
 def test_api_refuses_what_is_not_a_resolver():
