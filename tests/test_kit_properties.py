@@ -4,7 +4,7 @@ import json
 from pathlib import Path
 
 import pytest
-from hypothesis import find, given, settings
+from hypothesis import example, find, given, settings
 
 from checkers.testing.properties import (
     Conflict,
@@ -84,9 +84,19 @@ def test_separation_horizon_and_the_default_head_on_rule(tmp_path):
 FAILURES_CHECKED = Hits(3, "a failure whose trace was replayed")
 
 
+# Three head-on encounters the table cannot resolve make the replay check run at least three
+# times whatever the draws (random states fail in 13 to 42 of 150 draws, but once in a
+# default suite only one did).
+_HEAD_ONS = (HEAD_ON, Scenario.of(H2, HEAD_ON.configuration, (1, 0)),
+             Scenario.of(H2, Configuration.from_coords(H2, [((0, -2), (0, 2)), ((0, 2), (0, -2))])))
+
+
 @FAILURES_CHECKED.require
 @settings(max_examples=150, deadline=None)
 @given(states(H2, (2, 4)))
+@example((_HEAD_ONS[0], initial_state(_HEAD_ONS[0])))
+@example((_HEAD_ONS[1], initial_state(_HEAD_ONS[1])))
+@example((_HEAD_ONS[2], initial_state(_HEAD_ONS[2])))
 def test_failures_from_arbitrary_states_replay_from_their_start(tmp_path_factory, pair):
     scenario, state = pair
     try:
