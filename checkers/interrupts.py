@@ -33,10 +33,12 @@ piece below answers a failure that was seen (``git log -S _Interrupted``, ``-S c
   SIGALRM on a clean machine).  :func:`deferred_interrupts` holds every signal until the
   compile is done and cached, then raises one ``KeyboardInterrupt``.
 
-Not covered: a Ctrl-C while a command module is still being imported (before
-:func:`run_interruptible` is entered, e.g. the first second of ``prove-pairwise`` on a
-loaded machine, while ``proofs`` loads z3) ends with Python's own KeyboardInterrupt
-traceback; the process is still killed by SIGINT (status 130 in a shell).
+* **Interrupts while a command imports.**  A Ctrl-C before :func:`run_interruptible` is
+  entered (the first second of ``prove-pairwise`` on a loaded machine, while ``proofs``
+  loads z3) printed Python's traceback: the console scripts now enter through
+  :mod:`checkers._launch`, which imports the command's module itself and turns that
+  interrupt into one line and 130 (issue 32).  ``python -m checkers.cli.NAME`` imports
+  the module as ``__main__`` and keeps Python's traceback there.
 
 :func:`run_interruptible` is what :func:`~checkers.cli.common.entry_point` wraps every
 command in; :func:`guard_z3_interrupts` installs the Z3 patch (idempotent).  Only the main

@@ -150,6 +150,42 @@ def test_dask_local_cluster_on_loopback_equals_local_run(tmp_path):
     assert sum(1 for _ in local.open()) == 3000
 
 
+NO_TOOLKIT = '''\
+"""Dask worker preload: this worker cannot import the toolkit (a machine without it)."""
+import sys
+
+
+class _NoToolkit:
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("checkers", "models", "resolvers", "proofs"):
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return None
+
+
+sys.meta_path.insert(0, _NoToolkit())
+'''
+
+
+def test_a_cluster_whose_workers_cannot_import_the_toolkit_is_a_one_line_error(tmp_path, capsys):
+    # issue 32: Dask's traceback and exit 3 (or, when the scattered job could not be
+    # unpickled, a run that waited for ever); now refused at connection, exit 2, one line.
+    distributed = pytest.importorskip("distributed")
+    preload = tmp_path / "no_toolkit.py"
+    preload.write_text(NO_TOOLKIT)
+    out = tmp_path / "r.jsonl"
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None, preload=[str(preload)]) as cluster:
+        address = cluster.scheduler_address
+        runs = [["--n", "3", "--no-progress"],  # the kernel's stored summaries
+                ["--n", "3", "--sample", "3000", "--engine", "explicit", "--no-progress", "--results", str(out)]]
+        for argv in runs:
+            assert check_safety([*argv, "--scheduler", address]) == 2
+            err = capsys.readouterr().err
+            assert err.count("\n") == 1 and "Traceback" not in err, err
+            assert f"--scheduler {address}: a worker of the cluster cannot import the toolkit (No module named" in err
+        assert not out.exists()
+
+
 def test_workers_and_scheduler_are_exclusive(capsys):
     assert check_safety(["--n", "2", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -184,6 +184,24 @@ def test_lookahead_2_is_not_encoded_and_evaluated_by_a_fast_engine():
     assert r.proof["status"] == "not encoded" and not r.pruned and r.evaluations[2].engine == fast
 
 
+def test_generic_max_n_help_says_which_tables_it_limits(capsys):
+    # issue 32: the help said look-ahead 2 tables had no vectorised step; they run on the
+    # fast engines now, and the tables --generic-max-n limits are the no-following ones.
+    from checkers.design.evaluate import engine_for, is_fast
+    from checkers.design.space import builtin_space
+
+    assert main(["--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "following = give_way" in text and "Look-ahead 2 tables run on the fast engines" in text
+    lookahead = [c.rules for c in default_space().candidates() if c.rules.lookahead == 2]
+    no_following = [c.rules for c in builtin_space("robustness").candidates() if c.rules.following == "give_way"]
+    assert len(lookahead) == 10 and len(no_following) == 55
+    for n, fast in ((3, "summary"), (4, "kernel"), (5, "kernel")):
+        assert {engine_for(r, HEX2, n) for r in lookahead} == {fast}
+        assert {engine_for(r, HEX2, n) for r in no_following} == {"simulate"}
+        assert not any(is_fast(r, HEX2, n) for r in no_following)
+
+
 @pytest.mark.slow
 def test_known_n4_figures():
     """The paper's table loses 130 of 122,415 at N = 4, the reversed re-choice 224 (docs/proofs.md)."""

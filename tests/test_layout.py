@@ -167,7 +167,8 @@ LAYOUT_END = "<!-- /layout -->"
 #: Top-level modules of checkers outside the order: facades over the packages (the package
 #: itself, ``python -m checkers``, the moved-name shims, the API), which import from anywhere
 #: and which nothing listed imports.
-FACADES = {"checkers", "checkers.__main__", "checkers.properties", "checkers.strategies", "checkers.api"}
+FACADES = {"checkers", "checkers.__main__", "checkers.properties", "checkers.strategies", "checkers.api",
+           "checkers._launch"}  # the console scripts' launcher: imports a command module by name, lazily
 #: Outside the order too, the other way: a leaf every module may import (it imports nothing).
 LEAVES = {"checkers._version"}
 

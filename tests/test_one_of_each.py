@@ -61,7 +61,9 @@ def test_there_are_as_many_commands_as_cli_modules_with_a_main():
     commands = {p.stem for p in (ROOT / "checkers" / "cli").glob("*.py")
                 if p.stem != "common" and "entry_point(" in p.read_text()}
     assert len(SCRIPTS) >= 11
-    assert {target.split(":")[0].rpartition(".")[2] for target in SCRIPTS.values()} == commands
+    # every script goes through the launcher (checkers/_launch.py), named by its module
+    assert {target.partition(":")[0] for target in SCRIPTS.values()} == {"checkers._launch"}
+    assert {target.partition(":")[2] for target in SCRIPTS.values()} == commands
 
 
 # -- one atomic writer --------------------------------------------------------------------------

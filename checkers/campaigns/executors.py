@@ -210,6 +210,11 @@ class DaskExecutor:
         except (OSError, TimeoutError, ValueError, TypeError) as exc:
             text = " ".join(str(exc).split()) or type(exc).__name__
             raise OptionError(f"cannot connect to Dask scheduler {address}: {text}") from None
+        try:
+            _check_workers_import_the_toolkit(self._client, address)
+        except BaseException:
+            self._client.close()
+            raise
         self.workers = max(1, sum(self._client.nthreads().values()))
 
     def map_unordered(self, job: Job, tasks: Iterable[Task], *, fn=run_chunk) -> Iterator[tuple[int, object]]:
@@ -237,6 +242,26 @@ class DaskExecutor:
 
     def close(self) -> None:
         self._client.close()
+
+
+#: What a worker must import to run a chunk (the job's classes and the chunk functions).
+_WORKER_IMPORT = "import checkers.campaigns.jobs"
+
+
+def _check_workers_import_the_toolkit(client, address: str) -> None:
+    """:class:`OptionError` (one line) unless every worker of ``client`` imports the toolkit.
+
+    Why: a worker without ``checkers`` cannot unpickle a chunk; Dask then printed its
+    traceback and the run ended in exit 3, or, when the scattered job failed to
+    deserialise, waited for ever.  The probe is the builtin ``exec`` of an import
+    statement, so that sending it needs nothing of the toolkit on the worker.
+    """
+    try:
+        client.run(exec, _WORKER_IMPORT)
+    except ImportError as exc:
+        raise OptionError(f"--scheduler {address}: a worker of the cluster cannot import the toolkit "
+                          f"({' '.join(str(exc).split())}); install aam-verify where the workers run "
+                          "(the same version as here), or start them from this checkout") from None
 
 
 _ADDRESS = re.compile(r"(?P<scheme>[a-z]+)://(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):(?P<port>[^/]*)")

@@ -71,8 +71,10 @@ def build_parser() -> Parser:
     p.add_argument("--proof-timeout", type=positive_int, default=60, metavar="S",
                    help="seconds per Z3 obligation (default 60); unknown is recorded, never pruned")
     p.add_argument("--generic-max-n", type=positive_int, default=4, metavar="N",
-                   help="evaluate tables the vectorised path cannot (lookahead = 2: no vectorised step, "
-                        "~40 s at N = 4) up to N only (default 4)")
+                   help="evaluate tables that no fast engine (summary, kernel) runs up to N only (default 4); "
+                        "today the no-following tables (following = give_way, as in builtin:robustness), which the "
+                        "reference simulator flies one Python run per configuration (hex:2: ~5 s at N = 3, ~60 s at "
+                        "N = 4). Look-ahead 2 tables run on the fast engines and are not limited")
     p.add_argument("--robustness", action="store_true",
                    help="also count, per table and N, the configurations not robust to one delay (SPEC §10), rank "
                         "them in index.md and draw them on pareto.png; by the branching explorer a table costs ~1.5 s at "

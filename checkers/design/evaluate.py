@@ -5,12 +5,12 @@
 fastest engine that can run an exhaustive, summary-only, in-process request, so a faster
 engine (the compiled kernel) is used as soon as it is registered.  Today that is:
 
-* ``lookahead = 1``: ``summary``, the vectorised explorer (``hex:2``: N = 3 in ~0.15 s,
-  N = 4 in ~2.5 s, N = 5 in ~10 s measured on the shared machine);
-* ``lookahead = 2``: :class:`~resolvers.implicit_batch.ImplicitBatch` has no two-step look-ahead,
-  so ``summary`` refuses, ``explicit`` declines (no vectorised step) and ``simulate`` runs
-  the reference simulator once per configuration (the Python resolver: N = 3 in ~3 s, N = 4
-  in ~40 s, like the explorer's generic path) — same results, slower.  Nothing is approximated.
+* ``lookahead = 1`` and ``lookahead = 2``: ``summary``, the vectorised explorer, at N = 3 and
+  the compiled ``kernel`` from N = 4 on (both run the two-step look-ahead);
+* the no-following option (``following = "give_way"``, SPEC §5): the kernel refuses it, the
+  vectorised step declines it, and ``simulate`` runs the reference simulator once per
+  configuration (the Python resolver; ``hex:2``: N = 3 in ~5 s, N = 4 in ~60 s, measured on the
+  shared machine) — same results, slower.  Nothing is approximated.
 
 Records stored before the registry was used name the engine ``vectorised`` (= ``summary``)
 or ``generic explorer`` (= ``explicit`` on its generic path).
@@ -75,7 +75,7 @@ def engine_for(rules: RightOfWay, lattice: Lattice, n: int, *, fuel: int = 20, m
 
 def is_fast(rules: RightOfWay, lattice: Lattice, n: int) -> bool:
     """Whether the chosen engine flies the rule set without the Python resolver per state
-    (today: not for ``lookahead = 2``, which only ``explicit``'s generic path runs)."""
+    (today: not for the no-following tables, ``following = "give_way"``, which ``simulate`` runs)."""
     return engine_for(rules, lattice, n) in FAST_ENGINES
 
 

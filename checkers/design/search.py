@@ -12,9 +12,10 @@ Stages, each on the survivors of the previous one:
 2. **exhaustive N stages** (:func:`checkers.design.evaluate.evaluate_rules`), smallest N first.
    Into each further stage advance the ``keep`` best at the previous N (fewest violations —
    losses of separation + fuel emergencies —, then least inefficiency), so N = 3 prunes
-   before the dearer N = 4.  A candidate the vectorised path cannot evaluate
-   (``lookahead = 2``) is evaluated up to ``generic_max_n`` only (a slow engine at
-   N = 5 takes many minutes per table here); it is recorded as stopped, not dropped silently.
+   before the dearer N = 4.  A candidate no fast engine runs (:func:`~checkers.design.evaluate.is_fast`;
+   today the no-following tables, ``following = "give_way"``) is evaluated up to
+   ``generic_max_n`` only (the reference simulator at N = 5 takes many minutes per table
+   here); it is recorded as stopped, not dropped silently.
 
 The ranking orders by violations at each N from the smallest up (a table that fails with
 three aircraft is worse than any that does not; not evaluated counts as worst), then by
@@ -287,7 +288,7 @@ def run_search(
             cap = keep[i - 1] if i - 1 < len(keep) else len(alive)
             for r in _advancing(alive, ns[i - 1], cap):
                 if id(r) in slow:  # would advance, but only a slow engine can fly it
-                    r.stopped = f"not evaluated at N = {n}: no vectorised engine (--generic-max-n {generic_max_n})"
+                    r.stopped = f"not evaluated at N = {n}: no fast engine (--generic-max-n {generic_max_n})"
             advancing = _advancing([r for r in alive if id(r) not in slow], ns[i - 1], cap)
             chosen = {id(r) for r in advancing}
             for r in alive:
