@@ -12,13 +12,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from checkers.results import Tally
-from checkers.campaigns.jobs import Job
-from checkers.campaigns.executors import DaskExecutor, InlineExecutor, LocalExecutor, run_campaign
-from checkers.campaigns.store import ResultStore
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.registry import make_resolver
+
+from checkers.campaigns.executors import DaskExecutor, InlineExecutor, LocalExecutor, run_campaign
+from checkers.campaigns.jobs import Job
+from checkers.campaigns.store import ResultStore
+from checkers.results import Tally
 
 
 def timed(label: str, job: Job, indices, **kw) -> None:

@@ -36,16 +36,16 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from models.disturbance import Delays, NonCompliance, fly
+from models.lattice import parse_lattice
+from models.state import Scenario
+from models.traffic import ConfigurationSpace
+from resolvers.registry import make_resolver
 
-from checkers.explore import kernel  # noqa: E402
-from checkers.explore.kernel.disturbance import ensure_disturbance_compiled, robust_summary  # noqa: E402
-from models.disturbance import Delays, NonCompliance, fly  # noqa: E402
-from models.lattice import parse_lattice  # noqa: E402
-from models.state import Scenario  # noqa: E402
-from models.traffic import ConfigurationSpace  # noqa: E402
-from resolvers.registry import make_resolver  # noqa: E402
+from checkers.explore import kernel
+from checkers.explore.kernel.disturbance import ensure_disturbance_compiled, robust_summary
+
+ROOT = Path(__file__).resolve().parents[1]
 
 FUEL = 20
 

@@ -17,13 +17,14 @@ import subprocess
 import sys
 import time
 
-from checkers.results import run_configuration
-from checkers.explore.scenarios import explore_scenarios
-from checkers.explore.explorer import Stats
 from models.lattice import parse_lattice
 from models.state import Scenario
 from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
+
+from checkers.explore.explorer import Stats
+from checkers.explore.scenarios import explore_scenarios
+from checkers.results import run_configuration
 
 
 def _whole_process(n: int) -> tuple[float, dict]:

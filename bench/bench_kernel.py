@@ -37,14 +37,14 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from models.lattice import parse_lattice
+from models.traffic import ConfigurationSpace
+from resolvers.implicit import ImplicitResolver
 
-from checkers.explore import kernel  # noqa: E402
-from checkers.results import run_configuration  # noqa: E402
-from models.lattice import parse_lattice  # noqa: E402
-from models.traffic import ConfigurationSpace  # noqa: E402
-from resolvers.implicit import ImplicitResolver  # noqa: E402
+from checkers.explore import kernel
+from checkers.results import run_configuration
+
+ROOT = Path(__file__).resolve().parents[1]
 
 IMPLICIT = ImplicitResolver()
 

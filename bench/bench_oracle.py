@@ -15,10 +15,11 @@ import json
 import time
 from collections import Counter
 
-from checkers.campaigns.executors import local_cores
-from checkers.campaigns.oracle import oracle_stream
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
+
+from checkers.campaigns.executors import local_cores
+from checkers.campaigns.oracle import oracle_stream
 
 
 def bench(n: int, *, lattice: str, fuel: int, workers: int, solver: str, sample: int | None) -> dict:

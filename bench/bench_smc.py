@@ -14,12 +14,13 @@ import json
 import resource
 import time
 
-from checkers import check_safety
-from checkers.explore import kernel
-from checkers.smc.sampler import CHUNK, SmcJob, fly_chunk, share_space
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
+
+from checkers import check_safety
+from checkers.explore import kernel
+from checkers.smc.sampler import CHUNK, SmcJob, fly_chunk, share_space
 
 
 def _peak_mib() -> float:

@@ -20,13 +20,13 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+from models.lattice import parse_lattice
+from resolvers.rules import load_rules
 
 from checkers.explore.spin.promela import promela_model
 from checkers.explore.spin.runner import LIVELOCK, SAFETY, run_check, spin_unavailable
-from models.lattice import parse_lattice
-from resolvers.rules import load_rules
+
+ROOT = Path(__file__).resolve().parent.parent
 
 RUNS = {
     "n3": (3, None),
@@ -39,7 +39,7 @@ def explorer(n: int, rules: Path | None) -> dict:
     cmd = [sys.executable, "-m", "checkers.cli.check_safety", "--engine", "explicit", "--json", "--no-progress",
            "--n", str(n)] + (["--rules", str(rules)] if rules else [])
     started = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": ""})
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=ROOT, env={"PATH": ""})
     wall = time.perf_counter() - started
     doc = json.loads(proc.stdout)
     ex = doc.get("explorer", {})

@@ -59,11 +59,7 @@ def main() -> None:
     if args.dask or args.dask_only:
         from distributed import LocalCluster
 
-        # The cluster's scheduler (in this process) and workers unpickle our chunk functions:
-        # they import this worktree.
-        sys.path.insert(0, str(ROOT))
-        os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
-
+        # The workers unpickle our chunk functions: they import the installed package, as this process does.
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, protocol="tcp", host="127.0.0.1",
                                dashboard_address=None)
         modes.append(("dask", ["--scheduler", cluster.scheduler_address]))

@@ -10,11 +10,12 @@ import time
 
 from hypothesis import HealthCheck, given, settings
 
-from checkers.testing.properties import assert_keeps_separation, assert_moves_are_edges, assert_not_worse_than_optimal
-from checkers.testing.strategies import configurations, conflicts, lattices, reachable_states, rule_tables, scenarios, states
 from models.lattice import hex_lattice
 from models.state import Scenario
 from resolvers.implicit import ImplicitResolver
+
+from checkers.testing.properties import assert_keeps_separation, assert_moves_are_edges, assert_not_worse_than_optimal
+from checkers.testing.strategies import configurations, conflicts, lattices, reachable_states, rule_tables, scenarios, states
 
 H2 = hex_lattice(2)
 RESOLVER = ImplicitResolver()

@@ -628,8 +628,9 @@ check_safety.__signature__ = _signature()
 
 def run_safety(options: SafetyOptions, *, spelling: Mapping[str, str] | None = None) -> SafetyReport:
     """:func:`check_safety` of ``options``, messages spelled by ``spelling`` (the command's flags)."""
-    from checkers.explore.engines import Request, choose, engine_options
     from models.traffic import SAMPLE_RANGE_LIMIT, ConfigurationSpace
+
+    from checkers.explore.engines import Request, choose, engine_options
 
     started = time.perf_counter()
     o = safety_options(options, spelling=spelling)
@@ -659,8 +660,8 @@ def run_safety(options: SafetyOptions, *, spelling: Mapping[str, str] | None = N
 
 
 def _execute(o: SafetyOptions, request, choice, started: float, spelling) -> SafetyReport:
-    from checkers.campaigns.oracle import OracleTally, gap_fields
     from checkers.atomic import AtomicText
+    from checkers.campaigns.oracle import OracleTally, gap_fields
     from checkers.traces.writer import TraceWriter, traces_folder
 
     space, resolver, lattice = request.space, request.resolver, request.lattice
@@ -871,6 +872,7 @@ def check_trace(trace: Any) -> TraceCheck:
     Cost: one simulation, :math:`O(\\text{steps}·N^2)`.
     """
     from models.errors import InvalidMoveError
+
     from checkers.traces.format import load_trace, parse_trace, replay
 
     if isinstance(trace, dict):
@@ -963,13 +965,13 @@ def prove_step(n: int = 3, *, lattice: Any = None, unbounded: bool = False, rule
     the plane.  Raises the toolkit's errors for bad input.
     """
     from models.dynamics import simulate
-    from resolvers.implicit import ImplicitResolver
-
-    from checkers.traces.format import run_to_trace, write_trace
     from proofs.history import airborne_history
     from proofs.reach import REACHABLE, classify_state
     from proofs.states import embedding_lattice, scenario_of, state_of
     from proofs.step import prove_step as _prove_step
+    from resolvers.implicit import ImplicitResolver
+
+    from checkers.traces.format import run_to_trace, write_trace
 
     _whole(n, "n", 2, spelling)
     for name, value, minimum in (("max_counterexamples", max_counterexamples, 1), ("history", history, 0),
@@ -1059,9 +1061,10 @@ def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, ru
     every schedule of at most K delays (SPEC §10, BMC to the fuel horizon); ``pdr_timeout``:
     the seconds ``auto`` gives PDR before BMC.  Raises the toolkit's errors for bad input.
     """
+    from proofs.safety import prove_safety as _prove_safety
+
     from checkers.progress import progress as progress_bar
     from checkers.traces.format import run_to_trace, write_trace
-    from proofs.safety import prove_safety as _prove_safety
 
     _whole(n, "n", 2, spelling)
     for name, value, minimum in (("search_depth", search_depth, 0), ("search_configurations", search_configurations, 0),

@@ -38,6 +38,12 @@ import os
 
 from hypothesis import Phase, given, settings
 
+from models.lattice import parse_lattice
+from models.state import Scenario
+from resolvers.implicit import ImplicitResolver
+from resolvers.rules import load_rules
+
+from checkers.testing.exhaustive import assert_exhaustively_safe
 from checkers.testing.properties import (
     Conflict,
     assert_exactly_one_gives_way,
@@ -47,12 +53,7 @@ from checkers.testing.properties import (
     assert_not_worse_than_optimal,
     assert_safe,
 )
-from checkers.testing.exhaustive import assert_exhaustively_safe
 from checkers.testing.strategies import configurations, conflicting_configurations, conflicts, reachable_states, states
-from models.lattice import parse_lattice
-from models.state import Scenario
-from resolvers.implicit import ImplicitResolver
-from resolvers.rules import load_rules
 
 # -- what is under test ---------------------------------------------------------------
 RULES = load_rules(os.environ.get("AAM_RULES"))  # None -> the paper's default table

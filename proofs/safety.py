@@ -46,15 +46,15 @@ from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import RightOfWay
 
+from .bmc import ConformanceError, bmc_configurations, bmc_symbolic
 from .concrete import model_coord, model_int
 from .encoding import Geometry, LatticeGeometry, SymState, const_pos, fresh_pos, fresh_state, num, same, transition
-from .bmc import ConformanceError, bmc_configurations, bmc_symbolic
 from .history import flagged_history
 from .reach import Reachability, classify_state
 from .smtlib import Obligation
 from .states import KState
-from .verdicts import PROVED, REACHABLE, REFUTED, SAT, SMT_UNKNOWN, UNKNOWN, UNREACHABLE, UNSAT, answer_of
 from .step import StepResult, prove_step
+from .verdicts import PROVED, REACHABLE, REFUTED, SAT, SMT_UNKNOWN, UNKNOWN, UNREACHABLE, UNSAT, answer_of
 
 __all__ = ["PROVED", "REFUTED", "UNKNOWN", "METHODS", "FlaggedState", "FlightSearch", "SafetyResult", "prove_safety",
            "prove_kind", "search_by_flight"]

@@ -32,14 +32,15 @@ from resolvers.rules import RightOfWay
 
 from .encoding import Geometry, LatticeGeometry, PlaneGeometry, SymState, fresh_pos, fresh_state, hex_norm, transition
 from .reach import Reachability
-from .verdicts import COUNTEREXAMPLE, PROVED, REACHABLE, SAT, SMT_UNKNOWN, UNKNOWN, UNSAT
 from .smtlib import Obligation
 from .states import KState, kstate_is, read_kstate
+from .verdicts import COUNTEREXAMPLE, PROVED, REACHABLE, SAT, SMT_UNKNOWN, UNKNOWN, UNSAT
 
 __all__ = ["PROVED", "COUNTEREXAMPLE", "UNKNOWN", "StepCounterexample", "StepResult", "step_system", "prove_step"]
 
 
-CLAIM = "for every state of {n} airborne aircraft at distinct vertices (any positions, headings, destinations), the next step has no vertex or swap conflict and every move is a lattice edge"
+CLAIM = ("for every state of {n} airborne aircraft at distinct vertices (any positions, headings, destinations), "
+         "the next step has no vertex or swap conflict and every move is a lattice edge")
 
 #: A plane counterexample is first searched with every position and destination within
 #: this hex norm of aircraft 0 (kept small: its trace lattice and reachability search).

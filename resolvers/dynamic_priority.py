@@ -18,8 +18,8 @@ from __future__ import annotations
 from models.dynamics import Policy
 from models.state import Moves, Scenario, State
 
-from .collaborative import collaborative_decision
 from .base import Resolver
+from .collaborative import collaborative_decision
 
 __all__ = ["dynamic_priorities", "DynamicPriorityResolver"]
 

@@ -19,11 +19,12 @@ from pathlib import Path
 
 import pytest
 
+from models.errors import AAMError, ConfigurationError, OptionError, ResolverError, TraceError
+
 import checkers
 from checkers import SafetyReport, check_safety, check_trace, prove_safety, prove_step
 from checkers.api import VARYING_KEYS, SafetyOptions
 from checkers.cli.check_safety import main as check_safety_main
-from models.errors import AAMError, ConfigurationError, OptionError, ResolverError, TraceError
 
 ROOT = Path(__file__).resolve().parent.parent
 N3, N4 = 13_840, 122_415

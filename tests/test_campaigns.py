@@ -10,14 +10,15 @@ import time
 
 import pytest
 
-from checkers.results import Tally
-from checkers.campaigns.jobs import Job
-from checkers.campaigns.executors import InlineExecutor, LocalExecutor, make_executor, run_campaign
-from checkers.cli.check_safety import main as check_safety
-from checkers.campaigns.store import ResultStore
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.registry import make_resolver
+
+from checkers.campaigns.executors import InlineExecutor, LocalExecutor, make_executor, run_campaign
+from checkers.campaigns.jobs import Job
+from checkers.campaigns.store import ResultStore
+from checkers.cli.check_safety import main as check_safety
+from checkers.results import Tally
 
 HEX2 = parse_lattice("hex:2")
 

@@ -8,8 +8,6 @@ import itertools
 import pytest
 from hypothesis import given, settings
 
-from checkers.results import run_configuration
-from checkers.testing.strategies import lattices, states
 from models.dynamics import LOSS_OF_SEPARATION, SAFE, simulate
 from models.lattice import NO_VERTEX, hex_lattice
 from models.navigation import nav_table
@@ -22,6 +20,9 @@ from resolvers.collaborative import (
     ranked_options,
 )
 from resolvers.registry import make_resolver
+
+from checkers.results import run_configuration
+from checkers.testing.strategies import lattices, states
 
 HEX2 = hex_lattice(2)
 

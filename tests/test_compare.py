@@ -8,17 +8,18 @@ from types import SimpleNamespace
 
 import pytest
 
-from checkers.cli.check_safety import main as check_safety
-from checkers.cli.compare_resolvers import main as compare
-from checkers.report.claims import VERDICTS, RunSummary, evaluate_claims, load_summary, render_report
-from checkers.report.fuel import FuelCurve, fuel_loads, outcome_at_fuel, strategic_fuel_curve
-from checkers.results import run_configuration
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE, LossOfSeparation
 from models.lattice import parse_lattice
 from models.traffic import Configuration, ConfigurationSpace
 from resolvers.registry import make_resolver
 from resolvers.strategic import StrategicResolver
+
 from checkers.campaigns.store import ResultStore
+from checkers.cli.check_safety import main as check_safety
+from checkers.cli.compare_resolvers import main as compare
+from checkers.report.claims import VERDICTS, RunSummary, evaluate_claims, load_summary, render_report
+from checkers.report.fuel import FuelCurve, fuel_loads, outcome_at_fuel, strategic_fuel_curve
+from checkers.results import run_configuration
 from checkers.traces.format import load_trace, replay
 
 

@@ -7,14 +7,15 @@ import json
 
 import pytest
 
+from models.errors import RulesError
+from models.lattice import hex_lattice
+from resolvers.rules import DEFAULT_RULES
+
 from checkers.cli.design_rules import main
 from checkers.design.evaluate import evaluate_robustness
 from checkers.design.output import rules_toml, write_outputs
 from checkers.design.search import run_search
 from checkers.design.space import builtin_space, parse_space
-from models.errors import RulesError
-from models.lattice import hex_lattice
-from resolvers.rules import DEFAULT_RULES
 
 HEX2 = hex_lattice(2)
 

@@ -6,14 +6,15 @@ import json
 
 import pytest
 
+from models.errors import RulesError
+from models.lattice import hex_lattice
+from resolvers.rules import DEFAULT_RULES, load_rules
+
 from checkers.cli.check_safety import main as check_safety
 from checkers.cli.design_rules import main
 from checkers.design.evaluate import evaluate_rules
 from checkers.design.search import DesignStore, run_search
 from checkers.design.space import default_space, parse_space, rules_key
-from models.errors import RulesError
-from models.lattice import hex_lattice
-from resolvers.rules import DEFAULT_RULES, load_rules
 
 HEX2 = hex_lattice(2)
 

@@ -7,16 +7,17 @@ from pathlib import Path
 
 import pytest
 
-from checkers.cli.diff_rules import main
-from checkers.design.diff import BOTH_SAFE, BROKEN, CHANGED, FIXED, SAME, classify_pair, diff_rules
-from checkers.explore.vector_summary import summarise
-from checkers.results import ConfigResult, run_configuration
-from checkers.traces.format import load_trace, replay
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION, SAFE, LossOfSeparation
 from models.lattice import hex_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import DEFAULT_RULES, load_rules
+
+from checkers.cli.diff_rules import main
+from checkers.design.diff import BOTH_SAFE, BROKEN, CHANGED, FIXED, SAME, classify_pair, diff_rules
+from checkers.explore.vector_summary import summarise
+from checkers.results import ConfigResult, run_configuration
+from checkers.traces.format import load_trace, replay
 
 WEAK = Path(__file__).resolve().parents[1] / "examples" / "weak-rules.toml"
 HEX2 = hex_lattice(2)

@@ -8,14 +8,15 @@ from __future__ import annotations
 
 import pytest
 
-from checkers.explore.engines.base import HOLDS, VIOLATION, Request, engine_named
-from checkers.explore.spin.runner import spin_unavailable
 from models.disturbance import Delays, NonCompliance, canonical_witnesses, fly
 from models.dynamics import LOSS_OF_SEPARATION
 from models.lattice import parse_lattice
 from models.state import Scenario
 from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
+
+from checkers.explore.engines.base import HOLDS, VIOLATION, Request, engine_named
+from checkers.explore.spin.runner import spin_unavailable
 
 HEX2 = parse_lattice("hex:2")
 SPACE2 = ConfigurationSpace(HEX2, 2, min_len=4)

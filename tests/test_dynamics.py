@@ -1,9 +1,9 @@
+import pytest
+
 from models.dynamics import FUEL_EMERGENCY, LATE, LOSS_OF_SEPARATION, SAFE, separation_losses, simulate, step
 from models.errors import InvalidMoveError
 from models.lattice import hex_lattice
 from models.state import initial_state
-
-import pytest
 
 from .helpers import D, scenario_at
 
@@ -13,7 +13,7 @@ HEX3 = hex_lattice(3)
 def test_landing_collision_at_a_shared_destination():
     sc, st = scenario_at(HEX3, [((-1, 0), "E", (0, 0)), ((1, 0), "W", (0, 0))])
     res = step(sc, st, (D["E"], D["W"]), 0)
-    assert [(l.t, l.aircraft, l.kind, l.vertex) for l in res.losses] == [(1, (0, 1), "vertex", HEX3.vertex(0, 0))]
+    assert [(loss.t, loss.aircraft, loss.kind, loss.vertex) for loss in res.losses] == [(1, (0, 1), "vertex", HEX3.vertex(0, 0))]
     assert res.landed == (0, 1)  # both land, and landing ones still count for separation
 
 
@@ -43,7 +43,7 @@ def test_reported_pair_is_smallest_vertex_before_edge():
     before = (10, 11, 12)
     after = (12, 12, 11)
     losses = separation_losses(before, after, 3)
-    assert [(l.aircraft, l.kind) for l in losses] == [((0, 1), "vertex"), ((1, 2), "edge")]
+    assert [(loss.aircraft, loss.kind) for loss in losses] == [((0, 1), "vertex"), ((1, 2), "edge")]
     assert min(losses) == losses[0]
 
 
@@ -57,7 +57,9 @@ def test_moves_must_be_edges_and_landed_aircraft_do_not_move():
 
 def test_fuel_is_inclusive_and_late_versus_safe():
     sc, _ = scenario_at(HEX3, [((-3, 0), "E", (3, 0))])  # 6 edges straight east
-    east = lambda s: tuple(None if p is None else D["E"] for p in s.positions)
+    def east(s):
+        return tuple(None if p is None else D["E"] for p in s.positions)
+
     assert simulate(sc, east, fuel=6).outcome == SAFE  # landing at t = F is in time
     run = simulate(sc, east, fuel=5)
     assert (run.outcome, run.subkind, run.flown, run.landed_at) == (FUEL_EMERGENCY, LATE, (5,), (6,))
@@ -66,7 +68,9 @@ def test_fuel_is_inclusive_and_late_versus_safe():
 def test_livelock_is_a_repeated_collective_state():
     sc, st = scenario_at(HEX3, [((0, 0), "E", (3, -3))])
     # a policy that circles a hexagon for ever: turn left every step
-    circle = lambda s: tuple(None if p is None else (h + 1) % 6 for p, h in zip(s.positions, s.headings))
+    def circle(s):
+        return tuple(None if p is None else (h + 1) % 6 for p, h in zip(s.positions, s.headings))
+
     run = simulate(sc, circle, fuel=20)
     assert run.outcome == FUEL_EMERGENCY and run.subkind == "livelock"
     assert run.states[run.cycle_start] == run.states[-1]
@@ -76,7 +80,9 @@ def test_livelock_is_a_repeated_collective_state():
 
 def test_loss_after_fuel_is_a_late_fuel_emergency():
     sc, _ = scenario_at(HEX3, [((-3, 0), "E", (3, 0)), ((3, 0), "W", (-3, 0))])
-    straight = lambda s: tuple(None if p is None else h for p, h in zip(s.positions, s.headings))
+    def straight(s):
+        return tuple(None if p is None else h for p, h in zip(s.positions, s.headings))
+
     assert simulate(sc, straight, fuel=3).outcome == LOSS_OF_SEPARATION  # they meet at t = 3
     run = simulate(sc, straight, fuel=2)
     assert (run.outcome, run.subkind) == (FUEL_EMERGENCY, LATE)
@@ -93,7 +99,7 @@ def test_a_hold_keeps_vertex_and_heading_is_entered_by_nobody_and_swaps_with_nob
     # 0 holds at (0,0) heading NE; 1 moves W from (1,0) into it: a vertex loss, not an edge one.
     sc, st = scenario_at(HEX3, [((0, 0), "NE", (3, 0)), ((1, 0), "W", (-3, 0))])
     res = step(sc, st, (HOLD, D["W"]), 0)
-    assert [(l.kind, l.vertex) for l in res.losses] == [("vertex", HEX3.vertex(0, 0))]
+    assert [(loss.kind, loss.vertex) for loss in res.losses] == [("vertex", HEX3.vertex(0, 0))]
     assert res.headings[0] == D["NE"] and res.arrived[0] == HEX3.vertex(0, 0)
     # A hold next to a mover that goes elsewhere loses nothing and costs one step of time.
     res = step(sc, st, (HOLD, D["E"]), 0)

@@ -15,22 +15,33 @@ from pathlib import Path
 
 import pytest
 
-from checkers.cli.check_safety import main
-from checkers.explore.engines import base
-from checkers.explore.engines.base import (
-    HOLDS, VIOLATION, Engine, ReadyTrace, Recorder, Report, Request, choose, engine_named, load_builtin, register,
-)
-from checkers.progress import show_progress
-from checkers.results import Tally, run_configuration
-from checkers.traces.format import load_trace, replay, run_to_trace
-from checkers.traces.writer import TraceWriter, traces_folder
-from checkers.cli import FLAGS
 from models.errors import ConfigurationError, OptionError
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
 from resolvers.registry import make_resolver
 from resolvers.rules import load_rules
+
+from checkers.cli import FLAGS
+from checkers.cli.check_safety import main
+from checkers.explore.engines import base
+from checkers.explore.engines.base import (
+    HOLDS,
+    VIOLATION,
+    Engine,
+    ReadyTrace,
+    Recorder,
+    Report,
+    Request,
+    choose,
+    engine_named,
+    load_builtin,
+    register,
+)
+from checkers.progress import show_progress
+from checkers.results import Tally, run_configuration
+from checkers.traces.format import load_trace, replay, run_to_trace
+from checkers.traces.writer import TraceWriter, traces_folder
 
 ALL_STAND_ON = '[angles]\n60 = "stand_on"\n120 = "stand_on"\n180 = "stand_on"\n'
 N3 = 13_840  # configurations of N = 3 on hex:2, min plan length 4 (SPEC §2; tests/test_cli.py)

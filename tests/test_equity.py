@@ -6,11 +6,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from checkers.results import ConfigResult, Tally
-from checkers.campaigns.jobs import Job
-from checkers.campaigns.executors import run_campaign
-from checkers.report.equity import EquityTally, gini, gini_of_histogram
-from checkers.testing.strategies import states
 from models.dynamics import LossOfSeparation
 from models.lattice import parse_lattice
 from models.state import Scenario, State, initial_state
@@ -18,6 +13,12 @@ from models.traffic import Configuration, ConfigurationSpace, FlightPlan
 from resolvers.collaborative import collaborative_decision
 from resolvers.dynamic_priority import DynamicPriorityResolver, dynamic_priorities
 from resolvers.registry import make_resolver
+
+from checkers.campaigns.executors import run_campaign
+from checkers.campaigns.jobs import Job
+from checkers.report.equity import EquityTally, gini, gini_of_histogram
+from checkers.results import ConfigResult, Tally
+from checkers.testing.strategies import states
 
 from .helpers import Hits, scenario_at
 

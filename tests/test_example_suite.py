@@ -1,9 +1,9 @@
 """The rule designer's example suite passes on the paper's table and fails, with a shrunk
 replayable counterexample, on the weak table shipped next to it (issue 7's done-when)."""
 
-import re
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path

@@ -14,10 +14,6 @@ from pathlib import Path
 
 import pytest
 
-from checkers.cli.check_trace import main as check_trace
-from checkers.cli.show_trace import main as show_trace
-from checkers.traces.explain import explain, run_decisions, with_decisions
-from checkers.traces.format import load_trace, parse_trace, replay, run_to_trace
 from models.dynamics import simulate
 from models.errors import TraceError
 from models.lattice import parse_lattice
@@ -30,6 +26,11 @@ from resolvers.collaborative import (
 )
 from resolvers.implicit import ImplicitResolver, implicit_decision, implicit_records
 from resolvers.rules import DEFAULT_RULES, load_rules
+
+from checkers.cli.check_trace import main as check_trace
+from checkers.cli.show_trace import main as show_trace
+from checkers.traces.explain import explain, run_decisions, with_decisions
+from checkers.traces.format import load_trace, parse_trace, replay, run_to_trace
 
 ROOT = Path(__file__).resolve().parent.parent
 T7961 = ROOT / "docs/traces/loss_of_separation-n4-00007961.json"

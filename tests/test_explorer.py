@@ -7,11 +7,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from checkers.results import run_configuration
-from checkers.explore.scenarios import check_all_priorities, explicit_engine, fast_batch
-from checkers.explore.explorer import Explorer, Stats, shortest_counterexample
-from checkers.explore.vector_explorer import key_layout
-from checkers.testing.strategies import rule_tables, states
 from models.dynamics import simulate
 from models.lattice import hex_lattice
 from models.state import Scenario
@@ -21,6 +16,12 @@ from resolvers.implicit import ImplicitResolver, implicit_decision
 from resolvers.implicit_batch import ImplicitBatch
 from resolvers.registry import make_resolver
 from resolvers.rules import DEFAULT_RULES, GIVE_WAY
+
+from checkers.explore.explorer import Explorer, Stats, shortest_counterexample
+from checkers.explore.scenarios import check_all_priorities, explicit_engine, fast_batch
+from checkers.explore.vector_explorer import key_layout
+from checkers.results import run_configuration
+from checkers.testing.strategies import rule_tables, states
 
 from .helpers import Hits
 

@@ -6,11 +6,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from checkers.cli.check_safety import main
-from checkers.explore.vector_summary import classify_arrays
-from models.dynamics import classify, LossOfSeparation
+from models.dynamics import LossOfSeparation, classify
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
+
+from checkers.cli.check_safety import main
+from checkers.explore.vector_summary import classify_arrays
 
 # has livelocks and losses at N = 3
 ALL_GIVE_WAY = str(Path(__file__).resolve().parents[1] / "docs" / "traces" / "rules-all-give-way.toml")

@@ -19,15 +19,16 @@ from pathlib import Path
 
 import pytest
 
+from models.errors import OptionError
+
 from checkers.campaigns.executors import parse_scheduler_address
 from checkers.campaigns.store import ResultStore
 from checkers.cli.check_safety import main as check_safety
 from checkers.cli.check_trace import main as check_trace
-from checkers.cli.common import AtomicText, entry_point, guard_z3_interrupts
+from checkers.cli.common import AtomicText, entry_point
 from checkers.cli.compare_resolvers import main as compare_resolvers
 from checkers.cli.prove_pairwise import main as prove_pairwise
 from checkers.cli.show_trace import main as show_trace
-from models.errors import OptionError
 
 ROOT = Path(__file__).resolve().parent.parent
 LOS = ROOT / "docs" / "traces" / "loss_of_separation-n4-00007961.json"

@@ -7,11 +7,6 @@ import json
 import pytest
 from hypothesis import given, settings
 
-from checkers.results import Tally
-from checkers.campaigns.jobs import Job
-from checkers.campaigns.executors import run_campaign
-from checkers.testing.strategies import states
-from checkers.traces.format import parse_trace, replay, run_to_trace
 from models.dynamics import LOSS_OF_SEPARATION, simulate
 from models.errors import RulesError
 from models.lattice import parse_lattice
@@ -19,6 +14,12 @@ from models.state import Scenario
 from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver, implicit_decision
 from resolvers.rules import DEFAULT_RULES, RightOfWay, load_rules
+
+from checkers.campaigns.executors import run_campaign
+from checkers.campaigns.jobs import Job
+from checkers.results import Tally
+from checkers.testing.strategies import states
+from checkers.traces.format import parse_trace, replay, run_to_trace
 
 from .helpers import D, Hits, scenario_at
 

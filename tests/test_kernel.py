@@ -18,10 +18,6 @@ from hypothesis import strategies as st
 
 pytest.importorskip("numba")
 
-from checkers.explore import kernel  # noqa: E402
-from checkers.explore.kernel import tables as kernel_tables  # noqa: E402
-from checkers.results import Tally, run_configuration  # noqa: E402
-from checkers.testing.strategies import configurations, lattices, rule_tables  # noqa: E402
 from models.dynamics import simulate  # noqa: E402
 from models.lattice import hex_lattice, parse_lattice  # noqa: E402
 from models.state import Scenario  # noqa: E402
@@ -29,6 +25,11 @@ from models.traffic import ConfigurationSpace  # noqa: E402
 from resolvers.implicit import ImplicitResolver  # noqa: E402
 from resolvers.registry import make_resolver  # noqa: E402
 from resolvers.rules import DEFAULT_RULES, load_rules  # noqa: E402
+
+from checkers.explore import kernel  # noqa: E402
+from checkers.explore.kernel import tables as kernel_tables  # noqa: E402
+from checkers.results import Tally, run_configuration  # noqa: E402
+from checkers.testing.strategies import configurations, lattices, rule_tables  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The documented variant with livelocks, vertex and edge losses at N = 3 on hex:2.

@@ -15,13 +15,6 @@ import pytest
 
 pytest.importorskip("numba")
 
-from checkers.explore import kernel  # noqa: E402
-from checkers.explore.kernel.disturbance import (  # noqa: E402
-    kernel_robustness,
-    refuses_disturbance,
-    robust_results,
-    robust_summary,
-)
 from models.disturbance import Delays, NonCompliance, canonical_witnesses, fly  # noqa: E402
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE  # noqa: E402
 from models.errors import OptionError  # noqa: E402
@@ -31,6 +24,14 @@ from models.traffic import ConfigurationSpace  # noqa: E402
 from resolvers.implicit import ImplicitResolver  # noqa: E402
 from resolvers.registry import make_resolver  # noqa: E402
 from resolvers.rules import DEFAULT_RULES, load_rules  # noqa: E402
+
+from checkers.explore import kernel  # noqa: E402
+from checkers.explore.kernel.disturbance import (  # noqa: E402
+    kernel_robustness,
+    refuses_disturbance,
+    robust_results,
+    robust_summary,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 ALL_GIVE_WAY = load_rules(ROOT / "docs" / "traces" / "rules-all-give-way.toml")
@@ -195,9 +196,9 @@ def test_refusals_name_the_reason():
 
 
 def test_ctrl_c_ends_the_run_after_the_chunk_in_flight(monkeypatch):
+    from checkers.explore.engines._kernel_disturbance import run_disturbed
     from checkers.explore.engines.base import Request
     from checkers.explore.kernel import disturbance as kd
-    from checkers.explore.engines._kernel_disturbance import run_disturbed
 
     real, calls = kd._fly_parallel, []
 

@@ -17,16 +17,17 @@ import pytest
 
 pytest.importorskip("numba")
 
-from checkers.explore import kernel  # noqa: E402
-from checkers.explore.kernel.disturbance import robust_results  # noqa: E402
-from checkers.explore.scenarios import explicit_engine, fast_batch  # noqa: E402
-from checkers.results import run_configuration  # noqa: E402
 from models.disturbance import Delays, NonCompliance, canonical_witnesses, fly  # noqa: E402
 from models.lattice import hex_lattice  # noqa: E402
 from models.state import Scenario  # noqa: E402
 from models.traffic import ConfigurationSpace  # noqa: E402
 from resolvers.implicit import ImplicitResolver  # noqa: E402
 from resolvers.rules import DEFAULT_RULES, load_rules  # noqa: E402
+
+from checkers.explore import kernel  # noqa: E402
+from checkers.explore.kernel.disturbance import robust_results  # noqa: E402
+from checkers.explore.scenarios import explicit_engine, fast_batch  # noqa: E402
+from checkers.results import run_configuration  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 ALL_GIVE_WAY = load_rules(ROOT / "docs" / "traces" / "rules-all-give-way.toml")

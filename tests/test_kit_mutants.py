@@ -117,9 +117,10 @@ def test_a_flagged_mutant_fails_the_example_suite_with_a_replayable_shortest_tra
 
 @pytest.mark.parametrize("name", SUBSET)
 def test_n2_counts_are_the_measured_ones(name):
-    from checkers.testing.exhaustive import violating_indices
     from models.lattice import hex_lattice
     from resolvers.implicit import ImplicitResolver
+
+    from checkers.testing.exhaustive import violating_indices
 
     assert violating_indices(ImplicitResolver(rules=BY_NAME[name]), hex_lattice(2), 2).count == N2_VIOLATIONS[name]
 
@@ -127,9 +128,10 @@ def test_n2_counts_are_the_measured_ones(name):
 def test_the_shortest_counterexample_has_the_fewest_aircraft_and_steps(tmp_path, monkeypatch):
     """turn-right-120: the fewest steps among its 60 at N = 3; head-on-by-heading: 1 configuration
     of N = 2 loses separation, so its failure is reported at N = 2, not N = 3."""
-    from checkers.testing.exhaustive import assert_exhaustively_safe, shortest_counterexample, violating_indices
     from models.lattice import hex_lattice
     from resolvers.implicit import ImplicitResolver
+
+    from checkers.testing.exhaustive import assert_exhaustively_safe, shortest_counterexample, violating_indices
 
     resolver = ImplicitResolver(rules=BY_NAME["turn-right-120"])
     lat = hex_lattice(2)
@@ -137,8 +139,9 @@ def test_the_shortest_counterexample_has_the_fewest_aircraft_and_steps(tmp_path,
     assert report.count == 60 and report.engine == "summary"
     run = shortest_counterexample(resolver, lat, report)
     # Independently: no violating configuration loses separation earlier (every one simulated).
-    from checkers.results import run_configuration
     from models.traffic import ConfigurationSpace
+
+    from checkers.results import run_configuration
 
     space = ConfigurationSpace(lat, 3)
     times = sorted((run_configuration(lat, space.unrank(i), resolver, fuel=20).los.t, i)

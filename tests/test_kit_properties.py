@@ -6,6 +6,15 @@ from pathlib import Path
 import pytest
 from hypothesis import find, given, settings
 
+from models.lattice import hex_lattice
+from models.state import Scenario, State, initial_state
+from models.traffic import Configuration
+from resolvers.base import Resolver
+from resolvers.implicit import ImplicitResolver
+from resolvers.rules import DEFAULT_RULES, GIVE_WAY, STAND_ON, RightOfWay, load_rules
+
+from checkers.cli.check_trace import check_trace_main
+from checkers.cli.show_trace import show_trace_main
 from checkers.testing.properties import (
     Conflict,
     PropertyFailure,
@@ -17,15 +26,7 @@ from checkers.testing.properties import (
     assert_safe,
 )
 from checkers.testing.strategies import configurations, rule_tables, states
-from checkers.cli.check_trace import check_trace_main
-from checkers.cli.show_trace import show_trace_main
 from checkers.traces.format import load_trace, parse_trace, replay
-from models.lattice import hex_lattice
-from models.state import Scenario, State, initial_state
-from models.traffic import Configuration
-from resolvers.base import Resolver
-from resolvers.implicit import ImplicitResolver
-from resolvers.rules import DEFAULT_RULES, GIVE_WAY, STAND_ON, RightOfWay, load_rules
 
 from .helpers import Hits
 

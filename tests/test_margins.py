@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from models.dynamics import simulate
+from models.errors import OptionError
 from models.geometry import (
     min_sq_arrays,
     min_sq_fraction,
@@ -21,7 +22,6 @@ from models.geometry import (
     parse_min_distance,
     step_min_sq,
 )
-from models.errors import OptionError
 from models.lattice import hex_lattice
 from models.state import Scenario
 from models.traffic import ConfigurationSpace

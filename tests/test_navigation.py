@@ -76,9 +76,9 @@ def test_tie_to_the_right_on_a_lattice_with_obstacles(tmp_path):
                     continue
                 lefts = [d for d in cands if turn_key(h, d)[1] == 1]
                 rights = [d for d in cands if turn_key(h, d)[1] == 0]
-                for l in lefts:
+                for left in lefts:
                     for r in rights:
-                        if turn_key(h, l)[0] == turn_key(h, r)[0] == min(turn_key(h, d)[0] for d in cands):
+                        if turn_key(h, left)[0] == turn_key(h, r)[0] == min(turn_key(h, d)[0] for d in cands):
                             found += 1
                             assert nominal_direction(lat, p, h, dest) == r
     assert found > 0

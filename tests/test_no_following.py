@@ -75,9 +75,10 @@ def test_engines_without_the_option_refuse_it_with_the_reason():
 
 
 def test_show_trace_explains_a_following_conflict():
+    from models.dynamics import simulate
+
     from checkers.traces.explain import step_text
     from checkers.traces.format import run_to_trace
-    from models.dynamics import simulate
 
     sc = Scenario.of(HEX2, SPACE2.unrank(0))
     resolver = ImplicitResolver(rules=NO_FOLLOWING)

@@ -15,10 +15,11 @@ from pathlib import Path
 
 import pytest
 
+from models.errors import OptionError
+
 import checkers
 from checkers import atomic
 from checkers._version import __version__
-from models.errors import OptionError
 
 ROOT = Path(__file__).resolve().parent.parent
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())

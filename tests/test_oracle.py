@@ -7,15 +7,16 @@ import json
 
 import pytest
 
-import checkers.campaigns.oracle as oracle_module
-from checkers.results import run_configuration
-from checkers.cli.check_safety import main
-from checkers.cli.common import EXIT_INCONCLUSIVE
-from checkers.campaigns.oracle import OracleRecord, OracleTally, gap_fields, oracle_stream
 from models.lattice import hex_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.collaborative import CollaborativeResolver
 from resolvers.strategic import Optimum
+
+import checkers.campaigns.oracle as oracle_module
+from checkers.campaigns.oracle import OracleRecord, OracleTally, gap_fields, oracle_stream
+from checkers.cli.check_safety import main
+from checkers.cli.common import EXIT_INCONCLUSIVE
+from checkers.results import run_configuration
 
 HEX2 = hex_lattice(2)
 

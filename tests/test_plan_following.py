@@ -11,8 +11,8 @@ import pytest
 
 from models.disturbance import PlanFollowing, canonical_witnesses, decide, fly
 from models.dynamics import LOSS_OF_SEPARATION, SAFE
-from models.navigation import nominal_direction
 from models.lattice import parse_lattice
+from models.navigation import nominal_direction
 from models.state import Scenario, initial_state
 from models.traffic import ConfigurationSpace
 from resolvers.registry import make_resolver

@@ -4,15 +4,16 @@ import json
 
 import pytest
 
-from checkers.results import run_configuration
-from checkers.cli.check_safety import main as check_safety
-from checkers.traces.format import load_trace, replay
 from models.dynamics import LIVELOCK, LOSS_OF_SEPARATION, SAFE
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from proofs.bmc import bmc_configurations, bmc_symbolic
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import DEFAULT_RULES
+
+from checkers.cli.check_safety import main as check_safety
+from checkers.results import run_configuration
+from checkers.traces.format import load_trace, replay
 
 HEX2 = parse_lattice("hex:2")
 LEFT = DEFAULT_RULES.with_(give_way_turn=1, name="left")  # loses separation at N = 3

@@ -13,7 +13,6 @@ import z3
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from checkers.testing.strategies import rule_tables, states
 from models.dynamics import step
 from models.lattice import NO_VERTEX, parse_lattice
 from models.navigation import nav_table
@@ -23,6 +22,8 @@ from proofs.concrete import concrete_state, evaluate_step
 from proofs.encoding import LatticeGeometry, fresh_pos, fresh_state, nav, num, transition, value_of, var
 from resolvers.implicit import implicit_decision
 from resolvers.rules import DEFAULT_RULES
+
+from checkers.testing.strategies import rule_tables, states
 
 HEX2 = parse_lattice("hex:2")
 GEOMETRY = LatticeGeometry(HEX2)

@@ -11,16 +11,17 @@ import json
 import pytest
 import z3
 
+from models.lattice import parse_lattice
+from proofs.bmc import LANDING, bmc_horizon
+from proofs.pdr import CertificateError, horn_system
+from proofs.safety import PROVED, prove_safety
+from proofs.solvers import check_smt2, is_installed
+from resolvers.rules import DEFAULT_RULES
+
 from checkers.api import check_safety
 from checkers.cli.prove_live import main as live_main
 from checkers.cli.prove_safety import main
 from checkers.traces.format import load_trace, replay
-from models.lattice import parse_lattice
-from proofs.bmc import LANDING, bmc_horizon
-from proofs.pdr import CertificateError, horn_system, prove_pdr
-from proofs.safety import PROVED, REFUTED, prove_safety
-from proofs.solvers import check_smt2, is_installed
-from resolvers.rules import DEFAULT_RULES
 
 HEX2 = parse_lattice("hex:2")
 #: para:3x3 (9 vertices), plans of length >= 3: 76 configurations of 3 aircraft, all safe

@@ -8,13 +8,14 @@ re-choice list) keep two aircraft safe and fail only with a third aircraft.
 
 import pytest
 
-from checkers.results import run_configuration
 from models.dynamics import LOSS_OF_SEPARATION, SAFE
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from proofs.pairwise import COUNTEREXAMPLE, PROVED, counterexample_run, prove_pairwise, trace_lattice
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import DEFAULT_RULES, GIVE_WAY, STAND_ON
+
+from checkers.results import run_configuration
 
 HEX2 = parse_lattice("hex:2")
 

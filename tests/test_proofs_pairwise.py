@@ -4,12 +4,13 @@ import json
 
 import pytest
 
-from checkers.traces.format import load_trace, replay
 from models.lattice import parse_lattice
-from checkers.cli.common import EXIT_INCONCLUSIVE
-from checkers.cli.prove_pairwise import main
 from proofs.pairwise import COUNTEREXAMPLE, PROVED, UNKNOWN, PairState, counterexample_run, prove_pairwise, trace_lattice
 from resolvers.rules import DEFAULT_RULES, STAND_ON
+
+from checkers.cli.common import EXIT_INCONCLUSIVE
+from checkers.cli.prove_pairwise import main
+from checkers.traces.format import load_trace, replay
 
 #: θ = 120° stands on instead of giving way: neither aircraft gives way at 120°/240°.
 NO_GIVE_WAY_AT_120 = DEFAULT_RULES.with_(
@@ -88,10 +89,11 @@ def test_a_t0_counterexample_trace_still_names_its_start(tmp_path, capsys, monke
     # counterexample is belongs to Z3's model (its seed, its time-bounded tactics, what the
     # shared context holds from earlier queries): some models are t = 0 states.  Proof
     # traces now always carry "start"; here the model is made a t = 0 state on purpose.
-    import checkers.cli.prove_pairwise as cli
     from dataclasses import replace as dc_replace
 
     from models.state import initial_state
+
+    import checkers.cli.prove_pairwise as cli
 
     lat = trace_lattice(T0_COUNTEREXAMPLE)
     run = counterexample_run(T0_COUNTEREXAMPLE, lattice=lat, rules=NO_GIVE_WAY_AT_120)

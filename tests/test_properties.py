@@ -3,14 +3,15 @@
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from checkers.results import Tally, run_configuration
-from checkers.testing.strategies import configurations, lattices, scenarios, states
-from checkers.traces.format import parse_trace, replay, run_to_trace
 from models.dynamics import OUTCOMES, simulate
 from models.lattice import NO_VERTEX, hex_lattice
 from models.navigation import initial_direction, nominal_direction
 from resolvers.implicit import ImplicitResolver, implicit_decision
 from resolvers.rules import DEFAULT_RULES
+
+from checkers.results import Tally, run_configuration
+from checkers.testing.strategies import configurations, lattices, scenarios, states
+from checkers.traces.format import parse_trace, replay, run_to_trace
 
 from .helpers import Hits
 

@@ -3,10 +3,11 @@ is the simulator's (2, attained by configuration 789)."""
 
 import pytest
 
-from checkers.cli.prove_live import main
 from models.lattice import parse_lattice
 from proofs.liveness import prove_live
 from resolvers.rules import DEFAULT_RULES
+
+from checkers.cli.prove_live import main
 
 
 def test_ranking_is_proved_on_the_plane():

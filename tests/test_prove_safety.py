@@ -5,11 +5,12 @@ import json
 
 import pytest
 
-from checkers.cli.prove_safety import main
-from checkers.traces.format import load_trace, replay
 from models.lattice import parse_lattice
 from proofs.safety import PROVED, UNKNOWN, prove_safety, search_by_flight
 from resolvers.rules import DEFAULT_RULES
+
+from checkers.cli.prove_safety import main
+from checkers.traces.format import load_trace, replay
 
 HEX2 = parse_lattice("hex:2")
 

@@ -5,14 +5,15 @@ import json
 
 import pytest
 
-from checkers.cli.prove_step import main
-from checkers.traces.format import load_trace, replay
 from models.lattice import parse_lattice
 from proofs.pairwise import prove_pairwise
 from proofs.reach import REACHABLE, UNREACHABLE, classify_state
 from proofs.states import KState
 from proofs.step import COUNTEREXAMPLE, PROVED, prove_step
 from resolvers.rules import DEFAULT_RULES, STAND_ON
+
+from checkers.cli.prove_step import main
+from checkers.traces.format import load_trace, replay
 
 HEX2 = parse_lattice("hex:2")
 NO_RECHOICE = DEFAULT_RULES.with_(rechoice=(), name="no-rechoice")

@@ -13,14 +13,15 @@ import random
 
 import pytest
 
+from models.lattice import parse_lattice
+from models.traffic import SAMPLE_RANGE_LIMIT, ConfigurationSpace, FlightPlan
+from resolvers.implicit import ImplicitResolver
+
 from checkers import check_safety
 from checkers.cli.check_safety import main
 from checkers.results import run_configuration
 from checkers.smc import stats
 from checkers.smc.sampler import CHUNK, chunk_indices
-from models.lattice import parse_lattice
-from models.traffic import SAMPLE_RANGE_LIMIT, ConfigurationSpace, FlightPlan
-from resolvers.implicit import ImplicitResolver
 
 EXACT = {  # (lattice, N) -> (loss of separation, configurations), docs/findings.md
     ("hex:2", 4): (130, 122_415),
@@ -229,9 +230,10 @@ def test_conflict_weight_is_the_sum_of_conflicting_pairs_over_every_configuratio
 def test_every_loss_of_separation_has_a_conflicting_nominal_pair(rules):
     from pathlib import Path
 
+    from resolvers.rules import DEFAULT_RULES, load_rules
+
     from checkers.explore.chunks import CHUNK_ENGINES
     from checkers.smc.conflicts import conflicting_pairs, pair_sampler
-    from resolvers.rules import DEFAULT_RULES, load_rules
 
     table = {"default": DEFAULT_RULES, "lookahead": DEFAULT_RULES.with_(lookahead=2),
              "no-following": load_rules(str(Path(__file__).parent.parent / "docs/design-robustness/most-robust.toml"))}

@@ -13,6 +13,16 @@ from pathlib import Path
 
 import pytest
 
+from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, simulate
+from models.dynamics import LIVELOCK as LIVELOCK_KIND
+from models.errors import OptionError
+from models.lattice import parse_lattice
+from models.navigation import nav_table
+from models.state import Scenario
+from models.traffic import ConfigurationSpace
+from resolvers.implicit import ImplicitResolver
+from resolvers.rules import DEFAULT_RULES, RightOfWay, load_rules
+
 from checkers.cli import check_safety, export_model
 from checkers.explore.spin.promela import promela_model
 from checkers.explore.spin.runner import (
@@ -30,15 +40,6 @@ from checkers.explore.spin.trail import (
     run_from_trail,
 )
 from checkers.traces.format import parse_trace, replay, run_to_trace
-from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, simulate
-from models.dynamics import LIVELOCK as LIVELOCK_KIND
-from models.errors import OptionError
-from models.lattice import parse_lattice
-from models.navigation import nav_table
-from models.state import Scenario
-from models.traffic import ConfigurationSpace
-from resolvers.implicit import ImplicitResolver
-from resolvers.rules import DEFAULT_RULES, RightOfWay, load_rules
 
 ROOT = Path(__file__).resolve().parent.parent
 ALL_GIVE_WAY = ROOT / "docs" / "traces" / "rules-all-give-way.toml"
@@ -279,8 +280,9 @@ def _request(**changes):
 
 
 def test_engine_refuses_in_one_line_what_it_cannot_check():
-    from checkers.explore.engines.spin import SpinEngine
     from resolvers.collaborative import CollaborativeResolver
+
+    from checkers.explore.engines.spin import SpinEngine
 
     engine = SpinEngine()
     assert engine.automatic is False

@@ -12,6 +12,15 @@ import dataclasses
 
 import pytest
 
+from models.disturbance import Delays, NonCompliance, canonical_witnesses, fly
+from models.dynamics import LOSS_OF_SEPARATION
+from models.errors import OptionError
+from models.lattice import parse_lattice
+from models.state import Scenario
+from models.traffic import ConfigurationSpace
+from resolvers.implicit import ImplicitResolver
+from resolvers.rules import DEFAULT_RULES
+
 from checkers.explore.spin.promela import promela_model
 from checkers.explore.spin.runner import SAFETY, every_run, run_check, spin_unavailable, violating_configurations
 from checkers.explore.spin.trail import (
@@ -22,14 +31,6 @@ from checkers.explore.spin.trail import (
     parse_runs,
     parse_trail,
 )
-from models.disturbance import Delays, NonCompliance, canonical_witnesses, fly
-from models.dynamics import LOSS_OF_SEPARATION
-from models.errors import OptionError
-from models.lattice import parse_lattice
-from models.state import Scenario
-from models.traffic import ConfigurationSpace
-from resolvers.implicit import ImplicitResolver
-from resolvers.rules import DEFAULT_RULES
 
 HEX2 = parse_lattice("hex:2")
 SPACE2 = ConfigurationSpace(HEX2, 2, min_len=4)

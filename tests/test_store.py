@@ -69,9 +69,10 @@ def _finished_chunks(path: Path) -> int:
 
 def _job(n: int):
     """The campaign of ``check-safety --n n --engine kernel`` on hex:2 (the store's key of its chunks)."""
-    from checkers.campaigns.jobs import Job
     from models.lattice import hex_lattice
     from resolvers.implicit import ImplicitResolver
+
+    from checkers.campaigns.jobs import Job
 
     return Job.of(lattice=hex_lattice(2), n=n, min_len=4, fuel=20, resolver_name="implicit",
                   resolver=ImplicitResolver(), engine="kernel")

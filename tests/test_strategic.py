@@ -10,8 +10,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from checkers.results import run_configuration
-from checkers.testing.strategies import configurations, lattices
 from models.dynamics import FUEL_EMERGENCY, LATE, SAFE
 from models.lattice import NO_VERTEX, hex_lattice, parse_lattice
 from models.traffic import Configuration, ConfigurationSpace
@@ -19,6 +17,9 @@ from resolvers.mip import INFEASIBLE, OPTIMAL, UNKNOWN, solve_mip
 from resolvers.plans import Plan, plan_is_valid, shortest_path_plan, without_cycles
 from resolvers.registry import make_resolver
 from resolvers.strategic import StrategicResolver, strategic_optimum
+
+from checkers.results import run_configuration
+from checkers.testing.strategies import configurations, lattices
 
 from .helpers import Hits
 

@@ -13,6 +13,15 @@ import pytest
 from hypothesis import HealthCheck, find, given, settings
 from hypothesis import strategies as st
 
+from models.dynamics import simulate
+from models.errors import ConfigurationError
+from models.lattice import hex_lattice, para_lattice
+from models.state import Scenario
+from models.traffic import ConfigurationSpace
+from models.traffic import flight_plans as all_plans
+from resolvers.implicit import ImplicitResolver, implicit_decision
+from resolvers.rules import DEFAULT_RULES, HEAD_ON, STAND_ON, RightOfWay
+
 from checkers.testing.properties import Conflict
 from checkers.testing.strategies import (
     configurations,
@@ -25,14 +34,6 @@ from checkers.testing.strategies import (
     scenarios,
     states,
 )
-from models.dynamics import simulate
-from models.errors import ConfigurationError
-from models.lattice import hex_lattice, para_lattice
-from models.state import Scenario
-from models.traffic import ConfigurationSpace
-from models.traffic import flight_plans as all_plans
-from resolvers.implicit import ImplicitResolver, implicit_decision
-from resolvers.rules import DEFAULT_RULES, HEAD_ON, STAND_ON, RightOfWay
 
 from .helpers import Hits
 

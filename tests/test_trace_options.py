@@ -2,13 +2,14 @@
 
 import pytest
 
-from checkers.traces.format import parse_trace, replay, run_to_trace
 from models.dynamics import FUEL_EMERGENCY, simulate
 from models.errors import TraceError
 from models.lattice import parse_lattice
 from models.state import Scenario
 from models.traffic import Configuration
 from resolvers.registry import make_resolver
+
+from checkers.traces.format import parse_trace, replay, run_to_trace
 
 HEX2 = parse_lattice("hex:2")
 

@@ -19,15 +19,17 @@ from checkers.cli.common import (
     EXIT_INCONCLUSIVE,
     EXIT_INTERRUPTED,
     EXIT_VIOLATION,
+    FUEL_HELP,
     AtomicText,
     Parser,
     check_distinct,
     check_output_file,
     emit,
     entry_point,
+    fuel_value,
     positive_int,
+    runs_value,
 )
-from checkers.cli.common import FUEL_HELP, fuel_value, runs_value
 from checkers.probability.base import (
     BUILTIN,
     ProbabilityRequest,

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import sys
-
 from dataclasses import fields
 
 from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE
@@ -14,22 +13,23 @@ from models.traffic import ConfigurationSpace
 from resolvers.registry import RESOLVERS
 
 from checkers.api import SafetyOptions, disturbance_from, record_json, run_safety
-from checkers.limits import check_delays
+from checkers.cli import FLAGS
 from checkers.cli.common import (
     EXIT_HOLDS,
     EXIT_INCONCLUSIVE,
     EXIT_INTERRUPTED,
     EXIT_VIOLATION,
+    FUEL_HELP,
     Parser,
     emit,
     entry_point,
+    fuel_value,
     nonnegative_int,
     positive_float,
     positive_int,
 )
-from checkers.cli.common import FUEL_HELP, fuel_value
 from checkers.explore.engines import ENGINES, HOLDS, UNKNOWN, VIOLATION, load_builtin
-from checkers.cli import FLAGS
+from checkers.limits import check_delays
 from checkers.progress import show_progress
 
 __all__ = ["main", "build_parser", "record_json"]

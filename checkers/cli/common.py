@@ -29,6 +29,8 @@ from typing import Callable, TypeVar
 
 from models.errors import AAMError, OptionError
 
+from checkers import limits
+
 # Re-exported: every command imports its outputs' checks and writers from here.
 from checkers._version import __version__
 from checkers.atomic import (
@@ -40,7 +42,6 @@ from checkers.atomic import (
     write_text,
 )
 from checkers.interrupts import guard_z3_interrupts, interrupted, run_interruptible
-from checkers import limits
 
 __all__ = [
     "EXIT_HOLDS",

@@ -12,22 +12,24 @@ from models.dynamics import LOSS_OF_SEPARATION
 from models.errors import OptionError
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
+from resolvers.strategic import UNKNOWN
 
 from checkers.campaigns.executors import local_cores, make_executor, parse_scheduler_address
 from checkers.campaigns.store import ResultStore, check_store_path
-from checkers.progress import show_progress
 from checkers.cli.common import (
     EXIT_HOLDS,
     EXIT_INCONCLUSIVE,
     EXIT_VIOLATION,
+    FUEL_HELP,
     Parser,
     check_distinct,
     check_output_dir,
     entry_point,
+    fuel_value,
     positive_int,
     sample_size,
 )
-from checkers.cli.common import FUEL_HELP, fuel_value
+from checkers.progress import show_progress
 from checkers.report.claims import RunSummary, evaluate_claims, render_report
 from checkers.report.compare import (
     ROBUSTNESS_RESOLVERS,
@@ -39,7 +41,6 @@ from checkers.report.compare import (
     strategic_curve,
 )
 from checkers.report.fuel import fuel_loads
-from resolvers.strategic import UNKNOWN
 
 __all__ = ["main", "build_parser"]
 

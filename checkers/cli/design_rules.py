@@ -10,10 +10,23 @@ from models.errors import OptionError
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 
-from checkers.cli.common import EXIT_HOLDS, EXIT_INTERRUPTED, EXIT_VIOLATION, Parser, entry_point, int_at_least, nonnegative_int, positive_int
-from checkers.cli.common import FUEL_HELP, fuel_value
+from checkers.cli.common import (
+    EXIT_HOLDS,
+    EXIT_INTERRUPTED,
+    EXIT_VIOLATION,
+    FUEL_HELP,
+    Parser,
+    check_distinct,
+    check_output_dir,
+    check_output_file,
+    entry_point,
+    fuel_value,
+    int_at_least,
+    nonnegative_int,
+    positive_int,
+    sample_size,
+)
 from checkers.design.output import fmt_evaluation, fmt_robustness, write_outputs
-from checkers.cli.common import check_distinct, check_output_dir, check_output_file, sample_size
 from checkers.design.search import DesignStore, run_search
 from checkers.design.space import builtin_space, default_space, load_space
 

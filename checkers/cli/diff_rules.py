@@ -8,15 +8,25 @@ import sys
 from pathlib import Path
 
 from models.lattice import parse_lattice
+from resolvers.implicit import ImplicitResolver
 from resolvers.rules import DEFAULT_RULES, RightOfWay, load_rules
 
-from checkers.cli.common import EXIT_HOLDS, EXIT_INTERRUPTED, EXIT_VIOLATION, Parser, entry_point, nonnegative_int, positive_int
-from checkers.cli.common import FUEL_HELP, fuel_value
+from checkers.cli.common import (
+    EXIT_HOLDS,
+    EXIT_INTERRUPTED,
+    EXIT_VIOLATION,
+    FUEL_HELP,
+    Parser,
+    check_distinct,
+    check_output_dir,
+    entry_point,
+    fuel_value,
+    nonnegative_int,
+    positive_int,
+)
 from checkers.design.diff import BROKEN, CHANGED, FIXED, diff_rules
 from checkers.progress import progress_bar
 from checkers.traces.writer import write_counterexample
-from checkers.cli.common import check_distinct, check_output_dir
-from resolvers.implicit import ImplicitResolver
 
 __all__ = ["main", "build_parser", "rules_arg"]
 

@@ -4,21 +4,23 @@ from __future__ import annotations
 
 import sys
 
+from models.errors import OptionError
+from models.lattice import parse_lattice
+from resolvers.rules import load_rules
+
 from checkers.cli.common import (
+    EXIT_HOLDS,
+    FUEL_HELP,
+    Parser,
     check_distinct,
     check_output_file,
-    EXIT_HOLDS,
-    Parser,
     entry_point,
+    fuel_value,
     nonnegative_int,
     positive_int,
     write_text,
 )
-from checkers.cli.common import FUEL_HELP, fuel_value
 from checkers.explore.spin.promela import LIVELOCK_MACRO, promela_model
-from models.errors import OptionError
-from models.lattice import parse_lattice
-from resolvers.rules import load_rules
 
 __all__ = ["build_parser", "main"]
 

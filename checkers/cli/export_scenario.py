@@ -17,8 +17,20 @@ import argparse
 import sys
 
 from models.errors import OptionError
-from checkers.cli.common import EXIT_HOLDS, AtomicText, Parser, check_output_file, emit, entry_point
-from checkers.cli.common import FUEL_HELP, check_distinct, fuel_value, nonnegative_int, positive_int
+
+from checkers.cli.common import (
+    EXIT_HOLDS,
+    FUEL_HELP,
+    AtomicText,
+    Parser,
+    check_distinct,
+    check_output_file,
+    emit,
+    entry_point,
+    fuel_value,
+    nonnegative_int,
+    positive_int,
+)
 
 __all__ = ["main", "add_inputs", "load_input", "input_files", "Input"]
 

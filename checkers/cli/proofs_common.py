@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 
+from proofs.smtlib import Obligation
+
 from checkers.api import check_proof_outputs, proof_lattice
 from checkers.api import write_smt2 as api_write_smt2
 from checkers.cli import FLAGS
 from checkers.cli.common import EXIT_INCONCLUSIVE
-from proofs.smtlib import Obligation
 
 __all__ = ["proof_exit", "add_where", "where", "write_smt2", "reachability_lines"]
 

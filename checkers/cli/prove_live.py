@@ -6,16 +6,16 @@ import argparse
 import json
 import sys
 
-from checkers.cli.common import Parser, entry_point, int_at_least
-from checkers.cli.proofs_common import add_where, proof_exit, where, write_smt2
 from models.errors import OptionError
-from resolvers.rules import load_rules
-
-from proofs.encoding import require_encodable
-from checkers.traces.format import run_to_trace, write_trace
 from models.traffic import ConfigurationSpace
+from proofs.encoding import require_encodable
 from proofs.liveness import LivenessResult, prove_landing, prove_live
 from proofs.verdicts import COUNTEREXAMPLE, PROVED
+from resolvers.rules import load_rules
+
+from checkers.cli.common import Parser, entry_point, int_at_least
+from checkers.cli.proofs_common import add_where, proof_exit, where, write_smt2
+from checkers.traces.format import run_to_trace, write_trace
 
 __all__ = ["main", "build_parser"]
 

@@ -6,22 +6,21 @@ import argparse
 import json
 import sys
 
-from checkers.cli.proofs_common import add_where, proof_exit, where
+from models.errors import OptionError
+from proofs.pairwise import PairwiseResult, counterexample_run, prove_pairwise, trace_lattice
+from proofs.verdicts import COUNTEREXAMPLE, PROVED
+from resolvers.rules import load_rules
+
 from checkers.cli.common import (
     EXIT_INTERRUPTED,
     Parser,
     emit,
     entry_point,
-    positive_int,
+    fuel_value,
 )
-from checkers.cli.common import fuel_value
+from checkers.cli.proofs_common import add_where, proof_exit, where
 from checkers.interrupts import is_interrupt
 from checkers.traces.format import run_to_trace, write_trace
-from models.errors import OptionError
-from resolvers.rules import load_rules
-
-from proofs.pairwise import PairwiseResult, counterexample_run, prove_pairwise, trace_lattice
-from proofs.verdicts import COUNTEREXAMPLE, PROVED
 
 __all__ = ["main", "build_parser"]
 

@@ -7,13 +7,14 @@ import json
 import sys
 from pathlib import Path
 
+from proofs.safety import SafetyResult
+from proofs.verdicts import PROVED, REFUTED, UNKNOWN
+
 from checkers.api import prove_safety
 from checkers.cli import FLAGS
 from checkers.cli.common import Parser, entry_point, int_at_least, nonnegative_int
 from checkers.cli.proofs_common import add_where, proof_exit, reachability_lines
 from checkers.progress import show_progress
-from proofs.safety import SafetyResult
-from proofs.verdicts import PROVED, REFUTED, UNKNOWN
 
 __all__ = ["main", "build_parser"]
 

@@ -6,12 +6,13 @@ import argparse
 import json
 import sys
 
+from proofs.step import StepResult
+from proofs.verdicts import COUNTEREXAMPLE, PROVED
+
 from checkers.api import prove_step
 from checkers.cli import FLAGS
 from checkers.cli.common import Parser, entry_point, int_at_least, nonnegative_int
 from checkers.cli.proofs_common import add_where, proof_exit, reachability_lines
-from proofs.step import StepResult
-from proofs.verdicts import COUNTEREXAMPLE, PROVED
 
 __all__ = ["main", "build_parser"]
 

@@ -14,6 +14,7 @@ import json
 import sys
 
 from models.errors import OptionError
+
 from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION, Parser, emit, entry_point, positive_float
 from checkers.cli.export_scenario import add_inputs, load_input
 

@@ -11,9 +11,8 @@ counterexamples of a ``check-safety --results`` file, each opening its viewer.
 
 from __future__ import annotations
 
-import sys
-
 import json
+import sys
 from pathlib import Path
 
 from models.errors import OptionError
@@ -27,8 +26,8 @@ from checkers.cli.common import (
     check_output_file,
     emit,
     entry_point,
+    fuel_value,
 )
-from checkers.cli.common import fuel_value
 from checkers.limits import MAX_FUEL
 from checkers.traces.format import load_trace
 

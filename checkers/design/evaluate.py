@@ -164,8 +164,9 @@ def evaluate_robustness(
     to one delay under ``rules``, by the branching explorer (one memo shared by the
     configurations; measured about three times faster than re-flying every schedule at N = 3).
     Complexity: one resolver decision per distinct state and delay budget left."""
-    from checkers.robustness.search import robust_results
     from models.disturbance import Delays
+
+    from checkers.robustness.search import robust_results
 
     space = ConfigurationSpace(lattice, n, min_len=min_len)
     if sample is None or sample >= len(space):

@@ -24,9 +24,9 @@ from models.state import Scenario
 from models.system import system_for
 from models.traffic import Configuration
 
-from checkers.results import ConfigResult
 from checkers.explore.explorer import Explorer, Stats
 from checkers.explore.vector_explorer import explore_arrays, key_layout
+from checkers.results import ConfigResult
 
 __all__ = ["explicit_engine", "explore_scenarios", "all_priority_orders", "fast_batch"]
 

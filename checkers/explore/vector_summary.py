@@ -20,10 +20,10 @@ import numpy as np
 from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE
 from models.traffic import ConfigurationSpace
 
-from checkers.results import Tally, closest_of_safe
-from checkers.explore.scenarios import fast_batch
 from checkers.explore.explorer import Stats
+from checkers.explore.scenarios import fast_batch
 from checkers.explore.vector_explorer import explore_arrays
+from checkers.results import Tally, closest_of_safe
 
 __all__ = ["FastSummary", "classify_arrays", "summarise"]
 

@@ -33,9 +33,10 @@ from fractions import Fraction
 from typing import Any, Callable, ClassVar, Iterator, Mapping, Sequence
 
 from models.errors import OptionError
-from checkers.limits import check_probability_text
 from models.lattice import Lattice
 from models.traffic import ConfigurationSpace
+
+from checkers.limits import check_probability_text
 
 __all__ = ["ProbabilityRequest", "ConfigProbability", "ProbabilityReport", "ProbabilityEngine", "ENGINES",
            "BUILTIN", "register", "load_builtin", "engine_named", "run_probabilities", "wilson_interval",

@@ -290,11 +290,12 @@ def ensure_probability_compiled(*, announce: bool = True) -> float:
     with _LOCK:
         if _ready:
             return 0.0
-        from checkers.explore.kernel import compile_announced, ensure_compiled
-        from checkers.probability import _compiled
         from models.lattice import hex_lattice
         from models.traffic import ConfigurationSpace
         from resolvers.registry import make_resolver
+
+        from checkers.explore.kernel import compile_announced, ensure_compiled
+        from checkers.probability import _compiled
 
         seconds = ensure_compiled(announce=announce)
 

@@ -69,7 +69,8 @@ def dtmc(chain: Chain, p):
     ``"safe"``, ``S+2`` ``"fuel"`` (absorbing).  Complexity :math:`O(E \\log E)`.
     """
     import stormpy
-    from stormpy import datastructures as ds, models as M
+    from stormpy import datastructures as ds
+    from stormpy import models as M
 
     exact = isinstance(p, Fraction)
     value = stormpy.Rational if exact else float

@@ -415,7 +415,8 @@ def _render(files: AtomicFiles, runs: Sequence[RunSummary], *, ns: Sequence[int]
     lines += ["", "## Optimality gap against the MIP oracle", "",
               "Per configuration `gap = Σ flown − optimum` over safe runs with a proven optimum (SPEC §7); "
               "a run beating the optimum would be listed as an inconsistency.", "",
-              "| resolver | N | oracle set | compared | mean gap | max gap | mean ratio | at optimum | oracle status (optimal / infeasible / unknown) | inconsistencies |",
+              "| resolver | N | oracle set | compared | mean gap | max gap | mean ratio | at optimum "
+              "| oracle status (optimal / infeasible / unknown) | inconsistencies |",
               "|---|---|---|---|---|---|---|---|---|---|"]
     for r in main:
         o = r.oracle

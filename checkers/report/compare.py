@@ -19,12 +19,12 @@ from models.traffic import ConfigurationSpace
 from resolvers.registry import make_resolver
 from resolvers.rules import DEFAULT_RULES, RightOfWay
 
-from checkers.results import ConfigResult, Tally
-from checkers.campaigns.jobs import Job
 from checkers.campaigns.executors import Executor, run_campaign
-from checkers.report.equity import EquityTally
+from checkers.campaigns.jobs import Job
 from checkers.report.claims import RunSummary
+from checkers.report.equity import EquityTally
 from checkers.report.fuel import FuelCurve, fuel_independent, strategic_fuel_curve
+from checkers.results import ConfigResult, Tally
 from checkers.traces.format import load_trace
 from checkers.traces.writer import traces_folder, write_counterexample
 
@@ -174,8 +174,8 @@ def oracle_records(lattice: Lattice, n: int, *, fuel: int, min_len: int, sample:
                    show: bool, desc: str | None = None) -> dict:
     """The MIP oracle of every configuration of N (or of a sample of ``sample``):
     ``{"records": {index: OracleRecord}, "set": text}``, on ``workers`` processes."""
-    from checkers.progress import progress
     from checkers.campaigns.oracle import oracle_stream
+    from checkers.progress import progress
 
     space = ConfigurationSpace(lattice, n, min_len=min_len)
     indices, set_text = _indices(space, sample, seed)
@@ -189,8 +189,9 @@ def plain_mip_seconds(lattice: Lattice, n: int, *, fuel: int, min_len: int, k: i
     """Mean seconds of the strategic MIP alone (no exact shortcuts) on ``k`` sampled configurations."""
     import time
 
-    from checkers.progress import progress
     from resolvers.strategic import strategic_optimum
+
+    from checkers.progress import progress
 
     space = ConfigurationSpace(lattice, n, min_len=min_len)
     indices, _ = _indices(space, k, seed)
@@ -323,9 +324,10 @@ def robustness_row(lattice: Lattice, resolver_name: str, n: int, *, fuel: int, m
     """
     import time
 
+    from models.disturbance import Delays, NonCompliance
+
     from checkers.progress import progress_bar
     from checkers.robustness.search import robust_results
-    from models.disturbance import Delays, NonCompliance
 
     options = {"fuel": fuel} if resolver_name == "strategic" else {}
     resolver = make_resolver(resolver_name, **options)

@@ -68,9 +68,9 @@ class VectorSearch:
     # -- rows ------------------------------------------------------------------------
     def roots(self, configurations) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Initial rows (aircraft order is slot order with the canonical priorities)."""
-        O = np.array([c.origins for c in configurations], dtype=np.int64)
-        D = np.array([c.destinations for c in configurations], dtype=np.int64)
-        return O, self.init[O * self.V + D], D
+        origins = np.array([c.origins for c in configurations], dtype=np.int64)
+        destinations = np.array([c.destinations for c in configurations], dtype=np.int64)
+        return origins, self.init[origins * self.V + destinations], destinations
 
     def _step(self, P, H, D, moves, delayed):
         """One step of every row under ``delayed`` (bool, same shape): ``(lost, P', H', D', landed, keep)``.

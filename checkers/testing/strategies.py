@@ -48,8 +48,8 @@ from hypothesis import reject
 from hypothesis import strategies as st
 from hypothesis.strategies import SearchStrategy
 
-from models.errors import ConfigurationError, LatticeError
 from models.dynamics import simulate
+from models.errors import ConfigurationError, LatticeError
 from models.lattice import Lattice, hex_lattice, para_lattice
 from models.state import Scenario, State
 from models.traffic import Configuration, ConfigurationSpace, FlightPlan

@@ -84,7 +84,8 @@ def _violation_text(doc: dict) -> str:
             where = f"swapping along edge {v.get('edge')}"
         return f"LOSS OF SEPARATION at t={v['t']}: aircraft {v['aircraft'][0]} and {v['aircraft'][1]} {where}"
     if v["kind"] == "livelock":
-        return f"LIVELOCK: the state at t={v['t']} is the state at t={v['cycle_start']} (back to state {v['cycle_start']}); aircraft {v['aircraft']} never land"
+        return (f"LIVELOCK: the state at t={v['t']} is the state at t={v['cycle_start']} (back to state {v['cycle_start']}); "
+                f"aircraft {v['aircraft']} never land")
     if v["kind"] == "invalid_move":  # written by checkers.properties.assert_moves_are_edges
         return f"INVALID MOVE at t={v['t']}: {v.get('problem')}"
     sub = f" ({v['subkind']})" if v.get("subkind") else ""
@@ -198,7 +199,8 @@ def html_slider(doc: dict, path: str | Path) -> Path:
 <p>{_violation_text(doc)}</p>
 <input type="range" min="0" max="{len(imgs) - 1}" value="0" id="s" oninput="show(this.value)"> t = <span id="t">0</span>
 {tags}
-<script>function show(v){{for(let i=0;i<{len(imgs)};i++)document.getElementById('f'+i).style.display=(i==v)?'block':'none';document.getElementById('t').textContent=v;}}</script>
+<script>function show(v){{for(let i=0;i<{len(imgs)};i++)document.getElementById('f'+i).style.display=(i==v)?'block':'none';\
+document.getElementById('t').textContent=v;}}</script>
 </body></html>
 """
     path = Path(path)

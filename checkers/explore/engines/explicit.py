@@ -109,8 +109,8 @@ class ExplicitEngine(Engine):
             "all_priorities": figures, "explorer": stats.as_dict()}, verdict=VIOLATION if listed else HOLDS)
 
     def _stream(self, request: Request, on_result: OnResult | None) -> Report:
-        from checkers.explore.scenarios import explicit_engine
         from checkers.explore.explorer import Stats
+        from checkers.explore.scenarios import explicit_engine
 
         stats = Stats()
         recorder = Recorder(request, on_result)

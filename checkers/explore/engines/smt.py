@@ -11,11 +11,11 @@ against the model) goes to ``Report.runs`` for the trace writer.  z3 is imported
 
 from __future__ import annotations
 
-from checkers.explore.engines.base import (HOLDS, UNKNOWN, VIOLATION, Engine, OnResult, Report, Request, margin_refusal,
-                                            register)
+from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
+
+from checkers.explore.engines.base import HOLDS, UNKNOWN, VIOLATION, Engine, OnResult, Report, Request, margin_refusal, register
 from checkers.interrupts import is_interrupt
 from checkers.progress import progress
-from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
 
 __all__ = ["SmtEngine", "SEARCHES"]
 

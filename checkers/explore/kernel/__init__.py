@@ -42,8 +42,8 @@ import numpy as np
 from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE, LossOfSeparation
 from models.traffic import Configuration, ConfigurationSpace
 
-from checkers.results import ConfigResult, Tally, closest_of_safe, run_configuration
 from checkers.explore.kernel.tables import MAX_SPACE
+from checkers.results import ConfigResult, Tally, closest_of_safe, run_configuration
 
 __all__ = [
     "unavailable",
@@ -151,8 +151,9 @@ _BUILT: "weakref.WeakKeyDictionary[ConfigurationSpace, dict]" = weakref.WeakKeyD
 
 
 def _tables(space, resolver, **kwargs):
-    from checkers.explore.kernel.tables import build_tables
     from resolvers.rules import DEFAULT_RULES
+
+    from checkers.explore.kernel.tables import build_tables
 
     mode = _mode(resolver)
     rules = resolver.rules if mode == 0 else DEFAULT_RULES
@@ -261,10 +262,11 @@ def ensure_compiled(*, announce: bool = True) -> float:
     with _COMPILED:
         if _ready:
             return 0.0
-        from checkers.explore.kernel import _compiled
-        from checkers.explore.kernel.tables import build_tables
         from models.lattice import hex_lattice
         from resolvers.rules import DEFAULT_RULES
+
+        from checkers.explore.kernel import _compiled
+        from checkers.explore.kernel.tables import build_tables
 
         def warm() -> None:
             space = ConfigurationSpace(hex_lattice(1), 1, min_len=1)

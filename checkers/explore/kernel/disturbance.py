@@ -78,10 +78,11 @@ def ensure_disturbance_compiled(*, announce: bool = True) -> float:
     with _COMPILED:
         if _ready:
             return 0.0
-        from checkers.explore.kernel import compile_announced, ensure_compiled
-        from checkers.explore.kernel.tables import build_tables
         from models.lattice import hex_lattice
         from resolvers.rules import DEFAULT_RULES
+
+        from checkers.explore.kernel import compile_announced, ensure_compiled
+        from checkers.explore.kernel.tables import build_tables
 
         seconds = ensure_compiled(announce=announce)
 

@@ -189,7 +189,8 @@ def _constants(*, lattice: Lattice, n: int, rules: RightOfWay, fuel: int) -> str
     head_on = []
     for d in range(6):
         gives = d in rules.head_on_give_way
-        head_on.append(f"    HEAD_ON_GIVES_WAY[{d}] = {int(gives)};   /* heading {60 * d:3d}° {DIRECTION_NAMES[d]}: {'gives way' if gives else 'stands on'} */")
+        head_on.append(f"    HEAD_ON_GIVES_WAY[{d}] = {int(gives)};   "
+                       f"/* heading {60 * d:3d}° {DIRECTION_NAMES[d]}: {'gives way' if gives else 'stands on'} */")
     rechoice = [f"    RECHOICE[{k}] = {s % 6};   /* {_turn_text(s)} */" for k, s in enumerate(rules.rechoice)]
     fallback = [f"    FALLBACK[{k}] = {s % 6};   /* {_turn_text(s)} */" for k, s in enumerate(rules.fallback)]
     return f"""\
@@ -207,12 +208,14 @@ def _constants(*, lattice: Lattice, n: int, rules: RightOfWay, fuel: int) -> str
  * θ = 60·((a_j − a_i) mod 6), the intruder's nominal direction relative to ownship's. */
 #define STAND_ON 0
 #define GIVE_WAY 1
-#define HEAD_ON  2   /* give way iff ownship's {'nominal direction' if rules.head_on_reference == 'nominal' else 'last-flown heading'} is in HEAD_ON_GIVES_WAY */
+#define HEAD_ON  2   /* give way iff ownship's \
+{'nominal direction' if rules.head_on_reference == 'nominal' else 'last-flown heading'} is in HEAD_ON_GIVES_WAY */
 #define HEAD_ON_BY_HEADING {int(rules.head_on_reference == 'heading')}   /* 0: judge head-on by the nominal direction a_i, 1: by the heading h_i */
 #define GIVE_WAY_TURN {rules.give_way_turn % 6}   /* the first-order give-way move: {_turn_text(rules.give_way_turn)} of a_i */
 #define RECHOICE_LEN  {len(rules.rechoice)}   /* alternatives when the give-way move is blocked */
 #define FALLBACK_LEN  {len(rules.fallback)}   /* last resort when nothing is free and the give-way move leaves the lattice */
-#define NO_FOLLOWING  {int(rules.following == FOLLOW_GIVE_WAY)}   /* SPEC §5 option "no following": a follower gives way, a give-way candidate entering an occupied vertex is blocked */
+#define NO_FOLLOWING  {int(rules.following == FOLLOW_GIVE_WAY)}   /* SPEC §5 option "no following": a follower gives way, \
+a give-way candidate entering an occupied vertex is blocked */
 
 hidden byte ACTION[6];
 hidden byte HEAD_ON_GIVES_WAY[6];

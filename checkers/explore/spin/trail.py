@@ -20,7 +20,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from checkers.traces.format import run_to_trace
 from models.disturbance import DisturbedRun, fly
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION, Run, simulate
 from models.errors import TraceError
@@ -29,6 +28,8 @@ from models.state import Scenario
 from models.traffic import ConfigurationSpace, FlightPlan
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import RightOfWay
+
+from checkers.traces.format import run_to_trace
 
 from .promela import NONE
 
