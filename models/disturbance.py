@@ -67,7 +67,7 @@ class Delays:
         if isinstance(self.budget, bool) or not isinstance(self.budget, int) or self.budget < 1:
             raise ValueError(f"the delay budget must be an integer >= 1, not {self.budget!r}")
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, object]:
         """The ``disturbance`` key of a ``--json`` summary."""
         return {"kind": "delay", "budget": self.budget}
 
@@ -83,7 +83,7 @@ class NonCompliance:
                                           or self.aircraft < 0):
             raise ValueError(f"the non-compliant aircraft must be an index >= 0 or None, not {self.aircraft!r}")
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, object]:
         return {"kind": "noncompliant", "aircraft": "any" if self.aircraft is None else self.aircraft}
 
     def candidates(self, n: int) -> range:
@@ -181,15 +181,16 @@ class DisturbedRun:
 
 def normalise_schedule(schedule: Iterable[Sequence[int]]) -> Schedule:
     """``schedule`` as sorted distinct ``(t, i)`` pairs; :class:`TraceError` if malformed."""
-    out = set()
+    out: set[Delay] = set()
     for pair in schedule:
         if len(pair) != 2 or not all(isinstance(x, int) and not isinstance(x, bool) for x in pair):
             raise TraceError(f"a delay is a pair [t, aircraft] of integers, not {list(pair)!r}")
         if pair[0] < 0 or pair[1] < 0:
             raise TraceError(f"delay {list(pair)}: time and aircraft must be non-negative")
-        if tuple(pair) in out:
+        delay = (pair[0], pair[1])
+        if delay in out:
             raise TraceError(f"delay {list(pair)} is listed twice")
-        out.add(tuple(pair))
+        out.add(delay)
     return tuple(sorted(out))
 
 
@@ -204,11 +205,11 @@ def noncompliant_policy(scenario: Scenario, policy: "Policy | PlanFollowing", ai
     dest = scenario.destinations[aircraft]
 
     def override(state: State, moves: Moves) -> Moves:
-        moves = list(moves)
-        p = state.positions[aircraft]
-        if p is not None:
-            moves[aircraft] = nominal_direction(lattice, p, state.headings[aircraft], dest)
-        return tuple(moves)
+        flown = list(moves)
+        p, h = state.positions[aircraft], state.headings[aircraft]
+        if p is not None and h is not None:  # (an airborne aircraft has a heading)
+            flown[aircraft] = nominal_direction(lattice, p, h, dest)
+        return tuple(flown)
 
     if isinstance(policy, PlanFollowing):
         return PlanFollowing(lambda state, progress: override(state, policy.moves(state, progress)))
@@ -244,7 +245,9 @@ def fly(
     delayed_steps: list[frozenset[int]] = []
     landed_at: list[int | None] = [None] * scenario.n
     progress = [0] * scenario.n
-    los, losses, t = None, (), 0
+    los: LossOfSeparation | None = None
+    losses: tuple[LossOfSeparation, ...] = ()
+    t = 0
     while t < fuel and not state.all_landed:
         late = frozenset(by_t.pop(t, ()))
         if strict:
@@ -296,7 +299,8 @@ def schedules(scenario: Scenario, policy: "Policy | PlanFollowing", *, fuel: int
         yield from _schedules_of_size(scenario, policy, fuel=fuel, size=size, prefix=())
 
 
-def _schedules_of_size(scenario, policy, *, fuel, size, prefix: Schedule):
+def _schedules_of_size(scenario: Scenario, policy: Policy | PlanFollowing, *, fuel: int, size: int,
+                       prefix: Schedule) -> Iterator[tuple[Schedule, DisturbedRun]]:
     run = fly(scenario, policy, fuel=fuel, schedule=prefix)
     if size == len(prefix):
         yield prefix, run

@@ -78,7 +78,7 @@ class StepResult:
     state: State  # after landing: the collective state at t+1
 
 
-def pair_conflict(p_i: int, u_i: int, p_j: int, u_j: int) -> str | None:
+def pair_conflict(p_i: int | None, u_i: int, p_j: int | None, u_j: int) -> str | None:
     """The conflict between moves ``p_i → u_i`` and ``p_j → u_j``, if any.
 
     ``"vertex"`` when both arrive at the same vertex, ``"edge"`` when they swap, else
@@ -113,21 +113,25 @@ def separation_losses(
     out = []
     n = len(after)
     for i in range(n):
-        if after[i] is None:
+        ai, bi = after[i], before[i]
+        if ai is None:
             continue
         for j in range(i + 1, n):
-            if after[j] is None:
+            aj, bj = after[j], before[j]
+            if aj is None:
                 continue
-            kind = pair_conflict(before[i], after[i], before[j], after[j])
+            kind = pair_conflict(bi, ai, bj, aj)
             if kind == "vertex":
-                out.append(LossOfSeparation(t, (i, j), "vertex", vertex=after[i]))
+                out.append(LossOfSeparation(t, (i, j), "vertex", vertex=ai))
             elif kind == "edge":
-                out.append(LossOfSeparation(t, (i, j), "edge", edge=(before[i], before[j])))
+                assert bi is not None and bj is not None  # a swap: each started where the other arrived
+                out.append(LossOfSeparation(t, (i, j), "edge", edge=(bi, bj)))
             elif min_distance is not None:
-                d2 = pair_min_sq(coords[before[i]], coords[after[i]], coords[before[j]], coords[after[j]])
+                assert coords is not None and bi is not None and bj is not None  # checked above; both were airborne
+                d2 = pair_min_sq(coords[bi], coords[ai], coords[bj], coords[aj])
                 if closer_than(d2, min_distance):
                     out.append(LossOfSeparation(t, (i, j), "distance", distance=distance(d2),
-                                                segments=((before[i], after[i]), (before[j], after[j]))))
+                                                segments=((bi, ai), (bj, aj))))
     return tuple(out)
 
 
@@ -241,7 +245,7 @@ def classify(
     else:
         outcome = FUEL_EMERGENCY
         subkind = LIVELOCK if cycle_start is not None else LATE
-    if outcome == LOSS_OF_SEPARATION:
+    if los is not None and outcome == LOSS_OF_SEPARATION:  # (the outcome implies the loss)
         flown = tuple(x if x is not None else los.t for x in landed_at)
     else:
         flown = tuple(x if x is not None and x <= fuel else fuel for x in landed_at)

@@ -31,7 +31,10 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = [
     "cartesian",
@@ -87,7 +90,7 @@ def min_sq_fraction(dq: int, dr: int, wq: int, wr: int) -> Fraction:
     return Fraction(num, den)
 
 
-def min_sq_arrays(dq, dr, wq, wr):
+def min_sq_arrays(dq: np.ndarray, dr: np.ndarray, wq: np.ndarray, wr: np.ndarray) -> np.ndarray:
     """:func:`min_sq_parts` elementwise over NumPy integer arrays, as float64 ``num / den``.
 
     The vectorised explorer's form; equal bit for bit to ``num / den`` of the scalar
@@ -102,7 +105,8 @@ def min_sq_arrays(dq, dr, wq, wr):
     at_end = ~at_start & (-b >= 2 * a)
     num = np.where(at_start, c, np.where(at_end, a + b + c, 4 * a * c - b * b))
     den = np.where(at_start | at_end, 1, 4 * a)
-    return num / den
+    ratio: np.ndarray = num / den
+    return ratio
 
 
 def pair_min_sq(a0: Coord, a1: Coord, b0: Coord, b1: Coord) -> Fraction:
@@ -130,12 +134,16 @@ def step_min_sq(
         bi = before[i]
         if bi is None:
             continue
-        (iq0, ir0), (iq1, ir1) = coords[bi], coords[after[i]]
+        ai = after[i]
+        assert ai is not None  # airborne at t: a vertex at t + 1 (before landing)
+        (iq0, ir0), (iq1, ir1) = coords[bi], coords[ai]
         for j in range(i + 1, n):
             bj = before[j]
             if bj is None:
                 continue
-            (jq0, jr0), (jq1, jr1) = coords[bj], coords[after[j]]
+            aj = after[j]
+            assert aj is not None
+            (jq0, jr0), (jq1, jr1) = coords[bj], coords[aj]
             num, den = min_sq_parts(iq0 - jq0, ir0 - jr0, (iq1 - iq0) - (jq1 - jq0), (ir1 - ir0) - (jr1 - jr0))
             if best_num < 0 or num * best_den < best_num * den:  # exact: no Fraction per pair
                 best_num, best_den, pair = num, den, (i, j)

@@ -11,7 +11,10 @@ import re
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Iterator
+from typing import TYPE_CHECKING, Any, Iterable, Iterator
+
+if TYPE_CHECKING:
+    import networkx
 
 from .errors import LatticeError
 
@@ -90,7 +93,7 @@ class Lattice:
     #: ``distances[u * V + v]``: shortest-path length in the lattice graph.
     distances: tuple[int, ...] = field(init=False, repr=False)
     #: Per-lattice memo for derived tables (navigation, ...); never part of equality.
-    cache: dict = field(init=False, repr=False, default_factory=dict)
+    cache: dict[object, Any] = field(init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         coords = _validated_coords(self.coords, self.spec)
@@ -114,7 +117,7 @@ class Lattice:
     def __len__(self) -> int:
         return len(self.coords)
 
-    def _repr_pretty_(self, printer, cycle: bool) -> None:
+    def _repr_pretty_(self, printer: Any, cycle: bool) -> None:
         # IPython/hypothesis pretty-printer hook: the spec, not V coordinate pairs.
         printer.text(repr(self))
 
@@ -155,7 +158,7 @@ class Lattice:
         base = v * 6
         return (d for d in range(6) if self.neighbours[base + d] != NO_VERTEX)
 
-    def to_networkx(self):
+    def to_networkx(self) -> networkx.Graph:
         """The lattice as an undirected :class:`networkx.Graph` on vertex ids."""
         import networkx as nx
 
@@ -168,7 +171,7 @@ class Lattice:
                     g.add_edge(v, u)
         return g
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, list[list[int]]]:
         """``{"vertices": [[q, r], ...]}``, the lattice-file format."""
         return {"vertices": [list(c) for c in self.coords]}
 
@@ -204,7 +207,7 @@ class Lattice:
                 f"vertex {lost} cannot be reached from {self.coords[0]}")
 
 
-def _validated_coords(coords: Iterable, spec: str) -> tuple[Coord, ...]:
+def _validated_coords(coords: Iterable[Any], spec: str) -> tuple[Coord, ...]:
     out: list[Coord] = []
     seen: set[Coord] = set()
     for item in coords:

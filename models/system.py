@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Callable, Hashable
+from typing import Any, Callable, Hashable, Sequence, cast
 
 from .dynamics import LOSS_OF_SEPARATION, LossOfSeparation, Policy, step
 from .geometry import step_min_sq
@@ -50,6 +50,10 @@ ALL_LANDED = "all_landed"
 Key = Hashable
 #: Builds a scenario's policy; ``resolver.policy`` is one.
 PolicyFactory = Callable[[Scenario], Policy]
+#: The keys of :class:`CanonicalSystem`: airborne ``(position, heading, destination)`` by priority.
+CanonicalKey = tuple[tuple[int, int, int], ...]
+#: The keys of :class:`ScenarioSystem`: ``(scenario id, State)``.
+ScenarioKey = tuple[int, State]
 
 
 @dataclass(frozen=True)
@@ -74,8 +78,8 @@ class Transition:
     """
 
     target: Key
-    moves: tuple[int, ...]
-    arrived: tuple[int, ...]
+    moves: tuple[int | None, ...]
+    arrived: tuple[int | None, ...]
     landed: tuple[int, ...]
     closest: object = None
 
@@ -121,7 +125,7 @@ class TransitionSystem(ABC):
     def airborne(self, key: Key) -> int:
         """Number of airborne aircraft (slots) in a non-collision state."""
 
-    def _transition(self, scenario: Scenario, state: State, policy: Policy, wrap) -> Transition:
+    def _transition(self, scenario: Scenario, state: State, policy: Policy, wrap: Callable[[State], Key]) -> Transition:
         """One :func:`models.dynamics.step` from ``state``, its result keyed by ``wrap``.
 
         ``state`` lists only airborne aircraft (slot order), so slots are aircraft here.
@@ -155,7 +159,7 @@ class CanonicalSystem(TransitionSystem):
         return tuple((s0.positions[k], s0.headings[k], plans[k].destination) for k in slot_order(scenario))
 
     def airborne(self, key: Key) -> int:
-        return len(key)
+        return len(cast(CanonicalKey, key))
 
     def successors(self, key: Key) -> tuple[Transition, ...]:
         if isinstance(key, Collision) or not key:
@@ -169,9 +173,10 @@ class CanonicalSystem(TransitionSystem):
 
     def decode(self, key: Key) -> tuple[Scenario, State]:
         """The scenario (plans from the current positions) and state a key stands for."""
-        conf = Configuration(tuple(FlightPlan(p, d) for p, _, d in key))
-        scenario = Scenario(self.lattice, conf, tuple(range(len(key))))
-        return scenario, State(tuple(p for p, _, _ in key), tuple(h for _, h, _ in key))
+        airborne = cast(CanonicalKey, key)
+        conf = Configuration(tuple(FlightPlan(p, d) for p, _, d in airborne))
+        scenario = Scenario(self.lattice, conf, tuple(range(len(airborne))))
+        return scenario, State(tuple(p for p, _, _ in airborne), tuple(h for _, h, _ in airborne))
 
 
 class ScenarioSystem(TransitionSystem):
@@ -198,12 +203,12 @@ class ScenarioSystem(TransitionSystem):
         return (sid, initial_state(scenario))
 
     def airborne(self, key: Key) -> int:
-        return len(key[1].airborne)
+        return len(cast(ScenarioKey, key)[1].airborne)
 
     def successors(self, key: Key) -> tuple[Transition, ...]:
         if isinstance(key, Collision):
             return ()
-        sid, state = key
+        sid, state = cast(ScenarioKey, key)
         if state.all_landed:
             return ()
         scenario, policy = self._scenarios[sid]
@@ -228,7 +233,7 @@ class ScenarioSystem(TransitionSystem):
         )
 
 
-def relabel(los: LossOfSeparation, ids, t: int | None = None) -> LossOfSeparation:
+def relabel(los: LossOfSeparation, ids: Sequence[int] | dict[int, int], t: int | None = None) -> LossOfSeparation:
     """``los`` with aircraft ``ids[i]``, ``ids[j]`` (kept ``i < j``, edge swapped to match).
 
     ``t`` replaces the time (a slot-numbered loss is relative to its state).
@@ -242,12 +247,12 @@ def relabel(los: LossOfSeparation, ids, t: int | None = None) -> LossOfSeparatio
     return LossOfSeparation(t, (j, i), los.kind, los.vertex, edge, los.distance, segments)
 
 
-def _closest(lattice: Lattice, before, after):
+def _closest(lattice: Lattice, before: Sequence[int | None], after: Sequence[int | None]) -> Any:
     closest = step_min_sq(lattice.coords, before, after)
     return None if closest is None else closest[0]
 
 
-def system_for(lattice: Lattice, resolver, *, min_distance: float | None = None) -> TransitionSystem:
+def system_for(lattice: Lattice, resolver: Any, *, min_distance: float | None = None) -> TransitionSystem:
     """The transition system of ``resolver`` (duck-typed: ``policy`` and optionally
     ``canonical_states``) on ``lattice``; ``min_distance`` the rule of its separation check."""
     if getattr(resolver, "canonical_states", False):

@@ -14,7 +14,10 @@ import bisect
 import random
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Iterator, Sequence
+from typing import TYPE_CHECKING, Iterator, Sequence
+
+if TYPE_CHECKING:
+    import numpy as np
 
 from .errors import ConfigurationError
 from .lattice import Lattice
@@ -167,7 +170,7 @@ class ConfigurationSpace:
 
         return rec(0, n)
 
-    def arrays(self, indices: Sequence[int] | None = None):
+    def arrays(self, indices: Sequence[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(origins, destinations)`` as ``(C, n)`` int arrays of vertex ids, canonical order.
 
         ``indices=None`` gives every configuration, built block by block (each block is a

@@ -1,0 +1,55 @@
+"""Lint, types and packaging habits (issue 32): the configuration that .ci/run enforces.
+
+``.ci/run`` runs ``ruff check .`` and ``mypy`` and fails on findings; here the pieces they
+rely on are checked, and ruff itself is run (it takes a fraction of a second), so a
+finding fails the suite too.  mypy is left to .ci/run (tens of seconds from a cold cache).
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
+PACKAGES = ("models", "resolvers", "proofs", "checkers")
+
+
+def test_every_package_is_typed_and_ships_its_marker():
+    assert PYPROJECT["tool"]["setuptools"]["package-data"] == {"*": ["py.typed"]}
+    assert [p for p in PACKAGES if (ROOT / p / "py.typed").is_file()] == list(PACKAGES)
+
+
+def test_mypy_names_its_files_and_is_strict_on_the_models():
+    mypy = PYPROJECT["tool"]["mypy"]
+    assert "models" in mypy["files"]
+    strict = [o for o in mypy["overrides"] if o.get("strict")]
+    assert strict and "models.*" in strict[0]["module"]
+    assert all((ROOT / f).exists() for f in mypy["files"])
+
+
+def test_ci_and_pre_commit_run_both_tools():
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert "python3 -m ruff check .\n" in ci and "python3 -m mypy\n" in ci and "\nset -euo pipefail\n" in ci
+    hooks = (ROOT / ".pre-commit-config.yaml").read_text()
+    assert "entry: ruff check" in hooks and "entry: mypy" in hooks
+    extra = " ".join(PYPROJECT["project"]["optional-dependencies"]["test"])
+    assert "ruff" in extra and "mypy" in extra
+
+
+@pytest.mark.skipif(shutil.which("ruff") is None and not (Path(sys.executable).parent / "ruff").exists(),
+                    reason="ruff is in [test]; not installed here")
+def test_ruff_check_from_the_root_is_clean():
+    ruff = shutil.which("ruff", path=str(Path(sys.executable).parent)) or shutil.which("ruff")
+    done = subprocess.run([ruff, "check", ".", "--no-cache", "--output-format", "concise"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+    # it saw the tests, benches and examples too (not only the packages)
+    listed = subprocess.run([ruff, "check", ".", "--show-files"], cwd=ROOT, capture_output=True, text=True, timeout=120).stdout
+    for folder in ("tests/", "bench/", "examples/", "models/", "checkers/"):
+        assert f"/{folder}" in listed, folder
