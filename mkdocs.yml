@@ -33,6 +33,12 @@ markdown_extensions:
 
 plugins:
   - search
+  # examples/tour.ipynb (docs/tour.ipynb is a link to it), rendered as a page: its code and
+  # text; not executed at build time (tests/test_notebook.py executes it).
+  - mkdocs-jupyter:
+      include: ["tour.ipynb"]
+      execute: false
+      cache: false  # (its cache would be written into the checkout, .cache/)
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -82,3 +88,4 @@ nav:
   - Development:
       - Layout and architecture: layout.md
       - Python API: api.md
+      - Notebook tour (examples/tour.ipynb): tour.ipynb

@@ -500,6 +500,23 @@ class SafetyReport:
                               "(or pip install pandas)") from None
         return pd.DataFrame.from_records(list(self.records()))
 
+    def _repr_html_(self) -> str:
+        # A notebook shows the summary table (the counts of --json), not the dataclass fields.
+        rows: list[tuple[str, object]] = [("verdict", self.verdict), ("engine", self.engine),
+                                          ("configurations", f"{self.configurations:,}")]
+        rows += [(kind.replace("_", " "), f"{count:,}") for kind, count in self.outcomes.items()]
+        rows.append(("first violation", "none" if self.first_violation is None else self.first_violation))
+        for key, value in (self.robustness or {}).items():
+            rows.append((f"robustness: {key.replace('_', ' ')}", value))
+        rows += [("oracle error", e) for e in self.oracle_errors]
+        return _html_table(rows, caption=f"check_safety: {self.verdict}")
+
+
+def _html_table(rows: list[tuple[str, object]], *, caption: str) -> str:
+    from checkers.traces.html import html_table
+
+    return html_table(rows, caption=caption)
+
 
 def _read_records(path: Path) -> Iterator[dict]:
     with open(path, encoding="utf-8") as f:
@@ -861,6 +878,11 @@ class TraceCheck:
     def __bool__(self) -> bool:
         return self.valid
 
+    def _repr_html_(self) -> str:
+        rows: list[tuple[str, object]] = [("verdict", self.verdict), ("steps", self.steps),
+                                          ("violation", (self.violation or {}).get("kind", "none"))]
+        return _html_table(rows + ([("reason", self.reason)] if self.reason else []), caption=f"check_trace: {self.verdict}")
+
 
 @_refusing_unknown_options
 def check_trace(trace: Any) -> TraceCheck:
@@ -928,6 +950,14 @@ class _Proof:
     @property
     def proved(self) -> bool:
         return self.status == "proved"
+
+    def _repr_html_(self) -> str:
+        r = self.result
+        rows: list[tuple[str, object]] = [("status", self.status), ("n", self.n)]
+        rows += [(name, getattr(r, name)) for name in ("geometry", "method", "claim", "reason")
+                 if getattr(r, name, None) is not None]
+        rows.append(("solver seconds", f"{r.seconds:.2f}"))
+        return _html_table(rows, caption=f"{type(self).__name__}: {self.status}")
 
 
 @dataclass(frozen=True)
@@ -1206,6 +1236,19 @@ class ParametricReport:
     mean_los: tuple
     mean_fe: tuple
     complete: bool
+
+    def _repr_html_(self) -> str:
+        rows: list[tuple[str, object]] = [("n", self.n), ("resolver", self.resolver),
+                                          ("configurations", f"{len(self.per_configuration):,}"),
+                                          ("complete", self.complete),
+                                          ("mean P_LoS(p), coefficients of p^0, p^1, ...", _coefficients(self.mean_los)),
+                                          ("mean P_FE(p), coefficients of p^0, p^1, ...", _coefficients(self.mean_fe))]
+        return _html_table(rows, caption="probability_polynomials")
+
+
+def _coefficients(poly: tuple) -> str:
+    shown = ", ".join(str(c) for c in poly[:6])
+    return shown + (f", ... ({len(poly)} coefficients)" if len(poly) > 6 else "")
 
 
 def probability_polynomials(n: int = 2, *, lattice: Any = "hex:2", resolver: str = "implicit", rules: Any = None,

@@ -34,7 +34,7 @@ from checkers.traces.explain import (
     step_text,
 )
 
-__all__ = ["results_page", "viewer_page", "write_viewer"]
+__all__ = ["results_page", "viewer_page", "write_viewer", "TraceView", "view_trace", "html_table", "inline_page"]
 
 
 def _payload(trace) -> dict:
@@ -267,3 +267,62 @@ document.querySelectorAll('#list a').forEach(a => a.onclick = e => {{ e.preventD
 const first = Object.keys(P)[0]; if (first !== undefined) open_(first);
 </script></body></html>
 """
+
+
+# -- notebooks: the same viewer inline, and the reports' summary tables ------------------------
+def inline_page(page: str, *, height: int = 560, title: str = "aam-verify") -> str:
+    """``page`` (a whole HTML document) as an ``<iframe srcdoc>`` for a notebook cell.
+
+    The frame keeps the page's ids and script apart from the notebook's and from other
+    viewers in the same notebook; ``sandbox="allow-scripts"`` lets the viewer's inline
+    JavaScript run without any access to the notebook.  Nothing is fetched: the page is
+    in the attribute.
+    """
+    return (f'<iframe srcdoc="{html.escape(page, quote=True)}" title="{html.escape(title, quote=True)}" '
+            f'sandbox="allow-scripts" style="width: 100%; height: {int(height)}px; border: 1px solid #ddd"></iframe>')
+
+
+def html_table(rows: list[tuple[str, object]], *, caption: str) -> str:
+    """A two-column HTML table (name, value), every cell escaped: the reports' ``_repr_html_``."""
+    body = "".join(f"<tr><th style=\"text-align: left\">{html.escape(str(k))}</th>"
+                   f"<td style=\"text-align: left\">{html.escape(str(v))}</td></tr>" for k, v in rows)
+    return f"<table><caption style=\"text-align: left\"><b>{html.escape(caption)}</b></caption>{body}</table>"
+
+
+class TraceView:
+    """A trace shown in a notebook: the interactive viewer of :func:`viewer_page`, inline.
+
+    ``TraceView(trace)`` (a parsed :class:`~checkers.traces.format.Trace` or an
+    ``aam-trace/1`` document, such as one of ``SafetyReport.traces()``) renders as the
+    viewer in an ``<iframe>`` (:func:`inline_page`: offline, no network); ``page`` is the
+    HTML document itself (what ``show-trace --html`` writes).
+    """
+
+    def __init__(self, trace: object, *, height: int = 560) -> None:
+        from checkers.traces.format import Trace, parse_trace
+
+        self.trace = trace if isinstance(trace, Trace) else parse_trace(trace)
+        self.height = height
+
+    @property
+    def page(self) -> str:
+        return viewer_page(self.trace)
+
+    def _repr_html_(self) -> str:
+        doc = self.trace.document
+        return inline_page(self.page, height=self.height, title=f"trace {doc.get('index')}: {doc.get('outcome')}")
+
+    def __repr__(self) -> str:
+        doc = self.trace.document
+        return f"TraceView(index={doc.get('index')}, outcome={doc.get('outcome')!r}, steps={len(doc.get('steps', []))})"
+
+
+def view_trace(trace: object, *, height: int = 560) -> TraceView:
+    """:class:`TraceView` of ``trace`` (a :class:`~checkers.traces.format.Trace` or a document).
+
+    Raises
+    ------
+    TraceError
+        ``trace`` is a document that does not validate (:func:`~checkers.traces.format.parse_trace`).
+    """
+    return TraceView(trace, height=height)
