@@ -29,7 +29,7 @@ import os
 import time
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping, NoReturn, TypeVar, cast
 
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
 from models.errors import OptionError
@@ -40,6 +40,10 @@ from checkers.probability.polynomial import derivative as polynomial_derivative
 from checkers.probability.polynomial import enclosure as polynomial_bounds
 from checkers.probability.polynomial import evaluate as polynomial_value
 from checkers.probability.polynomial import p_star as largest_tolerable_p
+
+if TYPE_CHECKING:
+    from models.disturbance import Delays, NonCompliance
+    from models.lattice import Lattice
 
 __all__ = [
     "check_safety",
@@ -89,7 +93,11 @@ KINDS = (LOSS_OF_SEPARATION, LIVELOCK, FUEL_EMERGENCY)
 
 
 # -- options ------------------------------------------------------------------------------
-def _refusing_unknown_options(func):
+_F = TypeVar("_F", bound=Callable[..., Any])
+_T = TypeVar("_T")
+
+
+def _refusing_unknown_options(func: _F) -> _F:
     """``func`` with a call it cannot bind (an unknown or repeated keyword, a missing argument)
     refused as :class:`OptionError`, as :func:`check_safety` refuses one, not ``TypeError``."""
     import functools
@@ -98,14 +106,14 @@ def _refusing_unknown_options(func):
     signature = inspect.signature(func)
 
     @functools.wraps(func)
-    def checked(*args, **kwargs):
+    def checked(*args: Any, **kwargs: Any) -> Any:
         try:
             signature.bind(*args, **kwargs)
         except TypeError as exc:
             raise OptionError(f"{func.__name__}(): {exc}") from None
         return func(*args, **kwargs)
 
-    return checked
+    return cast(_F, checked)
 
 
 #: Options that are paths (text or :class:`os.PathLike`), checked before any is opened.
@@ -163,12 +171,12 @@ class SafetyOptions:
 
 
 #: Defaults of the options that are refused where they would be ignored (``None`` = not given).
-DEFAULTS = {"max_traces": 5, "seed": 0, "solver": "cbc", "time_limit": 60.0}
+DEFAULTS: dict[str, Any] = {"max_traces": 5, "seed": 0, "solver": "cbc", "time_limit": 60.0}
 SOLVERS = ("cbc", "highs")
 SMT_SEARCHES = ("configurations", "symbolic")
 
 
-def _whole(value: Any, name: str, minimum: int, spelling) -> None:
+def _whole(value: Any, name: str, minimum: int, spelling: Mapping[str, str] | None) -> None:
     """An ``int`` (never text or a bool) ``≥ minimum`` and within its bound (:mod:`checkers.limits`)."""
     limits.whole(value, name=name, minimum=minimum, spelling=spelling)
 
@@ -253,7 +261,7 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
     return replace(o, **{k: v for k, v in DEFAULTS.items() if getattr(o, k) is None})
 
 
-def _check_outputs(o: SafetyOptions, spelling) -> None:
+def _check_outputs(o: SafetyOptions, spelling: Mapping[str, str] | None) -> None:
     """Every output path refused now, not after the run: a directory, a missing or read-only
     directory, a store that is not ours or is in use, two outputs that are one file, an output
     that is an input (``store X, results X``, ``results rules.toml``)."""
@@ -274,7 +282,7 @@ def _check_outputs(o: SafetyOptions, spelling) -> None:
                            spell("{lattice}", spelling): o.lattice if isinstance(o.lattice, path_like) else None})
 
 
-def _lattice(spec):
+def _lattice(spec: Any) -> Lattice:
     from models.lattice import Lattice, parse_lattice
 
     if isinstance(spec, Lattice):
@@ -284,7 +292,7 @@ def _lattice(spec):
     raise OptionError(f"lattice must be a spec such as 'hex:2', a vertex file or a Lattice, not {type(spec).__name__}")
 
 
-def _resolver(o: SafetyOptions):
+def _resolver(o: SafetyOptions) -> Any:
     from resolvers.registry import make_resolver
     from resolvers.rules import RightOfWay, load_rules
 
@@ -300,7 +308,8 @@ def _resolver(o: SafetyOptions):
     return make_resolver(o.resolver, **options)
 
 
-def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
+def disturbance_from(delays: Any, noncompliant: Any, n: int, *,
+                     spelling: Mapping[str, str] | None = None) -> Delays | NonCompliance | None:
     """The disturbance of the options ``delays`` (K, an ``int`` >= 1) and ``noncompliant``
     (``"any"`` or an aircraft number, an ``int``), ``None`` for neither.
 
@@ -312,7 +321,7 @@ def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
     """
     from models.disturbance import Delays, NonCompliance
 
-    def fail(reason: str):
+    def fail(reason: str) -> NoReturn:
         raise OptionError(spell(reason, spelling))
 
     if delays is not None and noncompliant is not None:
@@ -336,7 +345,7 @@ def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
     return None
 
 
-def _as_int(value) -> int | None:
+def _as_int(value: Any) -> int | None:
     """``value`` if it is an ``int`` (not a ``bool``, not text), else ``None``."""
     if isinstance(value, bool) or not isinstance(value, int):
         return None
@@ -354,7 +363,7 @@ class _Run:
     indices: Any
     choice: Any
     report: Any  # the engine's Report; None when the engine kept nothing of an interrupted run
-    summary: dict
+    summary: dict[str, Any]
     results_path: Path | None
     oracle_errors: tuple[str, ...] = ()
 
@@ -373,49 +382,56 @@ class SafetyReport:
     """
 
     verdict: str
-    outcomes: dict
+    outcomes: dict[str, int]
     configurations: int
     first_violation: int | None
     engine: str
-    engine_choice: dict
+    engine_choice: dict[str, Any]
     oracle_errors: tuple[str, ...] = ()
     _run: _Run | None = field(default=None, repr=False, compare=False)
 
     @property
-    def complete(self) -> bool:
-        """Every requested configuration was checked (False for an interrupted run)."""
-        return self.verdict != INTERRUPTED and self._run.summary.get("complete", True)
+    def _r(self) -> _Run:
+        # Every report comes from run_safety, which always attaches its run.
+        assert self._run is not None, "a SafetyReport is made by check_safety()"
+        return self._run
 
     @property
-    def space(self):
+    def complete(self) -> bool:
+        """Every requested configuration was checked (False for an interrupted run)."""
+        return self.verdict != INTERRUPTED and bool(self._r.summary.get("complete", True))
+
+    @property
+    def space(self) -> Any:
         """The :class:`~models.traffic.ConfigurationSpace` checked (all of it, or a sample of it)."""
-        return self._run.space
+        return self._r.space
 
     @property
     def checked(self) -> int:
         """How many configurations the check was asked for (the space, or the sample)."""
-        return len(self._run.indices)
+        return len(self._r.indices)
 
     @property
-    def engine_report(self):
+    def engine_report(self) -> Any:
         """The engine's own :class:`~checkers.explore.engines.base.Report` (``None``: it kept nothing)."""
-        return self._run.report
+        return self._r.report
 
     @property
-    def choice(self):
+    def choice(self) -> Any:
         """The :class:`~checkers.explore.engines.base.EngineChoice` (reasons unspelled)."""
-        return self._run.choice
+        return self._r.choice
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The ``check-safety --json`` summary (a copy).
 
         Equal to the command's for the same options but for :data:`VARYING_KEYS` (times,
         memory, rates) and the spelling of options in ``engine_choice`` reasons (``store``
         here, ``--store`` there).
         """
-        return json.loads(json.dumps(self._run.summary))
+        summary: dict[str, Any] = json.loads(json.dumps(self._r.summary))
+        return summary
 
-    def records(self) -> Iterator[dict]:
+    def records(self) -> Iterator[dict[str, Any]]:
         """The ``--results`` records (one dict per configuration, in the order checked).
 
         Read back from the ``results`` file when the check wrote one (memory :math:`O(1)`);
@@ -424,7 +440,7 @@ class SafetyReport:
         records), with the oracle's gap fields when ``oracle=True``: memory
         :math:`O(\\text{chunk})`, time that of a second run.  Nothing is kept in the report.
         """
-        r = self._run
+        r = self._r
         if r.results_path is not None and r.results_path.is_file():
             return _read_records(r.results_path)
         if self.options.all_priorities:
@@ -434,19 +450,19 @@ class SafetyReport:
         return _recompute_records(r)
 
     @property
-    def robustness(self) -> dict | None:
+    def robustness(self) -> dict[str, Any] | None:
         """Under a disturbance (``delays`` or ``noncompliant``, SPEC §10): ``{"configurations",
         "loss_of_separation", "fuel_emergency", "robust"}`` (and ``"by_aircraft"`` for
         non-compliance), the ``robustness`` key of ``--json``; ``None`` without one."""
-        found = self._run.summary.get("robustness")
+        found = self._r.summary.get("robustness")
         return None if found is None else json.loads(json.dumps(found))
 
     @property
     def options(self) -> SafetyOptions:
         """The options of the check, with their defaults."""
-        return self._run.options
+        return self._r.options
 
-    def traces(self, kind: str | None = None, limit: int = 5) -> list[dict]:
+    def traces(self, kind: str | None = None, limit: int = 5) -> list[dict[str, Any]]:
         """Counterexample documents (``aam-trace/1``) that :func:`check_trace` replays.
 
         The first violating configurations the engine kept (``max_traces`` per kind, default
@@ -458,8 +474,8 @@ class SafetyReport:
 
         if kind is not None and kind not in KINDS + ("invalid_move",):
             raise OptionError(f"unknown trace kind {kind!r} (available: {', '.join(KINDS)})")
-        r = self._run
-        docs: list[dict] = []
+        r = self._r
+        docs: list[dict[str, Any]] = []
         if r.report is None or limit <= 0:
             return docs
         context = dict(lattice=r.space.lattice, resolver=r.resolver, resolver_name=r.resolver.name,
@@ -488,7 +504,7 @@ class SafetyReport:
                 docs.append(ready.document)
         return docs
 
-    def to_dataframe(self):
+    def to_dataframe(self) -> Any:
         """:meth:`records` as a pandas ``DataFrame`` (one row per configuration).
 
         Needs pandas: ``pip install 'aam-verify[notebook]'``.  Memory :math:`O(K)` for K rows.
@@ -518,13 +534,13 @@ def _html_table(rows: list[tuple[str, object]], *, caption: str) -> str:
     return html_table(rows, caption=caption)
 
 
-def _read_records(path: Path) -> Iterator[dict]:
+def _read_records(path: Path) -> Iterator[dict[str, Any]]:
     with open(path, encoding="utf-8") as f:
         for line in f:
             yield json.loads(line)
 
 
-def _recompute_records(r: _Run) -> Iterator[dict]:
+def _recompute_records(r: _Run) -> Iterator[dict[str, Any]]:
     from checkers.campaigns.oracle import gap_fields
     from checkers.explore.chunks import CHUNK_ENGINES
 
@@ -555,7 +571,7 @@ def _recompute_records(r: _Run) -> Iterator[dict]:
         yield record
 
 
-def record_json(result, lattice, *, margins: bool = False) -> dict:
+def record_json(result: Any, lattice: Any, *, margins: bool = False) -> dict[str, Any]:
     """One ``--results`` line (JSON Lines record) for a :class:`~checkers.results.ConfigResult`.
 
     ``margins``: with the run's ``min_distance`` (``--margins``).  Under a disturbance
@@ -570,7 +586,8 @@ def record_json(result, lattice, *, margins: bool = False) -> dict:
             **robust_record(getattr(result, "robust", None))}
 
 
-def _plain_record(result, conf, lattice, los_json, *, margins: bool = False) -> dict:
+def _plain_record(result: Any, conf: Any, lattice: Any, los_json: Callable[..., Any], *,
+                  margins: bool = False) -> dict[str, Any]:
     return {
         "index": conf.index,
         "aircraft": [
@@ -585,14 +602,14 @@ def _plain_record(result, conf, lattice, los_json, *, margins: bool = False) -> 
     }
 
 
-def _optima(o: SafetyOptions, space, indices):
+def _optima(o: SafetyOptions, space: Any, indices: Any) -> Any:
     """The oracle records of ``indices``, in order, on as many local processes as the campaign would use."""
     from checkers.campaigns.executors import INLINE_BELOW, local_cores
     from checkers.campaigns.oracle import oracle_stream
 
     k = local_cores() if o.workers is None else o.workers
     workers = 1 if o.scheduler is None and (k <= 1 or len(indices) < INLINE_BELOW) else k
-    return oracle_stream(space, indices, fuel=o.fuel, solver=o.solver, time_limit=o.time_limit,
+    return oracle_stream(space, indices, fuel=o.fuel, solver=_filled(o.solver), time_limit=o.time_limit,
                          workers=max(1, workers))
 
 
@@ -629,7 +646,13 @@ def check_safety(n: int = 3, **options: Any) -> SafetyReport:
     return run_safety(SafetyOptions(n=n, **options))
 
 
-def _signature():
+def _filled(value: _T | None) -> _T:
+    """An option :func:`safety_options` has given its default (:data:`DEFAULTS`): never ``None`` after it."""
+    assert value is not None
+    return value
+
+
+def _signature() -> Any:
     """``check_safety(n=3, *, lattice="hex:2", ...)``: the keyword-only options of :class:`SafetyOptions`
     as the function's signature (``help()``, tab completion), from the one list of options."""
     import inspect
@@ -640,7 +663,7 @@ def _signature():
     return inspect.Signature(params, return_annotation="SafetyReport")
 
 
-check_safety.__signature__ = _signature()
+setattr(check_safety, "__signature__", _signature())
 
 
 def run_safety(options: SafetyOptions, *, spelling: Mapping[str, str] | None = None) -> SafetyReport:
@@ -665,18 +688,19 @@ def run_safety(options: SafetyOptions, *, spelling: Mapping[str, str] | None = N
         raise OptionError(spell(f"{which}: the campaign layer keeps 64-bit indices, and this space has "
                                 f"{space.count:,} configurations (2**63 or more); use {{smc}}, whose chunks are "
                                 "numbered, with {store} or {scheduler}", spelling))
-    indices = range(space.count) if o.sample is None else space.sample_indices(o.sample, o.seed)
+    indices = range(space.count) if o.sample is None else space.sample_indices(o.sample, _filled(o.seed))
     engine_opts = {k: v for k in engine_options() if (v := getattr(o, k, None)) is not None and v is not False}
     request = Request(space=space, resolver=resolver, fuel=o.fuel, indices=indices,
                       records=o.results is not None or o.oracle, store=o.store, scheduler=o.scheduler,
-                      workers=o.workers, progress=bool(o.progress), max_violations=o.max_traces, options=engine_opts,
+                      workers=o.workers, progress=bool(o.progress), max_violations=_filled(o.max_traces), options=engine_opts,
                       margins=bool(o.margins), min_distance=o.min_distance,
                       disturbance=disturbance_from(o.delays, o.noncompliant, o.n, spelling=spelling))
     choice = choose(request, o.engine, spelling=spelling)  # refuses before any file is opened or created
     return _execute(o, request, choice, started, spelling)
 
 
-def _execute(o: SafetyOptions, request, choice, started: float, spelling) -> SafetyReport:
+def _execute(o: SafetyOptions, request: Any, choice: Any, started: float,
+             spelling: Mapping[str, str] | None) -> SafetyReport:
     from checkers.atomic import AtomicText
     from checkers.campaigns.oracle import OracleTally, gap_fields
     from checkers.traces.writer import TraceWriter, traces_folder
@@ -687,7 +711,7 @@ def _execute(o: SafetyOptions, request, choice, started: float, spelling) -> Saf
         results_file = AtomicText(o.results, option=spell("{results}", spelling)) if o.results is not None else None
         traces = TraceWriter(traces_folder(o.traces, option=spell("{traces}", spelling)), lattice=lattice,
                              resolver=resolver, resolver_name=resolver.name, fuel=o.fuel, min_len=o.min_len,
-                             max_per_kind=o.max_traces, min_distance=o.min_distance)
+                             max_per_kind=_filled(o.max_traces), min_distance=o.min_distance)
     except BaseException:
         if store is not None:
             store.close()
@@ -697,9 +721,9 @@ def _execute(o: SafetyOptions, request, choice, started: float, spelling) -> Saf
     if request.records:
         optima = _optima(o, space, request.indices) if oracle is not None else None
 
-        def on_result(result) -> None:
+        def on_result(result: Any) -> None:
             record = None
-            if optima is not None:
+            if optima is not None and oracle is not None:  # (optima exist for the oracle only)
                 record = next(optima)
                 oracle.add(result, record)
             if results_file is not None:
@@ -745,7 +769,7 @@ def _execute(o: SafetyOptions, request, choice, started: float, spelling) -> Saf
                         oracle_errors=errors, _run=_Run(report=report, summary=summary, oracle_errors=errors, **context))
 
 
-def _run_smc(o: SafetyOptions, smc, space, resolver, started: float, spelling) -> SafetyReport:
+def _run_smc(o: SafetyOptions, smc: Any, space: Any, resolver: Any, started: float, spelling: Mapping[str, str] | None) -> SafetyReport:
     """``smc``: :func:`checkers.smc.run.run_smc`, its records and traces written as for any check."""
     from checkers.atomic import AtomicText
     from checkers.explore.engines.base import EngineChoice, engine_named
@@ -756,7 +780,7 @@ def _run_smc(o: SafetyOptions, smc, space, resolver, started: float, spelling) -
     results_file = AtomicText(o.results, option=spell("{results}", spelling)) if o.results is not None else None
     traces = TraceWriter(traces_folder(o.traces, option=spell("{traces}", spelling)), lattice=space.lattice,
                          resolver=resolver, resolver_name=resolver.name, fuel=o.fuel, min_len=o.min_len,
-                         max_per_kind=o.max_traces)
+                         max_per_kind=_filled(o.max_traces))
     try:
         got = run_smc(options=o, smc=smc, space=space, resolver=resolver, disturbance=disturbance, spelling=spelling,
                       started=started, traces=traces,
@@ -779,7 +803,8 @@ def _run_smc(o: SafetyOptions, smc, space, resolver, started: float, spelling) -
                         summary["first_violation"], summary["engine"], summary["engine_choice"], _run=run)
 
 
-def _summary(o, lattice, space, resolver, choice, report, traces, oracle, started: float, spelling) -> dict:
+def _summary(o: SafetyOptions, lattice: Any, space: Any, resolver: Any, choice: Any, report: Any, traces: Any, oracle: Any,
+             started: float, spelling: Mapping[str, str] | None) -> dict[str, Any]:
     """The ``--json`` summary: the run's parameters, the engine's figures, what was written."""
     rules_doc = resolver.describe()
     return {
@@ -808,7 +833,7 @@ def _summary(o, lattice, space, resolver, choice, report, traces, oracle, starte
     }
 
 
-def fuel_note(lattice, fuel: int) -> dict:
+def fuel_note(lattice: Any, fuel: int) -> dict[str, Any]:
     """``{"fuel_note": text}`` when the lattice's diameter exceeds ``fuel`` (plans longer than the
     fuel cannot land even alone: a fuel emergency by construction), else ``{}`` (issue 34)."""
     diameter = max(lattice.distances)
@@ -818,18 +843,18 @@ def fuel_note(lattice, fuel: int) -> dict:
                          "edges cannot land even alone (a fuel emergency by construction); raise --fuel"}
 
 
-def _metrics(tally, *, margins: bool) -> dict:
+def _metrics(tally: Any, *, margins: bool) -> dict[str, Any]:
     """The tally's SPEC §8 metrics; ``min_distance`` / ``min_distance_count`` only with ``margins``."""
     if tally is None:
         return {}
-    out = tally.metrics()
+    out: dict[str, Any] = tally.metrics()
     if not margins:
         out.pop("min_distance", None)
         out.pop("min_distance_count", None)
     return out
 
 
-def _all_priorities_summary(o, report, traces, space, started: float) -> dict:
+def _all_priorities_summary(o: SafetyOptions, report: Any, traces: Any, space: Any, started: float) -> dict[str, Any]:
     """The ``--all-priorities`` summary; a trace per failing order (``traces``)."""
     a = report.stats["all_priorities"]
     for entry in a["failures"]:
@@ -852,7 +877,7 @@ def _all_priorities_summary(o, report, traces, space, started: float) -> dict:
     }
 
 
-def _open_store(path):
+def _open_store(path: Any) -> Any:
     if path is None:
         return None
     from checkers.campaigns.store import ResultStore
@@ -872,7 +897,7 @@ class TraceCheck:
     verdict: str
     reason: str | None
     steps: int
-    violation: dict | None
+    violation: dict[str, Any] | None
     source: str
 
     def __bool__(self) -> bool:
@@ -921,7 +946,7 @@ def _one_line(text: object) -> str:
 
 
 # -- proofs -----------------------------------------------------------------------------------
-def proof_lattice(lattice, unbounded: bool = False):
+def proof_lattice(lattice: Any, unbounded: bool = False) -> Any:
     """The lattice of a proof (``None``: the unbounded plane); ``lattice=None`` is hex:2."""
     if unbounded:
         if lattice is not None:
@@ -930,7 +955,7 @@ def proof_lattice(lattice, unbounded: bool = False):
     return _lattice(lattice if lattice is not None else "hex:2")
 
 
-def _proof_rules(rules):
+def _proof_rules(rules: Any) -> Any:
     from proofs.encoding import require_encodable
     from resolvers.rules import RightOfWay, load_rules
 
@@ -969,7 +994,7 @@ class StepReport(_Proof):
     traces: tuple[str, ...] = ()
     smt2: tuple[str, ...] = ()
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         r = self.result
         return {
             "geometry": r.geometry, "n": self.n, "rules": r.rules.name, "status": r.status,
@@ -1059,7 +1084,7 @@ class SafetyProof(_Proof):
     smt2: tuple[str, ...] = ()
     certificate: tuple[str, ...] = ()  # the certificate's files written (--certificate)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         r = self.result
         return {
             "geometry": r.geometry, "n": self.n, "rules": r.rules.name, "status": r.status,
@@ -1140,7 +1165,7 @@ def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, ru
     return SafetyProof(result.status, n, result, trace, tuple(files), tuple(certified))
 
 
-def _proof_method(method, delays, unbounded, spelling) -> None:
+def _proof_method(method: str, delays: Any, unbounded: bool, spelling: Mapping[str, str] | None) -> None:
     """Refuse a method that does not apply, with the reason (before any proof runs)."""
     from proofs.safety import METHODS
 
@@ -1158,7 +1183,7 @@ def _proof_method(method, delays, unbounded, spelling) -> None:
                                 spelling))
 
 
-def write_certificate(directory, result, spelling=None) -> list[str]:
+def write_certificate(directory: Any, result: Any, spelling: Mapping[str, str] | None = None) -> list[str]:
     """A proof's certificate into ``directory``: its obligations as ``.smt2`` files (each
     asserts a negation and must answer ``unsat``) and a ``README.txt`` (with PDR, also
     ``invariant.txt``); none if ``directory`` is ``None``.  The paths written."""
@@ -1186,7 +1211,8 @@ def write_certificate(directory, result, spelling=None) -> list[str]:
         raise OptionError(spell(f"cannot write {{certificate}} directory {directory}: {exc.strerror}", spelling)) from None
 
 
-def check_proof_outputs(*, timeout, trace_out, smt2, rules, lattice, spelling=None, certificate=None) -> None:
+def check_proof_outputs(*, timeout: Any, trace_out: Any, smt2: Any, rules: Any, lattice: Any, spelling: Mapping[str, str] | None = None,
+                        certificate: Any = None) -> None:
     """The prove-* checks before the proof: the time limit, every output writable, none an input
     (``trace_out`` once overwrote the rules file) — before the proof, not after it."""
     from checkers.atomic import check_distinct, check_output_dir, check_output_file
@@ -1206,7 +1232,7 @@ def check_proof_outputs(*, timeout, trace_out, smt2, rules, lattice, spelling=No
                            spell("{lattice}", spelling): lattice if isinstance(lattice, path_like) else None})
 
 
-def write_smt2(directory, obligations, spelling=None) -> list[str]:
+def write_smt2(directory: Any, obligations: Any, spelling: Mapping[str, str] | None = None) -> list[str]:
     """Every obligation as an SMT-LIB 2 file in ``directory`` (none if ``None``); their paths."""
     from proofs.smtlib import write_obligations
 
@@ -1232,9 +1258,9 @@ class ParametricReport:
 
     n: int
     resolver: str
-    per_configuration: dict
-    mean_los: tuple
-    mean_fe: tuple
+    per_configuration: dict[int, tuple[tuple[int, ...], tuple[int, ...]]]
+    mean_los: tuple[Any, ...]
+    mean_fe: tuple[Any, ...]
     complete: bool
 
     def _repr_html_(self) -> str:
@@ -1246,7 +1272,7 @@ class ParametricReport:
         return _html_table(rows, caption="probability_polynomials")
 
 
-def _coefficients(poly: tuple) -> str:
+def _coefficients(poly: tuple[Any, ...]) -> str:
     shown = ", ".join(str(c) for c in poly[:6])
     return shown + (f", ... ({len(poly)} coefficients)" if len(poly) > 6 else "")
 
@@ -1282,15 +1308,18 @@ def probability_polynomials(n: int = 2, *, lattice: Any = "hex:2", resolver: str
     lat = parse_lattice(lattice) if isinstance(lattice, str) else lattice
     space = ConfigurationSpace(lat, n, min_len=min_len)
     indices = space.sample_indices(sample, seed) if sample is not None else range(len(space))
-    options = {"rules": load_rules(rules)} if rules is not None else {}
+    options: dict[str, Any] = {"rules": load_rules(rules)} if rules is not None else {}
     if resolver == "strategic":
         options["fuel"] = fuel
     request = ProbabilityRequest(lattice=lat, space=space, resolver=make_resolver(resolver, **options),
                                  resolver_name=resolver, fuel=fuel, min_len=min_len, indices=indices, p_delay=(),
                                  workers=workers, parametric="delay")
-    per: dict = {}
-    report = run_probabilities(engine_named(engine, request), request,
-                               on_result=lambda r: per.__setitem__(r.index, (r.los_polynomial, r.fe_polynomial)))
+    per: dict[int, tuple[tuple[int, ...], tuple[int, ...]]] = {}
+
+    def keep(r: Any) -> None:  # a parametric request: both polynomials are set
+        per[r.index] = (r.los_polynomial, r.fe_polynomial)
+
+    report = run_probabilities(engine_named(engine, request), request, on_result=keep)
     means = report.mean_polynomials() or ((0,), (0,))
     return ParametricReport(n=n, resolver=resolver, per_configuration=per, mean_los=means[0], mean_fe=means[1],
                             complete=report.complete)

@@ -25,11 +25,11 @@ def test_every_package_is_typed_and_ships_its_marker():
     assert [p for p in PACKAGES if (ROOT / p / "py.typed").is_file()] == list(PACKAGES)
 
 
-def test_mypy_names_its_files_and_is_strict_on_the_models():
+def test_mypy_names_its_files_and_is_strict_on_the_models_and_the_api():
     mypy = PYPROJECT["tool"]["mypy"]
     assert "models" in mypy["files"]
-    strict = [o for o in mypy["overrides"] if o.get("strict")]
-    assert strict and "models.*" in strict[0]["module"]
+    strict = {m for o in mypy["overrides"] if o.get("strict") for m in o["module"]}
+    assert {"models.*", "checkers.api"} <= strict and "checkers/api.py" in mypy["files"]
     assert all((ROOT / f).exists() for f in mypy["files"])
 
 
