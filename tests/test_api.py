@@ -148,9 +148,11 @@ def test_the_command_spells_the_same_refusals_as_flags(capsys):
     assert capsys.readouterr().err == "check-safety: error: --seed is the seed of --sample: give --sample K too\n"
 
 
-def test_an_input_error_is_exactly_one_stderr_line_even_after_auto_chose(tmp_path):
+def test_an_input_error_is_exactly_one_stderr_line_even_after_auto_chose(tmp_path, capfd):
     # The store is created by the run: a scheduler that cannot be reached fails after auto
     # chose an engine; the choice is reported with the result, so the error stands alone.
+    # In-process (issue 32: three interpreters cost ~20 s); capfd reads file descriptors 1
+    # and 2, so a library that writes to them directly (Dask's logging) is seen as well.
     cases = [
         ["--n", "3", "--seed", "1"],
         ["--n", "3", "--resolver", "warp"],
@@ -158,11 +160,11 @@ def test_an_input_error_is_exactly_one_stderr_line_even_after_auto_chose(tmp_pat
     ]
     seen = 0
     for argv in cases:
-        p = subprocess.run([sys.executable, "-m", "checkers.cli.check_safety", "--no-progress", *argv], cwd=ROOT,
-                           capture_output=True, text=True, timeout=120)
-        lines = p.stderr.splitlines()
-        assert p.returncode == 2 and len(lines) == 1 and lines[0].startswith("check-safety: error:"), p.stderr
-        assert "auto: chose" not in p.stderr
+        code = check_safety_main(["--no-progress", *argv])
+        err = capfd.readouterr().err
+        lines = err.splitlines()
+        assert code == 2 and len(lines) == 1 and lines[0].startswith("check-safety: error:"), err
+        assert "auto: chose" not in err
         seen += 1
     assert seen == 3
 
