@@ -218,11 +218,15 @@ def test_compare_resolvers_refused_creates_nothing(tmp_path, capsys):
 
 
 # -- masked verdicts --------------------------------------------------------------------
-def test_a_closed_pipe_does_not_turn_a_violation_into_0():
-    # The pipeline's status is head's; ask bash for check-safety's own.
-    proc = subprocess.run(["bash", "-c", f"{sys.executable} -m checkers --n 4 --results /dev/stdout --no-progress "
-                           "| head -1 > /dev/null; echo ${PIPESTATUS[0]}"], env=ENV, capture_output=True, text=True,
-                          timeout=300)
+@pytest.mark.parametrize("engine", ["kernel", "explicit"])
+def test_a_closed_pipe_does_not_turn_a_violation_into_0(engine):
+    # The pipeline's status is head's; ask bash for check-safety's own. N = 3 under the weak
+    # rules (561 losses, 13,840 records of ~2 MB: far past the pipe's buffer) for both
+    # engines that write records, rather than N = 4 (122,415 records, 12.8 s against 3.5 and
+    # 1.9 s here; issue 32).
+    proc = subprocess.run(["bash", "-c", f"{sys.executable} -m checkers --n 3 --rules {WEAK} --engine {engine} "
+                           "--results /dev/stdout --no-progress | head -1 > /dev/null; echo ${PIPESTATUS[0]}"],
+                          env=ENV, capture_output=True, text=True, timeout=300)
     assert proc.stdout.strip() == "1", proc.stderr
     assert "Traceback" not in proc.stderr
 
