@@ -66,7 +66,7 @@ def main() -> None:
 
     # A built-in resolver that decides in Python on the same generic explorer path, for scale.
     start = time.perf_counter()
-    collaborative = check_safety(resolver="collaborative", **common)
+    check_safety(resolver="collaborative", **common)
     collaborative_s = time.perf_counter() - start
 
     us = 1e6 / count

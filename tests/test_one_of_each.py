@@ -15,10 +15,11 @@ from pathlib import Path
 
 import pytest
 
+from models.errors import OptionError
+
 import checkers
 from checkers import atomic
 from checkers._version import __version__
-from models.errors import OptionError
 
 ROOT = Path(__file__).resolve().parent.parent
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
@@ -61,7 +62,9 @@ def test_there_are_as_many_commands_as_cli_modules_with_a_main():
     commands = {p.stem for p in (ROOT / "checkers" / "cli").glob("*.py")
                 if p.stem != "common" and "entry_point(" in p.read_text()}
     assert len(SCRIPTS) >= 11
-    assert {target.split(":")[0].rpartition(".")[2] for target in SCRIPTS.values()} == commands
+    # every script goes through the launcher (checkers/_launch.py), named by its module
+    assert {target.partition(":")[0] for target in SCRIPTS.values()} == {"checkers._launch"}
+    assert {target.partition(":")[2] for target in SCRIPTS.values()} == commands
 
 
 # -- one atomic writer --------------------------------------------------------------------------
