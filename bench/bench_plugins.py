@@ -20,8 +20,9 @@ import argparse
 import time
 from pathlib import Path
 
-from checkers import check_safety
 from resolvers.plugin import load_plugin
+
+from checkers import check_safety
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "plugins" / "aam_hover" / "__init__.py"
 

@@ -22,10 +22,10 @@ May import: ``models`` and :mod:`resolvers.base` (the registry imports this modu
 from __future__ import annotations
 
 import hashlib
-import numbers
 import importlib
 import importlib.util
 import itertools
+import numbers
 import sys
 from dataclasses import dataclass
 from pathlib import Path

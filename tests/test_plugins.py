@@ -14,13 +14,14 @@ from types import SimpleNamespace
 
 import pytest
 
-from checkers import check_safety
-from checkers.cli.check_safety import main as check_safety_main
 from models.lattice import NO_VERTEX, parse_lattice
 from models.navigation import initial_direction, nominal_direction
 from models.traffic import ConfigurationSpace
 from resolvers.plugin import RECHECK_ONE_IN, PluginError, PluginResolver, load_plugin, wrap_plugin
 from resolvers.registry import make_resolver
+
+from checkers import check_safety
+from checkers.cli.check_safety import main as check_safety_main
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE_FILE = ROOT / "examples" / "plugins" / "aam_hover" / "__init__.py"

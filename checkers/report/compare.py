@@ -11,7 +11,6 @@ line is :mod:`checkers.cli.compare_resolvers`.
 from __future__ import annotations
 
 import re
-
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Sequence

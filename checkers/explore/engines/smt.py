@@ -13,8 +13,18 @@ from __future__ import annotations
 
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
 
-from checkers.explore.engines.base import (HOLDS, UNKNOWN, VIOLATION, Engine, OnResult, Report, Request, margin_refusal,
-                                            plugin_refusal, register)
+from checkers.explore.engines.base import (
+    HOLDS,
+    UNKNOWN,
+    VIOLATION,
+    Engine,
+    OnResult,
+    Report,
+    Request,
+    margin_refusal,
+    plugin_refusal,
+    register,
+)
 from checkers.interrupts import is_interrupt
 from checkers.progress import progress
 
