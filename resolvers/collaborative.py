@@ -164,7 +164,8 @@ def _backtracking(
 
 
 def collaborative_decision(
-    scenario: Scenario, state: State, *, backtracking: bool = True, log: list | None = None
+    scenario: Scenario, state: State, *, backtracking: bool = True, log: list | None = None,
+    fixed: frozenset[int] = frozenset(),
 ) -> CollaborativeDecision:
     """One negotiation round (SPEC §6) for every airborne aircraft.
 
@@ -182,6 +183,12 @@ def collaborative_decision(
         those below it found no free option), ``no_free_option``, ``fallback`` (the round
         starts serial allocation) and ``keeps_first`` (serial: nothing free, the first
         option kept).  Recording never changes the moves.
+    fixed
+        Aircraft that take part with exactly one option, their nominal move (SPEC §13: the
+        unequipped aircraft of a mixed fleet, and equipped ones whose messages are lost).
+        Nobody can make them concede; when their options collide among themselves, or an
+        aircraft has no option free of them, no conflict-free joint move exists and the
+        round falls back to serial allocation with the fixed options included.
     """
     lat = scenario.lattice
     nav = nav_table(lat)
@@ -191,6 +198,9 @@ def collaborative_decision(
     n = len(pos)
     air = [k for k in range(n) if pos[k] is not None]
     opts = {k: ranked_options(lat, pos[k], nav[(pos[k] * 6 + state.headings[k]) * V + dests[k]], dests[k]) for k in air}
+    for k in fixed:
+        if k in opts:
+            opts[k] = opts[k][:1]  # the nominal move is ranked first (distance, then no turn)
     order = sorted(air, key=lambda k: scenario.priorities[k])
     fallback = False
     ranks: dict[int, int] | None = None
@@ -217,17 +227,20 @@ def collaborative_decision(
     )
 
 
-def collaborative_record(scenario: Scenario, state: State, *, backtracking: bool = True) -> dict:
+def collaborative_record(
+    scenario: Scenario, state: State, *, backtracking: bool = True, fixed: frozenset[int] = frozenset()
+) -> dict:
     """The round of one step in trace form: ``{"round": {...}, "aircraft": [...]}``.
 
     ``round`` holds the claim order, every event of the negotiation (coordinates for
     vertices; at most :data:`MAX_EVENTS`, ``"truncated"`` says if more), ``fallback`` and
     ``conflict_free``; each airborne aircraft its ranked options, the rank it got and
-    its move.  The moves are :func:`collaborative_decision`'s, recorded in the same call.
+    its move.  The moves are :func:`collaborative_decision`'s, recorded in the same call
+    (``fixed`` as there).
     """
     lat = scenario.lattice
     log: list = []
-    dec = collaborative_decision(scenario, state, backtracking=backtracking, log=log)
+    dec = collaborative_decision(scenario, state, backtracking=backtracking, log=log, fixed=fixed)
 
     def xy(v: int) -> list[int]:
         return list(lat.coords[v])

@@ -140,3 +140,8 @@ register(
     "resolvers.dynamic_priority:DynamicPriorityResolver",
     description="collaborative round with dynamic priorities: most accumulated deviation first, ties by fixed priority",
 )
+register(
+    "mixed",
+    "resolvers.mixed:MixedResolver",
+    description="mixed equipage (SPEC §13): the aircraft in equipped=[...] negotiate, the others follow the implicit rules",
+)
