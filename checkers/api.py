@@ -151,6 +151,11 @@ class SafetyOptions:
     delays: int | None = None
     #: SPEC §10: one non-compliant aircraft, ``"any"`` (each in turn) or an aircraft number.
     noncompliant: int | str | None = None
+    #: SPEC §13: the equipped aircraft, a list of indices (the others follow the implicit rules)
+    #: or ``"mixed"`` (every non-empty proper subset in turn); with the implicit or collaborative resolver.
+    equipped: Any = None
+    #: SPEC §13: at most K lost coordination rounds per schedule (worst case), an integer >= 1.
+    lost_messages: int | None = None
     #: Statistical model checking (docs/smc.md): ``smc`` with one of ``epsilon``, ``max_p_los``,
     #: ``relative_error``; ``confidence`` (0.95), ``indifference`` (R/10), ``max_samples`` (10⁶).
     smc: bool = False
@@ -222,11 +227,14 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
 
         limits.number(o.min_distance, name="min_distance", spelling=spelling)  # a number, not its text
         o = replace(o, min_distance=parse_min_distance(o.min_distance, name=spell("{min_distance}", spelling)))
-    if o.delays is not None or o.noncompliant is not None:
-        disturbance_from(o.delays, o.noncompliant, o.n, spelling=spelling)
+    if o.equipped is not None or o.lost_messages is not None:
+        _check_equipage(o, spelling)
+    if o.delays is not None or o.noncompliant is not None or _worst_case_13(o):
+        _disturbance(o, spelling)
         if o.delays is not None:
             limits.check_delays(o.delays, n=o.n, fuel=o.fuel, spelling=spelling)
-        which = "{delays}" if o.delays is not None else "{noncompliant}"
+        which = ("{delays}" if o.delays is not None else "{noncompliant}" if o.noncompliant is not None
+                 else "{lost_messages}" if o.lost_messages is not None else "{equipped} mixed")
         for name in ("all_priorities", "oracle"):
             if getattr(o, name):
                 raise OptionError(spell(f"{which} checks the canonical priorities in an imperfect world: it takes "
@@ -297,10 +305,92 @@ def _resolver(o: SafetyOptions):
         raise OptionError(f"rules must be a rules file or a RightOfWay, not {type(o.rules).__name__}")
     if o.resolver == "strategic":  # the planner must know the fuel it plans within
         options.update(fuel=o.fuel, solver=o.solver, time_limit=o.time_limit)
+    if o.equipped is not None or o.lost_messages is not None:  # SPEC §13: a mixed fleet
+        eq = o.equipped if o.equipped is not None else list(range(o.n))  # collaborative: everyone equipped
+        # "mixed": the baseline fleet is nobody equipped (the undisturbed outcomes); each set is tried in turn.
+        return make_resolver("mixed", equipped=[] if eq == "mixed" else list(eq), **options)
     return make_resolver(o.resolver, **options)
 
 
-def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
+#: The resolvers a mixed fleet mixes (SPEC §13): ``--equipped`` defines the fleet with either.
+EQUIPAGE_RESOLVERS = ("implicit", "collaborative")
+
+
+def _worst_case_13(o: SafetyOptions) -> bool:
+    """A worst case of SPEC §13 is asked for: lost rounds, or every mixed equipage."""
+    return o.lost_messages is not None or o.equipped == "mixed"
+
+
+def equipped_list(equipped, n: int, *, spelling=None) -> tuple[int, ...] | str:
+    """``equipped`` (``"mixed"`` or a list of aircraft indices) checked against ``n`` aircraft.
+
+    Raises
+    ------
+    OptionError
+        An empty list, a duplicate, an index that is not an aircraft of N = ``n``, or anything else.
+    """
+    if equipped == "mixed":
+        return "mixed"
+    if isinstance(equipped, (str, bytes)) or not isinstance(equipped, (list, tuple)):
+        raise OptionError(spell(f"{{equipped}} {limits.brief(equipped)}: give 'mixed' or a list of aircraft "
+                                f"numbers 0..{n - 1} such as 0,2", spelling))
+    if not equipped:
+        raise OptionError(spell("{equipped}: the list is empty (name at least one aircraft, or leave the option out "
+                                "for the implicit resolver)", spelling))
+    seen: list[int] = []
+    for k in equipped:
+        i = _as_int(k)
+        if i is None or not 0 <= i < n:
+            raise OptionError(spell(f"{{equipped}} {limits.brief(k)}: not an aircraft of N={n} (aircraft are "
+                                    f"numbered 0..{n - 1})", spelling))
+        if i in seen:
+            raise OptionError(spell(f"{{equipped}}: aircraft {i} is listed twice", spelling))
+        seen.append(i)
+    return tuple(sorted(seen))
+
+
+def _check_equipage(o: SafetyOptions, spelling) -> None:
+    """The options of SPEC §13 (``equipped``, ``lost_messages``) with the rest; one line each."""
+    def fail(reason: str):
+        raise OptionError(spell(reason, spelling))
+
+    if o.equipped is not None:
+        equipped_list(o.equipped, o.n, spelling=spelling)
+        if o.resolver not in EQUIPAGE_RESOLVERS:
+            fail(f"{{equipped}} defines a fleet of implicit and collaborative aircraft (SPEC §13): it takes "
+                 f"{{resolver}} implicit (the default) or collaborative, not {o.resolver!r}")
+        if o.all_priorities:
+            fail("{equipped} names aircraft by their canonical priority: it takes no {all_priorities}")
+    if o.lost_messages is not None:
+        budget = _as_int(o.lost_messages)
+        if budget is None or budget < 1:
+            fail(f"{{lost_messages}} {limits.brief(o.lost_messages)}: K must be an integer >= 1 (at most K lost "
+                 "rounds per schedule)")
+        limits.check_delays(budget, n=o.n, fuel=o.fuel, name="lost_messages", spelling=spelling)
+        if o.equipped is None and o.resolver != "collaborative":
+            fail("{lost_messages} loses coordination messages, which only equipped aircraft send: give "
+                 "{resolver} collaborative or {equipped} LIST")
+        if o.equipped == "mixed":
+            fail("{lost_messages} takes one equipped set ({equipped} LIST), not mixed: the worst case over "
+                 "equipage and over lost rounds are two searches, run them one at a time")
+        if o.delays is not None or o.noncompliant is not None:
+            fail("{lost_messages} is not combined with {delays} or {noncompliant}: SPEC §13 does not define a "
+                 "schedule of lost rounds and delays together; check one disturbance at a time")
+    if o.equipped == "mixed" and (o.delays is not None or o.noncompliant is not None):
+        fail("{equipped} mixed is a worst case over equipage: it is not combined with {delays} or {noncompliant} "
+             "(give {equipped} LIST for one fleet under a disturbance)")
+    if o.smc and _worst_case_13(o):
+        fail("{smc} samples configurations of one fleet in a perfect world or under delays: it takes no "
+             "{lost_messages} or {equipped} mixed")
+
+
+def _disturbance(o: SafetyOptions, spelling=None):
+    """The request's disturbance of every option (SPEC §10 and §13)."""
+    return disturbance_from(o.delays, o.noncompliant, o.n, spelling=spelling, lost_messages=o.lost_messages,
+                            equipped=o.equipped)
+
+
+def disturbance_from(delays, noncompliant, n: int, *, spelling=None, lost_messages=None, equipped=None):
     """The disturbance of the options ``delays`` (K, an ``int`` >= 1) and ``noncompliant``
     (``"any"`` or an aircraft number, an ``int``), ``None`` for neither.
 
@@ -310,10 +400,17 @@ def disturbance_from(delays, noncompliant, n: int, *, spelling=None):
     is not one of the ``n``, or both options.  K's upper bound (N·F) is
     :func:`checkers.limits.check_delays`'.
     """
-    from models.disturbance import Delays, NonCompliance
+    from models.disturbance import Delays, LostRounds, MixedEquipage, NonCompliance
 
     def fail(reason: str):
         raise OptionError(spell(reason, spelling))
+
+    if lost_messages is not None:  # SPEC §13; its combinations are _check_equipage's
+        return LostRounds(lost_messages)
+    if equipped == "mixed" and delays is None and noncompliant is None:
+        from resolvers.mixed import equipage_sets
+
+        return MixedEquipage(equipage_sets(n))
 
     if delays is not None and noncompliant is not None:
         fail("{delays} and {noncompliant} are two disturbances: give one of them")
@@ -475,9 +572,10 @@ class SafetyReport:
             from checkers.traces.writer import witness_runs
 
             chosen = {k: found for k, found in r.report.witnesses.items() if kind in (None, k)}
-            for _, run in witness_runs(chosen, r.space, r.resolver, fuel=r.options.fuel):
+            for _, run, fleet in witness_runs(chosen, r.space, r.resolver, fuel=r.options.fuel):
                 if len(docs) < limit:
-                    docs.append(counterexample_document(configuration=run.scenario.configuration, run=run, **context))
+                    docs.append(counterexample_document(configuration=run.scenario.configuration, run=run,
+                                                        **{**context, "resolver": fleet, "resolver_name": fleet.name}))
             return docs
         firsts = sorted((int(i), k) for k, idx in r.report.violations.items() for i in idx if kind in (None, k))
         for index, k in firsts[:limit]:
@@ -516,10 +614,10 @@ def _recompute_records(r: _Run) -> Iterator[dict]:
     indices = r.indices
     if not r.summary.get("complete", True):  # an interrupted run checked a prefix (engines go in order)
         indices = indices[: r.summary.get("configurations", 0)]
-    if o.delays is not None or o.noncompliant is not None:  # SPEC §10: the witnesses too
+    if o.delays is not None or o.noncompliant is not None or _worst_case_13(o):  # SPEC §10, §13: the witnesses too
         from checkers.robustness.engine import robust_stream
 
-        disturbance = disturbance_from(o.delays, o.noncompliant, o.n)
+        disturbance = _disturbance(o)
         confs = iter(r.space) if o.sample is None else (r.space.unrank(i) for i in r.indices)
         for result in robust_stream(lattice, r.resolver, confs, disturbance, fuel=o.fuel, n=o.n):
             yield record_json(result, lattice)
@@ -653,7 +751,7 @@ def run_safety(options: SafetyOptions, *, spelling: Mapping[str, str] | None = N
                       records=o.results is not None or o.oracle, store=o.store, scheduler=o.scheduler,
                       workers=o.workers, progress=bool(o.progress), max_violations=o.max_traces, options=engine_opts,
                       margins=bool(o.margins), min_distance=o.min_distance,
-                      disturbance=disturbance_from(o.delays, o.noncompliant, o.n, spelling=spelling))
+                      disturbance=_disturbance(o, spelling))
     choice = choose(request, o.engine, spelling=spelling)  # refuses before any file is opened or created
     return _execute(o, request, choice, started, spelling)
 
@@ -734,7 +832,7 @@ def _run_smc(o: SafetyOptions, smc, space, resolver, started: float, spelling) -
     from checkers.smc.run import run_smc
     from checkers.traces.writer import TraceWriter, traces_folder
 
-    disturbance = disturbance_from(o.delays, o.noncompliant, o.n, spelling=spelling)
+    disturbance = _disturbance(o, spelling)
     results_file = AtomicText(o.results, option=spell("{results}", spelling)) if o.results is not None else None
     traces = TraceWriter(traces_folder(o.traces, option=spell("{traces}", spelling)), lattice=space.lattice,
                          resolver=resolver, resolver_name=resolver.name, fuel=o.fuel, min_len=o.min_len,
@@ -787,7 +885,16 @@ def _summary(o, lattice, space, resolver, choice, report, traces, oracle, starte
         **fuel_note(lattice, o.fuel),
         **report.stats,
         **({"oracle": oracle.summary()} if oracle is not None else {}),
+        **_equipage(o),
     }
+
+
+def _equipage(o: SafetyOptions) -> dict:
+    """``{"equipage": {"equipped": [...] | "mixed"}}`` for a mixed fleet (SPEC §13), else ``{}``."""
+    if o.equipped is None and o.lost_messages is None:
+        return {}
+    eq = list(range(o.n)) if o.equipped is None else o.equipped
+    return {"equipage": {"equipped": eq if eq == "mixed" else sorted(eq)}}
 
 
 def fuel_note(lattice, fuel: int) -> dict:

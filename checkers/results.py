@@ -201,7 +201,9 @@ class RobustTally:
     ``loss_of_separation`` counts configurations with a LoS witness (delays) or where some
     non-compliant aircraft leads to a LoS; ``fuel_emergency`` likewise; ``robust`` those
     with neither.  For non-compliance ``by_aircraft[i]`` counts per aircraft (``None`` for an
-    aircraft not tried).  ``first`` is the first non-robust index, ``witnesses[kind]`` the
+    aircraft not tried); for mixed equipage (SPEC §13) ``by_set`` counts per equipped set, in
+    the disturbance's order (``{"equipped": [...], "loss_of_separation", "fuel_emergency"}``).
+    ``first`` is the first non-robust index, ``witnesses[kind]`` the
     first ``limit`` non-robust results of each kind.
     """
 
@@ -217,6 +219,9 @@ class RobustTally:
         self._limit = limit
         tried = set(disturbance.candidates(n)) if isinstance(disturbance, NonCompliance) else set()
         self.by_aircraft = [({kind: 0 for kind in _ROBUST_KINDS} if i in tried else None) for i in range(n)] if tried else None
+        sets = getattr(disturbance, "sets", None)  # MixedEquipage (SPEC §13): counts per equipped set
+        self.by_set = None if sets is None else [{"equipped": list(e), **{kind: 0 for kind in _ROBUST_KINDS}}
+                                                 for e in sets]
 
     def add(self, result) -> None:
         self.configurations += 1
@@ -232,10 +237,16 @@ class RobustTally:
             for i, outcome in enumerate(result.noncompliant):
                 if outcome in _ROBUST_KINDS:
                     self.by_aircraft[i][outcome] += 1
+        if self.by_set is not None:
+            for entry, outcome in zip(self.by_set, result.by_set):
+                if outcome in _ROBUST_KINDS:
+                    entry[outcome] += 1
 
     def as_dict(self) -> dict:
         """The ``robustness`` key of a ``--json`` summary."""
         out = {"configurations": self.configurations, **self.counts, "robust": self.robust}
         if self.by_aircraft is not None:
             out["by_aircraft"] = [None if x is None else dict(x) for x in self.by_aircraft]
+        if self.by_set is not None:
+            out["by_set"] = [dict(x) for x in self.by_set]
         return out

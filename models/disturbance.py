@@ -49,6 +49,11 @@ __all__ = [
     "successors",
     "PlanFollowing",
     "decide",
+    "LostRounds",
+    "MixedEquipage",
+    "Coordinated",
+    "lost_sets",
+    "lost_successors",
 ]
 
 #: One delay: aircraft ``i`` is a step late in the step ``t → t+1``.
@@ -91,8 +96,53 @@ class NonCompliance:
         return range(n) if self.aircraft is None else range(self.aircraft, self.aircraft + 1)
 
 
+@dataclass(frozen=True)
+class LostRounds:
+    """Worst case over every schedule of at most ``budget`` lost rounds (SPEC §13, ``--lost-messages K``).
+
+    A lost round ``(t, i)``: equipped aircraft ``i`` takes no part in the round of the step
+    ``t → t+1`` and is treated (and decides) as unequipped for that step.
+    """
+
+    budget: int
+
+    def __post_init__(self) -> None:
+        if isinstance(self.budget, bool) or not isinstance(self.budget, int) or self.budget < 1:
+            raise ValueError(f"the lost-round budget must be an integer >= 1, not {self.budget!r}")
+
+    def as_dict(self) -> dict:
+        return {"kind": "lost", "budget": self.budget}
+
+
+@dataclass(frozen=True)
+class MixedEquipage:
+    """Worst case over equipage (SPEC §13, ``--equipped mixed``): each set of ``sets`` in turn.
+
+    ``sets`` are the equipped sets tried, each a sorted tuple of aircraft, in the
+    documented order (bit masks ascending, :func:`resolvers.mixed.equipage_sets`).
+    """
+
+    sets: tuple[tuple[int, ...], ...]
+
+    def as_dict(self) -> dict:
+        return {"kind": "equipage", "equipped": "mixed"}
+
+
 #: What a robustness check asks about.
-Disturbance = Delays | NonCompliance
+Disturbance = Delays | NonCompliance | LostRounds | MixedEquipage
+
+
+@dataclass(frozen=True)
+class Coordinated:
+    """A policy whose moves also depend on which equipped aircraft lost their round (SPEC §13).
+
+    ``moves(state, lost)`` gives everyone's move when the aircraft in ``lost`` (a subset of
+    the airborne members of ``equipped``) take no part in the step's round.  With ``lost``
+    empty it is the undisturbed policy.
+    """
+
+    moves: Callable[[State, frozenset[int]], Moves]
+    equipped: frozenset[int]
 
 
 #: Each aircraft's count of undelayed steps flown so far (its progress along a plan).
@@ -126,26 +176,31 @@ def decide(policy: "Policy | PlanFollowing", state: State, progress: Progress) -
 class RobustResult:
     """One configuration's answer under a disturbance (what every disturbance engine returns).
 
-    For :class:`Delays`: ``witnesses`` (``noncompliant`` is ``None``).  For
+    For :class:`Delays` and :class:`LostRounds`: ``witnesses`` (``noncompliant`` is ``None``).  For
     :class:`NonCompliance`: ``noncompliant[i]`` is the outcome with aircraft ``i``
-    non-compliant (``None`` for an aircraft not tried), ``witnesses`` is ``None``.
+    non-compliant (``None`` for an aircraft not tried), ``witnesses`` is ``None``.  For
+    :class:`MixedEquipage`: ``by_set``.
     """
 
     index: int
     witnesses: "Witnesses | None" = None
     noncompliant: tuple[str | None, ...] | None = None
+    #: For :class:`MixedEquipage`: the outcome per equipped set, in the order of its ``sets``.
+    by_set: tuple[str, ...] | None = None
+    #: ``witnesses`` are schedules of lost rounds (:class:`LostRounds`), not of delays.
+    lost: bool = False
 
     @property
     def loss_of_separation(self) -> bool:
         if self.witnesses is not None:
             return self.witnesses.loss_of_separation is not None
-        return LOSS_OF_SEPARATION in (self.noncompliant or ())
+        return LOSS_OF_SEPARATION in (self.noncompliant or self.by_set or ())
 
     @property
     def fuel_emergency(self) -> bool:
         if self.witnesses is not None:
             return self.witnesses.fuel_emergency is not None
-        return FUEL_EMERGENCY in (self.noncompliant or ())
+        return FUEL_EMERGENCY in (self.noncompliant or self.by_set or ())
 
     @property
     def robust(self) -> bool:
@@ -159,7 +214,7 @@ class DisturbedRun:
     ``states[t]`` is the collective state at ``t`` (after landing); ``arrivals[t]`` the
     positions at ``t`` before landed aircraft are removed (as in
     :class:`~models.dynamics.Run`).  ``delayed[t]`` is the set of aircraft delayed in the
-    step ``t → t+1``.  ``flown[k]`` is aircraft ``k``'s landing time, the time of the loss
+    step ``t → t+1``; ``lost`` the lost rounds (SPEC §13).  ``flown[k]`` is aircraft ``k``'s landing time, the time of the loss
     for an aircraft airborne at a loss of separation, or ``F`` if it never landed.
     """
 
@@ -177,18 +232,24 @@ class DisturbedRun:
     arrival_headings: tuple[tuple[int | None, ...], ...]
     delayed: tuple[frozenset[int], ...]
     end_t: int
+    #: The lost rounds flown (SPEC §13), sorted ``(t, i)``; ``()`` for a run without.
+    lost: Schedule = ()
+    #: The run was flown under lost rounds (a :class:`Coordinated` policy), even an empty schedule.
+    coordinated: bool = False
 
 
-def normalise_schedule(schedule: Iterable[Sequence[int]]) -> Schedule:
-    """``schedule`` as sorted distinct ``(t, i)`` pairs; :class:`TraceError` if malformed."""
+def normalise_schedule(schedule: Iterable[Sequence[int]], *, what: str = "delay") -> Schedule:
+    """``schedule`` as sorted distinct ``(t, i)`` pairs; :class:`TraceError` if malformed.
+
+    ``what`` names a pair in messages (``"delay"``, ``"lost round"``)."""
     out = set()
     for pair in schedule:
         if len(pair) != 2 or not all(isinstance(x, int) and not isinstance(x, bool) for x in pair):
-            raise TraceError(f"a delay is a pair [t, aircraft] of integers, not {list(pair)!r}")
+            raise TraceError(f"a {what} is a pair [t, aircraft] of integers, not {list(pair)!r}")
         if pair[0] < 0 or pair[1] < 0:
-            raise TraceError(f"delay {list(pair)}: time and aircraft must be non-negative")
+            raise TraceError(f"{what} {list(pair)}: time and aircraft must be non-negative")
         if tuple(pair) in out:
-            raise TraceError(f"delay {list(pair)} is listed twice")
+            raise TraceError(f"{what} {list(pair)} is listed twice")
         out.add(tuple(pair))
     return tuple(sorted(out))
 
@@ -223,21 +284,31 @@ def fly(
     schedule: Iterable[Sequence[int]] = (),
     noncompliant: int | None = None,
     strict: bool = True,
+    lost: Iterable[Sequence[int]] = (),
 ) -> DisturbedRun:
     """Fly ``scenario`` to ``t = fuel`` under ``schedule`` and/or a non-compliant aircraft.
 
     With ``strict`` (the default) every delay must name an aircraft airborne at its time,
     before ``fuel`` and before the run ended: a schedule that does not is a
     :class:`TraceError` (a tampered trace).  ``policy`` may be a :class:`PlanFollowing`
-    (told each aircraft's count of undelayed steps).  Complexity: ``O(F)`` policy calls.
+    (told each aircraft's count of undelayed steps).  ``lost`` is a schedule of lost rounds
+    (SPEC §13); ``policy`` must then be a :class:`Coordinated`, and each pair must name an
+    equipped aircraft airborne at its time (with ``strict``).  Complexity: ``O(F)`` policy calls.
     """
     sched = normalise_schedule(schedule)
+    lost_sched = normalise_schedule(lost, what="lost round")
+    coordinated = isinstance(policy, Coordinated)
+    if lost_sched and not coordinated:
+        raise TraceError("lost rounds need a resolver with equipped aircraft (SPEC §13)")
+    if coordinated and (sched or noncompliant is not None):
+        raise TraceError("lost rounds are not combined with delays or non-compliance (SPEC §13)")
     if noncompliant is not None:
         if not 0 <= noncompliant < scenario.n:
             raise TraceError(f"non-compliant aircraft {noncompliant} is not one of the {scenario.n} aircraft")
         policy = noncompliant_policy(scenario, policy, noncompliant)
+    what = "lost round" if coordinated else "delay"
     by_t: dict[int, set[int]] = {}
-    for t, i in sched:
+    for t, i in lost_sched if coordinated else sched:
         by_t.setdefault(t, set()).add(i)
     state = initial_state(scenario)
     states, arrivals, headings = [state], [state.positions], [state.headings]
@@ -250,9 +321,15 @@ def fly(
         if strict:
             for i in sorted(late):
                 if i >= scenario.n or state.positions[i] is None:
-                    raise TraceError(f"delay [{t}, {i}]: aircraft {i} is not airborne at t = {t}")
+                    raise TraceError(f"{what} [{t}, {i}]: aircraft {i} is not airborne at t = {t}")
+                if coordinated and i not in policy.equipped:
+                    raise TraceError(f"{what} [{t}, {i}]: aircraft {i} is not equipped")
         late = frozenset(i for i in late if i < scenario.n and state.positions[i] is not None)
-        result = step(scenario, state, decide(policy, state, tuple(progress)), t, delayed=late)
+        if coordinated:  # a lost round changes the decision, not the flight
+            moves, late = policy.moves(state, late & policy.equipped), frozenset()
+        else:
+            moves = decide(policy, state, tuple(progress))
+        result = step(scenario, state, moves, t, delayed=late)
         for k in state.airborne:
             progress[k] += k not in late
         delayed_steps.append(late)
@@ -269,7 +346,7 @@ def fly(
         state = result.state
     if strict and by_t:
         t0, i0 = min((tt, i) for tt, s in by_t.items() for i in s)
-        raise TraceError(f"delay [{t0}, {i0}] comes after the run ended at t = {t}")
+        raise TraceError(f"{what} [{t0}, {i0}] comes after the run ended at t = {t}")
     if los is not None:
         outcome = LOSS_OF_SEPARATION
         flown = tuple(x if x is not None else los.t for x in landed_at)
@@ -279,7 +356,8 @@ def fly(
     return DisturbedRun(
         scenario=scenario, fuel=fuel, schedule=sched, noncompliant=noncompliant, outcome=outcome, los=los,
         losses=losses, flown=flown, landed_at=tuple(landed_at), states=tuple(states), arrivals=tuple(arrivals),
-        arrival_headings=tuple(headings), delayed=tuple(delayed_steps), end_t=t,
+        arrival_headings=tuple(headings), delayed=tuple(delayed_steps), end_t=t, lost=lost_sched,
+        coordinated=coordinated,
     )
 
 
@@ -290,14 +368,17 @@ def schedules(scenario: Scenario, policy: "Policy | PlanFollowing", *, fuel: int
     A schedule is valid when each delay names an aircraft airborne at its time in the run
     under that schedule (so a delay after the run ended is not a schedule).  This is the
     plain definition the fast engines are tested against; it re-flies every schedule from
-    ``t = 0``.  Complexity: ``O((F·N)^budget)`` runs.
+    ``t = 0``.  For a :class:`Coordinated` policy the schedules are of lost rounds of its
+    equipped aircraft (SPEC §13).  Complexity: ``O((F·N)^budget)`` runs.
     """
     for size in range(budget + 1):
         yield from _schedules_of_size(scenario, policy, fuel=fuel, size=size, prefix=())
 
 
 def _schedules_of_size(scenario, policy, *, fuel, size, prefix: Schedule):
-    run = fly(scenario, policy, fuel=fuel, schedule=prefix)
+    # A Coordinated policy (SPEC §13) is disturbed by lost rounds of its equipped aircraft.
+    lost = isinstance(policy, Coordinated)
+    run = fly(scenario, policy, fuel=fuel, **({"lost": prefix} if lost else {"schedule": prefix}))
     if size == len(prefix):
         yield prefix, run
         return
@@ -306,7 +387,7 @@ def _schedules_of_size(scenario, policy, *, fuel, size, prefix: Schedule):
     last = prefix[-1] if prefix else (-1, -1)
     for t in range(max(last[0], 0), run.end_t):
         for i in run.states[t].airborne:
-            if (t, i) <= last:
+            if (t, i) <= last or (lost and i not in policy.equipped):
                 continue
             yield from _schedules_of_size(scenario, policy, fuel=fuel, size=size, prefix=prefix + ((t, i),))
 
@@ -402,4 +483,41 @@ def successors(scenario: Scenario, policy: "Policy | PlanFollowing", state: Stat
             outcome = None
         after = tuple(c + (k in air and k not in late) for k, c in enumerate(progress))
         out.append(Successor(late, result, outcome, after))
+    return tuple(out)
+
+
+def lost_sets(state: State, equipped: frozenset[int]) -> tuple[frozenset[int], ...]:
+    """Every subset of the airborne equipped aircraft, in the order of its bit mask (as
+    :func:`delay_sets`: bit ``b`` is the ``b``-th airborne equipped aircraft; empty first)."""
+    air = tuple(k for k in state.airborne if k in equipped)
+    return tuple(frozenset(a for b, a in enumerate(air) if mask >> b & 1) for mask in range(1 << len(air)))
+
+
+def lost_successors(scenario: Scenario, policy: Coordinated, state: State, t: int, *, fuel: int,
+                    progress: Progress | None = None) -> tuple[Successor, ...]:
+    """Every branch of the step ``t → t+1`` under lost rounds (SPEC §13), in :func:`lost_sets` order.
+
+    Unlike a delay, a lost round changes the *decision*: each branch is decided afresh
+    (``policy.moves(state, lost)``) and flown with :func:`models.dynamics.step`, nobody
+    delayed.  ``Successor.delayed`` holds the branch's lost set.  Under random loss each
+    equipped airborne aircraft loses its round with probability ``q``: a branch with ``k``
+    of ``m`` lost has probability ``q^k (1-q)^(m-k)``.  Complexity: ``2^m`` decisions.
+    """
+    if not 0 <= t < fuel:
+        raise ValueError(f"t = {t} is not a step before the fuel {fuel}")
+    if state.all_landed:
+        raise ValueError("every aircraft has landed: the run has ended")
+    progress = (t,) * scenario.n if progress is None else tuple(progress)
+    out = []
+    for lost in lost_sets(state, policy.equipped):
+        result = step(scenario, state, policy.moves(state, lost), t)
+        if result.losses:
+            outcome = LOSS_OF_SEPARATION
+        elif result.state.all_landed:
+            outcome = SAFE
+        elif t + 1 >= fuel:
+            outcome = FUEL_EMERGENCY
+        else:
+            outcome = None
+        out.append(Successor(lost, result, outcome, tuple(c + 1 for c in progress)))
     return tuple(out)

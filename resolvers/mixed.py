@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Iterable
 
+from models.disturbance import Coordinated
 from models.dynamics import Policy
 from models.errors import ResolverError
 from models.state import Moves, Scenario, State
@@ -134,10 +135,16 @@ class MixedResolver(Resolver):
         eq, rules = self._check(scenario), self.rules
         return lambda state: mixed_decision(scenario, state, equipped=eq, rules=rules).moves
 
-    def lost_policy(self, scenario: Scenario):
-        """``(state, lost) -> moves``: the step with ``lost`` (equipped aircraft) unequipped."""
+    def coordinated(self, scenario: Scenario) -> Coordinated:
+        """The policy under lost rounds (SPEC §13): ``moves(state, lost)`` with the equipped
+        aircraft in ``lost`` unequipped for the step."""
         eq, rules = self._check(scenario), self.rules
-        return lambda state, lost: mixed_decision(scenario, state, equipped=eq - frozenset(lost), rules=rules).moves
+        return Coordinated(lambda state, lost: mixed_decision(scenario, state, equipped=eq - lost, rules=rules).moves,
+                           eq)
+
+    def with_equipped(self, equipped: Iterable[int]) -> "MixedResolver":
+        """The same fleet rules with another equipped set (``--equipped mixed`` tries each)."""
+        return MixedResolver(equipped=list(equipped), rules=self.rules)
 
     def describe(self) -> dict:
         return self.rules.to_dict()
@@ -150,10 +157,12 @@ class MixedResolver(Resolver):
 
         ``round`` is the collaborative round (``None`` if nobody equipped is airborne);
         each aircraft's entry is its implicit record (unequipped) or its round entry
-        (equipped), with ``"equipped"`` saying which.
+        (equipped), with ``"equipped"`` saying which.  ``record(state, lost)`` records the
+        step with the aircraft in ``lost`` unequipped (a lost round, SPEC §13).
         """
         eq, rules, lat = self._check(scenario), self.rules, scenario.lattice
-        return lambda state: mixed_record(scenario, state, equipped=eq, rules=rules, lattice=lat)
+        return lambda state, lost=frozenset(): mixed_record(scenario, state, equipped=eq - lost, rules=rules,
+                                                            lattice=lat)
 
 
 def mixed_record(scenario: Scenario, state: State, *, equipped: frozenset[int], rules: RightOfWay, lattice) -> dict:

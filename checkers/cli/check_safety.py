@@ -13,7 +13,7 @@ from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.registry import RESOLVERS
 
-from checkers.api import SafetyOptions, disturbance_from, record_json, run_safety
+from checkers.api import SafetyOptions, disturbance_from, equipped_list, record_json, run_safety
 from checkers.limits import check_delays
 from checkers.cli.common import (
     EXIT_HOLDS,
@@ -50,7 +50,7 @@ robustness; the undisturbed outcomes are still reported.
 
 EPILOG = """\
 exit status: 0 no violation, 1 a loss of separation or fuel emergency was found (with
---delays/--noncompliant: some configuration is not robust; with --smc --max-p-los: 0 accepted,
+--delays/--noncompliant/--lost-messages/--equipped mixed: some configuration is not robust; with --smc --max-p-los: 0 accepted,
 1 rejected, 3 undecided),
 2 usage or input error, 3 inconclusive: an engine answered unknown (--engine smt: Z3), or a
 run contradicts the proven optimum (--oracle: a bug), 130 interrupted.
@@ -67,6 +67,8 @@ examples:
   check-safety --n 4 --min-distance 0.87        # closer than 0.87 edge is a loss of separation
   check-safety --n 2 --delays 1 --traces witnesses/   # which configurations one delay breaks
   check-safety --n 3 --noncompliant any --json
+  check-safety --n 2 --equipped mixed            # SPEC §13: one of two equipped, 210 of 1,050 lose separation
+  check-safety --n 2 --resolver collaborative --lost-messages 1   # 234 of 1,050 not robust to one lost round
   check-safety --lattice hex:8 --n 40 --fuel 60 --smc --epsilon 0.01 --confidence 0.99   # docs/smc.md
   check-safety --n 6 --smc --max-p-los 0.01     # Wald's SPRT: exit 1, rejected
 """
@@ -146,6 +148,24 @@ def build_parser() -> Parser:
         help="one non-compliant aircraft (it flies its nominal moves whatever its resolver decides, SPEC §10): "
         "each aircraft in turn (any) or aircraft I; exit 1 if some configuration is not robust.  --results records "
         "add one outcome per aircraft ('noncompliant')",
+    )
+    p.add_argument(
+        "--equipped", type=equipped_value, default=None, metavar="LIST|mixed",
+        help="a mixed fleet (SPEC §13): the aircraft in LIST (indices in priority order, such as 0,2) negotiate "
+        "(collaborative round), the others follow the implicit rules, taking part in the round with their nominal "
+        "move only.  mixed: every non-empty proper subset in turn, exit 1 if some configuration fails under some "
+        "set (--json 'robustness' with 'by_set', one entry per set in bit-mask order: set m holds aircraft k when "
+        "bit k of m is set, m = 1 .. 2^N - 2; the undisturbed 'outcomes' are those of the fleet with nobody "
+        "equipped).  With --resolver implicit (the default) or collaborative, the same result; a LIST naming "
+        "every aircraft is the collaborative resolver.  --rules sets the implicit rules of the unequipped",
+    )
+    p.add_argument(
+        "--lost-messages", type=integer_or_text, default=None, metavar="K",
+        help="worst case under every schedule of at most K lost coordination rounds (SPEC §13: an equipped "
+        "aircraft that loses its round decides, and is treated, as unequipped for that step); with --resolver "
+        "collaborative (everyone equipped) or --equipped LIST.  Same shape as --delays: exit 1 if some "
+        "configuration is not robust, 'robustness', record 'witness', witness traces.  Not with --delays or "
+        "--noncompliant (SPEC §13 defines no schedule of both)",
     )
     p.add_argument("--json", action="store_true", help="print only the JSON summary on stdout")
     p.add_argument("--results", metavar="FILE.jsonl", help="write one JSON record per configuration")
@@ -514,6 +534,20 @@ def integer_or_text(text: str) -> int | str:
         return text
 
 
+def equipped_value(text: str) -> list[int] | str:
+    """``--equipped``: ``mixed`` or a comma list of aircraft indices (``0,2``); the API checks
+    them against N (an empty list, a duplicate or an index >= N is its one-line error)."""
+    import argparse
+
+    if text.strip() == "mixed":
+        return "mixed"
+    parts = [p.strip() for p in text.split(",")] if text.strip() else []
+    try:
+        return [int(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give 'mixed' or aircraft indices such as 0,2") from None
+
+
 def n_values(text: str) -> tuple[int, ...]:
     """``--n``: N, a range ``A-B``, or a comma list of both (``2-12``, ``3,5,7``, ``2-4,8``)."""
     import argparse
@@ -555,6 +589,8 @@ def _each_n(args) -> int:
     lattice = parse_lattice(args.lattice)
     for n in args.n:  # every N is valid before anything runs
         disturbance_from(args.delays, args.noncompliant, n, spelling=FLAGS)
+        if args.equipped is not None:
+            equipped_list(args.equipped, n, spelling=FLAGS)
         if args.delays is not None:
             check_delays(args.delays, n=n, fuel=args.fuel, spelling=FLAGS)
         size = len(ConfigurationSpace(lattice, n, min_len=args.min_len))
@@ -605,6 +641,10 @@ def _format_rows(summaries: list[dict]) -> str:
 
 
 def _disturbance_words(d: dict) -> str:
+    if d["kind"] in ("lost", "equipage"):
+        from checkers.robustness.engine import disturbance_words
+
+        return disturbance_words(d)
     if d["kind"] == "delay":
         return f"{d['budget']} delay{'s' if d['budget'] > 1 else ''}"
     return "non-compliance" + ("" if d["aircraft"] == "any" else f" of aircraft {d['aircraft']}")

@@ -23,16 +23,20 @@ from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION
 from checkers.results import RobustTally  # noqa: F401  (re-exported: it was defined here)
 from checkers.robustness.search import RobustSearch
 
-__all__ = ["RobustTally", "robust_stream", "CHUNK", "robust_record", "robust_lines", "robust_headline", "robust_interrupted"]
+__all__ = ["RobustTally", "robust_stream", "CHUNK", "robust_record", "robust_lines", "robust_headline", "robust_interrupted",
+           "disturbance_words"]
 
 #: Configurations per chunk (one undisturbed exploration, then their searches).
 CHUNK = 20_000
 def robust_record(robust: RobustResult | None) -> dict:
-    """The keys a ``--results`` record adds under a disturbance: ``"witness"`` (delays: the
-    canonical schedules ``[[t, i], ...]`` or null per kind) or ``"noncompliant"`` (one
-    outcome per aircraft, null for one not tried); nothing without one."""
+    """The keys a ``--results`` record adds under a disturbance: ``"witness"`` (delays or lost
+    rounds: the canonical schedules ``[[t, i], ...]`` or null per kind), ``"noncompliant"``
+    (one outcome per aircraft, null for one not tried) or ``"by_set"`` (mixed equipage: one
+    outcome per equipped set, in the order of ``robustness.by_set``); nothing without one."""
     if robust is None:
         return {}
+    if robust.by_set is not None:  # mixed equipage (SPEC §13): the outcome per equipped set
+        return {"by_set": list(robust.by_set)}
     if robust.witnesses is not None:
         w = robust.witnesses
         return {"witness": {LOSS_OF_SEPARATION: _pairs(w.loss_of_separation), FUEL_EMERGENCY: _pairs(w.fuel_emergency)}}
@@ -90,6 +94,28 @@ def robust_stream(lattice, resolver, configurations, disturbance, *, fuel: int, 
             yield replace(result, robust=robust)
 
 
+def _set_text(equipped: list[int]) -> str:
+    return "{" + ", ".join(map(str, equipped)) + "}"
+
+
+def disturbance_words(d: dict) -> str:
+    """A disturbance (``stats["disturbance"]``) of SPEC §13 in words, for summaries."""
+    if d["kind"] == "lost":
+        return f"at most {d['budget']} lost round{'s' if d['budget'] > 1 else ''}"
+    return "every mixed equipage (each non-empty proper equipped set)"
+
+
+def _what(d: dict) -> str:
+    """What the verdict line says the configurations are (not) robust to."""
+    if d["kind"] == "delay":
+        return f"{d['budget']} delay{'s' if d['budget'] > 1 else ''}"
+    if d["kind"] == "lost":
+        return f"{d['budget']} lost round{'s' if d['budget'] > 1 else ''}"
+    if d["kind"] == "equipage":
+        return "mixed equipage"
+    return "one non-compliant aircraft" + ("" if d["aircraft"] == "any" else f" ({d['aircraft']})")
+
+
 def robust_lines(stats: dict) -> list[str]:
     """The readable summary's lines for the figures of :func:`run_robust`."""
     d, r = stats["disturbance"], stats["robustness"]
@@ -100,6 +126,8 @@ def robust_lines(stats: dict) -> list[str]:
 
     if d["kind"] == "delay":
         head = f"  under at most {d['budget']} delay{'s' if d['budget'] > 1 else ''} (worst case, SPEC §10):"
+    elif d["kind"] in ("lost", "equipage"):
+        head = f"  {disturbance_words(d)} (worst case, SPEC §13):"
     else:
         who = "each aircraft in turn" if d["aircraft"] == "any" else f"aircraft {d['aircraft']}"
         head = f"  with one non-compliant aircraft ({who}, SPEC §10):"
@@ -111,8 +139,11 @@ def robust_lines(stats: dict) -> list[str]:
         if x is not None:
             lines.append(f"    aircraft {i} non-compliant: {x[LOSS_OF_SEPARATION]:,} loss of separation, "
                          f"{x[FUEL_EMERGENCY]:,} fuel emergency")
+    for x in r.get("by_set") or ():
+        lines.append(f"    equipped {_set_text(x['equipped'])}: {x[LOSS_OF_SEPARATION]:,} loss of separation, "
+                     f"{x[FUEL_EMERGENCY]:,} fuel emergency")
     s = stats.get("robust_search")
-    if s:
+    if s and d["kind"] != "equipage":  # mixed equipage flies one run per set: no branching search
         work = (f"{s['children']:,} children, {s['continuation_states']:,} continuation states"
                 if s.get("path") == "vectorised" else f"{s['steps']:,} steps, {s['decisions']:,} decisions")
         lines.append(f"    search             {s['nodes']:>10,}  nodes, {work}, {s['search_seconds']:.2f} s "
@@ -130,8 +161,7 @@ def robust_interrupted(stats: dict, total: int) -> str:
     the empty schedule, once the search reaches it).
     """
     d, r = stats["disturbance"], stats["robustness"]
-    what = (f"{d['budget']} delay{'s' if d['budget'] > 1 else ''}" if d["kind"] == "delay"
-            else "one non-compliant aircraft" + ("" if d["aircraft"] == "any" else f" ({d['aircraft']})"))
+    what = _what(d)
     outcomes = stats.get("outcomes") or {}
     undisturbed = stats.get("configurations", 0)
     failed = outcomes.get(LOSS_OF_SEPARATION, 0) + outcomes.get(FUEL_EMERGENCY, 0)
@@ -144,8 +174,7 @@ def robust_interrupted(stats: dict, total: int) -> str:
 def robust_headline(stats: dict, first: int | None) -> str:
     """The verdict line under a disturbance."""
     d, r = stats["disturbance"], stats["robustness"]
-    what = (f"{d['budget']} delay{'s' if d['budget'] > 1 else ''}" if d["kind"] == "delay"
-            else "one non-compliant aircraft" + ("" if d["aircraft"] == "any" else f" ({d['aircraft']})"))
+    what = _what(d)
     bad = r["configurations"] - r["robust"]
     if bad:
         return (f"VIOLATION: {bad:,} of {r['configurations']:,} configurations are not robust to {what} "

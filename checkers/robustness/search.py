@@ -41,7 +41,8 @@ from dataclasses import dataclass, field
 from itertools import combinations
 from typing import Callable, Iterable, Iterator
 
-from models.disturbance import Delays, NonCompliance, RobustResult, Witnesses, fly
+from models.disturbance import (Delays, LostRounds, MixedEquipage, NonCompliance, RobustResult, Witnesses, fly,
+                                lost_successors)
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE, step
 from models.errors import OptionError
 from models.lattice import Lattice
@@ -284,6 +285,14 @@ class RobustSearch:
         """The :class:`~models.disturbance.RobustResult` of one configuration."""
         scenario = Scenario.of(self.lattice, configuration)
         self.stats.configurations += 1
+        if isinstance(disturbance, MixedEquipage):  # one deterministic run per equipped set (SPEC §13)
+            return RobustResult(configuration.index, by_set=tuple(
+                fly(scenario, self.resolver.with_equipped(e).policy(scenario), fuel=self.fuel).outcome
+                for e in disturbance.sets))
+        if isinstance(disturbance, LostRounds):  # the decision branches on who lost the round (SPEC §13)
+            found = scenario_witnesses(scenario, self.resolver.coordinated(scenario), fuel=self.fuel,
+                                       budget=disturbance.budget, stats=self.stats, branches=lost_successors)
+            return RobustResult(configuration.index, witnesses=found, lost=True)
         if isinstance(disturbance, Delays):
             return RobustResult(configuration.index, witnesses=self.witnesses(scenario, disturbance.budget))
         return RobustResult(configuration.index,
@@ -301,7 +310,7 @@ class RobustSearch:
 
 
 def scenario_witnesses(scenario: Scenario, policy, *, fuel: int, budget: int,
-                       stats: SearchStats | None = None) -> Witnesses:
+                       stats: SearchStats | None = None, branches=None) -> Witnesses:
     """The canonical witnesses of one scenario, searched on its own states (SPEC §10).
 
     For resolvers whose decision is not a function of the canonical key: the strategic
@@ -311,9 +320,13 @@ def scenario_witnesses(scenario: Scenario, policy, *, fuel: int, budget: int,
     :func:`models.disturbance.successors` (the one transition function of the disturbed
     dynamics), each delay set of at most the delays left; aircraft are numbered as in the
     scenario, so the witnesses need no renumbering.  Equal to
-    :func:`models.disturbance.canonical_witnesses` (a test pins them).
+    :func:`models.disturbance.canonical_witnesses` (a test pins them).  ``branches`` replaces
+    :func:`~models.disturbance.successors` (same signature, the empty set first):
+    :func:`~models.disturbance.lost_successors` searches lost rounds (SPEC §13) the same way.
     """
     from models.disturbance import successors
+
+    successors = branches or successors
 
     nodes: dict[tuple, tuple] = {}
     ends: dict[tuple, str] = {}

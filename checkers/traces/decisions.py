@@ -63,7 +63,9 @@ def run_decisions(run: Run | DisturbedRun, resolver) -> list[dict]:
     (``RuntimeError`` if a record disagrees: the record would explain another run).
     In a disturbed run (SPEC §10) the records are what was *decided*: a delayed aircraft
     is checked to have stayed on its vertex instead, and a non-compliant one is not
-    checked against its record (it flew its nominal move).
+    checked against its record (it flew its nominal move).  Under lost rounds (SPEC §13) a
+    step's record is the decision with those aircraft unequipped, and its entry lists them
+    under ``"lost"``.
     Complexity: one resolver decision per step.
     """
     scenario = run.scenario
@@ -77,9 +79,15 @@ def run_decisions(run: Run | DisturbedRun, resolver) -> list[dict]:
         record = _following_recorder(following, scenario, run)
     else:
         record = maker(scenario) if maker is not None else _generic_recorder(resolver, scenario)
+    lost_at: dict[int, frozenset[int]] = {}
+    for t, i in getattr(run, "lost", ()):  # SPEC §13: who lost the round of each step
+        lost_at[t] = lost_at.get(t, frozenset()) | {i}
     out = []
     for t in range(run.end_t):
-        rec = record(run.states[t]) if following is None else record(t)
+        if t in lost_at:
+            rec = record(run.states[t], lost_at[t])
+        else:
+            rec = record(run.states[t]) if following is None else record(t)
         flown = run.arrival_headings[t + 1]
         late = run.delayed[t] if disturbed else frozenset()
         for k, a in enumerate(rec["aircraft"]):
@@ -90,5 +98,6 @@ def run_decisions(run: Run | DisturbedRun, resolver) -> list[dict]:
             stayed = k in late and run.arrivals[t + 1][k] == run.states[t].positions[k]
             if not (stayed if k in late else a["move"] == flown[k]):
                 raise RuntimeError(f"decision record at t={t} for aircraft {k} disagrees with the run")
-        out.append({"t": t, "round": rec["round"], "aircraft": rec["aircraft"]})
+        out.append({"t": t, "round": rec["round"], "aircraft": rec["aircraft"],
+                    **({"lost": sorted(lost_at[t])} if t in lost_at else {})})
     return out

@@ -25,7 +25,10 @@ recomputes the records and requires them identical (see :mod:`checkers.traces.ex
 A *witness* trace of SPEC §10 (``check-safety --delays K`` or ``--noncompliant``) carries
 ``"disturbance"``: ``{"kind": "delay", "schedule": [[t, i], ...]}`` (aircraft ``i`` is a
 step late in the step ``t → t+1``; sorted, distinct) or ``{"kind": "noncompliant",
-"aircraft": i}`` (aircraft ``i`` flies its nominal moves whatever was decided).  Replay
+"aircraft": i}`` (aircraft ``i`` flies its nominal moves whatever was decided), or under
+SPEC §13 ``{"kind": "lost", "schedule": [[t, i], ...]}`` (equipped aircraft ``i`` lost its
+coordination round of the step ``t → t+1``).  A mixed fleet's trace (resolver ``mixed``)
+carries ``"equipage": {"equipped": [i, ...]}``, the set of its ``resolver_options``.  Replay
 then flies it with :func:`models.disturbance.fly` (strict: every delay must name an
 aircraft airborne at its time, before the run ended), so a tampered schedule does not
 replay.  Under a disturbance there is no livelock/late split (SPEC §10): a fuel
@@ -106,7 +109,10 @@ def violation_json(run: Run | DisturbedRun) -> dict | None:
 
 
 def disturbance_json(run: DisturbedRun) -> dict:
-    """The ``"disturbance"`` key of a witness trace: its delay schedule or its non-compliant aircraft."""
+    """The ``"disturbance"`` key of a witness trace: its delay schedule, its non-compliant
+    aircraft, or its lost rounds (SPEC §13, ``{"kind": "lost", "schedule": [[t, i], ...]}``)."""
+    if run.coordinated:
+        return {"kind": "lost", "schedule": [list(d) for d in run.lost]}
     if run.noncompliant is not None:
         return {"kind": "noncompliant", "aircraft": run.noncompliant}
     return {"kind": "delay", "schedule": [list(d) for d in run.schedule]}
@@ -165,6 +171,7 @@ def run_to_trace(
         **({"resolver_options": options} if options else {}),
         **extra,
         **({"disturbance": disturbance_json(run)} if isinstance(run, DisturbedRun) else {}),
+        **({"equipage": {"equipped": list(options["equipped"])}} if resolver == "mixed" and options else {}),
         **({"decisions": _decisions(run, decisions, resolver, rules, options)} if decisions else {}),
     }
 
@@ -186,8 +193,11 @@ def trace_filename(kind: str, index: int | None, priorities: tuple[int, ...] | N
 
 
 def witness_filename(kind: str, index: int | None, disturbance: dict) -> str:
-    """``KIND-INDEX-delay.json`` or ``KIND-INDEX-ncI.json``: a witness trace of SPEC §10."""
-    tag = "delay" if disturbance["kind"] == "delay" else f"nc{disturbance['aircraft']}"
+    """``KIND-INDEX-delay.json``, ``KIND-INDEX-ncI.json``, ``KIND-INDEX-lost.json`` or (a mixed
+    fleet's run, ``{"kind": "equipage", "equipped": [...]}``) ``KIND-INDEX-eq0_2.json``."""
+    tag = (disturbance["kind"] if disturbance["kind"] in ("delay", "lost") else
+           "eq" + "_".join(map(str, disturbance["equipped"])) if disturbance["kind"] == "equipage"
+           else f"nc{disturbance['aircraft']}")
     return trace_filename(kind, index)[: -len(".json")] + f"-{tag}.json"
 
 
@@ -210,10 +220,12 @@ class Trace:
     schedule: tuple[tuple[int, int], ...] | None = None
     #: The non-compliant aircraft of a witness trace, else ``None``.
     noncompliant: int | None = None
+    #: The lost rounds of a witness trace of SPEC §13 (sorted ``(t, i)`` pairs), else ``None``.
+    lost: tuple[tuple[int, int], ...] | None = None
 
     @property
     def disturbed(self) -> bool:
-        return self.schedule is not None or self.noncompliant is not None
+        return self.schedule is not None or self.noncompliant is not None or self.lost is not None
 
 
 def _need(doc: dict, key: str, kind: type | tuple[type, ...], source: str):
@@ -409,12 +421,44 @@ def parse_trace(doc: Any, *, source: str = "trace") -> Trace:
     if doc.get("decisions") is not None:
         _parse_decisions(doc["decisions"], len(plans), source)
     schedule, noncompliant = _parse_disturbance(doc.get("disturbance"), len(plans), fuel, source)
+    lost = None
+    if isinstance(doc.get("disturbance"), dict) and doc["disturbance"].get("kind") == "lost":
+        lost, schedule = schedule, None
+    _check_equipage(doc, len(plans), source)
     if doc.get("disturbance") is not None and doc.get("separation") is not None:  # docs/formats.md: one of them
         raise TraceError(f"{source}: a trace has 'separation' (a perfect world's margins) or 'disturbance' "
                          "(a witness of SPEC §10), not both")
-    if (schedule is not None or noncompliant is not None) and start is not None:
+    if (schedule is not None or noncompliant is not None or lost is not None) and start is not None:
         raise TraceError(f"{source}: a witness trace ('disturbance') starts at the origins: it takes no 'start'")
-    return Trace(doc, lattice, scenario, fuel, start, schedule, noncompliant)
+    return Trace(doc, lattice, scenario, fuel, start, schedule, noncompliant, lost)
+
+
+def _check_equipage(doc: dict, n: int, source: str) -> None:
+    """The optional ``"equipage"`` key (SPEC §13): ``{"equipped": [i, ...]}``, distinct aircraft in
+    ascending order, the very set of the ``mixed`` resolver's options (a tampered set does not load).
+    Lost rounds need it: only equipped aircraft lose a round."""
+    eq = doc.get("equipage")
+    lost = isinstance(doc.get("disturbance"), dict) and doc["disturbance"].get("kind") == "lost"
+    if eq is None:
+        if doc.get("resolver") == "mixed" or lost:
+            raise TraceError(f"{source}: a mixed fleet's trace names its equipped aircraft ('equipage')")
+        return
+    where = f"{source}: equipage"
+    if not isinstance(eq, dict) or set(eq) != {"equipped"}:
+        raise TraceError(f"{where} must be an object {{\"equipped\": [aircraft, ...]}}")
+    listed = eq["equipped"]
+    if not isinstance(listed, list) or not all(_is_int(i) and 0 <= i < n for i in listed):
+        raise TraceError(f"{where}: 'equipped' must list aircraft numbers 0..{n - 1}, got {listed!r}")
+    if listed != sorted(set(listed)):
+        raise TraceError(f"{where}: 'equipped' must list distinct aircraft in ascending order, got {listed!r}")
+    options = doc.get("resolver_options") or {}
+    if doc.get("resolver") != "mixed" or options.get("equipped") != listed:
+        raise TraceError(f"{where}: the equipped set {listed} is not the resolver's (resolver {doc.get('resolver')!r}, "
+                         f"options {options}): the trace was altered")
+    if lost:
+        for t, i in doc["disturbance"].get("schedule") or ():
+            if i not in listed:
+                raise TraceError(f"{source}: disturbance: lost round [{t}, {i}]: aircraft {i} is not equipped")
 
 
 def _no_huge_integers(doc: Any, source: str) -> None:
@@ -446,7 +490,8 @@ def _parse_disturbance(dist: Any, n: int, fuel: int, source: str) -> tuple[tuple
     if not isinstance(dist, dict):
         raise TraceError(f"{where} must be an object, got {_type(dist)}")
     kind = dist.get("kind")
-    known = {"delay": {"kind", "schedule"}, "noncompliant": {"kind", "aircraft"}}.get(kind, {"kind"})
+    known = {"delay": {"kind", "schedule"}, "lost": {"kind", "schedule"},
+             "noncompliant": {"kind", "aircraft"}}.get(kind, {"kind"})
     if set(dist) - known:  # as inside 'separation': a key nobody reads is a mistake, not a comment
         raise TraceError(f"{where}: kind {kind!r} knows only {sorted(known)}, not {sorted(set(dist) - known)}")
     if kind == "noncompliant":
@@ -454,8 +499,8 @@ def _parse_disturbance(dist: Any, n: int, fuel: int, source: str) -> tuple[tuple
         if not _is_int(i) or not 0 <= i < n:
             raise TraceError(f"{where}: 'aircraft' must be an aircraft number 0..{n - 1}, got {i!r}")
         return None, i
-    if kind != "delay":
-        raise TraceError(f"{where}: kind {kind!r} is not 'delay' or 'noncompliant'")
+    if kind not in ("delay", "lost"):
+        raise TraceError(f"{where}: kind {kind!r} is not 'delay' or 'noncompliant' (nor 'lost', SPEC §13)")
     schedule = dist.get("schedule")
     if not isinstance(schedule, list):
         raise TraceError(f"{where}: 'schedule' must be a list of [t, aircraft] pairs, got {_type(schedule)}")
@@ -587,6 +632,10 @@ def rerun(trace: Trace, resolver=None) -> Run | DisturbedRun:
         if rule is not None:
             raise TraceError("a witness trace is checked on the lattice's separation only: it has no "
                              "'separation' rule (continuous margins are measured in a perfect world)")
+        if trace.lost is not None:  # SPEC §13: the round's decision depends on who lost it
+            if not hasattr(resolver, "coordinated"):
+                raise TraceError(f"lost rounds need the mixed resolver, not {trace.document['resolver']!r}")
+            return fly(trace.scenario, resolver.coordinated(trace.scenario), fuel=trace.fuel, lost=trace.lost)
         return fly(trace.scenario, resolver.disturbed_policy(trace.scenario), fuel=trace.fuel,
                    schedule=trace.schedule or (), noncompliant=trace.noncompliant)
     return simulate(trace.scenario, resolver.policy(trace.scenario), fuel=trace.fuel, start=trace.start,

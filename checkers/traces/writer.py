@@ -15,6 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
+from models.disturbance import DisturbedRun
 from models.dynamics import Run, simulate
 from models.errors import OptionError
 from models.lattice import Lattice
@@ -75,15 +76,30 @@ def write_counterexample(folder: Path, *, kind: str, configuration: Configuratio
 
 
 def witness_runs(witnesses: dict[str, list], space, resolver: Resolver, *, fuel: int):
-    """``(kind, run)`` of each witness of ``witnesses`` (per kind, non-robust
+    """``(kind, run, resolver)`` of each witness of ``witnesses`` (per kind, non-robust
     :class:`~models.disturbance.RobustResult`), in ascending configuration order, re-flown
-    with :func:`models.disturbance.fly`: the canonical delay schedule of that kind, or the
-    first aircraft whose non-compliance ends that way.  ``RuntimeError`` if a witness does not
+    with :func:`models.disturbance.fly`: the canonical delay (or lost-round, SPEC §13)
+    schedule of that kind, or the first aircraft whose non-compliance ends that way; for
+    mixed equipage the undisturbed run of the first equipped set that ends that way, with
+    that fleet as ``resolver`` (the one its trace names).  ``RuntimeError`` if a witness does not
     end that way (an engine bug, never hidden).  One run per witness."""
     from models.disturbance import fly
 
     for index, kind, r in sorted((r.index, kind, r) for kind, found in witnesses.items() for r in found):
         scenario = Scenario.of(space.lattice, space.unrank(index))
+        if r.by_set is not None:  # mixed equipage (SPEC §13): the first set that ends that way, undisturbed
+            fleet = resolver.with_equipped(resolver_sets(r, kind, space.n))
+            run = simulate(scenario, fleet.policy(scenario), fuel=fuel)
+            if run.outcome != kind:
+                raise RuntimeError(f"configuration {index}: the {kind} witness of the engine ends {run.outcome}")
+            yield kind, run, fleet
+            continue
+        if r.lost:  # lost rounds (SPEC §13): the decision depends on who lost the round
+            run = fly(scenario, resolver.coordinated(scenario), fuel=fuel, lost=getattr(r.witnesses, kind))
+            if run.outcome != kind:
+                raise RuntimeError(f"configuration {index}: the {kind} witness of the engine ends {run.outcome}")
+            yield kind, run, resolver
+            continue
         policy = resolver.disturbed_policy(scenario)  # plan-following for a planner (SPEC §10)
         if r.witnesses is not None:
             run = fly(scenario, policy, fuel=fuel, schedule=getattr(r.witnesses, kind))
@@ -91,7 +107,14 @@ def witness_runs(witnesses: dict[str, list], space, resolver: Resolver, *, fuel:
             run = fly(scenario, policy, fuel=fuel, noncompliant=r.noncompliant.index(kind))
         if run.outcome != kind:
             raise RuntimeError(f"configuration {index}: the {kind} witness of the engine ends {run.outcome}")
-        yield kind, run
+        yield kind, run, resolver
+
+
+def resolver_sets(result, kind: str, n: int) -> tuple[int, ...]:
+    """The first equipped set (in ``robustness.by_set`` order) whose run ends ``kind``."""
+    from resolvers.mixed import equipage_sets
+
+    return equipage_sets(n)[result.by_set.index(kind)]
 
 
 class TraceWriter:
@@ -138,13 +161,20 @@ class TraceWriter:
                                     run=run, **self._context)
         return self._count(kind, path)
 
-    def add_witness(self, kind: str, run) -> Path | None:
+    def add_witness(self, kind: str, run, resolver: Resolver | None = None) -> Path | None:
         """Write the witness trace of a :class:`~models.disturbance.DisturbedRun` (SPEC §10) as
-        ``KIND-INDEX-delay.json`` or ``KIND-INDEX-ncI.json``, if ``kind`` still wants one."""
+        ``KIND-INDEX-delay.json``, ``KIND-INDEX-ncI.json`` or ``KIND-INDEX-lost.json``, or of a
+        mixed fleet's run (``resolver``, SPEC §13) as ``KIND-INDEX-eqI_J.json``, if ``kind``
+        still wants one."""
         if not self.wants(kind):
             return None
-        doc = counterexample_document(configuration=run.scenario.configuration, run=run, **self._context)
-        name = witness_filename(kind, run.scenario.configuration.index, disturbance_json(run))
+        context = dict(self._context)
+        if resolver is not None:
+            context.update(resolver=resolver, resolver_name=resolver.name)
+        doc = counterexample_document(configuration=run.scenario.configuration, run=run, **context)
+        tag = (disturbance_json(run) if isinstance(run, DisturbedRun)
+               else {"kind": "equipage", "equipped": list(resolver.options()["equipped"])})
+        name = witness_filename(kind, run.scenario.configuration.index, tag)
         return self._count(kind, write_trace(self.folder / name, doc))
 
     def add_robust(self, witnesses: dict[str, list], space) -> None:
@@ -153,8 +183,8 @@ class TraceWriter:
         if self.folder is None:
             return
         limited = {kind: found[: self.max_per_kind] for kind, found in witnesses.items()}
-        for kind, run in witness_runs(limited, space, self._context["resolver"], fuel=self._context["fuel"]):
-            self.add_witness(kind, run)
+        for kind, run, resolver in witness_runs(limited, space, self._context["resolver"], fuel=self._context["fuel"]):
+            self.add_witness(kind, run, resolver)
 
     def add_ready(self, kind: str, document: dict, index: int | None = None) -> Path | None:
         """Write a document an engine built itself, if ``kind`` still wants one."""

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from typing import Callable
 
-from models.disturbance import Delays
-
 from checkers.explore.engines.base import HOLDS, VIOLATION, Recorder, Report
 from checkers.results import RobustTally
 
@@ -36,7 +34,8 @@ def run_robust(request, on_result: Callable | None = None):
     tally = RobustTally(disturbance, request.n, limit=request.max_violations)
     searches = _Searches(request.lattice, request.resolver, disturbance, fuel=request.fuel, n=request.n)
     explorer = Stats()
-    what = "delays" if isinstance(disturbance, Delays) else "non-compliance"
+    what = {"delay": "delays", "noncompliant": "non-compliance", "lost": "lost rounds",
+            "equipage": "mixed equipage"}[disturbance.as_dict()["kind"]]
     bar = progress_bar(total=request.total, enabled=request.progress,
                        desc=f"N={request.n} {request.resolver_name} {what}")
     confs = iter(space) if request.exhaustive else (space.unrank(i) for i in request.indices)

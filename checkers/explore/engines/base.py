@@ -54,6 +54,10 @@ __all__ = ["margin_refusal", "Request", "Report", "ReadyTrace", "Engine", "ENGIN
            "engine_named", "engine_options", "load_builtin", "choose", "EngineChoice", "HOLDS", "VIOLATION", "UNKNOWN",
            "EXPLORER_MAX_CONFIGURATIONS", "OPTION_NAMES", "spell", "ChunkInterrupts"]
 
+#: The option that asks for each disturbance kind (``Disturbance.as_dict()["kind"]``), for refusals.
+DISTURBANCE_OPTIONS = {"delay": "{delays}", "noncompliant": "{noncompliant}", "lost": "{lost_messages}",
+                       "equipage": "{equipped} mixed"}
+
 #: The three verdicts of a :class:`Report`.
 HOLDS, VIOLATION, UNKNOWN = "holds", "violation", "unknown"
 
@@ -303,8 +307,9 @@ class Engine(ABC):
         if request.disturbance is not None:
             kind = request.disturbance.as_dict()["kind"]
             if kind not in self.disturbances:
-                option = "{delays}" if kind == "delay" else "{noncompliant}"
-                return f"does not model disturbances ({option}, SPEC §10)"
+                option = DISTURBANCE_OPTIONS.get(kind, "{noncompliant}")
+                section = "SPEC §13" if kind in ("lost", "equipage") else "SPEC §10"
+                return f"does not model disturbances ({option}, {section})"
         return self.refuses(request)
 
     @abstractmethod
@@ -360,6 +365,8 @@ OPTION_NAMES = frozenset({
     "records", "store", "scheduler", "workers", "sample", "seed", "engine", "depth", "smt_search", "fuel", "min_len",
     "max_violations", "max_traces", "traces", "results", "oracle", "solver", "time_limit", "resolver", "rules",
     "lattice", "n", "all_priorities", "indices", "progress", "margins", "min_distance", "delays", "noncompliant",
+    # mixed equipage and lost coordination (SPEC §13)
+    "equipped", "lost_messages", "p_lost",
     # statistical model checking (check-safety --smc)
     "smc", "confidence", "epsilon", "max_p_los", "indifference", "relative_error", "max_samples",
     # the proofs' options (prove_step, prove_safety)

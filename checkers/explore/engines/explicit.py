@@ -21,10 +21,11 @@ __all__ = ["ExplicitEngine"]
 class ExplicitEngine(Engine):
     name = "explicit"
     description = ("explicit-state explorer: one shared visited set, vectorised where it can; streams records; "
-                   "with --delays/--noncompliant it branches on every disturbance (checkers.robustness)")
+                   "with --delays/--noncompliant/--lost-messages it branches on every disturbance, with --equipped mixed "
+                   "it flies every equipped set (checkers.robustness)")
     #: ``all_priorities``: every priority order of every configuration (the only engine that explores them).
     options = frozenset({"all_priorities"})
-    disturbances = frozenset({"delay", "noncompliant"})
+    disturbances = frozenset({"delay", "noncompliant", "lost", "equipage"})
 
     def refuses(self, request: Request) -> str | None:
         if request.disturbance is not None:
