@@ -23,7 +23,7 @@ import time
 from dataclasses import replace
 from typing import Callable
 
-from models.disturbance import Delays, NonCompliance
+from models.disturbance import Delays, LostRounds, MixedEquipage, NonCompliance
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION
 
 from checkers.explore.kernel.disturbance import RobustSummary, refuses_disturbance, robust_results, robust_summary
@@ -38,7 +38,16 @@ def refuses_request(request) -> str | None:
     if (request.store is not None or request.scheduler is not None) and request.records:
         return ("with a disturbance, {store} and {scheduler} keep summaries (per chunk its figures and its "
                 "non-robust configurations): no {records}")
-    return refuses_disturbance(request.disturbance, n=request.n)
+    d = request.disturbance
+    if isinstance(d, (MixedEquipage, LostRounds)):  # SPEC §13: checkers.explore.kernel.mixed
+        if not request.local:
+            return "a mixed fleet's worst case runs in this process: no {store}, {scheduler} or {workers}"
+        from checkers.explore.kernel.mixed import refuses_mixed
+
+        return refuses_mixed(d)
+    if request.resolver.name == "mixed":
+        return "the kernel's disturbance search does not fly a mixed fleet under {delays} or {noncompliant}"
+    return refuses_disturbance(d, n=request.n)
 
 
 def _tally(disturbance, n: int, limit: int):
@@ -62,6 +71,8 @@ def run_disturbed(request, on_result: Callable | None = None):
     if request.store is not None or request.scheduler is not None:
         return _run_campaign(request)
     d = request.disturbance
+    if isinstance(d, (MixedEquipage, LostRounds)):
+        return _run_mixed(request, on_result)
     space, resolver, fuel = request.space, request.resolver, request.fuel
     threads = kernel.thread_count(request.workers)
     compile_seconds = kernel.ensure_compiled() + ensure_disturbance_compiled()
@@ -173,3 +184,71 @@ def _run_campaign(request):
     return Report(got.tally, tally.first, {}, stats=stats, complete=got.complete,
                   verdict=VIOLATION if tally.configurations > tally.robust else HOLDS,
                   witnesses={kind: w for kind, w in tally.witnesses.items() if w})
+
+
+def _run_mixed(request, on_result: Callable | None):
+    """A worst case of SPEC §13 (every mixed equipage, or one lost round) on the kernel.
+
+    The undisturbed ``outcomes`` are the kernel's for ``request.resolver`` (the baseline
+    fleet: nobody equipped for ``--equipped mixed``, the fleet itself for lost rounds);
+    the figures are :func:`checkers.explore.kernel.mixed.robust_figures` (numpy, no object
+    per configuration) or, with records, one result per configuration.
+    """
+    from checkers.explore import kernel
+    from checkers.explore.engines.base import HOLDS, VIOLATION, Recorder, Report
+    from checkers.explore.kernel import mixed
+    from checkers.progress import progress_bar
+
+    d = request.disturbance
+    space, resolver, fuel = request.space, request.resolver, request.fuel
+    indices = None if request.exhaustive else request.indices
+    compile_seconds = kernel.ensure_compiled()
+    tally = _tally(d, request.n, request.max_violations)
+    what = "mixed equipage" if isinstance(d, MixedEquipage) else "lost rounds"
+    bar = progress_bar(total=request.total, enabled=request.progress, desc=f"N={request.n} kernel, {what}")
+    complete = True
+    start = time.perf_counter()
+    try:
+        if not request.records:
+            u = kernel.summarise(space, resolver, fuel=fuel, indices=indices, workers=1,
+                                 max_violations=request.max_violations)
+            undisturbed = u.tally
+            try:
+                f = mixed.robust_figures(space, resolver, fuel=fuel, disturbance=d, indices=indices,
+                                         limit=request.max_violations, on_finished=bar.update)
+            except KeyboardInterrupt:
+                f, complete = mixed.Figures(), False
+            tally.configurations, tally.robust = f.configurations, f.robust
+            tally.counts = {LOSS_OF_SEPARATION: f.loss_of_separation, FUEL_EMERGENCY: f.fuel_emergency}
+            firsts = [v[0] for v in f.first.values() if v]
+            tally.first = min(firsts) if firsts else None
+            if tally.by_set is not None and f.by_set:
+                for entry, (a, b) in zip(tally.by_set, f.by_set):
+                    entry[LOSS_OF_SEPARATION], entry[FUEL_EMERGENCY] = a, b
+            wanted = sorted({i for kind in KINDS for i in f.first[kind]})
+            found = {r.index: r for r in mixed.robust_results(space, resolver, fuel=fuel, disturbance=d,
+                                                                indices=wanted)} if wanted else {}
+            tally.witnesses = {kind: [found[i] for i in f.first[kind]] for kind in KINDS}
+        else:
+            recorder = Recorder(request, on_result)
+            try:
+                pairs = zip(kernel.results(space, resolver, fuel=fuel, indices=indices, workers=1),
+                            mixed.robust_results(space, resolver, fuel=fuel, disturbance=d, indices=indices))
+                for result, robust in pairs:
+                    tally.add(robust)
+                    recorder.add(replace(result, robust=robust))
+                    bar.update(1)
+            except KeyboardInterrupt:
+                complete = False
+            undisturbed = recorder.tally
+    finally:
+        bar.close()
+    seconds = time.perf_counter() - start
+    done = tally.configurations
+    figures = {"threads": 1, "compile_seconds": round(compile_seconds, 3),
+               "us_per_configuration": 1e6 * seconds / done if done else None,
+               "peak_memory_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)}
+    stats = {"disturbance": d.as_dict(), "robustness": tally.as_dict(), "kernel": figures}
+    return Report(undisturbed, tally.first, {}, stats=stats, complete=complete,
+                  verdict=VIOLATION if tally.configurations > tally.robust else HOLDS,
+                  witnesses={kind: found for kind, found in tally.witnesses.items() if found})

@@ -55,7 +55,7 @@ def _peak_mib() -> float:
 
 class KernelEngine(Engine):
     name = "kernel"
-    disturbances = frozenset({"delay", "noncompliant"})
+    disturbances = frozenset({"delay", "noncompliant", "lost", "equipage"})
     description = ("compiled kernel (numba) for the implicit and collaborative resolvers: native code, constant "
                    "memory, local threads "
                    "(--workers), or campaign chunks with --store / --scheduler")

@@ -111,7 +111,7 @@ def refuses(*, resolver, lattice, n: int, space_size: int | None = None, fuel: i
         return ("the kernel runs the implicit and collaborative resolvers only, not "
                 f"{getattr(resolver, 'name', type(resolver).__name__)}")
     rules = getattr(resolver, "rules", None)
-    if mode == 0 and getattr(rules, "following", "legal") != "legal":
+    if mode in (0, 3) and getattr(rules, "following", "legal") != "legal":
         return (f"rules {rules.name!r} use following = {rules.following!r} (no following, SPEC §5); "
                 "the kernel implements following = 'legal' only")
     return beyond_types(lattice=lattice, n=n, fuel=fuel)
@@ -140,8 +140,15 @@ def _mode(resolver) -> int | None:
     """The kernel's decision for ``resolver`` (exact classes: a subclass may decide otherwise)."""
     from resolvers.collaborative import CollaborativeGreedyResolver, CollaborativeResolver
     from resolvers.implicit import ImplicitResolver
+    from resolvers.mixed import MixedResolver
 
-    return {ImplicitResolver: 0, CollaborativeResolver: 1, CollaborativeGreedyResolver: 2}.get(type(resolver))
+    return {ImplicitResolver: 0, CollaborativeResolver: 1, CollaborativeGreedyResolver: 2,
+            MixedResolver: 3}.get(type(resolver))
+
+
+def _emask(resolver) -> int:
+    """The equipped aircraft of a mixed fleet (SPEC §13) as a bit mask (0 for any other resolver)."""
+    return sum(1 << k for k in getattr(resolver, "equipped", ()))
 
 
 #: Tables already built per space (weakly: they go with it), keyed by mode, rules and priorities.
@@ -155,14 +162,15 @@ def _tables(space, resolver, **kwargs):
     from resolvers.rules import DEFAULT_RULES
 
     mode = _mode(resolver)
-    rules = resolver.rules if mode == 0 else DEFAULT_RULES
+    rules = resolver.rules if mode in (0, 3) else DEFAULT_RULES
+    emask = _emask(resolver) if mode == 3 else 0
     if space is None or set(kwargs) - {"priorities"}:
-        return build_tables(space, rules, mode=mode, **kwargs)
+        return build_tables(space, rules, mode=mode, emask=emask, **kwargs)
     prio = kwargs.get("priorities")
-    key = (mode, rules, None if prio is None else tuple(prio))
+    key = (mode, rules, None if prio is None else tuple(prio), emask)
     built = _BUILT.setdefault(space, {})
     if key not in built:
-        built[key] = build_tables(space, rules, mode=mode, **kwargs)
+        built[key] = build_tables(space, rules, mode=mode, emask=emask, **kwargs)
     return built[key]
 
 
@@ -346,7 +354,7 @@ def _fly(tables, indices: np.ndarray, fuel: int, block: _Block, margins: tuple) 
 
     unrank_rows(tables, indices, block.plans)
     fly_rows(block.plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), block.code, block.flown, block.los,
-             *margins, block.mind)
+             *margins, block.mind, tables.emask)
 
 
 def _fly_submit(pool, tables, indices: np.ndarray, fuel: int, block: _Block, workers: int, margins: tuple) -> list:
@@ -719,7 +727,7 @@ def fly_configurations(
         b.plans[:] = [[p.origin * V + p.destination for p in conf.plans] for conf in pending]
         start = time.perf_counter()
         fly_rows(b.plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), b.code, b.flown, b.los,
-                 *margin_args, b.mind)
+                 *margin_args, b.mind, tables.emask)
         each = (time.perf_counter() - start) / len(pending)
         yield from _to_results(lattice, resolver, fuel, pending, b, each, margins)
         pending = [conf for conf in itertools.islice(it, 1)]  # the next chunk's first, if any

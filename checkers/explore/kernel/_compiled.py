@@ -199,13 +199,15 @@ def _collides(pk, u, above, m, pos, claimed):
 
 @njit(cache=True, nogil=True, inline="always")
 def _decide_collaborative(n, pos, head, dest, air, by_rank, V, nbrs, nav, copt, ccnt, backtracking,
-                          order, base, claimed, rank, next_r, mv):
+                          order, base, claimed, rank, next_r, mv, fixed=None):
     """One negotiation round (SPEC §6) into ``mv``: collaborative_decision, compiled.
 
     ``copt[(p*6+a)*V+dest, r]`` is the direction of the r-th ranked option
     (:func:`resolvers.collaborative.ranked_options`), ``ccnt`` their number.  With
     ``backtracking`` the depth-first claims in priority order (the lexicographically
     first conflict-free ranks), falling back to serial allocation when none exists.
+    ``fixed[k]`` (SPEC §13, ``collaborative_decision(fixed=)``): aircraft ``k`` takes part
+    with its nominal move only; ``None`` (numba prunes the test) for the plain round.
     """
     m = 0
     for r in range(n):  # airborne aircraft in priority order
@@ -224,7 +226,10 @@ def _decide_collaborative(n, pos, head, dest, air, by_rank, V, nbrs, nav, copt, 
             k = order[level]
             found = False
             r = next_r[level]
-            while r < ccnt[base[k]]:
+            cnt = ccnt[base[k]]
+            if fixed is not None and fixed[k]:
+                cnt = 1  # the nominal move is ranked first
+            while r < cnt:
                 u = nbrs[pos[k] * 6 + copt[base[k], r]]
                 if not _collides(pos[k], u, order, level, pos, claimed):
                     claimed[k] = u
@@ -247,7 +252,10 @@ def _decide_collaborative(n, pos, head, dest, air, by_rank, V, nbrs, nav, copt, 
         for x in range(m):
             k = order[x]
             rank[k] = 0
-            for r in range(ccnt[base[k]]):
+            cnt = ccnt[base[k]]
+            if fixed is not None and fixed[k]:
+                cnt = 1
+            for r in range(cnt):
                 u = nbrs[pos[k] * 6 + copt[base[k], r]]
                 if not _collides(pos[k], u, order, x, pos, claimed):
                     rank[k] = r
@@ -297,7 +305,7 @@ def _fly_rows_core(
     per_word, bits, words, max_steps, mode, copt, ccnt, look, code, flown, los,
     margins, thr, cq, cr, mind,
     pos, head, dest, air, nom, tgt, give, m1t, mv, arr, landed_at, hist, owner, thead, tnext, order, base, claimed,
-    rank, next_r, by_rank, nom2, tgt2,
+    rank, next_r, by_rank, nom2, tgt2, emask, lost_t, lost_i, mvi, fixed,
 ):
     """:func:`fly_rows` with its scratch arrays given: the hot loop, with no reference counting.
 
@@ -335,6 +343,31 @@ def _fly_rows_core(
             if mode == 0:
                 _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv,
                         owner, thead, tnext, look, nom2, tgt2)
+            elif mode == 3:  # a mixed fleet (SPEC §13, resolvers.mixed.mixed_decision)
+                lost = -1
+                if lost_t is not None and t == lost_t[c]:
+                    lost = lost_i[c]  # its round is lost: unequipped for this step
+                plain = False
+                equipped = False
+                for k in range(n):
+                    fixed[k] = 1
+                    if air[k]:
+                        if (emask >> k) & 1 and k != lost:
+                            fixed[k] = 0
+                            equipped = True
+                        else:
+                            plain = True
+                if plain:
+                    _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t,
+                            mv, owner, thead, tnext, look, nom2, tgt2)
+                    for k in range(n):
+                        mvi[k] = mv[k]
+                if equipped:
+                    _decide_collaborative(n, pos, head, dest, air, by_rank, V, nbrs, nav, copt, ccnt, True,
+                                          order, base, claimed, rank, next_r, mv, fixed)
+                    for k in range(n):
+                        if air[k] and fixed[k]:
+                            mv[k] = mvi[k]
             else:
                 _decide_collaborative(n, pos, head, dest, air, by_rank, V, nbrs, nav, copt, ccnt, mode == 1,
                                       order, base, claimed, rank, next_r, mv)
@@ -425,7 +458,10 @@ def _fly_rows_core(
                 overflow = True
                 break
             _key(n, pos, head, air, per_word, bits, hist, t)
-            for s in range(epoch, t):
+            lo = epoch
+            if lost_t is not None and lost_t[c] + 1 > lo:
+                lo = lost_t[c] + 1  # before the lost round the run is another one: no repetition across it
+            for s in range(lo, t):
                 same = True
                 for w in range(words):
                     if hist[s, w] != hist[t, w]:
@@ -469,12 +505,15 @@ def _fly_rows_core(
 def fly_rows(
     plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, turn, rech, fb,
     per_word, bits, words, max_steps, mode, copt, ccnt, look, code, flown, los,
-    margins, thr, cq, cr, mind,
+    margins, thr, cq, cr, mind, emask=0, lost_t=None, lost_i=None,
 ):
     """Fly every configuration ``plans[c]`` (plan ids into ``plan_o`` / ``plan_d``).
 
     ``mode``: 0 the implicit rules (``gw``, ``turn``, ``rech``, ``fb``; ``look``: lookahead
-    2), 1 the collaborative round with backtracking, 2 without (``copt``, ``ccnt``).
+    2), 1 the collaborative round with backtracking, 2 without (``copt``, ``ccnt``), 3 a
+    mixed fleet (SPEC §13): aircraft ``k`` is equipped when bit ``k`` of ``emask`` is set;
+    with ``lost_t``/``lost_i``, row ``c``'s aircraft ``lost_i[c]`` loses its round in the
+    step ``lost_t[c] → lost_t[c]+1`` (-1: none), and no state before it counts for a repetition.
     ``code[c]``: outcome code; ``flown[c, k]``: SPEC §8's flown; ``los[c]``: the first loss
     of separation (t = -1 if none; also kept for a loss after the fuel, which is late, as
     the simulator's run keeps it).  Margins (:mod:`._margins`): with ``margins``,
@@ -490,10 +529,12 @@ def fly_rows(
     landed_at = np.empty(n, np.int64)
     hist = np.zeros((max_steps + 1, words), np.int64)
     by_rank = np.empty(n, np.int64)
+    mvi = np.empty(n, np.int64)
+    fixed = np.zeros(n, np.uint8)
     _fly_rows_core(plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, turn, rech, fb, per_word, bits, words,
                    max_steps, mode, copt, ccnt, look, code, flown, los, margins, thr, cq, cr, mind,
                    pos, head, dest, air, nom, tgt, give, m1t, mv, arr, landed_at, hist, owner, thead, tnext, order,
-                   base, claimed, rank, next_r, by_rank, nom2, tgt2)
+                   base, claimed, rank, next_r, by_rank, nom2, tgt2, emask, lost_t, lost_i, mvi, fixed)
 
 
 @njit(cache=True, nogil=True)

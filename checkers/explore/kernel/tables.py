@@ -56,10 +56,11 @@ class KernelTables:
     bits: int  # bits per aircraft in a packed state
     words: int  # packed words per collective state
     max_steps: int = MAX_STEPS
-    mode: int = 0  # 0 implicit, 1 collaborative, 2 collaborative without backtracking
+    mode: int = 0  # 0 implicit, 1 collaborative, 2 collaborative without backtracking, 3 mixed (SPEC §13)
     copt: np.ndarray | None = None  # ((V*6)*V, 6) int8: ranked option directions (collaborative)
     ccnt: np.ndarray | None = None  # ((V*6)*V,) int8: number of options
     look: int = 0  # 1: the implicit rules' lookahead = 2 (second nominal moves give way now)
+    emask: int = 0  # mode 3: bit k set when aircraft k is equipped (SPEC §13)
     #: Beyond int64 (a space of 2**62 configurations or more): ``ways`` is empty and this
     #: (a weak reference to :meth:`ConfigurationSpace.plan_ids`) unranks an index into plan ids in Python.
     plan_ids: Callable[[], Callable[[int], list[int]]] | None = None
@@ -72,7 +73,7 @@ class KernelTables:
 
 
 #: Resolver name -> kernel mode (the decision compiled in fly_rows).
-MODES = {"implicit": 0, "collaborative": 1, "collaborative-greedy": 2}
+MODES = {"implicit": 0, "collaborative": 1, "collaborative-greedy": 2, "mixed": 3}
 
 
 def collaborative_options(lattice: Lattice) -> tuple[np.ndarray, np.ndarray]:
@@ -103,6 +104,7 @@ def build_tables(
     n: int | None = None,
     priorities: Sequence[int] | None = None,
     max_steps: int | None = None,
+    emask: int = 0,
 ) -> KernelTables:
     """The kernel's tables for ``space`` under ``rules``.  Complexity :math:`O(36·V^2 + n·G)`.
 
@@ -159,7 +161,8 @@ def build_tables(
         words=-(-n // per_word),
         max_steps=MAX_STEPS if max_steps is None else max_steps,
         mode=mode,
-        look=int(mode == 0 and rules.lookahead == 2),
+        emask=emask,
+        look=int(mode in (0, 3) and rules.lookahead == 2),  # 3: the unequipped of a mixed fleet
         plan_ids=weakref.WeakMethod(space.plan_ids) if huge else None,  # weak: the tables are cached per space
         **dict(zip(("copt", "ccnt"), collaborative_options(lattice) if mode else
                    (np.zeros((1, 6), dtype=np.int8), np.zeros(1, dtype=np.int8)))),
