@@ -147,3 +147,21 @@ def test_bad_input_one_line_exit_2_no_file(tmp_path, capsys, argv, why):
 def test_lost_rounds_value_checked():
     with pytest.raises(ValueError):
         LostRounds(0)
+
+
+def test_show_trace_explains_why_the_mix_broke(tmp_path, capsys):
+    from checkers.cli.show_trace import main as show_main
+
+    main(["--no-progress", "--n", "2", "--equipped", "mixed", "--traces", str(tmp_path), "--max-traces", "1"])
+    main(["--no-progress", "--n", "2", "--equipped", "0,1", "--lost-messages", "1", "--traces", str(tmp_path / "l"),
+          "--max-traces", "1"])
+    capsys.readouterr()
+    assert show_main(["--explain", str(tmp_path / "loss_of_separation-00000008-eq0.json")]) == 0
+    text = capsys.readouterr().out
+    assert "equipage: aircraft 0 equipped (collaborative round); aircraft 1 unequipped (implicit rules)" in text
+    assert ("aircraft 1, unequipped, gives way right 60° (SE) into (2,-2)" in text
+            and "aircraft 0, equipped, avoided aircraft 1's predicted move (its nominal E into (2,-1)) and took NW "
+                "into (1,-1)" in text)
+    assert show_main(["--explain", str(tmp_path / "l" / "loss_of_separation-00000008-lost.json")]) == 0
+    text = capsys.readouterr().out
+    assert "aircraft 1's coordination messages are lost" in text and "1 lost round: aircraft 1 in step 2 → 3" in text

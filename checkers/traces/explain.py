@@ -178,7 +178,8 @@ def _collaborative_lines(doc: dict, entry: dict) -> list[str]:
             out.append(f"  aircraft {k} has no free option and keeps its first, {_d(e['direction'])} to {_p(e['to'])}")
     if rnd.get("truncated"):
         out.append(f"  … ({rnd['truncated']} events in all)")
-    moved = [f"aircraft {k} option {r['rank']} {_d(r['move'])}" for k, r in enumerate(recs) if r is not None and r["rank"]]
+    moved = [f"aircraft {k} option {r['rank']} {_d(r['move'])}" for k, r in enumerate(recs)
+             if r is not None and r.get("rank")]  # an unequipped aircraft (SPEC §13) has no rank
     if moved:
         out.append("  result: " + ", ".join(moved) + ("" if rnd["conflict_free"] else "; the joint move is NOT conflict-free"))
     return out
@@ -238,6 +239,60 @@ def _conflict_sentence(entry: dict, i: int, j: int, kind: str) -> str:
 
 
 # -- disturbances (SPEC §10) -----------------------------------------------------------
+def lost_at(doc: dict, t: int) -> list[int]:
+    """The equipped aircraft whose coordination round is lost in the step ``t → t+1`` (SPEC §13)."""
+    dist = doc.get("disturbance") or {}
+    return [i for tt, i in dist.get("schedule", ()) if tt == t] if dist.get("kind") == "lost" else []
+
+
+def equipage_lines(doc: dict) -> list[str]:
+    """Who is equipped in a mixed fleet's trace (SPEC §13), in one line (none for other traces)."""
+    eq = (doc.get("equipage") or {}).get("equipped")
+    if eq is None:
+        return []
+    n = len(doc["aircraft"])
+    plain = [k for k in range(n) if k not in eq]
+    return [f"  equipage: aircraft {', '.join(map(str, eq)) or 'none'} equipped (collaborative round); "
+            f"{'aircraft ' + ', '.join(map(str, plain)) if plain else 'nobody'} unequipped (implicit rules)"]
+
+
+def _why_mixed(doc: dict) -> list[str]:
+    """Why a mixed fleet lost separation (SPEC §13): each aircraft of the pair, equipped or not,
+    and what it counted on the other to do."""
+    v = doc["violation"]
+    entry = doc["decisions"][v["t"] - 1]
+    recs = entry["aircraft"]
+    pair = v["aircraft"]
+    lost = set(lost_at(doc, v["t"] - 1))
+    said = []
+    for k in pair:
+        r = recs[k]
+        other = pair[1] if k == pair[0] else pair[0]
+        to = _p(_target(r["at"], r["move"]))
+        if not r.get("equipped"):
+            how = "unequipped" if k not in lost else "equipped but its round lost, so deciding as unequipped"
+            if r.get("outcome") == "give_way":
+                turn = next((m["turn"] for m in r.get("tried", []) if m["role"] == "give_way"), None)
+                what = f"gives way {turn_name(turn) if turn is not None else ''} ({_d(r['move'])}) into {to}"
+            elif r.get("outcome") in ("nominal", "stand_on"):
+                what = f"flies its nominal {_d(r['move'])} into {to}"
+            else:
+                what = f"{_VERBS.get(r.get('outcome'), 'moves')} {_d(r['move'])} into {to}"
+            said.append(f"aircraft {k}, {how}, {what.replace('  ', ' ')}")
+            continue
+        o = recs[other]
+        if not o.get("equipped") and r.get("rank"):
+            claim = _p(_target(o["at"], o["nominal"]))
+            said.append(f"aircraft {k}, equipped, avoided aircraft {other}'s predicted move (its nominal "
+                        f"{_d(o['nominal'])} into {claim}) and took {_d(r['move'])} into {to}")
+        else:
+            said.append(f"aircraft {k}, equipped, took option {r.get('rank', 0)} of its round, {_d(r['move'])} into {to}")
+    unequipped_moved = any(not recs[k].get("equipped") and recs[k]["move"] != recs[k].get("nominal") for k in pair)
+    tail = (": the equipped aircraft predicted the unequipped one's nominal move, which it did not fly"
+            if unequipped_moved and any(recs[k].get("equipped") for k in pair) else "")
+    return ["why (mixed equipage): " + "; ".join(said) + tail]
+
+
 def delays_at(doc: dict, t: int) -> list[int]:
     """The aircraft a witness trace delays in the step ``t → t+1`` (none for other traces)."""
     dist = doc.get("disturbance") or {}
@@ -271,6 +326,9 @@ def disturbance_text(doc: dict, t: int) -> list[str]:
     if bad is not None:
         i = noncompliant_aircraft(doc)
         out.append(f"aircraft {i} does not comply: it flies its nominal {_d(bad[0])}, not the decided {_d(bad[1])}")
+    for i in lost_at(doc, t):
+        out.append(f"aircraft {i}'s coordination messages are lost: it takes no part in the round, decides by the "
+                   "implicit rules, and the others see only its nominal move")
     return out
 
 
@@ -285,7 +343,8 @@ def disturbance_lines(doc: dict) -> list[str]:
     if not dist["schedule"]:
         return ["  disturbance: none needed (the undisturbed run already fails)"]
     said = ", ".join(f"aircraft {i} in step {t} → {t + 1}" for t, i in dist["schedule"])
-    return [f"  disturbance: {len(dist['schedule'])} delay{'s' if len(dist['schedule']) > 1 else ''}: {said}"]
+    what = "lost round" if dist["kind"] == "lost" else "delay"
+    return [f"  disturbance: {len(dist['schedule'])} {what}{'s' if len(dist['schedule']) > 1 else ''}: {said}"]
 
 
 def _why_disturbed(doc: dict) -> list[str] | None:
@@ -308,6 +367,10 @@ def _why_disturbed(doc: dict) -> list[str] | None:
                 f"{_d(bad[1])} and meets aircraft {j} at {where}: aircraft {j} flew its own decided move, "
                 f"counting on aircraft {i} to comply"]
     schedule = (doc.get("disturbance") or {}).get("schedule", ())
+    if schedule and doc["disturbance"]["kind"] == "lost":
+        said = ", ".join(f"aircraft {a} at t = {tt}" for tt, a in schedule)
+        return [f"why: the lost round{'s' if len(schedule) > 1 else ''} ({said}) made a negotiating aircraft decide "
+                "alone; the last decisions:"]
     if schedule:
         late = sorted({a for _, a in schedule})
         said = ", ".join(f"aircraft {a} at t = {tt}" for tt, a in schedule)
@@ -362,6 +425,8 @@ def step_text(doc: dict, t: int) -> list[str]:
         sentence = _conflict_sentence(entry, i, j, kind)
         out.append(sentence + (" on their second moves" if ahead else "") + f" ({kind} conflict)")
         for x in (i, j):
+            if "conflicts" not in recs[x]:  # an equipped aircraft of a mixed fleet: its round says why
+                continue
             c = next(c for c in recs[x]["conflicts"] if c["with"] == (j if x == i else i) and c["kind"] != "follow")
             read = _head_on(c, doc.get("rules")) + ": " if c["action"] == "head_on" else ""
             out.append(f"  aircraft {x} (nominal {_d(recs[x]['nominal'])}) sees θ = {c['theta']}°: "
@@ -475,7 +540,7 @@ def explain_document(doc: dict) -> str:
         lines.append("  (the run starts from a given state, not from the origins)")
     for a in aircraft:
         lines.append(f"  aircraft {a['id']} (priority {a.get('priority', a['id'])}): {_p(a['origin'])} → {_p(a['destination'])}")
-    lines += disturbance_lines(doc)
+    lines += equipage_lines(doc) + disturbance_lines(doc)
     v = doc.get("violation") or {}
     cycle = v.get("cycle_start") if v.get("kind") == "livelock" else None
     plain_from = None
@@ -499,7 +564,9 @@ def explain_document(doc: dict) -> str:
     if plain_from is not None:
         lines.append(_plain(plain_from, len(decisions) - 1, words))
     lines += violation_lines(doc)
-    if v.get("kind") == "loss_of_separation":
+    if v.get("kind") == "loss_of_separation" and doc.get("equipage"):
+        lines += _why_mixed(doc)
+    elif v.get("kind") == "loss_of_separation":
         disturbed = _why_disturbed(doc) if doc.get("disturbance") else None
         if disturbed is None or not disturbed[0].endswith("the last decisions:"):
             lines += disturbed or _why_loss(doc)
