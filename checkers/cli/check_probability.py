@@ -101,6 +101,14 @@ def build_parser() -> Parser:
     p.add_argument("--p-delay", metavar="P[,P2,...]",
                    help="probability that an airborne aircraft is a step late in a step: decimals or fractions "
                    "(required unless --parametric or --target)")
+    p.add_argument("--p-lost", metavar="Q[,Q2,...]",
+                   help="instead of --p-delay (SPEC §13): each equipped airborne aircraft loses its coordination round "
+                   "with probability Q in each step (it then decides, and is treated, as unequipped; nobody is delayed). "
+                   "With --resolver collaborative (everyone equipped) or --equipped LIST; engines exact (the reference "
+                   "chain), storm and simulate.  Not with --p-delay: SPEC §13 defines no chain of both")
+    p.add_argument("--equipped", metavar="LIST",
+                   help="a mixed fleet (SPEC §13, check-safety --equipped): the aircraft in LIST (such as 0,2) negotiate, "
+                   "the others follow the implicit rules; with --resolver implicit (default) or collaborative")
     p.add_argument("--parametric", nargs="?", const="delay", metavar="PARAM",
                    help="P(LoS) and P(FE) as exact polynomials in the delay probability p (PARAM delay, the "
                    "default; 'lost' needs SPEC §13, not implemented yet): 'p_los_polynomial' in --results, the "
@@ -150,6 +158,31 @@ def _resolver(args):
     options = {}
     if args.rules is not None:
         options["rules"] = load_rules(args.rules)
+    if args.equipped is not None or args.p_lost is not None:  # SPEC §13: a mixed fleet
+        from checkers.api import EQUIPAGE_RESOLVERS, equipped_list
+        from checkers.cli import FLAGS
+        from checkers.cli.check_safety import equipped_value
+
+        if args.resolver not in EQUIPAGE_RESOLVERS:
+            raise OptionError(f"--equipped and --p-lost fly a fleet of implicit and collaborative aircraft (SPEC §13): "
+                              f"--resolver implicit or collaborative, not {args.resolver!r}")
+        if args.equipped is None and args.resolver != "collaborative":
+            raise OptionError("--p-lost loses coordination messages, which only equipped aircraft send: give "
+                              "--resolver collaborative or --equipped LIST")
+        if args.equipped is None:
+            equipped = list(range(args.n))
+        else:
+            import argparse
+
+            try:
+                given = equipped_value(args.equipped)
+            except argparse.ArgumentTypeError as exc:
+                raise OptionError(f"--equipped {exc}") from None
+            if given == "mixed":
+                raise OptionError("--equipped mixed is a worst case of check-safety: check-probability takes one "
+                                  "equipped set (--equipped LIST)")
+            equipped = list(equipped_list(given, args.n, spelling=FLAGS))
+        return make_resolver("mixed", equipped=equipped, **options)
     if args.resolver == "strategic":  # the planner must know the fuel it plans within
         options["fuel"] = args.fuel
     return make_resolver(args.resolver, **options)
@@ -171,8 +204,17 @@ def _engine_options(args) -> dict:
 def _main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     args = build_parser().parse_args(argv)
+    if args.p_lost is not None:
+        if args.p_delay is not None:
+            raise OptionError("--p-lost and --p-delay are two disturbances: give one (SPEC §13 defines no chain of "
+                              "lost rounds and delays together)")
+        if args.parametric is not None:
+            raise OptionError("--parametric with --p-lost: the loss probability is not a parameter yet (give --p-lost Q)")
     target, at = _parametric_options(args)
-    ps = parse_probabilities(args.p_delay) if args.parametric is None else ()
+    if args.p_lost is not None:
+        ps = parse_probabilities(args.p_lost, option="--p-lost")
+    else:
+        ps = parse_probabilities(args.p_delay) if args.parametric is None else ()
     max_p = None if args.max_p is None else parse_probability(args.max_p, option="--max-p")
     if args.seed is not None and args.sample is None and args.engine != "simulate":
         raise OptionError("--seed is the seed of --sample (and of --engine simulate): give --sample K too")
@@ -205,7 +247,7 @@ def _main(argv: list[str] | None = None) -> int:
         lattice=lattice, space=space, resolver=resolver, resolver_name=args.resolver, fuel=args.fuel,
         min_len=args.min_len, indices=indices, p_delay=ps, exact=args.exact, workers=args.workers,
         scheduler=args.scheduler, progress=show_progress(args.progress, json_output=args.json),
-        options=_engine_options(args), parametric=args.parametric,
+        options=_engine_options(args), parametric=args.parametric, lost=args.p_lost is not None,
     )
     engine = engine_named(args.engine, request)  # refuses before any file is opened
     results_file = AtomicText(args.results, option="--results") if args.results is not None else None
@@ -215,7 +257,7 @@ def _main(argv: list[str] | None = None) -> int:
     elif results_file is None:
         on_result = None
     else:
-        on_result = _writer(results_file, lattice, space, ps, args.exact)
+        on_result = _writer(results_file, lattice, space, ps, args.exact, "lost" if args.p_lost is not None else "delay")
     try:
         report = run_probabilities(engine, request, on_result=on_result)
     except BaseException:
@@ -231,6 +273,8 @@ def _main(argv: list[str] | None = None) -> int:
     docs = summaries(args=args, lattice=lattice, space=space, engine=engine, report=report, max_p=max_p,
                      elapsed=time.perf_counter() - started, total=len(indices))
     if args.json:
+        if args.p_lost is not None:  # SPEC §13: the probability is the loss probability q
+            docs = [_lost_keys(d, resolver) for d in docs]
         emit(json.dumps(docs[0] if len(docs) == 1 else docs))
     else:
         emit(_format(docs, sample_text, report))
@@ -250,6 +294,14 @@ def _main(argv: list[str] | None = None) -> int:
     return EXIT_HOLDS
 
 
+def _lost_keys(doc: dict, resolver) -> dict:
+    """A ``--p-lost`` summary: ``p_lost`` / ``p_lost_exact`` for the probability, with the fleet."""
+    out = {("p_lost" + k[len("p_delay"):] if k.startswith("p_delay") else k): v for k, v in doc.items()}
+    out["disturbance"] = {"kind": "lost"}
+    out["equipage"] = {"equipped": list(resolver.equipped)}
+    return out
+
+
 def _parametric_options(args) -> tuple[Fraction | None, Fraction | None]:
     """Check --parametric / --target / --at against the rest; ``(target, at)``.  Sets
     ``args.parametric`` to ``"delay"`` when --target implies it."""
@@ -261,7 +313,7 @@ def _parametric_options(args) -> tuple[Fraction | None, Fraction | None]:
         if args.at is not None or args.likeliest is not None:
             raise OptionError(f"{'--at' if args.at is not None else '--likeliest'} P goes with --parametric: give "
                               "--parametric too")
-        if args.p_delay is None:
+        if args.p_delay is None and args.p_lost is None:
             raise OptionError("give --p-delay P (the delay probability), or --parametric / --target R for P(LoS) "
                               "as a function of p")
         return None, None
@@ -452,13 +504,14 @@ def _aircraft(lattice, conf) -> list[dict]:
              "priority": k} for k, p in enumerate(conf.plans)]
 
 
-def _writer(out: AtomicText, lattice, space, ps, exact: bool):
-    """``on_result``: one JSON line per configuration and p (every line has the same shape)."""
+def _writer(out: AtomicText, lattice, space, ps, exact: bool, what: str = "delay"):
+    """``on_result``: one JSON line per configuration and p (every line has the same shape);
+    ``what`` names the probability (``p_delay``, or ``p_lost`` under SPEC §13)."""
 
     def on_result(r) -> None:
         aircraft = _aircraft(lattice, space.unrank(r.index))
         for i, p in enumerate(ps):
-            line = {"index": r.index, "aircraft": aircraft, "p_delay": float(p), "p_delay_exact": fraction_text(p),
+            line = {"index": r.index, "aircraft": aircraft, f"p_{what}": float(p), f"p_{what}_exact": fraction_text(p),
                     "p_loss_of_separation": _num(r.p_los[i]), "p_fuel_emergency": _num(r.p_fe[i])}
             if exact and r.exact_los is not None:
                 line["p_loss_of_separation_exact"] = fraction_text(r.exact_los[i])

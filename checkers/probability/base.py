@@ -76,6 +76,10 @@ class ProbabilityRequest:
     #: ``"delay"``: the probabilities as polynomials in p (``p_delay`` is then empty);
     #: ``ConfigProbability.los_polynomial`` / ``fe_polynomial`` (:mod:`.parametric`).
     parametric: str | None = None
+    #: SPEC §13: ``p_delay`` holds loss probabilities ``q`` instead: each equipped airborne
+    #: aircraft loses its coordination round with probability ``q`` per step (nobody is delayed).
+    #: The resolver is then a mixed fleet (:class:`~resolvers.mixed.MixedResolver`).
+    lost: bool = False
 
     @property
     def n(self) -> int:

@@ -26,11 +26,11 @@ from typing import Sequence
 
 import numpy as np
 
-from models.disturbance import PlanFollowing, decide, successors
+from models.disturbance import Coordinated, PlanFollowing, decide, lost_successors, successors
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE
 from models.state import Scenario, State, initial_state
 
-__all__ = ["Chain", "LOS", "SAFE_END", "FUEL", "reference_chain", "compiled_chain", "compiled_refusal",
+__all__ = ["Chain", "LOS", "SAFE_END", "FUEL", "reference_chain", "request_policy", "compiled_chain", "compiled_refusal",
            "ensure_probability_compiled", "exact_sweep", "key_bits", "pack", "solve_floats", "solve_exact", "branch_weights"]
 
 #: Absorbing children of a branch; a state of the chain is an index >= 0.
@@ -93,6 +93,14 @@ class Chain:
         return tuple(a for b, a in enumerate(air) if int(self.mask[e]) >> b & 1)
 
 
+def request_policy(request, scenario: Scenario):
+    """The policy a probability request flies: under lost rounds (``request.lost``, SPEC §13)
+    the fleet's :class:`~models.disturbance.Coordinated` policy, else the one flown under delays."""
+    if request.lost:
+        return request.resolver.coordinated(scenario)
+    return request.resolver.disturbed_policy(scenario)
+
+
 def reference_chain(scenario: Scenario, policy, *, fuel: int) -> Chain:
     """The chain built with :func:`models.disturbance.successors` (plain Python, any resolver).
 
@@ -104,6 +112,10 @@ def reference_chain(scenario: Scenario, policy, *, fuel: int) -> Chain:
     bits = key_bits(scenario.lattice.size)
     n = scenario.n
     planned = isinstance(policy, PlanFollowing)
+    # A Coordinated policy (SPEC §13) branches on who loses the round: mask bit b is then the
+    # b-th airborne *equipped* aircraft, and the weights are read the same way (k of m).
+    lost = isinstance(policy, Coordinated)
+    branching = lost_successors if lost else successors
     layer = [(initial_state(scenario), (0,) * n)]
     t_of, pos, head, mv, first, child, mask, prog = [], [], [], [], [], [], [], []
     base = 0
@@ -113,8 +125,8 @@ def reference_chain(scenario: Scenario, policy, *, fuel: int) -> Chain:
         nxt: dict = {}
         pending = []
         for state, progress in layer:
-            branches = successors(scenario, policy, state, t, fuel=fuel, progress=progress)
-            moves = decide(policy, state, progress)
+            branches = branching(scenario, policy, state, t, fuel=fuel, progress=progress)
+            moves = policy.moves(state, frozenset()) if lost else decide(policy, state, progress)
             prog.append(progress)
             t_of.append(t)
             pos.append([-1 if p is None else p for p in state.positions])
@@ -154,6 +166,8 @@ def compiled_refusal(resolver, lattice, n: int) -> str | None:
     why = kernel.unavailable() or kernel.refuses(resolver=resolver, lattice=lattice, n=n)
     if why is not None:
         return why
+    if getattr(resolver, "name", None) == "mixed":  # the kernel's mode 3; the compiled chain has no mixed step
+        return "the compiled chain does not fly a mixed fleet (SPEC §13): the reference chain does"
     rules = getattr(resolver, "rules", None)
     if getattr(rules, "lookahead", 1) == 2:  # the kernel flies look-ahead 2; the compiled chain does not (yet)
         return "the compiled chain decides with lookahead 1 only (the rules ask for lookahead 2)"

@@ -28,6 +28,7 @@ from checkers.probability.chain import (
     ensure_probability_compiled,
     kernel_arguments,
     reference_chain,
+    request_policy,
     solve_exact,
     solve_floats,
 )
@@ -136,13 +137,15 @@ class ExactEngine(ProbabilityEngine):
     def _reference(self, request: ProbabilityRequest) -> Iterator[ConfigProbability]:
         for index in request.indices:
             scenario = Scenario.of(request.lattice, request.space.unrank(index))
-            chain = reference_chain(scenario, request.resolver.disturbed_policy(scenario), fuel=request.fuel)
+            chain = reference_chain(scenario, request_policy(request, scenario), fuel=request.fuel)
             yield _solved(index, chain, request)
 
     def refuses(self, request: ProbabilityRequest) -> str | None:
         why = super().refuses(request)
         if why is not None:
             return why
+        if request.lost and request.parametric is not None:
+            return "--parametric with --p-lost: the loss probability is not a parameter yet (give --p-lost Q)"
         if request.parametric is not None and request.parametric != "delay":
             return f"--parametric {request.parametric}: only the delay probability (--parametric delay) is a parameter"
         if request.workers not in (None, 1) and request.parametric is None and (request.exact or compiled_refusal(request.resolver, request.lattice,

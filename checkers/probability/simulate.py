@@ -19,10 +19,11 @@ import random
 from fractions import Fraction
 from typing import Iterator
 
-from models.disturbance import PlanFollowing, decide
+from models.disturbance import Coordinated, PlanFollowing, decide
 from models.dynamics import step
 from models.state import Scenario, initial_state
 
+from checkers.probability.chain import request_policy
 from checkers.probability.base import (
     ConfigProbability,
     ProbabilityEngine,
@@ -44,16 +45,25 @@ def simulate_outcomes(scenario: Scenario, policy, *, fuel: int, p: float, runs: 
     """
     memo = {} if memo is None else memo
     planned = isinstance(policy, PlanFollowing)
+    lost = isinstance(policy, Coordinated)  # SPEC §13: p is the loss probability q of each equipped aircraft
     los = fe = 0
     start = initial_state(scenario)
     for _ in range(runs):
         state, t, progress = start, 0, [0] * scenario.n
         while True:
-            key = (state, tuple(progress)) if planned else state
-            moves = memo.get(key)
-            if moves is None:
-                moves = memo[key] = decide(policy, state, tuple(progress))
-            late = frozenset(k for k in state.airborne if rng.random() < p)
+            if lost:
+                gone = frozenset(k for k in state.airborne if k in policy.equipped and rng.random() < p)
+                key = (state, gone)
+                moves = memo.get(key)
+                if moves is None:
+                    moves = memo[key] = policy.moves(state, gone)
+                late = frozenset()
+            else:
+                key = (state, tuple(progress)) if planned else state
+                moves = memo.get(key)
+                if moves is None:
+                    moves = memo[key] = decide(policy, state, tuple(progress))
+                late = frozenset(k for k in state.airborne if rng.random() < p)
             result = step(scenario, state, moves, t, delayed=late)
             for k in state.airborne:
                 progress[k] += k not in late
@@ -100,7 +110,7 @@ class SimulateEngine(ProbabilityEngine):
         self._stats = {"confidence": confidence, "runs_per_configuration": runs, "seed": seed}
         for index in request.indices:
             scenario = Scenario.of(request.lattice, request.space.unrank(index))
-            policy = request.resolver.disturbed_policy(scenario)
+            policy = request_policy(request, scenario)
             memo: dict = {}
             los, fe, ilos, ife = [], [], [], []
             for p in request.p_delay:

@@ -28,6 +28,7 @@ from checkers.probability.chain import (
     compiled_refusal,
     kernel_arguments,
     reference_chain,
+    request_policy,
 )
 
 __all__ = ["StormEngine", "dtmc", "check_chain", "check_parametric", "parametric_refusal", "INSTALL", "TOLERANCE"]
@@ -237,7 +238,7 @@ class StormEngine(ProbabilityEngine):
             if compiled:
                 chain = compiled_chain(scenario, request.resolver, fuel=request.fuel, arguments=args)
             else:
-                chain = reference_chain(scenario, request.resolver.disturbed_policy(scenario), fuel=request.fuel)
+                chain = reference_chain(scenario, request_policy(request, scenario), fuel=request.fuel)
             if request.parametric is not None:
                 start = time.perf_counter()
                 try:
