@@ -71,6 +71,8 @@ class Job:
             **({"min_distance": self.min_distance} if self.min_distance is not None else {}),
             **({"margins": True} if self.margins else {}),
             **({"disturbance": self.disturbance.as_dict()} if self.disturbance is not None else {}),
+            # a mixed fleet (SPEC §13) is its equipped set too: another set is another campaign
+            **({"equipped": list(self.resolver.equipped)} if self.resolver_name == "mixed" else {}),
         }
 
     @cached_property
