@@ -69,3 +69,13 @@ def test_kernel_agrees_with_the_explorer_exhaustively_n3():
     counted = [search.result(conf, LostRounds(1)) for conf in space]
     assert lost.loss_of_separation == sum(r.loss_of_separation for r in counted)
     assert lost.fuel_emergency == sum(r.fuel_emergency for r in counted)
+
+
+def test_compare_resolvers_mixed_table_n2():
+    from checkers.report.claims import _mixed_lines
+    from checkers.report.compare import mixed_row
+
+    row = mixed_row(HEX2, 2, fuel=20, min_len=4)
+    assert (row["fails_mixed"], row["by_size"], row["lost_round"]) == (210, {"1": [210, 0, 210]}, [234, 0, 234])
+    lines = _mixed_lines([row])
+    assert lines[-1].startswith("| 2 | 1,050 | 20.0% (210) | 20.0% | 22.3% (234) |")

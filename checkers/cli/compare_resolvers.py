@@ -129,6 +129,10 @@ def build_parser() -> Parser:
                         "one delay and to one non-compliant aircraft (SPEC §10; see the costs above)")
     p.add_argument("--robustness-sample", type=sample_size, default=2000, metavar="K",
                    help="configurations per robustness row where a space has more (default 2000; 'all': exhaustive)")
+    p.add_argument("--mixed", action="store_true",
+                   help="the mixed-fleet table (SPEC §13): per N, the configurations that fail under some mix of "
+                   "equipped and unequipped aircraft, by number equipped, and under one lost round (compiled kernel, "
+                   "exhaustive: N = 4 in about 5 s)")
     p.add_argument("--note", action="append", default=[], metavar="TEXT",
                    help="a note for the report's Notes section (repeatable): the machine, the occasion")
     p.add_argument("--workers", type=positive_int, metavar="K", help="local worker processes (default: every local core)")
@@ -155,6 +159,12 @@ def _main(argv: list[str] | None = None) -> int:
         from checkers.probability.base import parse_probabilities
 
         p_delay = parse_probabilities(args.p_delay)
+    if args.mixed:
+        from checkers.explore import kernel
+
+        why = kernel.unavailable()
+        if why is not None:
+            raise OptionError(f"--mixed runs on the compiled kernel: {why}")
     # Everything is checked before anything is created: a refused run leaves no report
     # directory and no store behind.
     out = check_output_dir(args.output, option="-o")
@@ -180,7 +190,8 @@ def _main(argv: list[str] | None = None) -> int:
                           large_sample=args.large_sample)
     # One numbered bar per step, so a newcomer sees how far the whole report is.
     steps = (len(ns) if args.oracle else 0) + (len(ns) if args.mip_sample > 0 else 0) + len(specs) \
-        + (len(ns) if fuels else 0) + (len(ns) * len(ROBUSTNESS_RESOLVERS) if args.robustness else 0)
+        + (len(ns) if fuels else 0) + (len(ns) * len(ROBUSTNESS_RESOLVERS) if args.robustness else 0) \
+        + (len(ns) if args.mixed else 0)
     step = iter(range(1, steps + 1))
 
     def label(text: str) -> str:
@@ -189,6 +200,7 @@ def _main(argv: list[str] | None = None) -> int:
     runs: list[RunSummary] = []
     plain_mip: dict = {}
     robustness: list[dict] = []
+    mixed: list[dict] = []
     try:
         oracles = {}
         if args.oracle:
@@ -218,11 +230,18 @@ def _main(argv: list[str] | None = None) -> int:
                     robustness.append(robustness_row(
                         lattice, name, n, fuel=args.fuel, min_len=args.min_len, sample=args.robustness_sample,
                         seed=args.seed, show=show, desc=label(f"N={n} {name} robustness")).as_dict())
+        if args.mixed:
+            from checkers.report.compare import mixed_row
+
+            for n in ns:
+                print(label(f"N={n} mixed equipage and one lost round (kernel)"), file=sys.stderr)
+                mixed.append(mixed_row(lattice, n, fuel=args.fuel, min_len=args.min_len))
     finally:
         executor.close()
         if store is not None:
             store.close()
     context = {
+        "mixed": mixed,
         "command": _command_line(argv if argv is not None else sys.argv[1:]),
         "plain_mip": plain_mip,
         "notes": list(args.note),

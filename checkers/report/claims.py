@@ -347,6 +347,28 @@ def _robustness_lines(rows: Sequence[dict]) -> list[str]:
     return out
 
 
+def _mixed_lines(rows: Sequence[dict]) -> list[str]:
+    """The mixed-fleet table (SPEC §13) of ``compare-resolvers --mixed``; nothing without rows."""
+    if not rows:
+        return []
+    sizes = sorted({int(k) for r in rows for k in r["by_size"]})
+    out = ["", "## Mixed equipage and lost coordination rounds (SPEC §13)", "",
+           "Fraction of configurations that fail (loss of separation or fuel emergency) when only some aircraft "
+           "negotiate (the others follow the implicit rules, taking part in the round with their nominal move): "
+           "under some non-empty proper equipped set, and under some set of k equipped aircraft; and, with every "
+           f"aircraft equipped, under some schedule of at most one lost round. Computed by the {rows[0]['engine']}, "
+           "exhaustively.", "",
+           "| N | configurations | fails under some mix | " + " | ".join(f"k = {k} equipped" for k in sizes)
+           + " | not robust to one lost round | seconds |",
+           "|---|---|---|" + "---|" * len(sizes) + "---|---|"]
+    for r in rows:
+        c = r["configurations"]
+        cells = [f"{r['by_size'][str(k)][2] / c:.1%}" if str(k) in r["by_size"] else "" for k in sizes]
+        out.append(f"| {r['n']} | {c:,} | {r['fails_mixed'] / c:.1%} ({r['fails_mixed']:,}) | " + " | ".join(cells)
+                   + f" | {r['lost_round'][2] / c:.1%} ({r['lost_round'][2]:,}) | {r['seconds']:.1f} |")
+    return out
+
+
 def render_report(out_dir: Path, runs: Sequence[RunSummary], *, ns: Sequence[int], context: dict) -> Path:
     """Write the figures, ``summary.json`` and ``index.md`` into ``out_dir``; return the index path.
 
@@ -395,6 +417,7 @@ def _render(files: AtomicFiles, runs: Sequence[RunSummary], *, ns: Sequence[int]
                      f"{_fmt_p(r.metrics['p_fuel_emergency'])} | {_num(r.metrics['inefficiency'])} | "
                      f"{1e3 * r.metrics['compute_seconds_mean']:.3f} | {_num(o.get('gap_mean'), '{:.4f}')} | {at} |")
     lines += _robustness_lines(context.get("robustness") or [])
+    lines += _mixed_lines(context.get("mixed") or [])
     lines += ["", "## The paper's claims against our measurements", "", "| claim | verdict | measured |", "|---|---|---|"]
     for c in claims:
         verdict = "not tested" if c.holds is None else f"**{c.verdict}**"

@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from checkers.campaigns.store import ResultStore
 
 __all__ = ["MAIN_RESOLVERS", "VARIANTS", "Spec", "default_specs", "run_spec", "oracle_records",
-           "plain_mip_seconds", "strategic_curve", "ROBUSTNESS_RESOLVERS", "RobustnessRow", "robustness_row",
+           "plain_mip_seconds", "strategic_curve", "ROBUSTNESS_RESOLVERS", "RobustnessRow", "robustness_row", "mixed_row",
            "probability_section"]
 
 MAIN_RESOLVERS = ("implicit", "collaborative", "strategic")
@@ -353,3 +353,35 @@ def robustness_row(lattice: Lattice, resolver_name: str, n: int, *, fuel: int, m
         noncompliant_fuel=counts["nf"], noncompliant_not_robust=counts["nn"], engine=ROBUSTNESS_ENGINE,
         seconds=time.perf_counter() - started,
     )
+
+
+# -- mixed equipage and lost rounds (SPEC §13) ---------------------------------------------
+def mixed_row(lattice: Lattice, n: int, *, fuel: int, min_len: int, rules=None) -> dict:
+    """The mixed-fleet figures of one N, exhaustively on the compiled kernel
+    (:mod:`checkers.explore.kernel.mixed`, pinned to the explorer in the tests).
+
+    ``fails_mixed``: configurations that fail (LoS or fuel emergency) under some non-empty
+    proper equipped set; ``by_size[k]``: under some set of ``k`` equipped aircraft
+    (``[LoS, FE, either]``); ``lost_round``: everyone equipped, at most one lost round,
+    not robust (``[LoS, FE, either]``).  Complexity: ``2^N - 2`` kernel passes plus one
+    pass per candidate lost round.
+    """
+    import time
+
+    from checkers.explore.kernel.mixed import robust_figures
+    from models.disturbance import LostRounds, MixedEquipage
+    from resolvers.mixed import MixedResolver, equipage_sets
+    from resolvers.rules import DEFAULT_RULES
+
+    rules = rules or DEFAULT_RULES
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    started = time.perf_counter()
+    f = robust_figures(space, MixedResolver(equipped=[], rules=rules), fuel=fuel,
+                       disturbance=MixedEquipage(equipage_sets(n)))
+    g = robust_figures(space, MixedResolver(equipped=list(range(n)), rules=rules), fuel=fuel,
+                       disturbance=LostRounds(1))
+    return {"n": n, "configurations": space.count, "fails_mixed": f.configurations - f.robust,
+            "fails_mixed_los": f.loss_of_separation, "fails_mixed_fe": f.fuel_emergency,
+            "by_size": {str(k): v for k, v in f.by_size.items()},
+            "lost_round": [g.loss_of_separation, g.fuel_emergency, g.configurations - g.robust],
+            "seconds": time.perf_counter() - started, "engine": "kernel (checkers.explore.kernel.mixed)"}
