@@ -77,6 +77,7 @@ nav:
       - Counterexamples and the viewer: viewer.md
   - Disturbances and margins:
       - Robustness (delays, non-compliance): robustness.md
+      - Mixed equipage and lost messages: mixed.md
       - Exact probabilities under random delays: probability.md
       - Continuous margins and BlueSky: margins.md
   - Development:
