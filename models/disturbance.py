@@ -23,7 +23,7 @@ Nothing here knows a resolver; a resolver is reached only through a
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Iterable, Iterator, Sequence
+from typing import Callable, ClassVar, Iterable, Iterator, Sequence
 
 from .dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE, LossOfSeparation, Policy, StepResult, step
 from .errors import TraceError
@@ -63,14 +63,20 @@ Schedule = tuple[Delay, ...]
 
 
 @dataclass(frozen=True)
-class Delays:
-    """Worst case over every schedule of at most ``budget`` delays (``check-safety --delays K``)."""
+class _Budget:
+    """A worst case over every schedule of at most ``budget`` pairs ``(t, i)`` (``what`` names them)."""
 
     budget: int
+    what: ClassVar[str] = "delay"
 
     def __post_init__(self) -> None:
         if isinstance(self.budget, bool) or not isinstance(self.budget, int) or self.budget < 1:
-            raise ValueError(f"the delay budget must be an integer >= 1, not {self.budget!r}")
+            raise ValueError(f"the {self.what} budget must be an integer >= 1, not {self.budget!r}")
+
+
+@dataclass(frozen=True)
+class Delays(_Budget):
+    """Worst case over every schedule of at most ``budget`` delays (``check-safety --delays K``)."""
 
     def as_dict(self) -> dict:
         """The ``disturbance`` key of a ``--json`` summary."""
@@ -97,18 +103,14 @@ class NonCompliance:
 
 
 @dataclass(frozen=True)
-class LostRounds:
+class LostRounds(_Budget):
     """Worst case over every schedule of at most ``budget`` lost rounds (SPEC §13, ``--lost-messages K``).
 
     A lost round ``(t, i)``: equipped aircraft ``i`` takes no part in the round of the step
     ``t → t+1`` and is treated (and decides) as unequipped for that step.
     """
 
-    budget: int
-
-    def __post_init__(self) -> None:
-        if isinstance(self.budget, bool) or not isinstance(self.budget, int) or self.budget < 1:
-            raise ValueError(f"the lost-round budget must be an integer >= 1, not {self.budget!r}")
+    what: ClassVar[str] = "lost-round"
 
     def as_dict(self) -> dict:
         return {"kind": "lost", "budget": self.budget}

@@ -101,18 +101,10 @@ def run_disturbed(request, on_result: Callable | None = None):
                 figures["schedules_flown"] = s.schedules_flown
         else:
             recorder = Recorder(request, on_result)
-            complete = True
             start = time.perf_counter()
-            try:
-                pairs = zip(kernel.results(space, resolver, fuel=fuel, indices=indices, workers=threads),
-                            robust_results(space, resolver, fuel=fuel, disturbance=d, indices=indices,
-                                           workers=threads))
-                for result, robust in pairs:
-                    tally.add(robust)
-                    recorder.add(replace(result, robust=robust))
-                    bar.update(1)
-            except KeyboardInterrupt:
-                complete = False
+            complete = _record_pairs(zip(kernel.results(space, resolver, fuel=fuel, indices=indices, workers=threads),
+                                         robust_results(space, resolver, fuel=fuel, disturbance=d, indices=indices,
+                                                        workers=threads)), tally, recorder, bar)
             undisturbed, seconds = recorder.tally, time.perf_counter() - start
     finally:
         bar.close()
@@ -123,6 +115,18 @@ def run_disturbed(request, on_result: Callable | None = None):
     return Report(undisturbed, tally.first, {}, stats=stats, complete=complete,
                   verdict=VIOLATION if tally.configurations > tally.robust else HOLDS,
                   witnesses={kind: found for kind, found in tally.witnesses.items() if found})
+
+
+def _record_pairs(pairs, tally, recorder, bar) -> bool:
+    """Count and record each ``(undisturbed result, RobustResult)``; ``False`` if interrupted."""
+    try:
+        for result, robust in pairs:
+            tally.add(robust)
+            recorder.add(replace(result, robust=robust))
+            bar.update(1)
+    except KeyboardInterrupt:
+        return False
+    return True
 
 
 def _fill(tally, request, *, configurations: int, robust: int, los: int, fe: int, by_aircraft, first: dict) -> None:
@@ -231,15 +235,9 @@ def _run_mixed(request, on_result: Callable | None):
             tally.witnesses = {kind: [found[i] for i in f.first[kind]] for kind in KINDS}
         else:
             recorder = Recorder(request, on_result)
-            try:
-                pairs = zip(kernel.results(space, resolver, fuel=fuel, indices=indices, workers=1),
-                            mixed.robust_results(space, resolver, fuel=fuel, disturbance=d, indices=indices))
-                for result, robust in pairs:
-                    tally.add(robust)
-                    recorder.add(replace(result, robust=robust))
-                    bar.update(1)
-            except KeyboardInterrupt:
-                complete = False
+            complete = _record_pairs(zip(kernel.results(space, resolver, fuel=fuel, indices=indices, workers=1),
+                                         mixed.robust_results(space, resolver, fuel=fuel, disturbance=d,
+                                                              indices=indices)), tally, recorder, bar)
             undisturbed = recorder.tally
     finally:
         bar.close()
