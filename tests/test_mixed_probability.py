@@ -99,3 +99,25 @@ def test_bad_input_one_line_exit_2(capsys, argv, why):
     assert main(["--n", "2", "--no-progress", *argv]) == 2
     err = capsys.readouterr().err
     assert why in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.skipif(importlib.util.find_spec("stormpy") is None, reason="stormpy not installed")
+@pytest.mark.parametrize("argv, equipped", [(["--resolver", "collaborative"], [0, 1]), (["--equipped", "0"], [0])])
+def test_prism_export_with_lost_rounds_round_trips_through_stormpy(tmp_path, capsys, argv, equipped):
+    import stormpy
+
+    from checkers.cli import export_model
+
+    path = tmp_path / "c.prism"
+    assert export_model.main(["--format", "prism", "--n", "2", "--index", "8", "--p-lost", "1/10", *argv,
+                              "-o", str(path)]) == 0
+    capsys.readouterr()
+    text = path.read_text()
+    assert "loses its coordination round" in text and "lost {a" in text
+    program = stormpy.parse_prism_program(str(path))
+    props = stormpy.parse_properties('P=? [F "los"]; P=? [F "fuel"]', program)
+    model = stormpy.build_model(program, props)
+    got = [stormpy.model_checking(model, prop).get_value(model.initial_states[0]) for prop in props]
+    ours = _per_config("exact", _request(equipped, ["1/10"], [8]))[8]
+    assert got[0] == pytest.approx(ours.p_los[0], abs=1e-9) and got[1] == pytest.approx(ours.p_fe[0], abs=1e-9)
+    assert got[0] > 0

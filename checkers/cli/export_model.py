@@ -76,6 +76,9 @@ def build_parser() -> Parser:
     p.add_argument("--parametric", action="store_true", help="prism: p as an undefined constant (a parametric DTMC "
                    "for Storm's or PRISM's parametric engine); not with --p-delay")
     p.add_argument("--resolver", default=None, metavar="NAME", help="prism: the conflict resolver (default implicit)")
+    p.add_argument("--p-lost", metavar="Q", help="prism, instead of --p-delay (SPEC §13): each equipped airborne aircraft "
+                   "loses its coordination round with probability Q per step; with --resolver collaborative or --equipped")
+    p.add_argument("--equipped", metavar="LIST", help="prism: a mixed fleet (SPEC §13), the aircraft in LIST negotiate")
     p.add_argument("-o", "--output", metavar="FILE", help="write here instead of standard output")
     return p
 
@@ -87,8 +90,10 @@ def _main(argv: list[str] | None = None) -> int:
         check_distinct(outputs={"-o": args.output}, inputs={"--rules": args.rules, "--lattice": args.lattice})
     if args.format == "prism":
         return _prism(args, argv)
-    if args.p_delay is not None or args.resolver is not None or args.parametric:
-        raise OptionError("--p-delay, --parametric and --resolver are for --format prism (the Promela model is the implicit rules')")
+    if (args.p_delay is not None or args.resolver is not None or args.parametric or args.p_lost is not None
+            or args.equipped is not None):
+        raise OptionError("--p-delay, --p-lost, --equipped, --parametric and --resolver are for --format prism (the "
+                          "Promela model is the implicit rules')")
     lattice = parse_lattice(args.lattice)
     rules = load_rules(args.rules)
     command = "export-model " + " ".join(sys.argv[1:] if argv is None else argv)
@@ -114,6 +119,10 @@ def _prism(args, argv) -> int:
     from checkers.probability.chain import compiled_chain, compiled_refusal, reference_chain
     from checkers.probability.prism import prism_model
 
+    if args.p_lost is not None:  # SPEC §13: the probability is the loss probability
+        if args.p_delay is not None or args.parametric:
+            raise OptionError("--p-lost is the model's one probability: no --p-delay or --parametric with it")
+        args.p_delay = args.p_lost
     if args.parametric and args.p_delay is not None:
         raise OptionError("--parametric leaves p undefined: it takes no --p-delay")
     if args.p_delay is None and not args.parametric:
@@ -129,9 +138,17 @@ def _prism(args, argv) -> int:
     options = {"rules": load_rules(args.rules)} if args.rules is not None else {}
     if name == "strategic":
         options["fuel"] = args.fuel
-    resolver = make_resolver(name, **options)
+    if args.equipped is not None or args.p_lost is not None:  # a mixed fleet: check-probability's one reading
+        from checkers.cli.check_probability import _resolver as fleet
+
+        args.resolver, args.n = name, space.n
+        resolver = fleet(args)
+    else:
+        resolver = make_resolver(name, **options)
     scenario = Scenario.of(lattice, space.unrank(args.index))
-    if compiled_refusal(resolver, lattice, args.n) is None:
+    if args.p_lost is not None:
+        chain = reference_chain(scenario, resolver.coordinated(scenario), fuel=args.fuel)
+    elif compiled_refusal(resolver, lattice, args.n) is None:
         chain = compiled_chain(scenario, resolver, fuel=args.fuel)
     else:
         chain = reference_chain(scenario, resolver.disturbed_policy(scenario), fuel=args.fuel)

@@ -75,6 +75,9 @@ class Chain:
     #: ``progress[s, k]``: aircraft ``k``'s undelayed steps so far, for a plan-following
     #: policy (part of its state: states are merged on (t, state, progress)); else ``None``.
     progress: np.ndarray | None = None
+    #: SPEC §13: the equipped aircraft when the branches are lost rounds (mask bit ``b``: the
+    #: ``b``-th airborne *equipped* aircraft loses its round); ``None`` for delays.
+    equipped: tuple[int, ...] | None = None
 
     @property
     def states(self) -> int:
@@ -88,8 +91,10 @@ class Chain:
         return tuple(int(k) for k in np.flatnonzero(self.positions[s] >= 0))
 
     def delayed(self, s: int, e: int) -> tuple[int, ...]:
-        """The aircraft delayed on branch ``e`` of state ``s``."""
+        """The aircraft delayed (or, with ``equipped``, that lose their round) on branch ``e`` of state ``s``."""
         air = self.airborne(s)
+        if self.equipped is not None:
+            air = tuple(a for a in air if a in self.equipped)
         return tuple(a for b, a in enumerate(air) if int(self.mask[e]) >> b & 1)
 
 
@@ -155,7 +160,8 @@ def reference_chain(scenario: Scenario, policy, *, fuel: int) -> Chain:
                  headings=np.asarray(head, dtype=np.int64).reshape(shape),
                  moves=np.asarray(mv, dtype=np.int8).reshape(shape), first=np.asarray(first, dtype=np.int64),
                  child=np.asarray(child, dtype=np.int64), mask=np.asarray(mask, dtype=np.int16),
-                 progress=np.asarray(prog, dtype=np.int64).reshape(shape) if planned else None)
+                 progress=np.asarray(prog, dtype=np.int64).reshape(shape) if planned else None,
+                 equipped=tuple(sorted(policy.equipped)) if lost else None)
 
 
 # -- compiled -----------------------------------------------------------------------

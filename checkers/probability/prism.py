@@ -45,6 +45,15 @@ def _probability(counts: Counter, m: int) -> str:
     return " + ".join(terms) if len(terms) == 1 else "(" + " + ".join(terms) + ")"
 
 
+def _LOST_TEXT(equipped) -> list[str]:
+    """The header of a lost-round model (SPEC §13)."""
+    return [f"// Aircraft {', '.join(map(str, equipped)) or 'none'} are equipped (they negotiate); the others follow the "
+            "implicit rules.",
+            "// In every step t -> t+1 with t < F each equipped airborne aircraft loses its coordination round with",
+            "// probability p, independently: it then decides, and is treated, as unequipped for that step.  The",
+            "// moves written beside each command are the decisions with no round lost; each branch is decided anew."]
+
+
 def prism_model(chain: Chain, p: Fraction | None, *, lattice: Lattice, index: int | None, resolver_name: str,
                 command: str) -> str:
     """The PRISM text of ``chain`` with the delay probability ``p`` as a constant.
@@ -62,6 +71,8 @@ def prism_model(chain: Chain, p: Fraction | None, *, lattice: Lattice, index: in
         return "landed" if v < 0 else f"({coords[v][0]},{coords[v][1]})"
 
     planned = chain.progress is not None  # plan-following: each aircraft's progress is state too
+    what = "delayed" if chain.equipped is None else "(equipped and) cut off from its coordination round"
+    late_word = "late" if chain.equipped is None else "lost"
 
     def values(s: int | None, end: int = 0) -> list[tuple[str, int]]:
         if s is None:  # an absorbing outcome: every other variable to a fixed value, so each is one state
@@ -90,9 +101,11 @@ def prism_model(chain: Chain, p: Fraction | None, *, lattice: Lattice, index: in
         o, d = sc.origins[k], sc.destinations[k]
         out.append(f"//   aircraft {k}: {where(o)} -> {where(d)}, priority {sc.priorities[k]} (vertex {o} -> {d})")
     out += [
-        "// In every step t -> t+1 with t < F each airborne aircraft is a step late with probability p,",
-        "// independently: it stays on its vertex and keeps its heading.  The others fly the move their",
-        "// resolver decided from the state at t (written beside each command).  The run ends at the first",
+        *(_LOST_TEXT(chain.equipped) if chain.equipped is not None else [
+            "// In every step t -> t+1 with t < F each airborne aircraft is a step late with probability p,",
+            "// independently: it stays on its vertex and keeps its heading.  The others fly the move their",
+            "// resolver decided from the state at t (written beside each command)."]),
+        "// The run ends at the first",
         "// loss of separation, when every aircraft has landed, or at t = F with someone airborne (fuel emergency).",
         f"// {chain.states:,} states of the chain (merged on (t, state)) + 3 absorbing ones; {chain.branches:,} "
         "delay branches.",
@@ -100,9 +113,9 @@ def prism_model(chain: Chain, p: Fraction | None, *, lattice: Lattice, index: in
         "",
         "dtmc",
         "",
-        (f"const double p = {p.numerator}/{p.denominator}; // probability that an airborne aircraft is delayed in a step"
+        (f"const double p = {p.numerator}/{p.denominator}; // probability that an airborne aircraft is {what} in a step"
          if p is not None else
-         "const double p; // undefined (a parameter): the probability that an airborne aircraft is delayed in a step"),
+         f"const double p; // undefined (a parameter): the probability that an airborne aircraft is {what} in a step"),
         "",
         "module traffic",
         "  // end: 0 flying, 1 loss of separation, 2 all landed, 3 fuel emergency (1-3 absorbing)",
@@ -123,7 +136,8 @@ def prism_model(chain: Chain, p: Fraction | None, *, lattice: Lattice, index: in
     out.append("")
     for s in range(chain.states):
         air = chain.airborne(s)
-        m = len(air)
+        # 2^m branches: m airborne aircraft (delays) or m airborne equipped ones (lost rounds, SPEC §13)
+        m = (int(chain.first[s + 1]) - int(chain.first[s])).bit_length() - 1
         decided = "; ".join(f"a{k} at {where(int(chain.positions[s, k]))} heading {HEADINGS[int(chain.headings[s, k])]} "
                             f"decides {HEADINGS[int(chain.moves[s, k])]}" for k in air)
         out.append(f"  // state {s}, t={int(chain.t[s])}: {decided}")
@@ -138,7 +152,7 @@ def prism_model(chain: Chain, p: Fraction | None, *, lattice: Lattice, index: in
         branches, notes = [], []
         for c in sorted(targets, key=lambda c: (c < 0, c)):
             branches.append(f"{_probability(targets[c], m)} : {assign(None, _END[c]) if c < 0 else assign(c)}")
-            notes.append(f"late {' or '.join(late[c])} -> {names[c] if c < 0 else f'state {c}'}")
+            notes.append(f"{late_word} {' or '.join(late[c])} -> {names[c] if c < 0 else f'state {c}'}")
         out.append("  //   " + "; ".join(notes))
         out.append(f"  [] {guard(s)} ->\n      " + "\n    + ".join(branches) + ";")
     out += [
