@@ -165,3 +165,30 @@ def test_show_trace_explains_why_the_mix_broke(tmp_path, capsys):
     assert show_main(["--explain", str(tmp_path / "l" / "loss_of_separation-00000008-lost.json")]) == 0
     text = capsys.readouterr().out
     assert "aircraft 1's coordination messages are lost" in text and "1 lost round: aircraft 1 in step 2 → 3" in text
+
+
+def test_the_api_takes_equipage_and_lost_rounds():
+    from checkers.api import check_safety
+    from checkers.traces.format import parse_trace, replay
+
+    report = check_safety(2, equipped="mixed")
+    assert report.verdict == "violation" and report.robustness["loss_of_separation"] == 210
+    docs = report.traces(limit=2)
+    assert len(docs) == 2 and all(d["equipage"] == {"equipped": [0]} for d in docs)
+    assert all(replay(parse_trace(d)) == [] for d in docs)
+    report = check_safety(2, resolver="collaborative", lost_messages=1, sample=60, seed=3)
+    docs = report.traces(limit=1)
+    assert docs and docs[0]["disturbance"]["kind"] == "lost" and replay(parse_trace(docs[0])) == []
+    records = list(report.records())
+    assert len(records) == 60 and all("witness" in r for r in records)
+
+
+def test_the_viewer_marks_equipped_aircraft_and_lost_rounds(tmp_path, capsys):
+    from checkers.traces.format import load_trace
+    from checkers.traces.html import viewer_page
+
+    main(["--no-progress", "--n", "2", "--resolver", "collaborative", "--lost-messages", "1", "--traces",
+          str(tmp_path), "--max-traces", "1"])
+    capsys.readouterr()
+    page = viewer_page(load_trace(tmp_path / "loss_of_separation-00000008-lost.json"))
+    assert page.count("(equipped)") == 2 and "1 lost round: aircraft 1 in step 2 → 3" in page

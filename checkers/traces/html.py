@@ -202,12 +202,16 @@ def viewer_page(trace, *, title: str | None = None) -> str:
     name = title or f"trace {doc.get('index')} {doc.get('resolver')} {doc.get('lattice')}: {doc.get('outcome')}"
     nc = (doc.get("disturbance") or {}).get("aircraft") if (doc.get("disturbance") or {}).get("kind") == "noncompliant" else None
     mark = {a["id"]: (' class="noncompliant"', " (non-compliant)") if a["id"] == nc else ("", "") for a in doc["aircraft"]}
+    equipped = (doc.get("equipage") or {}).get("equipped")
+    if equipped is not None:  # a mixed fleet (SPEC §13): who negotiates
+        for k, (cls, text) in mark.items():
+            mark[k] = (cls, text + (" (equipped)" if k in equipped else " (unequipped)"))
     legend = " ".join(
         f'<span{mark[a["id"]][0]}>#{a["id"]} priority {a.get("priority", a["id"])}: '
         f'({a["origin"][0]},{a["origin"][1]}) → ({a["destination"][0]},{a["destination"][1]}){mark[a["id"]][1]}</span>'
         for a in doc["aircraft"]
     )
-    lines = disturbance_lines(doc)
+    lines = disturbance_lines(doc)  # a witness's delays, non-compliance or lost rounds (SPEC §10, §13)
     disturbance = f'<div id="disturbance">{html.escape(lines[0].strip())}</div>' if lines else ""
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>{html.escape(name)}</title>
