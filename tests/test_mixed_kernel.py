@@ -51,7 +51,8 @@ def test_kernel_agrees_with_the_explorer_on_a_sample(n, k):
 
 @pytest.mark.slow
 def test_kernel_agrees_with_the_explorer_exhaustively_n3():
-    """Exact counts at N = 3 (13,840 configurations): kernel and explorer, every set and one lost round."""
+    """Exact counts at N = 3 (13,840 configurations): kernel and explorer under every set; one lost round
+    on a seeded sample of 4,000 (the explorer's lost-round search is the slow half: ~7 min for all)."""
     space = ConfigurationSpace(HEX2, 3)
     d = MixedEquipage(equipage_sets(3))
     f = robust_figures(space, MixedResolver(equipped=[]), fuel=20, disturbance=d)
@@ -64,9 +65,10 @@ def test_kernel_agrees_with_the_explorer_exhaustively_n3():
             by_set[s][1] += outcome == "fuel_emergency"
     assert f.by_set == by_set
     fleet = MixedResolver(equipped=[0, 1, 2])
-    lost = robust_figures(space, fleet, fuel=20, disturbance=LostRounds(1))
+    indices = sorted(random.Random(3).sample(range(space.count), 4000))
+    lost = robust_figures(space, fleet, fuel=20, disturbance=LostRounds(1), indices=indices)
     search = RobustSearch(HEX2, fleet, fuel=20)
-    counted = [search.result(conf, LostRounds(1)) for conf in space]
+    counted = [search.result(space.unrank(i), LostRounds(1)) for i in indices]
     assert lost.loss_of_separation == sum(r.loss_of_separation for r in counted)
     assert lost.fuel_emergency == sum(r.fuel_emergency for r in counted)
 
