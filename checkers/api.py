@@ -356,6 +356,8 @@ def _check_equipage(o: SafetyOptions, spelling) -> None:
 
     if o.equipped is not None:
         equipped_list(o.equipped, o.n, spelling=spelling)
+        if o.equipped == "mixed" and o.n < 2:
+            fail("{equipped} mixed tries every non-empty proper subset of the aircraft: N=1 has none (give N >= 2)")
         if o.resolver not in EQUIPAGE_RESOLVERS:
             fail(f"{{equipped}} defines a fleet of implicit and collaborative aircraft (SPEC §13): it takes "
                  f"{{resolver}} implicit (the default) or collaborative, not {o.resolver!r}")

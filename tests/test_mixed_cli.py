@@ -135,6 +135,7 @@ def test_witness_traces_replay_and_a_tampered_set_does_not(tmp_path, capsys):
     (["--lost-messages", "1", "--resolver", "collaborative", "--delays", "1"], "not combined with --delays"),
     (["--equipped", "mixed", "--noncompliant", "any"], "not combined with --delays or --noncompliant"),
     (["--equipped", "0", "--all-priorities"], "no --all-priorities"),
+    (["--equipped", "mixed", "--n", "1"], "N=1 has none"),
 ])
 def test_bad_input_one_line_exit_2_no_file(tmp_path, capsys, argv, why):
     results = tmp_path / "r.jsonl"
