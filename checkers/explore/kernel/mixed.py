@@ -49,21 +49,22 @@ def refuses_mixed(disturbance) -> str | None:
 def _codes(space, resolver, indices: np.ndarray, fuel: int, *, lost_t=None, lost_i=None, plans=None):
     """Kernel outcome codes (0 safe, 1 LoS, 2 FE), ``flown`` and overflow flags of ``indices``."""
     from checkers.explore import kernel
-    from checkers.explore.kernel._compiled import LIVELOCK, LATE, OVERFLOW, fly_rows
+    from checkers.explore.kernel._compiled import LIVELOCK, LATE, LOS_FIELDS, OVERFLOW, fly_rows
 
-    tables = kernel._tables(space, resolver)
-    block = kernel._Block.empty(len(indices), space.n)
+    tables = kernel.resolver_tables(space, resolver)
+    C, n = len(indices), space.n
+    # The row outputs of fly_rows (the layout of the kernel's own blocks).
+    code, flown, los = np.zeros(C, np.int8), np.zeros((C, n), np.int16), np.zeros((C, LOS_FIELDS), np.int32)
+    mind = np.full(C, np.inf)
     if plans is None:
-        kernel.unrank_rows(tables, indices, block.plans)
-    else:
-        block.plans[:] = plans
+        plans = np.zeros((C, n), np.int32)
+        kernel.unrank_rows(tables, indices, plans)
     margins = kernel.Margins().args(space.lattice)
-    fly_rows(block.plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), block.code, block.flown, block.los,
-             *margins, block.mind, tables.emask, lost_t, lost_i)
-    code = block.code.astype(np.int8)
+    fly_rows(plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), code, flown, los,
+             *margins, mind, tables.emask, lost_t, lost_i)
     over = code == OVERFLOW
     code[(code == LIVELOCK) | (code == LATE)] = 2
-    return code, block.flown, block.plans, over
+    return code, flown, plans, over
 
 
 def _index_chunks(space, indices) -> Iterator[np.ndarray]:
