@@ -120,7 +120,10 @@ class MixedResolver(Resolver):
     #: aircraft by relative priority, landed ones dropped) forgets: no sharing.
     canonical_states = False
 
-    def __init__(self, *, equipped: list[int], rules: RightOfWay = DEFAULT_RULES) -> None:
+    def __init__(self, *, equipped: list[int] | None = None, rules: RightOfWay = DEFAULT_RULES) -> None:
+        if equipped is None:  # --resolver mixed alone: the fleet is not defined
+            raise ResolverError("the mixed resolver needs its equipped aircraft: give --equipped LIST (check-safety, "
+                                "check-probability) or equipped=[...]")
         self.equipped = normalise_equipped(equipped)
         self.rules = rules
 

@@ -147,3 +147,8 @@ def test_index_beyond_the_configuration_is_refused():
 def test_equipage_sets_in_bitmask_order():
     assert equipage_sets(3) == ((0,), (1,), (0, 1), (2,), (0, 2), (1, 2))
     assert len(equipage_sets(4)) == 14
+
+
+def test_the_mixed_resolver_needs_its_fleet():
+    with pytest.raises(ResolverError, match="needs its equipped aircraft"):
+        make_resolver("mixed")
