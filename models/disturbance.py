@@ -475,17 +475,18 @@ def successors(scenario: Scenario, policy: "Policy | PlanFollowing", state: Stat
     out = []
     for late in delay_sets(state):
         result = step(scenario, state, moves, t, delayed=late)
-        if result.losses:
-            outcome = LOSS_OF_SEPARATION
-        elif result.state.all_landed:
-            outcome = SAFE
-        elif t + 1 >= fuel:
-            outcome = FUEL_EMERGENCY
-        else:
-            outcome = None
         after = tuple(c + (k in air and k not in late) for k, c in enumerate(progress))
-        out.append(Successor(late, result, outcome, after))
+        out.append(Successor(late, result, _step_outcome(result, t, fuel), after))
     return tuple(out)
+
+
+def _step_outcome(result: StepResult, t: int, fuel: int) -> str | None:
+    """Where the run ends after the step ``t → t+1`` (``Successor.outcome``), ``None`` if it goes on."""
+    if result.losses:
+        return LOSS_OF_SEPARATION
+    if result.state.all_landed:
+        return SAFE
+    return FUEL_EMERGENCY if t + 1 >= fuel else None
 
 
 def lost_sets(state: State, equipped: frozenset[int]) -> tuple[frozenset[int], ...]:
@@ -513,13 +514,5 @@ def lost_successors(scenario: Scenario, policy: Coordinated, state: State, t: in
     out = []
     for lost in lost_sets(state, policy.equipped):
         result = step(scenario, state, policy.moves(state, lost), t)
-        if result.losses:
-            outcome = LOSS_OF_SEPARATION
-        elif result.state.all_landed:
-            outcome = SAFE
-        elif t + 1 >= fuel:
-            outcome = FUEL_EMERGENCY
-        else:
-            outcome = None
-        out.append(Successor(lost, result, outcome, tuple(c + 1 for c in progress)))
+        out.append(Successor(lost, result, _step_outcome(result, t, fuel), tuple(c + 1 for c in progress)))
     return tuple(out)
