@@ -26,11 +26,11 @@ from typing import Sequence
 
 import numpy as np
 
-from models.disturbance import PlanFollowing, decide, successors
+from models.disturbance import Coordinated, PlanFollowing, decide, lost_successors, successors
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE
 from models.state import Scenario, State, initial_state
 
-__all__ = ["Chain", "LOS", "SAFE_END", "FUEL", "reference_chain", "compiled_chain", "compiled_refusal",
+__all__ = ["Chain", "LOS", "SAFE_END", "FUEL", "reference_chain", "request_policy", "compiled_chain", "compiled_refusal",
            "ensure_probability_compiled", "exact_sweep", "key_bits", "pack", "solve_floats", "solve_exact", "branch_weights"]
 
 #: Absorbing children of a branch; a state of the chain is an index >= 0.
@@ -75,6 +75,9 @@ class Chain:
     #: ``progress[s, k]``: aircraft ``k``'s undelayed steps so far, for a plan-following
     #: policy (part of its state: states are merged on (t, state, progress)); else ``None``.
     progress: np.ndarray | None = None
+    #: SPEC §13: the equipped aircraft when the branches are lost rounds (mask bit ``b``: the
+    #: ``b``-th airborne *equipped* aircraft loses its round); ``None`` for delays.
+    equipped: tuple[int, ...] | None = None
 
     @property
     def states(self) -> int:
@@ -88,9 +91,19 @@ class Chain:
         return tuple(int(k) for k in np.flatnonzero(self.positions[s] >= 0))
 
     def delayed(self, s: int, e: int) -> tuple[int, ...]:
-        """The aircraft delayed on branch ``e`` of state ``s``."""
+        """The aircraft delayed (or, with ``equipped``, that lose their round) on branch ``e`` of state ``s``."""
         air = self.airborne(s)
+        if self.equipped is not None:
+            air = tuple(a for a in air if a in self.equipped)
         return tuple(a for b, a in enumerate(air) if int(self.mask[e]) >> b & 1)
+
+
+def request_policy(request, scenario: Scenario):
+    """The policy a probability request flies: under lost rounds (``request.lost``, SPEC §13)
+    the fleet's :class:`~models.disturbance.Coordinated` policy, else the one flown under delays."""
+    if request.lost:
+        return request.resolver.coordinated(scenario)
+    return request.resolver.disturbed_policy(scenario)
 
 
 def reference_chain(scenario: Scenario, policy, *, fuel: int) -> Chain:
@@ -104,6 +117,10 @@ def reference_chain(scenario: Scenario, policy, *, fuel: int) -> Chain:
     bits = key_bits(scenario.lattice.size)
     n = scenario.n
     planned = isinstance(policy, PlanFollowing)
+    # A Coordinated policy (SPEC §13) branches on who loses the round: mask bit b is then the
+    # b-th airborne *equipped* aircraft, and the weights are read the same way (k of m).
+    lost = isinstance(policy, Coordinated)
+    branching = lost_successors if lost else successors
     layer = [(initial_state(scenario), (0,) * n)]
     t_of, pos, head, mv, first, child, mask, prog = [], [], [], [], [], [], [], []
     base = 0
@@ -113,8 +130,8 @@ def reference_chain(scenario: Scenario, policy, *, fuel: int) -> Chain:
         nxt: dict = {}
         pending = []
         for state, progress in layer:
-            branches = successors(scenario, policy, state, t, fuel=fuel, progress=progress)
-            moves = decide(policy, state, progress)
+            branches = branching(scenario, policy, state, t, fuel=fuel, progress=progress)
+            moves = policy.moves(state, frozenset()) if lost else decide(policy, state, progress)
             prog.append(progress)
             t_of.append(t)
             pos.append([-1 if p is None else p for p in state.positions])
@@ -143,7 +160,8 @@ def reference_chain(scenario: Scenario, policy, *, fuel: int) -> Chain:
                  headings=np.asarray(head, dtype=np.int64).reshape(shape),
                  moves=np.asarray(mv, dtype=np.int8).reshape(shape), first=np.asarray(first, dtype=np.int64),
                  child=np.asarray(child, dtype=np.int64), mask=np.asarray(mask, dtype=np.int16),
-                 progress=np.asarray(prog, dtype=np.int64).reshape(shape) if planned else None)
+                 progress=np.asarray(prog, dtype=np.int64).reshape(shape) if planned else None,
+                 equipped=tuple(sorted(policy.equipped)) if lost else None)
 
 
 # -- compiled -----------------------------------------------------------------------
@@ -154,6 +172,8 @@ def compiled_refusal(resolver, lattice, n: int) -> str | None:
     why = kernel.unavailable() or kernel.refuses(resolver=resolver, lattice=lattice, n=n)
     if why is not None:
         return why
+    if getattr(resolver, "name", None) == "mixed":  # the kernel's mode 3; the compiled chain has no mixed step
+        return "the compiled chain does not fly a mixed fleet (SPEC §13): the reference chain does"
     rules = getattr(resolver, "rules", None)
     if getattr(rules, "lookahead", 1) == 2:  # the kernel flies look-ahead 2; the compiled chain does not (yet)
         return "the compiled chain decides with lookahead 1 only (the rules ask for lookahead 2)"
