@@ -20,13 +20,14 @@ import argparse
 import random
 import time
 
-from checkers.explore import kernel
-from checkers.explore.kernel.mixed import robust_figures
 from models.disturbance import LostRounds, MixedEquipage, fly
 from models.lattice import hex_lattice
 from models.state import Scenario
 from models.traffic import ConfigurationSpace
 from resolvers.mixed import MixedResolver, equipage_sets
+
+from checkers.explore import kernel
+from checkers.explore.kernel.mixed import robust_figures
 
 
 def _timed(fn):

@@ -17,14 +17,15 @@ import argparse
 import json
 import time
 
-from checkers.design.space import default_space
-from checkers.explore import kernel
-from checkers.explore.kernel.mixed import robust_figures
-from checkers.report.compare import mixed_row
 from models.disturbance import MixedEquipage
 from models.lattice import hex_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.mixed import MixedResolver, equipage_sets
+
+from checkers.design.space import default_space
+from checkers.explore import kernel
+from checkers.explore.kernel.mixed import robust_figures
+from checkers.report.compare import mixed_row
 
 
 def figures(ns) -> None:

@@ -42,7 +42,7 @@ from checkers.probability.polynomial import evaluate as polynomial_value
 from checkers.probability.polynomial import p_star as largest_tolerable_p
 
 if TYPE_CHECKING:
-    from models.disturbance import Delays, NonCompliance
+    from models.disturbance import Disturbance
     from models.lattice import Lattice
 
 __all__ = [
@@ -342,7 +342,7 @@ def _worst_case_13(o: SafetyOptions) -> bool:
     return o.lost_messages is not None or o.equipped == "mixed"
 
 
-def equipped_list(equipped, n: int, *, spelling=None) -> tuple[int, ...] | str:
+def equipped_list(equipped: Any, n: int, *, spelling: Mapping[str, str] | None = None) -> tuple[int, ...] | str:
     """``equipped`` (``"mixed"`` or a list of aircraft indices) checked against ``n`` aircraft.
 
     Raises
@@ -370,9 +370,9 @@ def equipped_list(equipped, n: int, *, spelling=None) -> tuple[int, ...] | str:
     return tuple(sorted(seen))
 
 
-def _check_equipage(o: SafetyOptions, spelling) -> None:
+def _check_equipage(o: SafetyOptions, spelling: Mapping[str, str] | None) -> None:
     """The options of SPEC §13 (``equipped``, ``lost_messages``) with the rest; one line each."""
-    def fail(reason: str):
+    def fail(reason: str) -> NoReturn:
         raise OptionError(spell(reason, spelling))
 
     if o.equipped is not None:
@@ -407,13 +407,14 @@ def _check_equipage(o: SafetyOptions, spelling) -> None:
              "{lost_messages} or {equipped} mixed")
 
 
-def _disturbance(o: SafetyOptions, spelling=None):
+def _disturbance(o: SafetyOptions, spelling: Mapping[str, str] | None = None) -> Disturbance | None:
     """The request's disturbance of every option (SPEC §10 and §13)."""
     return disturbance_from(o.delays, o.noncompliant, o.n, spelling=spelling, lost_messages=o.lost_messages,
                             equipped=o.equipped)
 
 
-def disturbance_from(delays, noncompliant, n: int, *, spelling=None, lost_messages=None, equipped=None):
+def disturbance_from(delays: Any, noncompliant: Any, n: int, *, spelling: Mapping[str, str] | None = None,
+                     lost_messages: Any = None, equipped: Any = None) -> Disturbance | None:
     """The disturbance of the options ``delays`` (K, an ``int`` >= 1) and ``noncompliant``
     (``"any"`` or an aircraft number, an ``int``), ``None`` for neither.
 

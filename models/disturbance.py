@@ -23,7 +23,7 @@ Nothing here knows a resolver; a resolver is reached only through a
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, ClassVar, Iterable, Iterator, Sequence
+from typing import Any, Callable, ClassVar, Iterable, Iterator, Sequence
 
 from .dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE, LossOfSeparation, Policy, StepResult, step
 from .errors import TraceError
@@ -112,7 +112,7 @@ class LostRounds(_Budget):
 
     what: ClassVar[str] = "lost-round"
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         return {"kind": "lost", "budget": self.budget}
 
 
@@ -126,7 +126,7 @@ class MixedEquipage:
 
     sets: tuple[tuple[int, ...], ...]
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         return {"kind": "equipage", "equipped": "mixed"}
 
 
@@ -281,7 +281,7 @@ def noncompliant_policy(scenario: Scenario, policy: "Policy | PlanFollowing", ai
 
 def fly(
     scenario: Scenario,
-    policy: "Policy | PlanFollowing",
+    policy: "Policy | PlanFollowing | Coordinated",
     *,
     fuel: int,
     schedule: Iterable[Sequence[int]] = (),
@@ -300,18 +300,19 @@ def fly(
     """
     sched = normalise_schedule(schedule)
     lost_sched = normalise_schedule(lost, what="lost round")
-    coordinated = isinstance(policy, Coordinated)
-    if lost_sched and not coordinated:
+    coordinated = policy if isinstance(policy, Coordinated) else None
+    if lost_sched and coordinated is None:
         raise TraceError("lost rounds need a resolver with equipped aircraft (SPEC §13)")
-    if coordinated and (sched or noncompliant is not None):
+    if coordinated is not None and (sched or noncompliant is not None):
         raise TraceError("lost rounds are not combined with delays or non-compliance (SPEC §13)")
     if noncompliant is not None:
         if not 0 <= noncompliant < scenario.n:
             raise TraceError(f"non-compliant aircraft {noncompliant} is not one of the {scenario.n} aircraft")
+        assert not isinstance(policy, Coordinated)  # refused above: lost rounds with non-compliance
         policy = noncompliant_policy(scenario, policy, noncompliant)
-    what = "lost round" if coordinated else "delay"
+    what = "lost round" if coordinated is not None else "delay"
     by_t: dict[int, set[int]] = {}
-    for t, i in lost_sched if coordinated else sched:
+    for t, i in lost_sched if coordinated is not None else sched:
         by_t.setdefault(t, set()).add(i)
     state = initial_state(scenario)
     states, arrivals, headings = [state], [state.positions], [state.headings]
@@ -327,12 +328,13 @@ def fly(
             for i in sorted(late):
                 if i >= scenario.n or state.positions[i] is None:
                     raise TraceError(f"{what} [{t}, {i}]: aircraft {i} is not airborne at t = {t}")
-                if coordinated and i not in policy.equipped:
+                if coordinated is not None and i not in coordinated.equipped:
                     raise TraceError(f"{what} [{t}, {i}]: aircraft {i} is not equipped")
         late = frozenset(i for i in late if i < scenario.n and state.positions[i] is not None)
-        if coordinated:  # a lost round changes the decision, not the flight
-            moves, late = policy.moves(state, late & policy.equipped), frozenset()
+        if coordinated is not None:  # a lost round changes the decision, not the flight
+            moves, late = coordinated.moves(state, late & coordinated.equipped), frozenset()
         else:
+            assert not isinstance(policy, Coordinated)
             moves = decide(policy, state, tuple(progress))
         result = step(scenario, state, moves, t, delayed=late)
         for k in state.airborne:
@@ -362,7 +364,7 @@ def fly(
         scenario=scenario, fuel=fuel, schedule=sched, noncompliant=noncompliant, outcome=outcome, los=los,
         losses=losses, flown=flown, landed_at=tuple(landed_at), states=tuple(states), arrivals=tuple(arrivals),
         arrival_headings=tuple(headings), delayed=tuple(delayed_steps), end_t=t, lost=lost_sched,
-        coordinated=coordinated,
+        coordinated=coordinated is not None,
     )
 
 
@@ -395,7 +397,7 @@ def _schedules_of_size(scenario: Scenario, policy: "Policy | PlanFollowing | Coo
     last = prefix[-1] if prefix else (-1, -1)
     for t in range(max(last[0], 0), run.end_t):
         for i in run.states[t].airborne:
-            if (t, i) <= last or (lost and i not in policy.equipped):
+            if (t, i) <= last or (isinstance(policy, Coordinated) and i not in policy.equipped):
                 continue
             yield from _schedules_of_size(scenario, policy, fuel=fuel, size=size, prefix=prefix + ((t, i),))
 

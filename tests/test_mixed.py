@@ -10,7 +10,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from checkers.testing.strategies import lattices, states
 from models.dynamics import LOSS_OF_SEPARATION, simulate
 from models.errors import ResolverError
 from models.lattice import hex_lattice
@@ -20,6 +19,8 @@ from resolvers.collaborative import CollaborativeResolver, collaborative_decisio
 from resolvers.implicit import ImplicitResolver, implicit_decision
 from resolvers.mixed import MixedResolver, equipage_sets, mixed_decision
 from resolvers.registry import make_resolver
+
+from checkers.testing.strategies import lattices, states
 
 from .helpers import Hits
 

@@ -7,14 +7,15 @@ import json
 
 import pytest
 
-from checkers.cli.check_safety import main
-from checkers.cli.check_trace import check_trace_main
 from models.disturbance import Coordinated, LostRounds, canonical_witnesses, lost_successors
 from models.lattice import hex_lattice
 from models.state import Scenario
 from models.traffic import ConfigurationSpace
-from checkers.robustness.search import scenario_witnesses
 from resolvers.mixed import MixedResolver
+
+from checkers.cli.check_safety import main
+from checkers.cli.check_trace import check_trace_main
+from checkers.robustness.search import scenario_witnesses
 
 HEX2 = hex_lattice(2)
 

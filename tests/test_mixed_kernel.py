@@ -9,12 +9,13 @@ import pytest
 
 pytest.importorskip("numba")
 
-from checkers.explore.kernel.mixed import robust_figures, robust_results
-from checkers.robustness.search import RobustSearch
 from models.disturbance import LostRounds, MixedEquipage
 from models.lattice import hex_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.mixed import MixedResolver, equipage_sets
+
+from checkers.explore.kernel.mixed import robust_figures, robust_results
+from checkers.robustness.search import RobustSearch
 
 HEX2 = hex_lattice(2)
 

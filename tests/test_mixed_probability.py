@@ -10,11 +10,12 @@ from fractions import Fraction
 
 import pytest
 
-from checkers.cli.check_probability import main
-from checkers.probability.base import ProbabilityRequest, engine_named, run_probabilities
 from models.lattice import hex_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.mixed import MixedResolver
+
+from checkers.cli.check_probability import main
+from checkers.probability.base import ProbabilityRequest, engine_named, run_probabilities
 
 HEX2 = hex_lattice(2)
 

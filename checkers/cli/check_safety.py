@@ -15,7 +15,6 @@ from resolvers.registry import RESOLVERS
 
 from checkers.api import SafetyOptions, disturbance_from, equipped_list, record_json, run_safety
 from checkers.cli import FLAGS
-from checkers.limits import check_delays
 from checkers.cli.common import (
     EXIT_HOLDS,
     EXIT_INCONCLUSIVE,

@@ -23,7 +23,6 @@ from models.disturbance import Coordinated, PlanFollowing, decide
 from models.dynamics import step
 from models.state import Scenario, initial_state
 
-from checkers.probability.chain import request_policy
 from checkers.probability.base import (
     ConfigProbability,
     ProbabilityEngine,
@@ -31,6 +30,7 @@ from checkers.probability.base import (
     register,
     wilson_interval,
 )
+from checkers.probability.chain import request_policy
 
 __all__ = ["SimulateEngine", "simulate_outcomes", "DEFAULT_RUNS"]
 

@@ -372,10 +372,11 @@ def mixed_row(lattice: Lattice, n: int, *, fuel: int, min_len: int, rules=None) 
     """
     import time
 
-    from checkers.explore.kernel.mixed import robust_figures
     from models.disturbance import LostRounds, MixedEquipage
     from resolvers.mixed import MixedResolver, equipage_sets
     from resolvers.rules import DEFAULT_RULES
+
+    from checkers.explore.kernel.mixed import robust_figures
 
     rules = rules or DEFAULT_RULES
     space = ConfigurationSpace(lattice, n, min_len=min_len)

@@ -41,8 +41,7 @@ from dataclasses import dataclass, field
 from itertools import combinations
 from typing import Callable, Iterable, Iterator
 
-from models.disturbance import (Delays, LostRounds, MixedEquipage, NonCompliance, RobustResult, Witnesses, fly,
-                                lost_successors)
+from models.disturbance import Delays, LostRounds, MixedEquipage, NonCompliance, RobustResult, Witnesses, fly, lost_successors
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE, step
 from models.errors import OptionError
 from models.lattice import Lattice
