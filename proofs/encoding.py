@@ -375,8 +375,14 @@ class SymDecision:
 def require_encodable(rules: RightOfWay) -> None:
     """Refuse a rule set this encoding does not model, rather than prove something else.
 
-    The two-step look-ahead (``lookahead = 2``) is implemented by the Python resolver only.
+    The two-step look-ahead (``lookahead = 2``) is implemented by the Python resolver only;
+    holds (``hold`` other than ``"never"``, SPEC §11) by the Python resolver and the kernel.
     """
+    if getattr(rules, "hold", "never") != "never":
+        raise RulesError(
+            f"rules {rules.name!r}: the Z3 encoding covers hold = 'never' only, not {rules.hold!r} "
+            "(holds, SPEC §11: check-safety --engine kernel, explicit or simulate checks it)"
+        )
     if rules.lookahead != 1:
         raise RulesError(
             f"rules {rules.name!r}: the Z3 encoding covers lookahead = 1 only, not {rules.lookahead} "

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 from models.dynamics import Policy, pair_conflict
 from models.lattice import NO_VERTEX
 from models.navigation import nav_table
-from models.state import Moves, Scenario, State
+from models.state import HOLD, Moves, Scenario, State
 
 from .base import Resolver
-from .rules import DEFAULT_RULES, FOLLOW_GIVE_WAY, RightOfWay
+from .rules import DEFAULT_RULES, FOLLOW_GIVE_WAY, HOLD_GIVE_WAY, HOLD_NEVER, RightOfWay
 
 __all__ = [
     "ImplicitResolver",
@@ -30,8 +30,14 @@ __all__ = [
 
 #: How an aircraft's move came about (``ImplicitRecord.outcome``): no conflict; conflicts
 #: but stands on; gives way with the first-order move; a re-choice; every re-choice
-#: blocked, the give-way move kept; the give-way move leaves the lattice, the fallback.
-OUTCOMES = ("nominal", "stand_on", "give_way", "rechoice", "kept", "fallback")
+#: blocked, the give-way move kept; the give-way move leaves the lattice, the fallback;
+#: every re-choice blocked, a hold (``hold = "fallback"`` or ``"give_way"``, SPEC §11).
+OUTCOMES = ("nominal", "stand_on", "give_way", "rechoice", "kept", "fallback", "hold")
+
+
+def _reach(nbrs, p: int, d: int) -> int:
+    """The vertex move ``d`` from ``p`` reaches: ``p`` itself for a hold (SPEC §11)."""
+    return p if d == HOLD else nbrs[p * 6 + d]
 
 
 @dataclass(frozen=True)
@@ -102,17 +108,20 @@ def implicit_decision(scenario: Scenario, state: State, rules: RightOfWay = DEFA
     no_follow = rules.following == FOLLOW_GIVE_WAY
     followings = _followings(pos, target, air, conflicts) if no_follow else ()
     give.update(i for i, _ in followings)
-    # With no following, a give-way candidate that enters a vertex occupied now is blocked.
+    # With no following, a give-way candidate that enters a vertex occupied now is blocked
+    # (a hold enters none: its own vertex is not another's).
     occupied = frozenset(pos[k] for k in air) if no_follow else frozenset()
+    hold = rules.hold
 
     m1: list[int | None] = list(nominal)
     m1_target = list(target)
     for k in give:
-        m1[k] = (nominal[k] + rules.give_way_turn) % 6
-        m1_target[k] = nbrs[pos[k] * 6 + m1[k]]
+        # hold = "give_way": the first-order move is a hold, its target the own vertex (§11).
+        m1[k] = HOLD if hold == HOLD_GIVE_WAY else (nominal[k] + rules.give_way_turn) % 6
+        m1_target[k] = _reach(nbrs, pos[k], m1[k])
 
     def clashes(i: int, u: int, judges) -> bool:
-        return u in occupied or any(pair_conflict(pos[i], u, pos[j], m1_target[j]) for j in judges)
+        return (u != pos[i] and u in occupied) or any(pair_conflict(pos[i], u, pos[j], m1_target[j]) for j in judges)
 
     final: list[int | None] = list(m1)
     for i in sorted(give):
@@ -128,7 +137,9 @@ def implicit_decision(scenario: Scenario, state: State, rules: RightOfWay = DEFA
                 final[i] = d
                 break
         else:
-            if m1_target[i] == NO_VERTEX:
+            if hold != HOLD_NEVER:  # no free re-choice: hold, neither m1 nor the fallback list (§11)
+                final[i] = HOLD
+            elif m1_target[i] == NO_VERTEX:
                 final[i] = next(
                     (a + s) % 6 for s in rules.fallback if nbrs[pos[i] * 6 + (a + s) % 6] != NO_VERTEX
                 )
@@ -307,7 +318,7 @@ def implicit_records(
     air = [k for k in range(n) if pos[k] is not None]
     nominal = dec.nominal
     target = {k: nbrs[pos[k] * 6 + nominal[k]] for k in air}
-    m1_target = {k: nbrs[pos[k] * 6 + dec.first_order[k]] for k in air}
+    m1_target = {k: _reach(nbrs, pos[k], dec.first_order[k]) for k in air}
     seen: dict[int, list[ConflictSeen]] = {k: [] for k in air}
     for i, j in dec.conflicts:
         kind = pair_conflict(pos[i], target[i], pos[j], target[j])
@@ -333,7 +344,7 @@ def implicit_records(
             kind = pair_conflict(pos[i], u, pos[j], m1_target[j])
             if kind is not None:
                 out.append((j, kind))
-        if dec.followings or rules.following == FOLLOW_GIVE_WAY:
+        if (dec.followings or rules.following == FOLLOW_GIVE_WAY) and u != pos[i]:
             # No following: entering any airborne aircraft's vertex blocks (SPEC §5).
             out.extend((j, "follow") for j in air if j != i and pos[j] == u)
         return tuple(out)
@@ -351,7 +362,8 @@ def implicit_records(
             m1 = dec.first_order[i]
             blocked = blockers(i, m1_target[i], binding)
             free = m1_target[i] != NO_VERTEX and not blocked
-            tried.append(MoveTried("give_way", rules.give_way_turn, m1, m1_target[i], blocked, free))
+            turn = 0 if m1 == HOLD else rules.give_way_turn  # hold = "give_way": m1 is a hold (§11)
+            tried.append(MoveTried("give_way", turn, m1, m1_target[i], blocked, free))
             outcome, move = "give_way", m1
             if not free:
                 outcome = None
@@ -364,7 +376,9 @@ def implicit_records(
                     if ok:
                         outcome, move = "rechoice", d
                         break
-                if outcome is None and m1_target[i] != NO_VERTEX:
+                if outcome is None and rules.hold != HOLD_NEVER:
+                    outcome, move = "hold", HOLD
+                elif outcome is None and m1_target[i] != NO_VERTEX:
                     outcome, move = "kept", m1
                 elif outcome is None:
                     for s in rules.fallback:
@@ -411,9 +425,9 @@ class ImplicitResolver(Resolver):
         """The vectorised decision for the explorer's fast path, or ``None`` if unsupported.
 
         :class:`~resolvers.implicit_batch.ImplicitBatch` implements ``lookahead`` 1 and 2,
-        with following legal only.
+        with following legal and no holds only (SPEC §11: the explorer's generic path runs holds).
         """
-        if self.rules.following != "legal":
+        if self.rules.following != "legal" or self.rules.hold != HOLD_NEVER:
             return None
         from .implicit_batch import ImplicitBatch  # numpy only when the fast path is used
 

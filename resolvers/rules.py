@@ -8,6 +8,7 @@ File format (TOML or JSON, the same keys; every section optional, missing ones d
     name = "my-variant"
     lookahead = 1            # 2: conflicts of the second nominal moves also give way now
     following = "legal"      # "give_way": no following (SPEC §5, option "no following")
+    hold = "never"           # "fallback" | "give_way": holds (hover), SPEC §11
 
     [angles]                 # angle of conflict θ (degrees) -> action; a missing angle stands on
     60  = "give_way"
@@ -41,6 +42,7 @@ from models.errors import RulesError
 
 __all__ = [
     "GIVE_WAY", "STAND_ON", "HEAD_ON", "ACTIONS", "FOLLOWING", "FOLLOW_LEGAL", "FOLLOW_GIVE_WAY",
+    "HOLD_OPTIONS", "HOLD_NEVER", "HOLD_FALLBACK", "HOLD_GIVE_WAY",
     "RightOfWay", "DEFAULT_RULES", "load_rules",
 ]
 
@@ -56,6 +58,13 @@ REFERENCES = ("nominal", "heading")
 FOLLOW_LEGAL = "legal"
 FOLLOW_GIVE_WAY = "give_way"
 FOLLOWING = (FOLLOW_LEGAL, FOLLOW_GIVE_WAY)
+#: Values of the ``hold`` option (SPEC §11): never hold (the paper's rules); hold when a
+#: give-way aircraft finds no free re-choice (instead of keeping ``m1`` or the fallback
+#: list); or give way by holding (``m1`` is a hold, not a turn).
+HOLD_NEVER = "never"
+HOLD_FALLBACK = "fallback"
+HOLD_GIVE_WAY = "give_way"
+HOLD_OPTIONS = (HOLD_NEVER, HOLD_FALLBACK, HOLD_GIVE_WAY)
 
 
 @dataclass(frozen=True)
@@ -90,6 +99,9 @@ class RightOfWay:
         aircraft whose nominal move enters a vertex another airborne aircraft occupies
         now gives way, and a give-way candidate (first-order move or re-choice) that
         enters such a vertex is blocked; so that a delayed aircraft is not run into.
+    hold : str
+        ``"never"`` (default, the paper's rules), ``"fallback"`` or ``"give_way"``: when a
+        give-way aircraft hovers on its vertex for a step (SPEC §11, :data:`HOLD_OPTIONS`).
     """
 
     actions: tuple[tuple[int, str], ...] = ((60, GIVE_WAY), (120, GIVE_WAY), (180, HEAD_ON), (240, STAND_ON), (300, STAND_ON))
@@ -101,6 +113,7 @@ class RightOfWay:
     name: str = "paper-default"
     lookahead: int = 1
     following: str = FOLLOW_LEGAL
+    hold: str = HOLD_NEVER
     _by_step: tuple[str, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -140,12 +153,14 @@ class RightOfWay:
     def to_dict(self) -> dict:
         """The rules-file form (degrees), as written into traces.
 
-        ``lookahead`` and ``following`` appear only when not the defaults, so that default rule
-        documents (and traces written before the field existed) are unchanged.
+        ``lookahead``, ``following`` and ``hold`` appear only when not the defaults, so that default
+        rule documents (and traces written before the field existed) are unchanged.
         """
         extra = {} if self.lookahead == 1 else {"lookahead": self.lookahead}
         if self.following != FOLLOW_LEGAL:
             extra["following"] = self.following
+        if self.hold != HOLD_NEVER:
+            extra["hold"] = self.hold
         return {
             "name": self.name,
             **extra,
@@ -166,7 +181,8 @@ class RightOfWay:
         """Parse the rules-file form; :class:`RulesError` names the first problem."""
         if not isinstance(data, Mapping):
             raise RulesError(f"{source}: a rules table must be an object/table, not {type(data).__name__}")
-        _no_unknown(data, {"name", "angles", "head_on", "manoeuvre", "description", "lookahead", "following"}, source)
+        _no_unknown(data, {"name", "angles", "head_on", "manoeuvre", "description", "lookahead", "following",
+                                "hold"}, source)
         default = DEFAULT_RULES
         kwargs: dict[str, Any] = {}
         if "name" in data:
@@ -183,6 +199,10 @@ class RightOfWay:
             if data["following"] not in FOLLOWING:
                 raise RulesError(f"{source}: following must be one of {', '.join(FOLLOWING)}, not {data['following']!r}")
             kwargs["following"] = data["following"]
+        if "hold" in data:
+            if data["hold"] not in HOLD_OPTIONS:
+                raise RulesError(f"{source}: hold must be one of {', '.join(HOLD_OPTIONS)}, not {data['hold']!r}")
+            kwargs["hold"] = data["hold"]
         if "angles" in data:
             angles = data["angles"]
             if not isinstance(angles, Mapping):
@@ -276,6 +296,8 @@ def _check_table(r: RightOfWay) -> None:
         raise RulesError(f"{where}: lookahead must be 1 or 2, not {r.lookahead!r}")
     if r.following not in FOLLOWING:
         raise RulesError(f"{where}: following must be one of {', '.join(FOLLOWING)}, not {r.following!r}")
+    if not isinstance(r.hold, str) or r.hold not in HOLD_OPTIONS:
+        raise RulesError(f"{where}: hold must be one of {', '.join(HOLD_OPTIONS)}, not {r.hold!r}")
 
 
 def _distinct_directions(turns: tuple[int, ...], what: str) -> None:

@@ -114,6 +114,9 @@ def refuses(*, resolver, lattice, n: int, space_size: int | None = None, fuel: i
     if mode == 0 and getattr(rules, "following", "legal") != "legal":
         return (f"rules {rules.name!r} use following = {rules.following!r} (no following, SPEC §5); "
                 "the kernel implements following = 'legal' only")
+    if mode == 0 and getattr(rules, "hold", "never") != "never":
+        return (f"rules {rules.name!r} use hold = {rules.hold!r} (holds, SPEC §11); "
+                "the kernel implements hold = 'never' only")
     return beyond_types(lattice=lattice, n=n, fuel=fuel)
 
 

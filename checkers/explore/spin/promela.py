@@ -34,7 +34,11 @@ from models.navigation import initial_table, nav_table
 from models.traffic import Configuration, ConfigurationSpace
 from resolvers.rules import FOLLOW_GIVE_WAY, STAND_ON, RightOfWay
 
-__all__ = ["LIVELOCK_MACRO", "NONE", "PER_CONFIGURATION_MACRO", "REPORT_MACRO", "PromelaModel", "promela_model"]
+#: Why the Promela model refuses a rule table with holds (SPEC §11): not encoded yet.
+HOLD_REFUSAL = ("the Promela model encodes hold = 'never' only, not {hold!r} "
+                "(holds, SPEC §11: the kernel, explicit or simulate engines check them)")
+
+__all__ = ["HOLD_REFUSAL", "LIVELOCK_MACRO", "NONE", "PER_CONFIGURATION_MACRO", "REPORT_MACRO", "PromelaModel", "promela_model"]
 
 #: The "no vertex" byte (off the lattice, or landed); Promela bytes are 0..255.
 NONE = 255
@@ -103,6 +107,8 @@ def promela_model(
     """
     if rules.lookahead != 1:
         raise OptionError("the Promela model encodes lookahead = 1 only; rules with lookahead = 2 are not supported")
+    if rules.hold != "never":
+        raise OptionError(HOLD_REFUSAL.format(hold=rules.hold))
     if lattice.size >= NONE:
         raise OptionError(f"the Promela model holds a vertex in a byte: at most {NONE - 1} vertices, not {lattice.size}")
     if not 1 <= fuel < NONE:
