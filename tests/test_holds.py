@@ -125,19 +125,27 @@ def test_the_n2_reference_figures_of_spec_11(rules, counts, inefficiency):
     assert checked == 1050 and got == counts and round(ineff, 4) == inefficiency
 
 
-def test_check_safety_flies_holds_on_an_engine_that_has_them(tmp_path, capsys):
+@pytest.mark.parametrize("engine", ["explicit", "simulate", "kernel", "auto"])
+def test_check_safety_flies_holds_on_the_engines_that_have_them(tmp_path, capsys, engine):
     import json
 
     from checkers.cli.check_safety import main
 
-    rules = tmp_path / "gw.toml"
-    rules.write_text('hold = "give_way"\n')
-    assert main(["--n", "2", "--rules", str(rules), "--json", "--no-progress", "--engine", "explicit"]) == 0
+    if engine == "kernel":
+        pytest.importorskip("numba")
+    argv = ["--n", "2", "--rules", str(_rules_file(tmp_path, "give_way")), "--json", "--no-progress", "--engine", engine]
+    assert main(argv) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["outcomes"]["safe"] == 1050 and round(doc["inefficiency"], 4) == 1.0661
 
 
-def test_engines_without_holds_refuse_them_with_the_reason():
+def _rules_file(tmp_path, hold: str):
+    path = tmp_path / f"hold-{hold}.toml"
+    path.write_text(f'hold = "{hold}"\n')
+    return path
+
+
+def test_engines_without_holds_refuse_them_with_the_reason(tmp_path, capsys):
     from checkers.explore.spin.promela import promela_model
     from models.errors import OptionError
     from proofs.encoding import require_encodable
@@ -146,6 +154,12 @@ def test_engines_without_holds_refuse_them_with_the_reason():
         require_encodable(GIVE_WAY)
     with pytest.raises(OptionError, match="Promela model encodes hold = 'never' only, not 'fallback'"):
         promela_model(lattice=HEX2, n=2, rules=FALLBACK, fuel=20)
-    # The vectorised explorer step declines holds: the explorer takes its generic path.
+    # The vectorised explorer step declines holds: the explorer takes its generic path, and the
+    # summary engine (the vectorised explorer alone) refuses them with the reason.
+    from checkers.cli.check_safety import main
+
+    assert main(["--n", "2", "--rules", str(_rules_file(tmp_path, "give_way")), "--engine", "summary"]) == 2
+    err = capsys.readouterr().err
+    assert "vectorised step does not encode holds (hold = 'give_way'" in err and len(err.strip().splitlines()) == 1
     assert ImplicitResolver(rules=GIVE_WAY).batch(HEX2) is None
     assert ImplicitResolver(rules=FALLBACK).batch(HEX2) is None

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from checkers.explore.kernel._compiled import _decide, _decide_collaborative, _unrank
+from checkers.explore.kernel._compiled import HOLD, _decide, _decide_collaborative, _unrank
 
 #: Absorbing children of a branch (a state of the chain is an index >= 0).
 LOS, SAFE, FUEL = -1, -2, -3
@@ -131,11 +131,12 @@ def explore_graph(n, orig, dest, mode, prio, by_rank, V, nbrs, nav, init, gw, tu
         # next key, and each pair's conflicting (stay/fly, stay/fly) combinations, once.
         for b in range(m):
             k = airk[b]
-            u = nbrs[pos[k] * 6 + mv[k]]
+            held = mv[k] == HOLD  # a hold (SPEC §11) is flown as a delay: it stays, heading kept
+            u = pos[k] if held else nbrs[pos[k] * 6 + mv[k]]
             arr[k] = u
             sh = np.int64(bits * k)
             stay[b] = np.int64(pos[k] * 6 + head[k] + 1) << sh
-            fly[b] = np.int64(0) if u == dest[k] else np.int64(u * 6 + mv[k] + 1) << sh
+            fly[b] = stay[b] if held else np.int64(0) if u == dest[k] else np.int64(u * 6 + mv[k] + 1) << sh
         npairs = 0
         for bi in range(m):
             i = airk[bi]

@@ -24,6 +24,8 @@ from checkers.probability.chain import FUEL, LOS, SAFE_END, Chain
 __all__ = ["prism_model", "HEADINGS"]
 
 HEADINGS = ("E", "NE", "NW", "W", "SW", "SE")
+#: A decided move's name: a heading, or ``hold`` (SPEC §11, move 6).
+MOVES = (*HEADINGS, "hold")
 _END = {LOS: 1, SAFE_END: 2, FUEL: 3}
 
 
@@ -125,7 +127,7 @@ def prism_model(chain: Chain, p: Fraction | None, *, lattice: Lattice, index: in
         air = chain.airborne(s)
         m = len(air)
         decided = "; ".join(f"a{k} at {where(int(chain.positions[s, k]))} heading {HEADINGS[int(chain.headings[s, k])]} "
-                            f"decides {HEADINGS[int(chain.moves[s, k])]}" for k in air)
+                            f"decides {MOVES[int(chain.moves[s, k])]}" for k in air)
         out.append(f"  // state {s}, t={int(chain.t[s])}: {decided}")
         targets: dict[int, Counter] = defaultdict(Counter)
         late: dict[int, list] = defaultdict(list)

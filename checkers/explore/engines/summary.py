@@ -37,6 +37,10 @@ class SummaryEngine(Engine):
             return "runs in this process: no {store} or {scheduler}"
         if request.workers is not None:
             return "runs in this process: no {workers}"
+        hold = getattr(getattr(request.resolver, "rules", None), "hold", "never")
+        if hold != "never":
+            return (f"the vectorised step does not encode holds (hold = {hold!r}, SPEC §11): "
+                    "the kernel and the explicit explorer fly them")
         if fast_batch(request.lattice, request.resolver, request.n) is None:
             return f"no vectorised step for the {request.resolver_name} resolver on this lattice and N"
         return None

@@ -102,8 +102,8 @@ def unavailable() -> str | None:
 def refuses(*, resolver, lattice, n: int, space_size: int | None = None, fuel: int | None = None) -> str | None:
     """Why the kernel cannot run ``resolver`` on ``lattice`` with ``n`` aircraft, else ``None``.
 
-    The kernel implements the implicit resolver of SPEC §5 (``lookahead`` 1 and 2) and the
-    collaborative rounds; it reads any rule table, and any lattice, N and fuel within its
+    The kernel implements the implicit resolver of SPEC §5 (``lookahead`` 1 and 2, every
+    ``hold`` option of §11) and the collaborative rounds; it reads any rule table, and any lattice, N and fuel within its
     data types (:func:`beyond_types`), in spaces of any size (``space_size`` is not a bound).
     """
     mode = _mode(resolver)
@@ -114,9 +114,6 @@ def refuses(*, resolver, lattice, n: int, space_size: int | None = None, fuel: i
     if mode == 0 and getattr(rules, "following", "legal") != "legal":
         return (f"rules {rules.name!r} use following = {rules.following!r} (no following, SPEC §5); "
                 "the kernel implements following = 'legal' only")
-    if mode == 0 and getattr(rules, "hold", "never") != "never":
-        return (f"rules {rules.name!r} use hold = {rules.hold!r} (holds, SPEC §11); "
-                "the kernel implements hold = 'never' only")
     return beyond_types(lattice=lattice, n=n, fuel=fuel)
 
 

@@ -23,6 +23,10 @@ from numba import njit
 from checkers.explore.kernel._margins import pair_sq, step_closest
 
 SAFE, LOSS, LIVELOCK, LATE, OVERFLOW = 0, 1, 2, 3, 4
+#: The hold move (:data:`models.state.HOLD`, SPEC §11): the aircraft stays on its vertex and
+#: keeps its heading.  As a ``turn`` of the tables, m1 is a hold; as ``fb == [HOLD]``, an
+#: aircraft with no free re-choice holds (neither keeping m1 nor taking a fallback).
+HOLD = 6
 #: ``los`` row layout: t, i, j, kind (0 vertex, 1 edge, 2 distance), a, b, c, d (vertex: a; edge:
 #: i's and j's start; distance: the segments a → b of i and c → d of j)
 LOS_FIELDS = 8
@@ -135,7 +139,7 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
     for k in range(n):
         if air[k]:
             if give[k]:
-                m1t[k] = nbrs[_ix(pos[k] * 6 + (nom[k] + turn) % 6)]
+                m1t[k] = pos[k] if turn == HOLD else nbrs[_ix(pos[k] * 6 + (nom[k] + turn) % 6)]
             else:
                 m1t[k] = tgt[k]
         else:
@@ -144,7 +148,7 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
         if not give[i]:
             continue
         a = nom[i]
-        mv[i] = (a + turn) % 6
+        mv[i] = HOLD if turn == HOLD else (a + turn) % 6
         pi = pos[i]
         u = m1t[i]
         if u != -1:
@@ -178,7 +182,9 @@ def _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom
                 mv[i] = d
                 found = True
                 break
-        if not found and m1t[i] == -1:
+        if not found and fb[0] == HOLD:
+            mv[i] = HOLD
+        elif not found and m1t[i] == -1:
             for s in fb:
                 d = (a + s) % 6
                 if nbrs[_ix(pi * 6 + d)] != -1:
@@ -341,7 +347,7 @@ def _fly_rows_core(
             hit = False
             for k in range(n):
                 if air[k]:
-                    u = nbrs[_ix(pos[k] * 6 + mv[k])]
+                    u = pos[k] if mv[k] == HOLD else nbrs[_ix(pos[k] * 6 + mv[k])]
                     arr[k] = u
                     if thead[_ix(u)] != -1:
                         hit = True
@@ -416,7 +422,8 @@ def _fly_rows_core(
                         landed = True
                     else:
                         pos[k] = arr[k]
-                        head[k] = mv[k]
+                        if mv[k] != HOLD:  # a hold keeps the heading (SPEC §11)
+                            head[k] = mv[k]
             if nair == 0:
                 break
             if landed:
@@ -580,7 +587,7 @@ def _fly_level(P, H, lv, t0, mask, nc, fuel, n, dest, prio, by_rank, V, nbrs, na
         for k in range(n):
             if air[k]:
                 late[k] = 1 if (t == t0 and mask[k]) else 0
-                arr[k] = pos[k] if late[k] else nbrs[_ix(pos[k] * 6 + mv[k])]
+                arr[k] = pos[k] if late[k] or mv[k] == HOLD else nbrs[_ix(pos[k] * 6 + mv[k])]
         t += 1
         # Separation (SPEC §3): the same vertex, or a swap; a delayed aircraft swaps with nobody
         # since its arrival is its position.
@@ -597,7 +604,7 @@ def _fly_level(P, H, lv, t0, mask, nc, fuel, n, dest, prio, by_rank, V, nbrs, na
                     nair -= 1
                     pos[k] = -1
                 else:
-                    if not late[k]:
+                    if not late[k] and mv[k] != HOLD:  # delayed or holding: the heading is kept
                         head[k] = mv[k]
                     pos[k] = arr[k]
             P[lv, t, k] = pos[k] if air[k] else -1

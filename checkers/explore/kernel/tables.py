@@ -18,6 +18,7 @@ import numpy as np
 
 from models.lattice import Lattice
 from models.navigation import initial_table, nav_table
+from models.state import HOLD
 from models.traffic import ConfigurationSpace
 from resolvers.rules import RightOfWay
 
@@ -43,9 +44,9 @@ class KernelTables:
     nav: np.ndarray  # ((V*6)*V,) int8: nav[(p*6+h)*V+dest]
     init: np.ndarray  # (V*V,) int8
     gw: np.ndarray  # (6, 6, 6) uint8: [a_i, a_j, h_i] -> ownship i gives way
-    turn: int  # give-way turn, 0..5 (60° steps, CCW)
+    turn: int  # give-way turn, 0..5 (60° steps, CCW); HOLD (6): m1 is a hold (hold = "give_way", SPEC §11)
     rech: np.ndarray  # re-choice turns, 0..5
-    fb: np.ndarray  # fallback turns, 0..5
+    fb: np.ndarray  # fallback turns, 0..5; [HOLD]: no free re-choice holds (hold = "fallback" or "give_way")
     ways: np.ndarray  # (n+1, G+1) int64 completion counts
     gstart: np.ndarray  # (G,) first plan index of each origin group
     glen: np.ndarray  # (G,) plans per group
@@ -145,9 +146,12 @@ def build_tables(
         nav=np.asarray(nav_table(lattice), dtype=np.int8),
         init=np.asarray(initial_table(lattice), dtype=np.int8),
         gw=gw,
-        turn=rules.give_way_turn % 6,
+        # Holds (SPEC §11) ride on the manoeuvre fields, so every compiled caller's signature
+        # stays as it was: a give-way "turn" of HOLD is a hold as m1, a fallback of [HOLD] the
+        # hold that replaces "keep m1" and the fallback list.
+        turn=HOLD if rules.hold == "give_way" else rules.give_way_turn % 6,
         rech=np.asarray([s % 6 for s in rules.rechoice], dtype=np.int64),
-        fb=np.asarray([s % 6 for s in rules.fallback], dtype=np.int64),
+        fb=np.asarray([HOLD] if rules.hold != "never" else [s % 6 for s in rules.fallback], dtype=np.int64),
         ways=ways,
         gstart=gstart,
         glen=glen,
