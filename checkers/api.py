@@ -160,12 +160,17 @@ class SafetyOptions:
     indifference: float | None = None
     relative_error: float | None = None
     max_samples: int | None = None
+    #: SPEC §11: holds for the collaborative resolvers (a hold is every aircraft's last option)
+    #: and the strategic MIP (waiting arcs); the implicit rules take the rules file's ``hold`` key.
+    holds: bool = False
 
 
 #: Defaults of the options that are refused where they would be ignored (``None`` = not given).
 DEFAULTS = {"max_traces": 5, "seed": 0, "solver": "cbc", "time_limit": 60.0}
 SOLVERS = ("cbc", "highs")
 SMT_SEARCHES = ("configurations", "symbolic")
+#: The resolvers that take ``holds`` (SPEC §11).
+HOLDS_RESOLVERS = ("collaborative", "collaborative-greedy", "strategic")
 
 
 def _whole(value: Any, name: str, minimum: int, spelling) -> None:
@@ -174,7 +179,7 @@ def _whole(value: Any, name: str, minimum: int, spelling) -> None:
 
 
 #: Options that are flags: ``True`` or ``False`` (``"yes"`` is refused, never read as true).
-FLAGS = ("all_priorities", "oracle", "progress", "margins")
+FLAGS = ("all_priorities", "oracle", "progress", "margins", "holds")
 
 
 def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None = None) -> SafetyOptions:
@@ -217,6 +222,10 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
         for name in ("solver", "time_limit"):
             if getattr(o, name) is not None:
                 raise OptionError(spell(f"{{{name}}} is for the strategic resolver and {{oracle}} only", spelling))
+    if o.holds and o.resolver not in HOLDS_RESOLVERS:
+        raise OptionError(spell(f"{{holds}} is for the {', '.join(HOLDS_RESOLVERS)} resolvers, not {o.resolver!r}"
+                                + (" (the implicit rules hold by the rules file's key hold = \"fallback\" or "
+                                   "\"give_way\", SPEC §11)" if o.resolver == "implicit" else ""), spelling))
     if o.min_distance is not None:
         from models.geometry import parse_min_distance
 
@@ -297,6 +306,8 @@ def _resolver(o: SafetyOptions):
         raise OptionError(f"rules must be a rules file or a RightOfWay, not {type(o.rules).__name__}")
     if o.resolver == "strategic":  # the planner must know the fuel it plans within
         options.update(fuel=o.fuel, solver=o.solver, time_limit=o.time_limit)
+    if o.holds:
+        options["holds"] = True
     return make_resolver(o.resolver, **options)
 
 
@@ -571,12 +582,12 @@ def _plain_record(result, conf, lattice, los_json, *, margins: bool = False) -> 
 def _optima(o: SafetyOptions, space, indices):
     """The oracle records of ``indices``, in order, on as many local processes as the campaign would use."""
     from checkers.campaigns.executors import INLINE_BELOW, local_cores
-    from checkers.campaigns.oracle import oracle_stream
+    from checkers.campaigns.oracle import may_hold, oracle_stream
 
     k = local_cores() if o.workers is None else o.workers
     workers = 1 if o.scheduler is None and (k <= 1 or len(indices) < INLINE_BELOW) else k
     return oracle_stream(space, indices, fuel=o.fuel, solver=o.solver, time_limit=o.time_limit,
-                         workers=max(1, workers))
+                         workers=max(1, workers), holds=may_hold(_resolver(o)))
 
 
 # -- check_safety ---------------------------------------------------------------------------

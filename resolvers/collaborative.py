@@ -9,6 +9,9 @@ resources (the vertex reached and the edge flown) in the agreed priority order.
   concede to its next free option (chronological backtracking).  Because the claims are
   tried in rank order, depth first, the first complete allocation found *is* the
   lexicographic minimum of the rank vector taken in priority order.
+* ``holds`` (SPEC §11, either resolver): a hold is every aircraft's last option; its
+  resources are its own vertex and no edge, so it collides with a claim entering that
+  vertex (:func:`pair_conflict` with the vertex as the target) and with nothing else.
 * ``collaborative-greedy``: the same round without backtracking — plain serial
   allocation, an aircraft with no free option keeping its first option.  It is also
   the fallback of ``collaborative`` when no conflict-free joint move exists; the
@@ -27,7 +30,7 @@ from dataclasses import dataclass
 from models.dynamics import Policy, pair_conflict
 from models.lattice import NO_VERTEX, Lattice
 from models.navigation import nav_table, turn_key
-from models.state import Moves, Scenario, State
+from models.state import HOLD, Moves, Scenario, State
 
 from .base import Resolver
 
@@ -164,7 +167,7 @@ def _backtracking(
 
 
 def collaborative_decision(
-    scenario: Scenario, state: State, *, backtracking: bool = True, log: list | None = None
+    scenario: Scenario, state: State, *, backtracking: bool = True, log: list | None = None, holds: bool = False
 ) -> CollaborativeDecision:
     """One negotiation round (SPEC §6) for every airborne aircraft.
 
@@ -182,6 +185,9 @@ def collaborative_decision(
         those below it found no free option), ``no_free_option``, ``fallback`` (the round
         starts serial allocation) and ``keeps_first`` (serial: nothing free, the first
         option kept).  Recording never changes the moves.
+    holds
+        SPEC §11: every aircraft's last option is a hold (:data:`~models.state.HOLD`, to its
+        own vertex).
     """
     lat = scenario.lattice
     nav = nav_table(lat)
@@ -191,6 +197,8 @@ def collaborative_decision(
     n = len(pos)
     air = [k for k in range(n) if pos[k] is not None]
     opts = {k: ranked_options(lat, pos[k], nav[(pos[k] * 6 + state.headings[k]) * V + dests[k]], dests[k]) for k in air}
+    if holds:  # the last option: stay (resources: the own vertex, no edge)
+        opts = {k: (*o, (HOLD, pos[k])) for k, o in opts.items()}
     order = sorted(air, key=lambda k: scenario.priorities[k])
     fallback = False
     ranks: dict[int, int] | None = None
@@ -217,7 +225,7 @@ def collaborative_decision(
     )
 
 
-def collaborative_record(scenario: Scenario, state: State, *, backtracking: bool = True) -> dict:
+def collaborative_record(scenario: Scenario, state: State, *, backtracking: bool = True, holds: bool = False) -> dict:
     """The round of one step in trace form: ``{"round": {...}, "aircraft": [...]}``.
 
     ``round`` holds the claim order, every event of the negotiation (coordinates for
@@ -227,7 +235,7 @@ def collaborative_record(scenario: Scenario, state: State, *, backtracking: bool
     """
     lat = scenario.lattice
     log: list = []
-    dec = collaborative_decision(scenario, state, backtracking=backtracking, log=log)
+    dec = collaborative_decision(scenario, state, backtracking=backtracking, log=log, holds=holds)
 
     def xy(v: int) -> list[int]:
         return list(lat.coords[v])
@@ -261,6 +269,7 @@ def collaborative_record(scenario: Scenario, state: State, *, backtracking: bool
         "round": {
             "kind": "collaborative",
             "backtracking": backtracking,
+            **({"holds": True} if holds else {}),
             "order": order,
             "events": events,
             **({"truncated": len(log)} if len(log) > MAX_EVENTS else {}),
@@ -281,17 +290,25 @@ class CollaborativeResolver(Resolver):
     #: order, so the explorer may share states across configurations (models.system).
     canonical_states = True
 
+    def __init__(self, *, holds: bool = False) -> None:
+        #: SPEC §11: a hold is every aircraft's last option (``--holds``).
+        self.holds = holds
+
+    def options(self) -> dict:
+        """The constructor options a trace records (none unless holds)."""
+        return {"holds": True} if self.holds else {}
+
     def decide(self, scenario: Scenario, state: State) -> Moves:
-        return collaborative_decision(scenario, state, backtracking=self.backtracking).moves
+        return collaborative_decision(scenario, state, backtracking=self.backtracking, holds=self.holds).moves
 
     def policy(self, scenario: Scenario) -> Policy:
-        backtracking = self.backtracking
-        return lambda state: collaborative_decision(scenario, state, backtracking=backtracking).moves
+        backtracking, holds = self.backtracking, self.holds
+        return lambda state: collaborative_decision(scenario, state, backtracking=backtracking, holds=holds).moves
 
     def decision_recorder(self, scenario: Scenario):
         """``state -> record`` in trace form (:func:`collaborative_record`)."""
-        backtracking = self.backtracking
-        return lambda state: collaborative_record(scenario, state, backtracking=backtracking)
+        backtracking, holds = self.backtracking, self.holds
+        return lambda state: collaborative_record(scenario, state, backtracking=backtracking, holds=holds)
 
 
 class CollaborativeGreedyResolver(CollaborativeResolver):

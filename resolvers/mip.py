@@ -4,9 +4,11 @@ Binary ``x[i,v,t]``: aircraft ``i`` at vertex ``v`` at time ``t``; binary ``y[i,
 it flies ``u → w`` during ``t → t+1``.  Constraints:
 
 * ``x[i, origin_i, 0] = 1`` (the only variable of ``i`` at ``t = 0``);
-* every vertex but the destination sends on exactly what it holds (no holds):
+* every vertex but the destination sends on exactly what it holds:
   ``Σ_w y[i,v,w,t] = x[i,v,t]``; nothing leaves the destination (landing removes the
-  aircraft, so it also never passes through it);
+  aircraft, so it also never passes through it).  With ``holds`` (SPEC §11) the ``w`` include
+  ``v`` itself: a *waiting arc* ``y[i,v,v,t]`` keeps the aircraft on ``v`` for a step, at the
+  cost of that time unit; it uses the vertex at ``t + 1`` and no edge;
 * ``x[i,w,t+1] = Σ_v y[i,v,w,t]`` (flow conservation);
 * at most one aircraft per vertex per time (landing ones included) and per undirected
   edge per step (with the vertex constraint this forbids exactly the swaps: two aircraft
@@ -139,8 +141,12 @@ def solve_mip(
     solver: str = "cbc",
     time_limit: float | None = None,
     at_most: int | None = None,
+    holds: bool = False,
 ) -> MipResult:
     """Solve the time-expanded MIP with per-aircraft horizons ``horizons[i]``.
+
+    ``holds`` adds the waiting arcs of SPEC §11 (module docstring): the optimum is then the
+    oracle of resolvers that hold, never above the optimum without them.
 
     ``at_most`` adds ``Σ landing times ≤ at_most``: with ``at_most = U − 1`` for a known
     plan of total ``U``, "infeasible" proves that plan optimal, which the solver usually
@@ -180,6 +186,10 @@ def solve_mip(
                     outgoing.setdefault((v, t), []).append(var)
                     incoming.setdefault((w, t + 1), []).append(var)
                     on_edge.setdefault((min(v, w), max(v, w), t), []).append(var)
+            if holds and (v, t + 1) in x:  # a waiting arc: the vertex at t + 1, no edge
+                var = y[v, v, t] = _binary(prob, f"y_{i}_{v}_{v}_{t}")
+                outgoing.setdefault((v, t), []).append(var)
+                incoming.setdefault((v, t + 1), []).append(var)
         count += len(x) + len(y)
         if (o, 0) not in x:  # the origin cannot reach the destination by the horizon
             return MipResult(INFEASIBLE, None, None, time.perf_counter() - start, count)

@@ -5,7 +5,8 @@ landing time (the last vertex is its destination, visited nowhere before).  It i
 strategic resolver's answer and the object the MIP, the shortest-path shortcut and the
 prioritised planner all produce, so they can be checked against one another.
 
-The dynamics are those of :mod:`models.dynamics`: one edge per step, no holds, landing
+The dynamics are those of :mod:`models.dynamics`: one edge per step — or, for plans made
+with holds (SPEC §11), a step on the same vertex, flown as :data:`~models.state.HOLD` —, landing
 on first arrival removes the aircraft, separation by :func:`models.dynamics.pair_conflict`
 (same vertex — a landing aircraft counts — or a swap).
 
@@ -22,7 +23,7 @@ from typing import Iterator, Sequence
 
 from models.dynamics import pair_conflict
 from models.lattice import NO_VERTEX, Lattice
-from models.state import Moves, State
+from models.state import HOLD, Moves, State
 from models.traffic import Configuration
 
 __all__ = [
@@ -83,8 +84,10 @@ def plan_conflict(plan: Plan) -> tuple[int, int, int, str] | None:
     return None
 
 
-def plan_is_valid(lattice: Lattice, configuration: Configuration, plan: Plan, *, fuel: int | None = None) -> bool:
-    """Whether ``plan`` flies ``configuration`` by the rules: edges, first-arrival landing, separation, fuel."""
+def plan_is_valid(lattice: Lattice, configuration: Configuration, plan: Plan, *, fuel: int | None = None,
+                  holds: bool = False) -> bool:
+    """Whether ``plan`` flies ``configuration`` by the rules: edges (and, with ``holds``, steps
+    on the same vertex), first-arrival landing, separation, fuel."""
     if len(plan.paths) != configuration.n:
         return False
     for path, fp in zip(plan.paths, configuration.plans):
@@ -92,7 +95,7 @@ def plan_is_valid(lattice: Lattice, configuration: Configuration, plan: Plan, *,
             return False
         if fuel is not None and len(path) - 1 > fuel:
             return False
-        if any(v not in _neighbours(lattice, u) for u, v in zip(path, path[1:])):
+        if any(v not in _neighbours(lattice, u) and not (holds and u == v) for u, v in zip(path, path[1:])):
             return False
     return plan_conflict(plan) is None
 
@@ -249,6 +252,11 @@ def _airborne_at(path: Sequence[int], t: int) -> int | None:
     return path[t] if t < len(path) - 1 else None
 
 
+def _move(lattice: Lattice, v: int, w: int) -> int:
+    """The move from ``v`` to ``w``: a direction, or :data:`HOLD` for a waiting step (SPEC §11)."""
+    return HOLD if v == w else lattice.direction(v, w)
+
+
 def plan_moves(lattice: Lattice, plan: Plan) -> dict[tuple[int | None, ...], Moves]:
     """The plan as a policy table: airborne positions at each ``t`` → everyone's move.
 
@@ -259,7 +267,7 @@ def plan_moves(lattice: Lattice, plan: Plan) -> dict[tuple[int | None, ...], Mov
     for t in range(max(len(p) for p in plan.paths) - 1):
         positions = tuple(_airborne_at(p, t) for p in plan.paths)
         table[positions] = tuple(
-            None if v is None else lattice.direction(v, path[t + 1]) for v, path in zip(positions, plan.paths)
+            None if v is None else _move(lattice, v, path[t + 1]) for v, path in zip(positions, plan.paths)
         )
     return table
 
@@ -282,7 +290,7 @@ def plan_following_moves(lattice: Lattice, plan: Plan):
             if v is None or c + 1 >= len(path) or path[c] != v:
                 out.append(None)
             else:
-                out.append(lattice.direction(v, path[c + 1]))
+                out.append(_move(lattice, v, path[c + 1]))
         return tuple(out)
 
     return moves

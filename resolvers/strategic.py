@@ -140,6 +140,7 @@ def strategic_optimum(
     time_limit: float | None = 60.0,
     shortcuts: bool = True,
     order: tuple[int, ...] | None = None,
+    holds: bool = False,
 ) -> Optimum:
     """The minimum sum of landing times of a conflict-free plan within ``fuel`` (SPEC §7).
 
@@ -152,6 +153,9 @@ def strategic_optimum(
     order
         The aircraft order tried first by the prioritised planner (default canonical);
         it only changes which of several optimal plans is returned, never the optimum.
+    holds
+        SPEC §11: the MIP has waiting arcs.  The shortcuts stay exact (``Σ dist`` is still a
+        lower bound, a plan without holds still an upper bound).
 
     Complexity: at most 10⁴ shortest-path trials and :data:`MAX_ORDERS` space-time
     searches of :math:`O(N·V·F)`, then at most one MIP.
@@ -171,7 +175,8 @@ def strategic_optimum(
         if upper_plan is not None and upper_plan.total == lower:
             return Optimum(OPTIMAL, upper_plan.total, upper_plan, "bound", lower)
     if upper_plan is None:
-        mip = solve_mip(lattice, configuration, horizons=[fuel] * configuration.n, solver=solver, time_limit=time_limit)
+        mip = solve_mip(lattice, configuration, horizons=[fuel] * configuration.n, solver=solver, time_limit=time_limit,
+                        holds=holds)
         if mip.status == INFEASIBLE:
             return Optimum(INFEASIBLE, None, None, "mip", lower, mip.seconds, mip.variables)
     else:
@@ -179,7 +184,8 @@ def strategic_optimum(
         better = upper_plan.total - 1
         horizons = _horizons(lattice, configuration, cap=fuel, upper=better)
         mip = solve_mip(
-            lattice, configuration, horizons=horizons, solver=solver, time_limit=time_limit, at_most=better
+            lattice, configuration, horizons=horizons, solver=solver, time_limit=time_limit, at_most=better,
+            holds=holds,
         )
         if mip.status == INFEASIBLE:
             return Optimum(OPTIMAL, upper_plan.total, upper_plan, "mip", upper_plan.total, mip.seconds, mip.variables)
@@ -200,11 +206,15 @@ class StrategicResolver(Resolver):
         ``cbc`` (bundled with pulp) or ``highs`` (highspy).
     time_limit
         Seconds per MIP solve; ``None`` for no limit.
+    holds
+        SPEC §11: the MIP may keep an aircraft on a vertex for a step (waiting arcs), so its
+        optimum is the oracle of resolvers that hold (``--holds``).
     """
 
     name = "strategic"
 
-    def __init__(self, *, fuel: int = 20, solver: str = "cbc", time_limit: float | None = 60.0) -> None:
+    def __init__(self, *, fuel: int = 20, solver: str = "cbc", time_limit: float | None = 60.0,
+                 holds: bool = False) -> None:
         import math
 
         from models.errors import ResolverError
@@ -219,25 +229,29 @@ class StrategicResolver(Resolver):
             raise ResolverError(f"resolver 'strategic': option 'time_limit' must be a finite number > 0 or null, not {time_limit!r}")
         make_solver(solver, time_limit=time_limit)  # fail now, with one line, on a bad name
         self.fuel = fuel
+        self.holds = holds
         self.solver = solver
         self.time_limit = time_limit
 
     def options(self) -> dict:
         # The plan depends on the fuel it is made within, so a trace must carry it.
-        return {"fuel": self.fuel, "solver": self.solver, "time_limit": self.time_limit}
+        return {"fuel": self.fuel, "solver": self.solver, "time_limit": self.time_limit,
+                **({"holds": True} if self.holds else {})}
 
     def plan_for(self, scenario: Scenario) -> tuple[Optimum, Plan | None]:
         """The optimum of ``scenario`` and the plan flown (see the module docstring)."""
         lat, conf = scenario.lattice, scenario.configuration
         order = tuple(sorted(range(scenario.n), key=lambda k: scenario.priorities[k]))
-        opt = strategic_optimum(lat, conf, fuel=self.fuel, solver=self.solver, time_limit=self.time_limit, order=order)
+        opt = strategic_optimum(lat, conf, fuel=self.fuel, solver=self.solver, time_limit=self.time_limit, order=order,
+                                holds=self.holds)
         plan = opt.plan
         if plan is None:
             late = LATE_FACTOR * self.fuel
             plan = best_prioritised_plan(lat, conf, first=order, horizon=late)
             if plan is not None:
                 horizons = _horizons(lat, conf, cap=late, upper=plan.total)
-                mip = solve_mip(lat, conf, horizons=horizons, solver=self.solver, time_limit=self.time_limit)
+                mip = solve_mip(lat, conf, horizons=horizons, solver=self.solver, time_limit=self.time_limit,
+                                holds=self.holds)
                 if mip.plan is not None and mip.plan.total < plan.total:
                     plan = mip.plan
         return opt, None if plan is None else without_cycles(plan)

@@ -30,7 +30,7 @@ from resolvers.strategic import INFEASIBLE, OPTIMAL, UNKNOWN, strategic_optimum
 
 from checkers.results import ConfigResult
 
-__all__ = ["OracleRecord", "oracle_of", "oracle_stream", "gap_fields", "OracleTally"]
+__all__ = ["OracleRecord", "oracle_of", "may_hold", "oracle_stream", "gap_fields", "OracleTally"]
 
 
 @dataclass(frozen=True)
@@ -51,12 +51,23 @@ class OracleRecord:
     mip_seconds: float
 
 
+def may_hold(resolver) -> bool:
+    """Whether ``resolver`` may decide holds (SPEC §11): then its oracle is the MIP with waiting arcs.
+
+    The optimum with holds is never above the one without, so it bounds both; it is used only
+    where holds can occur, so that the oracle of the paper's resolvers is unchanged.
+    """
+    rules = getattr(resolver, "rules", None)
+    return bool(getattr(resolver, "holds", False)) or getattr(rules, "hold", "never") != "never"
+
+
 def oracle_of(
-    lattice: Lattice, configuration: Configuration, *, fuel: int, solver: str = "cbc", time_limit: float | None = 60.0
+    lattice: Lattice, configuration: Configuration, *, fuel: int, solver: str = "cbc", time_limit: float | None = 60.0,
+    holds: bool = False,
 ) -> OracleRecord:
-    """The oracle record of one configuration (one :func:`strategic_optimum`)."""
+    """The oracle record of one configuration (one :func:`strategic_optimum`; ``holds``: with waiting arcs)."""
     start = time.perf_counter()
-    opt = strategic_optimum(lattice, configuration, fuel=fuel, solver=solver, time_limit=time_limit)
+    opt = strategic_optimum(lattice, configuration, fuel=fuel, solver=solver, time_limit=time_limit, holds=holds)
     return OracleRecord(
         index=configuration.index,
         optimal_sum=opt.total if opt.status == OPTIMAL else None,
@@ -94,6 +105,7 @@ def oracle_stream(
     time_limit: float | None = 60.0,
     workers: int = 1,
     chunk_size: int = 64,
+    holds: bool = False,
 ) -> Iterator[OracleRecord]:
     """Oracle records of the configurations ``indices`` of ``space``, in that order.
 
@@ -101,7 +113,7 @@ def oracle_stream(
     ``chunk_size`` indices: the shortcuts take milliseconds, so finer tasks would cost
     more in messages than they save).
     """
-    options = {"fuel": fuel, "solver": solver, "time_limit": time_limit}
+    options = {"fuel": fuel, "solver": solver, "time_limit": time_limit, "holds": holds}
     lattice = space.lattice
     if workers <= 1 or len(indices) < 2 * chunk_size:
         for i in indices:

@@ -97,6 +97,12 @@ def build_parser() -> Parser:
         help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit)",
     )
     p.add_argument("--rules", metavar="FILE", help="right-of-way rules file (TOML or JSON) for the implicit resolver")
+    p.add_argument(
+        "--holds", action="store_true",
+        help="holds (hover, SPEC §11) for the collaborative resolvers (a hold is every aircraft's last option) and "
+             "the strategic MIP (waiting arcs); the implicit rules hold by their rules file's key hold = "
+             "\"fallback\" or \"give_way\" (default off; with the implicit resolver: exit 2)",
+    )
     p.add_argument("--fuel", type=fuel_value, default=20, metavar="F",
                    help=FUEL_HELP + " (SPEC §3).  The default is meaningless on a lattice whose diameter exceeds it "
                         "(hex:11 and larger): plans longer than the fuel cannot land even alone, and the summary "

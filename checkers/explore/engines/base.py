@@ -360,6 +360,7 @@ OPTION_NAMES = frozenset({
     "records", "store", "scheduler", "workers", "sample", "seed", "engine", "depth", "smt_search", "fuel", "min_len",
     "max_violations", "max_traces", "traces", "results", "oracle", "solver", "time_limit", "resolver", "rules",
     "lattice", "n", "all_priorities", "indices", "progress", "margins", "min_distance", "delays", "noncompliant",
+    "holds",  # SPEC §11
     # statistical model checking (check-safety --smc)
     "smc", "confidence", "epsilon", "max_p_los", "indifference", "relative_error", "max_samples",
     # the proofs' options (prove_step, prove_safety)
