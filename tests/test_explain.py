@@ -217,7 +217,7 @@ def test_decisions_replay_and_a_tampered_decision_is_the_first_difference(tmp_pa
         (lambda d: d["decisions"][0].update(aircraft={}), "decisions[0].aircraft must be a list of 4"),
         (lambda d: d["decisions"][0]["aircraft"].__setitem__(1, 7), "decisions[0].aircraft[1] is not an object"),
         (lambda d: d["decisions"][3]["aircraft"][3].update(move=True), "decisions[3].aircraft[3].move True is not a direction"),
-        (lambda d: d["decisions"][3]["aircraft"][3].update(move=6), "decisions[3].aircraft[3].move 6 is not a direction"),
+        (lambda d: d["decisions"][3]["aircraft"][3].update(move=7), "decisions[3].aircraft[3].move 7 is not a direction"),  # 6 is a hold (SPEC §11)
     ],
 )
 def test_malformed_decisions_are_one_line_errors(tmp_path, capsys, mutate, message):

@@ -16,6 +16,10 @@ Placement (docs/margins.md):
   slowly, up to 72 m/s), created at its vertex at ``t = 0`` heading along its first edge,
   at :data:`ALTITUDE_FT` (500 ft), with one waypoint per vertex it reaches (``ADDWPT``) and
   deleted (``DEL``) when it lands, or when the trace ends (its violation).
+* A hold (SPEC §11) is a hover: the aircraft's speed is set to 0 (``SPD … 0``) when it
+  reaches the vertex it holds on and back to the cruise speed when the hold ends.  BlueSky
+  flies the change with the EC135's acceleration, so the hover is approximate: the aircraft
+  slows down past its vertex and comes back to it (the replay measures the difference).
 * Speed: one edge per step is a ground speed of ``spacing / step_seconds``.  With no wind
   that is the true airspeed; BlueSky's commands take calibrated airspeed in knots, so the
   exported CAS is the TAS converted at the flight altitude in the ISA atmosphere
@@ -103,11 +107,13 @@ def callsign(k: int) -> str:
     return f"AC{k}"
 
 
-def flights_of(lattice: Lattice, steps: Sequence[dict], destinations: Sequence[int]) -> list[Flight]:
+def flights_of(lattice: Lattice, steps: Sequence[dict], destinations: Sequence[int], *,
+               hovers: bool = False) -> list[Flight]:
     """Each aircraft's vertices from a trace's ``steps``; :class:`TraceError` if BlueSky cannot fly them.
 
-    A step that keeps an aircraft on its vertex (a delay) or jumps further than one edge
-    is refused: the scenario flies straight edges at constant speed, with no hover.
+    A step that jumps further than one edge is refused; so is one that keeps an aircraft on
+    its vertex (a delay), unless ``hovers`` (a trace of a resolver that holds, SPEC §11:
+    the stay is a hold, flown as a hover).
     """
     n = len(steps[0]["positions"])
     out = []
@@ -121,10 +127,10 @@ def flights_of(lattice: Lattice, steps: Sequence[dict], destinations: Sequence[i
         if not path:
             raise TraceError(f"aircraft {k} is not airborne at t = 0: BlueSky flies a trace from its start")
         for t, (a, b) in enumerate(zip(path, path[1:])):
-            if a == b:
+            if a == b and not hovers:
                 raise TraceError(f"aircraft {k} stays on {list(lattice.coords[a])} in step {t} → {t + 1} (a delay): "
                                  "the BlueSky scenario flies one edge per step at constant speed, with no hover")
-            if lattice.dist(a, b) != 1:
+            if a != b and lattice.dist(a, b) != 1:
                 raise TraceError(f"aircraft {k} moves from {list(lattice.coords[a])} to {list(lattice.coords[b])} in "
                                  f"step {t} → {t + 1}: not one edge")
         out.append(Flight(k, tuple(path), path[-1] == destinations[k] and len(path) > 1))
@@ -190,6 +196,18 @@ def _stamp(seconds: float) -> str:
     return f"{int(h):02d}:{int(m):02d}:{s:05.2f}"
 
 
+def _hovers(vertices: Sequence[int]) -> list[tuple[int, int]]:
+    """The ``(first step, last step + 1)`` of each run of holds in ``vertices`` (SPEC §11)."""
+    out: list[tuple[int, int]] = []
+    for t, (a, b) in enumerate(zip(vertices, vertices[1:])):
+        if a == b:
+            if out and out[-1][1] == t:
+                out[-1] = (out[-1][0], t + 1)
+            else:
+                out.append((t, t + 1))
+    return out
+
+
 def _heading(lattice: Lattice, a: int, b: int) -> float:
     """BlueSky heading (degrees clockwise from North) of edge ``a → b``."""
     return (90.0 - 60.0 * lattice.direction(a, b)) % 360.0
@@ -213,9 +231,18 @@ def scenario_lines(lattice: Lattice, flights: Sequence[Flight], placement: Place
     for f in flights:
         acid = callsign(f.aircraft)
         lat, lon = _vertex_latlon(lattice, f.vertices[0], placement)
-        heading = _heading(lattice, f.vertices[0], f.vertices[1]) if f.end > 0 else 0.0
-        out.append((0.0, f"CRE {acid} {ACTYPE} {lat:.7f} {lon:.7f} {heading:.1f} {ALTITUDE_FT:.0f} {cas_kt:.3f}"))
-        for v in f.vertices[1:]:
+        moving = [v for v in f.vertices[1:] if v != f.vertices[0]]
+        heading = _heading(lattice, f.vertices[0], moving[0]) if moving else 0.0
+        hovers = _hovers(f.vertices)
+        start = 0.0 if hovers and hovers[0][0] == 0 else cas_kt  # a hold at t = 0 starts still
+        out.append((0.0, f"CRE {acid} {ACTYPE} {lat:.7f} {lon:.7f} {heading:.1f} {ALTITUDE_FT:.0f} {start:.3f}"))
+        for t1, t2 in hovers:  # SPEC §11: a hold is a hover on the vertex
+            if t1 > 0:
+                out.append((t1 * placement.step_seconds, f"SPD {acid} 0"))
+            out.append((t2 * placement.step_seconds, f"SPD {acid} {cas_kt:.3f}"))
+        for prev, v in zip(f.vertices, f.vertices[1:]):
+            if v == prev:
+                continue  # the hovered vertex is already a waypoint
             lat, lon = _vertex_latlon(lattice, v, placement)
             out.append((0.0, f"ADDWPT {acid} {lat:.7f} {lon:.7f} {ALTITUDE_FT:.0f} {cas_kt:.3f}"))
         out.append((0.0, f"LNAV {acid} ON"))

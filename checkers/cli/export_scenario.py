@@ -65,7 +65,11 @@ class Input:
         self.placement = placement
         self.source = source
         self.lattice = trace.lattice
-        self.flights = flights_of(trace.lattice, trace.document["steps"], trace.scenario.destinations)
+        doc = trace.document
+        # A stay is a hold (a hover) in a perfect-world trace of a resolver that holds (SPEC §11).
+        hovers = doc.get("disturbance") is None and (
+            (doc.get("rules") or {}).get("hold", "never") != "never" or bool((doc.get("resolver_options") or {}).get("holds")))
+        self.flights = flights_of(trace.lattice, doc["steps"], trace.scenario.destinations, hovers=hovers)
 
     @property
     def end_time(self) -> float:

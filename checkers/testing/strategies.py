@@ -54,7 +54,7 @@ from models.lattice import Lattice, hex_lattice, para_lattice
 from models.state import Scenario, State
 from models.traffic import Configuration, ConfigurationSpace, FlightPlan
 from resolvers.base import Resolver
-from resolvers.rules import DEFAULT_RULES, GIVE_WAY, HEAD_ON, STAND_ON, RightOfWay
+from resolvers.rules import DEFAULT_RULES, GIVE_WAY, HEAD_ON, HOLD_OPTIONS, STAND_ON, RightOfWay
 
 from checkers.testing.properties import Conflict
 
@@ -410,8 +410,12 @@ def _first(default, values):
     return (default, *[v for v in values if v != default])
 
 
-def rule_tables(*, vary_manoeuvre: bool = True, name: str = "variant") -> SearchStrategy[RightOfWay]:
+def rule_tables(*, vary_manoeuvre: bool = True, name: str = "variant", holds: bool = False) -> SearchStrategy[RightOfWay]:
     """Variants of the right-of-way table, shrinking towards the paper's default.
+
+    ``holds`` also varies the ``hold`` option (SPEC §11: ``never``, ``fallback``,
+    ``give_way``, shrinking to ``never``); off by default, since the Z3 and Promela
+    encodings refuse holds.
 
     Each angle of conflict gets any action, the head-on give-way headings any subset,
     the head-on reference either value and, if ``vary_manoeuvre``, the give-way turn and
@@ -443,6 +447,7 @@ def rule_tables(*, vary_manoeuvre: bool = True, name: str = "variant") -> Search
         turn, rechoice, fallback = draw(manoeuvres)
         if fallback == (0,):
             fallback = DEFAULT_RULES.fallback
+        hold = draw(st.sampled_from(HOLD_OPTIONS)) if holds else DEFAULT_RULES.hold
         return RightOfWay(
             actions=actions,
             head_on_give_way=draw(heading_sets),
@@ -451,6 +456,7 @@ def rule_tables(*, vary_manoeuvre: bool = True, name: str = "variant") -> Search
             rechoice=rechoice,
             fallback=fallback,
             name=name,
+            hold=hold,
         )
 
     return draw_rules()

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from models.disturbance import DisturbedRun, PlanFollowing, decide
 from models.dynamics import Run
+from models.state import HOLD
 
 __all__ = ["run_decisions"]
 
@@ -87,8 +88,9 @@ def run_decisions(run: Run | DisturbedRun, resolver) -> list[dict]:
                 raise RuntimeError(f"decision record at t={t} for aircraft {k} disagrees with the run")
             if a is None or (disturbed and k == run.noncompliant):
                 continue
-            stayed = k in late and run.arrivals[t + 1][k] == run.states[t].positions[k]
-            if not (stayed if k in late else a["move"] == flown[k]):
+            stayed = run.arrivals[t + 1][k] == run.states[t].positions[k]
+            # A hold (SPEC §11) is flown as a delay: it stays, its heading kept.
+            if not (stayed if k in late or a["move"] == HOLD else a["move"] == flown[k]):
                 raise RuntimeError(f"decision record at t={t} for aircraft {k} disagrees with the run")
         out.append({"t": t, "round": rec["round"], "aircraft": rec["aircraft"]})
     return out

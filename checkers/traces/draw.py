@@ -14,7 +14,7 @@ from pathlib import Path
 
 from models.lattice import DIRECTION_NAMES
 
-__all__ = ["text_table", "draw_trace", "animate_gif", "html_slider"]
+__all__ = ["text_table", "holds_of", "draw_trace", "animate_gif", "html_slider"]
 
 _SQ3 = math.sqrt(3) / 2
 
@@ -33,6 +33,16 @@ def _delays(doc: dict) -> list[tuple[int, int]]:
     """The ``(t, aircraft)`` delays of a witness trace (SPEC §10), none for other traces."""
     dist = doc.get("disturbance") or {}
     return [tuple(d) for d in dist.get("schedule", ())] if dist.get("kind") == "delay" else []
+
+
+def holds_of(doc: dict) -> list[tuple[int, int]]:
+    """The ``(t, aircraft)`` holds of a trace (SPEC §11): airborne at ``t`` and ``t + 1`` on one
+    vertex, not delayed.  Read from the steps, so a trace without decisions shows them too."""
+    late = set(_delays(doc))
+    steps = doc["steps"]
+    return [(a["t"], k) for a, b in zip(steps, steps[1:])
+            for k, (p, q) in enumerate(zip(a["positions"], b["positions"]))
+            if p is not None and q is not None and list(p) == list(q) and (a["t"], k) not in late]
 
 
 def _noncompliant(doc: dict) -> int | None:
@@ -56,6 +66,7 @@ def text_table(doc: dict) -> str:
         "-" * len(head),
     ]
     cyc = _cycle_start(doc)
+    holds = holds_of(doc)
     for step in doc["steps"]:
         cells = []
         for pos, h in zip(step["positions"], step["headings"]):
@@ -64,6 +75,9 @@ def text_table(doc: dict) -> str:
         late = [i for t, i in _delays(doc) if t == step["t"]]
         if late:
             mark += "  ← delayed in this step: aircraft " + ", ".join(map(str, late))
+        held = [i for t, i in holds if t == step["t"]]
+        if held:
+            mark += "  ← holds in this step: aircraft " + ", ".join(map(str, held))
         lines.append(f"{step['t']:>3} | " + " | ".join(f"{c:<{width}}" for c in cells) + mark)
     if _noncompliant(doc) is not None:
         lines.append(f"aircraft {_noncompliant(doc)} is non-compliant: it flies its nominal moves")

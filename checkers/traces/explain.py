@@ -19,6 +19,7 @@ from typing import Any
 
 from models.errors import TraceError
 from models.lattice import DIRECTION_NAMES
+from models.state import HOLD
 
 __all__ = ["aircraft_text", "delays_at", "disturbance_lines", "disturbance_text", "explain", "explain_document",
            "noncompliant_aircraft", "plain_words", "run_decisions", "step_text", "turn_name", "violation_lines",
@@ -77,12 +78,15 @@ def _p(xy) -> str:
 
 
 def _d(direction: int | None) -> str:
-    return "-" if direction is None else DIRECTION_NAMES[direction]
+    """A move's name: a direction, ``hold`` (SPEC §11), ``-`` for none."""
+    return "-" if direction is None else "hold" if direction == HOLD else DIRECTION_NAMES[direction]
 
 
 def _target(xy, direction: int) -> list[int]:
     from models.lattice import DIRECTIONS
 
+    if direction == HOLD:  # a hold's target is its own vertex
+        return list(xy)
     dq, dr = DIRECTIONS[direction]
     return [xy[0] + dq, xy[1] + dr]
 
@@ -126,9 +130,10 @@ def _implicit_lines(doc: dict, entry: dict, k: int) -> list[str]:
         reading = f"{read}: {verdict}" if c["action"] == "head_on" else verdict
         out.append(f"aircraft {k} (nominal {_d(rec['nominal'])}) sees aircraft {c['with']} at θ = {c['theta']}°{ahead}: {reading}")
     for m in rec.get("tried", []):
-        what = f"{turn_name(m['turn'])} {_d(m['direction'])}"
+        what = "hold" if m["direction"] == HOLD else f"{turn_name(m['turn'])} {_d(m['direction'])}"
         if m["role"] == "give_way":
-            head = f"aircraft {k} gives way: {what}" + ("" if m["to"] is None else f" to {_p(m['to'])}")
+            where = " at" if m["direction"] == HOLD else " to"
+            head = f"aircraft {k} gives way: {what}" + ("" if m["to"] is None else f"{where} {_p(m['to'])}")
         elif m["role"] == "rechoice":
             head = f"  re-choice {what}"
         else:
@@ -150,6 +155,9 @@ def _implicit_lines(doc: dict, entry: dict, k: int) -> list[str]:
         out.append(f"  every re-choice is blocked: aircraft {k} keeps the give-way move {_d(rec['move'])}")
     elif outcome == "fallback":
         out.append(f"  the give-way move leaves the lattice and every re-choice is blocked: aircraft {k} flies the fallback {_d(rec['move'])}")
+    elif outcome == "hold":
+        out.append(f"  every re-choice is blocked: aircraft {k} holds at {_p(rec['at'])} (hold = "
+                   f"{(doc.get('rules') or {}).get('hold', 'fallback')!r}, SPEC §11)")
     return out
 
 
@@ -215,7 +223,10 @@ def aircraft_text(doc: dict, t: int, k: int) -> str:
         lines.append(f"plan {plan['which']} (status {plan['status']}, by {plan['method']}), total {plan['flown']}")
         if rec.get("path"):
             lines.append("path " + " → ".join(_p(v) for v in rec["path"]))
-    lines.append(f"moves {_d(rec['move'])} to {_p(to)}" + (" and lands" if _lands(doc, k, to) else ""))
+    if rec["move"] == HOLD:
+        lines.append(f"holds at {_p(to)}")
+    else:
+        lines.append(f"moves {_d(rec['move'])} to {_p(to)}" + (" and lands" if _lands(doc, k, to) else ""))
     return "\n".join(lines)
 
 
@@ -423,7 +434,10 @@ def _why_loss(doc: dict) -> list[str]:
         blockers = sorted({b["aircraft"] for m in r["tried"] for b in m["blocked_by"] if not m["chosen"]})
         edges = list(dict.fromkeys(turn_name(m["turn"]) for m in r["tried"] if m["to"] is None))
         said = f"aircraft {k} gave way to aircraft {', '.join(str(c['with']) for c in gave)} (θ = {', '.join(str(c['theta']) + '°' for c in gave)})"
-        if r["outcome"] in ("kept", "fallback"):
+        if r["move"] == HOLD:  # SPEC §11: it stayed, and aircraft {other} entered its vertex
+            why = "its give-way move is a hold" if r["outcome"] == "give_way" else "every re-choice was blocked"
+            said += f"; {why}, so it held on its vertex, where aircraft {other} arrived"
+        elif r["outcome"] in ("kept", "fallback"):
             blocked = []
             if blockers:
                 blocked.append(f"aircraft {', '.join(map(str, blockers))}")
@@ -546,8 +560,8 @@ def _why_cycle(doc: dict, cycle: int) -> list[str]:
         for k, r in enumerate(entry["aircraft"]):
             if r is not None and r["move"] != r.get("nominal", r["move"]):
                 to = ", ".join(str(c["with"]) for c in r.get("conflicts", []) if c["gives_way"])
-                verb = _VERBS.get(r.get("outcome"), "is allocated")
-                said.append(f"aircraft {k} {verb} {_d(r['move'])}" + (f" (yielding to {to})" if to else ""))
+                verb = "holds" if r["move"] == HOLD else f"{_VERBS.get(r.get('outcome'), 'is allocated')} {_d(r['move'])}"
+                said.append(f"aircraft {k} {verb}" + (f" (yielding to {to})" if to else ""))
         if said:
             parts.append(f"t = {entry['t']}: " + ", ".join(said))
     if not parts:

@@ -46,7 +46,7 @@ from models.disturbance import DisturbedRun, fly
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION, Run, simulate
 from models.errors import AAMError, TraceError
 from models.lattice import MAX_VERTICES, Lattice, parse_lattice
-from models.state import Scenario, State, initial_state
+from models.state import HOLD, Scenario, State, initial_state
 from models.traffic import Configuration, FlightPlan
 
 from checkers.atomic import write_text
@@ -477,7 +477,7 @@ def _parse_decisions(decisions: Any, n: int, source: str) -> None:
     One entry per step ``t → t+1`` (``t = 0 … len(steps) − 2``; a count that disagrees with
     the run is a replay difference, exit 1, like a step too many), each an object with
     ``t``, ``round`` (object or null) and ``aircraft`` (``n`` objects or nulls, each
-    object with a ``move`` direction 0..5).
+    object with a ``move``: a direction 0..5, or 6 for a hold, SPEC §11).
     """
     if not isinstance(decisions, list):
         raise TraceError(f"{source}: 'decisions' must be a list, not {type(decisions).__name__}")
@@ -497,8 +497,9 @@ def _parse_decisions(decisions: Any, n: int, source: str) -> None:
             if not isinstance(rec, dict):
                 raise TraceError(f"{source}: decisions[{t}].aircraft[{k}] is not an object")
             move = rec.get("move")
-            if isinstance(move, bool) or not isinstance(move, int) or not 0 <= move < 6:
-                raise TraceError(f"{source}: decisions[{t}].aircraft[{k}].move {move!r} is not a direction 0..5")
+            if isinstance(move, bool) or not isinstance(move, int) or not 0 <= move <= HOLD:
+                raise TraceError(f"{source}: decisions[{t}].aircraft[{k}].move {move!r} is not a direction 0..5 "
+                                 "or 6 (hold)")
 
 
 def _parse_start(start: Any, lattice: Lattice, n: int, source: str) -> State:

@@ -75,6 +75,7 @@ body{font-family:system-ui,sans-serif;margin:12px;color:#222}
 .aircraft text{font-size:13px;pointer-events:none;font-weight:bold}
 .aircraft.violation circle{stroke:#e00;stroke-width:4}
 .aircraft.delayed circle{stroke:#e90;stroke-width:5;stroke-dasharray:5 3}
+.aircraft.holding circle{stroke:#06c;stroke-width:5;stroke-dasharray:2 2}
 .aircraft.noncompliant circle{stroke:#808;stroke-width:4;stroke-dasharray:2 2}
 #disturbance-text{color:#a50;font-weight:bold}
 .marker.violation{fill:none;stroke:#e00;stroke-width:7;stroke-dasharray:8 5;stroke-opacity:.8}
@@ -95,6 +96,9 @@ const V = T.violation || null;
 const DIST = T.disturbance || null;
 const NC = DIST && DIST.kind==='noncompliant' ? DIST.aircraft : null;
 const delayedAt = s => DIST && DIST.kind==='delay' ? DIST.schedule.filter(d=>d[0]===s).map(d=>d[1]) : [];
+// A hold (SPEC §11): airborne at s and s+1 on one vertex, not delayed (as draw.holds_of).
+const same = (a,b) => a && b && a[0]===b[0] && a[1]===b[1];
+const holdsAt = s => s>=last ? [] : [...Array(N).keys()].filter(k=>same(steps[s].positions[k],steps[s+1].positions[k]) && !delayedAt(s).includes(k));
 const colours = ['#1f77b4','#ff7f0e','#2ca02c','#d62728','#9467bd','#8c564b','#e377c2','#7f7f7f','#bcbd22','#17becf'];
 const DN = ['E','NE','NW','W','SW','SE'];
 const S = 64, R = Math.sqrt(3)/2;
@@ -134,16 +138,18 @@ function draw(){
   }
   const atViolation = V && V.kind==='loss_of_separation' && t===V.t;
   const late = delayedAt(t);
-  $('disturbance-text').textContent = late.length ? late.map(k=>`aircraft ${k} is delayed in this step (${t} → ${t+1})`).join('; ') : '';
+  const held = holdsAt(t);
+  $('disturbance-text').textContent = [...late.map(k=>`aircraft ${k} is delayed in this step (${t} → ${t+1})`),
+    ...held.map(k=>`aircraft ${k} holds in this step (${t} → ${t+1})`)].join('; ');
   for (let k=0;k<N;k++){
     const p = aircraftAt(k,t); if(!p) continue;
     const [x,y]=px(p), h=steps[t].headings[k];
     const bad = atViolation && V.aircraft.includes(k);
-    const g = el('g',{class:'aircraft'+(bad?' violation':'')+(late.includes(k)?' delayed':'')+(NC===k?' noncompliant':'')+(selected===k?' selected':''),'data-id':k,transform:`translate(${x},${y})`},acLayer);
+    const g = el('g',{class:'aircraft'+(bad?' violation':'')+(late.includes(k)?' delayed':'')+(held.includes(k)?' holding':'')+(NC===k?' noncompliant':'')+(selected===k?' selected':''),'data-id':k,transform:`translate(${x},${y})`},acLayer);
     el('circle',{r:14,fill:colours[k%10]},g);
     if (h!==null && h!==undefined){ const a=-h*Math.PI/3; el('line',{x1:0,y1:0,x2:22*Math.cos(a),y2:22*Math.sin(a),stroke:'#000','stroke-width':2},g); }
     const lab=el('text',{x:-4,y:5,fill:'#fff'},g); lab.textContent=k;
-    const tip=el('title',{},g); tip.textContent='aircraft '+k+' at ('+p+') heading '+(h==null?'-':DN[h])+(NC===k?' (non-compliant)':'')+(late.includes(k)?' (delayed in this step)':'');
+    const tip=el('title',{},g); tip.textContent='aircraft '+k+' at ('+p+') heading '+(h==null?'-':DN[h])+(NC===k?' (non-compliant)':'')+(late.includes(k)?' (delayed in this step)':'')+(held.includes(k)?' (holds in this step)':'');
     g.addEventListener('mouseenter',()=>showDecision(k));
     g.addEventListener('click',()=>{selected=(selected===k?null:k); draw();});
   }
