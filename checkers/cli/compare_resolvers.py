@@ -39,6 +39,7 @@ from checkers.report.compare import (
     strategic_curve,
 )
 from checkers.report.fuel import fuel_loads
+from checkers.report.holds import HOLD_VARIANTS, holds_row
 from resolvers.strategic import UNKNOWN
 
 __all__ = ["main", "build_parser"]
@@ -63,6 +64,10 @@ extrapolated from the rates measured in those runs:
                       resolver and N) by the branching explorer, --robustness-sample configurations
                       per row (default 2000): measured ~8 s for the three resolvers at N = 2
                       (exhaustive, 1,050) and ~65 s for 2,000 configurations each at N = 3
+  --holds             the holds section (SPEC §11: each hold option against the paper's table, per
+                      resolver and N): measured ~80 s at N = 2 (exhaustive), most of it the
+                      collaborative --holds rows (no compiled engine: simulator, branching explorer
+                      and the Python Markov chain)
 """
 
 EPILOG = """\
@@ -129,6 +134,16 @@ def build_parser() -> Parser:
                         "one delay and to one non-compliant aircraft (SPEC §10; see the costs above)")
     p.add_argument("--robustness-sample", type=sample_size, default=2000, metavar="K",
                    help="configurations per robustness row where a space has more (default 2000; 'all': exhaustive)")
+    p.add_argument("--holds", action="store_true",
+                   help="add the holds section (SPEC §11): implicit with hold = never (the paper's table), fallback "
+                        "and give_way, collaborative with and without --holds, per N: LoS, fuel emergencies "
+                        "(livelocks), inefficiency, configurations not robust to one delay, and the exact mean "
+                        "P(LoS) at --holds-p (see the costs above)")
+    p.add_argument("--holds-sample", type=sample_size, default=2000, metavar="K",
+                   help="configurations per holds row where a space has more (default 2000; 'all': exhaustive); "
+                        "P(LoS) on at most 200 of them")
+    p.add_argument("--holds-p", metavar="P", default="0.05",
+                   help="the delay probability of the holds section's P(LoS) column (default 0.05)")
     p.add_argument("--note", action="append", default=[], metavar="TEXT",
                    help="a note for the report's Notes section (repeatable): the machine, the occasion")
     p.add_argument("--workers", type=positive_int, metavar="K", help="local worker processes (default: every local core)")
@@ -155,6 +170,11 @@ def _main(argv: list[str] | None = None) -> int:
         from checkers.probability.base import parse_probabilities
 
         p_delay = parse_probabilities(args.p_delay)
+    holds_p = None
+    if args.holds:
+        from checkers.probability.base import parse_probability
+
+        holds_p = parse_probability(args.holds_p, option="--holds-p")
     # Everything is checked before anything is created: a refused run leaves no report
     # directory and no store behind.
     out = check_output_dir(args.output, option="-o")
@@ -180,7 +200,8 @@ def _main(argv: list[str] | None = None) -> int:
                           large_sample=args.large_sample)
     # One numbered bar per step, so a newcomer sees how far the whole report is.
     steps = (len(ns) if args.oracle else 0) + (len(ns) if args.mip_sample > 0 else 0) + len(specs) \
-        + (len(ns) if fuels else 0) + (len(ns) * len(ROBUSTNESS_RESOLVERS) if args.robustness else 0)
+        + (len(ns) if fuels else 0) + (len(ns) * len(ROBUSTNESS_RESOLVERS) if args.robustness else 0) \
+        + (len(ns) * len(HOLD_VARIANTS) if args.holds else 0)
     step = iter(range(1, steps + 1))
 
     def label(text: str) -> str:
@@ -189,6 +210,7 @@ def _main(argv: list[str] | None = None) -> int:
     runs: list[RunSummary] = []
     plain_mip: dict = {}
     robustness: list[dict] = []
+    holds_rows: list = []
     try:
         oracles = {}
         if args.oracle:
@@ -218,6 +240,15 @@ def _main(argv: list[str] | None = None) -> int:
                     robustness.append(robustness_row(
                         lattice, name, n, fuel=args.fuel, min_len=args.min_len, sample=args.robustness_sample,
                         seed=args.seed, show=show, desc=label(f"N={n} {name} robustness")).as_dict())
+        if args.holds:
+            for n in ns:
+                for text, name, rules, with_holds in HOLD_VARIANTS:
+                    if show:
+                        print(label(f"N={n} {text}"), file=sys.stderr)
+                    holds_rows.append(holds_row(
+                        lattice, text, name, rules, with_holds, n, fuel=args.fuel, min_len=args.min_len,
+                        sample=args.holds_sample, seed=args.seed, p=holds_p,
+                        p_sample=200 if args.holds_sample is None else min(200, args.holds_sample)))
     finally:
         executor.close()
         if store is not None:
@@ -240,6 +271,13 @@ def _main(argv: list[str] | None = None) -> int:
 
         probability_section(out, index, lattice, ns=ns, ps=p_delay, fuel=args.fuel, min_len=args.min_len,
                             sample=args.p_sample, seed=args.seed, workers=args.workers, show=show)
+    if holds_rows:
+        import json
+
+        from checkers.report.holds import holds_section
+
+        holds_section(index, holds_rows)
+        (out / "holds.json").write_text(json.dumps([r.as_dict() for r in holds_rows], indent=1) + "\n")
     claims = evaluate_claims(runs, ns, plain_mip)
     tested = sum(c.holds is not None for c in claims)  # not tested: reported, never an exit status
     print(f"compare-resolvers: report written to {index}")
