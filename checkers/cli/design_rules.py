@@ -60,7 +60,8 @@ def build_parser() -> Parser:
     p.add_argument("-o", "--out", metavar="DIR", help="output directory (created if missing)")
     p.add_argument("--space", metavar="FILE",
                    help="rule space file (TOML or JSON; default: the built-in space); builtin:robustness is a space of "
-                        "tables meant to tolerate delays (the no-following option of SPEC §5)")
+                        "tables meant to tolerate delays (the no-following option of SPEC §5); builtin:holds crosses the hold "
+                        "options (SPEC §11) with the rest of the table")
     p.add_argument("--store", metavar="FILE", help="SQLite cache of proofs and evaluations: a rerun resumes from it")
     p.add_argument("--keep", type=positive_int, nargs="+", default=[200, 25], metavar="K",
                    help="at most K candidates advance from each N to the next, one K per step "

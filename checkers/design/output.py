@@ -37,6 +37,8 @@ def rules_toml(rules: RightOfWay, *, comment: Sequence[str] = ()) -> str:
         lines.append(f"lookahead = {doc['lookahead']}")
     if "following" in doc:
         lines.append(f"following = {_toml_str(doc['following'])}")
+    if "hold" in doc:
+        lines.append(f"hold = {_toml_str(doc['hold'])}")
     lines += ["", "[angles]"] + [f"{a} = {_toml_str(act)}" for a, act in doc["angles"].items()]
     ho = doc["head_on"]
     lines += ["", "[head_on]", f"give_way_headings = {ho['give_way_headings']}", f"reference = {_toml_str(ho['reference'])}"]

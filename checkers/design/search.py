@@ -123,9 +123,10 @@ class SearchResult:
 
 
 def _table_key(cand: Candidate) -> str:
-    # The following option adds give-way aircraft: tables differing in it never share a refutation.
+    # The following option adds give-way aircraft, a hold changes their moves: tables differing
+    # in either never share a refutation.
     r = cand.rules
-    return json.dumps([r.actions, sorted(r.head_on_give_way), r.head_on_reference, r.following])
+    return json.dumps([r.actions, sorted(r.head_on_give_way), r.head_on_reference, r.following, r.hold])
 
 
 class DesignStore:

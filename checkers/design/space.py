@@ -9,6 +9,7 @@ File format (TOML or JSON, the same keys; see docs/design.md)::
     name = "re-choice orders"
     lookahead = [1]                       # every axis is a list of values to try
     following = ["legal", "give_way"]     # "give_way": the no-following option (SPEC §5)
+    hold = ["never", "fallback", "give_way"]  # holds (hover, SPEC §11)
     [block.angles]                        # per angle of conflict: the actions to try
     60  = ["give_way", "stand_on"]
     300 = ["stand_on", "give_way"]
@@ -51,6 +52,7 @@ __all__ = [
     "default_space",
     "DEFAULT_SPACE",
     "ROBUSTNESS_SPACE",
+    "HOLDS_SPACE",
     "BUILTIN_SPACES",
     "builtin_space",
 ]
@@ -88,6 +90,8 @@ def label_of(rules: RightOfWay, base: RightOfWay = DEFAULT_RULES) -> str:
         parts.append(f"lookahead {rules.lookahead}")
     if rules.following != base.following:
         parts.append("no following" if rules.following == "give_way" else f"following {rules.following}")
+    if rules.hold != base.hold:
+        parts.append(f"hold {rules.hold}")
     return "; ".join(parts) or "paper table"
 
 
@@ -141,6 +145,7 @@ class RuleSpace:
 _AXES = {
     "lookahead": ("lookahead",),
     "following": ("following",),
+    "hold": ("hold",),
     "angles": tuple(str(a) for a in CONFLICT_ANGLES),
     "head_on": ("give_way_headings", "reference"),
     "manoeuvre": ("give_way_turn", "rechoice", "rechoice_pool", "rechoice_lengths", "fallback"),
@@ -179,7 +184,7 @@ def parse_space(data: Mapping[str, Any], *, source: str = "space") -> RuleSpace:
         if unknown:
             raise _fail(source, f"{where}: unknown key {unknown[0]!r} (allowed: {', '.join(['name', *_AXES])})")
         axes: dict[str, list] = {}
-        for key in ("lookahead", "following"):
+        for key in ("lookahead", "following", "hold"):
             if key in raw:
                 axes[key] = _values(raw[key], source, f"{where}: {key}")
         for section in ("angles", "head_on", "manoeuvre"):
@@ -249,7 +254,7 @@ def _expand(axes: Mapping[str, list]) -> Iterator[dict]:
     for combo in itertools.product(*(axes[k] for k in plain)):
         doc: dict[str, Any] = {"name": "candidate"}
         for key, value in zip(plain, combo):
-            if key in ("lookahead", "following"):
+            if key in ("lookahead", "following", "hold"):
                 doc[key] = value
             elif key.startswith("angles."):
                 # An angle the block does not name keeps the paper's action (a rules file
@@ -368,8 +373,49 @@ ROBUSTNESS_SPACE: dict = {
     ],
 }
 
+_HOLDS = ["fallback", "give_way"]
+
+#: Tables with holds (SPEC §11), for ``design-rules --space builtin:holds``: each hold option
+#: crossed with the rest of the table (manoeuvre, head-on rule and no following, angle actions,
+#: look-ahead), so the search answers whether some table with holds beats every table without.
+HOLDS_SPACE: dict = {
+    "name": "holds",
+    "description": (
+        "Holds (SPEC §11): hold = fallback or give_way x give-way turn x six re-choice orders x two fallbacks; "
+        "x following legal or not x the eight head-on sets x both references; x the angle actions; x look-ahead 2 "
+        "with five re-choice orders."
+    ),
+    "block": [
+        {
+            "name": "hold x manoeuvre",
+            "hold": _HOLDS,
+            "manoeuvre": {"give_way_turn": [-60, 60, -120], "rechoice": _ROTATIONS,
+                          "fallback": [_PAPER_FALLBACK, [0]]},
+        },
+        {
+            "name": "hold x following x head-on",
+            "hold": _HOLDS,
+            "following": ["legal", "give_way"],
+            "head_on": {"give_way_headings": _HEAD_ON_SETS[:8], "reference": ["nominal", "heading"]},
+        },
+        {
+            "name": "hold x angle actions",
+            "hold": _HOLDS,
+            "angles": {"60": ["give_way", "stand_on"], "120": ["give_way", "stand_on"],
+                       "180": ["head_on", "give_way", "stand_on"],
+                       "240": ["stand_on", "give_way"], "300": ["stand_on", "give_way"]},
+        },
+        {
+            "name": "hold x look-ahead",
+            "hold": _HOLDS,
+            "lookahead": [2],
+            "manoeuvre": {"rechoice": _ROTATIONS[:5]},
+        },
+    ],
+}
+
 #: Spaces ``--space builtin:NAME`` selects.
-BUILTIN_SPACES = {"default": DEFAULT_SPACE, "robustness": ROBUSTNESS_SPACE}
+BUILTIN_SPACES = {"default": DEFAULT_SPACE, "robustness": ROBUSTNESS_SPACE, "holds": HOLDS_SPACE}
 
 
 def builtin_space(name: str) -> RuleSpace:

@@ -59,48 +59,57 @@ class HoldsRow:
         return asdict(self)
 
 
+def _run(space, resolver, *, fuel: int, indices, disturbance=None):
+    """One check as ``check-safety --engine auto`` runs it (the engine registry's choice)."""
+    from checkers.explore.engines.base import Request, choose
+
+    request = Request(space=space, resolver=resolver, fuel=fuel, indices=indices, disturbance=disturbance)
+    choice = choose(request)
+    return choice.engine.name, choice.engine.run(request)
+
+
 def holds_row(lattice: Lattice, label: str, resolver: str, rules: RightOfWay | None, holds: bool, n: int, *,
               fuel: int, min_len: int, sample: int | None, seed: int, p: Fraction,
               p_sample: int | None) -> HoldsRow:
-    """The row of one hold variant: :func:`~checkers.api.check_safety` in a perfect world and
-    with one delay, and the exact mean P(LoS) at ``p`` on at most ``p_sample`` configurations.
+    """The row of one hold variant: the check of ``check-safety`` in a perfect world and with
+    one delay (``--delays 1``), and the exact mean P(LoS) at ``p`` on at most ``p_sample``
+    configurations (``check-probability``).
 
     Complexity: two campaigns over the set (the kernel for the implicit rules, the simulator
     or the branching explorer otherwise) and one Markov chain per configuration of the
     P(LoS) sample.
     """
-    from checkers.api import check_safety
     from checkers.probability.base import ProbabilityRequest, engine_named, run_probabilities
+    from models.disturbance import Delays
 
     started = time.perf_counter()
     space = ConfigurationSpace(lattice, n, min_len=min_len)
-    common = dict(lattice=lattice, resolver=resolver, fuel=fuel, min_len=min_len,
-                  **({"rules": rules} if rules is not None else {}), **({"holds": True} if holds else {}))
-    sampled = sample is not None and sample < len(space)
-    picks = dict(sample=sample, seed=seed) if sampled else {}
-    perfect = check_safety(n, **common, **picks)
-    delayed = check_safety(n, **common, **picks, delays=1).to_dict()["robustness"]
-    summary = perfect.to_dict()
     options = {"rules": rules} if rules is not None else {}
     if holds:
         options["holds"] = True
     obj = make_resolver(resolver, **options)
+    sampled = sample is not None and sample < len(space)
+    indices = space.sample_indices(sample, seed) if sampled else range(len(space))
+    engine, perfect = _run(space, obj, fuel=fuel, indices=indices)
+    _, delayed = _run(space, obj, fuel=fuel, indices=indices, disturbance=Delays(1))
+    robust = delayed.stats["robustness"]
     if p_sample is not None and p_sample < len(space):
-        indices, which = space.sample_indices(p_sample, seed), f"sample of {p_sample:,}"
+        chain_set, which = space.sample_indices(p_sample, seed), f"sample of {p_sample:,}"
     else:
-        indices, which = range(len(space)), "exhaustive"
+        chain_set, which = range(len(space)), "exhaustive"
     request = ProbabilityRequest(lattice=lattice, space=space, resolver=obj, resolver_name=resolver, fuel=fuel,
-                                 min_len=min_len, indices=indices, p_delay=(p,))
+                                 min_len=min_len, indices=chain_set, p_delay=(p,))
     prob = run_probabilities(engine_named("exact", request), request)
-    outcomes = summary["outcomes"]
+    tally = perfect.tally
+    outcomes = tally.outcomes
     return HoldsRow(
         label=label, n=n, set=(f"sample of {sample:,} (seed {seed})" if sampled else "exhaustive")
-        + f"; P(LoS) on {which}", configurations=summary["configurations"],
+        + f"; P(LoS) on {which}", configurations=tally.configurations,
         loss_of_separation=outcomes["loss_of_separation"], fuel_emergency=outcomes["fuel_emergency"],
-        livelock=outcomes["livelock"], inefficiency=summary["inefficiency"],
-        delay_loss=delayed["loss_of_separation"], delay_fuel=delayed["fuel_emergency"],
-        delay_not_robust=delayed["configurations"] - delayed["robust"], p=float(p),
-        p_loss_of_separation=prob.mean_los(0), engine=summary["engine"], seconds=time.perf_counter() - started,
+        livelock=outcomes["livelock"], inefficiency=tally.inefficiency,
+        delay_loss=robust["loss_of_separation"], delay_fuel=robust["fuel_emergency"],
+        delay_not_robust=robust["configurations"] - robust["robust"], p=float(p),
+        p_loss_of_separation=prob.mean_los(0), engine=engine, seconds=time.perf_counter() - started,
     )
 
 
