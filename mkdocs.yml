@@ -64,6 +64,7 @@ nav:
       - Airspace scale (density): scale.md
       - Rule design (default space): design-default/index.md
       - Rule design (delay robustness): design-robustness/index.md
+      - Rule design (holds): design-holds/index.md
   - The model:
       - Specification: SPEC.md
       - Model decisions: model-decisions.md

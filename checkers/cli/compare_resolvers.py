@@ -67,7 +67,8 @@ extrapolated from the rates measured in those runs:
   --holds             the holds section (SPEC §11: each hold option against the paper's table, per
                       resolver and N): measured ~80 s at N = 2 (exhaustive), most of it the
                       collaborative --holds rows (no compiled engine: simulator, branching explorer
-                      and the Python Markov chain)
+                      and the Python Markov chain); at N = 3 (exhaustive, P(LoS) on 300) the
+                      implicit rows take seconds, collaborative --holds ~17 min
 """
 
 EPILOG = """\
