@@ -146,14 +146,15 @@ def _rules_file(tmp_path, hold: str):
 
 
 def test_engines_without_holds_refuse_them_with_the_reason(tmp_path, capsys):
-    from checkers.explore.spin.promela import promela_model
-    from models.errors import OptionError
     from proofs.encoding import require_encodable
 
     with pytest.raises(RulesError, match="Z3 encoding covers hold = 'never' only, not 'give_way'"):
         require_encodable(GIVE_WAY)
-    with pytest.raises(OptionError, match="Promela model encodes hold = 'never' only, not 'fallback'"):
-        promela_model(lattice=HEX2, n=2, rules=FALLBACK, fuel=20)
+    from checkers.cli.check_safety import main as check
+
+    assert check(["--n", "2", "--rules", str(_rules_file(tmp_path, "fallback")), "--engine", "smt"]) == 2
+    err = capsys.readouterr().err
+    assert "Z3 encoding covers hold = 'never' only, not 'fallback'" in err and len(err.strip().splitlines()) == 1
     # The vectorised explorer step declines holds: the explorer takes its generic path, and the
     # summary engine (the vectorised explorer alone) refuses them with the reason.
     from checkers.cli.check_safety import main

@@ -58,14 +58,12 @@ class SpinEngine(Engine):
         return spin_unavailable()
 
     def refuses(self, request: Request) -> str | None:
-        from checkers.explore.spin.promela import HOLD_REFUSAL, NONE
+        from checkers.explore.spin.promela import NONE
 
         if request.resolver_name != "implicit" or not hasattr(request.resolver, "rules"):
             return f"encodes the implicit resolver only, not {request.resolver_name!r}"
         if request.resolver.rules.lookahead != 1:
             return "the Promela model encodes lookahead = 1 only; rules with lookahead = 2 are not supported"
-        if request.resolver.rules.hold != "never":
-            return HOLD_REFUSAL.format(hold=request.resolver.rules.hold)
         if (why := margin_refusal(request, "Promela")) is not None:
             return why
         if request.records:

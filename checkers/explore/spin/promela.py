@@ -32,13 +32,9 @@ from models.errors import OptionError
 from models.lattice import DIRECTION_NAMES, NO_VERTEX, Lattice
 from models.navigation import initial_table, nav_table
 from models.traffic import Configuration, ConfigurationSpace
-from resolvers.rules import FOLLOW_GIVE_WAY, STAND_ON, RightOfWay
+from resolvers.rules import FOLLOW_GIVE_WAY, HOLD_OPTIONS, STAND_ON, RightOfWay
 
-#: Why the Promela model refuses a rule table with holds (SPEC §11): not encoded yet.
-HOLD_REFUSAL = ("the Promela model encodes hold = 'never' only, not {hold!r} "
-                "(holds, SPEC §11: the kernel, explicit or simulate engines check them)")
-
-__all__ = ["HOLD_REFUSAL", "LIVELOCK_MACRO", "NONE", "PER_CONFIGURATION_MACRO", "REPORT_MACRO", "PromelaModel", "promela_model"]
+__all__ = ["LIVELOCK_MACRO", "NONE", "PER_CONFIGURATION_MACRO", "REPORT_MACRO", "PromelaModel", "promela_model"]
 
 #: The "no vertex" byte (off the lattice, or landed); Promela bytes are 0..255.
 NONE = 255
@@ -107,8 +103,6 @@ def promela_model(
     """
     if rules.lookahead != 1:
         raise OptionError("the Promela model encodes lookahead = 1 only; rules with lookahead = 2 are not supported")
-    if rules.hold != "never":
-        raise OptionError(HOLD_REFUSAL.format(hold=rules.hold))
     if lattice.size >= NONE:
         raise OptionError(f"the Promela model holds a vertex in a byte: at most {NONE - 1} vertices, not {lattice.size}")
     if not 1 <= fuel < NONE:
@@ -219,6 +213,8 @@ def _constants(*, lattice: Lattice, n: int, rules: RightOfWay, fuel: int) -> str
 #define RECHOICE_LEN  {len(rules.rechoice)}   /* alternatives when the give-way move is blocked */
 #define FALLBACK_LEN  {len(rules.fallback)}   /* last resort when nothing is free and the give-way move leaves the lattice */
 #define NO_FOLLOWING  {int(rules.following == FOLLOW_GIVE_WAY)}   /* SPEC §5 option "no following": a follower gives way, a give-way candidate entering an occupied vertex is blocked */
+#define HOLD_OPTION   {HOLD_OPTIONS.index(rules.hold)}   /* SPEC §11 holds ({rules.hold}): 0 never, 1 fallback (no free re-choice: hold), 2 give_way (m1 is a hold) */
+#define HOLD          6   /* the hold move: the aircraft stays on its vertex and keeps its heading */
 
 hidden byte ACTION[6];
 hidden byte HEAD_ON_GIVES_WAY[6];
@@ -395,11 +391,13 @@ inline decide() {
     /* 4. First-order moves m1: the give-way turn for G, the nominal move otherwise. */
     for (i : 0 .. N - 1) {
         if
-        :: give[i] -> first[i] = (nominal[i] + GIVE_WAY_TURN) % 6
+        :: give[i] && HOLD_OPTION == 2 -> first[i] = HOLD   /* give way by holding (SPEC §11) */
+        :: give[i] && HOLD_OPTION != 2 -> first[i] = (nominal[i] + GIVE_WAY_TURN) % 6
         :: else -> first[i] = nominal[i]
         fi;
         if
-        :: AIRBORNE(i) -> first_target[i] = NEIGHBOUR[pos[i] * 6 + first[i]]
+        :: AIRBORNE(i) && first[i] == HOLD -> first_target[i] = pos[i]   /* a hold's target: its own vertex */
+        :: AIRBORNE(i) && first[i] != HOLD -> first_target[i] = NEIGHBOUR[pos[i] * 6 + first[i]]
         :: else -> first_target[i] = NONE
         fi;
         move[i] = first[i]
@@ -444,7 +442,8 @@ inline decide() {
                     fi
                 }
                 if
-                :: !found && first_target[i] == NONE ->
+                :: !found && HOLD_OPTION != 0 -> move[i] = HOLD   /* SPEC §11: neither m1 nor the fallback list */
+                :: !found && HOLD_OPTION == 0 && first_target[i] == NONE ->
                     for (s : 0 .. FALLBACK_LEN - 1) {
                         if
                         :: !found ->
@@ -487,8 +486,8 @@ inline fly() {{
 #endif
     for (i : 0 .. N - 1) {{
         if
-        :: AIRBORNE(i) && !late[i] -> arrive[i] = NEIGHBOUR[pos[i] * 6 + move[i]]; arrive_head[i] = move[i]
-        :: AIRBORNE(i) && late[i] -> arrive[i] = pos[i]; arrive_head[i] = head[i]   /* delayed: stays, keeps its heading */
+        :: AIRBORNE(i) && !late[i] && move[i] != HOLD -> arrive[i] = NEIGHBOUR[pos[i] * 6 + move[i]]; arrive_head[i] = move[i]
+        :: AIRBORNE(i) && (late[i] || move[i] == HOLD) -> arrive[i] = pos[i]; arrive_head[i] = head[i]   /* delayed or holding: stays, keeps its heading */
         :: else -> arrive[i] = NONE; arrive_head[i] = NONE
         fi
     }}
