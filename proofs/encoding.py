@@ -29,6 +29,7 @@ import z3
 from models.errors import RulesError
 from models.lattice import DIRECTIONS, Lattice
 from models.navigation import initial_table, turn_key
+from models.state import HOLD
 from resolvers.rules import FOLLOW_GIVE_WAY, GIVE_WAY, HEAD_ON, RightOfWay
 
 __all__ = [
@@ -39,6 +40,8 @@ __all__ = [
     "SymState",
     "SymDecision",
     "SymStep",
+    "reach",
+    "require_no_holds",
     "num",
     "var",
     "value_of",
@@ -107,6 +110,15 @@ def neighbour(p: Pos, d: z3.ArithRef | int) -> Pos:
         dq, dr = DIRECTIONS[d]
         return Pos(p.q + dq, p.r + dr)
     return Pos(p.q + select(d, [o[0] for o in DIRECTIONS]), p.r + select(d, [o[1] for o in DIRECTIONS]))
+
+
+def reach(p: Pos, d: z3.ArithRef) -> Pos:
+    """Where move ``d`` takes an aircraft at ``p``: :func:`neighbour`, or ``p`` itself for a hold
+    (:data:`models.state.HOLD`, SPEC §11).  Used only for rules with holds, so that the
+    encodings of the others are unchanged."""
+    n = neighbour(p, d)
+    held = d == num(d.sort(), HOLD)
+    return Pos(z3.If(held, p.q, n.q), z3.If(held, p.r, n.r))
 
 
 def same(a: Pos, b: Pos) -> z3.BoolRef:
@@ -375,18 +387,26 @@ class SymDecision:
 def require_encodable(rules: RightOfWay) -> None:
     """Refuse a rule set this encoding does not model, rather than prove something else.
 
-    The two-step look-ahead (``lookahead = 2``) is implemented by the Python resolver only;
-    holds (``hold`` other than ``"never"``, SPEC §11) by the Python resolver and the kernel.
+    The two-step look-ahead (``lookahead = 2``) is implemented by the Python resolver only.
+    Holds (SPEC §11) are in the decision and the step; the methods whose facts assume every
+    step is an edge (the history of :mod:`proofs.history`, the pairwise obligations, the
+    liveness proof) refuse them through :func:`require_no_holds`.
     """
-    if getattr(rules, "hold", "never") != "never":
-        raise RulesError(
-            f"rules {rules.name!r}: the Z3 encoding covers hold = 'never' only, not {rules.hold!r} "
-            "(holds, SPEC §11: check-safety --engine kernel, explicit or simulate checks it)"
-        )
     if rules.lookahead != 1:
         raise RulesError(
             f"rules {rules.name!r}: the Z3 encoding covers lookahead = 1 only, not {rules.lookahead} "
             "(check-safety --engine explicit or simulate checks it)"
+        )
+
+
+def require_no_holds(rules: RightOfWay, method: str) -> None:
+    """Refuse rules with holds (SPEC §11) for a proof ``method`` whose facts assume that every
+    step flies an edge (a predecessor at ``p - h``), rather than prove something else."""
+    if getattr(rules, "hold", "never") != "never":
+        raise RulesError(
+            f"rules {rules.name!r}: {method} covers hold = 'never' only, not {rules.hold!r} (holds, SPEC §11: "
+            "its facts assume every step flies an edge); BMC, prove-step without --history, PDR and "
+            "check-safety --engine kernel, explicit, simulate or spin check holds"
         )
 
 
@@ -439,9 +459,12 @@ def decide(
             return z3.BoolVal(False)
         return z3.Or([z3.And(air[j], same(u, pos[j])) for j in range(n) if j != i] or [z3.BoolVal(False)])
 
-    turned = [rotate(a[k], rules.give_way_turn) for k in range(n)]
+    holds = rules.hold != "never"
+    hold_v = [num(a[k].sort(), HOLD) for k in range(n)]
+    # hold = "give_way" (SPEC §11): the first-order move of a give-way aircraft is a hold.
+    turned = [hold_v[k] if rules.hold == "give_way" else rotate(a[k], rules.give_way_turn) for k in range(n)]
     m1 = tuple(z3.If(G[k], turned[k], a[k]) for k in range(n))
-    m1_target = [neighbour(pos[k], m1[k]) for k in range(n)]
+    m1_target = [reach(pos[k], m1[k]) if holds else neighbour(pos[k], m1[k]) for k in range(n)]
     m1_inside = [geometry.inside(m1_target[k]) for k in range(n)]
 
     def clashes(i: int, u: Pos, judges: Iterable[tuple[int, z3.BoolRef]]) -> z3.BoolRef:
@@ -463,6 +486,8 @@ def decide(
             d = rotate(a[i], s)
             chain = z3.If(geometry.inside(neighbour(pos[i], d)), d, chain)
         chain = z3.If(m1_inside[i], m1[i], chain)
+        if holds:  # SPEC §11: no free re-choice holds, neither m1 nor the fallback list
+            chain = hold_v[i]
         for s in reversed(rules.rechoice):
             d = rotate(a[i], s)
             u = neighbour(pos[i], d)
@@ -485,6 +510,7 @@ class SymStep:
     edge_loss: dict  # (i, j) -> BoolRef
     invalid: tuple[z3.BoolRef, ...]  # airborne and the final move leaves the lattice
     delayed: tuple[z3.BoolRef, ...] | None = None  # SPEC §10: stays on its vertex, keeps its heading
+    holds: bool = False  # SPEC §11: a move may be HOLD (it stays, keeping its heading)
 
     @property
     def any_loss(self) -> z3.BoolRef:
@@ -507,6 +533,8 @@ class SymStep:
             )
             parts.append(same(nxt.positions[k], kept))
             moved = self.decision.moves[k]
+            if self.holds:
+                moved = z3.If(moved == num(moved.sort(), HOLD), state.headings[k], moved)
             if self.delayed is not None:
                 moved = z3.If(self.delayed[k], state.headings[k], moved)
             parts.append(nxt.headings[k] == z3.If(go, moved, state.headings[k]))
@@ -532,7 +560,8 @@ def transition(
     if noncompliant is not None:
         flown = tuple(z3.If(noncompliant[k], dec.nominal[k], dec.moves[k]) for k in range(n))
         dec = SymDecision(dec.nominal, dec.conflict, dec.gives, dec.give_way, dec.first_order, flown)
-    arrived = tuple(neighbour(pos[k], dec.moves[k]) for k in range(n))
+    holds = rules.hold != "never"
+    arrived = tuple((reach if holds else neighbour)(pos[k], dec.moves[k]) for k in range(n))
     invalid = tuple(z3.And(air[k], z3.Not(geometry.inside(arrived[k]))) for k in range(n))
     if delayed is not None:
         arrived = tuple(Pos(z3.If(delayed[k], pos[k].q, arrived[k].q), z3.If(delayed[k], pos[k].r, arrived[k].r))
@@ -545,4 +574,5 @@ def transition(
             vertex, swap = _conflict(pos[i], arrived[i], pos[j], arrived[j])
             vloss[i, j] = z3.And(both, vertex)
             eloss[i, j] = z3.And(both, swap)
-    return SymStep(dec, arrived, landed, vloss, eloss, invalid, tuple(delayed) if delayed is not None else None)
+    return SymStep(dec, arrived, landed, vloss, eloss, invalid, tuple(delayed) if delayed is not None else None,
+                   holds=holds)

@@ -29,7 +29,8 @@ from models.lattice import Lattice
 from models.traffic import flight_plans
 from resolvers.rules import RightOfWay
 
-from .encoding import Geometry, Pos, SymState, fresh_state, initial_plan_constraint, neighbour, rotate, transition
+from .encoding import (Geometry, Pos, SymState, fresh_state, initial_plan_constraint, neighbour, require_no_holds,
+                       rotate, transition)
 
 __all__ = ["initial_constraint", "airborne_history", "flagged_history", "History"]
 
@@ -70,7 +71,9 @@ def airborne_history(
     prefix: str = "past",
 ) -> History:
     """``H_depth(state)`` for ``K`` airborne aircraft: each predecessor is at ``p - h``
-    (the heading is the edge last flown), with fresh headings; nobody lands on the way."""
+    (the heading is the edge last flown), with fresh headings; nobody lands on the way.
+    Not for rules with holds (SPEC §11: a predecessor may have held at ``p``)."""
+    require_no_holds(rules, "the airborne history (prove-step --history)")
     chain, inits = [], [initial_constraint(lattice, state, min_len=min_len)]
     cur = state
     steps = []

@@ -34,7 +34,7 @@ from resolvers.implicit import ImplicitResolver
 from resolvers.rules import RightOfWay
 
 from .bmc import _read_configuration, _unroll
-from .encoding import Geometry, LatticeGeometry, PlaneGeometry, initial_plan_constraint
+from .encoding import Geometry, LatticeGeometry, PlaneGeometry, initial_plan_constraint, require_no_holds
 from .smtlib import Obligation
 from .states import read_kstate
 from .step import step_system
@@ -82,6 +82,7 @@ def _decide(assertions, timeout: float, bv: bool):
 
 def prove_live(*, lattice: Lattice | None, rules: RightOfWay, timeout: float = 600.0, min_len: int = 4,
                fuel: int = 20, max_bound: int = 8) -> LivenessResult:
+    require_no_holds(rules, "the liveness proof")
     geometry: Geometry = PlaneGeometry() if lattice is None else LatticeGeometry(lattice)
     bv = lattice is not None
     obligations, smt = [], []

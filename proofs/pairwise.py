@@ -36,7 +36,8 @@ from resolvers.rules import RightOfWay
 
 from .concrete import model_coord, model_int
 from .verdicts import COUNTEREXAMPLE, PROVED, UNKNOWN, overall
-from .encoding import Geometry, LatticeGeometry, PlaneGeometry, SymState, fresh_pos, fresh_state, transition
+from .encoding import (Geometry, LatticeGeometry, PlaneGeometry, SymState, fresh_pos, fresh_state, require_no_holds,
+                       transition)
 
 __all__ = [
     "PROVED",
@@ -169,6 +170,7 @@ def prove_pairwise(
     ``timeout`` is per obligation, in seconds.  Solver time is typically well under a
     second on ``hex:2`` and on the plane (see docs/proofs.md for measured times).
     """
+    require_no_holds(rules, "the pairwise proof")
     geometry: Geometry = PlaneGeometry() if lattice is None else LatticeGeometry(lattice)
     state, constraint = _pair_state(geometry, pin_origin=lattice is None)
     step = transition(geometry, rules, state)

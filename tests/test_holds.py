@@ -146,15 +146,12 @@ def _rules_file(tmp_path, hold: str):
 
 
 def test_engines_without_holds_refuse_them_with_the_reason(tmp_path, capsys):
-    from proofs.encoding import require_encodable
+    from checkers.cli.prove_pairwise import main as prove_pairwise
 
-    with pytest.raises(RulesError, match="Z3 encoding covers hold = 'never' only, not 'give_way'"):
-        require_encodable(GIVE_WAY)
-    from checkers.cli.check_safety import main as check
-
-    assert check(["--n", "2", "--rules", str(_rules_file(tmp_path, "fallback")), "--engine", "smt"]) == 2
+    # The pairwise proof assumes every step flies an edge: one line, exit 2.
+    assert prove_pairwise(["--rules", str(_rules_file(tmp_path, "fallback"))]) == 2
     err = capsys.readouterr().err
-    assert "Z3 encoding covers hold = 'never' only, not 'fallback'" in err and len(err.strip().splitlines()) == 1
+    assert "the pairwise proof covers hold = 'never' only, not 'fallback'" in err and len(err.strip().splitlines()) == 1
     # The vectorised explorer step declines holds: the explorer takes its generic path, and the
     # summary engine (the vectorised explorer alone) refuses them with the reason.
     from checkers.cli.check_safety import main

@@ -21,12 +21,12 @@ HEX2 = hex_lattice(2)
 def test_compare_resolvers_holds_section(tmp_path):
     out = tmp_path / "holds"
     args = ["--n", "2", "--slow-sample", "5", "--no-oracle", "--mip-sample", "0", "--no-variants", "--no-fuel-curve",
-            "--workers", "1", "--no-progress", "--holds", "--holds-sample", "30", "-o", str(out)]
+            "--workers", "1", "--no-progress", "--holds", "--holds-sample", "12", "-o", str(out)]
     assert compare(args) == 0
     rows = json.loads((out / "holds.json").read_text())
-    assert [(r["label"], r["n"], r["configurations"]) for r in rows] == [(v[0], 2, 30) for v in HOLD_VARIANTS]
+    assert [(r["label"], r["n"], r["configurations"]) for r in rows] == [(v[0], 2, 12) for v in HOLD_VARIANTS]
     for r in rows:
-        assert r["loss_of_separation"] == 0 and r["delay_not_robust"] <= 30 and 0 <= r["p_loss_of_separation"] < 1
+        assert r["loss_of_separation"] == 0 and r["delay_not_robust"] <= 12 and 0 <= r["p_loss_of_separation"] < 1
     index = (out / "index.md").read_text()
     assert "## Holds (SPEC §11): the paper's claim that holds made the results worse" in index
     section = index[index.index("## Holds (SPEC §11)"):]

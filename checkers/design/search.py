@@ -180,7 +180,7 @@ def _prove(cand: Candidate, lattice: Lattice, refuted_tables: dict[str, str], ti
                 "reason": "the Z3 encoding covers lookahead = 1 only"}
     if cand.rules.hold != "never":
         return {"status": NOT_ENCODED, "obligations": {}, "seconds": 0.0,
-                "reason": "the Z3 encoding covers hold = 'never' only (SPEC §11)"}
+                "reason": "the pairwise proof covers hold = 'never' only (SPEC §11)"}
     shared = refuted_tables.get(_table_key(cand))
     if shared is not None:
         return {"status": COUNTEREXAMPLE, "obligations": {"give_way": COUNTEREXAMPLE}, "seconds": 0.0,

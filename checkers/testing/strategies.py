@@ -414,8 +414,8 @@ def rule_tables(*, vary_manoeuvre: bool = True, name: str = "variant", holds: bo
     """Variants of the right-of-way table, shrinking towards the paper's default.
 
     ``holds`` also varies the ``hold`` option (SPEC §11: ``never``, ``fallback``,
-    ``give_way``, shrinking to ``never``); off by default, since the Z3 encoding
-    refuses holds (tests that compare with Z3 draw tables without them).
+    ``give_way``, shrinking to ``never``); off by default, since the pairwise and
+    liveness proofs refuse holds (tests that feed them draw tables without them).
 
     Each angle of conflict gets any action, the head-on give-way headings any subset,
     the head-on reference either value and, if ``vary_manoeuvre``, the give-way turn and

@@ -42,9 +42,6 @@ class SmtEngine(Engine):
         search = request.options.get("smt_search") or "configurations"
         if request.resolver_name != "implicit":
             return f"encodes the implicit resolver only, not {request.resolver_name!r}"
-        hold = getattr(getattr(request.resolver, "rules", None), "hold", "never")
-        if hold != "never":
-            return f"the Z3 encoding covers hold = 'never' only, not {hold!r} (holds, SPEC §11)"
         if (why := margin_refusal(request, "SMT")) is not None:
             return why
         if search not in SEARCHES:
