@@ -124,9 +124,10 @@ class SearchResult:
 
 
 def _table_key(cand: Candidate) -> str:
-    # The following option adds give-way aircraft: tables differing in it never share a refutation.
+    # The following option adds give-way aircraft, a hold changes their moves: tables differing
+    # in either never share a refutation.
     r = cand.rules
-    return json.dumps([r.actions, sorted(r.head_on_give_way), r.head_on_reference, r.following])
+    return json.dumps([r.actions, sorted(r.head_on_give_way), r.head_on_reference, r.following, r.hold])
 
 
 class DesignStore:
@@ -178,6 +179,9 @@ def _prove(cand: Candidate, lattice: Lattice, refuted_tables: dict[str, str], ti
     if cand.rules.lookahead != 1:
         return {"status": NOT_ENCODED, "obligations": {}, "seconds": 0.0,
                 "reason": "the Z3 encoding covers lookahead = 1 only"}
+    if cand.rules.hold != "never":
+        return {"status": NOT_ENCODED, "obligations": {}, "seconds": 0.0,
+                "reason": "the pairwise proof covers hold = 'never' only (SPEC §11)"}
     shared = refuted_tables.get(_table_key(cand))
     if shared is not None:
         return {"status": COUNTEREXAMPLE, "obligations": {"give_way": COUNTEREXAMPLE}, "seconds": 0.0,

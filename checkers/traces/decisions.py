@@ -96,10 +96,9 @@ def run_decisions(run: Run | DisturbedRun, resolver) -> list[dict]:
                 raise RuntimeError(f"decision record at t={t} for aircraft {k} disagrees with the run")
             if a is None or (disturbed and k == run.noncompliant):
                 continue
-            # A delay or a hold (SPEC §11: flown as a delay) stays on its vertex.
-            still = k in late or a["move"] == HOLD
-            stayed = still and run.arrivals[t + 1][k] == run.states[t].positions[k]
-            if not (stayed if still else a["move"] == flown[k]):
+            stayed = run.arrivals[t + 1][k] == run.states[t].positions[k]
+            # A hold (SPEC §11) is flown as a delay: it stays, its heading kept.
+            if not (stayed if k in late or a["move"] == HOLD else a["move"] == flown[k]):
                 raise RuntimeError(f"decision record at t={t} for aircraft {k} disagrees with the run")
         out.append({"t": t, "round": rec["round"], "aircraft": rec["aircraft"],
                     **({"lost": sorted(lost_at[t])} if t in lost_at else {})})

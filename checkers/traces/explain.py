@@ -78,15 +78,14 @@ def _p(xy) -> str:
 
 
 def _d(direction: int | None) -> str:
-    if direction == HOLD:  # SPEC §11: a decided hover
-        return "hold"
-    return "-" if direction is None else DIRECTION_NAMES[direction]
+    """A move's name: a direction, ``hold`` (SPEC §11), ``-`` for none."""
+    return "-" if direction is None else "hold" if direction == HOLD else DIRECTION_NAMES[direction]
 
 
 def _target(xy, direction: int) -> list[int]:
     from models.lattice import DIRECTIONS
 
-    if direction == HOLD:  # a hold stays on its vertex (SPEC §11)
+    if direction == HOLD:  # a hold's target is its own vertex
         return list(xy)
     dq, dr = DIRECTIONS[direction]
     return [xy[0] + dq, xy[1] + dr]
@@ -131,9 +130,10 @@ def _implicit_lines(doc: dict, entry: dict, k: int) -> list[str]:
         reading = f"{read}: {verdict}" if c["action"] == "head_on" else verdict
         out.append(f"aircraft {k} (nominal {_d(rec['nominal'])}) sees aircraft {c['with']} at θ = {c['theta']}°{ahead}: {reading}")
     for m in rec.get("tried", []):
-        what = f"{turn_name(m['turn'])} {_d(m['direction'])}"
+        what = "hold" if m["direction"] == HOLD else f"{turn_name(m['turn'])} {_d(m['direction'])}"
         if m["role"] == "give_way":
-            head = f"aircraft {k} gives way: {what}" + ("" if m["to"] is None else f" to {_p(m['to'])}")
+            where = " at" if m["direction"] == HOLD else " to"
+            head = f"aircraft {k} gives way: {what}" + ("" if m["to"] is None else f"{where} {_p(m['to'])}")
         elif m["role"] == "rechoice":
             head = f"  re-choice {what}"
         else:
@@ -155,6 +155,9 @@ def _implicit_lines(doc: dict, entry: dict, k: int) -> list[str]:
         out.append(f"  every re-choice is blocked: aircraft {k} keeps the give-way move {_d(rec['move'])}")
     elif outcome == "fallback":
         out.append(f"  the give-way move leaves the lattice and every re-choice is blocked: aircraft {k} flies the fallback {_d(rec['move'])}")
+    elif outcome == "hold":
+        out.append(f"  every re-choice is blocked: aircraft {k} holds at {_p(rec['at'])} (hold = "
+                   f"{(doc.get('rules') or {}).get('hold', 'fallback')!r}, SPEC §11)")
     return out
 
 
@@ -496,7 +499,10 @@ def _why_loss(doc: dict) -> list[str]:
         blockers = sorted({b["aircraft"] for m in r["tried"] for b in m["blocked_by"] if not m["chosen"]})
         edges = list(dict.fromkeys(turn_name(m["turn"]) for m in r["tried"] if m["to"] is None))
         said = f"aircraft {k} gave way to aircraft {', '.join(str(c['with']) for c in gave)} (θ = {', '.join(str(c['theta']) + '°' for c in gave)})"
-        if r["outcome"] in ("kept", "fallback"):
+        if r["move"] == HOLD:  # SPEC §11: it stayed, and aircraft {other} entered its vertex
+            why = "its give-way move is a hold" if r["outcome"] == "give_way" else "every re-choice was blocked"
+            said += f"; {why}, so it held on its vertex, where aircraft {other} arrived"
+        elif r["outcome"] in ("kept", "fallback"):
             blocked = []
             if blockers:
                 blocked.append(f"aircraft {', '.join(map(str, blockers))}")
@@ -621,8 +627,8 @@ def _why_cycle(doc: dict, cycle: int) -> list[str]:
         for k, r in enumerate(entry["aircraft"]):
             if r is not None and r["move"] != r.get("nominal", r["move"]):
                 to = ", ".join(str(c["with"]) for c in r.get("conflicts", []) if c["gives_way"])
-                verb = _VERBS.get(r.get("outcome"), "is allocated")
-                said.append(f"aircraft {k} {verb} {_d(r['move'])}" + (f" (yielding to {to})" if to else ""))
+                verb = "holds" if r["move"] == HOLD else f"{_VERBS.get(r.get('outcome'), 'is allocated')} {_d(r['move'])}"
+                said.append(f"aircraft {k} {verb}" + (f" (yielding to {to})" if to else ""))
         if said:
             parts.append(f"t = {entry['t']}: " + ", ".join(said))
     if not parts:

@@ -522,7 +522,7 @@ def _parse_decisions(decisions: Any, n: int, source: str) -> None:
     One entry per step ``t → t+1`` (``t = 0 … len(steps) − 2``; a count that disagrees with
     the run is a replay difference, exit 1, like a step too many), each an object with
     ``t``, ``round`` (object or null) and ``aircraft`` (``n`` objects or nulls, each
-    object with a ``move`` direction 0..5).
+    object with a ``move``: a direction 0..5, or 6 for a hold, SPEC §11).
     """
     if not isinstance(decisions, list):
         raise TraceError(f"{source}: 'decisions' must be a list, not {type(decisions).__name__}")
@@ -544,7 +544,7 @@ def _parse_decisions(decisions: Any, n: int, source: str) -> None:
             move = rec.get("move")
             if isinstance(move, bool) or not isinstance(move, int) or not 0 <= move <= HOLD:
                 raise TraceError(f"{source}: decisions[{t}].aircraft[{k}].move {move!r} is not a direction 0..5 "
-                                 f"or {HOLD} (a hold, SPEC §11)")
+                                 "or 6 (hold)")
 
 
 def _parse_start(start: Any, lattice: Lattice, n: int, source: str) -> State:

@@ -375,6 +375,7 @@ OPTION_NAMES = frozenset({
     "records", "store", "scheduler", "workers", "sample", "seed", "engine", "depth", "smt_search", "fuel", "min_len",
     "max_violations", "max_traces", "traces", "results", "oracle", "solver", "time_limit", "resolver", "rules",
     "lattice", "n", "all_priorities", "indices", "progress", "margins", "min_distance", "delays", "noncompliant",
+    "holds",  # SPEC §11
     # mixed equipage and lost coordination (SPEC §13)
     "equipped", "lost_messages", "p_lost",
     # statistical model checking (check-safety --smc)
