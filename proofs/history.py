@@ -29,8 +29,17 @@ from models.lattice import Lattice
 from models.traffic import flight_plans
 from resolvers.rules import RightOfWay
 
-from .encoding import (Geometry, Pos, SymState, fresh_state, initial_plan_constraint, neighbour, require_no_holds,
-                       rotate, transition)
+from .encoding import (
+    Geometry,
+    Pos,
+    SymState,
+    fresh_state,
+    initial_plan_constraint,
+    neighbour,
+    require_no_holds,
+    rotate,
+    transition,
+)
 
 __all__ = ["initial_constraint", "airborne_history", "flagged_history", "History"]
 

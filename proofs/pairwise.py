@@ -35,9 +35,8 @@ from resolvers.implicit import ImplicitResolver
 from resolvers.rules import RightOfWay
 
 from .concrete import model_coord, model_int
+from .encoding import Geometry, LatticeGeometry, PlaneGeometry, SymState, fresh_pos, fresh_state, require_no_holds, transition
 from .verdicts import COUNTEREXAMPLE, PROVED, UNKNOWN, overall
-from .encoding import (Geometry, LatticeGeometry, PlaneGeometry, SymState, fresh_pos, fresh_state, require_no_holds,
-                       transition)
 
 __all__ = [
     "PROVED",

@@ -13,16 +13,17 @@ import pytest
 
 pytest.importorskip("numba")
 
-from checkers.explore import kernel  # noqa: E402
-from checkers.explore.kernel.disturbance import robust_results  # noqa: E402
-from checkers.probability.chain import compiled_chain, reference_chain  # noqa: E402
-from checkers.results import run_configuration  # noqa: E402
 from models.disturbance import Delays, canonical_witnesses  # noqa: E402
 from models.lattice import hex_lattice  # noqa: E402
 from models.state import HOLD, Scenario  # noqa: E402
 from models.traffic import ConfigurationSpace  # noqa: E402
 from resolvers.implicit import ImplicitResolver  # noqa: E402
 from resolvers.rules import DEFAULT_RULES  # noqa: E402
+
+from checkers.explore import kernel  # noqa: E402
+from checkers.explore.kernel.disturbance import robust_results  # noqa: E402
+from checkers.probability.chain import compiled_chain, reference_chain  # noqa: E402
+from checkers.results import run_configuration  # noqa: E402
 
 HEX2 = hex_lattice(2)
 N3 = ConfigurationSpace(HEX2, 3)

@@ -11,9 +11,10 @@ from fractions import Fraction
 
 import pytest
 
+from models.lattice import hex_lattice
+
 from checkers.cli.compare_resolvers import main as compare
 from checkers.report.holds import HOLD_VARIANTS, holds_row
-from models.lattice import hex_lattice
 
 HEX2 = hex_lattice(2)
 

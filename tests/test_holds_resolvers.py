@@ -12,7 +12,6 @@ import itertools
 import pytest
 from hypothesis import given, settings
 
-from checkers.testing.strategies import lattices, states
 from models.dynamics import LOSS_OF_SEPARATION, SAFE, simulate
 from models.lattice import hex_lattice
 from models.state import HOLD, Scenario
@@ -21,6 +20,8 @@ from resolvers.collaborative import CollaborativeGreedyResolver, CollaborativeRe
 from resolvers.implicit import ImplicitResolver
 from resolvers.registry import make_resolver
 from resolvers.rules import DEFAULT_RULES
+
+from checkers.testing.strategies import lattices, states
 from tests.test_collaborative import _brute_force, _collide
 
 HEX2 = hex_lattice(2)
@@ -112,8 +113,8 @@ pulp = pytest.importorskip("pulp")
 
 
 def test_plan_moves_fly_a_waiting_step_as_a_hold():
-    from resolvers.plans import Plan, plan_is_valid, plan_moves
     from models.traffic import Configuration, FlightPlan
+    from resolvers.plans import Plan, plan_is_valid, plan_moves
 
     c = HEX2.coords.index
     wait = (c((0, 0)), c((0, 0)), c((1, 0)), c((2, 0)))  # wait one step, then two edges East

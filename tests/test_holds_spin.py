@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import pytest
 
-from checkers.explore.spin.promela import promela_model
-from checkers.explore.spin.runner import SAFETY, every_run, run_check, spin_unavailable
-from checkers.explore.spin.trail import compare_runs, parse_runs
 from models.lattice import parse_lattice
 from models.traffic import ConfigurationSpace
 from resolvers.rules import DEFAULT_RULES
+
+from checkers.explore.spin.promela import promela_model
+from checkers.explore.spin.runner import SAFETY, every_run, run_check, spin_unavailable
+from checkers.explore.spin.trail import compare_runs, parse_runs
 
 needs_spin = pytest.mark.skipif(spin_unavailable() is not None, reason=f"{spin_unavailable()}")
 HEX2 = parse_lattice("hex:2")

@@ -9,7 +9,6 @@ import json
 
 import pytest
 
-from checkers.traces.format import load_trace, run_to_trace
 from models.dynamics import simulate
 from models.lattice import hex_lattice
 from models.state import HOLD, Scenario
@@ -17,6 +16,8 @@ from models.traffic import ConfigurationSpace
 from resolvers.collaborative import CollaborativeGreedyResolver
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import DEFAULT_RULES
+
+from checkers.traces.format import load_trace, run_to_trace
 
 HEX2 = hex_lattice(2)
 N3 = ConfigurationSpace(HEX2, 3)

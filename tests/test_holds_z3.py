@@ -11,7 +11,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from checkers.testing.strategies import rule_tables, states
 from models.dynamics import simulate
 from models.errors import RulesError
 from models.lattice import parse_lattice
@@ -19,6 +18,8 @@ from models.state import HOLD, Scenario
 from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver, implicit_decision
 from resolvers.rules import DEFAULT_RULES
+
+from checkers.testing.strategies import rule_tables, states
 from tests.test_proofs_conformance import _compare
 
 HEX2 = parse_lattice("hex:2")

@@ -43,7 +43,6 @@ from checkers.report.compare import (
 )
 from checkers.report.fuel import fuel_loads
 from checkers.report.holds import HOLD_VARIANTS, holds_row
-from resolvers.strategic import UNKNOWN
 
 __all__ = ["main", "build_parser"]
 

@@ -79,8 +79,9 @@ def holds_row(lattice: Lattice, label: str, resolver: str, rules: RightOfWay | N
     or the branching explorer otherwise) and one Markov chain per configuration of the
     P(LoS) sample.
     """
-    from checkers.probability.base import ProbabilityRequest, engine_named, run_probabilities
     from models.disturbance import Delays
+
+    from checkers.probability.base import ProbabilityRequest, engine_named, run_probabilities
 
     started = time.perf_counter()
     space = ConfigurationSpace(lattice, n, min_len=min_len)

@@ -491,7 +491,8 @@ inline fly() {{
     for (i : 0 .. N - 1) {{
         if
         :: AIRBORNE(i) && !late[i] && move[i] != HOLD -> arrive[i] = NEIGHBOUR[pos[i] * 6 + move[i]]; arrive_head[i] = move[i]
-        :: AIRBORNE(i) && (late[i] || move[i] == HOLD) -> arrive[i] = pos[i]; arrive_head[i] = head[i]   /* delayed or holding: stays, keeps its heading */
+        /* delayed or holding: stays, keeps its heading */
+        :: AIRBORNE(i) && (late[i] || move[i] == HOLD) -> arrive[i] = pos[i]; arrive_head[i] = head[i]
         :: else -> arrive[i] = NONE; arrive_head[i] = NONE
         fi
     }}
