@@ -395,6 +395,9 @@ def _check_equipage(o: SafetyOptions, spelling: Mapping[str, str] | None) -> Non
                  f"{{resolver}} implicit (the default) or collaborative, not {o.resolver!r}")
         if o.all_priorities:
             fail("{equipped} names aircraft by their canonical priority: it takes no {all_priorities}")
+    if o.holds and (o.equipped is not None or o.lost_messages is not None):
+        fail("{holds} is not defined for a mixed fleet: SPEC §13 gives each unequipped aircraft one fixed option "
+             "in the round and §11 no hold among them; check the collaborative round with {holds} alone")
     if o.lost_messages is not None:
         budget = _as_int(o.lost_messages)
         if budget is None or budget < 1:

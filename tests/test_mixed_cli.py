@@ -137,6 +137,8 @@ def test_witness_traces_replay_and_a_tampered_set_does_not(tmp_path, capsys):
     (["--equipped", "mixed", "--noncompliant", "any"], "not combined with --delays or --noncompliant"),
     (["--equipped", "0", "--all-priorities"], "no --all-priorities"),
     (["--equipped", "mixed", "--n", "1"], "N=1 has none"),
+    (["--equipped", "0", "--resolver", "collaborative", "--holds"], "--holds is not defined for a mixed fleet"),
+    (["--lost-messages", "1", "--resolver", "collaborative", "--holds"], "--holds is not defined for a mixed fleet"),
 ])
 def test_bad_input_one_line_exit_2_no_file(tmp_path, capsys, argv, why):
     results = tmp_path / "r.jsonl"
