@@ -17,14 +17,13 @@ import argparse
 import json
 import time
 
-from models.disturbance import MixedEquipage
 from models.lattice import hex_lattice
 from models.traffic import ConfigurationSpace
-from resolvers.mixed import MixedResolver, equipage_sets
+from resolvers.mixed import MixedResolver
 
+from checkers.design.evaluate import evaluate_mixing, refuses_mixing
 from checkers.design.space import default_space
 from checkers.explore import kernel
-from checkers.explore.kernel.mixed import robust_figures
 from checkers.report.compare import mixed_row
 
 
@@ -35,18 +34,18 @@ def figures(ns) -> None:
 
 
 def design(n: int, out: str | None) -> None:
-    space = ConfigurationSpace(hex_lattice(2), n)
-    sets = MixedEquipage(equipage_sets(n))
+    lattice = hex_lattice(2)
+    space = ConfigurationSpace(lattice, n)
     rows = []
     started = time.perf_counter()
     for cand in default_space().candidates():
         rules = cand.rules
-        if rules.following != "legal":
+        if refuses_mixing(rules, lattice=lattice, n=n) is not None:  # the no-following tables
             continue
+        mixed = evaluate_mixing(rules, lattice=lattice, n=n, fuel=20)  # what design-rules --mixing counts
         fleet = MixedResolver(equipped=[], rules=rules)
-        f = robust_figures(space, fleet, fuel=20, disturbance=sets)
         alone = kernel.summarise(space, fleet, fuel=20, workers=1, max_violations=0).tally.metrics()
-        rows.append({"label": cand.label, "name": rules.name, "fails_mixed": f.configurations - f.robust,
+        rows.append({"label": cand.label, "name": rules.name, "fails_mixed": mixed.fails,
                      "implicit_los": alone["outcomes"]["loss_of_separation"],
                      "implicit_fe": alone["outcomes"]["fuel_emergency"], "inefficiency": alone["inefficiency"]})
     rows.sort(key=lambda r: (r["fails_mixed"], r["implicit_los"] + r["implicit_fe"]))

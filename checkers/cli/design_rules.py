@@ -26,7 +26,7 @@ from checkers.cli.common import (
     positive_int,
     sample_size,
 )
-from checkers.design.output import fmt_evaluation, fmt_robustness, write_outputs
+from checkers.design.output import fmt_evaluation, fmt_mixing, fmt_robustness, write_outputs
 from checkers.design.search import DesignStore, run_search
 from checkers.design.space import builtin_space, default_space, load_space
 
@@ -93,6 +93,12 @@ def build_parser() -> Parser:
                    help="also count, per table and N, the configurations not robust to one delay (SPEC §10), rank "
                         "them in index.md and draw them on pareto.png; by the branching explorer a table costs ~1.5 s at "
                         "N = 2 (exhaustive) and ~1-2 s per 500 configurations at N = 3 or 4 (measured, shared machine)")
+    p.add_argument("--mixing", action="store_true",
+                   help="also count, per table and N, the configurations that fail (loss of separation or fuel "
+                        "emergency) under some non-empty proper equipped set when the unequipped fly the table "
+                        "(check-safety --equipped mixed, SPEC §13), and rank them in index.md; exhaustive on the "
+                        "compiled kernel, ~2-3 s per table at N = 4 (measured, shared machine); tables the kernel "
+                        "does not fly (no-following) are recorded as not evaluated, with the reason")
     p.add_argument("--robustness-sample", type=sample_size, default=500, metavar="K",
                    help="configurations per table and N for --robustness where a space has more "
                         "(a seeded sample, --seed; default 500; 'all': exhaustive)")
@@ -139,7 +145,8 @@ def _main(argv: list[str] | None = None) -> int:
         result = run_search(space, lattice=lattice, ns=ns, fuel=args.fuel, min_len=args.min_len, keep=keep[: len(ns) - 1],
                             store=store, progress=(sys.stderr.isatty() if args.progress is None else args.progress) and not args.quiet,
                             proof_timeout=float(args.proof_timeout), generic_max_n=args.generic_max_n,
-                            robustness=args.robustness, robustness_sample=args.robustness_sample, robustness_seed=args.seed)
+                            robustness=args.robustness, robustness_sample=args.robustness_sample, robustness_seed=args.seed,
+                            mixing=args.mixing)
     except KeyboardInterrupt:
         print("design-rules: interrupted; nothing written" + (f" (progress kept in {args.store})" if store else ""),
               file=sys.stderr)
@@ -168,6 +175,11 @@ def _main(argv: list[str] | None = None) -> int:
         figures = ", ".join(f"N = {n}: {fmt_robustness(top.robustness[n])}" for n in sorted(top.robustness))
         print(f"most delay-robust: {top.candidate.name} ({top.candidate.label}); not robust to one delay {figures}; "
               "undisturbed " + ", ".join(f"N = {n}: {fmt_evaluation(top.evaluations.get(n))}" for n in ns))
+    mixing = result.best_mixing()
+    if mixing:
+        top = mixing[0]
+        figures = ", ".join(f"N = {n}: {fmt_mixing(top.mixing[n])}" for n in sorted(top.mixing))
+        print(f"best mixing: {top.candidate.name} ({top.candidate.label}); fail mixed {figures}")
     clean = all(e.violations == 0 for e in best.evaluations.values()) and last in best.evaluations
     return EXIT_HOLDS if clean else EXIT_VIOLATION
 

@@ -30,7 +30,8 @@ from resolvers.rules import RightOfWay
 from checkers.explore.engines.base import Request, choose
 
 __all__ = ["Evaluation", "evaluate_rules", "engine_for", "is_fast", "FAST_ENGINES", "DelayRobustness",
-           "evaluate_robustness", "ROBUSTNESS_ENGINE"]
+           "evaluate_robustness", "ROBUSTNESS_ENGINE", "MixedFailures", "evaluate_mixing", "refuses_mixing",
+           "MIXING_ENGINE"]
 
 #: Engines that fly a rule set without the Python resolver per state (the rest are far slower).
 FAST_ENGINES = frozenset({"summary", "kernel", "vectorised"})
@@ -185,3 +186,84 @@ def evaluate_robustness(
         bad += not w.robust
     return DelayRobustness(n=n, configurations=total, set=set_text, loss_of_separation=los, fuel_emergency=fe,
                            not_robust=bad, engine=ROBUSTNESS_ENGINE, seconds=time.perf_counter() - start)
+
+
+# -- mixing with the collaborative round (SPEC §13) ----------------------------------------
+
+
+@dataclass(frozen=True)
+class MixedFailures:
+    """How many configurations of ``n`` aircraft fail when the unequipped fly ``rules``.
+
+    A configuration fails if some non-empty proper equipped set (the equipped aircraft fly the
+    collaborative round, the others the implicit table) ends in a loss of separation or a fuel
+    emergency: the count of ``check-safety --equipped mixed`` (SPEC §13).  ``loss_of_separation``
+    / ``fuel_emergency`` count the configurations with a set failing that way, ``fails`` those
+    with either, over all ``configurations`` (exhaustive).
+    """
+
+    n: int
+    configurations: int
+    loss_of_separation: int
+    fuel_emergency: int
+    fails: int
+    engine: str
+    seconds: float
+
+    @property
+    def fraction(self) -> float:
+        return self.fails / self.configurations if self.configurations else 0.0
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, doc: dict) -> "MixedFailures":
+        return cls(**doc)
+
+
+#: What :func:`evaluate_mixing` runs: the compiled kernel's mixed-equipage search.
+MIXING_ENGINE = "kernel"
+
+
+def _mixed_fleet(rules: RightOfWay):
+    from resolvers.mixed import MixedResolver
+
+    # No aircraft equipped: the disturbance (every equipped set) decides who is.
+    return MixedResolver(equipped=[], rules=rules)
+
+
+def refuses_mixing(rules: RightOfWay, *, lattice: Lattice, n: int, fuel: int = 20) -> str | None:
+    """Why :func:`evaluate_mixing` cannot fly ``rules`` (today: numba missing, the no-following
+    tables, lattices beyond the kernel's types), else ``None``."""
+    from checkers.explore import kernel
+
+    return kernel.unavailable() or kernel.refuses(resolver=_mixed_fleet(rules), lattice=lattice, n=n, fuel=fuel)
+
+
+def evaluate_mixing(rules: RightOfWay, *, lattice: Lattice, n: int, fuel: int = 20, min_len: int = 4) -> MixedFailures:
+    """The configurations of ``n`` aircraft that fail under some non-empty proper equipped set
+    when the unequipped fly ``rules`` (``check-safety --equipped mixed``), exhaustively.
+
+    Complexity: every configuration flown once per equipped set (``2^n - 2`` sets) on the
+    compiled kernel; hex:2, N = 4: ~2-3 s per table (measured on the shared machine).
+
+    Raises
+    ------
+    ValueError
+        If the kernel cannot fly the table (:func:`refuses_mixing` says why).
+    """
+    from models.disturbance import MixedEquipage
+    from resolvers.mixed import equipage_sets
+
+    from checkers.explore.kernel.mixed import robust_figures
+
+    why = refuses_mixing(rules, lattice=lattice, n=n, fuel=fuel)
+    if why is not None:
+        raise ValueError(why)
+    space = ConfigurationSpace(lattice, n, min_len=min_len)
+    start = time.perf_counter()
+    f = robust_figures(space, _mixed_fleet(rules), fuel=fuel, disturbance=MixedEquipage(equipage_sets(n)))
+    return MixedFailures(n=n, configurations=f.configurations, loss_of_separation=f.loss_of_separation,
+                         fuel_emergency=f.fuel_emergency, fails=f.configurations - f.robust, engine=MIXING_ENGINE,
+                         seconds=time.perf_counter() - start)

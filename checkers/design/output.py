@@ -18,7 +18,7 @@ from resolvers.rules import RightOfWay
 from checkers.atomic import AtomicFiles
 from checkers.design.search import CandidateResult, SearchResult
 
-__all__ = ["rules_toml", "write_outputs", "fmt_evaluation", "fmt_robustness", "BEST_COUNT"]
+__all__ = ["rules_toml", "write_outputs", "fmt_evaluation", "fmt_robustness", "fmt_mixing", "BEST_COUNT"]
 
 #: How many of the top candidates are written as rules files.
 BEST_COUNT = 3
@@ -71,6 +71,58 @@ def fmt_robustness(d) -> str:
     return f"{d.not_robust:,} / {d.configurations:,} ({d.fraction:.1%})"
 
 
+def fmt_mixing(d) -> str:
+    """``failing / checked (fraction)`` of a :class:`~checkers.design.evaluate.MixedFailures`."""
+    if d is None:
+        return "–"
+    return f"{d.fails:,} / {d.configurations:,} ({d.fraction:.1%})"
+
+
+def _mixing_ns(res: SearchResult) -> list[int]:
+    return [n for n in res.ns if any(n in r.mixing or n in r.mixing_refused for r in res.ranked)]
+
+
+def _mixing_md(res: SearchResult) -> list[str]:
+    """The section on mixing with the collaborative round (``--mixing``); nothing without it."""
+    ns = _mixing_ns(res)
+    if not ns:
+        return []
+    order = res.best_mixing()
+    lines = ["## Mixing with the collaborative round (SPEC §13)", "",
+             "Configurations that fail (loss of separation or fuel emergency) under some non-empty proper set of "
+             "equipped aircraft, the unequipped flying the table (`check-safety --equipped mixed`; every "
+             "configuration, on the compiled kernel). Ordered by that count at the largest N, then the violations "
+             "and inefficiency of the undisturbed runs.", "",
+             "| name | change from the paper's table | " + " | ".join(f"fail mixed, N = {n}" for n in ns)
+             + " | " + " | ".join(f"undisturbed N = {n}" for n in ns) + " |",
+             "|---|---|" + "---|" * (2 * len(ns))]
+    for r in order[:15]:
+        lines.append(f"| `{r.candidate.name}` | {r.candidate.label} | "
+                     + " | ".join(fmt_mixing(r.mixing.get(n)) for n in ns) + " | "
+                     + " | ".join(fmt_evaluation(r.evaluations.get(n)) for n in ns) + " |")
+    if order:
+        best = order[0]
+        lines += ["", f"Best-mixing table: `{best.candidate.name}` ({best.candidate.label})."]
+        paper = next((r for r in order if r.candidate.name == "paper-default"), None)
+        if paper is not None and paper is not best:
+            lines.append(f"The paper's table: rank {order.index(paper) + 1} of {len(order)}; "
+                         + ", ".join(f"N = {n}: {fmt_mixing(paper.mixing.get(n))}" for n in ns if n in paper.mixing)
+                         + " fail mixed.")
+    refused: dict[str, int] = {}
+    for r in res.ranked:
+        for n, why in sorted(r.mixing_refused.items()):
+            key = f"not evaluated at N = {n} ({why})"
+            refused[key] = refused.get(key, 0) + 1
+    if refused:
+        lines.append("")
+        lines += [f"* {k} table(s) {why}" for why, k in refused.items()]
+    return lines + [""]
+
+
+def _mixing_cell(r: CandidateResult, n: int) -> str:
+    return "not evaluated" if n in r.mixing_refused else fmt_mixing(r.mixing.get(n))
+
+
 def _robust_ns(res: SearchResult) -> list[int]:
     return [n for n in res.ns if any(n in r.robustness for r in res.ranked)]
 
@@ -105,6 +157,7 @@ def _robustness_md(res: SearchResult) -> list[str]:
 def _index_md(res: SearchResult, best_files: list[tuple[str, CandidateResult]]) -> str:
     ns = res.ns
     robust_ns = _robust_ns(res)
+    mixing_ns = _mixing_ns(res)
     pruned = sum(r.pruned for r in res.ranked)
     lines = [
         f"# design-rules: space {res.space.name!r}",
@@ -165,6 +218,7 @@ def _index_md(res: SearchResult, best_files: list[tuple[str, CandidateResult]]) 
         lines += ["Rules files (for `check-safety --rules FILE`): "
                   + ", ".join(f"[`{f}`]({f})" for f, _ in best_files), ""]
     lines += _robustness_md(res)
+    lines += _mixing_md(res)
     lines += [
         "## Ranking",
         "",
@@ -173,14 +227,16 @@ def _index_md(res: SearchResult, best_files: list[tuple[str, CandidateResult]]) 
         "from the largest N down.",
         "",
         "| rank | name | change from the paper's table | proof | " + " | ".join(f"N = {n}" for n in ns)
-        + "".join(f" | not robust to one delay, N = {n}" for n in robust_ns) + " |",
-        "|---:|---|---|---|" + "---|" * (len(ns) + len(robust_ns)),
+        + "".join(f" | not robust to one delay, N = {n}" for n in robust_ns)
+        + "".join(f" | fail mixed, N = {n}" for n in mixing_ns) + " |",
+        "|---:|---|---|---|" + "---|" * (len(ns) + len(robust_ns) + len(mixing_ns)),
     ]
     shown = [r for r in res.ranked if r.evaluations]
     for rank, r in enumerate(shown, 1):
         cells = [str(rank), f"`{r.candidate.name}`", r.candidate.label, _proof_cell(r)]
         cells += [fmt_evaluation(r.evaluations.get(n)) for n in ns]
         cells += [fmt_robustness(r.robustness.get(n)) for n in robust_ns]
+        cells += [_mixing_cell(r, n) for n in mixing_ns]
         lines.append("| " + " | ".join(cells) + " |")
     pruned_rows = [r for r in res.ranked if r.pruned]
     if pruned_rows:

@@ -32,14 +32,23 @@ import sqlite3
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Callable, Sequence
 
 from models.errors import OptionError
 from models.lattice import Lattice
 from models.traffic import ConfigurationSpace
 from proofs.pairwise import COUNTEREXAMPLE, prove_pairwise
 
-from checkers.design.evaluate import DelayRobustness, Evaluation, evaluate_robustness, evaluate_rules, is_fast
+from checkers.design.evaluate import (
+    DelayRobustness,
+    Evaluation,
+    MixedFailures,
+    evaluate_mixing,
+    evaluate_robustness,
+    evaluate_rules,
+    is_fast,
+    refuses_mixing,
+)
 from checkers.design.space import Candidate, RuleSpace
 from checkers.progress import progress_bar
 
@@ -58,13 +67,18 @@ class CandidateResult:
     stopped: str | None = None  # why it went no further (None: it reached the last stage)
     #: Configurations not robust to one delay (SPEC §10), per N (``--robustness`` only).
     robustness: dict[int, DelayRobustness] = field(default_factory=dict)
+    #: Configurations failing under some mix with the collaborative round (SPEC §13), per N
+    #: (``--mixing`` only).
+    mixing: dict[int, MixedFailures] = field(default_factory=dict)
+    #: Why the mixed fleet was not flown, per N (``--mixing``: the kernel refused the table).
+    mixing_refused: dict[int, str] = field(default_factory=dict)
 
     @property
     def pruned(self) -> bool:
         return self.proof["status"] == COUNTEREXAMPLE
 
     def to_json(self, *, rank: int | None) -> dict:
-        return {
+        doc = {
             "rank": rank,
             "name": self.candidate.name,
             "block": self.candidate.block,
@@ -75,6 +89,10 @@ class CandidateResult:
             "robustness": {str(n): e.to_json() for n, e in sorted(self.robustness.items())},
             "rules": self.candidate.rules.to_dict(),
         }
+        if self.mixing or self.mixing_refused:  # --mixing only: the records without it are unchanged
+            doc["mixing"] = {str(n): e.to_json() for n, e in sorted(self.mixing.items())}
+            doc["mixing_not_evaluated"] = {str(n): why for n, why in sorted(self.mixing_refused.items())}
+        return doc
 
 
 @dataclass
@@ -102,16 +120,26 @@ class SearchResult:
         first: compared at the largest N every such candidate was measured at (all of them are
         at the first N), then at the other N from the largest down (not measured: worst),
         then by violations and inefficiency there."""
-        measured = [r for r in self.ranked if r.robustness and not r.pruned]
+        return self._ordered_by(lambda r: r.robustness, lambda d: d.fraction)
+
+    def best_mixing(self) -> list[CandidateResult]:
+        """Candidates with a mixing figure (``--mixing``), fewest configurations failing under
+        some mix first, compared as :meth:`most_robust` compares its figure."""
+        return self._ordered_by(lambda r: r.mixing, lambda d: d.fails)
+
+    def _ordered_by(self, figures: Callable[[CandidateResult], dict], value: Callable[[Any], float]
+                    ) -> list[CandidateResult]:
+        measured = [r for r in self.ranked if figures(r) and not r.pruned]
         if not measured:
             return []
-        common = max(n for n in self.ns if all(n in r.robustness for r in measured))
+        common = max(n for n in self.ns if all(n in figures(r) for r in measured))
         others = sorted((n for n in self.ns if n != common), reverse=True)
 
         def key(r: CandidateResult) -> tuple:
             e = r.evaluations.get(common)
-            rest = [r.robustness[n].fraction if n in r.robustness else math.inf for n in others]
-            return (r.robustness[common].fraction, *rest, e.violations if e else math.inf,
+            got = figures(r)
+            rest = [value(got[n]) if n in got else math.inf for n in others]
+            return (value(got[common]), *rest, e.violations if e else math.inf,
                     (e.inefficiency or math.inf) if e else math.inf, r.candidate.name)
 
         return sorted(measured, key=key)
@@ -216,6 +244,30 @@ def _robustness_stage(alive: list[CandidateResult], n: int, *, lattice: Lattice,
     return hits
 
 
+def _mixing_stage(alive: list[CandidateResult], n: int, *, lattice: Lattice, fuel: int, min_len: int,
+                  store: DesignStore | None, setting: str, progress: bool) -> int:
+    """The mixed failures at ``n`` of every candidate alive there; returns the store hits.
+    A table the kernel refuses is recorded as not evaluated, with the reason."""
+    stage = f"mixed,n={n}"
+    hits = 0
+    bar = progress_bar(total=len(alive), enabled=progress, desc=f"N = {n}, mixed equipage, {len(alive)} rule sets")
+    for r in alive:
+        why = refuses_mixing(r.candidate.rules, lattice=lattice, n=n, fuel=fuel)
+        doc = store.get(setting, r.candidate.key, stage) if store and why is None else None
+        if why is not None:
+            r.mixing_refused[n] = why
+        elif doc is not None:
+            r.mixing[n] = MixedFailures.from_json(doc)
+            hits += 1
+        else:
+            r.mixing[n] = evaluate_mixing(r.candidate.rules, lattice=lattice, n=n, fuel=fuel, min_len=min_len)
+            if store:
+                store.put(setting, r.candidate.key, stage, r.mixing[n].to_json())
+        bar.update(1)
+    bar.close()
+    return hits
+
+
 def _advancing(results: list[CandidateResult], n: int, keep: int) -> list[CandidateResult]:
     """The ``keep`` best at ``n``: fewest violations, then least inefficiency; with robustness
     figures at ``n`` (``--robustness``) also the ``keep`` fewest not robust to one delay, so
@@ -246,6 +298,7 @@ def run_search(
     robustness: bool = False,
     robustness_sample: int | None = None,
     robustness_seed: int = 0,
+    mixing: bool = False,
 ) -> SearchResult:
     """Run every stage and return the ranking.
 
@@ -255,6 +308,9 @@ def run_search(
     (candidate, N) evaluated.  ``robustness``: every candidate evaluated at an N also gets
     its count of configurations not robust to one delay there (SPEC §10; all configurations,
     or a seeded sample of ``robustness_sample``), cached in the store like the evaluations.
+    ``mixing``: likewise its count of configurations failing under some mix with the
+    collaborative round (SPEC §13, :func:`~checkers.design.evaluate.evaluate_mixing`); it
+    does not change which candidates advance.
     """
     start = time.perf_counter()
     ns = tuple(ns)
@@ -317,6 +373,9 @@ def run_search(
             from_store += _robustness_stage(alive, n, lattice=lattice, fuel=fuel, min_len=min_len, store=store,
                                             setting=setting, sample=robustness_sample, seed=robustness_seed,
                                             progress=progress)
+        if mixing:
+            from_store += _mixing_stage(alive, n, lattice=lattice, fuel=fuel, min_len=min_len, store=store,
+                                        setting=setting, progress=progress)
 
     ranked = sorted(results, key=lambda r: rank_key(r, ns))
     return SearchResult(space, lattice, ns, fuel, min_len, tuple(keep), ranked, time.perf_counter() - start,
