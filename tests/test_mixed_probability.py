@@ -86,6 +86,10 @@ def test_cli_json_and_records(tmp_path, capsys):
     assert doc["equipage"] == {"equipped": [0, 1]} and "p_delay" not in doc
     lines = [json.loads(x) for x in results.read_text().splitlines()]
     assert len(lines) == 50 and all("p_lost" in x and "p_loss_of_separation" in x for x in lines)
+    # the text table names the loss probability too, not a delay's
+    assert main(["--n", "2", "--p-lost", "1/10", "--resolver", "collaborative", "--no-progress", "--sample", "5"]) == 0
+    text = capsys.readouterr().out
+    assert "  p_lost " in text and "p_delay" not in text and "lost-round branches" in text
 
 
 @pytest.mark.parametrize("argv, why", [

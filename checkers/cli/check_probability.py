@@ -281,7 +281,7 @@ def _main(argv: list[str] | None = None) -> int:
             docs = [_lost_keys(d, resolver) for d in docs]
         emit(json.dumps(docs[0] if len(docs) == 1 else docs))
     else:
-        emit(_format(docs, sample_text, report))
+        emit(_format(docs, sample_text, report, lost=args.p_lost is not None))
     if not report.complete:
         print(f"check-probability: interrupted after {report.configurations:,} of {len(indices):,} configurations",
               file=sys.stderr)
@@ -594,14 +594,16 @@ def report_confidence(report) -> float:
     return report.stats.get("confidence", 0.95)
 
 
-def _format(docs: list[dict], sample_text: str, report) -> str:
+def _format(docs: list[dict], sample_text: str, report, *, lost: bool = False) -> str:
+    """The text table; ``lost``: the probability is SPEC §13's loss probability q, not a delay's."""
     d = docs[0]
+    what = "p_lost" if lost else "p_delay"
     path = f" ({d['path']})" if "path" in d else ""
     lines = [
         f"check-probability: {d['resolver']} resolver on {d['lattice']} ({d['vertices']} vertices), N={d['n']}, "
         f"fuel {d['fuel']}, minimum plan length {d['min_len']}",
         f"  engine {d['engine']}{path}, {d['configurations']:,} configurations ({sample_text})",
-        f"  {'p_delay':<16} {'P(loss of separation)':>24} {'P(fuel emergency)':>24}",
+        f"  {what:<16} {'P(loss of separation)':>24} {'P(fuel emergency)':>24}",
     ]
     for doc in docs:
         p = doc["p_delay_exact"]
@@ -617,8 +619,8 @@ def _format(docs: list[dict], sample_text: str, report) -> str:
             lines.append(f"  {'':<16} exact P(LoS) = {brief(doc['p_loss_of_separation_exact'])}, "
                          f"P(FE) = {brief(doc['p_fuel_emergency_exact'])}")
     if "states_mean" in d:
-        lines.append(f"  per configuration: {d['states_mean']:,.0f} collective states, {d['branches_mean']:,.0f} delay "
-                     f"branches on average (at most {d['states_max']:,} states)")
+        lines.append(f"  per configuration: {d['states_mean']:,.0f} collective states, {d['branches_mean']:,.0f} "
+                     f"{'lost-round' if lost else 'delay'} branches on average (at most {d['states_max']:,} states)")
     if "runs" in d:
         lines.append(f"  runs                 {d['runs']:,} ({d['runs'] // max(d['decided'], 1):,} per configuration and p)")
     lines.append(f"  elapsed              {d['elapsed_seconds']:.2f} s")
