@@ -2,6 +2,7 @@
 
     python3 bench/mixed_figures.py figures [--n 2 3 4 5 6]    # fails under some mix, by size; one lost round
     python3 bench/mixed_figures.py design  [--n 3] [--out FILE.json]   # the default rule space ranked by mixing
+    python3 bench/mixed_figures.py curve   [--n 2 3 4] [--sample K] [--out FILE.png]   # P(LoS) against q
 
 ``figures``: per N, exhaustively on the compiled kernel, the configurations that fail under
 some non-empty proper equipped set (and under some set of k equipped aircraft), and, with
@@ -60,6 +61,24 @@ def design(n: int, out: str | None) -> None:
             json.dump({"n": n, "configurations": space.count, "rows": rows}, f, indent=0)
 
 
+def curve(ns, sample: int, out: str) -> None:
+    """P(LoS) and P(FE) against the loss probability q (SPEC §13), everyone equipped, and at
+    N = 2 also one of two equipped: the exact engine, N = 2 exhaustive, larger N a seeded sample."""
+    from fractions import Fraction
+
+    from checkers.probability.curves import curves_markdown, draw_curves, probability_curves
+
+    qs = [Fraction(x) for x in ("0", "0.01", "0.05", "0.1", "0.2", "0.3", "0.5", "0.7", "1")]
+    curves = []
+    for n in ns:
+        names = ["collaborative"] + (["mixed:0"] if n == 2 else [])
+        curves += probability_curves(hex_lattice(2), resolvers=names, ns=[n], ps=qs, lost=True,
+                                     sample=None if n == 2 else sample)
+    draw_curves(curves, out, lost=True)
+    print("\n".join(curves_markdown(curves)).replace("p = ", "q = "))
+    print(f"figure: {out}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="what", required=True)
@@ -68,10 +87,16 @@ def main() -> None:
     b = sub.add_parser("design")
     b.add_argument("--n", type=int, default=3)
     b.add_argument("--out")
+    c = sub.add_parser("curve")
+    c.add_argument("--n", type=int, nargs="+", default=[2, 3, 4])
+    c.add_argument("--sample", type=int, default=150, help="configurations per N above 2 (seeded; default 150)")
+    c.add_argument("--out", default="docs/mixed/p-los-vs-q.png")
     args = ap.parse_args()
     kernel.ensure_compiled()
     if args.what == "figures":
         figures(args.n)
+    elif args.what == "curve":
+        curve(args.n, args.sample, args.out)
     else:
         design(args.n, args.out)
 

@@ -126,3 +126,17 @@ def test_prism_export_with_lost_rounds_round_trips_through_stormpy(tmp_path, cap
     ours = _per_config("exact", _request(equipped, ["1/10"], [8]))[8]
     assert got[0] == pytest.approx(ours.p_los[0], abs=1e-9) and got[1] == pytest.approx(ours.p_fe[0], abs=1e-9)
     assert got[0] > 0
+
+
+def test_the_curve_against_q_is_the_engine_at_every_q():
+    """probability_curves(lost=True), which draws docs/mixed.md's curve: the fleet's means at
+    each q; at N = 2 one of two equipped is 108/1,050 at q = 0 (SPEC §13) and 0 at q = 1."""
+    from checkers.probability.curves import probability_curves
+
+    qs = [Fraction(0), Fraction(1, 2), Fraction(1)]
+    (everyone, one) = probability_curves(HEX2, resolvers=["collaborative", "mixed:0"], ns=[2], ps=qs, lost=True)
+    assert everyone["configurations"] == one["configurations"] == 1050
+    assert one["p_loss_of_separation"][0] == pytest.approx(108 / 1050) and one["p_loss_of_separation"][2] == 0
+    assert everyone["p_loss_of_separation"][0] == 0 and everyone["p_loss_of_separation"][2] == 0
+    direct = _per_config("exact", _request([0, 1], [Fraction(1, 2)], range(1050)))
+    assert everyone["p_loss_of_separation"][1] == pytest.approx(sum(r.p_los[0] for r in direct.values()) / 1050)

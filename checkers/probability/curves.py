@@ -31,11 +31,14 @@ DEFAULT_PS = tuple(Fraction(x) for x in ("0", "0.01", "0.02", "0.05", "0.1", "0.
 def probability_curves(lattice: Lattice, *, resolvers: Sequence[str], ns: Sequence[int],
                        ps: Sequence[Fraction] = DEFAULT_PS, fuel: int = 20, min_len: int = 4,
                        sample: int | None = None, seed: int = 0, workers: int | None = None,
-                       progress: bool = False, engine: str = "exact") -> list[dict]:
+                       progress: bool = False, engine: str = "exact", lost: bool = False) -> list[dict]:
     """One curve per resolver and N: the scenario means at every ``p``.
 
     ``sample``: at most this many configurations per N (a seeded sample, SPEC §2); ``None``
-    or a sample at least the size of the space is exhaustive.
+    or a sample at least the size of the space is exhaustive.  ``lost``: the probabilities
+    are SPEC §13's loss probability q of each equipped aircraft's round, not a delay's; the
+    resolvers are then ``collaborative`` (everyone equipped) or ``mixed:I,J`` (aircraft I, J
+    equipped).
     """
     out = []
     for n in ns:
@@ -45,10 +48,15 @@ def probability_curves(lattice: Lattice, *, resolvers: Sequence[str], ns: Sequen
         else:
             indices, which = range(len(space)), None
         for name in resolvers:
-            resolver = make_resolver(name, **({"fuel": fuel} if name == "strategic" else {}))
-            request = ProbabilityRequest(lattice=lattice, space=space, resolver=resolver, resolver_name=name,
+            if lost:
+                equipped = list(range(n)) if name == "collaborative" else [int(k) for k in name.split(":")[1].split(",")]
+                resolver, resolver_name = make_resolver("mixed", equipped=equipped), "mixed"
+            else:
+                resolver = make_resolver(name, **({"fuel": fuel} if name == "strategic" else {}))
+                resolver_name = name
+            request = ProbabilityRequest(lattice=lattice, space=space, resolver=resolver, resolver_name=resolver_name,
                                          fuel=fuel, min_len=min_len, indices=indices, p_delay=tuple(ps),
-                                         workers=workers, progress=progress)
+                                         workers=workers, progress=progress, lost=lost)
             started = time.perf_counter()
             report = run_probabilities(engine_named(engine, request), request)
             out.append({
@@ -64,8 +72,9 @@ def probability_curves(lattice: Lattice, *, resolvers: Sequence[str], ns: Sequen
     return out
 
 
-def draw_curves(curves: Sequence[dict], path: str | Path) -> None:
-    """Two panels (P(LoS), P(fuel emergency)) against p: one line per resolver and N."""
+def draw_curves(curves: Sequence[dict], path: str | Path, *, lost: bool = False) -> None:
+    """Two panels (P(LoS), P(fuel emergency)) against p: one line per resolver and N.
+    ``lost``: the abscissa is SPEC §13's loss probability q (curves of ``lost=True``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -85,10 +94,12 @@ def draw_curves(curves: Sequence[dict], path: str | Path) -> None:
                 ax.plot(*zip(*pts), linestyle="none", marker=markers.get(c["n"], "x"), color=line.get_color())
             elif pts:  # the fuel panel is logarithmic: its zeros (p = 0) are left out
                 ax.plot(*zip(*pts), styles.get(c["resolver"], "-."), marker=markers.get(c["n"], "x"), label=label)
-    axes[0].set_title("P(loss of separation) under random delays")
-    axes[1].set_title("P(fuel emergency) under random delays (log scale)")
+    cause = "lost coordination rounds" if lost else "random delays"
+    axes[0].set_title(f"P(loss of separation) under {cause}")
+    axes[1].set_title(f"P(fuel emergency) under {cause} (log scale)")
     for ax in axes:
-        ax.set_xlabel("p: probability that an airborne aircraft is a step late in a step")
+        ax.set_xlabel("q: probability that an equipped aircraft loses its round in a step" if lost
+                      else "p: probability that an airborne aircraft is a step late in a step")
         ax.grid(alpha=0.3)
     axes[1].set_yscale("log")
     axes[0].legend(fontsize=7)
