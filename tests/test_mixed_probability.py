@@ -140,3 +140,17 @@ def test_the_curve_against_q_is_the_engine_at_every_q():
     assert everyone["p_loss_of_separation"][0] == 0 and everyone["p_loss_of_separation"][2] == 0
     direct = _per_config("exact", _request([0, 1], [Fraction(1, 2)], range(1050)))
     assert everyone["p_loss_of_separation"][1] == pytest.approx(sum(r.p_los[0] for r in direct.values()) / 1050)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(importlib.util.find_spec("stormpy") is None, reason="stormpy not installed")
+@pytest.mark.parametrize("equipped", [[0, 1], [0], [1]])
+def test_storm_agrees_with_our_engine_on_every_two_aircraft_configuration(equipped):
+    """Issue 29's bar: every N = 2 configuration, each fleet of two aircraft, to 1e-9."""
+    ours = _per_config("exact", _request(equipped, ["0.1", "0.3"], range(1050)))
+    storm = _per_config("storm", _request(equipped, ["0.1", "0.3"], range(1050)))
+    assert len(ours) == len(storm) == 1050
+    for i in range(1050):
+        for a, b in zip(ours[i].p_los + ours[i].p_fe, storm[i].p_los + storm[i].p_fe):
+            assert abs(a - b) < 1e-9, (equipped, i)
+    assert sum(ours[i].p_los[0] > 0 for i in range(1050)) > 0
