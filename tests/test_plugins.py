@@ -490,8 +490,8 @@ def test_show_trace_text_explain_and_picture(tmp_path, capsys):
 
 
 def test_export_scenario_builds_the_plugin_run(tmp_path, capsys):
-    """export-scenario (BlueSky's .scn) builds the plug-in's run; a hover is refused until the
-    BlueSky export flies holds (issue 28's holds part), with one line."""
+    """export-scenario (BlueSky's .scn) builds the plug-in's run, its holds flown as hovers
+    (SPEC §11: speed 0 on the vertex, then cruise again)."""
     from checkers.cli.export_scenario import main as export_main
 
     _write(tmp_path, """
@@ -504,11 +504,10 @@ def test_export_scenario_builds_the_plugin_run(tmp_path, capsys):
                         "-o", str(out)]) == 0
     assert "CRE" in out.read_text()
     capsys.readouterr()
+    # configuration 81: the example hovers aircraft 1 in step 1 → 2
     code = export_main(["--n", "2", "--index", "81", "--resolver", EXAMPLE, "-o", str(tmp_path / "h.scn")])
-    err = capsys.readouterr().err
-    assert code in (0, 2)
-    if code == 2:
-        assert len(err.strip().splitlines()) == 1 and "hover" in err
+    assert code == 0, capsys.readouterr().err
+    assert ">SPD AC1 0\n" in (tmp_path / "h.scn").read_text()
 
 
 def test_testing_kit_takes_a_plugin():

@@ -57,6 +57,10 @@ def may_hold(resolver) -> bool:
     The optimum with holds is never above the one without, so it bounds both; it is used only
     where holds can occur, so that the oracle of the paper's resolvers is unchanged.
     """
+    from resolvers.plugin import PluginResolver
+
+    if isinstance(resolver, PluginResolver):  # a plug-in may answer "hold" (SPEC §12)
+        return True
     rules = getattr(resolver, "rules", None)
     return bool(getattr(resolver, "holds", False)) or getattr(rules, "hold", "never") != "never"
 

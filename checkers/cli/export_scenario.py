@@ -79,9 +79,13 @@ class Input:
         self.source = source
         self.lattice = trace.lattice
         doc = trace.document
-        # A stay is a hold (a hover) in a perfect-world trace of a resolver that holds (SPEC §11).
+        from resolvers.registry import resolver_names
+
+        # A stay is a hold (a hover) in a perfect-world trace of a resolver that holds (SPEC §11):
+        # a hold option of the rules or the round, or a plug-in, which may answer "hold" (§12).
         hovers = doc.get("disturbance") is None and (
-            (doc.get("rules") or {}).get("hold", "never") != "never" or bool((doc.get("resolver_options") or {}).get("holds")))
+            (doc.get("rules") or {}).get("hold", "never") != "never" or bool((doc.get("resolver_options") or {}).get("holds"))
+            or doc.get("resolver") not in resolver_names())
         self.flights = flights_of(trace.lattice, doc["steps"], trace.scenario.destinations, hovers=hovers)
 
     @property
