@@ -82,6 +82,19 @@ def _mixing_ns(res: SearchResult) -> list[int]:
     return [n for n in res.ns if any(n in r.mixing or n in r.mixing_refused for r in res.ranked)]
 
 
+def _ranked_table(order, ns, *, column: str, cell) -> list[str]:
+    """The table of a ranked section: the first 15 of ``order``, a ``column`` cell per N
+    (``cell(r, n)``), then the undisturbed evaluations per N."""
+    lines = ["| name | change from the paper's table | " + " | ".join(f"{column}, N = {n}" for n in ns)
+             + " | " + " | ".join(f"undisturbed N = {n}" for n in ns) + " |",
+             "|---|---|" + "---|" * (2 * len(ns))]
+    for r in order[:15]:
+        lines.append(f"| `{r.candidate.name}` | {r.candidate.label} | "
+                     + " | ".join(cell(r, n) for n in ns) + " | "
+                     + " | ".join(fmt_evaluation(r.evaluations.get(n)) for n in ns) + " |")
+    return lines
+
+
 def _mixing_md(res: SearchResult) -> list[str]:
     """The section on mixing with the collaborative round (``--mixing``); nothing without it."""
     ns = _mixing_ns(res)
@@ -92,14 +105,8 @@ def _mixing_md(res: SearchResult) -> list[str]:
              "Configurations that fail (loss of separation or fuel emergency) under some non-empty proper set of "
              "equipped aircraft, the unequipped flying the table (`check-safety --equipped mixed`; every "
              "configuration, on the compiled kernel). Ordered by that count at the largest N, then the violations "
-             "and inefficiency of the undisturbed runs.", "",
-             "| name | change from the paper's table | " + " | ".join(f"fail mixed, N = {n}" for n in ns)
-             + " | " + " | ".join(f"undisturbed N = {n}" for n in ns) + " |",
-             "|---|---|" + "---|" * (2 * len(ns))]
-    for r in order[:15]:
-        lines.append(f"| `{r.candidate.name}` | {r.candidate.label} | "
-                     + " | ".join(fmt_mixing(r.mixing.get(n)) for n in ns) + " | "
-                     + " | ".join(fmt_evaluation(r.evaluations.get(n)) for n in ns) + " |")
+             "and inefficiency of the undisturbed runs.", ""]
+    lines += _ranked_table(order, ns, column="fail mixed", cell=lambda r, n: fmt_mixing(r.mixing.get(n)))
     if order:
         best = order[0]
         lines += ["", f"Best-mixing table: `{best.candidate.name}` ({best.candidate.label})."]
@@ -115,7 +122,7 @@ def _mixing_md(res: SearchResult) -> list[str]:
             refused[key] = refused.get(key, 0) + 1
     if refused:
         lines.append("")
-        lines += [f"* {k} table(s) {why}" for why, k in refused.items()]
+        lines += [f"* {count} table(s) {what}" for what, count in refused.items()]
     return lines + [""]
 
 
@@ -137,14 +144,8 @@ def _robustness_md(res: SearchResult) -> list[str]:
     lines = ["## Robustness to one delay (SPEC §10)", "",
              "Configurations with a schedule of at most one delay that ends in a loss of separation or a fuel "
              f"emergency ({first.set} per N; computed by the {first.engine}). Ordered by that count at the largest N, "
-             "then the violations and inefficiency of the undisturbed runs (what robustness costs).", "",
-             "| name | change from the paper's table | " + " | ".join(f"not robust, N = {n}" for n in ns)
-             + " | " + " | ".join(f"undisturbed N = {n}" for n in ns) + " |",
-             "|---|---|" + "---|" * (2 * len(ns))]
-    for r in order[:15]:
-        lines.append(f"| `{r.candidate.name}` | {r.candidate.label} | "
-                     + " | ".join(fmt_robustness(r.robustness.get(n)) for n in ns) + " | "
-                     + " | ".join(fmt_evaluation(r.evaluations.get(n)) for n in ns) + " |")
+             "then the violations and inefficiency of the undisturbed runs (what robustness costs).", ""]
+    lines += _ranked_table(order, ns, column="not robust", cell=lambda r, n: fmt_robustness(r.robustness.get(n)))
     best = order[0]
     paper = next((r for r in res.ranked if r.candidate.name == "paper-default" and r.robustness), None)
     lines += ["", f"Most delay-robust table: `{best.candidate.name}` ({best.candidate.label})."]
