@@ -189,7 +189,10 @@ def test_the_changelog_keeps_a_changelog_headings():
 
 
 def test_mkdocs_build_strict(tmp_path):
-    for module in ("mkdocs", "material", "mkdocstrings", "mkdocstrings_handlers.python"):
+    # Every plugin that mkdocs.yml names: an environment with mkdocs but without one of them
+    # (CI's interpreter had mkdocs-material from elsewhere, not mkdocs-jupyter) skips here;
+    # .ci/run then installs the [docs] extra and builds the site strictly itself.
+    for module in ("mkdocs", "material", "mkdocstrings", "mkdocstrings_handlers.python", "mkdocs_jupyter"):
         pytest.importorskip(module)
     site = tmp_path / "site"
     proc = subprocess.run(
