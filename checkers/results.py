@@ -1,6 +1,6 @@
 """Per-configuration runs and their aggregation into the metrics of SPEC §8.
 
-:class:`ConfigResult` is what every engine (:mod:`checkers.explore.engines`) reports per
+:class:`ConfigResult` is what every engine (:mod:`checkers.engines`) reports per
 configuration, :func:`run_configuration` the reference run they are all pinned against,
 and :class:`Tally` the SPEC §8 totals of a stream of results.
 """

@@ -172,7 +172,7 @@ def test_progress_bar_on_stderr_for_the_explorer_and_not_on_stdout(capsys):
 
 
 def test_auto_engine_leaves_spaces_too_big_for_memory_to_the_simulator(monkeypatch, capsys):
-    import checkers.explore.engines.base as engines
+    import checkers.engines.base as engines
 
     assert run_json(capsys, "--n", "3")[1]["engine"] == "summary"
     monkeypatch.setattr(engines, "EXPLORER_MAX_CONFIGURATIONS", 10_000)

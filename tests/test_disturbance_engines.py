@@ -15,7 +15,7 @@ from models.state import Scenario
 from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
 
-from checkers.explore.engines.base import HOLDS, VIOLATION, Request, engine_named
+from checkers.engines.base import HOLDS, VIOLATION, Request, engine_named
 from checkers.explore.spin.runner import spin_unavailable
 
 HEX2 = parse_lattice("hex:2")

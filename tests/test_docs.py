@@ -226,8 +226,8 @@ def test_the_readme_python_example_runs_and_prints_what_its_comment_says(capsys)
 def test_the_engine_thresholds_the_commands_page_states_are_the_engines_constants():
     """docs/commands.md states auto's thresholds in prose; they are the code's constants, not copies."""
     from checkers.campaigns.executors import INLINE_BELOW
-    from checkers.explore.engines.base import EXPLORER_MAX_CONFIGURATIONS
-    from checkers.explore.engines.kernel import SMALL
+    from checkers.engines.base import EXPLORER_MAX_CONFIGURATIONS
+    from checkers.engines.kernel import SMALL
 
     text = " ".join((DOCS / "commands.md").read_text(encoding="utf-8").split())
     stated = {

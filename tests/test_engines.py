@@ -24,8 +24,8 @@ from resolvers.rules import load_rules
 
 from checkers.cli import FLAGS
 from checkers.cli.check_safety import main
-from checkers.explore.engines import base
-from checkers.explore.engines.base import (
+from checkers.engines import base
+from checkers.engines.base import (
     HOLDS,
     VIOLATION,
     Engine,
@@ -380,7 +380,7 @@ def test_n4_results_are_the_pinned_bytes(tmp_path, capsys):
 
 
 def test_the_explicit_engine_runs_its_own_explorer_never_another_engine(monkeypatch, capsys):
-    from checkers.explore.engines import summary
+    from checkers.engines import summary
 
     def no(*_a, **_k):
         raise AssertionError("the explicit engine handed the request to the summary engine")
@@ -393,7 +393,7 @@ def test_the_explicit_engine_runs_its_own_explorer_never_another_engine(monkeypa
 
 def test_help_reads_autos_thresholds_from_the_engines(monkeypatch):
     from checkers.cli.check_safety import build_parser
-    from checkers.explore.engines import kernel
+    from checkers.engines import kernel
 
     text = " ".join(build_parser().format_help().split())
     assert f"from {kernel.SMALL:,} configurations" in text
@@ -440,7 +440,7 @@ def test_no_private_attribute_is_reached_across_modules():
 
 _HELD = """
 import signal, sys, time
-from checkers.explore.engines import base
+from checkers.engines import base
 from checkers.interrupts import deferred_interrupts
 before = signal.getsignal(signal.SIGINT)
 with base.ChunkInterrupts() as held:

@@ -29,7 +29,7 @@ def test_mypy_names_its_files_and_is_strict_on_the_models_and_the_api():
     mypy = PYPROJECT["tool"]["mypy"]
     assert "models" in mypy["files"]
     strict = {m for o in mypy["overrides"] if o.get("strict") for m in o["module"]}
-    assert {"models.*", "checkers.api"} <= strict and "checkers/api.py" in mypy["files"]
+    assert {"models.*", "checkers.api", "checkers.api.*"} <= strict and "checkers/api" in mypy["files"]
     assert all((ROOT / f).exists() for f in mypy["files"])
 
 

@@ -196,8 +196,8 @@ def test_refusals_name_the_reason():
 
 
 def test_ctrl_c_ends_the_run_after_the_chunk_in_flight(monkeypatch):
-    from checkers.explore.engines._kernel_disturbance import run_disturbed
-    from checkers.explore.engines.base import Request
+    from checkers.engines._kernel_disturbance import run_disturbed
+    from checkers.engines.base import Request
     from checkers.explore.kernel import disturbance as kd
 
     real, calls = kd._fly_parallel, []

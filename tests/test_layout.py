@@ -95,9 +95,9 @@ def test_the_walk_saw_every_package_and_enough_modules():
     assert all(k >= 3 for k in per_package.values()), per_package
     assert GRAPH.number_of_edges() > 100
     # a few edges we know exist, so that the resolver of imports is not silently broken
-    for edge in [("checkers.cli.check_safety", "checkers.explore.engines"),
+    for edge in [("checkers.cli.check_safety", "checkers.engines"),
                  ("resolvers.implicit", "resolvers.rules"), ("proofs.bmc", "models.dynamics"),
-                 ("checkers.explore.engines.smt", "proofs.bmc")]:
+                 ("checkers.engines.smt", "proofs.bmc")]:
         assert GRAPH.has_edge(*edge), edge
 
 
@@ -167,7 +167,7 @@ LAYOUT_END = "<!-- /layout -->"
 #: Top-level modules of checkers outside the order: facades over the packages (the package
 #: itself, ``python -m checkers``, the moved-name shims, the API), which import from anywhere
 #: and which nothing listed imports.
-FACADES = {"checkers", "checkers.__main__", "checkers.properties", "checkers.strategies", "checkers.api",
+FACADES = {"checkers", "checkers.__main__", "checkers.properties", "checkers.strategies",
            "checkers._launch"}  # the console scripts' launcher: imports a command module by name, lazily
 #: Outside the order too, the other way: a leaf every module may import (it imports nothing).
 LEAVES = {"checkers._version"}
@@ -188,7 +188,7 @@ def layout_block() -> tuple[Path, list[str]]:
 def checkers_order(lines: list[str]) -> list[str]:
     """The entries of ``checkers`` in the order listed: its top-level modules named on the
     ``checkers/`` line, then each sub-package line (``  traces/``, ``    engines/``, nested
-    by indentation; a path such as ``explore/engines/`` is relative to the enclosing level)."""
+    by indentation; a path such as ``engines/`` is relative to the enclosing level)."""
     order: list[str] = []
     stack: list[tuple[int, str]] = []  # (indent, dotted package)
     inside = False
@@ -218,23 +218,23 @@ def checkers_order(lines: list[str]) -> list[str]:
 
 
 def _entry(module: str, order: list[str]) -> str | None:
-    """The listed entry ``module`` belongs to: the deepest listed package containing it."""
-    best = None
-    for entry in order:
-        if module == entry or module.startswith(entry + "."):
-            if best is None or len(entry) > len(best):
-                best = entry
-    return best
+    """The layer ``module`` belongs to: a top-level module of ``checkers`` is its own layer, and a
+    direct subfolder of ``checkers`` is one layer with everything under it (issue 32: the engines
+    may not hide in ``explore/`` and import upwards from there)."""
+    parts = module.split(".")
+    layer = ".".join(parts[:2])
+    return layer if parts[0] == "checkers" and len(parts) >= 2 and layer in order else None
 
 
 def test_the_layout_parser_reads_a_tree():
     lines = ["checkers/    results.py, progress.py (a rule)", "             atomic.py", "  traces/      format",
              "  explore/     explorer", "    kernel/    compiled", "               wrapped text, not/ an entry",
-             "  explore/engines/  base.py", "  cli/         commands", "tests/       the suite"]
+             "  engines/  base.py", "  cli/         commands", "tests/       the suite"]
     assert checkers_order(lines) == ["checkers.results", "checkers.progress", "checkers.atomic", "checkers.traces", "checkers.explore",
-                                     "checkers.explore.kernel", "checkers.explore.engines", "checkers.cli"]
+                                     "checkers.explore.kernel", "checkers.engines", "checkers.cli"]
     order = checkers_order(lines)
-    assert _entry("checkers.explore.engines.smt", order) == "checkers.explore.engines"
+    assert _entry("checkers.explore.engines.smt", order) == "checkers.explore"  # one layer per direct subfolder
+    assert _entry("checkers.explore.kernel._compiled", order) == "checkers.explore"
     assert _entry("checkers.explore.chunks", order) == "checkers.explore" and _entry("checkers.api", order) is None
 
 
@@ -266,9 +266,6 @@ def test_checkers_depends_down_the_order_the_layout_block_states():
             assert a in FACADES | LEAVES, a
             continue
         if b in LEAVES:
-            continue
-        if b == "checkers.api":  # the facade over every package: only the commands sit above it
-            assert ea == "checkers.cli", f"{a} imports the API facade: only checkers.cli may"
             continue
         checked += 1
         if eb is None or ORDER.index(eb) > ORDER.index(ea):

@@ -272,7 +272,7 @@ def _spin_json(capsys, *args: str) -> tuple[int, dict]:
 
 
 def _request(**changes):
-    from checkers.explore.engines.base import Request
+    from checkers.engines.base import Request
 
     space = ConfigurationSpace(HEX2, 3)
     fields = {"space": space, "resolver": ImplicitResolver(), "fuel": 20}
@@ -282,7 +282,7 @@ def _request(**changes):
 def test_engine_refuses_in_one_line_what_it_cannot_check():
     from resolvers.collaborative import CollaborativeResolver
 
-    from checkers.explore.engines.spin import SpinEngine
+    from checkers.engines.spin import SpinEngine
 
     engine = SpinEngine()
     assert engine.automatic is False
@@ -378,7 +378,7 @@ def test_pan_report_is_read_and_a_cut_search_is_not_complete():
 
 def _fake_spin(monkeypatch, results: dict):
     """Run the engine on canned pan results (no SPIN needed)."""
-    from checkers.explore.engines.spin import SpinEngine
+    from checkers.engines.spin import SpinEngine
     from checkers.explore.spin import runner
 
     monkeypatch.setattr(SpinEngine, "unavailable", lambda self: None)

@@ -9,7 +9,7 @@ A :class:`Job` names a *chunk engine* (``Job.engine``): the function one chunk r
 configurations, yielding one result each, registered in
 :data:`checkers.explore.chunks.CHUNK_ENGINES` (``simulate``, ``explicit``, ``kernel``; add one
 with :func:`~checkers.explore.chunks.register_chunk_engine`).  Chunk engines are not the
-engines of :data:`checkers.explore.engines.ENGINES` (what ``check-safety --engine`` and
+engines of :data:`checkers.engines.ENGINES` (what ``check-safety --engine`` and
 :func:`checkers.check_safety` choose among): an engine may run as a campaign whose chunks
 run its chunk engine (the ``simulate``, ``explicit`` and ``kernel`` engines with a store or
 a scheduler), or never touch campaigns (``summary``, ``smt``, ``spin``).

@@ -163,7 +163,7 @@ def _resolver(args):
     if args.rules is not None:
         options["rules"] = load_rules(args.rules)
     if args.equipped is not None or args.p_lost is not None:  # SPEC §13: a mixed fleet
-        from checkers.api import EQUIPAGE_RESOLVERS, equipped_list
+        from checkers.api.safety import EQUIPAGE_RESOLVERS, equipped_list
         from checkers.cli import FLAGS
         from checkers.cli.check_safety import equipped_value
 

@@ -13,7 +13,8 @@ from models.traffic import ConfigurationSpace
 from resolvers.plugin import RECHECK_ONE_IN
 from resolvers.registry import RESOLVERS
 
-from checkers.api import SafetyOptions, disturbance_from, equipped_list, record_json, run_safety
+from checkers.api import SafetyOptions, disturbance_from, record_json, run_safety
+from checkers.api.safety import equipped_list
 from checkers.cli import FLAGS
 from checkers.cli.common import (
     EXIT_HOLDS,
@@ -29,7 +30,7 @@ from checkers.cli.common import (
     positive_float,
     positive_int,
 )
-from checkers.explore.engines import ENGINES, HOLDS, UNKNOWN, VIOLATION, load_builtin
+from checkers.engines import ENGINES, HOLDS, UNKNOWN, VIOLATION, load_builtin
 from checkers.limits import check_delays
 from checkers.progress import show_progress
 
@@ -120,8 +121,8 @@ def build_parser() -> Parser:
         "--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length in edges (default 4)"
     )
     load_builtin()
-    from checkers.explore.engines.base import EXPLORER_MAX_CONFIGURATIONS
-    from checkers.explore.engines.kernel import SMALL as KERNEL_FROM
+    from checkers.engines.base import EXPLORER_MAX_CONFIGURATIONS
+    from checkers.engines.kernel import SMALL as KERNEL_FROM
 
     p.add_argument(
         "--engine",

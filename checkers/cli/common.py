@@ -42,6 +42,7 @@ from checkers.atomic import (
     write_text,
 )
 from checkers.interrupts import guard_z3_interrupts, interrupted, run_interruptible
+from checkers.vocabulary import check_seconds  # noqa: F401 - the one seconds check, re-exported for the commands
 
 __all__ = [
     "EXIT_HOLDS",
@@ -150,17 +151,6 @@ def sample_size(text: str) -> int | None:
     """A sample-size option (``--fuel-sample``, ``--robustness-sample`` ...): a positive count,
     or ``all`` (exhaustive, ``None``)."""
     return None if text == "all" else positive_int(text)
-
-
-def check_seconds(value: float, *, option: str) -> float:
-    """``value`` if it is a finite number of seconds > 0; else :class:`OptionError` naming ``option``.
-
-    (For options parsed as ``float``: ``nan``, ``inf`` and ``-1`` parse, and a solver then
-    fails deep inside with a traceback.)
-    """
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise OptionError(f"{option} must be > 0 and finite, got {value!r}")
-    return value
 
 
 def positive_float(text: str) -> float:

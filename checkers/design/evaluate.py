@@ -1,7 +1,7 @@
 """One rule set, every configuration of one N: the only place that chooses the engine.
 
 :func:`evaluate_rules` is what ``design-rules`` calls.  It asks the engine registry
-(:func:`checkers.explore.engines.base.choose`, as ``check-safety --engine auto``) for the
+(:func:`checkers.engines.base.choose`, as ``check-safety --engine auto``) for the
 fastest engine that can run an exhaustive, summary-only, in-process request, so a faster
 engine (the compiled kernel) is used as soon as it is registered.  Today that is:
 
@@ -27,7 +27,7 @@ from models.traffic import ConfigurationSpace
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import RightOfWay
 
-from checkers.explore.engines.base import Request, choose
+from checkers.engines.base import Request, choose
 
 __all__ = ["Evaluation", "evaluate_rules", "engine_for", "is_fast", "FAST_ENGINES", "DelayRobustness",
            "evaluate_robustness", "ROBUSTNESS_ENGINE", "MixedFailures", "evaluate_mixing", "refuses_mixing",

@@ -14,9 +14,9 @@
 ``chunks``           the *chunk engines*: what one campaign chunk runs per configuration
                      (``simulate``, ``explicit``, ``kernel``; :data:`~checkers.explore.chunks.CHUNK_ENGINES`);
                      not the engines of the command line, which are:
-``engines``          the :class:`~checkers.explore.engines.Engine` interface, one module per
+``engines``          the :class:`~checkers.engines.Engine` interface, one module per
                      engine (kernel, summary, explicit, simulate, smt, spin) and the registry
-                     (:data:`~checkers.explore.engines.ENGINES`) that ``engine="auto"`` walks
+                     (:data:`~checkers.engines.ENGINES`) that ``engine="auto"`` walks
 
 May import: ``models``, ``resolvers``, ``proofs``, :mod:`checkers.results`, :mod:`checkers.progress`.
 Not: report, testing, cli (and only ``engines`` may use campaigns).

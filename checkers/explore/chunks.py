@@ -4,7 +4,7 @@ A *chunk engine* turns an iterable of configurations into a stream of
 :class:`~checkers.results.ConfigResult`, in the order given.  The plain engine,
 ``simulate``, runs the reference simulator once per configuration; faster engines (the
 explicit-state explorer) register in :data:`CHUNK_ENGINES` (not the engine registry of
-:mod:`checkers.explore.engines`: these are what one chunk runs) and must produce the same results,
+:mod:`checkers.engines`: these are what one chunk runs) and must produce the same results,
 configuration by configuration.  Chunk engines are keyword-only callables with the
 signature of :func:`simulate_engine`, picklable by reference (a Dask worker imports them).
 

@@ -17,7 +17,7 @@ The engines (:data:`BUILTIN`, one module each):
 ``simulate``  Monte Carlo runs of :func:`models.dynamics.step` with random delays, seeded,
               with a Wilson confidence interval
 
-In the manner of :mod:`checkers.explore.engines.base`: an engine asked for by name is
+In the manner of :mod:`checkers.engines.base`: an engine asked for by name is
 checked for :meth:`ProbabilityEngine.unavailable` (a missing package: the message says
 how to install it) and :meth:`ProbabilityEngine.refuses` (a request it cannot honour).
 """

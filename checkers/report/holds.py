@@ -61,7 +61,7 @@ class HoldsRow:
 
 def _run(space, resolver, *, fuel: int, indices, disturbance=None):
     """One check as ``check-safety --engine auto`` runs it (the engine registry's choice)."""
-    from checkers.explore.engines.base import Request, choose
+    from checkers.engines.base import Request, choose
 
     request = Request(space=space, resolver=resolver, fuel=fuel, indices=indices, disturbance=disturbance)
     choice = choose(request)

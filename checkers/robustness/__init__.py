@@ -11,7 +11,7 @@
             undisturbed result and its :class:`~models.disturbance.RobustResult`, chunk by
             chunk; the ``--results`` keys and the readable lines of the figures.
 
-The ``explicit`` engine runs it (:mod:`checkers.explore.engines._robust`); the figures are
+The ``explicit`` engine runs it (:mod:`checkers.engines._robust`); the figures are
 totalled by :class:`checkers.results.RobustTally`.
 
 May import: ``models``, ``resolvers`` (through a resolver object), :mod:`checkers.results`,

@@ -1,7 +1,7 @@
 """Configurations checked under a disturbance: undisturbed results plus robustness, as a stream.
 
 :func:`robust_stream` is what the ``explicit`` engine runs for a request with a
-``disturbance`` (SPEC §10; :mod:`checkers.explore.engines._robust` makes the engine's
+``disturbance`` (SPEC §10; :mod:`checkers.engines._robust` makes the engine's
 report of it).  Per configuration it computes the undisturbed result (the explicit-state
 explorer of :mod:`checkers.explore.scenarios`, so the ``outcomes`` tally is the one
 ``check-safety`` always gives) and the :class:`~models.disturbance.RobustResult` (the

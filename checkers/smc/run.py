@@ -25,7 +25,7 @@ from typing import Any, Iterator, Mapping
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION
 from models.errors import OptionError
 
-from checkers.explore.engines.base import HOLDS, UNKNOWN, VIOLATION, spell
+from checkers.engines.base import HOLDS, UNKNOWN, VIOLATION, spell
 from checkers.results import RobustTally, Tally
 from checkers.smc import stats
 from checkers.smc.sampler import CHUNK, SmcJob, chunk_engine, fly_samples, share_space

@@ -59,7 +59,7 @@ def violating_indices(resolver: Resolver, lattice: Lattice, n: int, *, fuel: int
     same results.  A faster engine registered later (the compiled kernel) is used as is.
     """
     resolver = as_resolver(resolver)  # a name, a plug-in spec or instance too (SPEC §12)
-    from checkers.explore.engines.base import Request, choose
+    from checkers.engines.base import Request, choose
 
     space = ConfigurationSpace(lattice, n, min_len=min_len)
     request = Request(space=space, resolver=resolver, fuel=fuel, max_violations=len(space))

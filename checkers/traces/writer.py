@@ -193,7 +193,7 @@ class TraceWriter:
         return self._count(kind, write_trace(self.folder / trace_filename(kind, index), document))
 
     def add_report(self, report, space) -> None:
-        """Write the counterexamples of an engine's :class:`~checkers.explore.engines.base.Report`.
+        """Write the counterexamples of an engine's :class:`~checkers.engines.base.Report`.
 
         Its violations in ascending configuration index (whatever the kind), then its ready traces.
         """

@@ -746,7 +746,7 @@ def kernel_engine(
 
     A request the kernel refuses (another resolver, numba missing)
     goes to the reference simulator, so the engine is total; ``--engine auto`` never
-    picks it for such a request (:mod:`checkers.explore.engines.kernel` says why).
+    picks it for such a request (:mod:`checkers.engines.kernel` says why).
     """
     confs = list(configurations)
     if not confs:

@@ -12,7 +12,7 @@ from typing import Callable
 
 from checkers.campaigns.executors import make_executor, run_campaign
 from checkers.campaigns.jobs import Job
-from checkers.explore.engines.base import ChunkInterrupts, OnResult, Recorder, Report, Request
+from checkers.engines.base import ChunkInterrupts, OnResult, Recorder, Report, Request
 
 __all__ = ["exclusive_options", "run_as_campaign", "run_tally_chunks", "store_stats"]
 

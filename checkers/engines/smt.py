@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
 
-from checkers.explore.engines.base import (
+from checkers.engines.base import (
     HOLDS,
     UNKNOWN,
     VIOLATION,

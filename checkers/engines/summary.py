@@ -8,8 +8,8 @@ indices per kind; traces are re-simulated from them.
 
 from __future__ import annotations
 
-from checkers.explore.engines import base
-from checkers.explore.engines.base import Engine, OnResult, Report, Request, register
+from checkers.engines import base
+from checkers.engines.base import Engine, OnResult, Report, Request, register
 from checkers.progress import progress_bar
 from checkers.results import Tally
 

@@ -24,7 +24,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from checkers.explore.engines.base import (
+from checkers.engines.base import (
     HOLDS,
     UNKNOWN,
     VIOLATION,

@@ -29,7 +29,7 @@ that run campaigns), :mod:`checkers.traces` (building trace documents).  Not: re
 testing, cli.
 """
 
-from checkers.explore.engines.base import (  # noqa: F401
+from checkers.engines.base import (  # noqa: F401
     BUILTIN,
     ENGINES,
     EXPLORER_MAX_CONFIGURATIONS,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from checkers.explore.engines.base import HOLDS, VIOLATION, Recorder, Report
+from checkers.engines.base import HOLDS, VIOLATION, Recorder, Report
 from checkers.results import RobustTally
 
 __all__ = ["run_robust"]

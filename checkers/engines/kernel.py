@@ -4,7 +4,7 @@ First in ``--engine auto``'s order: it takes every implicit (``lookahead`` 1 or 
 collaborative request on any lattice when numba is installed, and says why otherwise
 (numba missing, another resolver), so auto takes the next engine.  With a disturbance
 (``--delays`` / ``--noncompliant``, SPEC §10) it runs
-:mod:`checkers.explore.engines._kernel_disturbance`.
+:mod:`checkers.engines._kernel_disturbance`.
 
 * Local runs (with or without ``--workers K``: K threads, default every local core) fly
   chunks of configurations in native code in this process; summaries never build a
@@ -26,8 +26,8 @@ from __future__ import annotations
 
 import resource
 
-from checkers.explore.engines._campaign import exclusive_options, run_as_campaign, run_tally_chunks, store_stats
-from checkers.explore.engines.base import (
+from checkers.engines._campaign import exclusive_options, run_as_campaign, run_tally_chunks, store_stats
+from checkers.engines.base import (
     ENGINES,
     ChunkInterrupts,
     Engine,
@@ -72,7 +72,7 @@ class KernelEngine(Engine):
         why = exclusive_options(request) or plugin_refusal(request, "compiled kernel") or kernel.refuses(
             resolver=request.resolver, lattice=request.lattice, n=request.n, space_size=request.space.count, fuel=request.fuel)
         if why is None and request.disturbance is not None:
-            from checkers.explore.engines._kernel_disturbance import refuses_request
+            from checkers.engines._kernel_disturbance import refuses_request
 
             why = refuses_request(request)
         return why
@@ -89,7 +89,7 @@ class KernelEngine(Engine):
 
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
         if request.disturbance is not None:
-            from checkers.explore.engines._kernel_disturbance import run_disturbed
+            from checkers.engines._kernel_disturbance import run_disturbed
 
             return run_disturbed(request, on_result)
         if request.scheduler is not None and request.store is None and not request.records and request.exhaustive:

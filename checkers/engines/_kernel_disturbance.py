@@ -1,8 +1,8 @@
 """A disturbance request (SPEC §10) run on the compiled kernel: what the ``kernel`` engine runs for it.
 
-:func:`run_disturbed` answers an engine :class:`~checkers.explore.engines.base.Request`
+:func:`run_disturbed` answers an engine :class:`~checkers.engines.base.Request`
 whose ``disturbance`` is set (``check-safety --delays K`` / ``--noncompliant any|I``) with
-the same :class:`~checkers.explore.engines.base.Report` as the branching explorer
+the same :class:`~checkers.engines.base.Report` as the branching explorer
 (:func:`checkers.robustness.engine.run_robust`): the undisturbed tally as always, the
 ``robustness`` figures, the first non-robust configuration, the first non-robust
 :class:`~models.disturbance.RobustResult` of each kind (the command re-flies them as
@@ -63,8 +63,8 @@ def run_disturbed(request, on_result: Callable | None = None):
     (threads, µs per configuration, schedules flown, peak memory).  A ``KeyboardInterrupt``
     ends the run after the chunk in flight (``complete = False``).
     """
+    from checkers.engines.base import HOLDS, VIOLATION, Recorder, Report
     from checkers.explore import kernel
-    from checkers.explore.engines.base import HOLDS, VIOLATION, Recorder, Report
     from checkers.explore.kernel.disturbance import ensure_disturbance_compiled
     from checkers.progress import progress_bar
 
@@ -160,9 +160,9 @@ def _run_campaign(request):
     in-process one's (:func:`run_disturbed` without records).
     """
     from checkers.campaigns.jobs import Job
+    from checkers.engines._campaign import run_tally_chunks, store_stats
+    from checkers.engines.base import HOLDS, VIOLATION, Report
     from checkers.explore import kernel
-    from checkers.explore.engines._campaign import run_tally_chunks, store_stats
-    from checkers.explore.engines.base import HOLDS, VIOLATION, Report
     from checkers.explore.kernel.disturbance import ensure_disturbance_compiled
     from checkers.results import Tally
 
@@ -198,8 +198,8 @@ def _run_mixed(request, on_result: Callable | None):
     the figures are :func:`checkers.explore.kernel.mixed.robust_figures` (numpy, no object
     per configuration) or, with records, one result per configuration.
     """
+    from checkers.engines.base import HOLDS, VIOLATION, Recorder, Report
     from checkers.explore import kernel
-    from checkers.explore.engines.base import HOLDS, VIOLATION, Recorder, Report
     from checkers.explore.kernel import mixed
     from checkers.progress import progress_bar
 

@@ -7,8 +7,8 @@ resolver.  ``--engine auto`` falls back to it when no faster engine suits the re
 
 from __future__ import annotations
 
-from checkers.explore.engines._campaign import exclusive_options, run_as_campaign
-from checkers.explore.engines.base import Engine, OnResult, Report, Request, register
+from checkers.engines._campaign import exclusive_options, run_as_campaign
+from checkers.engines.base import Engine, OnResult, Report, Request, register
 
 __all__ = ["SimulateEngine"]
 

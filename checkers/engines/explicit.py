@@ -10,9 +10,9 @@ that fits in memory.
 
 from __future__ import annotations
 
-from checkers.explore.engines._campaign import exclusive_options, run_as_campaign
-from checkers.explore.engines.base import HOLDS, VIOLATION, Engine, OnResult, Recorder, Report, Request, register
-from checkers.explore.engines.summary import too_big
+from checkers.engines._campaign import exclusive_options, run_as_campaign
+from checkers.engines.base import HOLDS, VIOLATION, Engine, OnResult, Recorder, Report, Request, register
+from checkers.engines.summary import too_big
 from checkers.progress import progress_bar
 
 __all__ = ["ExplicitEngine"]
@@ -56,7 +56,7 @@ class ExplicitEngine(Engine):
 
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
         if request.disturbance is not None:
-            from checkers.explore.engines._robust import run_robust
+            from checkers.engines._robust import run_robust
 
             return run_robust(request, on_result)
         if request.options.get("all_priorities"):

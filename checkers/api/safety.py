@@ -1,25 +1,4 @@
-"""The Python API: check, replay and prove from a notebook or a script, as the commands do.
-
->>> from checkers import check_safety
->>> report = check_safety(n=3)
->>> report.verdict, report.outcomes["safe"]
-('holds', 13840)
-
-Every command of the toolkit is a thin layer over a function here: ``check-safety`` over
-:func:`check_safety`, ``check-trace`` over :func:`check_trace`, ``prove-step`` over
-:func:`prove_step`, ``prove-safety`` over :func:`prove_safety`.  Options are keyword-only
-and named as the command's long options with underscores (``--min-len`` is ``min_len``,
-``--max-traces`` is ``max_traces``); an option is refused exactly as the command refuses
-it (``seed`` without ``sample``, ``depth`` with an engine that has no depth), raising the
-toolkit's own errors (:mod:`models.errors`: :class:`~models.errors.OptionError`,
-:class:`~models.errors.ConfigurationError`, :class:`~models.errors.ResolverError`, ...),
-never ``SystemExit``.  Messages name the options as the API spells them (``sample``),
-the commands as they spell them (``--sample``).
-
-The options of a check are one frozen dataclass, :class:`SafetyOptions`, validated once
-(:func:`safety_options`) for the function and the command alike: a new option is one
-field and, if it can be refused, one line in the validation.
-"""
+"""check_safety: the options of a check (one frozen dataclass, validated once), its run, and its report."""
 
 from __future__ import annotations
 
@@ -29,57 +8,20 @@ import os
 import time
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping, NoReturn, TypeVar, cast
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping, NoReturn
 
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
 from models.errors import OptionError
 
 from checkers import limits
-from checkers.explore.engines.base import HOLDS, UNKNOWN, VIOLATION, spell
-from checkers.probability.polynomial import derivative as polynomial_derivative
-from checkers.probability.polynomial import enclosure as polynomial_bounds
-from checkers.probability.polynomial import evaluate as polynomial_value
-from checkers.probability.polynomial import p_star as largest_tolerable_p
+from checkers.api._common import _T, _html_table, _lattice, _whole
+from checkers.vocabulary import INTERRUPTED, VIOLATION, spell
 
 if TYPE_CHECKING:
     from models.disturbance import Disturbance
-    from models.lattice import Lattice
 
-__all__ = [
-    "check_safety",
-    "check_trace",
-    "prove_step",
-    "prove_safety",
-    "SafetyOptions",
-    "SafetyReport",
-    "TraceCheck",
-    "StepReport",
-    "SafetyProof",
-    "safety_options",
-    "run_safety",
-    "check_proof_outputs",
-    "proof_lattice",
-    "write_smt2",
-    "record_json",
-    "disturbance_from",
-    "HOLDS",
-    "VIOLATION",
-    "UNKNOWN",
-    "INTERRUPTED",
-    "VERDICTS",
-    "VARYING_KEYS",
-    "ParametricReport",
-    "probability_polynomials",
-    "polynomial_value",
-    "polynomial_derivative",
-    "polynomial_bounds",
-    "largest_tolerable_p",
-]
 
-#: A run stopped by Ctrl-C (or SIGTERM) before it covered every configuration.
-INTERRUPTED = "interrupted"
-#: The verdicts of a :class:`SafetyReport` (those of ``check-safety --json``).
-VERDICTS = (HOLDS, VIOLATION, UNKNOWN, INTERRUPTED)
+
 #: Keys of :meth:`SafetyReport.to_dict` whose values are measurements of the run (time,
 #: memory, rates), not results: two runs of the same check differ only in these (at any
 #: depth of the dictionary).
@@ -93,27 +35,8 @@ KINDS = (LOSS_OF_SEPARATION, LIVELOCK, FUEL_EMERGENCY)
 
 
 # -- options ------------------------------------------------------------------------------
-_F = TypeVar("_F", bound=Callable[..., Any])
-_T = TypeVar("_T")
 
 
-def _refusing_unknown_options(func: _F) -> _F:
-    """``func`` with a call it cannot bind (an unknown or repeated keyword, a missing argument)
-    refused as :class:`OptionError`, as :func:`check_safety` refuses one, not ``TypeError``."""
-    import functools
-    import inspect
-
-    signature = inspect.signature(func)
-
-    @functools.wraps(func)
-    def checked(*args: Any, **kwargs: Any) -> Any:
-        try:
-            signature.bind(*args, **kwargs)
-        except TypeError as exc:
-            raise OptionError(f"{func.__name__}(): {exc}") from None
-        return func(*args, **kwargs)
-
-    return cast(_F, checked)
 
 
 #: Options that are paths (text or :class:`os.PathLike`), checked before any is opened.
@@ -186,9 +109,6 @@ SMT_SEARCHES = ("configurations", "symbolic")
 HOLDS_RESOLVERS = ("collaborative", "collaborative-greedy", "strategic")
 
 
-def _whole(value: Any, name: str, minimum: int, spelling: Mapping[str, str] | None) -> None:
-    """An ``int`` (never text or a bool) ``≥ minimum`` and within its bound (:mod:`checkers.limits`)."""
-    limits.whole(value, name=name, minimum=minimum, spelling=spelling)
 
 
 #: Options that are flags: ``True`` or ``False`` (``"yes"`` is refused, never read as true).
@@ -200,7 +120,7 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
 
     An option this run cannot honour is an error (one line), never silently ignored.
     Engine-specific options (``depth``, ``smt_search``) are the engine registry's to
-    refuse.  ``spelling`` names the options in messages (:func:`~checkers.explore.engines.base.spell`).
+    refuse.  ``spelling`` names the options in messages (:func:`~checkers.engines.base.spell`).
     """
     o = options
     for name in ("n", "fuel", "min_len"):
@@ -300,14 +220,6 @@ def _check_outputs(o: SafetyOptions, spelling: Mapping[str, str] | None) -> None
                            spell("{lattice}", spelling): o.lattice if isinstance(o.lattice, path_like) else None})
 
 
-def _lattice(spec: Any) -> Lattice:
-    from models.lattice import Lattice, parse_lattice
-
-    if isinstance(spec, Lattice):
-        return spec
-    if isinstance(spec, (str, Path)):
-        return parse_lattice(str(spec))
-    raise OptionError(f"lattice must be a spec such as 'hex:2', a vertex file or a Lattice, not {type(spec).__name__}")
 
 
 def _resolver_object(value: Any) -> bool:
@@ -433,7 +345,7 @@ def disturbance_from(delays: Any, noncompliant: Any, n: int, *, spelling: Mappin
     (``"any"`` or an aircraft number, an ``int``), ``None`` for neither.
 
     :class:`~models.errors.OptionError` (one line, options named as ``spelling`` spells
-    them, see :func:`checkers.explore.engines.base.spell`) for K < 1, K not an integer
+    them, see :func:`checkers.engines.base.spell`) for K < 1, K not an integer
     (text such as ``"1"`` included: the command parses its text first), an aircraft that
     is not one of the ``n``, or both options.  K's upper bound (N·F) is
     :func:`checkers.limits.check_delays`'.
@@ -539,12 +451,12 @@ class SafetyReport:
 
     @property
     def engine_report(self) -> Any:
-        """The engine's own :class:`~checkers.explore.engines.base.Report` (``None``: it kept nothing)."""
+        """The engine's own :class:`~checkers.engines.base.Report` (``None``: it kept nothing)."""
         return self._r.report
 
     @property
     def choice(self) -> Any:
-        """The :class:`~checkers.explore.engines.base.EngineChoice` (reasons unspelled)."""
+        """The :class:`~checkers.engines.base.EngineChoice` (reasons unspelled)."""
         return self._r.choice
 
     def to_dict(self) -> dict[str, Any]:
@@ -655,10 +567,6 @@ class SafetyReport:
         return _html_table(rows, caption=f"check_safety: {self.verdict}")
 
 
-def _html_table(rows: list[tuple[str, object]], *, caption: str) -> str:
-    from checkers.traces.html import html_table
-
-    return html_table(rows, caption=caption)
 
 
 def _read_records(path: Path) -> Iterator[dict[str, Any]]:
@@ -799,7 +707,7 @@ def run_safety(options: SafetyOptions, *, spelling: Mapping[str, str] | None = N
     """:func:`check_safety` of ``options``, messages spelled by ``spelling`` (the command's flags)."""
     from models.traffic import SAMPLE_RANGE_LIMIT, ConfigurationSpace
 
-    from checkers.explore.engines import Request, choose, engine_options
+    from checkers.engines import Request, choose, engine_options
 
     started = time.perf_counter()
     o = safety_options(options, spelling=spelling)
@@ -901,7 +809,7 @@ def _execute(o: SafetyOptions, request: Any, choice: Any, started: float,
 def _run_smc(o: SafetyOptions, smc: Any, space: Any, resolver: Any, started: float, spelling: Mapping[str, str] | None) -> SafetyReport:
     """``smc``: :func:`checkers.smc.run.run_smc`, its records and traces written as for any check."""
     from checkers.atomic import AtomicText
-    from checkers.explore.engines.base import EngineChoice, engine_named
+    from checkers.engines.base import EngineChoice, engine_named
     from checkers.smc.run import run_smc
     from checkers.traces.writer import TraceWriter, traces_folder
 
@@ -1024,441 +932,3 @@ def _open_store(path: Any) -> Any:
     return ResultStore(path)
 
 
-# -- check_trace ------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class TraceCheck:
-    """The replay of a trace: ``valid`` (it reproduces exactly), ``verdict``
-    (``"reproduces"`` or ``"does not replay"``), ``reason`` (the first difference; for a
-    reproduced invalid move the resolver's error; else ``None``), ``steps`` (states in the
-    trace) and ``violation`` (its ``violation`` block)."""
-
-    valid: bool
-    verdict: str
-    reason: str | None
-    steps: int
-    violation: dict[str, Any] | None
-    source: str
-
-    def __bool__(self) -> bool:
-        return self.valid
-
-    def _repr_html_(self) -> str:
-        rows: list[tuple[str, object]] = [("verdict", self.verdict), ("steps", self.steps),
-                                          ("violation", (self.violation or {}).get("kind", "none"))]
-        return _html_table(rows + ([("reason", self.reason)] if self.reason else []), caption=f"check_trace: {self.verdict}")
-
-
-@_refusing_unknown_options
-def check_trace(trace: Any) -> TraceCheck:
-    """Replay an ``aam-trace/1`` counterexample with its executable resolver: ``check-trace``.
-
-    ``trace`` is a path or a trace document (a dict, as :meth:`SafetyReport.traces` gives).
-    Raises :class:`~models.errors.TraceError` when it does not parse (exit 2 of the command);
-    a trace that parses but does not replay is a :class:`TraceCheck` with ``valid=False``.
-    Cost: one simulation, :math:`O(\\text{steps}·N^2)`.
-    """
-    from models.errors import InvalidMoveError
-
-    from checkers.traces.format import load_trace, parse_trace, replay
-
-    if isinstance(trace, dict):
-        source, parsed = "trace", parse_trace(trace)
-    elif isinstance(trace, (str, Path)):
-        source, parsed = str(trace), load_trace(trace)
-    else:
-        raise OptionError(f"check_trace takes a trace document (dict) or a path, not {type(trace).__name__}")
-    v = parsed.document.get("violation")
-    steps = len(parsed.document["steps"])
-    try:
-        problems = replay(parsed)
-    except InvalidMoveError as exc:  # the resolver's bug: reproduced if that is what the trace records
-        if v is not None and v.get("kind") == "invalid_move":
-            return TraceCheck(True, "reproduces", _one_line(exc), steps, v, source)
-        problems = [f"the resolver made an invalid move: {_one_line(exc)}"]
-    if problems:
-        return TraceCheck(False, "does not replay", _one_line(problems[0]), steps, v, source)
-    return TraceCheck(True, "reproduces", None, steps, v, source)
-
-
-def _one_line(text: object) -> str:
-    return " ".join(str(text).split())
-
-
-# -- proofs -----------------------------------------------------------------------------------
-def proof_lattice(lattice: Any, unbounded: bool = False) -> Any:
-    """The lattice of a proof (``None``: the unbounded plane); ``lattice=None`` is hex:2."""
-    if unbounded:
-        if lattice is not None:
-            raise OptionError("lattice and unbounded are exclusive: the plane has no lattice")
-        return None
-    return _lattice(lattice if lattice is not None else "hex:2")
-
-
-def _proof_rules(rules: Any) -> Any:
-    from proofs.encoding import require_encodable
-    from resolvers.rules import RightOfWay, load_rules
-
-    loaded = rules if isinstance(rules, RightOfWay) else load_rules(None if rules is None else str(rules))
-    require_encodable(loaded)
-    return loaded
-
-
-@dataclass(frozen=True)
-class _Proof:
-    """What every proof report has: the solver's ``status``, ``n`` and the proof's own ``result``."""
-
-    status: str
-    n: int
-    result: Any
-
-    @property
-    def proved(self) -> bool:
-        return self.status == "proved"
-
-    def _repr_html_(self) -> str:
-        r = self.result
-        rows: list[tuple[str, object]] = [("status", self.status), ("n", self.n)]
-        rows += [(name, getattr(r, name)) for name in ("geometry", "method", "claim", "reason")
-                 if getattr(r, name, None) is not None]
-        rows.append(("solver seconds", f"{r.seconds:.2f}"))
-        return _html_table(rows, caption=f"{type(self).__name__}: {self.status}")
-
-
-@dataclass(frozen=True)
-class StepReport(_Proof):
-    """The result of :func:`prove_step`: ``status`` (``proved``, ``counterexample`` or
-    ``unknown``), ``result`` (the :class:`proofs.step.StepResult`), the traces and SMT-LIB
-    files written; :meth:`to_dict` is ``prove-step --json``."""
-
-    traces: tuple[str, ...] = ()
-    smt2: tuple[str, ...] = ()
-
-    def to_dict(self) -> dict[str, Any]:
-        r = self.result
-        return {
-            "geometry": r.geometry, "n": self.n, "rules": r.rules.name, "status": r.status,
-            "claim": r.claim, "solver_seconds": r.seconds, "reason": r.reason,
-            "counterexamples": [
-                {"state": c.state.to_json(), "seconds": c.seconds,
-                 "reachability": c.reachability.to_json() if c.reachability else None}
-                for c in r.counterexamples
-            ],
-            "reachable_found": r.reachable is not None, "exhausted": r.exhausted,
-            "traces": list(self.traces), "smt2": list(self.smt2),
-        }
-
-
-@_refusing_unknown_options
-def prove_step(n: int = 3, *, lattice: Any = None, unbounded: bool = False, rules: Any = None,
-               timeout: float = 600.0, max_counterexamples: int = 20, history: int = 0, classify: bool = True,
-               horizon: int = 6, min_len: int = 4, fuel: int = 20, trace_out: Any = None, smt2: Any = None,
-               spelling: Mapping[str, str] | None = None) -> StepReport:
-    """Prove with Z3 that from every state of ``n`` airborne aircraft the next step keeps
-    separation: ``prove-step`` as a function (options named as its long options;
-    ``classify=False`` is ``--no-classify``).  ``lattice=None`` is hex:2; ``unbounded=True``
-    the plane.  Raises the toolkit's errors for bad input.
-    """
-    from models.dynamics import simulate
-    from proofs.history import airborne_history
-    from proofs.reach import REACHABLE, classify_state
-    from proofs.states import embedding_lattice, scenario_of, state_of
-    from proofs.step import prove_step as _prove_step
-    from resolvers.implicit import ImplicitResolver
-
-    from checkers.traces.format import run_to_trace, write_trace
-
-    _whole(n, "n", 2, spelling)
-    for name, value, minimum in (("max_counterexamples", max_counterexamples, 1), ("history", history, 0),
-                                 ("horizon", horizon, 1), ("min_len", min_len, 1), ("fuel", fuel, 1)):
-        _whole(value, name, minimum, spelling)
-    for name, value in (("unbounded", unbounded), ("classify", classify)):
-        limits.flag(value, name=name, spelling=spelling)
-    check_proof_outputs(timeout=timeout, trace_out=trace_out, smt2=smt2, rules=rules, lattice=lattice,
-                        spelling=spelling)
-    lat = proof_lattice(lattice, unbounded)
-    if history and lat is None:
-        raise OptionError(spell("{history} needs a finite lattice (the initial headings are read from its table)",
-                                spelling))
-    if trace_out is not None and Path(trace_out).is_dir():
-        raise OptionError(spell(f"{{trace_out}} {trace_out} is a directory", spelling))
-    right_of_way = _proof_rules(rules)
-    if lat is not None and n > lat.size:
-        raise OptionError(spell(f"{{n}} {n} is larger than lattice {lat.spec} ({lat.size} vertices)", spelling))
-    facts = None
-    if history:
-        facts = lambda g, s: airborne_history(g, lat, right_of_way, s, history, min_len=min_len).term  # noqa: E731
-    classifier = None
-    if classify:
-        classifier = lambda st: classify_state(lattice=lat, rules=right_of_way, state=st,  # noqa: E731
-                                               min_len=min_len, fuel=fuel, horizon=horizon)
-    result = _prove_step(lattice=lat, rules=right_of_way, n=n, timeout=timeout, facts=facts, classify=classifier,
-                         max_counterexamples=max_counterexamples)
-    files = write_smt2(smt2, [result.obligation] if result.obligation is not None else [], spelling)
-    traces: list[str] = []
-    if result.counterexamples and trace_out:
-        chosen = result.reachable or result.counterexamples[0]
-        where = lat if lat is not None else embedding_lattice(chosen.state)
-        scenario = scenario_of(where, chosen.state)
-        run = simulate(scenario, ImplicitResolver(rules=right_of_way).policy(scenario), fuel=fuel,
-                       start=state_of(where, chosen.state))
-        trace = run_to_trace(run, resolver="implicit", rules=right_of_way.to_dict(), decisions=True, start=True)
-        trace["property"] = {"obligation": f"step-n{n}", "claim": result.claim, "geometry": result.geometry}
-        traces.append(str(write_trace(trace_out, trace)))
-        reach = chosen.reachability
-        if reach is not None and reach.verdict == REACHABLE and reach.run is not None:
-            path = Path(trace_out)
-            full = run_to_trace(reach.run, resolver="implicit", rules=right_of_way.to_dict(), min_len=min_len,
-                                decisions=True)
-            traces.append(str(write_trace(path.with_name(path.stem + "-from-configuration" + path.suffix), full)))
-    return StepReport(result.status, n, result, tuple(traces), tuple(files))
-
-
-@dataclass(frozen=True)
-class SafetyProof(_Proof):
-    """The result of :func:`prove_safety`: ``status`` (``proved``, ``refuted`` or
-    ``unknown``), ``result`` (the :class:`proofs.safety.SafetyResult`), the trace and SMT-LIB
-    files written; :meth:`to_dict` is ``prove-safety --json``."""
-
-    trace: str | None = None
-    smt2: tuple[str, ...] = ()
-    certificate: tuple[str, ...] = ()  # the certificate's files written (--certificate)
-
-    def to_dict(self) -> dict[str, Any]:
-        r = self.result
-        return {
-            "geometry": r.geometry, "n": self.n, "rules": r.rules.name, "status": r.status,
-            "method": r.method, "reason": r.reason, "solver_seconds": r.seconds,
-            "queries": [{"name": q.name, "status": q.status, "seconds": q.seconds} for q in r.queries],
-            "configuration": None if r.run is None else r.run.scenario.configuration.index,
-            "cti": None if r.cti is None else r.cti.to_json(),
-            "cti_reachability": None if r.cti_reachability is None else r.cti_reachability.to_json(),
-            "blocked": r.blocked, "trace": self.trace, "smt2": list(self.smt2),
-            "method_used": r.engine, "explanation": list(r.explanation), "certificate": list(self.certificate),
-            "invariant": None if r.invariant_size is None else {"lemmas": r.invariant_size[0],
-                                                                "sub_terms": r.invariant_size[1]},
-            "delays": r.delays, "schedule": None if r.schedule is None else [list(d) for d in r.schedule],
-        }
-
-
-@_refusing_unknown_options
-def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, rules: Any = None,
-                 timeout: float = 600.0, search_depth: int = 4, search_configurations: int = 1_000_000,
-                 max_depth: int = 1, max_ctis: int = 20, min_len: int = 4, fuel: int = 20, progress: bool = False,
-                 trace_out: Any = None, smt2: Any = None, method: str = "auto", certificate: Any = None,
-                 delays: int = 0, pdr_timeout: float = 60.0,
-                 spelling: Mapping[str, str] | None = None) -> SafetyProof:
-    """Prove with Z3 that every run of ``n`` aircraft keeps separation for ever, or find a real
-    counterexample: ``prove-safety`` as a function (options named as its long options).
-    ``lattice=None`` is hex:2; ``unbounded=True`` the plane.  ``method``: ``auto``, ``kind``,
-    ``pdr`` or ``bmc`` (:func:`proofs.safety.prove_safety`); ``certificate``: a directory for
-    a proof's certificate (``.smt2`` obligations, each expected ``unsat``); ``delays=K``: under
-    every schedule of at most K delays (SPEC §10, BMC to the fuel horizon); ``pdr_timeout``:
-    the seconds ``auto`` gives PDR before BMC.  Raises the toolkit's errors for bad input.
-    """
-    from proofs.safety import prove_safety as _prove_safety
-
-    from checkers.progress import progress as progress_bar
-    from checkers.traces.format import run_to_trace, write_trace
-
-    _whole(n, "n", 2, spelling)
-    for name, value, minimum in (("search_depth", search_depth, 0), ("search_configurations", search_configurations, 0),
-                                 ("max_depth", max_depth, 1), ("max_ctis", max_ctis, 0), ("min_len", min_len, 1),
-                                 ("fuel", fuel, 1)):
-        _whole(value, name, minimum, spelling)
-    for name, value in (("unbounded", unbounded), ("progress", progress)):
-        limits.flag(value, name=name, spelling=spelling)
-    _whole(delays, "delays", 0, spelling)
-    _proof_method(method, delays, unbounded, spelling)
-    from checkers.cli.common import check_seconds  # as check_proof_outputs does for the timeout
-
-    check_seconds(pdr_timeout, option=spell("{pdr_timeout}", spelling))
-    check_proof_outputs(timeout=timeout, trace_out=trace_out, smt2=smt2, rules=rules, lattice=lattice,
-                        spelling=spelling, certificate=certificate)
-    lat = proof_lattice(lattice, unbounded)
-    if trace_out is not None and Path(trace_out).is_dir():
-        raise OptionError(spell(f"{{trace_out}} {trace_out} is a directory", spelling))
-    right_of_way = _proof_rules(rules)
-    if lat is not None:
-        from models.traffic import ConfigurationSpace
-
-        ConfigurationSpace(lat, n, min_len=min_len)  # N too large: one-line error
-    bar = lambda items, total: progress_bar(items, total=total, enabled=progress, desc="configurations")  # noqa: E731
-    if delays:
-        from proofs.safety import prove_delays
-
-        result = prove_delays(lattice=lat, rules=right_of_way, n=n, budget=delays, timeout=timeout,
-                              min_len=min_len, fuel=fuel, progress=bar)
-    else:
-        result = _prove_safety(lattice=lat, rules=right_of_way, n=n, method=method, timeout=timeout,
-                               search_depth=search_depth, max_depth=max_depth, max_ctis=max_ctis,
-                               search_configurations=search_configurations, min_len=min_len, fuel=fuel,
-                               pdr_timeout=pdr_timeout, progress=bar)
-    files = write_smt2(smt2, list(result.obligations), spelling)
-    certified = write_certificate(certificate, result, spelling) if result.status == "proved" else []
-    trace = None
-    if result.run is not None and trace_out:
-        doc = run_to_trace(result.run, resolver="implicit", rules=right_of_way.to_dict(), min_len=min_len,
-                           decisions=True)  # as every counterexample: show-trace --explain reads them
-        doc["property"] = {"claim": f"every run of {n} aircraft keeps separation", "geometry": result.geometry}
-        trace = str(write_trace(trace_out, doc))
-    return SafetyProof(result.status, n, result, trace, tuple(files), tuple(certified))
-
-
-def _proof_method(method: str, delays: Any, unbounded: bool, spelling: Mapping[str, str] | None) -> None:
-    """Refuse a method that does not apply, with the reason (before any proof runs)."""
-    from proofs.safety import METHODS
-
-    if method not in METHODS:
-        raise OptionError(spell(f"{{method}}: unknown method {method!r} (choose from {', '.join(METHODS)})", spelling))
-    if unbounded and method in ("pdr", "bmc"):
-        raise OptionError(spell(f"{{method}} {method} needs a finite lattice: its initial states are a lattice's "
-                                "configurations and the plane has none (use kind or auto with {unbounded})",
-                                spelling))
-    if delays and method in ("kind", "pdr"):
-        raise OptionError(spell(f"{{delays}} is decided by bounded model checking to the fuel horizon ({{method}} bmc "
-                                f"or auto); the {method} encoding has no delays", spelling))
-    if delays and unbounded:
-        raise OptionError(spell("{delays} needs a finite lattice (bounded model checking of its configurations)",
-                                spelling))
-
-
-def write_certificate(directory: Any, result: Any, spelling: Mapping[str, str] | None = None) -> list[str]:
-    """A proof's certificate into ``directory``: its obligations as ``.smt2`` files (each
-    asserts a negation and must answer ``unsat``) and a ``README.txt`` (with PDR, also
-    ``invariant.txt``); none if ``directory`` is ``None``.  The paths written."""
-    from proofs.smtlib import write_obligations
-
-    if directory is None:
-        return []
-    try:
-        paths = [str(p) for p in write_obligations(directory, result.certificate)]
-        notes = [f"Certificate of: {result.method}", f"{result.geometry}, N = {result.n}, rules {result.rules.name!r}",
-                 "Each .smt2 file asserts the negation of one obligation and ends with (check-sat); every one",
-                 "must answer unsat (e.g. cvc5 FILE or z3 FILE). Files:"]
-        notes += [f"  {Path(p).name}: " + ob.claim.splitlines()[0] for p, ob in zip(paths, result.certificate)]
-        if not result.certificate:
-            notes.append("  (none: this proof rests on states blocked as proved unreachable by backward search)")
-        readme = Path(directory) / "README.txt"
-        readme.write_text("\n".join(notes) + "\n")
-        paths.append(str(readme))
-        if result.invariant is not None:
-            inv = Path(directory) / "invariant.txt"
-            inv.write_text(result.invariant.sexpr() + "\n")
-            paths.append(str(inv))
-        return paths
-    except OSError as exc:
-        raise OptionError(spell(f"cannot write {{certificate}} directory {directory}: {exc.strerror}", spelling)) from None
-
-
-def check_proof_outputs(*, timeout: Any, trace_out: Any, smt2: Any, rules: Any, lattice: Any, spelling: Mapping[str, str] | None = None,
-                        certificate: Any = None) -> None:
-    """The prove-* checks before the proof: the time limit, every output writable, none an input
-    (``trace_out`` once overwrote the rules file) — before the proof, not after it."""
-    from checkers.atomic import check_distinct, check_output_dir, check_output_file
-    from checkers.cli.common import check_seconds  # the one seconds check (it has not left the CLI module yet)
-
-    check_seconds(timeout, option=spell("{timeout}", spelling))
-    if trace_out is not None:
-        check_output_file(trace_out, option=spell("{trace_out}", spelling))
-    if smt2 is not None:  # also refuses an existing file that is not a directory
-        check_output_dir(smt2, option=spell("{smt2}", spelling))
-    if certificate is not None:
-        check_output_dir(certificate, option=spell("{certificate}", spelling))
-    path_like = (str, Path)
-    check_distinct(outputs={spell("{trace_out}", spelling): trace_out, spell("{smt2}", spelling): smt2,
-                            spell("{certificate}", spelling): certificate},
-                   inputs={spell("{rules}", spelling): rules if isinstance(rules, path_like) else None,
-                           spell("{lattice}", spelling): lattice if isinstance(lattice, path_like) else None})
-
-
-def write_smt2(directory: Any, obligations: Any, spelling: Mapping[str, str] | None = None) -> list[str]:
-    """Every obligation as an SMT-LIB 2 file in ``directory`` (none if ``None``); their paths."""
-    from proofs.smtlib import write_obligations
-
-    if directory is None:
-        return []
-    try:
-        return [str(p) for p in write_obligations(directory, obligations)]
-    except OSError as exc:
-        raise OptionError(spell(f"cannot write {{smt2}} directory {directory}: {exc.strerror}", spelling)) from None
-
-
-# -- probabilities as polynomials in p (check-probability --parametric) ------------------------
-@dataclass(frozen=True)
-class ParametricReport:
-    """P_LoS and P_FE as exact polynomials in the delay probability p (``check-probability --parametric``).
-
-    ``per_configuration[index] = (los, fe)``: integer coefficients of ``p^0, p^1, …``
-    (trimmed; the zero polynomial is ``(0,)``).  ``mean_los`` / ``mean_fe``: the scenario
-    means, :class:`~fractions.Fraction` coefficients.  Evaluate, differentiate and bound
-    them with :func:`polynomial_value`, :func:`polynomial_derivative`,
-    :func:`polynomial_bounds`; :func:`largest_tolerable_p` is ``--target``.
-    """
-
-    n: int
-    resolver: str
-    per_configuration: dict[int, tuple[tuple[int, ...], tuple[int, ...]]]
-    mean_los: tuple[Any, ...]
-    mean_fe: tuple[Any, ...]
-    complete: bool
-
-    def _repr_html_(self) -> str:
-        rows: list[tuple[str, object]] = [("n", self.n), ("resolver", self.resolver),
-                                          ("configurations", f"{len(self.per_configuration):,}"),
-                                          ("complete", self.complete),
-                                          ("mean P_LoS(p), coefficients of p^0, p^1, ...", _coefficients(self.mean_los)),
-                                          ("mean P_FE(p), coefficients of p^0, p^1, ...", _coefficients(self.mean_fe))]
-        return _html_table(rows, caption="probability_polynomials")
-
-
-def _coefficients(poly: tuple[Any, ...]) -> str:
-    shown = ", ".join(str(c) for c in poly[:6])
-    return shown + (f", ... ({len(poly)} coefficients)" if len(poly) > 6 else "")
-
-
-def probability_polynomials(n: int = 2, *, lattice: Any = "hex:2", resolver: str = "implicit", rules: Any = None,
-                            fuel: int = 20, min_len: int = 4, sample: int | None = None, seed: int = 0,
-                            engine: str = "exact", workers: int | None = None) -> ParametricReport:
-    """``check-probability --parametric`` as a function.
-
-    Parameters
-    ----------
-    n, lattice, resolver, rules, fuel, min_len, sample, seed, engine, workers
-        As the command's options (``rules``: a rules file for the implicit resolver;
-        ``sample``: a seeded sample of that many configurations; ``engine``: exact or storm).
-
-    Returns
-    -------
-    ParametricReport
-
-    Raises
-    ------
-    OptionError
-        An engine that cannot take the request (``simulate``; ``storm`` without its
-        parametric builder), as the command refuses it.
-    """
-    from models.lattice import parse_lattice
-    from models.traffic import ConfigurationSpace
-    from resolvers.registry import make_resolver
-    from resolvers.rules import load_rules
-
-    from checkers.probability.base import ProbabilityRequest, engine_named, run_probabilities
-
-    lat = parse_lattice(lattice) if isinstance(lattice, str) else lattice
-    space = ConfigurationSpace(lat, n, min_len=min_len)
-    indices = space.sample_indices(sample, seed) if sample is not None else range(len(space))
-    options: dict[str, Any] = {"rules": load_rules(rules)} if rules is not None else {}
-    if resolver == "strategic":
-        options["fuel"] = fuel
-    request = ProbabilityRequest(lattice=lat, space=space, resolver=make_resolver(resolver, **options),
-                                 resolver_name=resolver, fuel=fuel, min_len=min_len, indices=indices, p_delay=(),
-                                 workers=workers, parametric="delay")
-    per: dict[int, tuple[tuple[int, ...], tuple[int, ...]]] = {}
-
-    def keep(r: Any) -> None:  # a parametric request: both polynomials are set
-        per[r.index] = (r.los_polynomial, r.fe_polynomial)
-
-    report = run_probabilities(engine_named(engine, request), request, on_result=keep)
-    means = report.mean_polynomials() or ((0,), (0,))
-    return ParametricReport(n=n, resolver=resolver, per_configuration=per, mean_los=means[0], mean_fe=means[1],
-                            complete=report.complete)

@@ -37,7 +37,6 @@ Invariants every engine keeps (tests pin them against the ``simulate`` engine):
 
 from __future__ import annotations
 
-import re
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, Callable, ClassVar, Mapping, Sequence
@@ -49,17 +48,20 @@ from resolvers.base import Resolver
 
 from checkers.interrupts import ChunkInterrupts  # noqa: F401 - re-exported: the engines' name for it
 from checkers.results import ConfigResult, Tally
+from checkers.vocabulary import (  # noqa: F401 - re-exported: the engines' names for them
+    DISTURBANCE_OPTIONS,
+    HOLDS,
+    OPTION_NAMES,
+    UNKNOWN,
+    VIOLATION,
+    spell,
+)
 
 __all__ = ["margin_refusal", "plugin_refusal", "Request", "Report", "ReadyTrace", "Engine", "ENGINES", "BUILTIN", "Recorder", "register",
            "engine_named", "engine_options", "load_builtin", "choose", "EngineChoice", "HOLDS", "VIOLATION", "UNKNOWN",
            "EXPLORER_MAX_CONFIGURATIONS", "OPTION_NAMES", "spell", "ChunkInterrupts"]
 
-#: The option that asks for each disturbance kind (``Disturbance.as_dict()["kind"]``), for refusals.
-DISTURBANCE_OPTIONS = {"delay": "{delays}", "noncompliant": "{noncompliant}", "lost": "{lost_messages}",
-                       "equipage": "{equipped} mixed"}
 
-#: The three verdicts of a :class:`Report`.
-HOLDS, VIOLATION, UNKNOWN = "holds", "violation", "unknown"
 
 #: The explorer holds every distinct state in memory: ~3.7 GiB for the 3.5 million
 #: configurations of N = 6 on hex:2.  Past this many configurations ``--engine auto``
@@ -367,45 +369,6 @@ class EngineChoice:
 
 
 #: An option named in a reason: ``{records}``, or ``{sample:K}`` with a placeholder value.
-_OPTION = re.compile(r"\{([a-z][a-z_]*)(?::([^{}]*))?\}")
-
-#: The options a reason may name in braces (the keyword names of :func:`checkers.check_safety`
-#: and the fields of :class:`Request`); any other braces in a reason are left as they are.
-OPTION_NAMES = frozenset({
-    "records", "store", "scheduler", "workers", "sample", "seed", "engine", "depth", "smt_search", "fuel", "min_len",
-    "max_violations", "max_traces", "traces", "results", "oracle", "solver", "time_limit", "resolver", "rules",
-    "lattice", "n", "all_priorities", "indices", "progress", "margins", "min_distance", "delays", "noncompliant",
-    "holds",  # SPEC §11
-    # mixed equipage and lost coordination (SPEC §13)
-    "equipped", "lost_messages", "p_lost",
-    # statistical model checking (check-safety --smc)
-    "smc", "confidence", "epsilon", "max_p_los", "indifference", "relative_error", "max_samples",
-    # the proofs' options (prove_step, prove_safety)
-    "timeout", "trace_out", "smt2", "history", "horizon", "max_counterexamples", "search_depth",
-    "search_configurations", "max_depth", "max_ctis", "unbounded", "method", "certificate", "pdr_timeout",
-})
-
-
-def spell(reason: str, spelling: Mapping[str, str] | None = None) -> str:
-    """``reason`` with each option it names in braces (``{records}``, ``{sample:K}``) spelled out.
-
-    Reasons name options, not command-line flags: ``spelling`` maps an option to the words
-    for it (a command maps ``records`` to ``--results, --oracle``); an option it does not
-    list, and every option without ``spelling``, is its own name.  ``{sample:K}`` reads
-    ``sample=K`` by name, ``<spelling> K`` with a spelling.  :math:`O(\\text{len(reason)})`.
-    """
-
-    def one(match: re.Match) -> str:
-        name, value = match.group(1), match.group(2)
-        if name not in OPTION_NAMES:
-            return match.group(0)
-        if spelling is None or name not in spelling:
-            return name if value is None else f"{name}={value}"
-        return spelling[name] if value is None else f"{spelling[name]} {value}"
-
-    return _OPTION.sub(one, reason)
-
-
 def _option_owner(key: str) -> str:
     owners = [e.name for e in ENGINES.values() if key in e.options]
     return f"{{{key}}} is an option of {{engine}} {' or '.join(owners) or '(none)'}"
@@ -475,7 +438,7 @@ def load_builtin() -> None:
 
     for module in BUILTIN:
         if module not in _LOADED:
-            importlib.import_module(f"checkers.explore.engines.{module}")
+            importlib.import_module(f"checkers.engines.{module}")
             _LOADED.add(module)
 
 

@@ -1,0 +1,74 @@
+"""The Python API: check, replay and prove from a notebook or a script, as the commands do.
+
+>>> from checkers import check_safety
+>>> report = check_safety(n=3)
+>>> report.verdict, report.outcomes["safe"]
+('holds', 13840)
+
+Every command of the toolkit is a thin layer over a function here: ``check-safety`` over
+:func:`check_safety`, ``check-trace`` over :func:`check_trace`, ``prove-step`` over
+:func:`prove_step`, ``prove-safety`` over :func:`prove_safety`.  Options are keyword-only
+and named as the command's long options with underscores (``--min-len`` is ``min_len``,
+``--max-traces`` is ``max_traces``); an option is refused exactly as the command refuses
+it (``seed`` without ``sample``, ``depth`` with an engine that has no depth), raising the
+toolkit's own errors (:mod:`models.errors`: :class:`~models.errors.OptionError`,
+:class:`~models.errors.ConfigurationError`, :class:`~models.errors.ResolverError`, ...),
+never ``SystemExit``.  Messages name the options as the API spells them (``sample``),
+the commands as they spell them (``--sample``).
+
+The options of a check are one frozen dataclass, :class:`SafetyOptions`, validated once
+(:func:`safety_options`) for the function and the command alike: a new option is one
+field and, if it can be refused, one line in the validation.
+"""
+
+from __future__ import annotations
+
+from checkers.api.probability import ParametricReport, probability_polynomials
+from checkers.api.proofs import SafetyProof, StepReport, check_proof_outputs, proof_lattice, prove_safety, prove_step, write_smt2
+from checkers.api.safety import (
+    VARYING_KEYS,
+    SafetyOptions,
+    SafetyReport,
+    check_safety,
+    disturbance_from,
+    record_json,
+    run_safety,
+    safety_options,
+)
+from checkers.api.traces import TraceCheck, check_trace
+from checkers.probability.polynomial import derivative as polynomial_derivative
+from checkers.probability.polynomial import enclosure as polynomial_bounds
+from checkers.probability.polynomial import evaluate as polynomial_value
+from checkers.probability.polynomial import p_star as largest_tolerable_p
+from checkers.vocabulary import HOLDS, INTERRUPTED, UNKNOWN, VERDICTS, VIOLATION
+
+__all__ = [
+    "check_safety",
+    "check_trace",
+    "prove_step",
+    "prove_safety",
+    "SafetyOptions",
+    "SafetyReport",
+    "TraceCheck",
+    "StepReport",
+    "SafetyProof",
+    "safety_options",
+    "run_safety",
+    "check_proof_outputs",
+    "proof_lattice",
+    "write_smt2",
+    "record_json",
+    "disturbance_from",
+    "HOLDS",
+    "VIOLATION",
+    "UNKNOWN",
+    "INTERRUPTED",
+    "VERDICTS",
+    "VARYING_KEYS",
+    "ParametricReport",
+    "probability_polynomials",
+    "polynomial_value",
+    "polynomial_derivative",
+    "polynomial_bounds",
+    "largest_tolerable_p",
+]
