@@ -35,6 +35,7 @@ from checkers.api.safety import (
     run_safety,
     safety_options,
 )
+from checkers.api._common import CommandReport
 from checkers.api.traces import TraceCheck, check_trace
 from checkers.probability.polynomial import derivative as polynomial_derivative
 from checkers.probability.polynomial import enclosure as polynomial_bounds
@@ -43,6 +44,7 @@ from checkers.probability.polynomial import p_star as largest_tolerable_p
 from checkers.vocabulary import HOLDS, INTERRUPTED, UNKNOWN, VERDICTS, VIOLATION
 
 __all__ = [
+    "CommandReport",
     "check_safety",
     "check_trace",
     "prove_step",

@@ -1,11 +1,11 @@
-"""What the API modules share: refusing unknown options, the whole-number check, the lattice option, HTML tables."""
+"""What the API modules share: the base of every report, refusing unknown options, the whole-number check,
+the lattice option, HTML tables."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Mapping, TypeVar, cast
 
-from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
 from models.errors import OptionError
 
 from checkers import limits
@@ -15,21 +15,7 @@ if TYPE_CHECKING:
 
 
 
-#: Keys of :meth:`SafetyReport.to_dict` whose values are measurements of the run (time,
-#: memory, rates), not results: two runs of the same check differ only in these (at any
-#: depth of the dictionary).
-VARYING_KEYS = frozenset({
-    "elapsed_seconds", "compute_seconds_mean", "states_per_second", "peak_memory_mb", "us_per_configuration",
-    "compile_seconds", "solver_seconds", "pan_seconds", "memory_mb", "seconds", "mip_seconds_mean", "threads",
-    "version",
-})
-
-KINDS = (LOSS_OF_SEPARATION, LIVELOCK, FUEL_EMERGENCY)
-
-
 _F = TypeVar("_F", bound=Callable[..., Any])
-
-
 _T = TypeVar("_T")
 
 
@@ -72,3 +58,26 @@ def _html_table(rows: list[tuple[str, object]], *, caption: str) -> str:
 
     return html_table(rows, caption=caption)
 
+
+
+class CommandReport:
+    """The base of a command's report: :meth:`to_dict` is exactly what the command prints with
+    ``--json`` (so a notebook and a script see the same figures), :meth:`to_json` is that text,
+    and Jupyter shows the top-level figures as a table.
+
+    Subclasses are frozen dataclasses and define :meth:`to_dict`; a command is then
+    ``parse -> one API call -> print(report.to_json() if --json else its text)``.
+    """
+
+    def to_dict(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def to_json(self) -> str:
+        import json
+
+        return json.dumps(self.to_dict())
+
+    def _repr_html_(self) -> str:
+        rows: list[tuple[str, object]] = [(k, v) for k, v in self.to_dict().items()
+                                          if v is None or isinstance(v, (str, int, float, bool))]
+        return _html_table(rows, caption=type(self).__name__)
