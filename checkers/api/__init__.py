@@ -23,6 +23,7 @@ field and, if it can be refused, one line in the validation.
 
 from __future__ import annotations
 
+from checkers.api._common import CommandReport
 from checkers.api.probability import ParametricReport, probability_polynomials
 from checkers.api.proofs import SafetyProof, StepReport, check_proof_outputs, proof_lattice, prove_safety, prove_step, write_smt2
 from checkers.api.safety import (
@@ -35,7 +36,6 @@ from checkers.api.safety import (
     run_safety,
     safety_options,
 )
-from checkers.api._common import CommandReport
 from checkers.api.traces import TraceCheck, check_trace
 from checkers.probability.polynomial import derivative as polynomial_derivative
 from checkers.probability.polynomial import enclosure as polynomial_bounds
