@@ -12,10 +12,9 @@ caller spells them (:func:`spell`): the API by their names, a command by its fla
 from __future__ import annotations
 
 import math
-import re
 from typing import Mapping
 
-from models.errors import OptionError
+from models.errors import OptionError, name_options
 
 __all__ = ["HOLDS", "VIOLATION", "UNKNOWN", "INTERRUPTED", "VERDICTS", "OPTION_NAMES", "DISTURBANCE_OPTIONS",
            "spell", "check_seconds"]
@@ -31,7 +30,6 @@ VERDICTS = (HOLDS, VIOLATION, UNKNOWN, INTERRUPTED)
 DISTURBANCE_OPTIONS = {"delay": "{delays}", "noncompliant": "{noncompliant}", "lost": "{lost_messages}",
                        "equipage": "{equipped} mixed"}
 
-_OPTION = re.compile(r"\{([a-z][a-z_]*)(?::([^{}]*))?\}")
 
 #: The options a reason may name in braces (the keyword names of :func:`checkers.check_safety`
 #: and the fields of :class:`Request`); any other braces in a reason are left as they are.
@@ -59,15 +57,7 @@ def spell(reason: str, spelling: Mapping[str, str] | None = None) -> str:
     ``sample=K`` by name, ``<spelling> K`` with a spelling.  :math:`O(\\text{len(reason)})`.
     """
 
-    def one(match: re.Match[str]) -> str:
-        name, value = match.group(1), match.group(2)
-        if name not in OPTION_NAMES:
-            return str(match.group(0))
-        if spelling is None or name not in spelling:
-            return name if value is None else f"{name}={value}"
-        return spelling[name] if value is None else f"{spelling[name]} {value}"
-
-    return _OPTION.sub(one, reason)
+    return name_options(reason, spelling, names=OPTION_NAMES)
 
 
 

@@ -6,7 +6,11 @@ single line with exit status 2, so each message must name the problem on its own
 
 from __future__ import annotations
 
+import re
+from typing import Collection, Mapping
+
 __all__ = [
+    "name_options",
     "AAMError",
     "LatticeError",
     "ConfigurationError",
@@ -18,8 +22,67 @@ __all__ = [
 ]
 
 
+#: An option named in a message: ``{sample}`` or, with the value given, ``{sample:K}``.
+_NAMED = re.compile(r"\{([a-z][a-z_]*)(?::([^{}]*))?\}")
+
+
+def name_options(template: str, spelling: Mapping[str, str] | None = None, *,
+                 names: Collection[str] | None = None) -> str:
+    """``template`` with each option it names in braces spelled out.
+
+    A message names an option in braces, ``{p_delay}`` (or ``{sample:K}`` with the value
+    given), never as a command-line flag.  Without ``spelling`` each reads as its own name,
+    the library's parameter (``p_delay``, ``sample=K``); a command passes its spelling once,
+    at its one error handler (``--p-delay``, ``--sample K``).  ``names`` limits which braces
+    are options (others are left as they are).
+
+    Parameters
+    ----------
+    template : str
+        The message, options in braces.
+    spelling : mapping of str to str, optional
+        How the caller spells each option; an option it does not list is its own name.
+    names : collection of str, optional
+        The option names to spell; by default every lower-case identifier in braces.
+
+    Returns
+    -------
+    str
+        The message as the caller reads it.  :math:`O(\\text{len(template)})`.
+
+    Examples
+    --------
+    >>> name_options("{seed} needs {sample}")
+    'seed needs sample'
+    >>> name_options("{seed} needs {sample}", {"seed": "--seed", "sample": "--sample"})
+    '--seed needs --sample'
+    """
+
+    def one(match: re.Match[str]) -> str:
+        name, value = match.group(1), match.group(2)
+        if names is not None and name not in names:
+            return str(match.group(0))
+        if spelling is None or name not in spelling:
+            return name if value is None else f"{name}={value}"
+        return spelling[name] if value is None else f"{spelling[name]} {value}"
+
+    return _NAMED.sub(one, template)
+
+
 class AAMError(Exception):
-    """Base class of every bad-input error the toolkit raises on purpose."""
+    """Base class of every bad-input error the toolkit raises on purpose.
+
+    Its message names options in braces (:func:`name_options`): ``str(error)`` reads them as
+    the library's parameter names, and :meth:`spelled` as a command's flags, so the library
+    never needs to know how a command spells an option.
+    """
+
+    def __str__(self) -> str:
+        return self.spelled()
+
+    def spelled(self, spelling: Mapping[str, str] | None = None) -> str:
+        """The message with its options spelled by ``spelling`` (by their names without it)."""
+        return name_options(super().__str__(), spelling)
 
 
 class LatticeError(AAMError):

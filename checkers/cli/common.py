@@ -209,8 +209,10 @@ def entry_point(prog: str, main: Callable[[list[str] | None], int]) -> Callable[
                     return exc.code
                 print(f"{prog}: error: {one_line(exc.code)}", file=sys.stderr)
                 return EXIT_USAGE
-            except AAMError as exc:
-                print(f"{prog}: error: {one_line(exc)}", file=sys.stderr)
+            except AAMError as exc:  # the one place where the options a message names get their flags
+                from checkers.cli import FLAGS
+
+                print(f"{prog}: error: {one_line(exc.spelled(FLAGS))}", file=sys.stderr)
                 return EXIT_USAGE
             except KeyboardInterrupt:
                 print(f"{prog}: interrupted", file=sys.stderr)
