@@ -38,7 +38,9 @@ from typing import Any
 from checkers._version import __version__  # noqa: F401 - the one definition: checkers/_version.py
 
 __all__ = ["check_safety", "check_trace", "prove_step", "prove_safety", "SafetyReport", "SafetyOptions", "TraceCheck",
-           "StepReport", "SafetyProof", "VERDICTS"]
+           "StepReport", "SafetyProof", "VERDICTS",
+           "export_model", "ExportReport", "export_scenario", "ScenarioReport", "replay_bluesky", "ReplayReport",
+           "show_trace", "ShowTraceReport"]
 
 
 def __getattr__(name: str) -> Any:

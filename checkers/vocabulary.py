@@ -45,6 +45,9 @@ OPTION_NAMES = frozenset({
     # the proofs' options (prove_step, prove_safety)
     "timeout", "trace_out", "smt2", "history", "horizon", "max_counterexamples", "search_depth",
     "search_configurations", "max_depth", "max_ctis", "unbounded", "method", "certificate", "pdr_timeout",
+    # export_model, export_scenario, replay_bluesky, show_trace
+    "format", "output", "index", "p_delay", "parametric", "spacing", "step_seconds", "pz", "dt", "explain", "html",
+    "animate", "max",
 })
 
 

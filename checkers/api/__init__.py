@@ -24,6 +24,8 @@ field and, if it can be refused, one line in the validation.
 from __future__ import annotations
 
 from checkers.api._common import CommandReport
+from checkers.api.bluesky import ReplayReport, ScenarioReport, export_scenario, replay_bluesky
+from checkers.api.export import ExportReport, export_model
 from checkers.api.probability import ParametricReport, probability_polynomials
 from checkers.api.proofs import SafetyProof, StepReport, check_proof_outputs, proof_lattice, prove_safety, prove_step, write_smt2
 from checkers.api.safety import (
@@ -36,7 +38,7 @@ from checkers.api.safety import (
     run_safety,
     safety_options,
 )
-from checkers.api.traces import TraceCheck, check_trace
+from checkers.api.traces import ShowTraceReport, TraceCheck, check_trace, show_trace
 from checkers.probability.polynomial import derivative as polynomial_derivative
 from checkers.probability.polynomial import enclosure as polynomial_bounds
 from checkers.probability.polynomial import evaluate as polynomial_value
@@ -73,4 +75,12 @@ __all__ = [
     "polynomial_derivative",
     "polynomial_bounds",
     "largest_tolerable_p",
+    "export_model",
+    "ExportReport",
+    "export_scenario",
+    "ScenarioReport",
+    "replay_bluesky",
+    "ReplayReport",
+    "show_trace",
+    "ShowTraceReport",
 ]

@@ -71,13 +71,13 @@ class Placement:
         for name in ("spacing", "step_seconds", "pz"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise OptionError(f"--{name.replace('_', '-')} must be a positive number, got {value!r}")
+                raise OptionError(f"{{{name}}} must be a positive number, got {value!r}")
         if self.pz >= self.spacing:
-            raise OptionError(f"--pz {self.pz:g} m must be smaller than the lattice spacing {self.spacing:g} m: "
+            raise OptionError(f"{{pz:{self.pz:g}}} m must be smaller than the lattice spacing {self.spacing:g} m: "
                               "aircraft on neighbouring vertices would be in loss of separation")
         if self.speed > MAX_SPEED:
             raise OptionError(f"one edge of {self.spacing:g} m per {self.step_seconds:g} s is {self.speed:.1f} m/s: "
-                              f"faster than BlueSky's {ACTYPE} flies ({MAX_SPEED:g} m/s); lengthen --step-seconds")
+                              f"faster than BlueSky's {ACTYPE} flies ({MAX_SPEED:g} m/s); lengthen {{step_seconds}}")
 
     @property
     def speed(self) -> float:

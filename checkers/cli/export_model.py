@@ -4,27 +4,20 @@ from __future__ import annotations
 
 import sys
 
-from models.errors import OptionError
-from models.lattice import parse_lattice
-from resolvers.rules import load_rules
-
+from checkers.api import export_model
+from checkers.api.export import FORMATS, LIVELOCK_MACRO
 from checkers.cli.common import (
     EXIT_HOLDS,
     FUEL_HELP,
     Parser,
-    check_distinct,
-    check_output_file,
+    emit,
     entry_point,
     fuel_value,
     nonnegative_int,
     positive_int,
-    write_text,
 )
-from checkers.explore.spin.promela import LIVELOCK_MACRO, promela_model
 
 __all__ = ["build_parser", "main"]
-
-FORMATS = ("promela", "prism")
 
 DESCRIPTION = f"""\
 Write the transition system of N aircraft under the implicit right-of-way rules (SPEC §3-§5)
@@ -56,11 +49,14 @@ examples:
 
 check-safety --engine spin runs both checks and turns SPIN's trail into a trace.
 exit status: 0 written, 2 usage or input error (nothing written).
+--json prints the figures (configurations, states, lines) as JSON, as checkers.export_model returns them.
 """
 
 
 def build_parser() -> Parser:
     import argparse
+
+    from checkers.cli.check_safety import equipped_value
 
     p = Parser(prog="export-model", description=DESCRIPTION, epilog=EPILOG,
                formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -80,88 +76,26 @@ def build_parser() -> Parser:
     p.add_argument("--resolver", default=None, metavar="NAME", help="prism: the conflict resolver (default implicit)")
     p.add_argument("--p-lost", metavar="Q", help="prism, instead of --p-delay (SPEC §13): each equipped airborne aircraft "
                    "loses its coordination round with probability Q per step; with --resolver collaborative or --equipped")
-    p.add_argument("--equipped", metavar="LIST", help="prism: a mixed fleet (SPEC §13), the aircraft in LIST negotiate")
+    p.add_argument("--equipped", type=equipped_value, metavar="LIST", help="prism: a mixed fleet (SPEC §13), the aircraft in LIST negotiate")
     p.add_argument("-o", "--output", metavar="FILE", help="write here instead of standard output")
+    p.add_argument("--json", action="store_true", help="print what was written as JSON (the model itself too when "
+                   "there is no -o) instead of the model or the line on stderr")
     return p
 
 
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if args.output is not None:  # refused before the model is built, and never over an input
-        check_output_file(args.output, option="-o")
-        check_distinct(outputs={"-o": args.output}, inputs={"--rules": args.rules, "--lattice": args.lattice})
-    if args.format == "prism":
-        return _prism(args, argv)
-    if (args.p_delay is not None or args.resolver is not None or args.parametric or args.p_lost is not None
-            or args.equipped is not None):
-        raise OptionError("--p-delay, --p-lost, --equipped, --parametric and --resolver are for --format prism (the "
-                          "Promela model is the implicit rules')")
-    lattice = parse_lattice(args.lattice)
-    rules = load_rules(args.rules)
-    command = "export-model " + " ".join(sys.argv[1:] if argv is None else argv)
-    model = promela_model(lattice=lattice, n=args.n, rules=rules, fuel=args.fuel, min_len=args.min_len,
-                          indices=None if args.index is None else [args.index], command=command)
-    if args.output is None:
-        sys.stdout.write(model.text)
-        return EXIT_HOLDS
-    write_text(args.output, model.text, option="-o")  # whole or not at all
-    print(f"export-model: wrote {args.output} ({model.configurations:,} configuration"
-          f"{'s' if model.configurations != 1 else ''}, {model.text.count(chr(10)):,} lines)", file=sys.stderr)
-    return EXIT_HOLDS
-
-
-def _prism(args, argv) -> int:
-    """``--format prism``: one configuration's DTMC under random delays (:mod:`checkers.probability.prism`)."""
-    from models.errors import ConfigurationError
-    from models.state import Scenario
-    from models.traffic import ConfigurationSpace
-    from resolvers.registry import make_resolver
-
-    from checkers.probability.base import parse_probability
-    from checkers.probability.chain import compiled_chain, compiled_refusal, reference_chain
-    from checkers.probability.prism import prism_model
-
-    if args.p_lost is not None:  # SPEC §13: the probability is the loss probability
-        if args.p_delay is not None or args.parametric:
-            raise OptionError("--p-lost is the model's one probability: no --p-delay or --parametric with it")
-        args.p_delay = args.p_lost
-    if args.parametric and args.p_delay is not None:
-        raise OptionError("--parametric leaves p undefined: it takes no --p-delay")
-    if args.p_delay is None and not args.parametric:
-        raise OptionError("--format prism needs --p-delay P (the delay probability, e.g. 0.05 or 1/20) or --parametric")
-    if args.index is None:
-        raise OptionError("--format prism writes one configuration: give --index I")
-    p = None if args.parametric else parse_probability(args.p_delay)
-    lattice = parse_lattice(args.lattice)
-    space = ConfigurationSpace(lattice, args.n, min_len=args.min_len)
-    if args.index >= len(space):
-        raise ConfigurationError(f"--index {args.index}: N={args.n} has {len(space):,} configurations (0..{len(space) - 1})")
-    name = args.resolver or "implicit"
-    options = {"rules": load_rules(args.rules)} if args.rules is not None else {}
-    if name == "strategic":
-        options["fuel"] = args.fuel
-    if args.equipped is not None or args.p_lost is not None:  # a mixed fleet: check-probability's one reading
-        from checkers.cli.check_probability import _resolver as fleet
-
-        args.resolver, args.n = name, space.n
-        resolver = fleet(args)
+    report = export_model(format=args.format, n=args.n, lattice=args.lattice, rules=args.rules, fuel=args.fuel,
+                          min_len=args.min_len, index=args.index, p_delay=args.p_delay, parametric=args.parametric,
+                          resolver=args.resolver, p_lost=args.p_lost,
+                          equipped=args.equipped,
+                          output=args.output, command="export-model " + " ".join(sys.argv[1:] if argv is None else argv))
+    if args.json:
+        emit(report.to_json())
+    elif args.output is None:
+        sys.stdout.write(report.model)
     else:
-        resolver = make_resolver(name, **options)
-    scenario = Scenario.of(lattice, space.unrank(args.index))
-    if args.p_lost is not None:
-        chain = reference_chain(scenario, resolver.coordinated(scenario), fuel=args.fuel)
-    elif compiled_refusal(resolver, lattice, args.n) is None:
-        chain = compiled_chain(scenario, resolver, fuel=args.fuel)
-    else:
-        chain = reference_chain(scenario, resolver.disturbed_policy(scenario), fuel=args.fuel)
-    command = "export-model " + " ".join(sys.argv[1:] if argv is None else argv)
-    text = prism_model(chain, p, lattice=lattice, index=args.index, resolver_name=name, command=command)
-    if args.output is None:
-        sys.stdout.write(text)
-        return EXIT_HOLDS
-    write_text(args.output, text, option="-o")  # whole or not at all
-    print(f"export-model: wrote {args.output} (configuration {args.index}, {chain.states + 3:,} states, "
-          f"{text.count(chr(10)):,} lines)", file=sys.stderr)
+        print(f"export-model: {report.summary()}", file=sys.stderr)
     return EXIT_HOLDS
 
 
