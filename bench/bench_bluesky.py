@@ -13,22 +13,16 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import types
 
-from checkers.bluesky.replay import replay
-from checkers.cli.export_scenario import load_input
-from checkers.cli.replay_bluesky import compare
+from checkers import replay_bluesky
 
 
-def _args(source: str, dt: float) -> types.SimpleNamespace:
-    base = dict(trace=None, n=None, index=None, lattice=None, resolver=None, rules=None, fuel=None, min_len=None,
-                spacing=1000.0, step_seconds=60.0, pz=200.0)
+def _input(source: str) -> dict:
+    """``N:INDEX`` as a configuration of hex:2, anything else as a trace file."""
     if ":" in source and not source.endswith(".json"):
         n, index = source.split(":")
-        base.update(n=int(n), index=int(index))
-    else:
-        base.update(trace=source)
-    return types.SimpleNamespace(**base)
+        return {"n": int(n), "index": int(index)}
+    return {"trace": source}
 
 
 def main() -> None:
@@ -40,9 +34,7 @@ def main() -> None:
     diffs = []
     print(f"{'input':<46} {'pair':<5} {'ours m':>8} {'BlueSky m':>10} {'diff m':>8}  BlueSky LoS")
     for source in args.inputs:
-        scenario = load_input(_args(source, args.dt), "bench")
-        result = replay(scenario.lines(), n=len(scenario.flights), end_time=scenario.end_time, dt=args.dt)
-        for row in compare(scenario, result):
+        for row in replay_bluesky(**_input(source), dt=args.dt).pairs:
             if row["ours_edges"] is None or row["ours_edges"] >= args.within or row.get("min_distance_m") is None:
                 continue
             d = row["min_distance_m"] - row["ours_m"]
