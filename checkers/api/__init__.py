@@ -19,6 +19,11 @@ the commands as they spell them (``--sample``).
 The options of a check are one frozen dataclass, :class:`SafetyOptions`, validated once
 (:func:`safety_options`) for the function and the command alike: a new option is one
 field and, if it can be refused, one line in the validation.
+
+``export-model``, ``export-scenario``, ``replay-bluesky`` and ``show-trace`` are
+:func:`export_model`, :func:`export_scenario`, :func:`replay_bluesky` and :func:`show_trace`:
+each report's ``to_dict()`` is the command's ``--json``, and the files a command writes are
+written by the call (whole or not at all).
 """
 
 from __future__ import annotations
