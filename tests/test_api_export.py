@@ -69,6 +69,8 @@ def test_export_model_prism_to_dict_is_the_json(capsys):
     assert report.p_delay == "1/20" and report.resolver == "implicit" and report.output is None
     with pytest.raises(dataclasses.FrozenInstanceError):
         report.lines = 0  # type: ignore[misc]
+    assert "<table" in report._repr_html_() and "dtmc" not in report._repr_html_()  # the figures, not the model
+    assert "dtmc" in report.model
     # the same probability given exactly as a Fraction or a float is the same model
     from fractions import Fraction
 
@@ -124,6 +126,7 @@ def test_export_scenario_to_dict_is_the_json(capsys):
     report = export_scenario(n=3, index=0, spacing=500, pz=100)
     assert printed == report.to_dict()
     assert report.aircraft == 3 and report.scenario.count(">CRE ") == 3
+    assert "CRE" not in report._repr_html_() and "<table" in report._repr_html_()
     assert report.source == "configuration 0 of N=3 on hex:2 (implicit)"
     assert (report.spacing_m, report.step_seconds, report.pz_m) == (500, 60, 100)
     # the text the command prints without --json is the scenario

@@ -14,7 +14,7 @@ from typing import Any
 
 from models.errors import OptionError
 
-from checkers.api._common import CommandReport, _refusing_unknown_options
+from checkers.api._common import CommandReport, _html_table, _refusing_unknown_options
 
 __all__ = ["ScenarioReport", "ReplayReport", "export_scenario", "replay_bluesky"]
 
@@ -157,6 +157,10 @@ class ScenarioReport(CommandReport):
         return {"source": self.source, "format": self.format, "output": self.output, "aircraft": self.aircraft,
                 "flight_seconds": self.flight_seconds, "spacing_m": self.spacing_m, "step_seconds": self.step_seconds,
                 "pz_m": self.pz_m, "scenario": None if self.output is not None else self.scenario}
+
+    def _repr_html_(self) -> str:  # the figures, not the scenario's text
+        rows: list[tuple[str, object]] = [(k, v) for k, v in self.to_dict().items() if k != "scenario"]
+        return _html_table(rows, caption=f"export_scenario: {self.source}")
 
     def summary(self) -> str:
         """The line the command prints on stderr after writing the file."""

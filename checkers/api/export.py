@@ -9,7 +9,7 @@ from typing import Any
 
 from models.errors import OptionError
 
-from checkers.api._common import CommandReport, _lattice, _refusing_unknown_options
+from checkers.api._common import CommandReport, _html_table, _lattice, _refusing_unknown_options
 from checkers.explore.spin.promela import LIVELOCK_MACRO
 
 __all__ = ["FORMATS", "LIVELOCK_MACRO", "ExportReport", "export_model"]
@@ -47,6 +47,10 @@ class ExportReport(CommandReport):
                 "index": self.index, "configurations": self.configurations, "states": self.states, "lines": self.lines,
                 "p_delay": self.p_delay, "parametric": self.parametric, "output": self.output,
                 "model": None if self.output is not None else self.model}
+
+    def _repr_html_(self) -> str:  # the figures, not the model's text
+        rows: list[tuple[str, object]] = [(k, v) for k, v in self.to_dict().items() if k != "model"]
+        return _html_table(rows, caption=f"export_model: {self.format}")
 
     def summary(self) -> str:
         """The line the command prints on stderr after writing the file."""
