@@ -270,3 +270,20 @@ def test_show_trace_refuses_naming_the_parameter(tmp_path, capsys):
     assert not (tmp_path / "x.html").exists()
     with pytest.raises(OptionError, match="show_trace"):
         show_trace(T7961, bogus=True)
+
+
+def test_show_trace_renames_no_file_into_place_until_every_picture_is_drawn(tmp_path, monkeypatch):
+    from checkers import show_trace
+    from checkers.traces import draw
+
+    page, gif = tmp_path / "v.html", tmp_path / "a.gif"
+    page.write_text("before")
+
+    def broken(doc, path):
+        raise RuntimeError("the animation failed half-way")
+
+    monkeypatch.setattr(draw, "animate_gif", broken)
+    with pytest.raises(RuntimeError, match="half-way"):
+        show_trace(T7961, html=page, animate=gif)
+    assert page.read_text() == "before" and not gif.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["v.html"]  # no staged file left behind
