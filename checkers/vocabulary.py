@@ -45,6 +45,8 @@ OPTION_NAMES = frozenset({
     # the proofs' options (prove_step, prove_safety)
     "timeout", "trace_out", "smt2", "history", "horizon", "max_counterexamples", "search_depth",
     "search_configurations", "max_depth", "max_ctis", "unbounded", "method", "certificate", "pdr_timeout",
+    # check-probability (checkers.api.probability)
+    "p_delay", "parametric", "target", "at", "likeliest", "trace", "exact", "max_p", "runs",
 })
 
 

@@ -24,7 +24,7 @@ field and, if it can be refused, one line in the validation.
 from __future__ import annotations
 
 from checkers.api._common import CommandReport
-from checkers.api.probability import ParametricReport, probability_polynomials
+from checkers.api.probability import ParametricReport, ProbabilityReport, check_probability, probability_polynomials
 from checkers.api.proofs import SafetyProof, StepReport, check_proof_outputs, proof_lattice, prove_safety, prove_step, write_smt2
 from checkers.api.safety import (
     VARYING_KEYS,
@@ -73,4 +73,6 @@ __all__ = [
     "polynomial_derivative",
     "polynomial_bounds",
     "largest_tolerable_p",
+    "check_probability",
+    "ProbabilityReport",
 ]

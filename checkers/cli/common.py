@@ -42,6 +42,7 @@ from checkers.atomic import (
     write_text,
 )
 from checkers.interrupts import guard_z3_interrupts, interrupted, run_interruptible
+from checkers.progress import show_progress  # noqa: F401 - the one progress rule, re-exported for the commands
 from checkers.vocabulary import check_seconds  # noqa: F401 - the one seconds check, re-exported for the commands
 
 __all__ = [

@@ -294,8 +294,8 @@ class ProbabilityEngine(ABC):
     def refuses(self, request: ProbabilityRequest) -> str | None:
         """Why this engine cannot honour ``request`` (one line), or ``None``."""
         if request.scheduler is not None:
-            return (f"--engine {self.name} runs on this machine: the probability engines take no --scheduler "
-                    "(they share no campaign layer yet; use --workers for local cores)")
+            return (f"{{engine}} {self.name} runs on this machine: the probability engines take no {{scheduler}} "
+                    "(they share no campaign layer yet; use {workers} for local cores)")
         return None
 
     def stats(self) -> dict[str, Any]:
@@ -330,7 +330,7 @@ def engine_named(name: str, request: ProbabilityRequest) -> ProbabilityEngine:
         extra = sorted(set(request.options) - engine.options)
         why = f"takes no option {extra[0]!r}" if extra else engine.refuses(request)
     if why is not None:
-        raise OptionError(f"--engine {name}: {why}")
+        raise OptionError(f"{{engine}} {name}: {why}")
     return engine
 
 

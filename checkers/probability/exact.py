@@ -145,13 +145,13 @@ class ExactEngine(ProbabilityEngine):
         if why is not None:
             return why
         if request.lost and request.parametric is not None:
-            return "--parametric with --p-lost: the loss probability is not a parameter yet (give --p-lost Q)"
+            return "{parametric} with {p_lost}: the loss probability is not a parameter yet (give {p_lost} Q)"
         if request.parametric is not None and request.parametric != "delay":
-            return f"--parametric {request.parametric}: only the delay probability (--parametric delay) is a parameter"
+            return f"{{parametric}} {request.parametric}: only the delay probability ({{parametric}} delay) is a parameter"
         if request.workers not in (None, 1) and request.parametric is None and (request.exact or compiled_refusal(request.resolver, request.lattice,
                                                                                    request.n) is not None):
-            return ("--workers: the exact engine runs rationals (--exact) and resolvers the kernel does not compile "
-                    "in this process only; the compiled float path takes --workers")
+            return ("{workers}: the exact engine runs rationals ({exact}) and resolvers the kernel does not compile "
+                    "in this process only; the compiled float path takes {workers}")
         return None
 
 

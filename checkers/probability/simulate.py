@@ -89,12 +89,12 @@ class SimulateEngine(ProbabilityEngine):
     def refuses(self, request: ProbabilityRequest) -> str | None:
         why = super().refuses(request)
         if why is None and request.parametric is not None:
-            why = ("--parametric: a simulation estimates P(LoS) at one p; it cannot give it as a function of p "
-                   "(use --engine exact or storm)")
+            why = ("{parametric}: a simulation estimates P(LoS) at one p; it cannot give it as a function of p "
+                   "(use {engine} exact or storm)")
         if why is None and request.exact:
-            why = "--exact: a simulation estimates, it gives no exact rationals (use --engine exact or storm)"
+            why = "{exact}: a simulation estimates, it gives no exact rationals (use {engine} exact or storm)"
         if why is None and request.workers not in (None, 1):
-            why = "--workers: the simulation runs in this process (use --runs to trade time for precision)"
+            why = "{workers}: the simulation runs in this process (use {runs} to trade time for precision)"
         return why
 
     def __init__(self) -> None:

@@ -215,10 +215,10 @@ class StormEngine(ProbabilityEngine):
     def refuses(self, request: ProbabilityRequest) -> str | None:
         why = super().refuses(request)
         if why is None and request.workers not in (None, 1):
-            why = "--workers: Storm checks one configuration at a time in this process"
+            why = "{workers}: Storm checks one configuration at a time in this process"
         if why is None and request.parametric is not None:
             if request.parametric != "delay":
-                why = f"--parametric {request.parametric}: only the delay probability is a parameter"
+                why = f"{{parametric}} {request.parametric}: only the delay probability is a parameter"
             else:
                 why = parametric_refusal()
         return why

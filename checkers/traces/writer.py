@@ -49,7 +49,7 @@ def counterexample_document(
     fuel: int,
     min_len: int | None,
     priorities: Sequence[int] | None = None,
-    run: Run | None = None,
+    run: Run | DisturbedRun | None = None,
     min_distance: float | None = None,
 ) -> dict:
     """The ``aam-trace/1`` document of ``configuration`` under ``resolver`` (re-simulated if ``run`` is None).
