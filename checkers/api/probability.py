@@ -210,9 +210,7 @@ def check_probability(*, n: int, p_delay: Probabilities | None = None, p_lost: P
                        progress=progress, options=_engine_options(engine, runs=runs, confidence=confidence, seed=seed),
                        parametric=mode, lost=p_lost is not None)
     chosen = _engine_named(engine, request)  # refuses before any file is opened
-    setting = _Setting(n=n, lattice=lat, space=space, resolver=fleet, resolver_name=resolver, fuel=fuel,
-                       min_len=min_len, sample=sample, seed=seed, sample_text=sample_text, total=len(indices),
-                       started=started)
+    setting = _Setting(request=request, sample=sample, seed=seed, sample_text=sample_text, started=started)
     if mode is not None:
         return _parametric(setting, chosen, request, results=results, target=target_p, at=at_p,
                            likeliest=likeliest_p, trace=trace, parametric=mode)
@@ -246,25 +244,23 @@ def resolver_names() -> list[str]:
 
 @dataclass(frozen=True)
 class _Setting:
-    """What a summary repeats of the request (the scenario, and when the call started)."""
+    """What a summary repeats of the request (the scenario, the sample), and when the call started."""
 
-    n: int
-    lattice: Lattice
-    space: ConfigurationSpace
-    resolver: Any
-    resolver_name: str
-    fuel: int
-    min_len: int
+    request: ProbabilityRequest
     sample: int | None
     seed: int | None
     sample_text: str
-    total: int
     started: float
+
+    @property
+    def total(self) -> int:
+        return len(self.request.indices)
 
     def common(self) -> dict[str, Any]:
         """The fields every summary has after the figures: engine first, then the scenario."""
-        return {"lattice": self.lattice.spec, "vertices": self.lattice.size, "resolver": self.resolver_name,
-                "fuel": self.fuel, "min_len": self.min_len, "space": len(self.space),
+        r = self.request
+        return {"lattice": r.lattice.spec, "vertices": r.lattice.size, "resolver": r.resolver_name,
+                "fuel": r.fuel, "min_len": r.min_len, "space": len(r.space),
                 "sample": None if self.sample is None else {"k": self.sample, "seed": 0 if self.seed is None else self.seed}}
 
 
@@ -522,7 +518,7 @@ def _summaries(setting: _Setting, engine: str, tally: Tally, *, max_p: Fraction 
     out = []
     for i, p in enumerate(tally.p_delay):
         doc: dict[str, Any] = {
-            "n": setting.n, "p_delay": float(p), "p_delay_exact": fraction_text(p),
+            "n": setting.request.n, "p_delay": float(p), "p_delay_exact": fraction_text(p),
             "configurations": tally.configurations,
             "p_loss_of_separation": _num(tally.mean_los(i)), "p_fuel_emergency": _num(tally.mean_fe(i)),
             "engine": engine, **setting.common(),
@@ -641,9 +637,9 @@ def _parametric(setting: _Setting, engine: ProbabilityEngine, request: Probabili
     from checkers.probability.polynomial import derivative, evaluate, p_star
 
     best: dict[str, Any] = {}
-    tally = _run(engine, request, results, lambda out: _polynomial_writer(out, setting, target, request, likeliest, best))
+    tally = _run(engine, request, results, lambda out: _polynomial_writer(out, request, target, likeliest, best))
     means = tally.mean_polynomials()
-    doc: dict[str, Any] = {"n": setting.n, "parametric": parametric, "configurations": tally.configurations,
+    doc: dict[str, Any] = {"n": request.n, "parametric": parametric, "configurations": tally.configurations,
                            "engine": engine.name, **setting.common(),
                            "decided": tally.decided, "undecided": len(tally.undecided), "complete": tally.complete}
     star = None
@@ -687,9 +683,9 @@ def _parametric_lines(doc: dict[str, Any], setting: _Setting, means: tuple[tuple
     from checkers.probability.base import fraction_text
     from checkers.probability.polynomial import poly_text
 
-    lines = [f"check-probability --parametric: {setting.resolver_name} resolver on {setting.lattice.spec} "
-             f"({setting.lattice.size} vertices), N={setting.n}, fuel {setting.fuel}, minimum plan length "
-             f"{setting.min_len}",
+    r = setting.request
+    lines = [f"check-probability --parametric: {r.resolver_name} resolver on {r.lattice.spec} "
+             f"({r.lattice.size} vertices), N={r.n}, fuel {r.fuel}, minimum plan length {r.min_len}",
              f"  engine {doc['engine']}, {doc['configurations']:,} configurations ({setting.sample_text})"]
     if means is not None:
         lines.append(f"  mean P(LoS)(p) = {poly_text(means[0])}")
@@ -746,8 +742,8 @@ def _star_lines(star: PStar, target: Fraction) -> list[str]:
     return out
 
 
-def _polynomial_writer(out: AtomicText | None, setting: _Setting, target: Fraction | None,
-                       request: ProbabilityRequest, likeliest_p: Fraction | None,
+def _polynomial_writer(out: AtomicText | None, request: ProbabilityRequest, target: Fraction | None,
+                       likeliest_p: Fraction | None,
                        best: dict[str, Any]) -> Callable[[ConfigProbability], None]:
     """``on_result`` of ``parametric``: one JSON line per configuration (the coefficients as JSON
     integers) if ``out``; with ``likeliest_p`` the Viterbi pass per configuration, the likeliest
@@ -763,7 +759,7 @@ def _polynomial_writer(out: AtomicText | None, setting: _Setting, target: Fracti
             if out is not None:
                 out.write(json.dumps({"index": r.index, "undecided": r.reason}) + "\n")
             return
-        line: dict[str, Any] = {"index": r.index, "aircraft": _aircraft(setting.lattice, setting.space.unrank(r.index)),
+        line: dict[str, Any] = {"index": r.index, "aircraft": _aircraft(request.lattice, request.space.unrank(r.index)),
                                 "p_los_polynomial": list(r.los_polynomial), "p_fe_polynomial": list(r.fe_polynomial),
                                 "states": r.states, "branches": r.branches}
         if target is not None and out is not None:
@@ -788,14 +784,14 @@ def _likeliest_trace(setting: _Setting, path: Any, best: dict[str, Any]) -> str:
     from checkers.traces.format import write_trace
     from checkers.traces.writer import counterexample_document
 
-    configuration = setting.space.unrank(best["index"])
-    scenario = Scenario.of(setting.lattice, configuration)
-    run = fly(scenario, setting.resolver.disturbed_policy(scenario), fuel=setting.fuel, schedule=best["schedule"])
+    r = setting.request
+    configuration = r.space.unrank(best["index"])
+    scenario = Scenario.of(r.lattice, configuration)
+    run = fly(scenario, r.resolver.disturbed_policy(scenario), fuel=r.fuel, schedule=best["schedule"])
     if run.outcome != "loss_of_separation":  # the chain and the transition function disagree: a bug, never hidden
         raise RuntimeError(f"configuration {best['index']}: the likeliest LoS history ends {run.outcome}")
-    doc = counterexample_document(lattice=setting.lattice, configuration=configuration, resolver=setting.resolver,
-                                  resolver_name=setting.resolver_name, fuel=setting.fuel, min_len=setting.min_len,
-                                  run=run)
+    doc = counterexample_document(lattice=r.lattice, configuration=configuration, resolver=r.resolver,
+                                  resolver_name=r.resolver_name, fuel=r.fuel, min_len=r.min_len, run=run)
     return str(write_trace(path, doc))
 
 
