@@ -177,3 +177,48 @@ def test_the_package_exports_it_and_the_report_is_frozen():
     report.to_dict()["n"] = 99  # a copy: the report keeps its figures
     assert report.to_dict()["n"] == 2
     assert "check_probability" in report._repr_html_() and "holds" in report._repr_html_()
+
+
+def test_rules_take_a_file_or_a_rules_object(tmp_path):
+    from resolvers.rules import DEFAULT_RULES
+
+    from checkers import check_probability
+
+    rules = tmp_path / "rules.json"
+    rules.write_text(json.dumps(DEFAULT_RULES.to_dict()))
+    by_object = check_probability(n=2, p_delay="1/10", sample=2, seed=1, rules=DEFAULT_RULES).to_dict()
+    by_file = check_probability(n=2, p_delay="1/10", sample=2, seed=1, rules=rules).to_dict()
+    default = check_probability(n=2, p_delay="1/10", sample=2, seed=1).to_dict()
+    assert _steady(by_object) == _steady(by_file) == _steady(default) and default["configurations"] == 2
+    with pytest.raises(OptionError, match="rules must be a rules file or a RightOfWay"):
+        check_probability(n=2, p_delay="1/10", rules=3)
+
+
+def test_an_interrupted_run_is_a_partial_report_with_its_records(monkeypatch, tmp_path):
+    from checkers import check_probability
+
+    from .helpers import interrupt_exact_engine_after
+
+    interrupt_exact_engine_after(monkeypatch, 2)
+    results = tmp_path / "r.jsonl"
+    report = check_probability(n=2, p_delay="0.1", sample=5, seed=1, results=results)
+    assert report.verdict == "interrupted" and not report.complete
+    assert report.configurations == 2 and report.total == 5 and report.to_dict()["complete"] is False
+    assert len(results.read_text().splitlines()) == 2  # what was computed is kept
+    assert "INTERRUPTED" in report.text()
+
+
+def test_an_undecided_configuration_is_unknown(monkeypatch):
+    from checkers import check_probability
+    from checkers.probability import exact
+    from checkers.probability.base import ConfigProbability
+
+    original = exact.ExactEngine.results
+
+    def one_undecided(self, request):
+        for k, r in enumerate(original(self, request)):
+            yield ConfigProbability(index=r.index, p_los=(), p_fe=(), decided=False, reason="test") if k == 1 else r
+
+    monkeypatch.setattr(exact.ExactEngine, "results", one_undecided)
+    report = check_probability(n=2, parametric=True, sample=3, seed=1)
+    assert report.verdict == "unknown" and len(report.undecided) == 1 and report.to_dict()["undecided"] == 1

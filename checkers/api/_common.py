@@ -81,3 +81,14 @@ class CommandReport:
         rows: list[tuple[str, object]] = [(k, v) for k, v in self.to_dict().items()
                                           if v is None or isinstance(v, (str, int, float, bool))]
         return _html_table(rows, caption=type(self).__name__)
+
+
+def _rules(value: Any) -> Any:
+    """The ``rules`` option: a rules file (TOML or JSON) read, or a :class:`~resolvers.rules.RightOfWay` as it is."""
+    from resolvers.rules import RightOfWay, load_rules
+
+    if isinstance(value, RightOfWay):
+        return value
+    if isinstance(value, (str, Path)):
+        return load_rules(str(value))
+    raise OptionError(f"{{rules}} must be a rules file or a RightOfWay, not {type(value).__name__}")

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 from models.errors import OptionError
 
 from checkers import limits
-from checkers.api._common import CommandReport, _html_table, _lattice, _refusing_unknown_options
+from checkers.api._common import CommandReport, _html_table, _lattice, _refusing_unknown_options, _rules
 from checkers.vocabulary import HOLDS, INTERRUPTED, UNKNOWN, VIOLATION
 
 if TYPE_CHECKING:
@@ -88,7 +88,7 @@ def check_probability(*, n: int, p_delay: Probabilities | None = None, p_lost: P
                       equipped: Sequence[int] | None = None, parametric: str | bool | None = None,
                       target: str | float | Fraction | None = None, at: str | float | Fraction | None = None,
                       likeliest: str | float | Fraction | None = None, trace: str | os.PathLike[str] | None = None,
-                      lattice: Any = "hex:2", resolver: str = "implicit", rules: str | os.PathLike[str] | None = None,
+                      lattice: Any = "hex:2", resolver: str = "implicit", rules: Any = None,
                       fuel: int = 20, min_len: int = 4, engine: str = "exact", exact: bool = False,
                       max_p: str | float | Fraction | None = None, runs: int | None = None,
                       confidence: float | None = None, results: str | os.PathLike[str] | None = None,
@@ -128,8 +128,8 @@ def check_probability(*, n: int, p_delay: Probabilities | None = None, p_lost: P
         ``hex:R``, ``para:WxH``, a JSON vertex file, or a :class:`~models.lattice.Lattice`.
     resolver : str, default "implicit"
         A built-in resolver or a plug-in (``module:Class``, ``file.py:Class``, an entry point).
-    rules : path, optional
-        Right-of-way rules (TOML or JSON) for the implicit resolver.
+    rules : path or RightOfWay, optional
+        Right-of-way rules (a TOML or JSON file, or a :class:`~resolvers.rules.RightOfWay`) for the implicit resolver.
     fuel : int, default 20
         Edges an aircraft may fly (the horizon F).
     min_len : int, default 4
@@ -335,7 +335,8 @@ def _check_outputs(*, results: Any, trace: Any, rules: Any, lattice: Any, worker
     """The output paths (writable, none another output or an input), ``workers`` and ``scheduler``."""
     from checkers.atomic import check_distinct, check_output_file
 
-    inputs = {"{rules}": rules, "{lattice}": lattice if isinstance(lattice, (str, os.PathLike)) else None}
+    inputs = {name: value if isinstance(value, (str, os.PathLike)) else None  # a Lattice or RightOfWay object is no file
+              for name, value in (("{rules}", rules), ("{lattice}", lattice))}
     if results is not None:
         check_output_file(results, option="{results}")
         check_distinct(outputs={"{results}": results}, inputs=inputs)
@@ -397,11 +398,13 @@ def fleet_resolver(*, n: int, resolver: str, rules: Any, fuel: int, equipped: Se
         A fleet with another resolver, ``lost`` without equipped aircraft, a bad list.
     """
     from resolvers.registry import make_resolver
-    from resolvers.rules import load_rules
 
+    if not isinstance(resolver, str):
+        raise OptionError(f"{{resolver}} must be a resolver's name (or a plug-in's module:Class), not "
+                          f"{type(resolver).__name__}")
     options: dict[str, Any] = {}
     if rules is not None:
-        options["rules"] = load_rules(rules)
+        options["rules"] = _rules(rules)
     if equipped is not None or lost:  # SPEC §13: a mixed fleet
         from checkers.api.safety import EQUIPAGE_RESOLVERS, equipped_list
 
