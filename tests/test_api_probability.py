@@ -222,3 +222,19 @@ def test_an_undecided_configuration_is_unknown(monkeypatch):
     monkeypatch.setattr(exact.ExactEngine, "results", one_undecided)
     report = check_probability(n=2, parametric=True, sample=3, seed=1)
     assert report.verdict == "unknown" and len(report.undecided) == 1 and report.to_dict()["undecided"] == 1
+
+
+def test_the_command_imports_nothing_below_the_api():
+    """check-probability is parse -> one checkers.api call -> print: no engine, model or resolver import."""
+    import ast
+    from pathlib import Path
+
+    import checkers.cli.check_probability as command
+
+    tree = ast.parse(Path(command.__file__).read_text())
+    imported = {a.name for node in ast.walk(tree) if isinstance(node, ast.Import) for a in node.names}
+    imported |= {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.module}
+    allowed = ("checkers.api", "checkers.cli", "checkers.vocabulary", "checkers.limits", "models.errors")
+    toolkit = {m for m in imported if m.split(".")[0] in ("checkers", "models", "resolvers", "proofs")}
+    below = sorted(m for m in toolkit if not any(m == a or m.startswith(a + ".") for a in allowed))
+    assert "checkers.api" in toolkit and not below, below
