@@ -459,17 +459,10 @@ def _run(engine: ProbabilityEngine, request: ProbabilityRequest, results: Any,
     from checkers.atomic import AtomicText
     from checkers.probability.base import run_probabilities
 
-    out = AtomicText(results, option="{results}") if results is not None else None
-    on_result = writer(out)
-    try:
-        tally = run_probabilities(engine, request, on_result=on_result)
-    except BaseException:
-        if out is not None:
-            out.discard()
-        raise
-    if out is not None:
-        out.commit()
-    return tally
+    if results is None:
+        return run_probabilities(engine, request, on_result=writer(None))
+    with AtomicText(results, option="{results}") as out:  # committed when the run returns, discarded if it fails
+        return run_probabilities(engine, request, on_result=writer(out))
 
 
 def _aircraft(lattice: Lattice, conf: Any) -> list[dict[str, Any]]:
