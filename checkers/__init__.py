@@ -41,6 +41,7 @@ __all__ = ["check_safety", "check_trace", "prove_step", "prove_safety", "SafetyR
            "StepReport", "SafetyProof", "VERDICTS",
            "export_model", "ExportReport", "export_scenario", "ScenarioReport", "replay_bluesky", "ReplayReport",
            "show_trace", "ShowTraceReport"]
+__all__ += ["check_probability", "ProbabilityReport"]  # check-probability (issue 32)
 
 
 def __getattr__(name: str) -> Any:

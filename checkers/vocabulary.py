@@ -48,6 +48,8 @@ OPTION_NAMES = frozenset({
     # export_model, export_scenario, replay_bluesky, show_trace
     "format", "output", "index", "p_delay", "parametric", "spacing", "step_seconds", "pz", "dt", "explain", "html",
     "animate", "max",
+    # check-probability (checkers.api.probability)
+    "p_delay", "parametric", "target", "at", "likeliest", "trace", "exact", "max_p", "runs",
 })
 
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 from checkers.api._common import CommandReport
 from checkers.api.bluesky import ReplayReport, ScenarioReport, export_scenario, replay_bluesky
 from checkers.api.export import ExportReport, export_model
-from checkers.api.probability import ParametricReport, probability_polynomials
+from checkers.api.probability import ParametricReport, ProbabilityReport, check_probability, probability_polynomials
 from checkers.api.proofs import SafetyProof, StepReport, check_proof_outputs, proof_lattice, prove_safety, prove_step, write_smt2
 from checkers.api.safety import (
     VARYING_KEYS,
@@ -88,4 +88,6 @@ __all__ = [
     "ReplayReport",
     "show_trace",
     "ShowTraceReport",
+    "check_probability",
+    "ProbabilityReport",
 ]

@@ -87,3 +87,12 @@ def _braced_whole(value: Any, name: str, minimum: int) -> int:
     """``value`` if it is an ``int`` ``≥ minimum`` within its bound (:mod:`checkers.limits`); refused
     naming ``{name}`` in braces, so that the API reads the parameter and a command its flag."""
     return limits.whole(value, name=name, minimum=minimum, spelling={name: "{" + name + "}"})
+def _rules(value: Any) -> Any:
+    """The ``rules`` option: a rules file (TOML or JSON) read, or a :class:`~resolvers.rules.RightOfWay` as it is."""
+    from resolvers.rules import RightOfWay, load_rules
+
+    if isinstance(value, RightOfWay):
+        return value
+    if isinstance(value, (str, Path)):
+        return load_rules(str(value))
+    raise OptionError(f"{{rules}} must be a rules file or a RightOfWay, not {type(value).__name__}")
