@@ -39,6 +39,7 @@ from checkers._version import __version__  # noqa: F401 - the one definition: ch
 
 __all__ = ["check_safety", "check_trace", "prove_step", "prove_safety", "SafetyReport", "SafetyOptions", "TraceCheck",
            "StepReport", "SafetyProof", "VERDICTS"]
+__all__ += ["compare_resolvers", "design_rules", "diff_rules", "ComparisonReport", "DesignReport", "DiffReport"]
 
 
 def __getattr__(name: str) -> Any:

@@ -45,6 +45,11 @@ OPTION_NAMES = frozenset({
     # the proofs' options (prove_step, prove_safety)
     "timeout", "trace_out", "smt2", "history", "horizon", "max_counterexamples", "search_depth",
     "search_configurations", "max_depth", "max_ctis", "unbounded", "method", "certificate", "pdr_timeout",
+    # design-rules, diff-rules and compare-resolvers (checkers.api.design, checkers.api.compare)
+    "out", "output", "space", "keep", "proof_timeout", "generic_max_n", "robustness", "mixing", "robustness_sample",
+    "limit", "show_space", "quiet", "a", "b", "examples", "slow_sample", "mip_sample", "variants", "large_n",
+    "large_sample", "fuel_curve", "fuel_sample", "p_delay", "p_sample", "plugin", "mixed", "holds_sample", "holds_p",
+    "note",
 })
 
 

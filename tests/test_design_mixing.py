@@ -73,12 +73,12 @@ def test_a_table_the_kernel_does_not_fly_is_not_evaluated_with_the_reason(tmp_pa
     else:
         raise AssertionError("evaluate_mixing flew a no-following table")
     # Through the search: recorded, not a crash.
-    from checkers.cli.design_rules import _Limited
     from checkers.design.output import write_outputs
     from checkers.design.search import run_search
+    from checkers.design.space import LimitedSpace
 
-    space = _Limited(builtin_space("robustness"), no_following[:1])
-    res = run_search(space, lattice=HEX2, ns=[2], mixing=True)  # type: ignore[arg-type]
+    space = LimitedSpace(builtin_space("robustness"), no_following[:1])
+    res = run_search(space, lattice=HEX2, ns=[2], mixing=True)
     (r,) = res.ranked
     assert not r.pruned and 2 in r.evaluations  # it reached the mixing stage
     assert r.mixing_refused == {2: why} and not r.mixing

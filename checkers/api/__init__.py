@@ -24,6 +24,8 @@ field and, if it can be refused, one line in the validation.
 from __future__ import annotations
 
 from checkers.api._common import CommandReport
+from checkers.api.compare import ComparisonReport, compare_resolvers, comparison_status
+from checkers.api.design import DesignReport, DiffReport, design_rules, diff_rules
 from checkers.api.probability import ParametricReport, probability_polynomials
 from checkers.api.proofs import SafetyProof, StepReport, check_proof_outputs, proof_lattice, prove_safety, prove_step, write_smt2
 from checkers.api.safety import (
@@ -73,4 +75,11 @@ __all__ = [
     "polynomial_derivative",
     "polynomial_bounds",
     "largest_tolerable_p",
+    "design_rules",
+    "diff_rules",
+    "DesignReport",
+    "DiffReport",
+    "compare_resolvers",
+    "comparison_status",
+    "ComparisonReport",
 ]

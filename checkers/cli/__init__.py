@@ -20,4 +20,7 @@ __all__ = ["FLAGS"]
 
 #: How the commands spell the options that messages name (:func:`checkers.engines.base.spell`).
 FLAGS = {**{name: "--" + name.replace("_", "-") for name in OPTION_NAMES},
-         "records": "--results, --oracle", "max_violations": "--max-traces", "indices": "--sample"}
+         "records": "--results, --oracle", "max_violations": "--max-traces", "indices": "--sample",
+         # design-rules' -o/--out, compare-resolvers' -o/--output, diff-rules' two positionals
+         "out": "-o/--out", "output": "-o", "a": "A", "b": "B",
+         "variants": "--no-variants", "fuel_curve": "--no-fuel-curve"}

@@ -5,46 +5,23 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-from dataclasses import replace
-from typing import Sequence
+from typing import Any, Sequence
 
-from models.dynamics import LOSS_OF_SEPARATION
-from models.errors import OptionError
-from models.lattice import parse_lattice
-from models.traffic import ConfigurationSpace
-from resolvers.strategic import UNKNOWN
-
-from checkers.campaigns.executors import local_cores, make_executor, parse_scheduler_address
-from checkers.campaigns.store import ResultStore, check_store_path
+from checkers.api import compare_resolvers, comparison_status
 from checkers.cli.common import (
     EXIT_HOLDS,
     EXIT_INCONCLUSIVE,
     EXIT_VIOLATION,
     FUEL_HELP,
     Parser,
-    check_distinct,
-    check_output_dir,
     entry_point,
     fuel_value,
     positive_int,
     sample_size,
 )
-from checkers.progress import show_progress
-from checkers.report.claims import RunSummary, evaluate_claims, render_report
-from checkers.report.compare import (
-    ROBUSTNESS_RESOLVERS,
-    Spec,
-    default_specs,
-    oracle_records,
-    plain_mip_seconds,
-    robustness_row,
-    run_spec,
-    strategic_curve,
-)
-from checkers.report.fuel import fuel_loads
-from checkers.report.holds import HOLD_VARIANTS, holds_row
+from checkers.vocabulary import HOLDS, VIOLATION
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "exit_status"]
 
 DESCRIPTION = """\
 Compare the implicit, collaborative and strategic resolvers on the same exhaustive sets
@@ -155,6 +132,10 @@ def build_parser() -> Parser:
                         "P(LoS) on at most 200 of them")
     p.add_argument("--holds-p", metavar="P", default="0.05",
                    help="the delay probability of the holds section's P(LoS) column (default 0.05)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object instead of the summary lines: the claims and their verdicts, the "
+                        "campaigns' counts, the exit status's reasons, the report's files (the to_dict() of "
+                        "checkers.compare_resolvers)")
     p.add_argument("--note", action="append", default=[], metavar="TEXT",
                    help="a note for the report's Notes section (repeatable): the machine, the occasion")
     p.add_argument("--workers", type=positive_int, metavar="K", help="local worker processes (default: every local core)")
@@ -169,179 +150,35 @@ def build_parser() -> Parser:
 
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    lattice = parse_lattice(args.lattice)
-    ns = sorted(set(args.n))
-    large = sorted(set(args.large_n))
-    spaces = {n: ConfigurationSpace(lattice, n, min_len=args.min_len) for n in ns + large}  # fail early, one line
-    fuels = fuel_loads(spaces[ns[0]], fuel=args.fuel) if args.fuel_curve else ()
-    if args.mip_sample < 0:
-        raise OptionError(f"--mip-sample must be ≥ 0, got {args.mip_sample}")
-    p_delay = None
-    if args.p_delay is not None:
-        from checkers.probability.base import parse_probabilities
-
-        p_delay = parse_probabilities(args.p_delay)
-    from resolvers.registry import make_resolver
-
-    # A plug-in is loaded now (a load error is one line before anything is written); the
-    # campaigns name it as traces do (a file's path made absolute).
-    plugins = [(spec, make_resolver(spec).name) for spec in args.plugin]
-    if args.mixed:
-        from checkers.explore import kernel
-
-        why = kernel.unavailable()
-        if why is not None:
-            raise OptionError(f"--mixed runs on the compiled kernel: {why}")
-    holds_p = None
-    if args.holds:
-        from checkers.probability.base import parse_probability
-
-        holds_p = parse_probability(args.holds_p, option="--holds-p")
-    # Everything is checked before anything is created: a refused run leaves no report
-    # directory and no store behind.
-    out = check_output_dir(args.output, option="-o")
-    if args.scheduler is not None:
-        parse_scheduler_address(args.scheduler)
-    check_distinct(outputs={"--store": args.store, "-o": args.output}, inputs={"--lattice": args.lattice})
-    show = show_progress(args.progress)
-    store = None
-    if args.store is not None:
-        check_store_path(args.store)
-    executor = make_executor(workers=args.workers, scheduler=args.scheduler, total=10**9)
-    try:
-        if args.store is not None:
-            store = ResultStore(args.store)
-        out.mkdir(parents=True, exist_ok=True)
-    except BaseException:
-        executor.close()
-        if store is not None:
-            store.close()
-        raise
-    oracle_workers = args.workers or local_cores()
-    specs = default_specs(ns, slow_sample=args.slow_sample, variants=args.variants, large_ns=large,
-                          large_sample=args.large_sample)
-    specs += [Spec(label=label, resolver=name, n=n, group="plugin") for n in ns for label, name in plugins]
-    # One numbered bar per step, so a newcomer sees how far the whole report is.
-    steps = (len(ns) if args.oracle else 0) + (len(ns) if args.mip_sample > 0 else 0) + len(specs) \
-        + (len(ns) if fuels else 0) + (len(ns) * len(ROBUSTNESS_RESOLVERS) if args.robustness else 0) \
-        + (len(ns) if args.mixed else 0) + (len(ns) * len(HOLD_VARIANTS) if args.holds else 0)
-    step = iter(range(1, steps + 1))
-
-    def label(text: str) -> str:
-        return f"[{next(step)}/{steps}] {text}"
-
-    runs: list[RunSummary] = []
-    plain_mip: dict = {}
-    robustness: list[dict] = []
-    mixed: list[dict] = []
-    holds_rows: list = []
-    try:
-        oracles = {}
-        if args.oracle:
-            for n in ns:
-                oracles[n] = oracle_records(lattice, n, fuel=args.fuel, min_len=args.min_len, sample=args.slow_sample,
-                                            seed=args.seed, workers=oracle_workers, show=show,
-                                            desc=label(f"N={n} MIP oracle"))
-        if args.mip_sample > 0:
-            for n in ns:
-                plain_mip[str(n)] = plain_mip_seconds(lattice, n, fuel=args.fuel, min_len=args.min_len,
-                                                      k=args.mip_sample, seed=args.seed, show=show,
-                                                      desc=label(f"N={n} plain MIP (timing)"))
-        for spec in specs:
-            runs.append(run_spec(spec, lattice=lattice, fuel=args.fuel, min_len=args.min_len, seed=args.seed, out=out,
-                                 executor=executor, store=store, oracle=oracles.get(spec.n) if spec.group == "main" else None,
-                                 show=show, fuels=fuels if spec.group == "main" else (),
-                                 desc=label(f"N={spec.n} {spec.label}")))
-        if fuels:
-            for k, run in enumerate(runs):
-                if run.group == "main" and run.fuel_curve is None:  # fuel-dependent: strategic
-                    runs[k] = replace(run, fuel_curve=strategic_curve(
-                        lattice, run.n, fuels=fuels, min_len=args.min_len, sample=args.fuel_sample, seed=args.seed,
-                        show=show, desc=label(f"N={run.n} {run.label} fuel curve")))
-        if args.robustness:
-            for n in ns:
-                for name in ROBUSTNESS_RESOLVERS:
-                    robustness.append(robustness_row(
-                        lattice, name, n, fuel=args.fuel, min_len=args.min_len, sample=args.robustness_sample,
-                        seed=args.seed, show=show, desc=label(f"N={n} {name} robustness")).as_dict())
-        if args.mixed:
-            from checkers.report.compare import mixed_row
-
-            for n in ns:
-                print(label(f"N={n} mixed equipage and one lost round (kernel)"), file=sys.stderr)
-                mixed.append(mixed_row(lattice, n, fuel=args.fuel, min_len=args.min_len))
-        if args.holds:
-            for n in ns:
-                for text, name, rules, with_holds in HOLD_VARIANTS:
-                    if show:
-                        print(label(f"N={n} {text}"), file=sys.stderr)
-                    holds_rows.append(holds_row(
-                        lattice, text, name, rules, with_holds, n, fuel=args.fuel, min_len=args.min_len,
-                        sample=args.holds_sample, seed=args.seed, p=holds_p,
-                        p_sample=200 if args.holds_sample is None else min(200, args.holds_sample)))
-    finally:
-        executor.close()
-        if store is not None:
-            store.close()
-    context = {
-        "mixed": mixed,
-        "command": _command_line(argv if argv is not None else sys.argv[1:]),
-        "plain_mip": plain_mip,
-        "notes": list(args.note),
-        "robustness": robustness,
-        "lattice": lattice.spec, "fuel": args.fuel, "min_len": args.min_len, "n": ns, "large_n": large,
-        "note": "Compute times are wall-clock per configuration of the resolution alone (simulate engine), "
-                "measured on whatever machine ran the command; only their ratios are meaningful.",
-        "variants_note": "Variants and larger N are checked with the same campaign layer; the implicit runs without "
-                         "look-ahead use the explicit-state engine (same results as the simulator, faster), so their "
-                         "compute times are not comparable and are not reported.",
-    }
-    index = render_report(out, runs, ns=ns, context=context)
-    if p_delay is not None:
-        from checkers.report.compare import probability_section
-
-        probability_section(out, index, lattice, ns=ns, ps=p_delay, fuel=args.fuel, min_len=args.min_len,
-                            sample=args.p_sample, seed=args.seed, workers=args.workers, show=show)
-    if holds_rows:
-        import json
-
-        from checkers.report.holds import holds_section
-
-        holds_section(index, holds_rows)
-        (out / "holds.json").write_text(json.dumps([r.as_dict() for r in holds_rows], indent=1) + "\n")
-    claims = evaluate_claims(runs, ns, plain_mip)
-    tested = sum(c.holds is not None for c in claims)  # not tested: reported, never an exit status
-    print(f"compare-resolvers: report written to {index}")
-    print(f"  claims: {sum(c.holds is True for c in claims)} hold, {sum(c.holds is False for c in claims)} do not hold, "
-          f"{len(claims) - tested} not tested (of {len(claims)})")
-    for claim in claims:
-        mark = {True: "holds", False: "DOES NOT HOLD", None: "not tested"}[claim.holds]
-        print(f"  {mark:>13}  {claim.text}")
-    undecided = {n: sum(r.optimal_status == UNKNOWN for r in o["records"].values()) for n, o in oracles.items()}
-    code, lines = exit_status(runs, undecided=undecided, fuel=args.fuel)
-    for line in lines:
-        print(line)
+    report = compare_resolvers(
+        n=args.n, output=args.output, lattice=args.lattice, fuel=args.fuel, min_len=args.min_len,
+        slow_sample=args.slow_sample, seed=args.seed, oracle=args.oracle, mip_sample=args.mip_sample,
+        variants=args.variants, large_n=args.large_n, large_sample=args.large_sample, fuel_curve=args.fuel_curve,
+        fuel_sample=args.fuel_sample, p_delay=args.p_delay, p_sample=args.p_sample, robustness=args.robustness,
+        robustness_sample=args.robustness_sample, plugin=args.plugin, mixed=args.mixed, holds=args.holds,
+        holds_sample=args.holds_sample, holds_p=args.holds_p, note=args.note, workers=args.workers,
+        scheduler=args.scheduler, store=args.store, progress=args.progress,
+        command=_command_line(argv if argv is not None else sys.argv[1:]))
+    code = _EXIT.get(report.verdict, EXIT_INCONCLUSIVE)
+    if args.json:
+        print(report.to_json())
+        return code
+    print(report.text())
+    for reason in report.reasons:
+        print(f"  exit {code}: {reason}")
     return code
 
 
-def exit_status(runs: Sequence[RunSummary], *, undecided: dict[int, int], fuel: int) -> tuple[int, list[str]]:
-    """The exit status of a comparison and the lines that explain it (none for 0).
+#: The exit status of each verdict of :func:`checkers.compare_resolvers`.
+_EXIT = {HOLDS: EXIT_HOLDS, VIOLATION: EXIT_VIOLATION}
 
-    1 if a main resolver lost separation or ran out of fuel (a finding of the simulation,
-    whatever the oracle did); else 3 if a solver could not decide — ``undecided[n]`` oracle
-    MIPs of N stopped without a proven optimum, or a run beat a proven optimum (the
-    oracle's inconsistencies: a bug); else 0.  Claims not tested are reported, not an
-    exit status.  :math:`O(\text{runs})`.
-    """
-    bad = [f"N={r.n} {r.label}" for r in runs if r.group == "main"
-           and (r.metrics["outcomes"][LOSS_OF_SEPARATION] or r.metrics["outcomes"]["fuel_emergency"])]
-    if bad:
-        return EXIT_VIOLATION, [f"  exit {EXIT_VIOLATION}: lost separation or ran out of fuel at fuel {fuel}: {', '.join(bad)}"]
-    lines = [f"  exit {EXIT_INCONCLUSIVE}: the MIP oracle did not decide {k:,} configuration(s) of N={n} "
-             "(time limit): their optimality gaps are unknown" for n, k in sorted(undecided.items()) if k]
-    lines += [f"  exit {EXIT_INCONCLUSIVE}: N={r.n} {r.label} contradicts the oracle: {message}"
-              for r in runs if r.oracle for message in r.oracle.get("errors", [])[:10]]
-    return (EXIT_INCONCLUSIVE, lines) if lines else (EXIT_HOLDS, [])
+
+def exit_status(runs: Sequence[Any], *, undecided: dict[int, int], fuel: int) -> tuple[int, list[str]]:
+    """The exit status of a comparison and the lines that explain it (none for 0): the verdict of
+    :func:`checkers.api.comparison_status` as an exit status, its reasons as the command prints them."""
+    verdict, reasons = comparison_status(runs, undecided=undecided, fuel=fuel)
+    code = _EXIT.get(verdict, EXIT_INCONCLUSIVE)
+    return code, [f"  exit {code}: {reason}" for reason in reasons]
 
 
 def _command_line(argv: Sequence[str]) -> str:

@@ -4,21 +4,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from models.errors import OptionError
-from models.lattice import parse_lattice
-from models.traffic import ConfigurationSpace
-
+from checkers.api import design_rules
 from checkers.cli.common import (
     EXIT_HOLDS,
     EXIT_INTERRUPTED,
     EXIT_VIOLATION,
     FUEL_HELP,
     Parser,
-    check_distinct,
-    check_output_dir,
-    check_output_file,
     entry_point,
     fuel_value,
     int_at_least,
@@ -26,9 +19,7 @@ from checkers.cli.common import (
     positive_int,
     sample_size,
 )
-from checkers.design.output import fmt_evaluation, fmt_mixing, fmt_robustness, write_outputs
-from checkers.design.search import DesignStore, run_search
-from checkers.design.space import builtin_space, default_space, load_space
+from checkers.vocabulary import HOLDS
 
 __all__ = ["main", "build_parser"]
 
@@ -108,97 +99,28 @@ def build_parser() -> Parser:
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bars on stderr (default: when stderr is a terminal)")
     p.add_argument("--quiet", action="store_true", help="same as --no-progress")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object instead of the summary lines: the figures of the best tables, the "
+                        "candidates pruned and evaluated per N, the files written (the to_dict() of "
+                        "checkers.design_rules; with --show-space the space's blocks and size)")
     return p
 
 
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if args.space and args.space.startswith("builtin:"):
-        space = builtin_space(args.space.split(":", 1)[1])
-    else:
-        space = load_space(args.space) if args.space else default_space()
-    if args.show_space:
-        sizes = space.size_by_block()
-        for block, k in sizes.items():
-            print(f"{block}: {k}")
-        print(f"distinct tables: {len(space.candidates())}")
-        return EXIT_HOLDS
-    if not args.out:
-        raise OptionError("-o/--out DIR is required (where the ranking is written)")
-    out = Path(args.out)
-    # Refused now, not after half an hour of search: /proc/x, a file, a folder that takes no files.
-    check_output_dir(out, option="-o")
-    if args.store:
-        check_output_file(args.store, option="--store")
-    check_distinct(outputs={"-o": out, "--store": args.store},
-                   inputs={"--space": args.space, "--lattice": args.lattice})
-    ns = sorted(set(args.n))
-    lattice = parse_lattice(args.lattice)
-    for n in ns:
-        ConfigurationSpace(lattice, n, min_len=args.min_len)  # N too large for the lattice: exit 2 now
-    keep = list(args.keep) + [args.keep[-1]] * max(0, len(ns) - 1 - len(args.keep))
-    if args.limit is not None:
-        cands = space.candidates()[: args.limit]
-        space = _Limited(space, cands)
-    store = DesignStore(args.store) if args.store else None
     try:
-        result = run_search(space, lattice=lattice, ns=ns, fuel=args.fuel, min_len=args.min_len, keep=keep[: len(ns) - 1],
-                            store=store, progress=(sys.stderr.isatty() if args.progress is None else args.progress) and not args.quiet,
-                            proof_timeout=float(args.proof_timeout), generic_max_n=args.generic_max_n,
-                            robustness=args.robustness, robustness_sample=args.robustness_sample, robustness_seed=args.seed,
-                            mixing=args.mixing)
+        report = design_rules(n=args.n, out=args.out, space=args.space, store=args.store, keep=args.keep,
+                              lattice=args.lattice, fuel=args.fuel, min_len=args.min_len,
+                              proof_timeout=args.proof_timeout, generic_max_n=args.generic_max_n,
+                              robustness=args.robustness, mixing=args.mixing, robustness_sample=args.robustness_sample,
+                              seed=args.seed, limit=args.limit, show_space=args.show_space, progress=args.progress,
+                              quiet=args.quiet)
     except KeyboardInterrupt:
-        print("design-rules: interrupted; nothing written" + (f" (progress kept in {args.store})" if store else ""),
+        print("design-rules: interrupted; nothing written" + (f" (progress kept in {args.store})" if args.store else ""),
               file=sys.stderr)
         return EXIT_INTERRUPTED
-    finally:
-        if store:
-            store.close()
-    write_outputs(result, out)
-    best = result.best
-    last = ns[-1]
-    print(f"design-rules: {len(result.ranked)} candidates, {sum(r.pruned for r in result.ranked)} pruned by the "
-          f"pairwise proof, {len(result.reached(last))} evaluated at N = {last}; {result.seconds:.0f} s; wrote {out}/index.md")
-    if best is None:
-        print("design-rules: no candidate survived the pairwise proof")
-        return EXIT_VIOLATION
-    cells = ", ".join(f"N = {n}: {fmt_evaluation(best.evaluations.get(n))}" for n in ns)
-    print(f"best: {best.candidate.name} ({best.candidate.label}); {cells} (losses / fuel emergencies / inefficiency)")
-    for n in ns:
-        b = result.best_at(n)
-        if b is not None and b is not best:
-            print(f"fewest violations at N = {n}: {b.candidate.name} ({b.candidate.label}); "
-                  f"{fmt_evaluation(b.evaluations[n])}")
-    robust = result.most_robust()
-    if robust:
-        top = robust[0]
-        figures = ", ".join(f"N = {n}: {fmt_robustness(top.robustness[n])}" for n in sorted(top.robustness))
-        print(f"most delay-robust: {top.candidate.name} ({top.candidate.label}); not robust to one delay {figures}; "
-              "undisturbed " + ", ".join(f"N = {n}: {fmt_evaluation(top.evaluations.get(n))}" for n in ns))
-    mixing = result.best_mixing()
-    if mixing:
-        top = mixing[0]
-        figures = ", ".join(f"N = {n}: {fmt_mixing(top.mixing[n])}" for n in sorted(top.mixing))
-        print(f"best mixing: {top.candidate.name} ({top.candidate.label}); fail mixed {figures}")
-    clean = all(e.violations == 0 for e in best.evaluations.values()) and last in best.evaluations
-    return EXIT_HOLDS if clean else EXIT_VIOLATION
-
-
-class _Limited:
-    """A space cut to its first candidates (``--limit``): same name, blocks and description."""
-
-    def __init__(self, space, cands) -> None:
-        self._space, self._cands = space, cands
-        self.name, self.description, self.source = space.name, space.description, space.source
-
-    def candidates(self):
-        return list(self._cands)
-
-    def size_by_block(self) -> dict[str, int]:
-        out: dict[str, int] = {}
-        for c in self._cands:
-            out[c.block] = out.get(c.block, 0) + 1
-        return out
+    print(report.to_json() if args.json else report.text())
+    return EXIT_HOLDS if report.verdict == HOLDS else EXIT_VIOLATION
 
 
 main = entry_point("design-rules", _main)

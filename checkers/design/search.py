@@ -49,7 +49,7 @@ from checkers.design.evaluate import (
     is_fast,
     refuses_mixing,
 )
-from checkers.design.space import Candidate, RuleSpace
+from checkers.design.space import Candidate, LimitedSpace, RuleSpace
 from checkers.progress import progress_bar
 
 __all__ = ["NOT_ENCODED", "CandidateResult", "SearchResult", "DesignStore", "run_search", "rank_key"]
@@ -97,7 +97,7 @@ class CandidateResult:
 
 @dataclass
 class SearchResult:
-    space: RuleSpace
+    space: RuleSpace | LimitedSpace
     lattice: Lattice
     ns: tuple[int, ...]
     fuel: int
@@ -284,7 +284,7 @@ def _advancing(results: list[CandidateResult], n: int, keep: int) -> list[Candid
 
 
 def run_search(
-    space: RuleSpace,
+    space: RuleSpace | LimitedSpace,
     *,
     lattice: Lattice,
     ns: Sequence[int],

@@ -55,6 +55,7 @@ __all__ = [
     "HOLDS_SPACE",
     "BUILTIN_SPACES",
     "builtin_space",
+    "LimitedSpace",
 ]
 
 
@@ -425,3 +426,21 @@ def builtin_space(name: str) -> RuleSpace:
     except KeyError:
         raise RulesError(f"no built-in space {name!r} (available: {', '.join(sorted(BUILTIN_SPACES))})") from None
     return parse_space(data, source=f"{name} space")
+
+
+class LimitedSpace:
+    """A space cut to some of its candidates (``design-rules --limit``): same name, description
+    and source, the blocks counted over the candidates kept."""
+
+    def __init__(self, space: RuleSpace, cands: Sequence[Candidate]) -> None:
+        self._space, self._cands = space, list(cands)
+        self.name, self.description, self.source = space.name, space.description, space.source
+
+    def candidates(self) -> list[Candidate]:
+        return list(self._cands)
+
+    def size_by_block(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for c in self._cands:
+            out[c.block] = out.get(c.block, 0) + 1
+        return out
