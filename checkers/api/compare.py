@@ -206,28 +206,14 @@ def compare_resolvers(*, n: int | Sequence[int] = (3,), output: str | Path | Non
     """
     from models.traffic import ConfigurationSpace
     from resolvers.registry import make_resolver
-    from resolvers.strategic import UNKNOWN as MIP_UNKNOWN
 
     from checkers.atomic import check_distinct, check_output_dir
-    from checkers.campaigns.executors import local_cores, make_executor, parse_scheduler_address
-    from checkers.campaigns.store import ResultStore, check_store_path
+    from checkers.campaigns.executors import parse_scheduler_address
+    from checkers.campaigns.store import check_store_path
     from checkers.progress import show_progress
-    from checkers.report.claims import RunSummary, evaluate_claims, render_report
-    from checkers.report.compare import (
-        ROBUSTNESS_RESOLVERS,
-        Spec,
-        default_specs,
-        oracle_records,
-        plain_mip_seconds,
-        robustness_row,
-        run_spec,
-        strategic_curve,
-    )
     from checkers.report.fuel import fuel_loads
-    from checkers.report.holds import HOLD_VARIANTS, holds_row
 
-    started = time.time()
-    call = dict(n=n, output=output, lattice=lattice, fuel=fuel, min_len=min_len)
+    started = time.time()  # the files the call writes are those changed since
     if output is None or str(output) == "":
         raise OptionError("{output:DIR} is required (the directory of the report)")
     for name, value in (("oracle", oracle), ("variants", variants), ("fuel_curve", fuel_curve),
@@ -256,7 +242,7 @@ def compare_resolvers(*, n: int | Sequence[int] = (3,), output: str | Path | Non
         ps = parse_probabilities(text, option="{p_delay}")
     # A plug-in is loaded now (a load error is one line before anything is written); the
     # campaigns name it as traces do (a file's path made absolute).
-    plugins = [(spec, make_resolver(spec).name) for spec in ([plugin] if isinstance(plugin, str) else plugin)]
+    plugins = tuple((spec, make_resolver(spec).name) for spec in ([plugin] if isinstance(plugin, str) else plugin))
     if mixed:
         from checkers.explore import kernel
 
@@ -274,121 +260,205 @@ def compare_resolvers(*, n: int | Sequence[int] = (3,), output: str | Path | Non
     if scheduler is not None:
         parse_scheduler_address(scheduler)
     check_distinct(outputs={"{store}": store, "{output}": output}, inputs={"{lattice}": _path_input(lattice)})
-    show = show_progress(progress)
     if store is not None:
         check_store_path(store, option="{store}")
-    executor = make_executor(workers=workers, scheduler=scheduler, total=10**9)
+    plan = _Plan(lattice=lat, ns=tuple(ns), large=tuple(large), fuel=fuel, min_len=min_len, seed=seed, samples=samples,
+                 oracle=oracle, mip_sample=mip_sample, variants=variants, fuels=tuple(fuels), ps=ps, plugins=plugins,
+                 robustness=robustness, mixed=mixed, holds_p=holds_prob, out=out, workers=workers,
+                 scheduler=scheduler, store=store, show=show_progress(progress),
+                 notes=(note,) if isinstance(note, str) else tuple(note),
+                 command=command if command is not None else _call_text(
+                     dict(n=n, output=output, lattice=lattice, fuel=fuel, min_len=min_len)))
+    return _report(plan, _campaigns(plan), started=started)
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """:func:`compare_resolvers`' options, checked and resolved: what its campaigns run."""
+
+    lattice: Any
+    ns: tuple[int, ...]
+    large: tuple[int, ...]
+    fuel: int
+    min_len: int
+    seed: int
+    samples: dict[str, int | None]
+    oracle: bool
+    mip_sample: int
+    variants: bool
+    fuels: tuple[int, ...]
+    ps: tuple[Any, ...] | None
+    plugins: tuple[tuple[str, str], ...]
+    robustness: bool
+    mixed: bool
+    holds_p: Any  # the holds section's delay probability; None: no holds section
+    out: Path
+    workers: int | None
+    scheduler: str | None
+    store: str | Path | None
+    show: bool
+    notes: tuple[str, ...]
+    command: str
+
+
+@dataclass(frozen=True)
+class _Measured:
+    """What :func:`_campaigns` measured, for the report."""
+
+    runs: list[Any]
+    oracles: dict[int, Any]
+    plain_mip: dict[str, Any]
+    robustness: list[dict[str, Any]]
+    mixed: list[dict[str, Any]]
+    holds: list[Any]
+
+
+def _campaigns(plan: _Plan) -> _Measured:
+    """Run every campaign of ``plan`` (the MIP oracle, the resolvers and variants, the fuel curves,
+    the robustness, mixed-fleet and holds rows), one numbered progress step each."""
+    from checkers.campaigns.executors import local_cores, make_executor
+    from checkers.campaigns.store import ResultStore
+    from checkers.report.compare import ROBUSTNESS_RESOLVERS, Spec, default_specs, oracle_records, plain_mip_seconds
+    from checkers.report.holds import HOLD_VARIANTS
+
+    ns, samples = list(plan.ns), plan.samples
+    executor = make_executor(workers=plan.workers, scheduler=plan.scheduler, total=10**9)
     results = None
     try:
-        if store is not None:
-            results = ResultStore(store)
-        out.mkdir(parents=True, exist_ok=True)
+        if plan.store is not None:
+            results = ResultStore(plan.store)
+        plan.out.mkdir(parents=True, exist_ok=True)
     except BaseException:
         executor.close()
         if results is not None:
             results.close()
         raise
-    oracle_workers = workers or local_cores()
-    specs = default_specs(ns, slow_sample=samples["slow_sample"], variants=variants, large_ns=large,
+    specs = default_specs(ns, slow_sample=samples["slow_sample"], variants=plan.variants, large_ns=list(plan.large),
                           large_sample=samples["large_sample"])
-    specs += [Spec(label=label, resolver=name, n=k, group="plugin") for k in ns for label, name in plugins]
+    specs += [Spec(label=label, resolver=name, n=k, group="plugin") for k in ns for label, name in plan.plugins]
     # One numbered bar per step, so a newcomer sees how far the whole report is.
-    steps = (len(ns) if oracle else 0) + (len(ns) if mip_sample > 0 else 0) + len(specs) \
-        + (len(ns) if fuels else 0) + (len(ns) * len(ROBUSTNESS_RESOLVERS) if robustness else 0) \
-        + (len(ns) if mixed else 0) + (len(ns) * len(HOLD_VARIANTS) if holds else 0)
+    steps = (len(ns) if plan.oracle else 0) + (len(ns) if plan.mip_sample > 0 else 0) + len(specs) \
+        + (len(ns) if plan.fuels else 0) + (len(ns) * len(ROBUSTNESS_RESOLVERS) if plan.robustness else 0) \
+        + (len(ns) if plan.mixed else 0) + (len(ns) * len(HOLD_VARIANTS) if plan.holds_p is not None else 0)
     step = iter(range(1, steps + 1))
 
     def label(text: str) -> str:
         return f"[{next(step)}/{steps}] {text}"
 
-    runs: list[RunSummary] = []
-    plain_mip: dict[str, Any] = {}
-    robustness_rows: list[dict[str, Any]] = []
-    mixed_rows: list[dict[str, Any]] = []
-    holds_rows: list[Any] = []
-    oracles: dict[int, Any] = {}
+    measured = _Measured(runs=[], oracles={}, plain_mip={}, robustness=[], mixed=[], holds=[])
+    lat, fuel, min_len, seed, show = plan.lattice, plan.fuel, plan.min_len, plan.seed, plan.show
     try:
-        if oracle:
+        if plan.oracle:
             for k in ns:
-                oracles[k] = oracle_records(lat, k, fuel=fuel, min_len=min_len, sample=samples["slow_sample"], seed=seed,
-                                            workers=oracle_workers, show=show, desc=label(f"N={k} MIP oracle"))
-        if mip_sample > 0:
+                measured.oracles[k] = oracle_records(lat, k, fuel=fuel, min_len=min_len, sample=samples["slow_sample"],
+                                                     seed=seed, workers=plan.workers or local_cores(), show=show,
+                                                     desc=label(f"N={k} MIP oracle"))
+        if plan.mip_sample > 0:
             for k in ns:
-                plain_mip[str(k)] = plain_mip_seconds(lat, k, fuel=fuel, min_len=min_len, k=mip_sample, seed=seed,
-                                                      show=show, desc=label(f"N={k} plain MIP (timing)"))
-        for spec in specs:
-            runs.append(run_spec(spec, lattice=lat, fuel=fuel, min_len=min_len, seed=seed, out=out,
-                                 executor=executor, store=results,
-                                 oracle=oracles.get(spec.n) if spec.group == "main" else None,
-                                 show=show, fuels=fuels if spec.group == "main" else (),
-                                 desc=label(f"N={spec.n} {spec.label}")))
-        if fuels:
-            for i, run in enumerate(runs):
-                if run.group == "main" and run.fuel_curve is None:  # fuel-dependent: strategic
-                    runs[i] = replace(run, fuel_curve=strategic_curve(
-                        lat, run.n, fuels=fuels, min_len=min_len, sample=samples["fuel_sample"], seed=seed,
-                        show=show, desc=label(f"N={run.n} {run.label} fuel curve")))
-        if robustness:
-            for k in ns:
-                for name in ROBUSTNESS_RESOLVERS:
-                    robustness_rows.append(robustness_row(
-                        lat, name, k, fuel=fuel, min_len=min_len, sample=samples["robustness_sample"],
-                        seed=seed, show=show, desc=label(f"N={k} {name} robustness")).as_dict())
-        if mixed:
-            from checkers.report.compare import mixed_row
-
-            for k in ns:
-                print(label(f"N={k} mixed equipage and one lost round (kernel)"), file=sys.stderr)
-                mixed_rows.append(mixed_row(lat, k, fuel=fuel, min_len=min_len))
-        if holds:
-            assert holds_prob is not None  # parsed above
-            holds_sample_k = samples["holds_sample"]
-            for k in ns:
-                for text, name, rules, with_holds in HOLD_VARIANTS:
-                    if show:
-                        print(label(f"N={k} {text}"), file=sys.stderr)
-                    holds_rows.append(holds_row(
-                        lat, text, name, rules, with_holds, k, fuel=fuel, min_len=min_len,
-                        sample=holds_sample_k, seed=seed, p=holds_prob,
-                        p_sample=200 if holds_sample_k is None else min(200, holds_sample_k)))
+                measured.plain_mip[str(k)] = plain_mip_seconds(lat, k, fuel=fuel, min_len=min_len, k=plan.mip_sample,
+                                                               seed=seed, show=show,
+                                                               desc=label(f"N={k} plain MIP (timing)"))
+        _resolver_runs(plan, specs, measured, executor=executor, store=results, label=label)
+        _sections(plan, measured, label=label)
     finally:
         executor.close()
         if results is not None:
             results.close()
+    return measured
+
+
+def _resolver_runs(plan: _Plan, specs: list[Any], measured: _Measured, *, executor: Any, store: Any,
+                   label: Any) -> None:
+    """The campaign of each spec, and strategic's fuel curve (it plans within its fuel: flown again)."""
+    from checkers.report.compare import run_spec, strategic_curve
+
+    runs = measured.runs
+    for spec in specs:
+        runs.append(run_spec(spec, lattice=plan.lattice, fuel=plan.fuel, min_len=plan.min_len, seed=plan.seed,
+                             out=plan.out, executor=executor, store=store,
+                             oracle=measured.oracles.get(spec.n) if spec.group == "main" else None,
+                             show=plan.show, fuels=plan.fuels if spec.group == "main" else (),
+                             desc=label(f"N={spec.n} {spec.label}")))
+    if plan.fuels:
+        for i, run in enumerate(runs):
+            if run.group == "main" and run.fuel_curve is None:  # fuel-dependent: strategic
+                runs[i] = replace(run, fuel_curve=strategic_curve(
+                    plan.lattice, run.n, fuels=plan.fuels, min_len=plan.min_len, sample=plan.samples["fuel_sample"],
+                    seed=plan.seed, show=plan.show, desc=label(f"N={run.n} {run.label} fuel curve")))
+
+
+def _sections(plan: _Plan, measured: _Measured, *, label: Any) -> None:
+    """The opt-in rows: robustness, the mixed fleet, the holds."""
+    from checkers.report.compare import ROBUSTNESS_RESOLVERS, robustness_row
+    from checkers.report.holds import HOLD_VARIANTS, holds_row
+
+    lat, fuel, min_len, seed = plan.lattice, plan.fuel, plan.min_len, plan.seed
+    if plan.robustness:
+        for k in plan.ns:
+            for name in ROBUSTNESS_RESOLVERS:
+                measured.robustness.append(robustness_row(
+                    lat, name, k, fuel=fuel, min_len=min_len, sample=plan.samples["robustness_sample"],
+                    seed=seed, show=plan.show, desc=label(f"N={k} {name} robustness")).as_dict())
+    if plan.mixed:
+        from checkers.report.compare import mixed_row
+
+        for k in plan.ns:
+            print(label(f"N={k} mixed equipage and one lost round (kernel)"), file=sys.stderr)
+            measured.mixed.append(mixed_row(lat, k, fuel=fuel, min_len=min_len))
+    if plan.holds_p is not None:
+        sample = plan.samples["holds_sample"]
+        for k in plan.ns:
+            for text, name, rules, with_holds in HOLD_VARIANTS:
+                if plan.show:
+                    print(label(f"N={k} {text}"), file=sys.stderr)
+                measured.holds.append(holds_row(
+                    lat, text, name, rules, with_holds, k, fuel=fuel, min_len=min_len, sample=sample, seed=seed,
+                    p=plan.holds_p, p_sample=200 if sample is None else min(200, sample)))
+
+
+def _report(plan: _Plan, measured: _Measured, *, started: float) -> ComparisonReport:
+    """Write the report of what was measured (index.md, summary.json, figures; the probability
+    and holds sections) and judge the claims."""
+    from resolvers.strategic import UNKNOWN as MIP_UNKNOWN
+
+    from checkers.report.claims import evaluate_claims, render_report
+
+    ns, out = list(plan.ns), plan.out
     context: dict[str, Any] = {
-        "mixed": mixed_rows,
-        "command": command if command is not None else _call_text(call),
-        "plain_mip": plain_mip,
-        "notes": [note] if isinstance(note, str) else list(note),
-        "robustness": robustness_rows,
-        "lattice": lat.spec, "fuel": fuel, "min_len": min_len, "n": ns, "large_n": large,
+        "mixed": measured.mixed,
+        "command": plan.command,
+        "plain_mip": measured.plain_mip,
+        "notes": list(plan.notes),
+        "robustness": measured.robustness,
+        "lattice": plan.lattice.spec, "fuel": plan.fuel, "min_len": plan.min_len, "n": ns, "large_n": list(plan.large),
         "note": "Compute times are wall-clock per configuration of the resolution alone (simulate engine), "
                 "measured on whatever machine ran the command; only their ratios are meaningful.",
         "variants_note": "Variants and larger N are checked with the same campaign layer; the implicit runs without "
                          "look-ahead use the explicit-state engine (same results as the simulator, faster), so their "
                          "compute times are not comparable and are not reported.",
     }
-    index = render_report(out, runs, ns=ns, context=context)
-    if ps is not None:
+    index = render_report(out, measured.runs, ns=ns, context=context)
+    if plan.ps is not None:
         from checkers.report.compare import probability_section
 
-        probability_section(out, index, lat, ns=ns, ps=ps, fuel=fuel, min_len=min_len, sample=samples["p_sample"],
-                            seed=seed, workers=workers, show=show)
-    if holds_rows:
+        probability_section(out, index, plan.lattice, ns=ns, ps=plan.ps, fuel=plan.fuel, min_len=plan.min_len,
+                            sample=plan.samples["p_sample"], seed=plan.seed, workers=plan.workers, show=plan.show)
+    if measured.holds:
         import json
 
         from checkers.atomic import write_text
         from checkers.report.holds import holds_section
 
-        holds_section(index, holds_rows)
-        write_text(out / "holds.json", json.dumps([r.as_dict() for r in holds_rows], indent=1) + "\n")
-    claims = evaluate_claims(runs, ns, plain_mip)
-    undecided = {k: sum(r.optimal_status == MIP_UNKNOWN for r in o["records"].values()) for k, o in oracles.items()}
-    verdict, reasons = comparison_status(runs, undecided=undecided, fuel=fuel)
+        holds_section(index, measured.holds)
+        write_text(out / "holds.json", json.dumps([r.as_dict() for r in measured.holds], indent=1) + "\n")
+    claims = evaluate_claims(measured.runs, ns, measured.plain_mip)
+    undecided = {k: sum(r.optimal_status == MIP_UNKNOWN for r in o["records"].values())
+                 for k, o in measured.oracles.items()}
+    verdict, reasons = comparison_status(measured.runs, undecided=undecided, fuel=plan.fuel)
     files = sorted(str(p) for p in out.rglob("*") if p.is_file() and p.stat().st_mtime >= started - 1)
     return ComparisonReport(
-        output=str(output), index=str(index),
+        output=str(out), index=str(index),
         claims=tuple({"text": c.text, "holds": c.holds, "verdict": c.verdict, "evidence": c.evidence} for c in claims),
         runs=tuple({"label": r.label, "resolver": r.resolver, "n": r.n, "group": r.group, "set": r.set,
-                    "configurations": r.configurations, "outcomes": dict(r.metrics["outcomes"])} for r in runs),
+                    "configurations": r.configurations, "outcomes": dict(r.metrics["outcomes"])} for r in measured.runs),
         undecided=undecided, verdict=verdict, reasons=tuple(reasons), files=tuple(files), context=context)
