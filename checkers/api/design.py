@@ -380,8 +380,8 @@ def design_rules(*, n: int | Sequence[int] = (3, 4), out: str | Path | None = No
     Examples
     --------
     >>> from checkers import design_rules
-    >>> design_rules(show_space=True, space="builtin:robustness").distinct  # doctest: +SKIP
-    110
+    >>> design_rules(show_space=True, space="builtin:robustness").distinct
+    91
     >>> report = design_rules(n=[2], out="design", limit=2)  # doctest: +SKIP
     """
     from models.traffic import ConfigurationSpace
