@@ -65,7 +65,7 @@ def test_from_checkers_import_the_three():
 ALLOWED = ("checkers.api", "checkers.cli", "checkers.vocabulary", "checkers.limits", "models.errors")
 
 
-@pytest.mark.parametrize("module", [compare_cli, design_cli, diff_cli])
+@pytest.mark.parametrize("module", [compare_cli, design_cli, diff_cli, checkers.cli])
 def test_the_command_imports_nothing_below_the_api(module):
     tree = ast.parse(Path(module.__file__).read_text())
     imported = [node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.module]

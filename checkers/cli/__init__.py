@@ -14,11 +14,11 @@ The commands run the functions of :mod:`checkers.api`; :data:`FLAGS` is how they
 options those name in messages (``sample`` is ``--sample``, ``records`` ``--results, --oracle``).
 """
 
-from checkers.engines.base import OPTION_NAMES
+from checkers.vocabulary import OPTION_NAMES
 
 __all__ = ["FLAGS"]
 
-#: How the commands spell the options that messages name (:func:`checkers.engines.base.spell`).
+#: How the commands spell the options that messages name (:func:`checkers.vocabulary.spell`).
 FLAGS = {**{name: "--" + name.replace("_", "-") for name in OPTION_NAMES},
          "records": "--results, --oracle", "max_violations": "--max-traces", "indices": "--sample",
          # design-rules' -o/--out, compare-resolvers' -o/--output, diff-rules' two positionals
