@@ -42,6 +42,7 @@ __all__ = ["check_safety", "check_trace", "prove_step", "prove_safety", "SafetyR
            "export_model", "ExportReport", "export_scenario", "ScenarioReport", "replay_bluesky", "ReplayReport",
            "show_trace", "ShowTraceReport"]
 __all__ += ["check_probability", "ProbabilityReport"]  # check-probability (issue 32)
+__all__ += ["compare_resolvers", "design_rules", "diff_rules", "ComparisonReport", "DesignReport", "DiffReport"]
 
 
 def __getattr__(name: str) -> Any:

@@ -50,6 +50,11 @@ OPTION_NAMES = frozenset({
     "animate", "max",
     # check-probability (checkers.api.probability)
     "p_delay", "parametric", "target", "at", "likeliest", "trace", "exact", "max_p", "runs",
+    # design-rules, diff-rules and compare-resolvers (checkers.api.design, checkers.api.compare)
+    "out", "output", "space", "keep", "proof_timeout", "generic_max_n", "robustness", "mixing", "robustness_sample",
+    "limit", "show_space", "quiet", "a", "b", "examples", "slow_sample", "mip_sample", "variants", "large_n",
+    "large_sample", "fuel_curve", "fuel_sample", "p_delay", "p_sample", "plugin", "mixed", "holds_sample", "holds_p",
+    "note",
 })
 
 

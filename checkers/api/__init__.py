@@ -30,6 +30,8 @@ from __future__ import annotations
 
 from checkers.api._common import CommandReport
 from checkers.api.bluesky import ReplayReport, ScenarioReport, export_scenario, replay_bluesky
+from checkers.api.compare import ComparisonReport, compare_resolvers, comparison_status
+from checkers.api.design import DesignReport, DiffReport, design_rules, diff_rules
 from checkers.api.export import ExportReport, export_model
 from checkers.api.probability import ParametricReport, ProbabilityReport, check_probability, probability_polynomials
 from checkers.api.proofs import SafetyProof, StepReport, check_proof_outputs, proof_lattice, prove_safety, prove_step, write_smt2
@@ -90,4 +92,11 @@ __all__ = [
     "ShowTraceReport",
     "check_probability",
     "ProbabilityReport",
+    "design_rules",
+    "diff_rules",
+    "DesignReport",
+    "DiffReport",
+    "compare_resolvers",
+    "comparison_status",
+    "ComparisonReport",
 ]
