@@ -39,6 +39,7 @@ from checkers._version import __version__  # noqa: F401 - the one definition: ch
 
 __all__ = ["check_safety", "check_trace", "prove_step", "prove_safety", "SafetyReport", "SafetyOptions", "TraceCheck",
            "StepReport", "SafetyProof", "VERDICTS"]
+__all__ += ["prove_pairwise", "prove_live", "prove_margin", "PairwiseProof", "LivenessProof", "MarginProof"]  # the proofs (issue 32)
 
 
 def __getattr__(name: str) -> Any:

@@ -45,6 +45,8 @@ OPTION_NAMES = frozenset({
     # the proofs' options (prove_step, prove_safety)
     "timeout", "trace_out", "smt2", "history", "horizon", "max_counterexamples", "search_depth",
     "search_configurations", "max_depth", "max_ctis", "unbounded", "method", "certificate", "pdr_timeout",
+    # prove_live and prove_margin (checkers.api.proofs)
+    "max_bound", "z3",
 })
 
 

@@ -22,8 +22,9 @@ __all__ = [
 ]
 
 
-#: An option named in a message: ``{sample}`` or, with the value given, ``{sample:K}``.
-_NAMED = re.compile(r"\{([a-z][a-z_]*)(?::([^{}]*))?\}")
+#: An option named in a message: ``{sample}`` or, with the value given, ``{sample:K}``
+#: (digits too: ``{smt2}``, ``{z3}``).
+_NAMED = re.compile(r"\{([a-z][a-z0-9_]*)(?::([^{}]*))?\}")
 
 
 def name_options(template: str, spelling: Mapping[str, str] | None = None, *,

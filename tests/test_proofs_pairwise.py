@@ -91,14 +91,13 @@ def test_a_t0_counterexample_trace_still_names_its_start(tmp_path, capsys, monke
     # traces now always carry "start"; here the model is made a t = 0 state on purpose.
     from dataclasses import replace as dc_replace
 
+    import proofs.pairwise as proof
     from models.state import initial_state
-
-    import checkers.cli.prove_pairwise as cli
 
     lat = trace_lattice(T0_COUNTEREXAMPLE)
     run = counterexample_run(T0_COUNTEREXAMPLE, lattice=lat, rules=NO_GIVE_WAY_AT_120)
     assert run.states[0] == initial_state(run.scenario) and run.los is not None and run.los.t == 1
-    real = cli.prove_pairwise
+    real = proof.prove_pairwise  # what checkers.api.prove_pairwise (the command's one call) runs
 
     def forced(**kwargs):
         result = real(**kwargs)
@@ -106,7 +105,7 @@ def test_a_t0_counterexample_trace_still_names_its_start(tmp_path, capsys, monke
                             for o in result.obligations)
         return dc_replace(result, obligations=obligations)
 
-    monkeypatch.setattr(cli, "prove_pairwise", forced)
+    monkeypatch.setattr(proof, "prove_pairwise", forced)
     rules = tmp_path / "r.json"
     rules.write_text(json.dumps(NO_GIVE_WAY_AT_120.to_dict()))
     out = tmp_path / "cex.json"

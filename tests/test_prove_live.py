@@ -34,4 +34,4 @@ def test_cli_refuses_three_aircraft_on_the_plane(capsys):
     # N >= 3 is BMC of a finite lattice's configurations (tests/test_proofs_methods.py)
     assert main(["--n", "3", "--unbounded"]) == 2
     err = capsys.readouterr().err.strip()
-    assert "prove-live --n 3 needs a finite lattice" in err and len(err.splitlines()) == 1
+    assert "prove-live: error: --n 3 needs a finite lattice" in err and len(err.splitlines()) == 1

@@ -25,7 +25,21 @@ from __future__ import annotations
 
 from checkers.api._common import CommandReport
 from checkers.api.probability import ParametricReport, probability_polynomials
-from checkers.api.proofs import SafetyProof, StepReport, check_proof_outputs, proof_lattice, prove_safety, prove_step, write_smt2
+from checkers.api.proofs import (
+    LivenessProof,
+    MarginProof,
+    PairwiseProof,
+    SafetyProof,
+    StepReport,
+    check_proof_outputs,
+    proof_lattice,
+    prove_live,
+    prove_margin,
+    prove_pairwise,
+    prove_safety,
+    prove_step,
+    write_smt2,
+)
 from checkers.api.safety import (
     VARYING_KEYS,
     SafetyOptions,
@@ -73,4 +87,10 @@ __all__ = [
     "polynomial_derivative",
     "polynomial_bounds",
     "largest_tolerable_p",
+    "prove_pairwise",
+    "prove_live",
+    "prove_margin",
+    "PairwiseProof",
+    "LivenessProof",
+    "MarginProof",
 ]

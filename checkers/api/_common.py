@@ -38,7 +38,7 @@ def _refusing_unknown_options(func: _F) -> _F:
     return cast(_F, checked)
 
 
-def _whole(value: Any, name: str, minimum: int, spelling: Mapping[str, str] | None) -> None:
+def _whole(value: Any, name: str, minimum: int, spelling: Mapping[str, str] | None = None) -> None:
     """An ``int`` (never text or a bool) ``≥ minimum`` and within its bound (:mod:`checkers.limits`)."""
     limits.whole(value, name=name, minimum=minimum, spelling=spelling)
 

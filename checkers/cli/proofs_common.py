@@ -1,29 +1,20 @@
-"""What the prove-* commands share: where (lattice or plane), rules, SMT-LIB output."""
+"""What the prove-* commands share: their common options, the exit status of a verdict, reachability lines."""
 
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
-from proofs.smtlib import Obligation
+from checkers.cli.common import EXIT_HOLDS, EXIT_INCONCLUSIVE, EXIT_INTERRUPTED, EXIT_VIOLATION
+from checkers.vocabulary import HOLDS, INTERRUPTED, VIOLATION
 
-from checkers.api import check_proof_outputs, proof_lattice
-from checkers.api import write_smt2 as api_write_smt2
-from checkers.cli import FLAGS
-from checkers.cli.common import EXIT_INCONCLUSIVE
-
-__all__ = ["proof_exit", "add_where", "where", "write_smt2", "reachability_lines"]
+__all__ = ["proof_exit", "add_where", "reachability_lines"]
 
 
-def proof_exit(status: str, *, proved: str, refuted: str, proved_holds: bool = True) -> int:
-    """The exit status of a proof: 0 ``proved`` (when ``proved_holds``), 1 ``refuted``, 3 anything else.
-
-    ``proved`` / ``refuted`` are :mod:`proofs.verdicts` constants: ``refuted`` is
-    ``COUNTEREXAMPLE`` for an obligation over all states, ``REFUTED`` for prove-safety."""
-    from checkers.cli.common import EXIT_HOLDS, EXIT_VIOLATION
-
-    if status == proved and proved_holds:
-        return EXIT_HOLDS
-    return EXIT_VIOLATION if status == refuted else EXIT_INCONCLUSIVE  # unknown, a timeout
+def proof_exit(verdict: str) -> int:
+    """The exit status of a proof's verdict (the report's ``verdict``, :mod:`checkers.vocabulary`):
+    0 holds (proved), 1 violation (refuted), 130 interrupted, 3 anything else (unknown, a timeout)."""
+    return {HOLDS: EXIT_HOLDS, VIOLATION: EXIT_VIOLATION, INTERRUPTED: EXIT_INTERRUPTED}.get(verdict, EXIT_INCONCLUSIVE)
 
 
 def add_where(p: argparse.ArgumentParser, *, timeout: float = 600.0, smt2: bool = True) -> None:
@@ -39,19 +30,8 @@ def add_where(p: argparse.ArgumentParser, *, timeout: float = 600.0, smt2: bool 
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
 
-def where(args):
-    """The lattice (``None``: the plane), after every output was checked: none may be an
-    input, each must be writable (:func:`checkers.api.check_proof_outputs`)."""
-    check_proof_outputs(timeout=args.timeout, trace_out=getattr(args, "trace_out", None),
-                        smt2=getattr(args, "smt2", None), rules=args.rules, lattice=args.lattice, spelling=FLAGS)
-    return proof_lattice(args.lattice, args.unbounded)
-
-
-def write_smt2(directory: str | None, obligations: list[Obligation]) -> list[str]:
-    return api_write_smt2(directory, obligations, FLAGS)
-
-
-def reachability_lines(r) -> list[str]:
+def reachability_lines(r: Any) -> list[str]:
+    """The lines saying whether a counterexample state is reachable (a ``proofs.reach`` classification)."""
     if r is None:
         return []
     lines = [f"      {r.verdict}: {r.how}"]

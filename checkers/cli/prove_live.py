@@ -3,19 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
-from models.errors import OptionError
-from models.traffic import ConfigurationSpace
-from proofs.encoding import require_encodable
-from proofs.liveness import LivenessResult, prove_landing, prove_live
-from proofs.verdicts import COUNTEREXAMPLE, PROVED
-from resolvers.rules import load_rules
-
+from checkers.api import LivenessProof, prove_live
 from checkers.cli.common import Parser, entry_point, int_at_least
-from checkers.cli.proofs_common import add_where, proof_exit, where, write_smt2
-from checkers.traces.format import run_to_trace, write_trace
+from checkers.cli.proofs_common import add_where, proof_exit
 
 __all__ = ["main", "build_parser"]
 
@@ -59,7 +51,8 @@ def build_parser() -> Parser:
     return p
 
 
-def _format(r: LivenessResult) -> str:
+def _format(report: LivenessProof) -> str:
+    r = report.result
     lines = [f"prove-live: rules {r.rules.name!r} on {r.geometry}"]
     for o in r.obligations:
         lines.append(f"  {o.status:<14} {o.name:<7} {o.claim}  ({o.seconds:.2f} s)")
@@ -78,9 +71,9 @@ def _format(r: LivenessResult) -> str:
         lat = run.scenario.lattice
         plans = ", ".join(f"{list(lat.coords[p.origin])}→{list(lat.coords[p.destination])}" for p in run.scenario.configuration.plans)
         lines.append(f"  configuration {run.scenario.configuration.index} ({plans}) attains it: flown {list(run.flown)}")
-    if r.status == PROVED and r.obligations[0].name == "landing":
+    if report.proved and r.obligations[0].name == "landing":
         lines.append(f"proved: every run that keeps separation lands everyone within fuel (solver time {r.seconds:.2f} s)")
-    elif r.status == PROVED:
+    elif report.proved:
         lines.append("proved: both aircraft land, flown ≤ dist + the other aircraft's dist"
                      + (f"; tightest constant bound B = {r.bound}" if r.bound is not None else
                         ("; no constant bound proved" if r.geometry != "unbounded plane" else "; a constant bound is not proved on the plane"))
@@ -92,44 +85,14 @@ def _format(r: LivenessResult) -> str:
 
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    lattice = where(args)
-    if args.n != 2 and lattice is None:
-        raise OptionError(f"prove-live --n {args.n} needs a finite lattice (bounded model checking of its "
-                          "configurations); on the plane it covers two aircraft")
-    rules = load_rules(args.rules)
-    require_encodable(rules)
-    if lattice is not None:
-        ConfigurationSpace(lattice, args.n, min_len=args.min_len)  # N too large: one-line error
-    if args.n == 2:
-        result = prove_live(lattice=lattice, rules=rules, timeout=args.timeout, min_len=args.min_len,
-                            max_bound=args.max_bound, fuel=args.fuel)
-    else:
-        result = prove_landing(lattice=lattice, rules=rules, n=args.n, timeout=args.timeout, min_len=args.min_len,
-                               fuel=args.fuel)
-    smt2 = write_smt2(args.smt2, list(result.smt))
-    trace = None
-    if args.trace_out and result.bound_witness is not None and args.n > 2:
-        doc = run_to_trace(result.bound_witness, resolver="implicit", rules=rules.to_dict(), min_len=args.min_len,
-                           decisions=True)
-        trace = str(write_trace(args.trace_out, doc))
-    if args.json:
-        print(json.dumps({
-            "geometry": result.geometry, "rules": rules.name, "status": result.status, "solver_seconds": result.seconds,
-            "obligations": [{"name": o.name, "claim": o.claim, "status": o.status, "seconds": o.seconds,
-                             "counterexample": o.counterexample.to_json() if o.counterexample else None}
-                            for o in result.obligations],
-            "bound": result.bound,
-            "bound_queries": [{"bound": b, "status": v, "seconds": s} for b, v, s in result.bound_queries],
-            "witness": None if result.bound_witness is None else result.bound_witness.scenario.configuration.index,
-            "smt2": smt2, "n": args.n, "trace": trace,
-        }))
-    else:
-        print(_format(result))
-    # On a lattice the bound is part of the claim: proved without a bound is not "holds".
-    if trace and not args.json:
-        print(f"trace written to {trace} (replay: check-trace {trace})")
-    return proof_exit(result.status, proved=PROVED, refuted=COUNTEREXAMPLE,
-                      proved_holds=lattice is None or result.bound is not None or args.n > 2)
+    report = prove_live(args.n, lattice=args.lattice, unbounded=args.unbounded, rules=args.rules, timeout=args.timeout,
+                        smt2=args.smt2, min_len=args.min_len, max_bound=args.max_bound, fuel=args.fuel,
+                        trace_out=args.trace_out)
+    print(report.to_json() if args.json else _format(report))
+    if report.trace and not args.json:
+        print(f"trace written to {report.trace} (replay: check-trace {report.trace})")
+    # On a lattice the bound is part of the claim: proved without a bound is not "holds" (report.verdict).
+    return proof_exit(report.verdict)
 
 
 main = entry_point("prove-live", _main)

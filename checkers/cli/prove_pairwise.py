@@ -3,24 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
-from models.errors import OptionError
-from proofs.pairwise import PairwiseResult, counterexample_run, prove_pairwise, trace_lattice
-from proofs.verdicts import COUNTEREXAMPLE, PROVED
-from resolvers.rules import load_rules
-
-from checkers.cli.common import (
-    EXIT_INTERRUPTED,
-    Parser,
-    emit,
-    entry_point,
-    fuel_value,
-)
-from checkers.cli.proofs_common import add_where, proof_exit, where
-from checkers.interrupts import is_interrupt
-from checkers.traces.format import run_to_trace, write_trace
+from checkers.api import PairwiseProof, prove_pairwise
+from checkers.cli.common import Parser, emit, entry_point, fuel_value
+from checkers.cli.proofs_common import add_where, proof_exit
+from checkers.vocabulary import INTERRUPTED
 
 __all__ = ["main", "build_parser"]
 
@@ -58,7 +46,10 @@ def build_parser() -> Parser:
     return p
 
 
-def _format(result: PairwiseResult) -> str:
+def _format(report: PairwiseProof) -> str:
+    result = report.result
+    if report.status == INTERRUPTED:
+        return f"prove-pairwise: rules {report.rules.name!r}: interrupted before every obligation was decided: not proved"
     lines = [
         f"prove-pairwise: rules {result.rules.name!r} on {result.geometry}: every state of two airborne "
         "aircraft at distinct vertices, any headings and destinations"
@@ -71,46 +62,19 @@ def _format(result: PairwiseResult) -> str:
         if o.reason:
             lines.append(f"      solver: {o.reason}")
     lines.append(f"{result.status} (solver time {result.seconds:.2f} s)")
+    if report.trace:
+        lines.append(f"counterexample trace written to {report.trace} (replay: check-trace {report.trace})")
     return "\n".join(lines)
 
 
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    lattice = where(args)  # outputs refused now, not after the proof
-    if lattice is not None and lattice.size < 2:
-        # no state of two aircraft at distinct vertices exists: "proved" would be vacuous
-        raise OptionError(f"--lattice {lattice.spec} has {lattice.size} vertex: two aircraft need two distinct "
-                          "vertices, so there is nothing to prove (hex:1 is the smallest hex lattice)")
-    rules = load_rules(args.rules)
-    try:
-        result = prove_pairwise(lattice=lattice, rules=rules, timeout=args.timeout)
-    except BaseException as exc:  # Z3's "interrupted from keyboard" included, and ctypes.ArgumentError once interrupted
-        if not is_interrupt(exc):
-            raise
-        if args.json:
-            emit(json.dumps({"status": "interrupted", "rules": rules.name, "trace": None}))
-        else:
-            emit(f"prove-pairwise: rules {rules.name!r}: interrupted before every obligation was decided: not proved")
+    report = prove_pairwise(lattice=args.lattice, unbounded=args.unbounded, rules=args.rules, timeout=args.timeout,
+                            fuel=args.fuel, trace_out=args.trace_out)
+    emit(report.to_json() if args.json else _format(report))
+    if report.status == INTERRUPTED:
         print("prove-pairwise: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    trace_path = None
-    cex = next((o for o in result.obligations if o.counterexample is not None), None)
-    if cex is not None and args.trace_out:
-        lat = lattice if lattice is not None else trace_lattice(cex.counterexample)
-        run = counterexample_run(cex.counterexample, lattice=lat, rules=rules, fuel=args.fuel)
-        # start=True: the solver's state is named even when it is its plans' t = 0 state
-        # (which state Z3 returns is its model's choice; see tests/test_proofs_pairwise.py)
-        trace = run_to_trace(run, resolver="implicit", rules=rules.to_dict(), decisions=True, start=True)
-        trace["property"] = {"obligation": cex.name, "claim": cex.description, "geometry": result.geometry}
-        write_trace(args.trace_out, trace)  # complete, or not at all (a temporary file renamed into place)
-        trace_path = args.trace_out
-    if args.json:
-        emit(json.dumps({**result.to_json(), "trace": trace_path}))
-    else:
-        emit(_format(result))
-        if trace_path:
-            emit(f"counterexample trace written to {trace_path} (replay: check-trace {trace_path})")
-    return proof_exit(result.status, proved=PROVED, refuted=COUNTEREXAMPLE)
+    return proof_exit(report.verdict)
 
 
 main = entry_point("prove-pairwise", _main)

@@ -3,18 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from proofs.safety import SafetyResult
-from proofs.verdicts import PROVED, REFUTED, UNKNOWN
-
-from checkers.api import prove_safety
-from checkers.cli import FLAGS
+from checkers.api import SafetyProof, prove_safety
 from checkers.cli.common import Parser, entry_point, int_at_least, nonnegative_int
 from checkers.cli.proofs_common import add_where, proof_exit, reachability_lines
 from checkers.progress import show_progress
+from checkers.vocabulary import UNKNOWN, VIOLATION
 
 __all__ = ["main", "build_parser"]
 
@@ -93,7 +89,8 @@ def build_parser() -> Parser:
     return p
 
 
-def _format(r: SafetyResult, trace: str | None, certificate: tuple[str, ...] = ()) -> str:
+def _format(report: SafetyProof) -> str:
+    r, trace, certificate = report.result, report.trace, report.certificate
     claim = "keeps separation" if not r.delays else f"keeps separation under every schedule of at most {r.delays} delay(s)"
     lines = [f"prove-safety: rules {r.rules.name!r} on {r.geometry}, N = {r.n}: every run from every configuration {claim}"]
     for q in r.queries:
@@ -105,7 +102,7 @@ def _format(r: SafetyResult, trace: str | None, certificate: tuple[str, ...] = (
         los = r.run.los
         lines.append(f"  configuration {conf.index} ({plans}) loses separation at t = {los.t} "
                      f"(aircraft {los.aircraft[0]} and {los.aircraft[1]}, {los.kind})")
-    if r.cti is not None and r.status != REFUTED:
+    if r.cti is not None and report.verdict != VIOLATION:
         lines.append("  counterexample to induction (a state whose step loses separation):")
         lines += [f"      {line}" for line in r.cti.describe()]
         lines += reachability_lines(r.cti_reachability)
@@ -115,8 +112,7 @@ def _format(r: SafetyResult, trace: str | None, certificate: tuple[str, ...] = (
         lines.append(f"  canonical witness: delays {[list(d) for d in r.schedule]} (t, aircraft)")
     for step in r.explanation:
         lines.append(f"  {step}")
-    verdict = r.status  # proofs.verdicts: PROVED, REFUTED or UNKNOWN
-    lines.append(f"{verdict} ({r.engine}): {r.method}" + (f" — {r.reason}" if r.reason and verdict == UNKNOWN else "")
+    lines.append(f"{r.status} ({r.engine}): {r.method}" + (f" — {r.reason}" if r.reason and report.verdict == UNKNOWN else "")
                  + f" (solver time {r.seconds:.2f} s)")
     if trace:
         lines.append(f"trace written to {trace} (replay: check-trace {trace})")
@@ -134,10 +130,9 @@ def _main(argv: list[str] | None = None) -> int:
                           max_ctis=args.max_ctis, min_len=args.min_len, fuel=args.fuel,
                           progress=show_progress(args.progress, json_output=args.json), trace_out=args.trace_out,
                           smt2=args.smt2, method=args.method, certificate=args.certificate, delays=args.delays,
-                          pdr_timeout=args.pdr_timeout,
-                          spelling=FLAGS)
-    print(json.dumps(report.to_dict()) if args.json else _format(report.result, report.trace, report.certificate))
-    return proof_exit(report.status, proved=PROVED, refuted=REFUTED)
+                          pdr_timeout=args.pdr_timeout)
+    print(report.to_json() if args.json else _format(report))
+    return proof_exit(report.verdict)
 
 
 main = entry_point("prove-safety", _main)

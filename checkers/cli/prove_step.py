@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
-from proofs.step import StepResult
-from proofs.verdicts import COUNTEREXAMPLE, PROVED
-
-from checkers.api import prove_step
-from checkers.cli import FLAGS
+from checkers.api import StepReport, prove_step
 from checkers.cli.common import Parser, entry_point, int_at_least, nonnegative_int
 from checkers.cli.proofs_common import add_where, proof_exit, reachability_lines
+from checkers.vocabulary import HOLDS, VIOLATION
 
 __all__ = ["main", "build_parser"]
 
@@ -58,7 +54,8 @@ def build_parser() -> Parser:
     return p
 
 
-def _format(r: StepResult, trace_paths: list[str]) -> str:
+def _format(report: StepReport) -> str:
+    r = report.result
     lines = [f"prove-step: rules {r.rules.name!r} on {r.geometry}: {r.claim}"]
     shown = [c for i, c in enumerate(r.counterexamples) if i < 3 or c is r.reachable]
     for i, c in enumerate(r.counterexamples):
@@ -74,9 +71,9 @@ def _format(r: StepResult, trace_paths: list[str]) -> str:
             verdicts[key] = verdicts.get(key, 0) + 1
         lines.append(f"  {len(r.counterexamples)} counterexample states in all: "
                      + ", ".join(f"{v} {k}" for k, v in sorted(verdicts.items())) + " (--json lists every one)")
-    if r.status == PROVED:
+    if report.verdict == HOLDS:
         lines.append(f"proved (solver time {r.seconds:.2f} s)")
-    elif r.status == COUNTEREXAMPLE:
+    elif report.verdict == VIOLATION:
         reach = r.reachable
         if reach is not None:
             what = "a reachable counterexample"
@@ -85,11 +82,11 @@ def _format(r: StepResult, trace_paths: list[str]) -> str:
         elif any(c.reachability for c in r.counterexamples):
             what = f"counterexample; none of the {len(r.counterexamples)} found is known to be reachable"
         else:
-            what = COUNTEREXAMPLE
+            what = r.status  # counterexample
         lines.append(f"counterexample: {what} (solver time {r.seconds:.2f} s)")
     else:
         lines.append(f"unknown: {r.reason} (solver time {r.seconds:.2f} s)")
-    for path in trace_paths:
+    for path in report.traces:
         lines.append(f"trace written to {path} (replay: check-trace {path})")
     return "\n".join(lines)
 
@@ -99,9 +96,9 @@ def _main(argv: list[str] | None = None) -> int:
     report = prove_step(args.n, lattice=args.lattice, unbounded=args.unbounded, rules=args.rules, timeout=args.timeout,
                         max_counterexamples=args.max_counterexamples, history=args.history,
                         classify=not args.no_classify, horizon=args.horizon, min_len=args.min_len, fuel=args.fuel,
-                        trace_out=args.trace_out, smt2=args.smt2, spelling=FLAGS)
-    print(json.dumps(report.to_dict()) if args.json else _format(report.result, list(report.traces)))
-    return proof_exit(report.status, proved=PROVED, refuted=COUNTEREXAMPLE)
+                        trace_out=args.trace_out, smt2=args.smt2)
+    print(report.to_json() if args.json else _format(report))
+    return proof_exit(report.verdict)
 
 
 main = entry_point("prove-step", _main)
