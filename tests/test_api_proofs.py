@@ -71,6 +71,7 @@ def test_prove_live_report_is_its_json_on_a_lattice(capsys):
     # Hand-checked: on para:2x2 with plans of one edge, a give-way costs one extra edge at most.
     assert doc["bound"] == 1 and [q["status"] for q in doc["bound_queries"]] == ["sat", "unsat"]
     assert [o["name"] for o in doc["obligations"]] == ["rank", "single"] and report.verdict == HOLDS
+    assert "LivenessProof: proved" in report._repr_html_()
 
 
 def test_prove_live_without_a_bound_is_not_holds(capsys):
@@ -106,6 +107,7 @@ def test_prove_margin_report_is_its_json(capsys):
     assert isinstance(report, MarginProof) and report.to_dict() == doc  # no timings: exact
     assert report.verdict == HOLDS and doc["margin"] == 0.5 and doc["cases_checked"] == 1716
     assert len(doc["tight_cases"]) == 24 and not report.z3
+    assert "<caption" in report._repr_html_() and "MarginProof" in report._repr_html_()
 
 
 def test_prove_step_and_prove_safety_reports_are_their_json(capsys):
@@ -134,6 +136,7 @@ def test_an_interrupted_pairwise_proof_is_a_report_and_exit_130(monkeypatch, cap
     report = checkers.prove_pairwise()
     assert report.status == INTERRUPTED == report.verdict and report.result is None
     assert report.to_dict() == {"status": "interrupted", "rules": "paper-default", "trace": None}
+    assert "PairwiseProof: interrupted" in report._repr_html_()
     assert main(["--json"]) == 130
     captured = capsys.readouterr()
     assert json.loads(captured.out) == report.to_dict() and captured.err == "prove-pairwise: interrupted\n"
