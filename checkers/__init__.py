@@ -43,6 +43,7 @@ __all__ = ["check_safety", "check_trace", "prove_step", "prove_safety", "SafetyR
            "show_trace", "ShowTraceReport"]
 __all__ += ["check_probability", "ProbabilityReport"]  # check-probability (issue 32)
 __all__ += ["compare_resolvers", "design_rules", "diff_rules", "ComparisonReport", "DesignReport", "DiffReport"]
+__all__ += ["prove_pairwise", "prove_live", "prove_margin", "PairwiseProof", "LivenessProof", "MarginProof"]  # the proofs (issue 32)
 
 
 def __getattr__(name: str) -> Any:

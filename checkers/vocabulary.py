@@ -55,6 +55,8 @@ OPTION_NAMES = frozenset({
     "limit", "show_space", "quiet", "a", "b", "examples", "slow_sample", "mip_sample", "variants", "large_n",
     "large_sample", "fuel_curve", "fuel_sample", "p_delay", "p_sample", "plugin", "mixed", "holds_sample", "holds_p",
     "note",
+    # prove_live and prove_margin (checkers.api.proofs)
+    "max_bound", "z3",
 })
 
 

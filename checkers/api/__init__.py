@@ -34,7 +34,21 @@ from checkers.api.compare import ComparisonReport, compare_resolvers, comparison
 from checkers.api.design import DesignReport, DiffReport, design_rules, diff_rules
 from checkers.api.export import ExportReport, export_model
 from checkers.api.probability import ParametricReport, ProbabilityReport, check_probability, probability_polynomials
-from checkers.api.proofs import SafetyProof, StepReport, check_proof_outputs, proof_lattice, prove_safety, prove_step, write_smt2
+from checkers.api.proofs import (
+    LivenessProof,
+    MarginProof,
+    PairwiseProof,
+    SafetyProof,
+    StepReport,
+    check_proof_outputs,
+    proof_lattice,
+    prove_live,
+    prove_margin,
+    prove_pairwise,
+    prove_safety,
+    prove_step,
+    write_smt2,
+)
 from checkers.api.safety import (
     VARYING_KEYS,
     SafetyOptions,
@@ -99,4 +113,10 @@ __all__ = [
     "compare_resolvers",
     "comparison_status",
     "ComparisonReport",
+    "prove_pairwise",
+    "prove_live",
+    "prove_margin",
+    "PairwiseProof",
+    "LivenessProof",
+    "MarginProof",
 ]
