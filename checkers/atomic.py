@@ -30,7 +30,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
-from models.errors import OptionError
+from models.errors import OptionError, verbatim
 
 __all__ = [
     "check_output_file",
@@ -51,7 +51,7 @@ def _probe_directory(directory: Path, what: str) -> None:
     try:
         fd, probe = tempfile.mkstemp(dir=directory, prefix=".aam-probe-")
     except OSError as exc:
-        raise OptionError(f"{what}: cannot create files in {directory}: {exc.strerror or exc}") from None
+        raise OptionError(f"{what}: cannot create files in {verbatim(directory)}: {exc.strerror or exc}") from None
     os.close(fd)
     os.unlink(probe)
 
@@ -75,7 +75,7 @@ def check_output_file(path: str | os.PathLike, *, option: str) -> Path:
     Nothing is created or changed.  Cost: a few ``stat`` calls and one probe file.
     """
     text = os.fspath(path)
-    what = f"cannot write {option} {text}"
+    what = f"cannot write {option} {verbatim(text)}"
     if not text:
         raise OptionError(f"{option}: empty file name")
     if is_device(text):  # before resolving: /dev/stdout resolves to /proc/PID/fd/pipe:[…]
@@ -92,7 +92,7 @@ def check_output_file(path: str | os.PathLike, *, option: str) -> Path:
             raise OptionError(f"{what}: permission denied")
     parent = target.parent
     if not parent.is_dir():
-        raise OptionError(f"{what}: directory {parent} does not exist")
+        raise OptionError(f"{what}: directory {verbatim(parent)} does not exist")
     _probe_directory(parent, what)
     return target
 
@@ -115,7 +115,7 @@ def check_output_dir(path: str | os.PathLike, *, option: str) -> Path:
     while not existing.exists():
         existing = existing.parent
     if not existing.is_dir():
-        raise OptionError(f"{what}: {existing} is not a directory")
+        raise OptionError(f"{what}: {verbatim(existing)} is not a directory")
     _probe_directory(existing, what)
     return target
 
@@ -139,10 +139,10 @@ def check_distinct(*, outputs: Mapping[str, Any], inputs: Mapping[str, Any] | No
             continue
         for other, opath in outs[i + 1 :]:
             if _same(path, opath):
-                raise OptionError(f"{name} and {other} are the same file ({path}): one would destroy the other")
+                raise OptionError(f"{name} and {other} are the same file ({verbatim(path)}): one would destroy the other")
         for other, ipath in ins:
             if _same(path, ipath):
-                raise OptionError(f"{name} {path} is also an input ({other}): it would be overwritten")
+                raise OptionError(f"{name} {verbatim(path)} is also an input ({other}): it would be overwritten")
 
 
 # -- the three steps every writer is made of ------------------------------------------------
@@ -237,7 +237,7 @@ class AtomicText(_WholeOrNothing):
         (or, for a library call without ``option``, the ``OSError`` with its ``filename`` set)."""
         reason = exc.strerror or str(exc)
         if self.option is not None:
-            return OptionError(f"cannot write {self.option} {self.target}: {reason}")
+            return OptionError(f"cannot write {self.option} {verbatim(self.target)}: {reason}")
         return OSError(exc.errno, reason, str(self.target))
 
     def commit(self) -> Path:
@@ -280,7 +280,7 @@ def write_text(path: str | os.PathLike, text: str, *, option: str | None = None)
     except OSError as exc:
         if option is None:
             raise
-        raise OptionError(f"cannot write {option} {os.fspath(path)}: {exc.strerror or exc}") from None
+        raise OptionError(f"cannot write {option} {verbatim(os.fspath(path))}: {exc.strerror or exc}") from None
     return out.target
 
 

@@ -37,7 +37,7 @@ import math
 import re
 from typing import Any, Mapping
 
-from models.errors import OptionError
+from models.errors import OptionError, verbatim
 
 __all__ = [
     "MAX_FUEL",
@@ -112,7 +112,7 @@ def brief(value: Any) -> str:
             return f"a {len(str(abs(value))):,}-digit number"
         return f"a number of about {int(value.bit_length() * math.log10(2)) + 1:,} digits"
     text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+    return verbatim(text if len(text) <= 60 else text[:57] + "...")  # the user's braces are not options
 
 
 def number(value: Any, *, name: str, spelling: Mapping[str, str] | None = None) -> float:

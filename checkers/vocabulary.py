@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from typing import Mapping
 
-from models.errors import OptionError, name_options
+from models.errors import OptionError, declare_option_names, name_options
 
 __all__ = ["HOLDS", "VIOLATION", "UNKNOWN", "INTERRUPTED", "VERDICTS", "OPTION_NAMES", "DISTURBANCE_OPTIONS",
            "spell", "check_seconds"]
@@ -58,6 +58,9 @@ OPTION_NAMES = frozenset({
     # prove_live and prove_margin (checkers.api.proofs)
     "max_bound", "z3",
 })
+
+
+declare_option_names(OPTION_NAMES)  # an error's message spells these words in braces, and only these
 
 
 def spell(reason: str, spelling: Mapping[str, str] | None = None) -> str:

@@ -11,6 +11,8 @@ from typing import Collection, Mapping
 
 __all__ = [
     "name_options",
+    "verbatim",
+    "declare_option_names",
     "AAMError",
     "LatticeError",
     "ConfigurationError",
@@ -24,7 +26,23 @@ __all__ = [
 
 #: An option named in a message: ``{sample}`` or, with the value given, ``{sample:K}``
 #: (digits too: ``{smt2}``, ``{z3}``).
-_NAMED = re.compile(r"\{([a-z][a-z0-9_]*)(?::([^{}]*))?\}")
+_NAMED = re.compile(r"\{\{|\}\}|\{([a-z][a-z0-9_]*)(?::([^{}]*))?\}")
+#: The option names a toolkit error may spell (``checkers.vocabulary`` declares them); until
+#: then every lower-case identifier in braces is one.
+_DECLARED: frozenset[str] | None = None
+
+
+def declare_option_names(names: Collection[str]) -> None:
+    """Make ``names`` the only words in braces that an error's message spells as options (the
+    vocabulary of :mod:`checkers.vocabulary`); other braces are left as they are."""
+    global _DECLARED
+    _DECLARED = frozenset(names)
+
+
+def verbatim(text: object) -> str:
+    """``text`` (a path, a value the user gave) for a message, its braces doubled so that they
+    are never read as options: ``verbatim("runs/{n}")`` reads ``runs/{n}`` in every spelling."""
+    return str(text).replace("{", "{{").replace("}", "}}")
 
 
 def name_options(template: str, spelling: Mapping[str, str] | None = None, *,
@@ -61,6 +79,8 @@ def name_options(template: str, spelling: Mapping[str, str] | None = None, *,
 
     def one(match: re.Match[str]) -> str:
         name, value = match.group(1), match.group(2)
+        if name is None:  # a doubled brace: the literal one (verbatim)
+            return str(match.group(0))[0]
         if names is not None and name not in names:
             return str(match.group(0))
         if spelling is None or name not in spelling:
@@ -83,7 +103,7 @@ class AAMError(Exception):
 
     def spelled(self, spelling: Mapping[str, str] | None = None) -> str:
         """The message with its options spelled by ``spelling`` (by their names without it)."""
-        return name_options(super().__str__(), spelling)
+        return name_options(super().__str__(), spelling, names=_DECLARED)
 
 
 class LatticeError(AAMError):

@@ -149,6 +149,24 @@ def test_only_the_command_line_modules_know_argparse_and_exit_codes():
     assert any("sys.exit" in f for f in _uses_argparse_or_exit(MODULES["checkers.cli.check_safety"][1]))
 
 
+#: What a command module may import besides the API (issue 32: parse -> one API call -> print):
+#: its own package, the vocabulary and bounds both doors share, the toolkit's errors, and the
+#: process's own plumbing that every command needs before or around its one call (Ctrl-C
+#: handling, the atomic writer of its stdout files, the rule for progress bars on stderr).
+CLI_MAY_IMPORT = ("checkers.api", "checkers.cli", "checkers.vocabulary", "checkers.limits", "checkers._version",
+                  "checkers.interrupts", "checkers.atomic", "checkers.progress", "models.errors")
+
+
+def test_no_command_module_imports_past_the_api():
+    past = sorted(f"{a} -> {b}" for a, b in GRAPH.edges
+                  if (a == "checkers.cli" or a.startswith("checkers.cli."))
+                  and not any(b == ok or b.startswith(ok + ".") for ok in CLI_MAY_IMPORT))
+    assert past == [], "a command module computes instead of calling checkers.api"
+    commands = [m for m in MODULES if m.startswith("checkers.cli.")
+                and any(b == "checkers.api" or b.startswith("checkers.api.") for b in GRAPH.successors(m))]
+    assert len(commands) >= 14, commands  # the console scripts' modules were seen, and they call the API
+
+
 def test_every_module_imports():
     # The graph above is read from source; this checks that the names it reads exist
     # (a re-export of something removed fails here, not in a user's suite).

@@ -40,3 +40,31 @@ def test_the_verdicts_are_those_of_the_reports():
     from checkers.engines.base import HOLDS, UNKNOWN, VIOLATION
 
     assert VERDICTS == (HOLDS, VIOLATION, UNKNOWN, vocabulary.INTERRUPTED) == ("holds", "violation", "unknown", "interrupted")
+
+
+def test_the_users_braces_are_never_read_as_options(tmp_path, capsys):
+    # a path and a value with braces in them, quoted in a message (issue 32: `{n}` in a path read `--n`)
+    from models.errors import verbatim
+
+    from checkers.atomic import check_output_file
+    from checkers.cli.common import int_at_least
+
+    missing = tmp_path / "{n}" / "{sample:3}" / "x.json"
+    with pytest.raises(OptionError) as caught:
+        check_output_file(missing, option="{trace_out}")
+    assert str(caught.value) == f"cannot write trace_out {missing}: directory {missing.parent} does not exist"
+    assert caught.value.spelled(FLAGS).startswith(f"cannot write --trace-out {missing}:")
+    assert str(OptionError(f"{{seed}} {verbatim('{{seed}}')}")) == "seed {{seed}}"
+    import argparse
+
+    with pytest.raises(argparse.ArgumentTypeError) as bad:
+        int_at_least(1)("{n}")
+    assert "'{n}' is not an integer" in str(bad.value).replace("{{", "{").replace("}}", "}")
+    from checkers.cli.check_safety import main
+
+    assert main(["--n", "{n}"]) == 2
+    assert "'{n}' is not an integer" in capsys.readouterr().err
+
+
+def test_only_the_vocabularys_names_are_options():
+    assert str(OptionError("{seed} and {not_an_option_name}")) == "seed and {not_an_option_name}"

@@ -96,7 +96,11 @@ class Parser(argparse.ArgumentParser):
                           help="print the toolkit's version and exit")
 
     def error(self, message: str):  # noqa: D401 - argparse API
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {one_line(message)}\n")
+        from checkers.cli import FLAGS
+        from checkers.vocabulary import spell
+
+        # the same words as an error of the library's (a value quoted by limits.brief has its braces doubled)
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {one_line(spell(message, FLAGS))}\n")
 
 
 def one_line(text: object) -> str:
