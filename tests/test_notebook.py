@@ -29,7 +29,7 @@ def test_tour_is_the_only_notebook_of_examples_and_has_no_stored_outputs():
     nb = nbformat.read(TOUR, as_version=4)
     nbformat.validate(nb)
     code = [c for c in nb.cells if c.cell_type == "code"]
-    assert len(code) == 5 and all(not c.outputs and c.execution_count is None for c in code)
+    assert len(code) == 6 and all(not c.outputs and c.execution_count is None for c in code)
     assert (ROOT / "docs" / "tour.ipynb").resolve() == TOUR  # the site renders this same file
 
 
@@ -37,16 +37,17 @@ def test_the_tour_executes_in_a_kernel(tmp_path):
     nb = nbformat.read(TOUR, as_version=4)
     NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
     code = [c for c in nb.cells if c.cell_type == "code"]
-    assert [c.execution_count for c in code] == [1, 2, 3, 4, 5]
+    assert [c.execution_count for c in code] == [1, 2, 3, 4, 5, 6]
     assert not [o for c in code for o in c.outputs if o.output_type == "error"]
     shown = [next((o["data"] for o in c.outputs if o.output_type == "execute_result"), {}) for c in code]
-    safety, robust, viewer, replay, curve = shown
+    safety, robust, viewer, replay, chance, curve = shown
     assert "check_safety: holds" in safety["text/html"] and "13,840" in safety["text/html"]
     assert "check_safety: violation" in robust["text/html"] and "robustness: robust" in robust["text/html"]
     assert viewer["text/html"].startswith("<iframe srcdoc=") and 'sandbox="allow-scripts"' in viewer["text/html"]
     assert "check_trace: reproduces" in replay["text/html"]
+    assert "<b>check_probability</b>" in chance["text/html"] and "P(FE) at p_delay = 1/20" in chance["text/html"]
     assert "probability_polynomials" in curve["text/html"]
-    images = [o for o in code[4].outputs if o.output_type == "display_data" and "image/png" in o["data"]]
+    images = [o for o in code[5].outputs if o.output_type == "display_data" and "image/png" in o["data"]]
     assert len(images) == 1
     printed = "".join(o.get("text", "") for o in code[1].outputs if o.output_type == "stream")
     assert "with the delay schedule [[" in printed
