@@ -69,33 +69,6 @@ def _probability_text(value: Any, name: str) -> str | None:
     return repr(value) if isinstance(value, float) else str(value)
 
 
-def _fleet_resolver(name: str, *, n: int, rules: Any, fuel: int, equipped: Any, p_lost: str | None) -> Any:
-    """The resolver a probability model flies: a mixed fleet (SPEC §13) with ``equipped`` or
-    ``p_lost``, else ``name`` (``strategic`` plans within ``fuel``); check-probability's reading."""
-    from resolvers.registry import make_resolver
-    from resolvers.rules import load_rules
-
-    options: dict[str, Any] = {"rules": load_rules(rules)} if rules is not None else {}
-    if equipped is None and p_lost is None:
-        if name == "strategic":  # the planner must know the fuel it plans within
-            options["fuel"] = fuel
-        return make_resolver(name, **options)
-    from checkers.api.safety import EQUIPAGE_RESOLVERS, equipped_list
-
-    if name not in EQUIPAGE_RESOLVERS:
-        raise OptionError(f"{{equipped}} and {{p_lost}} fly a fleet of implicit and collaborative aircraft (SPEC §13): "
-                          f"{{resolver}} implicit or collaborative, not {name!r}")
-    if equipped is None and name != "collaborative":
-        raise OptionError("{p_lost} loses coordination messages, which only equipped aircraft send: give "
-                          "{resolver} collaborative or {equipped} LIST")
-    if equipped == "mixed":
-        raise OptionError("{equipped} mixed is a worst case of check-safety: a probability model takes one "
-                          "equipped set ({equipped} LIST)")
-    # spelled as a brace again, so that the command's one error handler gives it its flag
-    fleet = list(range(n)) if equipped is None else list(equipped_list(equipped, n, spelling={"equipped": "{equipped}"}))
-    return make_resolver("mixed", equipped=fleet, **options)
-
-
 def _prism_model(*, lattice: Any, n: int, rules: Any, fuel: int, min_len: int, index: int | None, p_delay: Any,
                  parametric: bool, resolver: str | None, p_lost: Any, equipped: Any, command: str) -> dict[str, Any]:
     """``format="prism"``: one configuration's DTMC (:mod:`checkers.probability.prism`), as report fields."""
@@ -103,6 +76,7 @@ def _prism_model(*, lattice: Any, n: int, rules: Any, fuel: int, min_len: int, i
     from models.state import Scenario
     from models.traffic import ConfigurationSpace
 
+    from checkers.api.probability import fleet_resolver
     from checkers.probability.base import parse_probability
     from checkers.probability.chain import compiled_chain, compiled_refusal, reference_chain
     from checkers.probability.prism import prism_model
@@ -124,7 +98,7 @@ def _prism_model(*, lattice: Any, n: int, rules: Any, fuel: int, min_len: int, i
     if index >= len(space):
         raise ConfigurationError(f"{{index:{index}}}: N={n} has {len(space):,} configurations (0..{len(space) - 1})")
     name = resolver or "implicit"
-    fleet = _fleet_resolver(name, n=space.n, rules=rules, fuel=fuel, equipped=equipped, p_lost=lost_text)
+    fleet = fleet_resolver(n=space.n, resolver=name, rules=rules, fuel=fuel, equipped=equipped, lost=lost_text is not None)
     scenario = Scenario.of(lat, space.unrank(index))
     if lost_text is not None:
         chain = reference_chain(scenario, fleet.coordinated(scenario), fuel=fuel)

@@ -415,7 +415,7 @@ def fleet_resolver(*, n: int, resolver: str, rules: Any, fuel: int, equipped: Se
             raise OptionError("{p_lost} loses coordination messages, which only equipped aircraft send: give "
                               "{resolver} collaborative or {equipped} LIST")
         if isinstance(equipped, str) and equipped.strip() == "mixed":
-            raise OptionError("{equipped} mixed is a worst case of check-safety: check-probability takes one "
+            raise OptionError("{equipped} mixed is a worst case of check-safety: a probability model takes one "
                               "equipped set ({equipped} LIST)")
         fleet = range(n) if equipped is None else equipped_list(equipped, n)  # refuses a bad list, and text
         return make_resolver("mixed", equipped=list(fleet), **options)
