@@ -69,23 +69,25 @@ MAX_PROBABILITY_EXPONENT = 1000
 MAXIMA: Mapping[str, int] = {"fuel": MAX_FUEL, "runs": MAX_RUNS}
 
 
-def _spelled(name: str, spelling: Mapping[str, str] | None) -> str:
-    return spelling.get(name, name) if spelling else name
+def _named(name: str) -> str:
+    """``name`` as a message names an option: in braces, spelled by whoever prints the message
+    (:func:`models.errors.name_options`: ``fuel`` through the API, ``--fuel`` by a command)."""
+    return "{" + name + "}"
 
 
-def whole(value: Any, *, name: str, minimum: int, maximum: int | None = None,
-          spelling: Mapping[str, str] | None = None) -> int:
+def whole(value: Any, *, name: str, minimum: int, maximum: int | None = None) -> int:
     """``value`` if it is an ``int`` (not a ``bool``, not text) in ``minimum .. maximum``.
 
-    ``maximum=None`` takes :data:`MAXIMA`'s bound for ``name`` if it has one.  ``spelling``
-    maps ``name`` to how the caller spells it in messages (``--fuel``).
+    ``maximum=None`` takes :data:`MAXIMA`'s bound for ``name`` if it has one.  The message
+    names the option in braces (``{fuel}``): ``str(error)`` reads ``fuel``, a command prints
+    ``--fuel``.
 
     Raises
     ------
     OptionError
         One line naming the option, the value (its digit count if it is huge) and the range.
     """
-    shown = _spelled(name, spelling)
+    shown = _named(name)
     if maximum is None:
         maximum = MAXIMA.get(name)
     if isinstance(value, bool) or not isinstance(value, int):
@@ -115,17 +117,17 @@ def brief(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def number(value: Any, *, name: str, spelling: Mapping[str, str] | None = None) -> float:
+def number(value: Any, *, name: str) -> float:
     """``value`` if it is an ``int`` or a finite ``float`` (not a ``bool``, not text)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise OptionError(f"{_spelled(name, spelling)} must be a finite number, not {brief(value)}")
+        raise OptionError(f"{_named(name)} must be a finite number, not {brief(value)}")
     return value
 
 
-def flag(value: Any, *, name: str, spelling: Mapping[str, str] | None = None) -> bool:
+def flag(value: Any, *, name: str) -> bool:
     """``value`` if it is a ``bool`` (``"yes"`` and ``1`` are refused: a flag is True or False)."""
     if not isinstance(value, bool):
-        raise OptionError(f"{_spelled(name, spelling)} is a flag: True or False, not {brief(value)}")
+        raise OptionError(f"{_named(name)} is a flag: True or False, not {brief(value)}")
     return value
 
 
@@ -134,12 +136,11 @@ def max_delays(n: int, fuel: int) -> int:
     return n * fuel
 
 
-def check_delays(k: int, *, n: int, fuel: int, name: str = "delays",
-                 spelling: Mapping[str, str] | None = None) -> int:
+def check_delays(k: int, *, n: int, fuel: int, name: str = "delays") -> int:
     """``k`` if ``1 ≤ k ≤ N·F`` (:func:`max_delays`); else :class:`OptionError`."""
-    whole(k, name=name, minimum=1, maximum=None, spelling=spelling)
+    whole(k, name=name, minimum=1, maximum=None)
     if k > max_delays(n, fuel):
-        raise OptionError(f"{_spelled(name, spelling)} {brief(k)} is too large: a schedule holds at most N·F = "
+        raise OptionError(f"{_named(name)} {brief(k)} is too large: a schedule holds at most N·F = "
                           f"{n}·{fuel} = {max_delays(n, fuel):,} delays (distinct (t, aircraft) pairs, SPEC §10)")
     return k
 

@@ -164,10 +164,11 @@ def distance(d2: Fraction | float | None) -> float | None:
     return None if d2 is None else math.sqrt(float(d2))
 
 
-def parse_min_distance(text: str | float, *, name: str = "--min-distance") -> float:
+def parse_min_distance(text: str | float, *, name: str = "{min_distance}") -> float:
     """``D`` of ``--min-distance D``: a number with ``0 < D ≤ 1``; :class:`OptionError` otherwise.
 
-    ``name`` is how the message names the option (the API's ``min_distance``).
+    ``name`` is how the message names the option, in braces (``{min_distance}``: the reader of
+    the error spells it, :func:`models.errors.name_options`).
 
     One edge is the most the rule can ask: two aircraft on adjacent vertices are one edge
     apart, so a larger ``D`` would make every following and every parallel flight a loss.

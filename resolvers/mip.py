@@ -84,7 +84,7 @@ def make_solver(name: str, *, time_limit: float | None):
     if name == "highs":
         solver = pulp.HiGHS(msg=False, timeLimit=time_limit)
         if not solver.available():
-            raise OptionError("--solver highs needs the Python package 'highspy', which is not installed")
+            raise OptionError("{solver} highs needs the Python package 'highspy', which is not installed")
         _swallow_highs_banner()
         return solver
     raise OptionError(f"unknown MIP solver {name!r} (available: {', '.join(SOLVERS)})")

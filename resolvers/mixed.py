@@ -122,7 +122,7 @@ class MixedResolver(Resolver):
 
     def __init__(self, *, equipped: list[int] | None = None, rules: RightOfWay = DEFAULT_RULES) -> None:
         if equipped is None:  # --resolver mixed alone: the fleet is not defined
-            raise ResolverError("the mixed resolver needs its equipped aircraft: give --equipped LIST (check-safety, "
+            raise ResolverError("the mixed resolver needs its equipped aircraft: give {equipped} LIST (check-safety, "
                                 "check-probability) or equipped=[...]")
         self.equipped = normalise_equipped(equipped)
         self.rules = rules

@@ -340,8 +340,11 @@ def test_traces_folder_is_created_or_named_in_one_line(tmp_path):
     assert traces_folder(None) is None
     assert traces_folder(tmp_path / "a" / "b").is_dir()
     (tmp_path / "file").write_text("")
-    with pytest.raises(OptionError, match="cannot create --traces directory"):
+    with pytest.raises(OptionError, match="cannot create traces directory") as caught:
         traces_folder(tmp_path / "file" / "sub")
+    from checkers.cli import FLAGS
+
+    assert caught.value.spelled(FLAGS).startswith("cannot create --traces directory")  # the command's reading
 
 
 def test_one_progress_rule(monkeypatch):

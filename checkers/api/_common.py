@@ -4,7 +4,7 @@ the lattice option, HTML tables."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Mapping, TypeVar, cast
+from typing import TYPE_CHECKING, Any, Callable, TypeVar, cast
 
 from models.errors import OptionError
 
@@ -38,9 +38,9 @@ def _refusing_unknown_options(func: _F) -> _F:
     return cast(_F, checked)
 
 
-def _whole(value: Any, name: str, minimum: int, spelling: Mapping[str, str] | None) -> None:
+def _whole(value: Any, name: str, minimum: int) -> None:
     """An ``int`` (never text or a bool) ``≥ minimum`` and within its bound (:mod:`checkers.limits`)."""
-    limits.whole(value, name=name, minimum=minimum, spelling=spelling)
+    limits.whole(value, name=name, minimum=minimum)
 
 
 def _lattice(spec: Any) -> Lattice:

@@ -96,12 +96,12 @@ def prove_step(n: int = 3, *, lattice: Any = None, unbounded: bool = False, rule
 
     from checkers.traces.format import run_to_trace, write_trace
 
-    _whole(n, "n", 2, spelling)
+    _whole(n, "n", 2)
     for name, value, minimum in (("max_counterexamples", max_counterexamples, 1), ("history", history, 0),
                                  ("horizon", horizon, 1), ("min_len", min_len, 1), ("fuel", fuel, 1)):
-        _whole(value, name, minimum, spelling)
+        _whole(value, name, minimum)
     for name, value in (("unbounded", unbounded), ("classify", classify)):
-        limits.flag(value, name=name, spelling=spelling)
+        limits.flag(value, name=name)
     check_proof_outputs(timeout=timeout, trace_out=trace_out, smt2=smt2, rules=rules, lattice=lattice,
                         spelling=spelling)
     lat = proof_lattice(lattice, unbounded)
@@ -189,14 +189,14 @@ def prove_safety(n: int = 3, *, lattice: Any = None, unbounded: bool = False, ru
     from checkers.progress import progress as progress_bar
     from checkers.traces.format import run_to_trace, write_trace
 
-    _whole(n, "n", 2, spelling)
+    _whole(n, "n", 2)
     for name, value, minimum in (("search_depth", search_depth, 0), ("search_configurations", search_configurations, 0),
                                  ("max_depth", max_depth, 1), ("max_ctis", max_ctis, 0), ("min_len", min_len, 1),
                                  ("fuel", fuel, 1)):
-        _whole(value, name, minimum, spelling)
+        _whole(value, name, minimum)
     for name, value in (("unbounded", unbounded), ("progress", progress)):
-        limits.flag(value, name=name, spelling=spelling)
-    _whole(delays, "delays", 0, spelling)
+        limits.flag(value, name=name)
+    _whole(delays, "delays", 0)
     _proof_method(method, delays, unbounded, spelling)
     from checkers.vocabulary import check_seconds
 

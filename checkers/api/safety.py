@@ -8,14 +8,14 @@ import os
 import time
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping, NoReturn
+from typing import TYPE_CHECKING, Any, Callable, Iterator, NoReturn
 
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
 from models.errors import OptionError
 
 from checkers import limits
 from checkers.api._common import _T, _html_table, _lattice, _whole
-from checkers.vocabulary import INTERRUPTED, VIOLATION, spell
+from checkers.vocabulary import INTERRUPTED, VIOLATION
 
 if TYPE_CHECKING:
     from models.disturbance import Disturbance
@@ -115,7 +115,7 @@ HOLDS_RESOLVERS = ("collaborative", "collaborative-greedy", "strategic")
 FLAGS = ("all_priorities", "oracle", "progress", "margins", "holds")
 
 
-def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None = None) -> SafetyOptions:
+def safety_options(options: SafetyOptions) -> SafetyOptions:
     """``options`` checked and with their defaults; :class:`OptionError` for the first problem.
 
     An option this run cannot honour is an error (one line), never silently ignored.
@@ -124,69 +124,67 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
     """
     o = options
     for name in ("n", "fuel", "min_len"):
-        _whole(getattr(o, name), name, 1, spelling)
+        _whole(getattr(o, name), name, 1)
     for name in FLAGS:
-        limits.flag(getattr(o, name), name=name, spelling=spelling)
+        limits.flag(getattr(o, name), name=name)
     for name in PATH_OPTIONS:
         value = getattr(o, name)
         if value is not None and not isinstance(value, (str, os.PathLike)):
-            raise OptionError(spell(f"{{{name}}} must be a path (str or os.PathLike), not {type(value).__name__}",
-                                    spelling))
+            raise OptionError(f"{{{name}}} must be a path (str or os.PathLike), not {type(value).__name__}")
     for name, minimum in (("sample", 1), ("workers", 1), ("depth", 1), ("max_traces", 0)):
         if getattr(o, name) is not None:
-            _whole(getattr(o, name), name, minimum, spelling)
+            _whole(getattr(o, name), name, minimum)
     if o.seed is not None and (isinstance(o.seed, bool) or not isinstance(o.seed, int)):
-        raise OptionError(spell(f"{{seed}} must be a whole number, not {o.seed!r}", spelling))
+        raise OptionError(f"{{seed}} must be a whole number, not {o.seed!r}")
     if o.time_limit is not None and (isinstance(o.time_limit, bool) or not isinstance(o.time_limit, (int, float))
                                      or not math.isfinite(o.time_limit) or o.time_limit <= 0):
-        raise OptionError(spell(f"{{time_limit}} must be a positive number of seconds, not {o.time_limit!r}", spelling))
+        raise OptionError(f"{{time_limit}} must be a positive number of seconds, not {o.time_limit!r}")
     if o.solver is not None and o.solver not in SOLVERS:
-        raise OptionError(spell(f"{{solver}} must be one of {', '.join(SOLVERS)}, not {o.solver!r}", spelling))
+        raise OptionError(f"{{solver}} must be one of {', '.join(SOLVERS)}, not {o.solver!r}")
     if o.smt_search is not None and o.smt_search not in SMT_SEARCHES:
-        raise OptionError(spell(f"{{smt_search}} must be one of {', '.join(SMT_SEARCHES)}, not {o.smt_search!r}",
-                                spelling))
+        raise OptionError(f"{{smt_search}} must be one of {', '.join(SMT_SEARCHES)}, not {o.smt_search!r}")
     if not isinstance(o.engine, str) or not (isinstance(o.resolver, str) or _resolver_object(o.resolver)):
-        raise OptionError(spell("{engine} is a name, {resolver} a name or a resolver object (a plug-in instance with "
-                                "decide(view), docs/plugins.md)", spelling))
+        raise OptionError("{engine} is a name, {resolver} a name or a resolver object (a plug-in instance with "
+                                "decide(view), docs/plugins.md)")
     if o.max_traces is not None and o.traces is None:
-        raise OptionError(spell("{max_traces} limits {traces}: give {traces:DIR} too", spelling))
+        raise OptionError("{max_traces} limits {traces}: give {traces:DIR} too")
     if o.seed is not None and o.sample is None and not o.smc:
-        raise OptionError(spell("{seed} is the seed of {sample}: give {sample:K} too", spelling))
+        raise OptionError("{seed} is the seed of {sample}: give {sample:K} too")
     if o.resolver != "strategic" and not o.oracle:
         for name in ("solver", "time_limit"):
             if getattr(o, name) is not None:
-                raise OptionError(spell(f"{{{name}}} is for the strategic resolver and {{oracle}} only", spelling))
+                raise OptionError(f"{{{name}}} is for the strategic resolver and {{oracle}} only")
     if o.holds and o.resolver not in HOLDS_RESOLVERS:
-        raise OptionError(spell(f"{{holds}} is for the {', '.join(HOLDS_RESOLVERS)} resolvers, not {o.resolver!r}"
+        raise OptionError(f"{{holds}} is for the {', '.join(HOLDS_RESOLVERS)} resolvers, not {o.resolver!r}"
                                 + (" (the implicit rules hold by the rules file's key hold = \"fallback\" or "
-                                   "\"give_way\", SPEC §11)" if o.resolver == "implicit" else ""), spelling))
+                                   "\"give_way\", SPEC §11)" if o.resolver == "implicit" else ""))
     if o.min_distance is not None:
         from models.geometry import parse_min_distance
 
-        limits.number(o.min_distance, name="min_distance", spelling=spelling)  # a number, not its text
-        o = replace(o, min_distance=parse_min_distance(o.min_distance, name=spell("{min_distance}", spelling)))
+        limits.number(o.min_distance, name="min_distance")  # a number, not its text
+        o = replace(o, min_distance=parse_min_distance(o.min_distance, name="{min_distance}"))
     if o.equipped is not None or o.lost_messages is not None:
-        _check_equipage(o, spelling)
+        _check_equipage(o)
     if o.delays is not None or o.noncompliant is not None or _worst_case_13(o):
-        _disturbance(o, spelling)
+        _disturbance(o)
         if o.delays is not None:
-            limits.check_delays(o.delays, n=o.n, fuel=o.fuel, spelling=spelling)
+            limits.check_delays(o.delays, n=o.n, fuel=o.fuel)
         which = ("{delays}" if o.delays is not None else "{noncompliant}" if o.noncompliant is not None
                  else "{lost_messages}" if o.lost_messages is not None else "{equipped} mixed")
         for name in ("all_priorities", "oracle"):
             if getattr(o, name):
-                raise OptionError(spell(f"{which} checks the canonical priorities in an imperfect world: it takes "
-                                        f"no {{{name}}}", spelling))
+                raise OptionError(f"{which} checks the canonical priorities in an imperfect world: it takes "
+                                        f"no {{{name}}}")
         for name in ("margins", "min_distance"):  # no disturbance engine measures continuous distances yet
             if getattr(o, name):
-                raise OptionError(spell(f"{which} is checked on the lattice's separation only: it takes no "
-                                        f"{{{name}}} (continuous margins are measured in a perfect world)", spelling))
+                raise OptionError(f"{which} is checked on the lattice's separation only: it takes no "
+                                        f"{{{name}}} (continuous margins are measured in a perfect world)")
     if o.all_priorities:
         for name in ("results", "store", "scheduler", "workers", "oracle", "margins", "min_distance"):
             if getattr(o, name):
-                raise OptionError(spell(f"{{all_priorities}} runs the explicit-state explorer in this process: it "
+                raise OptionError(f"{{all_priorities}} runs the explicit-state explorer in this process: it "
                                         f"takes no {{{name}}} (it has no per-configuration records and no campaign "
-                                        "layer)", spelling))
+                                        "layer)")
     if o.scheduler is not None:
         from checkers.campaigns.executors import parse_scheduler_address
 
@@ -195,29 +193,29 @@ def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None
         from checkers.campaigns.executors import MAX_LOCAL_WORKERS
 
         if o.workers > MAX_LOCAL_WORKERS:
-            raise OptionError(spell(f"{{workers}} {o.workers}: at most {MAX_LOCAL_WORKERS} local processes", spelling))
+            raise OptionError(f"{{workers}} {o.workers}: at most {MAX_LOCAL_WORKERS} local processes")
     return replace(o, **{k: v for k, v in DEFAULTS.items() if getattr(o, k) is None})
 
 
-def _check_outputs(o: SafetyOptions, spelling: Mapping[str, str] | None) -> None:
+def _check_outputs(o: SafetyOptions) -> None:
     """Every output path refused now, not after the run: a directory, a missing or read-only
     directory, a store that is not ours or is in use, two outputs that are one file, an output
     that is an input (``store X, results X``, ``results rules.toml``)."""
     from checkers.atomic import check_distinct, check_output_dir, check_output_file
 
     if o.results is not None:
-        check_output_file(o.results, option=spell("{results}", spelling))
+        check_output_file(o.results, option="{results}")
     if o.traces is not None:
-        check_output_dir(o.traces, option=spell("{traces}", spelling))
+        check_output_dir(o.traces, option="{traces}")
     if o.store is not None:
         from checkers.campaigns.store import check_store_path
 
         check_store_path(o.store)
     path_like = (str, Path)
-    check_distinct(outputs={spell("{results}", spelling): o.results, spell("{store}", spelling): o.store,
-                            spell("{traces}", spelling): o.traces},
-                   inputs={spell("{rules}", spelling): o.rules if isinstance(o.rules, path_like) else None,
-                           spell("{lattice}", spelling): o.lattice if isinstance(o.lattice, path_like) else None})
+    check_distinct(outputs={"{results}": o.results, "{store}": o.store,
+                            "{traces}": o.traces},
+                   inputs={"{rules}": o.rules if isinstance(o.rules, path_like) else None,
+                           "{lattice}": o.lattice if isinstance(o.lattice, path_like) else None})
 
 
 
@@ -265,7 +263,7 @@ def _worst_case_13(o: SafetyOptions) -> bool:
     return o.lost_messages is not None or o.equipped == "mixed"
 
 
-def equipped_list(equipped: Any, n: int, *, spelling: Mapping[str, str] | None = None) -> tuple[int, ...] | str:
+def equipped_list(equipped: Any, n: int) -> tuple[int, ...] | str:
     """``equipped`` (``"mixed"`` or a list of aircraft indices) checked against ``n`` aircraft.
 
     Raises
@@ -276,30 +274,30 @@ def equipped_list(equipped: Any, n: int, *, spelling: Mapping[str, str] | None =
     if equipped == "mixed":
         return "mixed"
     if isinstance(equipped, (str, bytes)) or not isinstance(equipped, (list, tuple)):
-        raise OptionError(spell(f"{{equipped}} {limits.brief(equipped)}: give 'mixed' or a list of aircraft "
-                                f"numbers 0..{n - 1} such as 0,2", spelling))
+        raise OptionError(f"{{equipped}} {limits.brief(equipped)}: give 'mixed' or a list of aircraft "
+                                f"numbers 0..{n - 1} such as 0,2")
     if not equipped:
-        raise OptionError(spell("{equipped}: the list is empty (name at least one aircraft, or leave the option out "
-                                "for the implicit resolver)", spelling))
+        raise OptionError("{equipped}: the list is empty (name at least one aircraft, or leave the option out "
+                                "for the implicit resolver)")
     seen: list[int] = []
     for k in equipped:
         i = _as_int(k)
         if i is None or not 0 <= i < n:
-            raise OptionError(spell(f"{{equipped}} {limits.brief(k)}: not an aircraft of N={n} (aircraft are "
-                                    f"numbered 0..{n - 1})", spelling))
+            raise OptionError(f"{{equipped}} {limits.brief(k)}: not an aircraft of N={n} (aircraft are "
+                                    f"numbered 0..{n - 1})")
         if i in seen:
-            raise OptionError(spell(f"{{equipped}}: aircraft {i} is listed twice", spelling))
+            raise OptionError(f"{{equipped}}: aircraft {i} is listed twice")
         seen.append(i)
     return tuple(sorted(seen))
 
 
-def _check_equipage(o: SafetyOptions, spelling: Mapping[str, str] | None) -> None:
+def _check_equipage(o: SafetyOptions) -> None:
     """The options of SPEC §13 (``equipped``, ``lost_messages``) with the rest; one line each."""
     def fail(reason: str) -> NoReturn:
-        raise OptionError(spell(reason, spelling))
+        raise OptionError(reason)
 
     if o.equipped is not None:
-        equipped_list(o.equipped, o.n, spelling=spelling)
+        equipped_list(o.equipped, o.n)
         if o.equipped == "mixed" and o.n < 2:
             fail("{equipped} mixed tries every non-empty proper subset of the aircraft: N=1 has none (give N >= 2)")
         if o.resolver not in EQUIPAGE_RESOLVERS:
@@ -315,7 +313,7 @@ def _check_equipage(o: SafetyOptions, spelling: Mapping[str, str] | None) -> Non
         if budget is None or budget < 1:
             fail(f"{{lost_messages}} {limits.brief(o.lost_messages)}: K must be an integer >= 1 (at most K lost "
                  "rounds per schedule)")
-        limits.check_delays(budget, n=o.n, fuel=o.fuel, name="lost_messages", spelling=spelling)
+        limits.check_delays(budget, n=o.n, fuel=o.fuel, name="lost_messages")
         if o.equipped is None and o.resolver != "collaborative":
             fail("{lost_messages} loses coordination messages, which only equipped aircraft send: give "
                  "{resolver} collaborative or {equipped} LIST")
@@ -333,13 +331,13 @@ def _check_equipage(o: SafetyOptions, spelling: Mapping[str, str] | None) -> Non
              "{lost_messages} or {equipped} mixed")
 
 
-def _disturbance(o: SafetyOptions, spelling: Mapping[str, str] | None = None) -> Disturbance | None:
+def _disturbance(o: SafetyOptions) -> Disturbance | None:
     """The request's disturbance of every option (SPEC §10 and §13)."""
-    return disturbance_from(o.delays, o.noncompliant, o.n, spelling=spelling, lost_messages=o.lost_messages,
+    return disturbance_from(o.delays, o.noncompliant, o.n, lost_messages=o.lost_messages,
                             equipped=o.equipped)
 
 
-def disturbance_from(delays: Any, noncompliant: Any, n: int, *, spelling: Mapping[str, str] | None = None,
+def disturbance_from(delays: Any, noncompliant: Any, n: int, *,
                      lost_messages: Any = None, equipped: Any = None) -> Disturbance | None:
     """The disturbance of the options ``delays`` (K, an ``int`` >= 1) and ``noncompliant``
     (``"any"`` or an aircraft number, an ``int``), ``None`` for neither.
@@ -353,7 +351,7 @@ def disturbance_from(delays: Any, noncompliant: Any, n: int, *, spelling: Mappin
     from models.disturbance import Delays, LostRounds, MixedEquipage, NonCompliance
 
     def fail(reason: str) -> NoReturn:
-        raise OptionError(spell(reason, spelling))
+        raise OptionError(reason)
 
     if lost_messages is not None:  # SPEC §13; its combinations are _check_equipage's
         return LostRounds(lost_messages)
@@ -703,41 +701,40 @@ def _signature() -> Any:
 setattr(check_safety, "__signature__", _signature())
 
 
-def run_safety(options: SafetyOptions, *, spelling: Mapping[str, str] | None = None) -> SafetyReport:
+def run_safety(options: SafetyOptions) -> SafetyReport:
     """:func:`check_safety` of ``options``, messages spelled by ``spelling`` (the command's flags)."""
     from models.traffic import SAMPLE_RANGE_LIMIT, ConfigurationSpace
 
     from checkers.engines import Request, choose, engine_options
 
     started = time.perf_counter()
-    o = safety_options(options, spelling=spelling)
+    o = safety_options(options)
     from checkers.smc.run import smc_options
 
-    smc = smc_options(o, spelling=spelling)
-    _check_outputs(o, spelling)  # before any input is read at length, any file opened or created
+    smc = smc_options(o)
+    _check_outputs(o)  # before any input is read at length, any file opened or created
     lattice = _lattice(o.lattice)
     space = ConfigurationSpace(lattice, o.n, min_len=o.min_len)
     resolver = _resolver(o)
     if smc is not None:
-        return _run_smc(o, smc, space, resolver, started, spelling)
+        return _run_smc(o, smc, space, resolver, started)
     if space.count >= SAMPLE_RANGE_LIMIT and (o.store is not None or o.scheduler is not None):
         which = "{store}" if o.store is not None else "{scheduler}"
-        raise OptionError(spell(f"{which}: the campaign layer keeps 64-bit indices, and this space has "
+        raise OptionError(f"{which}: the campaign layer keeps 64-bit indices, and this space has "
                                 f"{space.count:,} configurations (2**63 or more); use {{smc}}, whose chunks are "
-                                "numbered, with {store} or {scheduler}", spelling))
+                                "numbered, with {store} or {scheduler}")
     indices = range(space.count) if o.sample is None else space.sample_indices(o.sample, _filled(o.seed))
     engine_opts = {k: v for k in engine_options() if (v := getattr(o, k, None)) is not None and v is not False}
     request = Request(space=space, resolver=resolver, fuel=o.fuel, indices=indices,
                       records=o.results is not None or o.oracle, store=o.store, scheduler=o.scheduler,
                       workers=o.workers, progress=bool(o.progress), max_violations=_filled(o.max_traces), options=engine_opts,
                       margins=bool(o.margins), min_distance=o.min_distance,
-                      disturbance=_disturbance(o, spelling))
-    choice = choose(request, o.engine, spelling=spelling)  # refuses before any file is opened or created
-    return _execute(o, request, choice, started, spelling)
+                      disturbance=_disturbance(o))
+    choice = choose(request, o.engine)  # refuses before any file is opened or created
+    return _execute(o, request, choice, started)
 
 
-def _execute(o: SafetyOptions, request: Any, choice: Any, started: float,
-             spelling: Mapping[str, str] | None) -> SafetyReport:
+def _execute(o: SafetyOptions, request: Any, choice: Any, started: float) -> SafetyReport:
     from checkers.atomic import AtomicText
     from checkers.campaigns.oracle import OracleTally, gap_fields
     from checkers.traces.writer import TraceWriter, traces_folder
@@ -745,8 +742,8 @@ def _execute(o: SafetyOptions, request: Any, choice: Any, started: float,
     space, resolver, lattice = request.space, request.resolver, request.lattice
     store = _open_store(o.store)
     try:
-        results_file = AtomicText(o.results, option=spell("{results}", spelling)) if o.results is not None else None
-        traces = TraceWriter(traces_folder(o.traces, option=spell("{traces}", spelling)), lattice=lattice,
+        results_file = AtomicText(o.results, option="{results}") if o.results is not None else None
+        traces = TraceWriter(traces_folder(o.traces, option="{traces}"), lattice=lattice,
                              resolver=resolver, resolver_name=resolver.name, fuel=o.fuel, min_len=o.min_len,
                              max_per_kind=_filled(o.max_traces), min_distance=o.min_distance)
     except BaseException:
@@ -786,40 +783,40 @@ def _execute(o: SafetyOptions, request: Any, choice: Any, started: float,
                    results_path=results_path)
     if report is None:
         summary = {"engine": choice.engine.name, "verdict": INTERRUPTED, "configurations": 0, "complete": False}
-        return SafetyReport(INTERRUPTED, {}, 0, None, choice.engine.name, choice.as_dict(spelling),
+        return SafetyReport(INTERRUPTED, {}, 0, None, choice.engine.name, choice.as_dict(),
                             _run=_Run(report=None, summary=summary, **context))
     if o.all_priorities:  # a summary of its own (failing orders, not outcomes)
         summary = _all_priorities_summary(o, report, traces, space, resolver, started)
         return SafetyReport(report.verdict, {}, summary["configurations"], report.first_violation, choice.engine.name,
-                            choice.as_dict(spelling), _run=_Run(report=report, summary=summary, **context))
+                            choice.as_dict(), _run=_Run(report=report, summary=summary, **context))
     else:
         traces.add_report(report, space)
         traces.add_robust(report.witnesses, space)
-        summary = _summary(o, lattice, space, resolver, choice, report, traces, oracle, started, spelling)
+        summary = _summary(o, lattice, space, resolver, choice, report, traces, oracle, started)
         if report.complete:  # a verdict engine that does not count them covered the request
             summary.setdefault("configurations", len(request.indices))
         elif report.verdict != VIOLATION:  # never a "holds" for a run that did not finish
             summary["verdict"] = INTERRUPTED
     errors = tuple(oracle.errors) if oracle is not None else ()
     return SafetyReport(summary["verdict"], dict(summary.get("outcomes", {})), summary.get("configurations", 0),
-                        summary.get("first_violation"), choice.engine.name, choice.as_dict(spelling),
+                        summary.get("first_violation"), choice.engine.name, choice.as_dict(),
                         oracle_errors=errors, _run=_Run(report=report, summary=summary, oracle_errors=errors, **context))
 
 
-def _run_smc(o: SafetyOptions, smc: Any, space: Any, resolver: Any, started: float, spelling: Mapping[str, str] | None) -> SafetyReport:
+def _run_smc(o: SafetyOptions, smc: Any, space: Any, resolver: Any, started: float) -> SafetyReport:
     """``smc``: :func:`checkers.smc.run.run_smc`, its records and traces written as for any check."""
     from checkers.atomic import AtomicText
     from checkers.engines.base import EngineChoice, engine_named
     from checkers.smc.run import run_smc
     from checkers.traces.writer import TraceWriter, traces_folder
 
-    disturbance = _disturbance(o, spelling)
-    results_file = AtomicText(o.results, option=spell("{results}", spelling)) if o.results is not None else None
-    traces = TraceWriter(traces_folder(o.traces, option=spell("{traces}", spelling)), lattice=space.lattice,
+    disturbance = _disturbance(o)
+    results_file = AtomicText(o.results, option="{results}") if o.results is not None else None
+    traces = TraceWriter(traces_folder(o.traces, option="{traces}"), lattice=space.lattice,
                          resolver=resolver, resolver_name=resolver.name, fuel=o.fuel, min_len=o.min_len,
                          max_per_kind=_filled(o.max_traces))
     try:
-        got = run_smc(options=o, smc=smc, space=space, resolver=resolver, disturbance=disturbance, spelling=spelling,
+        got = run_smc(options=o, smc=smc, space=space, resolver=resolver, disturbance=disturbance,
                       started=started, traces=traces,
                       on_record=None if results_file is None else
                       lambda r: results_file.write(json.dumps(record_json(r, space.lattice)) + "\n"))
@@ -841,7 +838,7 @@ def _run_smc(o: SafetyOptions, smc: Any, space: Any, resolver: Any, started: flo
 
 
 def _summary(o: SafetyOptions, lattice: Any, space: Any, resolver: Any, choice: Any, report: Any, traces: Any, oracle: Any,
-             started: float, spelling: Mapping[str, str] | None) -> dict[str, Any]:
+             started: float) -> dict[str, Any]:
     """The ``--json`` summary: the run's parameters, the engine's figures, what was written."""
     rules_doc = resolver.describe()
     return {
@@ -855,7 +852,7 @@ def _summary(o: SafetyOptions, lattice: Any, space: Any, resolver: Any, choice: 
         "elapsed_seconds": time.perf_counter() - started,
         "vertices": lattice.size,
         "engine": choice.engine.name,
-        "engine_choice": choice.as_dict(spelling),
+        "engine_choice": choice.as_dict(),
         "verdict": report.verdict,
         "rules": rules_doc.get("name") if isinstance(rules_doc, dict) else None,
         "space": space.count,
@@ -886,7 +883,7 @@ def fuel_note(lattice: Any, fuel: int) -> dict[str, Any]:
     if diameter <= fuel:
         return {}
     return {"fuel_note": f"fuel {fuel} is below the diameter {diameter} of {lattice.spec}: plans longer than {fuel} "
-                         "edges cannot land even alone (a fuel emergency by construction); raise --fuel"}
+                         "edges cannot land even alone (a fuel emergency by construction); raise the fuel"}
 
 
 def _metrics(tally: Any, *, margins: bool) -> dict[str, Any]:

@@ -204,7 +204,7 @@ class DaskExecutor:
         try:
             from distributed import Client
         except ImportError:  # pragma: no cover - dask is a declared dependency
-            raise OptionError("--scheduler needs the Python package 'distributed' (pip install 'dask[distributed]')") from None
+            raise OptionError("{scheduler} needs the Python package 'distributed' (pip install 'dask[distributed]')") from None
         try:
             self._client = Client(address, timeout=10)
         except (OSError, TimeoutError, ValueError, TypeError) as exc:
@@ -259,7 +259,7 @@ def _check_workers_import_the_toolkit(client, address: str) -> None:
     try:
         client.run(exec, _WORKER_IMPORT)
     except ImportError as exc:
-        raise OptionError(f"--scheduler {address}: a worker of the cluster cannot import the toolkit "
+        raise OptionError(f"{{scheduler}} {address}: a worker of the cluster cannot import the toolkit "
                           f"({' '.join(str(exc).split())}); install aam-verify where the workers run "
                           "(the same version as here), or start them from this checkout") from None
 
@@ -276,12 +276,12 @@ def parse_scheduler_address(text: str) -> str:
     text = text.strip()
     m = _ADDRESS.fullmatch(text)
     if m is None:
-        raise OptionError(f"--scheduler {text!r}: expected tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786)")
+        raise OptionError(f"{{scheduler}} {text!r}: expected tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786)")
     if m["scheme"] not in ("tcp", "tls"):
-        raise OptionError(f"--scheduler {text!r}: scheme {m['scheme']}:// is not a Dask scheduler's; use tcp:// or tls://")
+        raise OptionError(f"{{scheduler}} {text!r}: scheme {m['scheme']}:// is not a Dask scheduler's; use tcp:// or tls://")
     port = m["port"]
     if not port.isdigit() or not 1 <= int(port) <= 65535:
-        raise OptionError(f"--scheduler {text!r}: port {port!r} is not a number in 1..65535")
+        raise OptionError(f"{{scheduler}} {text!r}: port {port!r} is not a number in 1..65535")
     return text
 
 
@@ -305,10 +305,10 @@ def make_executor(*, workers: int | None = None, scheduler: str | None = None, t
     """
     if scheduler is not None:
         if workers is not None:
-            raise OptionError("--workers and --scheduler are exclusive: the cluster decides its workers")
+            raise OptionError("{workers} and {scheduler} are exclusive: the cluster decides its workers")
         return DaskExecutor(address=scheduler)
     if workers is not None and workers > MAX_LOCAL_WORKERS:
-        raise OptionError(f"--workers {workers}: at most {MAX_LOCAL_WORKERS} local processes")
+        raise OptionError(f"{{workers}} {workers}: at most {MAX_LOCAL_WORKERS} local processes")
     k = local_cores() if workers is None else workers
     # No more processes than chunks: each would fork for nothing.
     k = min(k, max(1, math.ceil(total / default_chunk_size(total, k))))
@@ -345,7 +345,7 @@ def run_campaign(
     """
     if store is not None and store.has_tallies(job):
         raise OptionError(f"{store.option} {store.path}: this campaign was stored without per-configuration records "
-                          "(a run without --results/--oracle); resume it without them, or give a new --store file")
+                          "(a run without {records}); resume it without them, or give a new {store} file")
     own = executor is None  # a caller's executor outlives this campaign
     executor = executor or InlineExecutor()
     size = chunk_size or default_chunk_size(len(indices), executor.workers)

@@ -237,13 +237,13 @@ def _check_version(text: str | None, what: str) -> None:
         raise OptionError(f"{what}: schema version {text!r} is not one of ours; left untouched") from None
     if version > SCHEMA_VERSION:
         raise OptionError(f"{what}: schema version {version} was written by a newer aam-verify (this one reads "
-                          f"versions {min(_READABLE)}..{SCHEMA_VERSION}): upgrade, or use a new --store file; left untouched")
+                          f"versions {min(_READABLE)}..{SCHEMA_VERSION}): upgrade, or use a new {{store}} file; left untouched")
     if version not in _READABLE:
         raise OptionError(f"{what}: schema version {version} is too old to read (this one reads versions "
-                          f"{min(_READABLE)}..{SCHEMA_VERSION}): use a new --store file; left untouched")
+                          f"{min(_READABLE)}..{SCHEMA_VERSION}): use a new {{store}} file; left untouched")
 
 
-def check_store_path(path: str | Path, *, option: str = "--store") -> None:
+def check_store_path(path: str | Path, *, option: str = "{store}") -> None:
     """Refuse ``path`` as a store now (:class:`OptionError`), without creating or changing it."""
     _inspect(Path(path), f"{option} {path}")
 
@@ -278,7 +278,7 @@ class ResultStore:
         If the file cannot be opened or is not a results store of this version.
     """
 
-    def __init__(self, path: str | Path, *, option: str = "--store") -> None:
+    def __init__(self, path: str | Path, *, option: str = "{store}") -> None:
         self.path = Path(path)
         self.option = option
         self._lock_fd: int | None = None

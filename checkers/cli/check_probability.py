@@ -164,7 +164,6 @@ def _resolver(args):
         options["rules"] = load_rules(args.rules)
     if args.equipped is not None or args.p_lost is not None:  # SPEC §13: a mixed fleet
         from checkers.api.safety import EQUIPAGE_RESOLVERS, equipped_list
-        from checkers.cli import FLAGS
         from checkers.cli.check_safety import equipped_value
 
         if args.resolver not in EQUIPAGE_RESOLVERS:
@@ -185,7 +184,7 @@ def _resolver(args):
             if given == "mixed":
                 raise OptionError("--equipped mixed is a worst case of check-safety: check-probability takes one "
                                   "equipped set (--equipped LIST)")
-            equipped = list(equipped_list(given, args.n, spelling=FLAGS))
+            equipped = list(equipped_list(given, args.n))
         return make_resolver("mixed", equipped=equipped, **options)
     if args.resolver == "strategic":  # the planner must know the fuel it plans within
         options["fuel"] = args.fuel

@@ -33,6 +33,7 @@ from checkers.cli.common import (
 from checkers.engines import ENGINES, HOLDS, UNKNOWN, VIOLATION, load_builtin
 from checkers.limits import check_delays
 from checkers.progress import show_progress
+from checkers.vocabulary import spell
 
 __all__ = ["main", "build_parser", "record_json"]
 
@@ -508,7 +509,7 @@ def min_distance_value(text: str) -> float:
     try:
         return parse_min_distance(text)
     except OptionError as exc:
-        raise argparse.ArgumentTypeError(str(exc).removeprefix("--min-distance ")) from None
+        raise argparse.ArgumentTypeError(exc.spelled({"min_distance": ""}).strip()) from None
 
 
 def _margin_lines(summary: dict) -> list[str]:
@@ -602,11 +603,11 @@ def _each_n(args) -> int:
             raise OptionError(f"--{option.replace('_', '-')} takes one N at a time, not a list of N")
     lattice = parse_lattice(args.lattice)
     for n in args.n:  # every N is valid before anything runs
-        disturbance_from(args.delays, args.noncompliant, n, spelling=FLAGS)
+        disturbance_from(args.delays, args.noncompliant, n)
         if args.equipped is not None:
-            equipped_list(args.equipped, n, spelling=FLAGS)
+            equipped_list(args.equipped, n)
         if args.delays is not None:
-            check_delays(args.delays, n=n, fuel=args.fuel, spelling=FLAGS)
+            check_delays(args.delays, n=n, fuel=args.fuel)
         size = len(ConfigurationSpace(lattice, n, min_len=args.min_len))
         if args.sample is not None and args.sample > size:
             raise ConfigurationError(f"N={n}: sample size must be in 1..{size}, got {args.sample}")
@@ -672,17 +673,17 @@ def _options(args) -> SafetyOptions:
 
 def _check(args, *, collect: list | None = None) -> int:
     """One N: the whole check (:func:`checkers.api.run_safety`); the summary is printed, or appended to ``collect``."""
-    report = run_safety(_options(args), spelling=FLAGS)
+    report = run_safety(_options(args))
     if args.smc:
         return _smc_exit(args, report, collect)
     if report.choice.automatic:  # with the result, after every input error (an error is one line on stderr)
-        print(f"check-safety: {report.choice.explain(FLAGS)}", file=sys.stderr)
+        print(f"check-safety: {spell(report.choice.explain(), FLAGS)}", file=sys.stderr)
     name = report.engine
     if report.engine_report is None:
         emit(f"check-safety: INTERRUPTED before a verdict ({name} kept no partial result)")
         print(f"check-safety: interrupted ({name} kept no partial result)", file=sys.stderr)
         return EXIT_INTERRUPTED
-    summary = report.to_dict()
+    summary = _summary_json(report)
     o = report.options
     sample_text = ("exhaustive" if o.sample is None
                    else f"sample of {report.checked:,} of {report.space.count:,}, seed {o.seed}")
@@ -710,9 +711,18 @@ def _check(args, *, collect: list | None = None) -> int:
     return {VIOLATION: EXIT_VIOLATION, HOLDS: EXIT_HOLDS}.get(report.verdict, EXIT_INCONCLUSIVE)
 
 
+def _summary_json(report) -> dict:
+    """``report.to_dict()``, the engine choice's reasons naming options as this command's flags."""
+    summary = report.to_dict()
+    if "engine_choice" in summary:
+        summary["engine_choice"]["skipped"] = [{"engine": name, "reason": spell(why, FLAGS)}
+                                               for name, why in report.choice.passed_over]
+    return summary
+
+
 def _smc_exit(args, report, collect) -> int:
     """Print an ``--smc`` summary; its exit status (docs/smc.md)."""
-    summary = report.to_dict()
+    summary = _summary_json(report)
     if collect is not None:
         collect.append(summary)
     else:

@@ -128,9 +128,9 @@ def limited_int(name: str, minimum: int = 1) -> Callable[[str], int]:
     def parse(text: str) -> int:
         value = parse_text(text)
         try:
-            return limits.whole(value, name=name, minimum=minimum, spelling={name: ""})
-        except OptionError as exc:
-            raise argparse.ArgumentTypeError(str(exc).strip()) from None
+            return limits.whole(value, name=name, minimum=minimum)
+        except OptionError as exc:  # argparse names the option itself: the message without its name
+            raise argparse.ArgumentTypeError(exc.spelled({name: ""}).strip()) from None
 
     return parse
 

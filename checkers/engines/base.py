@@ -357,15 +357,21 @@ class EngineChoice:
     passed_over: tuple[tuple[str, str], ...] = ()
     automatic: bool = False
 
-    def explain(self, spelling: Mapping[str, str] | None = None) -> str:
-        """One line: ``auto: chose X (skipped Y: reason; Z: reason)``, options spelled by ``spelling``."""
-        skipped = "; ".join(f"{name}: {spell(why, spelling)}" for name, why in self.passed_over)
+    def explain(self) -> str:
+        """One line: ``auto: chose X (skipped Y: reason; Z: reason)``.
+
+        The reasons name options in braces (``{store}``), as every message does: whoever
+        prints the line spells them (:func:`spell`; ``check-safety`` prints ``--store``).
+        """
+        skipped = "; ".join(f"{name}: {why}" for name, why in self.passed_over)
         return f"auto: chose {self.engine.name}" + (f" (skipped {skipped})" if skipped else "")
 
-    def as_dict(self, spelling: Mapping[str, str] | None = None) -> dict:
-        """The ``engine_choice`` key of a summary (reasons' options spelled by ``spelling``)."""
+    def as_dict(self) -> dict:
+        """The ``engine_choice`` key of a summary, the reasons' options read by their names
+        (``store``; :func:`spell` without a spelling).  A command that spells them as its flags
+        does so from :attr:`passed_over`."""
         return {"engine": self.engine.name, "auto": self.automatic,
-                "skipped": [{"engine": name, "reason": spell(why, spelling)} for name, why in self.passed_over]}
+                "skipped": [{"engine": name, "reason": spell(why)} for name, why in self.passed_over]}
 
 
 #: An option named in a reason: ``{records}``, or ``{sample:K}`` with a placeholder value.
@@ -391,12 +397,12 @@ def engine_named(name: str) -> Engine:
         raise OptionError(f"unknown engine {name!r} (available: auto, {', '.join(ENGINES)})") from None
 
 
-def choose(request: Request, name: str = "auto", *, spelling: Mapping[str, str] | None = None) -> EngineChoice:
+def choose(request: Request, name: str = "auto") -> EngineChoice:
     """The engine that runs ``request``: ``name``, or with ``"auto"`` the first that can.
 
     A named engine that is not installed or cannot honour the request raises
-    :class:`~models.errors.OptionError` with the reason (one line, exit 2), its options
-    spelled by ``spelling`` (:func:`spell`).  The choice keeps the reasons unspelled.
+    :class:`~models.errors.OptionError` with the reason (one line, exit 2), its options in
+    braces (the error's reader spells them).  The choice keeps the reasons unspelled.
     """
     from models.errors import OptionError
 
@@ -405,11 +411,11 @@ def choose(request: Request, name: str = "auto", *, spelling: Mapping[str, str] 
         engine = engine_named(name)
         why = engine.unavailable() or engine.refusal(request)
         if why:
-            raise OptionError(spell(f"{{engine}} {name}: {why}", spelling))
+            raise OptionError(f"{{engine}} {name}: {why}")
         return EngineChoice(engine)
     for key in request.options:  # an option only engines asked for by name read: say which
         if not any(e.automatic and key in e.options for e in ENGINES.values()):
-            raise OptionError(spell(_option_owner(key), spelling))
+            raise OptionError(_option_owner(key))
     passed: list[tuple[str, str]] = []
     for engine in ENGINES.values():
         if not engine.automatic:
@@ -421,7 +427,7 @@ def choose(request: Request, name: str = "auto", *, spelling: Mapping[str, str] 
             return EngineChoice(engine, tuple(passed), automatic=True)
         passed.append((engine.name, why))
     raise OptionError("no engine can run this check: "
-                      + "; ".join(f"{n}: {spell(w, spelling)}" for n, w in passed))
+                      + "; ".join(f"{n}: {w}" for n, w in passed))
 
 
 #: The engines that ship with the toolkit, in order of preference for ``--engine auto``.

@@ -20,12 +20,12 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any, Iterator, Mapping
+from typing import Any, Iterator
 
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION
 from models.errors import OptionError
 
-from checkers.engines.base import HOLDS, UNKNOWN, VIOLATION, spell
+from checkers.engines.base import HOLDS, UNKNOWN, VIOLATION
 from checkers.results import RobustTally, Tally
 from checkers.smc import stats
 from checkers.smc.sampler import CHUNK, SmcJob, chunk_engine, fly_samples, share_space
@@ -60,18 +60,18 @@ class SmcOptions:
         return self.max_samples
 
 
-def _fraction(value, name: str, spelling, *, closed_high: bool = False) -> float:
+def _fraction(value, name: str, *, closed_high: bool = False) -> float:
     """``value`` as a number strictly between 0 and 1 (1 allowed with ``closed_high``)."""
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise OptionError(spell(f"{{{name}}} must be a number in (0, 1), not {value!r}", spelling)) from None
+        raise OptionError(f"{{{name}}} must be a number in (0, 1), not {value!r}") from None
     if isinstance(value, bool) or not math.isfinite(x) or not (0 < x < 1 or closed_high and x == 1):
-        raise OptionError(spell(f"{{{name}}} {value}: must be strictly between 0 and 1", spelling))
+        raise OptionError(f"{{{name}}} {value}: must be strictly between 0 and 1")
     return x
 
 
-def smc_options(o, *, spelling: Mapping[str, str] | None = None) -> SmcOptions | None:
+def smc_options(o) -> SmcOptions | None:
     """The :class:`SmcOptions` of the safety options ``o`` (``None`` without ``smc``).
 
     Raises
@@ -86,43 +86,42 @@ def smc_options(o, *, spelling: Mapping[str, str] | None = None) -> SmcOptions |
     extras = [m for m in ("confidence", "indifference", "max_samples") if getattr(o, m) is not None]
     if not o.smc:
         if given or extras:
-            raise OptionError(spell(f"{{{(given + extras)[0]}}} is an option of {{smc}}: give {{smc}} too", spelling))
+            raise OptionError(f"{{{(given + extras)[0]}}} is an option of {{smc}}: give {{smc}} too")
         return None
     if o.sample is not None:
-        raise OptionError(spell("{smc} draws its own independent samples: it takes no {sample} "
-                                "(use {seed} for the seed)", spelling))
+        raise OptionError("{smc} draws its own independent samples: it takes no {sample} "
+                                "(use {seed} for the seed)")
     for name in ("all_priorities", "oracle", "margins", "min_distance"):
         if getattr(o, name):
-            raise OptionError(spell(f"{{smc}} takes no {{{name}}}", spelling))
+            raise OptionError(f"{{smc}} takes no {{{name}}}")
     if o.store is not None and (o.results is not None or o.traces is not None):
-        raise OptionError(spell("{smc} with {store} keeps chunk figures only: it takes no {results} or {traces}",
-                                spelling))
+        raise OptionError("{smc} with {store} keeps chunk figures only: it takes no {results} or {traces}")
     if len(given) != 1:
-        raise OptionError(spell("{smc} needs exactly one of {epsilon}, {max_p_los}, {relative_error}"
-                                + (f" (got {', '.join('{' + g + '}' for g in given)})" if given else ""), spelling))
+        raise OptionError("{smc} needs exactly one of {epsilon}, {max_p_los}, {relative_error}"
+                                + (f" (got {', '.join('{' + g + '}' for g in given)})" if given else ""))
     mode = given[0]
-    confidence = DEFAULT_CONFIDENCE if o.confidence is None else _fraction(o.confidence, "confidence", spelling)
+    confidence = DEFAULT_CONFIDENCE if o.confidence is None else _fraction(o.confidence, "confidence")
     max_samples = DEFAULT_MAX_SAMPLES if o.max_samples is None else o.max_samples
     if isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < 1:
-        raise OptionError(spell(f"{{max_samples}} must be a whole number of at least 1, not {max_samples!r}", spelling))
+        raise OptionError(f"{{max_samples}} must be a whole number of at least 1, not {max_samples!r}")
     if o.indifference is not None and mode != "max_p_los":
-        raise OptionError(spell("{indifference} is the half-width of {max_p_los}'s indifference region", spelling))
+        raise OptionError("{indifference} is the half-width of {max_p_los}'s indifference region")
     values: dict[str, Any] = {}
     if mode == "epsilon":
-        values["epsilon"] = _fraction(o.epsilon, "epsilon", spelling)
+        values["epsilon"] = _fraction(o.epsilon, "epsilon")
     elif mode == "relative_error":
-        values["relative_error"] = _fraction(o.relative_error, "relative_error", spelling)
+        values["relative_error"] = _fraction(o.relative_error, "relative_error")
     else:
-        r = _fraction(o.max_p_los, "max_p_los", spelling)
-        d = r / 10 if o.indifference is None else _fraction(o.indifference, "indifference", spelling)
+        r = _fraction(o.max_p_los, "max_p_los")
+        d = r / 10 if o.indifference is None else _fraction(o.indifference, "indifference")
         if not 0 < r - d and r + d < 1:
-            raise OptionError(spell(f"{{max_p_los}} {r} with {{indifference}} {d}: the region [{r - d:g}, {r + d:g}] "
-                                    "must lie strictly inside (0, 1)", spelling))
+            raise OptionError(f"{{max_p_los}} {r} with {{indifference}} {d}: the region [{r - d:g}, {r + d:g}] "
+                                    "must lie strictly inside (0, 1)")
         values.update(max_p_los=r, indifference=d)
     out = SmcOptions(mode=mode, confidence=confidence, max_samples=max_samples, **values)
     if mode == "epsilon" and out.planned() > max_samples:
-        raise OptionError(spell(f"{{epsilon}} {out.epsilon} at confidence {confidence} needs {out.planned():,} "
-                                f"samples, more than {{max_samples}} {max_samples:,}", spelling))
+        raise OptionError(f"{{epsilon}} {out.epsilon} at confidence {confidence} needs {out.planned():,} "
+                                f"samples, more than {{max_samples}} {max_samples:,}")
     return out
 
 
@@ -184,7 +183,7 @@ class SmcResult:
     decision: str | None
 
 
-def run_smc(*, options, smc: SmcOptions, space, resolver, disturbance, spelling=None, started: float | None = None,
+def run_smc(*, options, smc: SmcOptions, space, resolver, disturbance,  started: float | None = None,
             on_record=None, traces=None) -> SmcResult:
     """Run the statistical check of ``options`` (a checked :class:`~checkers.api.SafetyOptions`).
 
@@ -199,14 +198,14 @@ def run_smc(*, options, smc: SmcOptions, space, resolver, disturbance, spelling=
     engine = o.engine if o.engine != "auto" else chunk_engine(resolver=resolver, lattice=lattice, n=o.n, fuel=o.fuel,
                                                               disturbance=disturbance)
     if engine not in ("kernel", "simulate"):
-        raise OptionError(spell(f"{{smc}} flies its samples with the kernel or the simulator: {{engine}} {engine} "
-                                "is not one of them", spelling))
+        raise OptionError(f"{{smc}} flies its samples with the kernel or the simulator: {{engine}} {engine} "
+                                "is not one of them")
     if engine == "kernel":
         from checkers.explore import kernel
 
         why = kernel.unavailable() or kernel.refuses(resolver=resolver, lattice=lattice, n=o.n, fuel=o.fuel)
         if why:
-            raise OptionError(spell(f"{{engine}} kernel: {why}", spelling))
+            raise OptionError(f"{{engine}} kernel: {why}")
         kernel.ensure_compiled()
     importance, why_plain = _importance(smc, space=space, resolver=resolver, disturbance=disturbance)
     job = SmcJob(lattice_spec=lattice.spec, vertices=tuple(lattice.coords), n=o.n, min_len=o.min_len, fuel=o.fuel,

@@ -28,7 +28,7 @@ from checkers.traces.format import disturbance_json, run_to_trace, trace_filenam
 __all__ = ["traces_folder", "counterexample_document", "write_counterexample", "TraceWriter", "witness_runs"]
 
 
-def traces_folder(path: str | Path | None, *, option: str = "--traces") -> Path | None:
+def traces_folder(path: str | Path | None, *, option: str = "{traces}") -> Path | None:
     """The folder ``path`` (created), ``None`` for none; :class:`OptionError` if it cannot be made."""
     if path is None:
         return None

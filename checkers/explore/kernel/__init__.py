@@ -115,7 +115,7 @@ def refuses(*, resolver, lattice, n: int, space_size: int | None = None, fuel: i
         return (f"rules {rules.name!r} use following = {rules.following!r} (no following, SPEC §5); "
                 "the kernel implements following = 'legal' only")
     if mode in (1, 2) and getattr(resolver, "holds", False):
-        return ("the collaborative resolver with --holds (SPEC §11) is not compiled: "
+        return ("the collaborative resolver with {holds} (SPEC §11) is not compiled: "
                 "the kernel implements its rounds without holds only")
     return beyond_types(lattice=lattice, n=n, fuel=fuel)
 
