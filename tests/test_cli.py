@@ -181,3 +181,76 @@ def test_auto_engine_leaves_spaces_too_big_for_memory_to_the_simulator(monkeypat
     assert [k["engine"] for k in s["engine_choice"]["skipped"]] == ["kernel", "summary", "explicit"]
     assert all("13,840 configurations > 10,000" in k["reason"] for k in s["engine_choice"]["skipped"][1:])
     assert run_json(capsys, "--n", "3", "--sample", "500")[1]["engine"] == "summary"
+
+
+# -- issue 32: check-safety is parse -> one API call -> print -------------------------------
+def test_check_safety_modules_import_nothing_below_the_api():
+    import ast
+    from pathlib import Path
+
+    import checkers.cli
+
+    allowed = ("checkers.api", "checkers.cli", "checkers.vocabulary", "checkers.limits", "models.errors")
+    folder = Path(checkers.cli.__file__).parent
+    seen = []
+    for name in ("check_safety.py", "safety_text.py", "all_priorities.py", "__init__.py"):
+        for node in ast.walk(ast.parse((folder / name).read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                modules = [node.module]
+            elif isinstance(node, ast.Import):
+                modules = [a.name for a in node.names]
+            else:
+                continue
+            for module in modules:
+                if module.split(".")[0] in ("checkers", "models", "resolvers", "proofs"):
+                    assert any(module == a or module.startswith(a + ".") for a in allowed), (name, module)
+                    seen.append(module)
+    assert "checkers.api" in seen and len(seen) >= 6  # the walk found the imports it vets
+
+
+def test_options_are_resolved_once_per_check(monkeypatch, capsys):
+    import checkers.api.safety as safety
+
+    calls = []
+    real = safety.disturbance_from
+    monkeypatch.setattr(safety, "disturbance_from", lambda *a, **k: calls.append(a) or real(*a, **k))
+    resolved = []
+    real_resolve = safety.resolve_safety
+    monkeypatch.setattr(safety, "resolve_safety", lambda o: resolved.append(o.n) or real_resolve(o))
+    assert main(["--n", "2", "--delays", "1", "--engine", "explicit", "--json", "--no-progress"]) == 1
+    assert json.loads(capsys.readouterr().out)["robustness"]["loss_of_separation"] == 525
+    assert (len(calls), resolved) == (1, [2])  # the disturbance is built once, by the one resolution
+    calls.clear()
+    assert main(["--n", "1-2", "--delays", "1", "--engine", "explicit", "--json", "--no-progress"]) == 1
+    assert [s["n"] for s in json.loads(capsys.readouterr().out)] == [1, 2]
+    assert (len(calls), resolved) == (2, [2, 1, 2])  # once per N, every N before the first runs
+
+
+@pytest.mark.parametrize("options, named, flags", [
+    (dict(workers=2, scheduler="tcp://127.0.0.1:1"), "workers and scheduler are exclusive",
+     "--workers and --scheduler are exclusive"),
+    (dict(scheduler="nonsense"), "scheduler 'nonsense': expected tcp://", "--scheduler 'nonsense': expected tcp://"),
+    (dict(seed=3), "seed is the seed of sample: give sample=K too", "--seed is the seed of --sample: give --sample K too"),
+    (dict(fuel=40_000), "fuel 40000 is too large", "argument --fuel: 40000 is too large"),
+    (dict(engine="summary", results="{tmp}/r.jsonl"), "engine summary: summary only: no per-configuration records "
+     "(records)", "--engine summary: summary only: no per-configuration records (--results, --oracle)"),
+    (dict(smc=True, sample=5), "smc draws its own independent samples: it takes no sample",
+     "--smc draws its own independent samples: it takes no --sample"),
+])
+def test_an_api_error_names_the_parameter_and_the_command_its_flag(tmp_path, capsys, options, named, flags):
+    from models.errors import AAMError
+
+    from checkers.api import check_safety
+
+    options = {k: v.format(tmp=tmp_path) if isinstance(v, str) else v for k, v in options.items()}
+    with pytest.raises(AAMError) as caught:
+        check_safety(n=2, **options)
+    assert named in str(caught.value) and "--" not in str(caught.value)
+    argv = ["--n", "2"]
+    for key, value in options.items():
+        flag = "--" + key.replace("_", "-")
+        argv += [flag] if value is True else [flag, str(value)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and flags in err[0], err
+    assert not (tmp_path / "r.jsonl").exists()

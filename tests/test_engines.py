@@ -229,6 +229,31 @@ def test_a_verdict_only_engine_runs_through_the_same_command(registry, tmp_path,
     assert s["engine"] == "summary" and "fake-spin" not in [k["engine"] for k in s["engine_choice"]["skipped"]]
 
 
+class TalkingSpin(FakeSpin):
+    """FakeSpin with its own output: the figures' lines and the verdict line are the engine's."""
+
+    name = "talking-spin"
+
+    def stats_lines(self, request, report):
+        return [f"  fake states          {report.stats['fake']['states_stored']:>10,}  of {request.space.count:,}"]
+
+    def headline(self, request, report):
+        return f"VIOLATION (talking-spin, depth {report.stats['fake']['depth_reached']})"
+
+
+def test_a_new_engine_renders_its_own_lines_which_the_command_prints_unknowing(registry, capsys):
+    register(TalkingSpin())
+    assert main(["--no-progress", "--n", "2", "--engine", "talking-spin"]) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert "  fake states               1,234  of 1,050" in lines
+    assert lines[-1] == "VIOLATION (talking-spin, depth 56)"
+    from checkers.api import check_safety
+
+    report = check_safety(n=2, engine="talking-spin")  # the API gives the same lines
+    assert report.engine_lines() == ["  fake states               1,234  of 1,050"]
+    assert report.engine_headline() == "VIOLATION (talking-spin, depth 56)"
+
+
 def test_a_preferred_engine_takes_auto_and_is_skipped_with_its_reason_when_missing(registry, tmp_path, capsys):
     registry.pop("kernel", None)  # the real compiled kernel would decline this small space first
     kernel = register(FakeKernel(), before="summary")
@@ -297,11 +322,19 @@ def test_a_request_takes_its_fields_from_space_and_resolver_and_is_checked():
     assert r.exhaustive and r.indices == range(N3) and r.total == N3
     assert not _request(indices=[0, 5]).exhaustive and not _request(indices=range(1, N3)).exhaustive
     assert _request(indices=range(N3)).exhaustive
-    for bad, error in ((dict(fuel=0), OptionError), (dict(max_violations=-1), OptionError),
-                       (dict(workers=0), OptionError), (dict(indices=[0, N3]), ConfigurationError),
-                       (dict(indices=[-1]), ConfigurationError), (dict(indices=range(N3 + 1)), ConfigurationError)):
-        with pytest.raises(error):
+    for bad in (dict(indices=[0, N3]), dict(indices=[-1]), dict(indices=range(N3 + 1))):
+        with pytest.raises(ConfigurationError):  # its indices are what an engine unranks
             _request(**bad)
+    # Its options are checked once, before a request is built (resolve_safety), not again here.
+    from checkers.api import SafetyOptions, resolve_safety
+
+    checked = 0
+    for bad, words in ((dict(fuel=0), "fuel must be"), (dict(max_traces=-1, traces="t"), "max_traces must be"),
+                       (dict(workers=0), "workers must be")):
+        with pytest.raises(OptionError, match=words):
+            resolve_safety(SafetyOptions(**bad))
+        checked += 1
+    assert checked == 3
     import dataclasses
 
     assert {f.name for f in dataclasses.fields(Request)}.isdisjoint({"lattice", "min_len", "resolver_name", "exhaustive"})

@@ -984,7 +984,7 @@ def test_sigterm_reaches_the_compiled_probability_loop_on_threads(capsys):
 
 
 def test_the_interrupted_robustness_line_says_what_each_pass_covered():
-    from checkers.robustness.engine import robust_interrupted
+    from checkers.cli.safety_text import robust_interrupted
 
     summary = {"configurations": 262_144, "outcomes": {"loss_of_separation": 1_904, "fuel_emergency": 0},
                "disturbance": {"kind": "delay", "budget": 1},

@@ -95,7 +95,7 @@ def test_the_walk_saw_every_package_and_enough_modules():
     assert all(k >= 3 for k in per_package.values()), per_package
     assert GRAPH.number_of_edges() > 100
     # a few edges we know exist, so that the resolver of imports is not silently broken
-    for edge in [("checkers.cli.check_safety", "checkers.engines"),
+    for edge in [("checkers.cli.check_safety", "checkers.api"),
                  ("resolvers.implicit", "resolvers.rules"), ("proofs.bmc", "models.dynamics"),
                  ("checkers.engines.smt", "proofs.bmc")]:
         assert GRAPH.has_edge(*edge), edge

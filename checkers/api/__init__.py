@@ -16,9 +16,10 @@ toolkit's own errors (:mod:`models.errors`: :class:`~models.errors.OptionError`,
 never ``SystemExit``.  Messages name the options as the API spells them (``sample``),
 the commands as they spell them (``--sample``).
 
-The options of a check are one frozen dataclass, :class:`SafetyOptions`, validated once
-(:func:`safety_options`) for the function and the command alike: a new option is one
-field and, if it can be refused, one line in the validation.
+The options of a check are one frozen dataclass, :class:`SafetyOptions`, resolved once
+(:func:`resolve_safety`, into a :class:`SafetyRequest`: lattice, rules, resolver,
+disturbance, equipage, the engine) for the function and the command alike: a new option
+is one field and, if it can be refused, one line in the validation.
 """
 
 from __future__ import annotations
@@ -30,10 +31,13 @@ from checkers.api.safety import (
     VARYING_KEYS,
     SafetyOptions,
     SafetyReport,
+    SafetyRequest,
     check_safety,
     disturbance_from,
     record_json,
+    resolve_safety,
     run_safety,
+    run_safety_series,
     safety_options,
 )
 from checkers.api.traces import TraceCheck, check_trace
@@ -56,6 +60,9 @@ __all__ = [
     "SafetyProof",
     "safety_options",
     "run_safety",
+    "resolve_safety",
+    "run_safety_series",
+    "SafetyRequest",
     "check_proof_outputs",
     "proof_lattice",
     "write_smt2",

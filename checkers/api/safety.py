@@ -118,10 +118,15 @@ FLAGS = ("all_priorities", "oracle", "progress", "margins", "holds")
 def safety_options(options: SafetyOptions) -> SafetyOptions:
     """``options`` checked and with their defaults; :class:`OptionError` for the first problem.
 
-    An option this run cannot honour is an error (one line), never silently ignored.
-    Engine-specific options (``depth``, ``smt_search``) are the engine registry's to
-    refuse.  ``spelling`` names the options in messages (:func:`~checkers.engines.base.spell`).
+    The checks of :func:`resolve_safety` without building anything: an option this run
+    cannot honour is an error (one line), never silently ignored.  Engine-specific options
+    (``depth``, ``smt_search``) are the engine registry's to refuse.
     """
+    return _checked(options)[0]
+
+
+def _checked(options: SafetyOptions) -> tuple[SafetyOptions, Disturbance | None, tuple[int, ...] | str | None]:
+    """``options`` checked, with their defaults, their disturbance and their equipage, each built once."""
     o = options
     for name in ("n", "fuel", "min_len"):
         _whole(getattr(o, name), name, 1)
@@ -163,10 +168,10 @@ def safety_options(options: SafetyOptions) -> SafetyOptions:
 
         limits.number(o.min_distance, name="min_distance")  # a number, not its text
         o = replace(o, min_distance=parse_min_distance(o.min_distance, name="{min_distance}"))
-    if o.equipped is not None or o.lost_messages is not None:
-        _check_equipage(o)
+    equipage = _check_equipage(o) if o.equipped is not None or o.lost_messages is not None else None
+    disturbance = None
     if o.delays is not None or o.noncompliant is not None or _worst_case_13(o):
-        _disturbance(o)
+        disturbance = _disturbance(o)
         if o.delays is not None:
             limits.check_delays(o.delays, n=o.n, fuel=o.fuel)
         which = ("{delays}" if o.delays is not None else "{noncompliant}" if o.noncompliant is not None
@@ -189,12 +194,14 @@ def safety_options(options: SafetyOptions) -> SafetyOptions:
         from checkers.campaigns.executors import parse_scheduler_address
 
         parse_scheduler_address(o.scheduler)
+        if o.workers is not None:
+            raise OptionError("{workers} and {scheduler} are exclusive: the cluster decides its workers")
     if o.workers is not None:
         from checkers.campaigns.executors import MAX_LOCAL_WORKERS
 
         if o.workers > MAX_LOCAL_WORKERS:
             raise OptionError(f"{{workers}} {o.workers}: at most {MAX_LOCAL_WORKERS} local processes")
-    return replace(o, **{k: v for k, v in DEFAULTS.items() if getattr(o, k) is None})
+    return replace(o, **{k: v for k, v in DEFAULTS.items() if getattr(o, k) is None}), disturbance, equipage
 
 
 def _check_outputs(o: SafetyOptions) -> None:
@@ -226,31 +233,35 @@ def _resolver_object(value: Any) -> bool:
     return not isinstance(value, str) and callable(getattr(value, "decide", None))
 
 
-def _resolver(o: SafetyOptions) -> Any:
+def _rules(o: SafetyOptions) -> Any:
+    """The :class:`~resolvers.rules.RightOfWay` of ``rules`` (a file is read once), ``None`` without."""
+    from resolvers.rules import RightOfWay, load_rules
+
+    if _resolver_object(o.resolver) and o.rules is not None:  # SPEC §12: an instance brings its own
+        raise OptionError("rules are for the implicit resolver, not a resolver object")
+    if o.rules is None or isinstance(o.rules, RightOfWay):
+        return o.rules
+    if isinstance(o.rules, (str, Path)):
+        return load_rules(str(o.rules))
+    raise OptionError(f"rules must be a rules file or a RightOfWay, not {type(o.rules).__name__}")
+
+
+def _resolver(o: SafetyOptions, rules: Any, equipage: tuple[int, ...] | str | None) -> Any:
+    """The resolver of the options, its ``rules`` loaded and its ``equipage`` checked (:func:`_checked`)."""
     from resolvers.base import Resolver
     from resolvers.plugin import wrap_plugin
     from resolvers.registry import make_resolver
-    from resolvers.rules import RightOfWay, load_rules
 
     if _resolver_object(o.resolver):  # SPEC §12: an instance, checked like a named plug-in
-        if o.rules is not None:
-            raise OptionError("rules are for the implicit resolver, not a resolver object")
         return o.resolver if isinstance(o.resolver, Resolver) else wrap_plugin(o.resolver)
-    options: dict[str, Any] = {}
-    if isinstance(o.rules, RightOfWay):
-        options["rules"] = o.rules
-    elif isinstance(o.rules, (str, Path)):
-        options["rules"] = load_rules(str(o.rules))
-    elif o.rules is not None:
-        raise OptionError(f"rules must be a rules file or a RightOfWay, not {type(o.rules).__name__}")
+    options: dict[str, Any] = {} if rules is None else {"rules": rules}
     if o.resolver == "strategic":  # the planner must know the fuel it plans within
         options.update(fuel=o.fuel, solver=o.solver, time_limit=o.time_limit)
     if o.holds:
         options["holds"] = True
-    if o.equipped is not None or o.lost_messages is not None:  # SPEC §13: a mixed fleet
-        eq = o.equipped if o.equipped is not None else list(range(o.n))  # collaborative: everyone equipped
+    if equipage is not None:  # SPEC §13: a mixed fleet (lost rounds alone: everyone equipped)
         # "mixed": the baseline fleet is nobody equipped (the undisturbed outcomes); each set is tried in turn.
-        return make_resolver("mixed", equipped=[] if eq == "mixed" else list(eq), **options)
+        return make_resolver("mixed", equipped=[] if equipage == "mixed" else list(equipage), **options)
     return make_resolver(o.resolver, **options)
 
 
@@ -291,13 +302,15 @@ def equipped_list(equipped: Any, n: int) -> tuple[int, ...] | str:
     return tuple(sorted(seen))
 
 
-def _check_equipage(o: SafetyOptions) -> None:
-    """The options of SPEC §13 (``equipped``, ``lost_messages``) with the rest; one line each."""
+def _check_equipage(o: SafetyOptions) -> tuple[int, ...] | str:
+    """The options of SPEC §13 (``equipped``, ``lost_messages``) with the rest, one line each; the
+    equipped aircraft (sorted indices, or ``"mixed"``; everyone with the collaborative resolver)."""
     def fail(reason: str) -> NoReturn:
         raise OptionError(reason)
 
+    equipage: tuple[int, ...] | str = tuple(range(o.n))  # lost rounds alone: the collaborative fleet
     if o.equipped is not None:
-        equipped_list(o.equipped, o.n)
+        equipage = equipped_list(o.equipped, o.n)
         if o.equipped == "mixed" and o.n < 2:
             fail("{equipped} mixed tries every non-empty proper subset of the aircraft: N=1 has none (give N >= 2)")
         if o.resolver not in EQUIPAGE_RESOLVERS:
@@ -329,6 +342,7 @@ def _check_equipage(o: SafetyOptions) -> None:
     if o.smc and _worst_case_13(o):
         fail("{smc} samples configurations of one fleet in a perfect world or under delays: it takes no "
              "{lost_messages} or {equipped} mixed")
+    return equipage
 
 
 def _disturbance(o: SafetyOptions) -> Disturbance | None:
@@ -393,15 +407,28 @@ def _as_int(value: Any) -> int | None:
 class _Run:
     """What a :class:`SafetyReport` needs to recompute records and traces (not part of its value)."""
 
-    options: SafetyOptions
-    space: Any
-    resolver: Any
-    indices: Any
-    choice: Any
+    resolved: SafetyRequest
+    indices: Any  # the configurations checked (an smc run: the samples drawn)
     report: Any  # the engine's Report; None when the engine kept nothing of an interrupted run
     summary: dict[str, Any]
     results_path: Path | None
     oracle_errors: tuple[str, ...] = ()
+
+    @property
+    def options(self) -> SafetyOptions:
+        return self.resolved.options
+
+    @property
+    def space(self) -> Any:
+        return self.resolved.space
+
+    @property
+    def resolver(self) -> Any:
+        return self.resolved.resolver
+
+    @property
+    def choice(self) -> Any:
+        return self.resolved.choice
 
 
 @dataclass(frozen=True)
@@ -456,6 +483,24 @@ class SafetyReport:
     def choice(self) -> Any:
         """The :class:`~checkers.engines.base.EngineChoice` (reasons unspelled)."""
         return self._r.choice
+
+    def engine_lines(self) -> list[str]:
+        """The engine's own figures as text lines (kernel, explorer, SMT, SPIN), as ``check-safety``
+        prints them: :meth:`~checkers.engines.base.Engine.stats_lines` of the engine that ran."""
+        r = self._r
+        if r.report is None or r.resolved.engine is None:
+            return []
+        lines: list[str] = r.choice.engine.stats_lines(r.resolved.engine, r.report)
+        return lines
+
+    def engine_headline(self) -> str | None:
+        """The engine's own verdict line (a model checker's: bounded, exhaustive, cut short), or
+        ``None``: :meth:`~checkers.engines.base.Engine.headline` of the engine that ran."""
+        r = self._r
+        if r.report is None or r.resolved.engine is None:
+            return None
+        line: str | None = r.choice.engine.headline(r.resolved.engine, r.report)
+        return line
 
     def to_dict(self) -> dict[str, Any]:
         """The ``check-safety --json`` summary (a copy).
@@ -582,10 +627,10 @@ def _recompute_records(r: _Run) -> Iterator[dict[str, Any]]:
     indices = r.indices
     if not r.summary.get("complete", True):  # an interrupted run checked a prefix (engines go in order)
         indices = indices[: r.summary.get("configurations", 0)]
-    if o.delays is not None or o.noncompliant is not None or _worst_case_13(o):  # SPEC §10, §13: the witnesses too
+    if r.resolved.disturbance is not None:  # SPEC §10, §13: the witnesses too
         from checkers.robustness.engine import robust_stream
 
-        disturbance = _disturbance(o)
+        disturbance = r.resolved.disturbance
         confs = iter(r.space) if o.sample is None else (r.space.unrank(i) for i in r.indices)
         for result in robust_stream(lattice, r.resolver, confs, disturbance, fuel=o.fuel, n=o.n):
             yield record_json(result, lattice)
@@ -596,7 +641,7 @@ def _recompute_records(r: _Run) -> Iterator[dict[str, Any]]:
     exhaustive = o.sample is None and len(indices) == r.space.count
     confs = iter(r.space) if exhaustive else (r.space.unrank(i) for i in indices)
     results = engine(lattice=lattice, configurations=confs, resolver=r.resolver, fuel=o.fuel)
-    optima = _optima(o, r.space, indices) if o.oracle else None
+    optima = _optima(o, r.space, indices, r.resolver) if o.oracle else None
     for result in results:
         record = record_json(result, lattice, margins=bool(o.margins))
         if optima is not None:
@@ -635,7 +680,7 @@ def _plain_record(result: Any, conf: Any, lattice: Any, los_json: Callable[..., 
     }
 
 
-def _optima(o: SafetyOptions, space: Any, indices: Any) -> Any:
+def _optima(o: SafetyOptions, space: Any, indices: Any, resolver: Any) -> Any:
     """The oracle records of ``indices``, in order, on as many local processes as the campaign would use."""
     from checkers.campaigns.executors import INLINE_BELOW, local_cores
     from checkers.campaigns.oracle import may_hold, oracle_stream
@@ -643,7 +688,61 @@ def _optima(o: SafetyOptions, space: Any, indices: Any) -> Any:
     k = local_cores() if o.workers is None else o.workers
     workers = 1 if o.scheduler is None and (k <= 1 or len(indices) < INLINE_BELOW) else k
     return oracle_stream(space, indices, fuel=o.fuel, solver=_filled(o.solver), time_limit=o.time_limit,
-                         workers=max(1, workers), holds=may_hold(_resolver(o)))
+                         workers=max(1, workers), holds=may_hold(resolver))
+
+
+@dataclass(frozen=True)
+class SafetyHelp:
+    """What ``check-safety --help`` says of the toolkit: the names and thresholds it lists.
+
+    ``resolvers`` (the built-in names), ``recheck_one_in`` (a plug-in's re-asked states),
+    ``engines`` (``(name, description, automatic)`` in auto's order), ``kernel_from`` and
+    ``explorer_max`` (auto's thresholds in configurations), ``smc_max_samples`` and
+    ``smc_chunk`` (``--smc``'s default budget and chunk size).
+    """
+
+    resolvers: tuple[str, ...]
+    recheck_one_in: int
+    engines: tuple[tuple[str, str, bool], ...]
+    kernel_from: int
+    explorer_max: int
+    smc_max_samples: int
+    smc_chunk: int
+
+
+def safety_help() -> SafetyHelp:
+    """The facts ``check-safety --help`` lists (:class:`SafetyHelp`), from their one definition each.
+
+    Examples
+    --------
+    >>> "kernel" in [name for name, _, _ in safety_help().engines]
+    True
+    """
+    from resolvers.plugin import RECHECK_ONE_IN
+    from resolvers.registry import RESOLVERS
+
+    from checkers.engines.base import ENGINES, EXPLORER_MAX_CONFIGURATIONS, load_builtin
+    from checkers.engines.kernel import SMALL
+    from checkers.smc.run import DEFAULT_MAX_SAMPLES
+    from checkers.smc.sampler import CHUNK
+
+    load_builtin()
+    return SafetyHelp(resolvers=tuple(sorted(RESOLVERS)), recheck_one_in=RECHECK_ONE_IN,
+                      engines=tuple((name, e.description, e.automatic) for name, e in ENGINES.items()),
+                      kernel_from=SMALL, explorer_max=EXPLORER_MAX_CONFIGURATIONS,
+                      smc_max_samples=DEFAULT_MAX_SAMPLES, smc_chunk=CHUNK)
+
+
+def show_progress(asked: bool | None, *, json_output: bool = False) -> bool:
+    """Whether a progress bar shows (``progress=``): the one rule of :func:`checkers.progress.show_progress`.
+
+    ``asked`` (``--progress`` / ``--no-progress``) if given, else when stderr is a terminal,
+    unless a JSON summary goes to a pipe or file.
+    """
+    from checkers.progress import show_progress as rule
+
+    shown: bool = rule(asked, json_output=json_output)
+    return shown
 
 
 # -- check_safety ---------------------------------------------------------------------------
@@ -701,45 +800,229 @@ def _signature() -> Any:
 setattr(check_safety, "__signature__", _signature())
 
 
-def run_safety(options: SafetyOptions) -> SafetyReport:
-    """:func:`check_safety` of ``options``, messages spelled by ``spelling`` (the command's flags)."""
+# -- the options of --smc (docs/smc.md) --------------------------------------------------------
+def _fraction(value: Any, name: str, *, closed_high: bool = False) -> float:
+    """``value`` as a number strictly between 0 and 1 (1 allowed with ``closed_high``)."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise OptionError(f"{{{name}}} must be a number in (0, 1), not {value!r}") from None
+    if isinstance(value, bool) or not math.isfinite(x) or not (0 < x < 1 or closed_high and x == 1):
+        raise OptionError(f"{{{name}}} {value}: must be strictly between 0 and 1")
+    return x
+
+
+def _smc_options(o: SafetyOptions) -> Any:
+    """The :class:`~checkers.smc.run.SmcOptions` of the checked options ``o`` (``None`` without ``smc``).
+
+    Raises
+    ------
+    OptionError
+        One line: a mode option without ``smc``, ``smc`` with ``sample``, not exactly one mode,
+        a value out of range (``epsilon 0``, ``confidence 1``, ``max_p_los 2``, an
+        indifference region outside ``(0, 1)``), an Okamoto size beyond ``max_samples``, or an
+        option ``smc`` does not take.
+    """
+    from checkers.smc.run import DEFAULT_CONFIDENCE, DEFAULT_MAX_SAMPLES, MODES, SmcOptions
+
+    given = [m for m in MODES if getattr(o, m) is not None]
+    extras = [m for m in ("confidence", "indifference", "max_samples") if getattr(o, m) is not None]
+    if not o.smc:
+        if given or extras:
+            raise OptionError(f"{{{(given + extras)[0]}}} is an option of {{smc}}: give {{smc}} too")
+        return None
+    if o.sample is not None:
+        raise OptionError("{smc} draws its own independent samples: it takes no {sample} "
+                                "(use {seed} for the seed)")
+    for name in ("all_priorities", "oracle", "margins", "min_distance"):
+        if getattr(o, name):
+            raise OptionError(f"{{smc}} takes no {{{name}}}")
+    if o.store is not None and (o.results is not None or o.traces is not None):
+        raise OptionError("{smc} with {store} keeps chunk figures only: it takes no {results} or {traces}")
+    if len(given) != 1:
+        raise OptionError("{smc} needs exactly one of {epsilon}, {max_p_los}, {relative_error}"
+                                + (f" (got {', '.join('{' + g + '}' for g in given)})" if given else ""))
+    mode = given[0]
+    confidence = DEFAULT_CONFIDENCE if o.confidence is None else _fraction(o.confidence, "confidence")
+    max_samples = DEFAULT_MAX_SAMPLES if o.max_samples is None else o.max_samples
+    if isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < 1:
+        raise OptionError(f"{{max_samples}} must be a whole number of at least 1, not {max_samples!r}")
+    if o.indifference is not None and mode != "max_p_los":
+        raise OptionError("{indifference} is the half-width of {max_p_los}'s indifference region")
+    values: dict[str, Any] = {}
+    if mode == "epsilon":
+        values["epsilon"] = _fraction(o.epsilon, "epsilon")
+    elif mode == "relative_error":
+        values["relative_error"] = _fraction(o.relative_error, "relative_error")
+    else:
+        r = _fraction(o.max_p_los, "max_p_los")
+        d = r / 10 if o.indifference is None else _fraction(o.indifference, "indifference")
+        if not 0 < r - d and r + d < 1:
+            raise OptionError(f"{{max_p_los}} {r} with {{indifference}} {d}: the region [{r - d:g}, {r + d:g}] "
+                                    "must lie strictly inside (0, 1)")
+        values.update(max_p_los=r, indifference=d)
+    out = SmcOptions(mode=mode, confidence=confidence, max_samples=max_samples, **values)
+    if mode == "epsilon" and out.planned() > max_samples:
+        raise OptionError(f"{{epsilon}} {out.epsilon} at confidence {confidence} needs {out.planned():,} "
+                                f"samples, more than {{max_samples}} {max_samples:,}")
+    return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class SafetyRequest:
+    """A check's options resolved once (:func:`resolve_safety`): what the engines, the writers
+    and the report receive, so that nothing downstream reads or checks an option again.
+
+    ``options`` are the :class:`SafetyOptions` checked, with their defaults; ``lattice``,
+    ``space`` (N and the minimum plan length), ``rules`` (the loaded table, ``None`` for the
+    resolver's own), ``resolver``, ``disturbance`` (SPEC §10, §13; ``None`` for a perfect
+    world) and ``equipage`` (the equipped aircraft, ``"mixed"``, or ``None``) are built from
+    them; ``indices`` are the configurations asked for (the space or its sample).  ``smc``
+    holds the checked :class:`~checkers.smc.run.SmcOptions` of a statistical check (then
+    ``engine`` is ``None``), else ``engine`` is the engines'
+    :class:`~checkers.engines.base.Request`; ``choice`` says which engine runs it and why.
+    The outputs (``options.results``, ``options.traces``, ``options.store``) have been
+    refused or accepted, and none of them is opened yet.
+    """
+
+    options: SafetyOptions
+    lattice: Any
+    space: Any
+    rules: Any
+    resolver: Any
+    disturbance: Disturbance | None
+    equipage: tuple[int, ...] | str | None
+    indices: Any
+    smc: Any
+    engine: Any
+    choice: Any
+
+
+def resolve_safety(options: SafetyOptions) -> SafetyRequest:
+    """Every option of a check checked and built, once, before anything runs or is written.
+
+    Both :func:`check_safety` and ``check-safety`` go through here (by :func:`run_safety`).
+
+    Parameters
+    ----------
+    options : SafetyOptions
+        The options as given (``None``: the default).
+
+    Returns
+    -------
+    SafetyRequest
+        The resolved check: lattice, space, rules, resolver, disturbance, equipage, the
+        configurations, the engine that will run it (or the ``smc`` options).
+
+    Raises
+    ------
+    OptionError, ConfigurationError, LatticeError, RulesError, ResolverError
+        The first problem, one line, options named in braces (``{sample}``); no file is
+        created or changed.
+
+    Examples
+    --------
+    >>> resolved = resolve_safety(SafetyOptions(n=2, engine="summary"))
+    >>> resolved.space.count, resolved.choice.engine.name, resolved.disturbance is None
+    (1050, 'summary', True)
+    """
     from models.traffic import SAMPLE_RANGE_LIMIT, ConfigurationSpace
 
     from checkers.engines import Request, choose, engine_options
-
-    started = time.perf_counter()
-    o = safety_options(options)
-    from checkers.smc.run import smc_options
-
-    smc = smc_options(o)
+    o, disturbance, equipage = _checked(options)
+    smc = _smc_options(o)
     _check_outputs(o)  # before any input is read at length, any file opened or created
     lattice = _lattice(o.lattice)
     space = ConfigurationSpace(lattice, o.n, min_len=o.min_len)
-    resolver = _resolver(o)
+    rules = _rules(o)
+    resolver = _resolver(o, rules, equipage)
+    common = dict(options=o, lattice=lattice, space=space, rules=rules, resolver=resolver, disturbance=disturbance,
+                  equipage=equipage)
     if smc is not None:
-        return _run_smc(o, smc, space, resolver, started)
+        from checkers.engines.base import EngineChoice, engine_named
+        from checkers.smc.run import smc_engine
+
+        name = smc_engine(o, resolver=resolver, lattice=lattice, disturbance=disturbance)
+        return SafetyRequest(**common, indices=None, smc=smc, engine=None,
+                             choice=EngineChoice(engine_named(name), automatic=o.engine == "auto"))
     if space.count >= SAMPLE_RANGE_LIMIT and (o.store is not None or o.scheduler is not None):
         which = "{store}" if o.store is not None else "{scheduler}"
         raise OptionError(f"{which}: the campaign layer keeps 64-bit indices, and this space has "
-                                f"{space.count:,} configurations (2**63 or more); use {{smc}}, whose chunks are "
-                                "numbered, with {store} or {scheduler}")
+                          f"{space.count:,} configurations (2**63 or more); use {{smc}}, whose chunks are "
+                          "numbered, with {store} or {scheduler}")
     indices = range(space.count) if o.sample is None else space.sample_indices(o.sample, _filled(o.seed))
     engine_opts = {k: v for k in engine_options() if (v := getattr(o, k, None)) is not None and v is not False}
     request = Request(space=space, resolver=resolver, fuel=o.fuel, indices=indices,
                       records=o.results is not None or o.oracle, store=o.store, scheduler=o.scheduler,
-                      workers=o.workers, progress=bool(o.progress), max_violations=_filled(o.max_traces), options=engine_opts,
-                      margins=bool(o.margins), min_distance=o.min_distance,
-                      disturbance=_disturbance(o))
+                      workers=o.workers, progress=bool(o.progress), max_violations=_filled(o.max_traces),
+                      options=engine_opts, margins=bool(o.margins), min_distance=o.min_distance,
+                      disturbance=disturbance)
     choice = choose(request, o.engine)  # refuses before any file is opened or created
-    return _execute(o, request, choice, started)
+    return SafetyRequest(**common, indices=indices, smc=None, engine=request, choice=choice)
 
 
-def _execute(o: SafetyOptions, request: Any, choice: Any, started: float) -> SafetyReport:
+def run_safety(options: SafetyOptions) -> SafetyReport:
+    """:func:`check_safety` of ``options``: :func:`resolve_safety`, then the run and its report."""
+    started = time.perf_counter()
+    return _run(resolve_safety(options), started)
+
+
+def run_safety_series(options: SafetyOptions, ns: Any) -> tuple[SafetyReport, ...]:
+    """One check per N of ``ns`` (``check-safety --n 2-12``), each N's traces in ``traces/nN``.
+
+    Every N is resolved (:func:`resolve_safety`) before the first runs, so a bad option at
+    the last N changes nothing; the series stops after a check that was interrupted.
+
+    Parameters
+    ----------
+    options : SafetyOptions
+        The options of every check (``n`` is replaced by each of ``ns``).
+    ns : sequence of int
+        The numbers of aircraft, in order.
+
+    Returns
+    -------
+    tuple of SafetyReport
+        One report per N run, in order.
+
+    Raises
+    ------
+    OptionError, ConfigurationError
+        ``results``, ``store``, ``oracle`` or ``all_priorities`` (one N at a time), or the
+        first N's problem (a ``ConfigurationError`` names its N).
+    """
+    from models.errors import ConfigurationError
+
+    for option in ("results", "store", "oracle", "all_priorities"):
+        if getattr(options, option):
+            raise OptionError(f"{{{option}}} takes one N at a time, not a list of N")
+    resolved = []
+    for n in ns:  # every N is valid before anything runs
+        traces = None if options.traces is None else str(Path(options.traces) / f"n{n}")
+        try:
+            resolved.append(resolve_safety(replace(options, n=n, traces=traces)))
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"N={n}: {exc.args[0]}") from None
+    reports: list[SafetyReport] = []
+    for one in resolved:
+        reports.append(_run(one, time.perf_counter()))
+        if not reports[-1].complete:
+            break
+    return tuple(reports)
+
+
+def _run(resolved: SafetyRequest, started: float) -> SafetyReport:
+    return _run_smc(resolved, started) if resolved.smc is not None else _execute(resolved, started)
+
+
+def _execute(resolved: SafetyRequest, started: float) -> SafetyReport:
+    """Run the engine of ``resolved`` with the writers it asks for (records, traces, store, oracle)."""
     from checkers.atomic import AtomicText
     from checkers.campaigns.oracle import OracleTally, gap_fields
     from checkers.traces.writer import TraceWriter, traces_folder
 
-    space, resolver, lattice = request.space, request.resolver, request.lattice
+    o, request, choice = resolved.options, resolved.engine, resolved.choice
+    space, resolver, lattice = resolved.space, resolved.resolver, resolved.lattice
     store = _open_store(o.store)
     try:
         results_file = AtomicText(o.results, option="{results}") if o.results is not None else None
@@ -753,7 +1036,7 @@ def _execute(o: SafetyOptions, request: Any, choice: Any, started: float) -> Saf
     oracle = OracleTally() if o.oracle else None
     on_result = None
     if request.records:
-        optima = _optima(o, space, request.indices) if oracle is not None else None
+        optima = _optima(o, space, request.indices, resolver) if oracle is not None else None
 
         def on_result(result: Any) -> None:
             record = None
@@ -779,8 +1062,7 @@ def _execute(o: SafetyOptions, request: Any, choice: Any, started: float) -> Saf
         if store is not None:
             store.close()
     results_path = None if results_file is None or results_file.broken else Path(o.results)
-    context = dict(options=o, space=space, resolver=resolver, indices=request.indices, choice=choice,
-                   results_path=results_path)
+    context = dict(resolved=resolved, indices=request.indices, results_path=results_path)
     if report is None:
         summary = {"engine": choice.engine.name, "verdict": INTERRUPTED, "configurations": 0, "complete": False}
         return SafetyReport(INTERRUPTED, {}, 0, None, choice.engine.name, choice.as_dict(),
@@ -803,21 +1085,20 @@ def _execute(o: SafetyOptions, request: Any, choice: Any, started: float) -> Saf
                         oracle_errors=errors, _run=_Run(report=report, summary=summary, oracle_errors=errors, **context))
 
 
-def _run_smc(o: SafetyOptions, smc: Any, space: Any, resolver: Any, started: float) -> SafetyReport:
+def _run_smc(resolved: SafetyRequest, started: float) -> SafetyReport:
     """``smc``: :func:`checkers.smc.run.run_smc`, its records and traces written as for any check."""
     from checkers.atomic import AtomicText
-    from checkers.engines.base import EngineChoice, engine_named
     from checkers.smc.run import run_smc
     from checkers.traces.writer import TraceWriter, traces_folder
 
-    disturbance = _disturbance(o)
+    o, space, resolver = resolved.options, resolved.space, resolved.resolver
     results_file = AtomicText(o.results, option="{results}") if o.results is not None else None
     traces = TraceWriter(traces_folder(o.traces, option="{traces}"), lattice=space.lattice,
                          resolver=resolver, resolver_name=resolver.name, fuel=o.fuel, min_len=o.min_len,
                          max_per_kind=_filled(o.max_traces))
     try:
-        got = run_smc(options=o, smc=smc, space=space, resolver=resolver, disturbance=disturbance,
-                      started=started, traces=traces,
+        got = run_smc(options=o, smc=resolved.smc, engine=resolved.choice.engine.name, space=space,
+                      resolver=resolver, disturbance=resolved.disturbance, started=started, traces=traces,
                       on_record=None if results_file is None else
                       lambda r: results_file.write(json.dumps(record_json(r, space.lattice)) + "\n"))
     except BaseException:
@@ -830,9 +1111,8 @@ def _run_smc(o: SafetyOptions, smc: Any, space: Any, resolver: Any, started: flo
     summary.update(fuel_note(space.lattice, o.fuel))
     summary.update(traces=traces.written, traces_dir=None if traces.folder is None else str(traces.folder),
                    engine_choice={"engine": summary["engine"], "auto": o.engine == "auto", "skipped": []})
-    choice = EngineChoice(engine_named(summary["engine"]), automatic=o.engine == "auto")
-    run = _Run(options=o, space=space, resolver=resolver, indices=range(summary["configurations"]), choice=choice,
-               report=None, summary=summary, results_path=None if o.results is None else Path(o.results))
+    run = _Run(resolved=resolved, indices=range(summary["configurations"]), report=None, summary=summary,
+               results_path=None if o.results is None else Path(o.results))
     return SafetyReport(summary["verdict"], dict(summary.get("outcomes", {})), summary["configurations"],
                         summary["first_violation"], summary["engine"], summary["engine_choice"], _run=run)
 

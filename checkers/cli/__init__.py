@@ -14,7 +14,7 @@ The commands run the functions of :mod:`checkers.api`; :data:`FLAGS` is how they
 options those name in messages (``sample`` is ``--sample``, ``records`` ``--results, --oracle``).
 """
 
-from checkers.engines.base import OPTION_NAMES
+from checkers.vocabulary import OPTION_NAMES
 
 __all__ = ["FLAGS"]
 

@@ -4,17 +4,9 @@ from __future__ import annotations
 
 import json
 import sys
-from dataclasses import fields
 
-from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE
-from models.errors import OptionError
-from models.lattice import parse_lattice
-from models.traffic import ConfigurationSpace
-from resolvers.plugin import RECHECK_ONE_IN
-from resolvers.registry import RESOLVERS
-
-from checkers.api import SafetyOptions, disturbance_from, record_json, run_safety
-from checkers.api.safety import equipped_list
+from checkers.api import SafetyOptions, record_json, run_safety
+from checkers.api.safety import SafetyHelp, run_safety_series, safety_help, show_progress
 from checkers.cli import FLAGS
 from checkers.cli.common import (
     EXIT_HOLDS,
@@ -30,10 +22,8 @@ from checkers.cli.common import (
     positive_float,
     positive_int,
 )
-from checkers.engines import ENGINES, HOLDS, UNKNOWN, VIOLATION, load_builtin
-from checkers.limits import check_delays
-from checkers.progress import show_progress
-from checkers.vocabulary import spell
+from checkers.cli.safety_text import format_rows, format_smc, format_summary
+from checkers.vocabulary import HOLDS, VIOLATION, spell
 
 __all__ = ["main", "build_parser", "record_json"]
 
@@ -80,6 +70,7 @@ examples:
 def build_parser() -> Parser:
     import argparse
 
+    facts = safety_help()
     p = Parser(
         prog="check-safety",
         description=DESCRIPTION,
@@ -99,11 +90,12 @@ def build_parser() -> Parser:
         "--resolver",
         default="implicit",
         metavar="NAME",
-        help=f"conflict resolver: {', '.join(sorted(RESOLVERS))} (default implicit), or a plug-in (SPEC §12, "
+        help=f"conflict resolver: {', '.join(facts.resolvers)} (default implicit), or a plug-in (SPEC §12, "
              "docs/plugins.md): module:Class, path/to/file.py:Class or a name in the entry-point group "
              f"aam_verify.resolvers. A plug-in runs on the explicit and simulate engines (auto picks explicit; "
              f"kernel, smt and spin refuse it); it is asked once per distinct state, and one state in "
-             f"{RECHECK_ONE_IN} (a fixed sample: those whose key hashes to 0 mod {RECHECK_ONE_IN}) is asked twice. "
+             f"{facts.recheck_one_in} (a fixed sample: those whose key hashes to 0 mod {facts.recheck_one_in}) is "
+             "asked twice. "
              "A plug-in error (a move off the lattice, a missing or extra aircraft, a bad value, an exception in "
              "decide, two answers for one state) is one line, exit 2",
     )
@@ -121,21 +113,17 @@ def build_parser() -> Parser:
     p.add_argument(
         "--min-len", type=positive_int, default=4, metavar="L", help="minimum flight-plan length in edges (default 4)"
     )
-    load_builtin()
-    from checkers.engines.base import EXPLORER_MAX_CONFIGURATIONS
-    from checkers.engines.kernel import SMALL as KERNEL_FROM
-
     p.add_argument(
         "--engine",
         default="auto",
         metavar="NAME",
         help="how to check: "
-        + "; ".join(f"{name}: {e.description}" for name, e in ENGINES.items())
+        + "; ".join(f"{name}: {description}" for name, description, _ in facts.engines)
         + "; or auto (default): the first of "
-        + ", ".join(name for name, e in ENGINES.items() if e.automatic)
-        + f" that can run the check and suits it (the compiled kernel for the implicit rules from {KERNEL_FROM:,} "
+        + ", ".join(name for name, _, automatic in facts.engines if automatic)
+        + f" that can run the check and suits it (the compiled kernel for the implicit rules from {facts.kernel_from:,} "
         "configurations on; the vectorised explorer for a resolver that has it, locally, without --store, up to "
-        f"{EXPLORER_MAX_CONFIGURATIONS:,} configurations; else simulate).  auto prints its "
+        f"{facts.explorer_max:,} configurations; else simulate).  auto prints its "
         "choice and why it skipped the others on stderr (engine_choice in --json)",
     )
     p.add_argument(
@@ -243,21 +231,18 @@ def build_parser() -> Parser:
         "segments, although lattice-separated (los.kind \"distance\"); lattice separation alone guarantees 1/2 "
         "(prove-margin).  Works without --margins; the SMT and SPIN engines refuse it",
     )
-    _smc_arguments(p)
+    _smc_arguments(p, facts)
     prog = p.add_mutually_exclusive_group()
     prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress")
     prog.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
     return p
 
 
-def _smc_arguments(p) -> None:
-    """The ``--smc`` options (docs/smc.md); their values are checked by :func:`checkers.smc.run.smc_options`."""
-    from checkers.smc.run import DEFAULT_MAX_SAMPLES
-    from checkers.smc.sampler import CHUNK
-
+def _smc_arguments(p, facts: SafetyHelp) -> None:
+    """The ``--smc`` options (docs/smc.md); their values are checked by :func:`checkers.api.resolve_safety`."""
     g = p.add_argument_group(
         "statistical model checking (--smc, docs/smc.md)",
-        f"independent uniform configurations of the whole space (any size), drawn in chunks of {CHUNK:,} seeded "
+        f"independent uniform configurations of the whole space (any size), drawn in chunks of {facts.smc_chunk:,} seeded "
         "by --seed S and the chunk number, so the figures do not depend on the number of workers (--scheduler, "
         "--store resumes).  Exit status: with --epsilon or --relative-error 1 if a sampled configuration violates, "
         "else 0; with --max-p-los 0 accepted, 1 rejected, 3 undecided within --max-samples.  --json adds 'estimate'")
@@ -275,269 +260,17 @@ def _smc_arguments(p) -> None:
                    help="for rare events: an interval [lo, hi] of P(LoS) with hi - lo <= 2 Q p (0 < Q < 1), coverage "
                         ">= C (sequential Clopper-Pearson, union bound over doubling checkpoints); not with --epsilon")
     g.add_argument("--max-samples", type=positive_int, default=None, metavar="K",
-                   help=f"the sample budget of --smc (default {DEFAULT_MAX_SAMPLES:,})")
-
-
-def _format_smc(summary: dict) -> str:
-    """The readable summary of an ``--smc`` run."""
-    e = summary["estimate"]
-    s = summary["smc"]
-    lines = [
-        f"check-safety --smc: {summary['resolver']} resolver on {summary['lattice']} ({summary['vertices']} vertices), "
-        f"N={summary['n']}, fuel {summary['fuel']}, minimum plan length {summary['min_len']}",
-        f"  space                {summary['space']:,} configurations",
-        f"  samples              {e['samples']:>10,}  (independent uniform, seed {summary['seed']}, {s['chunks_flown']} "
-        f"chunk(s) flown, {s['chunks_stored']} read from the store; {summary['engine']})",
-    ]
-    lines += _format_tally(summary)
-    if summary.get("robustness") is not None:
-        from checkers.robustness.engine import robust_lines
-
-        lines += robust_lines(summary)
-    what = "not robust: " if summary.get("robustness") is not None else ""
-
-    def interval(x) -> str:
-        return "n/a" if x is None else f"[{x[0]:.6g}, {x[1]:.6g}]"
-
-    if e["p_loss_of_separation"] is not None:
-        lines.append(f"  P({what}LoS)            {e['p_loss_of_separation']:>10.6g}  {interval(e['interval'])} at "
-                     f"confidence {e['confidence']}")
-        lines.append(f"  P({what}FE)             {e['p_fuel_emergency']:>10.6g}  {interval(e['interval_fe'])}")
-    lines.append(f"  method               {e['method']}")
-    if "test" in e:
-        t = e["test"]
-        lines.append(f"  SPRT                 {t['hypothesis']}: {t['decision'].upper()} (indifference "
-                     f"[{t['p0']:.6g}, {t['p1']:.6g}], log-likelihood ratio {t['llr']:.3f})")
-    if "plain_samples" in e:
-        plain = "n/a" if e["plain_samples"] is None else f"{e['plain_samples']:,}"
-        lines.append(f"  relative error       {'reached' if e['reached'] else 'NOT reached within --max-samples'}; "
-                     f"plain Monte Carlo would need about {plain} samples for the same guarantee")
-    lines += _fuel_lines(summary)
-    lines.append(f"  elapsed              {summary['elapsed_seconds']:>10.2f} s")
-    if not summary["complete"]:
-        lines.append("INTERRUPTED: the estimate covers the samples flown before the interrupt")
-    elif s["mode"] == "max_p_los":
-        lines.append({"holds": "HOLDS (SPRT accepted)", "violation": "VIOLATION (SPRT rejected)"}.get(
-            summary["verdict"], "UNKNOWN: the SPRT did not decide within --max-samples"))
-    elif summary["verdict"] == "violation":
-        lines.append(f"VIOLATION: a sampled configuration violates; first at configuration {summary['first_violation']}")
-    else:
-        lines.append("HOLDS: no loss of separation and no fuel emergency in any configuration sampled")
-    return "\n".join(lines)
-
-
-def _fuel_lines(summary: dict) -> list[str]:
-    note = summary.get("fuel_note")
-    return [] if note is None else [f"  NOTE                 {note}"]
-
-
-def _requested(summary: dict) -> int:
-    """How many configurations the check was asked for: the sample's, or the space's."""
-    return summary["sample"]["k"] if summary.get("sample") else summary.get("space", 0)
-
-
-def _format_summary(summary: dict, sample: str, report, *, max_violations: int = 5) -> str:
-    n = summary.get("configurations", 0)
-    lines = [
-        f"check-safety: {summary['resolver']} resolver on {summary['lattice']} ({summary['vertices']} vertices), "
-        f"N={summary['n']}, fuel {summary['fuel']}, minimum plan length {summary['min_len']}",
-        f"  configurations       {n:>10,}  ({sample})",
-    ]
-    if report.tally is not None:
-        lines += _format_tally(summary)
-    lines.append(f"  elapsed              {summary['elapsed_seconds']:>10.2f} s")
-    lines += _fuel_lines(summary)
-    lines += _engine_lines(summary, report, max_violations)
-    robust = summary.get("robustness") is not None
-    if robust:
-        from checkers.robustness.engine import robust_lines
-
-        lines += robust_lines(summary)
-    if summary.get("oracle"):
-        lines += _format_oracle(summary["oracle"])
-    if summary.get("traces"):
-        lines.append(f"  traces written       {len(summary['traces']):>10}  ({summary['traces_dir']})")
-    if not report.complete and robust:  # two passes, two counts: say both (robust_interrupted)
-        from checkers.robustness.engine import robust_interrupted
-
-        lines.append(robust_interrupted(summary, _requested(summary)))
-    elif not report.complete and report.verdict != VIOLATION:  # never HOLDS (nor UNKNOWN) for a partial run
-        lines.append(f"INTERRUPTED: no violation in the {n:,} configurations checked before the interrupt; no verdict")
-    elif robust:
-        from checkers.robustness.engine import robust_headline
-
-        lines.append(robust_headline(summary, summary.get("first_violation")))
-    elif "spin" in report.stats:
-        lines.append(_spin_headline(report.verdict, report.stats["spin"], summary["fuel"]))
-    elif report.depth is not None:
-        lines.append(_BOUNDED_HEADLINES[report.verdict].format(depth=report.depth))
-    elif report.verdict == VIOLATION and report.tally is None:
-        lines.append(f"VIOLATION ({summary['engine']})")
-    elif report.verdict == VIOLATION:
-        o = summary["outcomes"]
-        first = summary.get("first_violation")
-        lines.append(f"VIOLATION: {o[LOSS_OF_SEPARATION]:,} loss of separation, {o[FUEL_EMERGENCY]:,} fuel emergency"
-                     + (f"; first at configuration {first}" if first is not None else ""))
-    elif report.verdict == HOLDS:
-        lines.append("HOLDS: no loss of separation and no fuel emergency in any configuration checked")
-    else:
-        lines.append("UNKNOWN: the check was inconclusive")
-    return "\n".join(lines)
-
-
-def _engine_lines(summary: dict, report, max_violations: int) -> list[str]:
-    """The readable lines of an engine's own figures (``report.stats``), one block per key."""
-    lines: list[str] = []
-    stats = report.stats
-    if "explorer" in stats:
-        ex = stats["explorer"]
-        lines += [
-            f"  states generated     {ex['states_generated']:>10,}  distinct {ex['distinct_states']:,} "
-            f"({ex.get('path', 'generic')} path)",
-            f"  states / second      {ex['states_per_second']:>10,.0f}  peak memory {ex['peak_memory_mb']:.0f} MiB",
-        ]
-    if "kernel" in stats:
-        lines.append(_kernel_line(stats["kernel"]))
-    if "events_within_depth" in stats:
-        lines += _smt_lines(summary, report, max_violations)
-    if "spin" in stats:
-        lines += _spin_lines(stats["spin"])
-    return lines
-
-
-def _kernel_line(k: dict) -> str:
-    if "tasks" in k:  # summary tasks on a Dask cluster
-        return (f"  kernel on Dask       {k['tasks']} summary tasks of {k['slice']:,} on {k['cluster_workers']} worker "
-                f"thread(s), {k['us_per_configuration']:.2f} µs / configuration in the tasks")
-    us = "no configuration" if k["us_per_configuration"] is None else f"{k['us_per_configuration']:.2f} µs / configuration"
-    fallbacks = k.get("simulator_fallbacks")
-    return (f"  kernel               {us}, {k['threads']} thread(s), peak memory {k['peak_memory_mb']:.0f} MiB"
-            + (f", {fallbacks} run(s) handed to the simulator" if fallbacks else ""))
-
-
-def _smt_lines(summary: dict, report, max_violations: int) -> list[str]:
-    s = report.stats
-    c = s["events_within_depth"]
-    set_text = None
-    if s["search"] == "symbolic":
-        set_text = (f"symbolic: all {summary['space']:,} at once, stops after {max(max_violations, 1)} "
-                    "finding(s)" + ("" if report.complete else "; interrupted before the last depth"))
-    lines = [f"  SMT search                {s['search']:>10}  (Z3, depth {s['depth']}"
-             + (f"; {set_text})" if set_text else ")")]
-    lines += [
-        f"  loss of separation        {c[LOSS_OF_SEPARATION]:>10,}  (first within {s['depth']} steps)",
-        f"  livelock (lasso)          {c[LIVELOCK]:>10,}",
-        f"  move off the lattice      {c['invalid_move']:>10,}",
-        f"  solver time               {s['solver_seconds']:>10.2f} s",
-    ]
-    for f in s["findings"][:5]:
-        lines.append(f"  found: {f['kind']} at t={f['t']} in configuration {f['index']}")
-    for u in s["unknown"]:
-        lines.append(f"  UNKNOWN {u}")
-    return lines
-
-
-#: The verdict of a bounded search (``Report.depth``): nothing is claimed beyond the depth.
-_BOUNDED_HEADLINES = {
-    VIOLATION: "VIOLATION within {depth} steps",
-    UNKNOWN: "UNKNOWN: the solver could not decide every query",
-    HOLDS: "HOLDS up to depth {depth}: no loss of separation, livelock or invalid move within {depth} steps "
-           "in any configuration checked (bounded: says nothing beyond)",
-}
-
-_SPIN_NOTHING = {"safety": "no assertion violation", "livelock": "no non-progress cycle"}
-
-
-def _spin_lines(spin: dict) -> list[str]:
-    lines = []
-    for check, e in spin["checks"].items():
-        what = e["error"] or _SPIN_NOTHING[check]
-        lines.append(
-            f"  SPIN {check:<9}  {e['states_stored']:>10,}  states stored, {e['transitions']:,} transitions, "
-            f"{e['memory_mb']:.1f} MiB, pan {e['pan_seconds']:.2f} s + compile {e['compile_seconds']:.1f} s: {what}"
-            + ("" if e["exhaustive"] else " (bitstate: NOT exhaustive)")
-        )
-    for f in spin["counterexamples"]:
-        extra = f", cycle back to t = {f['cycle_start']}" if f["cycle_start"] is not None else ""
-        lines.append(f"  counterexample ({f['check']}): {f['kind']} in configuration {f['index']} at t = {f['t']}"
-                     f"{extra} (SPIN's trail, replayed by the simulator)")
-    for p in spin["problems"]:
-        lines.append(f"  INCONSISTENT: {p}")
-    return lines
-
-
-def _spin_headline(verdict: str, spin: dict, fuel: int) -> str:
-    found, problems = spin["counterexamples"], spin["problems"]
-    cut = [c for c, e in spin["checks"].items() if not e["complete"] or not e["exhaustive"]]
-    if problems:
-        return "UNKNOWN: SPIN and the simulator disagree (a bug in one encoding): " + problems[0]
-    if verdict == VIOLATION:
-        kinds = ", ".join(f"{f['kind']} (configuration {f['index']})" for f in found)
-        return f"VIOLATION (SPIN): {kinds}; SPIN stops at its first error per check, so this is not a count"
-    if verdict == UNKNOWN:
-        return ("UNKNOWN: SPIN's search was cut short (" + ", ".join(cut) + " check); see the warnings in --json"
-                if cut else "UNKNOWN: the SPIN run was interrupted")
-    return (f"HOLDS (SPIN, exhaustive): no loss of separation, no fuel emergency within {fuel} steps and no "
-            f"livelock (non-progress cycle) in any of the {spin['configurations']:,} configurations")
-
-
-def _format_tally(summary: dict) -> list[str]:
-    o = summary["outcomes"]
-    n = summary["configurations"]
-
-    def pct(k: int) -> str:
-        return f"{100 * k / n:8.3f} %" if n else ""
-
-    ineff = summary["inefficiency"]
-    return [
-        f"  safe                 {o[SAFE]:>10,}  {pct(o[SAFE])}",
-        f"  loss of separation   {o[LOSS_OF_SEPARATION]:>10,}  {pct(o[LOSS_OF_SEPARATION])}",
-        f"  fuel emergency       {o[FUEL_EMERGENCY]:>10,}  {pct(o[FUEL_EMERGENCY])}"
-        f"  (livelock {o[LIVELOCK]:,}, late {o[LATE]:,})",
-        f"  mean inefficiency    {ineff:>10.4f}" if ineff is not None else "  mean inefficiency           n/a",
-        f"  compute / config     {1000 * summary['compute_seconds_mean']:>10.3f} ms",
-        *_margin_lines(summary),
-    ]
+                   help=f"the sample budget of --smc (default {facts.smc_max_samples:,})")
 
 
 def min_distance_value(text: str) -> float:
-    """``--min-distance D``: ``0 < D ≤ 1`` (argparse type; one-line error otherwise)."""
+    """``--min-distance D``: a number (argparse type); the API refuses one outside ``0 < D ≤ 1``."""
     import argparse
 
-    from models.geometry import parse_min_distance
-
     try:
-        return parse_min_distance(text)
-    except OptionError as exc:
-        raise argparse.ArgumentTypeError(exc.spelled({"min_distance": ""}).strip()) from None
-
-
-def _margin_lines(summary: dict) -> list[str]:
-    """``--margins`` / ``--min-distance`` lines of the readable summary."""
-    lines = []
-    if summary.get("min_distance_rule") is not None:
-        lines.append(f"  min-distance rule    {summary['min_distance_rule']:>10.4f} edge  (closer is a loss of separation)")
-    if "min_distance" in summary:
-        md = summary["min_distance"]
-        lines.append("  min distance (safe)         n/a" if md is None else
-                     f"  min distance (safe)  {md:>10.4f} edge  (reached by {summary['min_distance_count']:,} safe "
-                     "configurations)")
-    return lines
-
-
-def _format_oracle(o: dict) -> list[str]:
-    s = o["statuses"]
-    methods = ", ".join(f"{k} {v:,}" for k, v in o["methods"].items())
-    lines = [
-        f"  oracle optimum       {s['optimal']:>10,}  optimal, {s['infeasible']:,} infeasible, {s['unknown']:,} unknown"
-        f"  ({methods}; MIP mean {1000 * o['mip_seconds_mean']:.1f} ms)",
-    ]
-    if o["compared"]:
-        lines.append(
-            f"  gap to optimum       {o['gap_mean']:>10.4f}  mean over {o['compared']:,} safe runs, max {o['gap_max']}, "
-            f"ratio {o['ratio_mean']:.4f}, {o['at_optimum']:,} at the optimum"
-        )
-    return lines
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of edge lengths in (0, 1], got {text!r}") from None
 
 
 def integer_or_text(text: str) -> int | str:
@@ -585,96 +318,35 @@ def n_values(text: str) -> tuple[int, ...]:
 
 def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if len(args.n) > 1:
-        return _each_n(args)
-    args.n = args.n[0]
-    return _check(args)
-
-
-def _each_n(args) -> int:
-    """``--n 2-12``: one check per N (traces in ``DIR/nN``), one row each or a JSON list."""
-    import copy
-    from pathlib import Path
-
-    from models.errors import ConfigurationError
-
-    for option in ("results", "store", "oracle", "all_priorities"):
-        if getattr(args, option):
-            raise OptionError(f"--{option.replace('_', '-')} takes one N at a time, not a list of N")
-    lattice = parse_lattice(args.lattice)
-    for n in args.n:  # every N is valid before anything runs
-        disturbance_from(args.delays, args.noncompliant, n)
-        if args.equipped is not None:
-            equipped_list(args.equipped, n)
-        if args.delays is not None:
-            check_delays(args.delays, n=n, fuel=args.fuel)
-        size = len(ConfigurationSpace(lattice, n, min_len=args.min_len))
-        if args.sample is not None and args.sample > size:
-            raise ConfigurationError(f"N={n}: sample size must be in 1..{size}, got {args.sample}")
-    summaries: list[dict] = []
-    codes = []
-    for n in args.n:
-        one = copy.copy(args)
-        one.n = n
-        if args.traces is not None:
-            one.traces = str(Path(args.traces) / f"n{n}")
-        codes.append(_check(one, collect=summaries))
-        if codes[-1] == EXIT_INTERRUPTED:
-            break
-    emit(json.dumps(summaries) if args.json else _format_rows(summaries))
-    return next((c for c in (EXIT_INTERRUPTED, EXIT_INCONCLUSIVE, EXIT_VIOLATION) if c in codes), EXIT_HOLDS)
-
-
-def _format_rows(summaries: list[dict]) -> str:
-    s0 = summaries[0]
-    lines = [f"check-safety: {s0['resolver']} resolver on {s0['lattice']} ({s0['vertices']} vertices), fuel {s0['fuel']}, "
-             f"minimum plan length {s0['min_len']}" + ("" if s0["sample"] is None else f", samples of {s0['sample']['k']:,}"),
-             f"  {'N':>3} {'configurations':>15} {'safe':>13} {'loss of separation':>19} {'fuel emergency':>15} "
-             f"{'inefficiency':>12}  {'engine':<9} {'elapsed':>9}"]
-    bad = []
-    for s in summaries:
-        o = s.get("outcomes")
-        ineff = "n/a" if s.get("inefficiency") is None else f"{s['inefficiency']:.4f}"
-        cells = (f"{o['safe']:>13,} {o['loss_of_separation']:>19,} {o['fuel_emergency']:>15,}" if o
-                 else f"{'-':>13} {'-':>19} {'-':>15}")
-        lines.append(f"  {s['n']:>3} {s.get('configurations', 0):>15,} {cells} {ineff:>12}  {s['engine']:<9} "
-                     f"{s['elapsed_seconds']:>7.2f} s")
-        r = s.get("robustness")
-        if r is not None:
-            lines.append(f"  {'':>3} {'':>15} not robust to {_disturbance_words(s['disturbance'])}: "
-                         f"{r['loss_of_separation']:,} loss of separation, {r['fuel_emergency']:,} fuel emergency, "
-                         f"{r['robust']:,} robust")
-        if s["verdict"] != "holds":
-            if r is not None:
-                bad.append(f"N={s['n']}: {r['configurations'] - r['robust']:,} not robust")
-                continue
-            bad.append(f"N={s['n']}: " + (f"{o['loss_of_separation']:,} loss of separation, {o['fuel_emergency']:,} "
-                                          f"fuel emergency" if o else s["verdict"]))
-    lines.append("VIOLATION: " + "; ".join(bad) if bad
-                 else "HOLDS: no loss of separation and no fuel emergency at any N checked")
-    return "\n".join(lines)
-
-
-def _disturbance_words(d: dict) -> str:
-    if d["kind"] in ("lost", "equipage"):
-        from checkers.robustness.engine import disturbance_words
-
-        return disturbance_words(d)
-    if d["kind"] == "delay":
-        return f"{d['budget']} delay{'s' if d['budget'] > 1 else ''}"
-    return "non-compliance" + ("" if d["aircraft"] == "any" else f" of aircraft {d['aircraft']}")
+    options = _options(args)
+    if len(args.n) > 1:  # one check per N: one row each, or a JSON list
+        summaries: list[dict] = []
+        codes = [_print(args, report, collect=summaries) for report in run_safety_series(options, args.n)]
+        emit(json.dumps(summaries) if args.json else format_rows(summaries))
+        return next((c for c in (EXIT_INTERRUPTED, EXIT_INCONCLUSIVE, EXIT_VIOLATION) if c in codes), EXIT_HOLDS)
+    return _print(args, run_safety(options))
 
 
 def _options(args) -> SafetyOptions:
-    """The parsed options as the API's :class:`SafetyOptions` (progress by the one progress rule)."""
-    given = {f.name: getattr(args, f.name) for f in fields(SafetyOptions) if f.name != "progress"}
-    return SafetyOptions(**given, progress=show_progress(args.progress, json_output=args.json))
+    """The parsed options as the API's :class:`SafetyOptions` (the first N; progress by the one progress rule)."""
+    from dataclasses import fields
+
+    given = {f.name: getattr(args, f.name) for f in fields(SafetyOptions) if f.name not in ("n", "progress")}
+    return SafetyOptions(**given, n=args.n[0], progress=show_progress(args.progress, json_output=args.json))
 
 
-def _check(args, *, collect: list | None = None) -> int:
-    """One N: the whole check (:func:`checkers.api.run_safety`); the summary is printed, or appended to ``collect``."""
-    report = run_safety(_options(args))
-    if args.smc:
+def _summary_json(report) -> dict:
+    """``report.to_dict()``, the engine choice's reasons naming options as this command's flags."""
+    summary = report.to_dict()
+    if "engine_choice" in summary:
+        summary["engine_choice"]["skipped"] = [{"engine": name, "reason": spell(why, FLAGS)}
+                                               for name, why in report.choice.passed_over]
+    return summary
+
+
+def _print(args, report, *, collect: list | None = None) -> int:
+    """Print one check's ``report`` (or append its summary to ``collect``); its exit status."""
+    if report.options.smc:
         return _smc_exit(args, report, collect)
     if report.choice.automatic:  # with the result, after every input error (an error is one line on stderr)
         print(f"check-safety: {spell(report.choice.explain(), FLAGS)}", file=sys.stderr)
@@ -697,7 +369,7 @@ def _check(args, *, collect: list | None = None) -> int:
     elif args.json:
         emit(json.dumps(summary))
     else:
-        emit(_format_summary(summary, sample_text, report.engine_report, max_violations=o.max_traces))
+        emit(format_summary(report, summary, sample_text))
     if not report.complete:
         checked = summary.get("configurations", 0)
         if summary.get("robustness") is not None:  # the robustness search is the check: its count
@@ -711,25 +383,16 @@ def _check(args, *, collect: list | None = None) -> int:
     return {VIOLATION: EXIT_VIOLATION, HOLDS: EXIT_HOLDS}.get(report.verdict, EXIT_INCONCLUSIVE)
 
 
-def _summary_json(report) -> dict:
-    """``report.to_dict()``, the engine choice's reasons naming options as this command's flags."""
-    summary = report.to_dict()
-    if "engine_choice" in summary:
-        summary["engine_choice"]["skipped"] = [{"engine": name, "reason": spell(why, FLAGS)}
-                                               for name, why in report.choice.passed_over]
-    return summary
-
-
 def _smc_exit(args, report, collect) -> int:
     """Print an ``--smc`` summary; its exit status (docs/smc.md)."""
     summary = _summary_json(report)
     if collect is not None:
         collect.append(summary)
     else:
-        emit(json.dumps(summary) if args.json else _format_smc(summary))
+        emit(json.dumps(summary) if args.json else format_smc(summary))
     if not summary["complete"]:
         return EXIT_INTERRUPTED
-    return {"holds": EXIT_HOLDS, "violation": EXIT_VIOLATION}.get(summary["verdict"], EXIT_INCONCLUSIVE)
+    return {HOLDS: EXIT_HOLDS, VIOLATION: EXIT_VIOLATION}.get(summary["verdict"], EXIT_INCONCLUSIVE)
 
 
 main = entry_point("check-safety", _main)

@@ -2,7 +2,7 @@
 
 ``base``       :class:`Request` and :class:`Report` (plain data: numbers, no text), :class:`Engine`,
                :class:`Recorder`, the registry (:data:`ENGINES`, :func:`choose`, :data:`BUILTIN`),
-               :func:`spell` (reasons name options; each caller spells them), :class:`ChunkInterrupts`
+               :func:`spell` (reasons name options in braces; whoever prints them spells them), :class:`ChunkInterrupts`
 ``kernel``     the compiled kernel (numba, :mod:`checkers.explore.kernel`): implicit and
                collaborative resolvers, constant memory, local threads or campaign chunks
 ``summary``    the vectorised explorer, tally only (no object per configuration)
@@ -19,9 +19,10 @@ A new engine: a module here defining one :class:`Engine` subclass and calling
 preference).  ``engine="auto"`` skips an engine whose :meth:`Engine.unavailable`,
 :meth:`Engine.refuses` or :meth:`Engine.declines` gives a reason, and the caller reports
 the reasons with the result.  An engine returns numbers (:attr:`Report.stats`,
-:attr:`Report.depth`); ``check-safety`` formats the figures it knows (``explorer``,
-``kernel``, ``spin``, the SMT engine's) and leaves others to ``--json``.  The Python API
-(:func:`checkers.check_safety`) builds the :class:`Request` the same way the command does.
+:attr:`Report.depth`) and renders them itself (:meth:`Engine.stats_lines`, and
+:meth:`Engine.headline` for a verdict of its own), so ``check-safety`` prints an engine's
+lines without knowing its keys.  The :class:`Request` is built once, from options checked
+once (:func:`checkers.api.resolve_safety`), for the Python API and the command alike.
 
 May import: ``models``, ``resolvers``, ``proofs``, :mod:`checkers.results`,
 :mod:`checkers.progress`, :mod:`checkers.explore`, :mod:`checkers.campaigns` (the engines

@@ -3,8 +3,10 @@
 An :class:`Engine` takes a :class:`Request` (what to check and what the caller needs back)
 and returns a :class:`Report` (the tally, the first violations, its own statistics).  It
 may also stream one :class:`~checkers.results.ConfigResult` per configuration to
-``on_result`` — only when the request asks for records.  Engines never print verdicts,
-never choose exit codes and never parse arguments: the command-line modules do.
+``on_result`` — only when the request asks for records.  Engines never print, never
+choose exit codes and never parse arguments: the command-line modules do.  An engine
+renders its own figures as text lines (:meth:`Engine.stats_lines`, :meth:`Engine.headline`),
+which the command prints without knowing them.
 
 The registry (:data:`ENGINES`, in order of preference) is what ``--engine auto`` walks:
 the first engine that is installed (:meth:`Engine.unavailable` is ``None``), accepts
@@ -87,10 +89,11 @@ class Request:
     lengths along the segments is a loss of separation (kind ``"distance"``).  An engine
     that cannot honour either refuses the request (:func:`margin_refusal`).
 
-    Raises :class:`~models.errors.OptionError` (``fuel < 1``, ``max_violations < 0``,
-    ``workers < 1``) or :class:`~models.errors.ConfigurationError` (an index outside the
-    space) at construction.  Validation is :math:`O(1)` for a ``range`` of indices,
-    :math:`O(K)` for a list of ``K``.
+    Its values are taken as given: the options of a check are checked once, before a
+    request is built (:func:`checkers.api.resolve_safety`).  Only its indices are checked
+    against its space at construction (:class:`~models.errors.ConfigurationError`, an index
+    outside it; :math:`O(1)` for a ``range`` of indices, :math:`O(K)` for a list of ``K``),
+    as they are what an engine unranks.
     """
 
     space: ConfigurationSpace
@@ -112,21 +115,11 @@ class Request:
     disturbance: Any = None
 
     def __post_init__(self) -> None:
-        from models.errors import ConfigurationError, OptionError
-        from models.geometry import parse_min_distance
-
-        if self.min_distance is not None:
-            parse_min_distance(self.min_distance, name="min_distance")  # OptionError outside (0, 1]
+        from models.errors import ConfigurationError
 
         size = self.space.count
         if self.indices is None:
             object.__setattr__(self, "indices", range(size))
-        if not isinstance(self.fuel, int) or self.fuel < 1:
-            raise OptionError(f"fuel must be a whole number of at least 1, not {self.fuel!r}")
-        if not isinstance(self.max_violations, int) or self.max_violations < 0:
-            raise OptionError(f"max_violations must be a whole number of at least 0, not {self.max_violations!r}")
-        if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
-            raise OptionError(f"workers must be a whole number of at least 1, not {self.workers!r}")
         indices = self.indices
         if isinstance(indices, range):
             low, high = (indices[0], indices[-1]) if len(indices) else (0, -1)
@@ -204,7 +197,7 @@ class ReadyTrace:
 
 @dataclass
 class Report:
-    """What an engine found: numbers, never text (the commands format them).
+    """What an engine found: numbers, never text (its engine's :meth:`Engine.stats_lines` renders them).
 
     ``tally`` is ``None`` for an engine that answers only whether a violation exists (a
     model checker searching the whole space at once); ``verdict`` is then the answer:
@@ -327,6 +320,20 @@ class Engine(ABC):
     @abstractmethod
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
         """Check ``request``; stream records to ``on_result`` when ``request.records``."""
+
+    def stats_lines(self, request: Request, report: Report) -> list[str]:
+        """The readable lines of this engine's own figures (``report.stats``), ``[]`` for none.
+
+        ``check-safety`` prints them under its tally, whatever the engine (it knows none of
+        their keys): a new engine's output is part of its module.  Lines start with two spaces
+        and align their numbers at column 23, as the tally's do.
+        """
+        return []
+
+    def headline(self, request: Request, report: Report) -> str | None:
+        """The verdict line of a report whose verdict says more than a tally's (a model checker's:
+        bounded, exhaustive, cut short), or ``None`` for the command's own line."""
+        return None
 
 
 #: name -> engine, in order of preference for ``--engine auto``.

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from checkers.engines._campaign import exclusive_options, run_as_campaign
 from checkers.engines.base import HOLDS, VIOLATION, Engine, OnResult, Recorder, Report, Request, register
-from checkers.engines.summary import too_big
+from checkers.engines.summary import explorer_lines, too_big
 from checkers.progress import progress_bar
 
 __all__ = ["ExplicitEngine"]
@@ -132,6 +132,9 @@ class ExplicitEngine(Engine):
         figures = stats.as_dict()
         return recorder.report(complete=complete, stats={"explorer": figures})
 
+    def stats_lines(self, request: Request, report: Report) -> list[str]:
+        return explorer_lines(report.stats)
+
 
 def _memoised(request: Request) -> bool:
     """A plug-in resolver (SPEC §12) memoises its decisions per view: the explorer asks it once
@@ -139,6 +142,5 @@ def _memoised(request: Request) -> bool:
     from resolvers.plugin import PluginResolver
 
     return isinstance(request.resolver, PluginResolver) and too_big(request) is None
-
 
 register(ExplicitEngine())

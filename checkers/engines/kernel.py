@@ -228,6 +228,19 @@ class KernelEngine(Engine):
                                    "us_per_configuration": 1e6 * merged.seconds / max(1, merged.tally.configurations)}}
         return report
 
+    def stats_lines(self, request: Request, report: Report) -> list[str]:
+        k = report.stats.get("kernel")
+        if k is None:
+            return []
+        if "tasks" in k:  # summary tasks on a Dask cluster
+            return [f"  kernel on Dask       {k['tasks']} summary tasks of {k['slice']:,} on {k['cluster_workers']} "
+                    f"worker thread(s), {k['us_per_configuration']:.2f} µs / configuration in the tasks"]
+        us = ("no configuration" if k["us_per_configuration"] is None
+              else f"{k['us_per_configuration']:.2f} µs / configuration")
+        fallbacks = k.get("simulator_fallbacks")
+        return [f"  kernel               {us}, {k['threads']} thread(s), peak memory {k['peak_memory_mb']:.0f} MiB"
+                + (f", {fallbacks} run(s) handed to the simulator" if fallbacks else "")]
+
 
 # First in the order of preference, whichever engine module was imported first.
 register(KernelEngine(), before=next(iter(ENGINES), None))

@@ -135,6 +135,43 @@ class SmtEngine(Engine):
         first = min((f.configuration.index for f in findings), default=None)
         return Report(None, first, violations, runs=runs, stats=stats, verdict=verdict, depth=depth, complete=complete)
 
+    def stats_lines(self, request: Request, report: Report) -> list[str]:
+        s = report.stats
+        if "events_within_depth" not in s:  # under a disturbance: the robustness figures say it all
+            return []
+        c = s["events_within_depth"]
+        set_text = None
+        if s["search"] == "symbolic":
+            set_text = (f"symbolic: all {request.space.count:,} at once, stops after {max(request.max_violations, 1)} "
+                        "finding(s)" + ("" if report.complete else "; interrupted before the last depth"))
+        lines = [f"  SMT search                {s['search']:>10}  (Z3, depth {s['depth']}"
+                 + (f"; {set_text})" if set_text else ")")]
+        lines += [
+            f"  loss of separation        {c[LOSS_OF_SEPARATION]:>10,}  (first within {s['depth']} steps)",
+            f"  livelock (lasso)          {c[LIVELOCK]:>10,}",
+            f"  move off the lattice      {c['invalid_move']:>10,}",
+            f"  solver time               {s['solver_seconds']:>10.2f} s",
+        ]
+        for f in s["findings"][:5]:
+            lines.append(f"  found: {f['kind']} at t={f['t']} in configuration {f['index']}")
+        for u in s["unknown"]:
+            lines.append(f"  UNKNOWN {u}")
+        return lines
+
+    def headline(self, request: Request, report: Report) -> str | None:
+        if report.depth is None or report.verdict is None:
+            return None
+        return _BOUNDED_HEADLINES[report.verdict].format(depth=report.depth)
+
+
+#: The verdict of a bounded search (``Report.depth``): nothing is claimed beyond the depth.
+_BOUNDED_HEADLINES = {
+    VIOLATION: "VIOLATION within {depth} steps",
+    UNKNOWN: "UNKNOWN: the solver could not decide every query",
+    HOLDS: "HOLDS up to depth {depth}: no loss of separation, livelock or invalid move within {depth} steps "
+           "in any configuration checked (bounded: says nothing beyond)",
+}
+
 
 def _run_disturbed(request: Request, disturbance) -> Report:
     """SPEC §10 by Z3 BMC (:class:`proofs.bmc.DisturbedBmc`), one configuration at a time.

@@ -147,6 +147,47 @@ class SpinEngine(Engine):
                           "problems": problems}}
         return Report(None, None, {}, traces=traces, stats=stats, verdict=verdict, complete=complete)
 
+    def stats_lines(self, request: Request, report: Report) -> list[str]:
+        spin = report.stats.get("spin")
+        if spin is None:
+            return []
+        lines = []
+        for check, e in spin["checks"].items():
+            what = e["error"] or _NOTHING[check]
+            lines.append(
+                f"  SPIN {check:<9}  {e['states_stored']:>10,}  states stored, {e['transitions']:,} transitions, "
+                f"{e['memory_mb']:.1f} MiB, pan {e['pan_seconds']:.2f} s + compile {e['compile_seconds']:.1f} s: {what}"
+                + ("" if e["exhaustive"] else " (bitstate: NOT exhaustive)")
+            )
+        for f in spin["counterexamples"]:
+            extra = f", cycle back to t = {f['cycle_start']}" if f["cycle_start"] is not None else ""
+            lines.append(f"  counterexample ({f['check']}): {f['kind']} in configuration {f['index']} at t = {f['t']}"
+                         f"{extra} (SPIN's trail, replayed by the simulator)")
+        for p in spin["problems"]:
+            lines.append(f"  INCONSISTENT: {p}")
+        return lines
+
+    def headline(self, request: Request, report: Report) -> str | None:
+        spin = report.stats.get("spin")
+        if spin is None:
+            return None
+        found, problems = spin["counterexamples"], spin["problems"]
+        cut = [c for c, e in spin["checks"].items() if not e["complete"] or not e["exhaustive"]]
+        if problems:
+            return "UNKNOWN: SPIN and the simulator disagree (a bug in one encoding): " + problems[0]
+        if report.verdict == VIOLATION:
+            kinds = ", ".join(f"{f['kind']} (configuration {f['index']})" for f in found)
+            return f"VIOLATION (SPIN): {kinds}; SPIN stops at its first error per check, so this is not a count"
+        if report.verdict == UNKNOWN:
+            return ("UNKNOWN: SPIN's search was cut short (" + ", ".join(cut) + " check); see the warnings in --json"
+                    if cut else "UNKNOWN: the SPIN run was interrupted")
+        return (f"HOLDS (SPIN, exhaustive): no loss of separation, no fuel emergency within {request.fuel} steps and "
+                f"no livelock (non-progress cycle) in any of the {spin['configurations']:,} configurations")
+
+
+#: What a check that found nothing says.
+_NOTHING = {"safety": "no assertion violation", "livelock": "no non-progress cycle"}
+
 
 def _run_disturbed(request: Request, disturbance) -> Report:
     """SPEC §10 with SPIN: which configurations some schedule / non-compliant aircraft breaks

@@ -13,7 +13,7 @@ from checkers.engines.base import Engine, OnResult, Report, Request, register
 from checkers.progress import progress_bar
 from checkers.results import Tally
 
-__all__ = ["SummaryEngine", "too_big"]
+__all__ = ["explorer_lines", "SummaryEngine", "too_big"]
 
 
 def too_big(request: Request) -> str | None:
@@ -70,6 +70,21 @@ class SummaryEngine(Engine):
         violations = {kind: [int(i) for i in idx[: request.max_violations]] for kind, idx in fast.violations.items()
                       if idx.size}
         return Report(fast.tally, fast.first_violation, violations, stats={"explorer": figures})
+
+    def stats_lines(self, request: Request, report: Report) -> list[str]:
+        return explorer_lines(report.stats)
+
+
+def explorer_lines(stats: dict) -> list[str]:
+    """The explorer's figures (``stats["explorer"]``, of this engine and ``explicit``) as text lines."""
+    ex = stats.get("explorer")
+    if ex is None:
+        return []
+    return [
+        f"  states generated     {ex['states_generated']:>10,}  distinct {ex['distinct_states']:,} "
+        f"({ex.get('path', 'generic')} path)",
+        f"  states / second      {ex['states_per_second']:>10,.0f}  peak memory {ex['peak_memory_mb']:.0f} MiB",
+    ]
 
 
 register(SummaryEngine())

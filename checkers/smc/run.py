@@ -17,7 +17,6 @@ under some disturbance).  May import: ``models``, ``resolvers``, everything in
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from typing import Any, Iterator
@@ -30,7 +29,7 @@ from checkers.results import RobustTally, Tally
 from checkers.smc import stats
 from checkers.smc.sampler import CHUNK, SmcJob, chunk_engine, fly_samples, share_space
 
-__all__ = ["SmcOptions", "smc_options", "run_smc", "SmcResult", "MODES", "DEFAULT_MAX_SAMPLES"]
+__all__ = ["SmcOptions", "smc_engine", "run_smc", "SmcResult", "MODES", "DEFAULT_MAX_SAMPLES"]
 
 MODES = ("epsilon", "max_p_los", "relative_error")
 DEFAULT_MAX_SAMPLES = 1_000_000
@@ -39,7 +38,7 @@ DEFAULT_CONFIDENCE = 0.95
 
 @dataclass(frozen=True, kw_only=True)
 class SmcOptions:
-    """The ``--smc`` options, checked (:func:`smc_options`)."""
+    """The ``--smc`` options, checked (by :func:`checkers.api.resolve_safety`, with every other option)."""
 
     mode: str
     confidence: float
@@ -58,71 +57,6 @@ class SmcOptions:
         if self.mode == "epsilon":
             return stats.okamoto_samples(epsilon=self.epsilon, confidence=self.confidence)
         return self.max_samples
-
-
-def _fraction(value, name: str, *, closed_high: bool = False) -> float:
-    """``value`` as a number strictly between 0 and 1 (1 allowed with ``closed_high``)."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise OptionError(f"{{{name}}} must be a number in (0, 1), not {value!r}") from None
-    if isinstance(value, bool) or not math.isfinite(x) or not (0 < x < 1 or closed_high and x == 1):
-        raise OptionError(f"{{{name}}} {value}: must be strictly between 0 and 1")
-    return x
-
-
-def smc_options(o) -> SmcOptions | None:
-    """The :class:`SmcOptions` of the safety options ``o`` (``None`` without ``smc``).
-
-    Raises
-    ------
-    OptionError
-        One line: a mode option without ``smc``, ``smc`` with ``sample``, not exactly one mode,
-        a value out of range (``epsilon 0``, ``confidence 1``, ``max_p_los 2``, an
-        indifference region outside ``(0, 1)``), an Okamoto size beyond ``max_samples``, or an
-        option ``smc`` does not take.
-    """
-    given = [m for m in MODES if getattr(o, m) is not None]
-    extras = [m for m in ("confidence", "indifference", "max_samples") if getattr(o, m) is not None]
-    if not o.smc:
-        if given or extras:
-            raise OptionError(f"{{{(given + extras)[0]}}} is an option of {{smc}}: give {{smc}} too")
-        return None
-    if o.sample is not None:
-        raise OptionError("{smc} draws its own independent samples: it takes no {sample} "
-                                "(use {seed} for the seed)")
-    for name in ("all_priorities", "oracle", "margins", "min_distance"):
-        if getattr(o, name):
-            raise OptionError(f"{{smc}} takes no {{{name}}}")
-    if o.store is not None and (o.results is not None or o.traces is not None):
-        raise OptionError("{smc} with {store} keeps chunk figures only: it takes no {results} or {traces}")
-    if len(given) != 1:
-        raise OptionError("{smc} needs exactly one of {epsilon}, {max_p_los}, {relative_error}"
-                                + (f" (got {', '.join('{' + g + '}' for g in given)})" if given else ""))
-    mode = given[0]
-    confidence = DEFAULT_CONFIDENCE if o.confidence is None else _fraction(o.confidence, "confidence")
-    max_samples = DEFAULT_MAX_SAMPLES if o.max_samples is None else o.max_samples
-    if isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < 1:
-        raise OptionError(f"{{max_samples}} must be a whole number of at least 1, not {max_samples!r}")
-    if o.indifference is not None and mode != "max_p_los":
-        raise OptionError("{indifference} is the half-width of {max_p_los}'s indifference region")
-    values: dict[str, Any] = {}
-    if mode == "epsilon":
-        values["epsilon"] = _fraction(o.epsilon, "epsilon")
-    elif mode == "relative_error":
-        values["relative_error"] = _fraction(o.relative_error, "relative_error")
-    else:
-        r = _fraction(o.max_p_los, "max_p_los")
-        d = r / 10 if o.indifference is None else _fraction(o.indifference, "indifference")
-        if not 0 < r - d and r + d < 1:
-            raise OptionError(f"{{max_p_los}} {r} with {{indifference}} {d}: the region [{r - d:g}, {r + d:g}] "
-                                    "must lie strictly inside (0, 1)")
-        values.update(max_p_los=r, indifference=d)
-    out = SmcOptions(mode=mode, confidence=confidence, max_samples=max_samples, **values)
-    if mode == "epsilon" and out.planned() > max_samples:
-        raise OptionError(f"{{epsilon}} {out.epsilon} at confidence {confidence} needs {out.planned():,} "
-                                f"samples, more than {{max_samples}} {max_samples:,}")
-    return out
 
 
 # -- one chunk's figures ------------------------------------------------------------------
@@ -183,9 +117,33 @@ class SmcResult:
     decision: str | None
 
 
-def run_smc(*, options, smc: SmcOptions, space, resolver, disturbance,  started: float | None = None,
+def smc_engine(o, *, resolver, lattice, disturbance) -> str:
+    """The engine that flies the samples of the checked options ``o``: ``kernel`` or ``simulate``
+    (``engine="auto"``: the kernel when it can fly them).
+
+    Raises
+    ------
+    OptionError
+        Another engine, or the kernel asked for where it cannot run.
+    """
+    engine = o.engine if o.engine != "auto" else chunk_engine(resolver=resolver, lattice=lattice, n=o.n, fuel=o.fuel,
+                                                              disturbance=disturbance)
+    if engine not in ("kernel", "simulate"):
+        raise OptionError(f"{{smc}} flies its samples with the kernel or the simulator: {{engine}} {engine} "
+                          "is not one of them")
+    if engine == "kernel":
+        from checkers.explore import kernel
+
+        why = kernel.unavailable() or kernel.refuses(resolver=resolver, lattice=lattice, n=o.n, fuel=o.fuel)
+        if why:
+            raise OptionError(f"{{engine}} kernel: {why}")
+    return engine
+
+
+def run_smc(*, options, smc: SmcOptions, engine: str, space, resolver, disturbance, started: float | None = None,
             on_record=None, traces=None) -> SmcResult:
-    """Run the statistical check of ``options`` (a checked :class:`~checkers.api.SafetyOptions`).
+    """Run the statistical check of ``options`` (a checked :class:`~checkers.api.SafetyOptions`)
+    with ``engine`` (:func:`smc_engine`'s choice).
 
     ``on_record(result)`` is called for each sample used, in order (the ``--results`` writer);
     ``traces`` (a :class:`~checkers.traces.writer.TraceWriter`) the first violations.
@@ -195,17 +153,9 @@ def run_smc(*, options, smc: SmcOptions, space, resolver, disturbance,  started:
     started = time.perf_counter() if started is None else started
     o = options
     lattice = space.lattice
-    engine = o.engine if o.engine != "auto" else chunk_engine(resolver=resolver, lattice=lattice, n=o.n, fuel=o.fuel,
-                                                              disturbance=disturbance)
-    if engine not in ("kernel", "simulate"):
-        raise OptionError(f"{{smc}} flies its samples with the kernel or the simulator: {{engine}} {engine} "
-                                "is not one of them")
     if engine == "kernel":
         from checkers.explore import kernel
 
-        why = kernel.unavailable() or kernel.refuses(resolver=resolver, lattice=lattice, n=o.n, fuel=o.fuel)
-        if why:
-            raise OptionError(f"{{engine}} kernel: {why}")
         kernel.ensure_compiled()
     importance, why_plain = _importance(smc, space=space, resolver=resolver, disturbance=disturbance)
     job = SmcJob(lattice_spec=lattice.spec, vertices=tuple(lattice.coords), n=o.n, min_len=o.min_len, fuel=o.fuel,
