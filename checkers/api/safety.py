@@ -1052,7 +1052,7 @@ def _execute(resolved: SafetyRequest, started: float) -> SafetyReport:
     failed = True
     report = None
     try:
-        report = choice.engine.run(replace(request, store=store), on_result=on_result)
+        report = choice.engine.run(request if store is None else replace(request, store=store), on_result=on_result)
         failed = False
     except KeyboardInterrupt:  # an engine that keeps no partial figures (ours return them)
         failed = False  # the records written so far are kept, as for any interrupted run
