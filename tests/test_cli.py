@@ -254,3 +254,16 @@ def test_an_api_error_names_the_parameter_and_the_command_its_flag(tmp_path, cap
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and flags in err[0], err
     assert not (tmp_path / "r.jsonl").exists()
+
+
+def test_a_list_of_n_is_refused_whole_before_any_n_runs(tmp_path, capsys):
+    traces = tmp_path / "traces"
+    # N = 3 has 13,840 configurations, N = 2 only 1,050: the sample fails at the second N, before the first runs
+    assert main(["--n", "3,2", "--sample", "2000", "--traces", str(traces), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["check-safety: error: N=2: sample size must be in 1..1050, got 2000"]
+    assert not traces.exists()  # nothing ran, nothing was written
+    from checkers.api import SafetyOptions, run_safety_series
+
+    reports = run_safety_series(SafetyOptions(engine="summary"), [2, 3])
+    assert [(r.options.n, r.configurations, r.verdict) for r in reports] == [(2, 1050, "holds"), (3, 13840, "holds")]
