@@ -4,7 +4,7 @@ the lattice option, HTML tables."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Mapping, TypeVar, cast
+from typing import TYPE_CHECKING, Any, Callable, TypeVar, cast
 
 from models.errors import OptionError
 
@@ -38,9 +38,9 @@ def _refusing_unknown_options(func: _F) -> _F:
     return cast(_F, checked)
 
 
-def _whole(value: Any, name: str, minimum: int, spelling: Mapping[str, str] | None = None) -> None:
+def _whole(value: Any, name: str, minimum: int) -> None:
     """An ``int`` (never text or a bool) ``≥ minimum`` and within its bound (:mod:`checkers.limits`)."""
-    limits.whole(value, name=name, minimum=minimum, spelling=spelling)
+    limits.whole(value, name=name, minimum=minimum)
 
 
 def _lattice(spec: Any) -> Lattice:
@@ -86,7 +86,9 @@ class CommandReport:
 def _braced_whole(value: Any, name: str, minimum: int) -> int:
     """``value`` if it is an ``int`` ``≥ minimum`` within its bound (:mod:`checkers.limits`); refused
     naming ``{name}`` in braces, so that the API reads the parameter and a command its flag."""
-    return limits.whole(value, name=name, minimum=minimum, spelling={name: "{" + name + "}"})
+    return limits.whole(value, name=name, minimum=minimum)
+
+
 def _rules(value: Any) -> Any:
     """The ``rules`` option: a rules file (TOML or JSON) read, or a :class:`~resolvers.rules.RightOfWay` as it is."""
     from resolvers.rules import RightOfWay, load_rules

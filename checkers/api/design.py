@@ -20,11 +20,11 @@ __all__ = ["DesignReport", "DiffReport", "design_rules", "diff_rules"]
 def _count(value: Any, name: str, minimum: int) -> int:
     """``value`` if it is a whole number ``≥ minimum`` within its bound; else an OptionError naming
     ``{name}`` (so the command prints its flag, the API its parameter)."""
-    return limits.whole(value, name=name, minimum=minimum, spelling={name: "{" + name + "}"})
+    return limits.whole(value, name=name, minimum=minimum)
 
 
 def _flag(value: Any, name: str) -> bool:
-    return limits.flag(value, name=name, spelling={name: "{" + name + "}"})
+    return limits.flag(value, name=name)
 
 
 def _sample(value: Any, name: str) -> int | None:

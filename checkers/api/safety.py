@@ -8,14 +8,14 @@ import os
 import time
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping, NoReturn
+from typing import TYPE_CHECKING, Any, Callable, Iterator, NoReturn
 
 from models.dynamics import FUEL_EMERGENCY, LIVELOCK, LOSS_OF_SEPARATION
 from models.errors import OptionError
 
 from checkers import limits
 from checkers.api._common import _T, _html_table, _lattice, _whole
-from checkers.vocabulary import INTERRUPTED, VIOLATION, spell
+from checkers.vocabulary import INTERRUPTED, VIOLATION
 
 if TYPE_CHECKING:
     from models.disturbance import Disturbance
@@ -115,109 +115,114 @@ HOLDS_RESOLVERS = ("collaborative", "collaborative-greedy", "strategic")
 FLAGS = ("all_priorities", "oracle", "progress", "margins", "holds")
 
 
-def safety_options(options: SafetyOptions, *, spelling: Mapping[str, str] | None = None) -> SafetyOptions:
+def safety_options(options: SafetyOptions) -> SafetyOptions:
     """``options`` checked and with their defaults; :class:`OptionError` for the first problem.
 
-    An option this run cannot honour is an error (one line), never silently ignored.
-    Engine-specific options (``depth``, ``smt_search``) are the engine registry's to
-    refuse.  ``spelling`` names the options in messages (:func:`~checkers.engines.base.spell`).
+    The checks of :func:`resolve_safety` without building anything: an option this run
+    cannot honour is an error (one line), never silently ignored.  Engine-specific options
+    (``depth``, ``smt_search``) are the engine registry's to refuse.
     """
+    return _checked(options)[0]
+
+
+def _checked(options: SafetyOptions) -> tuple[SafetyOptions, Disturbance | None, tuple[int, ...] | str | None]:
+    """``options`` checked, with their defaults, their disturbance and their equipage, each built once."""
     o = options
     for name in ("n", "fuel", "min_len"):
-        _whole(getattr(o, name), name, 1, spelling)
+        _whole(getattr(o, name), name, 1)
     for name in FLAGS:
-        limits.flag(getattr(o, name), name=name, spelling=spelling)
+        limits.flag(getattr(o, name), name=name)
     for name in PATH_OPTIONS:
         value = getattr(o, name)
         if value is not None and not isinstance(value, (str, os.PathLike)):
-            raise OptionError(spell(f"{{{name}}} must be a path (str or os.PathLike), not {type(value).__name__}",
-                                    spelling))
+            raise OptionError(f"{{{name}}} must be a path (str or os.PathLike), not {type(value).__name__}")
     for name, minimum in (("sample", 1), ("workers", 1), ("depth", 1), ("max_traces", 0)):
         if getattr(o, name) is not None:
-            _whole(getattr(o, name), name, minimum, spelling)
+            _whole(getattr(o, name), name, minimum)
     if o.seed is not None and (isinstance(o.seed, bool) or not isinstance(o.seed, int)):
-        raise OptionError(spell(f"{{seed}} must be a whole number, not {o.seed!r}", spelling))
+        raise OptionError(f"{{seed}} must be a whole number, not {o.seed!r}")
     if o.time_limit is not None and (isinstance(o.time_limit, bool) or not isinstance(o.time_limit, (int, float))
                                      or not math.isfinite(o.time_limit) or o.time_limit <= 0):
-        raise OptionError(spell(f"{{time_limit}} must be a positive number of seconds, not {o.time_limit!r}", spelling))
+        raise OptionError(f"{{time_limit}} must be a positive number of seconds, not {o.time_limit!r}")
     if o.solver is not None and o.solver not in SOLVERS:
-        raise OptionError(spell(f"{{solver}} must be one of {', '.join(SOLVERS)}, not {o.solver!r}", spelling))
+        raise OptionError(f"{{solver}} must be one of {', '.join(SOLVERS)}, not {o.solver!r}")
     if o.smt_search is not None and o.smt_search not in SMT_SEARCHES:
-        raise OptionError(spell(f"{{smt_search}} must be one of {', '.join(SMT_SEARCHES)}, not {o.smt_search!r}",
-                                spelling))
+        raise OptionError(f"{{smt_search}} must be one of {', '.join(SMT_SEARCHES)}, not {o.smt_search!r}")
     if not isinstance(o.engine, str) or not (isinstance(o.resolver, str) or _resolver_object(o.resolver)):
-        raise OptionError(spell("{engine} is a name, {resolver} a name or a resolver object (a plug-in instance with "
-                                "decide(view), docs/plugins.md)", spelling))
+        raise OptionError("{engine} is a name, {resolver} a name or a resolver object (a plug-in instance with "
+                                "decide(view), docs/plugins.md)")
     if o.max_traces is not None and o.traces is None:
-        raise OptionError(spell("{max_traces} limits {traces}: give {traces:DIR} too", spelling))
+        raise OptionError("{max_traces} limits {traces}: give {traces:DIR} too")
     if o.seed is not None and o.sample is None and not o.smc:
-        raise OptionError(spell("{seed} is the seed of {sample}: give {sample:K} too", spelling))
+        raise OptionError("{seed} is the seed of {sample}: give {sample:K} too")
     if o.resolver != "strategic" and not o.oracle:
         for name in ("solver", "time_limit"):
             if getattr(o, name) is not None:
-                raise OptionError(spell(f"{{{name}}} is for the strategic resolver and {{oracle}} only", spelling))
+                raise OptionError(f"{{{name}}} is for the strategic resolver and {{oracle}} only")
     if o.holds and o.resolver not in HOLDS_RESOLVERS:
-        raise OptionError(spell(f"{{holds}} is for the {', '.join(HOLDS_RESOLVERS)} resolvers, not {o.resolver!r}"
+        raise OptionError(f"{{holds}} is for the {', '.join(HOLDS_RESOLVERS)} resolvers, not {o.resolver!r}"
                                 + (" (the implicit rules hold by the rules file's key hold = \"fallback\" or "
-                                   "\"give_way\", SPEC §11)" if o.resolver == "implicit" else ""), spelling))
+                                   "\"give_way\", SPEC §11)" if o.resolver == "implicit" else ""))
     if o.min_distance is not None:
         from models.geometry import parse_min_distance
 
-        limits.number(o.min_distance, name="min_distance", spelling=spelling)  # a number, not its text
-        o = replace(o, min_distance=parse_min_distance(o.min_distance, name=spell("{min_distance}", spelling)))
-    if o.equipped is not None or o.lost_messages is not None:
-        _check_equipage(o, spelling)
+        limits.number(o.min_distance, name="min_distance")  # a number, not its text
+        o = replace(o, min_distance=parse_min_distance(o.min_distance, name="{min_distance}"))
+    equipage = _check_equipage(o) if o.equipped is not None or o.lost_messages is not None else None
+    disturbance = None
     if o.delays is not None or o.noncompliant is not None or _worst_case_13(o):
-        _disturbance(o, spelling)
+        disturbance = _disturbance(o)
         if o.delays is not None:
-            limits.check_delays(o.delays, n=o.n, fuel=o.fuel, spelling=spelling)
+            limits.check_delays(o.delays, n=o.n, fuel=o.fuel)
         which = ("{delays}" if o.delays is not None else "{noncompliant}" if o.noncompliant is not None
                  else "{lost_messages}" if o.lost_messages is not None else "{equipped} mixed")
         for name in ("all_priorities", "oracle"):
             if getattr(o, name):
-                raise OptionError(spell(f"{which} checks the canonical priorities in an imperfect world: it takes "
-                                        f"no {{{name}}}", spelling))
+                raise OptionError(f"{which} checks the canonical priorities in an imperfect world: it takes "
+                                        f"no {{{name}}}")
         for name in ("margins", "min_distance"):  # no disturbance engine measures continuous distances yet
             if getattr(o, name):
-                raise OptionError(spell(f"{which} is checked on the lattice's separation only: it takes no "
-                                        f"{{{name}}} (continuous margins are measured in a perfect world)", spelling))
+                raise OptionError(f"{which} is checked on the lattice's separation only: it takes no "
+                                        f"{{{name}}} (continuous margins are measured in a perfect world)")
     if o.all_priorities:
         for name in ("results", "store", "scheduler", "workers", "oracle", "margins", "min_distance"):
             if getattr(o, name):
-                raise OptionError(spell(f"{{all_priorities}} runs the explicit-state explorer in this process: it "
+                raise OptionError(f"{{all_priorities}} runs the explicit-state explorer in this process: it "
                                         f"takes no {{{name}}} (it has no per-configuration records and no campaign "
-                                        "layer)", spelling))
+                                        "layer)")
     if o.scheduler is not None:
         from checkers.campaigns.executors import parse_scheduler_address
 
         parse_scheduler_address(o.scheduler)
+        if o.workers is not None:
+            raise OptionError("{workers} and {scheduler} are exclusive: the cluster decides its workers")
     if o.workers is not None:
         from checkers.campaigns.executors import MAX_LOCAL_WORKERS
 
         if o.workers > MAX_LOCAL_WORKERS:
-            raise OptionError(spell(f"{{workers}} {o.workers}: at most {MAX_LOCAL_WORKERS} local processes", spelling))
-    return replace(o, **{k: v for k, v in DEFAULTS.items() if getattr(o, k) is None})
+            raise OptionError(f"{{workers}} {o.workers}: at most {MAX_LOCAL_WORKERS} local processes")
+    return replace(o, **{k: v for k, v in DEFAULTS.items() if getattr(o, k) is None}), disturbance, equipage
 
 
-def _check_outputs(o: SafetyOptions, spelling: Mapping[str, str] | None) -> None:
+def _check_outputs(o: SafetyOptions) -> None:
     """Every output path refused now, not after the run: a directory, a missing or read-only
     directory, a store that is not ours or is in use, two outputs that are one file, an output
     that is an input (``store X, results X``, ``results rules.toml``)."""
     from checkers.atomic import check_distinct, check_output_dir, check_output_file
 
     if o.results is not None:
-        check_output_file(o.results, option=spell("{results}", spelling))
+        check_output_file(o.results, option="{results}")
     if o.traces is not None:
-        check_output_dir(o.traces, option=spell("{traces}", spelling))
+        check_output_dir(o.traces, option="{traces}")
     if o.store is not None:
         from checkers.campaigns.store import check_store_path
 
         check_store_path(o.store)
     path_like = (str, Path)
-    check_distinct(outputs={spell("{results}", spelling): o.results, spell("{store}", spelling): o.store,
-                            spell("{traces}", spelling): o.traces},
-                   inputs={spell("{rules}", spelling): o.rules if isinstance(o.rules, path_like) else None,
-                           spell("{lattice}", spelling): o.lattice if isinstance(o.lattice, path_like) else None})
+    check_distinct(outputs={"{results}": o.results, "{store}": o.store,
+                            "{traces}": o.traces},
+                   inputs={"{rules}": o.rules if isinstance(o.rules, path_like) else None,
+                           "{lattice}": o.lattice if isinstance(o.lattice, path_like) else None})
 
 
 
@@ -228,31 +233,35 @@ def _resolver_object(value: Any) -> bool:
     return not isinstance(value, str) and callable(getattr(value, "decide", None))
 
 
-def _resolver(o: SafetyOptions) -> Any:
+def _rules(o: SafetyOptions) -> Any:
+    """The :class:`~resolvers.rules.RightOfWay` of ``rules`` (a file is read once), ``None`` without."""
+    from resolvers.rules import RightOfWay, load_rules
+
+    if _resolver_object(o.resolver) and o.rules is not None:  # SPEC §12: an instance brings its own
+        raise OptionError("rules are for the implicit resolver, not a resolver object")
+    if o.rules is None or isinstance(o.rules, RightOfWay):
+        return o.rules
+    if isinstance(o.rules, (str, Path)):
+        return load_rules(str(o.rules))
+    raise OptionError(f"rules must be a rules file or a RightOfWay, not {type(o.rules).__name__}")
+
+
+def _resolver(o: SafetyOptions, rules: Any, equipage: tuple[int, ...] | str | None) -> Any:
+    """The resolver of the options, its ``rules`` loaded and its ``equipage`` checked (:func:`_checked`)."""
     from resolvers.base import Resolver
     from resolvers.plugin import wrap_plugin
     from resolvers.registry import make_resolver
-    from resolvers.rules import RightOfWay, load_rules
 
     if _resolver_object(o.resolver):  # SPEC §12: an instance, checked like a named plug-in
-        if o.rules is not None:
-            raise OptionError("rules are for the implicit resolver, not a resolver object")
         return o.resolver if isinstance(o.resolver, Resolver) else wrap_plugin(o.resolver)
-    options: dict[str, Any] = {}
-    if isinstance(o.rules, RightOfWay):
-        options["rules"] = o.rules
-    elif isinstance(o.rules, (str, Path)):
-        options["rules"] = load_rules(str(o.rules))
-    elif o.rules is not None:
-        raise OptionError(f"rules must be a rules file or a RightOfWay, not {type(o.rules).__name__}")
+    options: dict[str, Any] = {} if rules is None else {"rules": rules}
     if o.resolver == "strategic":  # the planner must know the fuel it plans within
         options.update(fuel=o.fuel, solver=o.solver, time_limit=o.time_limit)
     if o.holds:
         options["holds"] = True
-    if o.equipped is not None or o.lost_messages is not None:  # SPEC §13: a mixed fleet
-        eq = o.equipped if o.equipped is not None else list(range(o.n))  # collaborative: everyone equipped
+    if equipage is not None:  # SPEC §13: a mixed fleet (lost rounds alone: everyone equipped)
         # "mixed": the baseline fleet is nobody equipped (the undisturbed outcomes); each set is tried in turn.
-        return make_resolver("mixed", equipped=[] if eq == "mixed" else list(eq), **options)
+        return make_resolver("mixed", equipped=[] if equipage == "mixed" else list(equipage), **options)
     return make_resolver(o.resolver, **options)
 
 
@@ -265,7 +274,7 @@ def _worst_case_13(o: SafetyOptions) -> bool:
     return o.lost_messages is not None or o.equipped == "mixed"
 
 
-def equipped_list(equipped: Any, n: int, *, spelling: Mapping[str, str] | None = None) -> tuple[int, ...] | str:
+def equipped_list(equipped: Any, n: int) -> tuple[int, ...] | str:
     """``equipped`` (``"mixed"`` or a list of aircraft indices) checked against ``n`` aircraft.
 
     Raises
@@ -276,30 +285,32 @@ def equipped_list(equipped: Any, n: int, *, spelling: Mapping[str, str] | None =
     if equipped == "mixed":
         return "mixed"
     if isinstance(equipped, (str, bytes)) or not isinstance(equipped, (list, tuple)):
-        raise OptionError(spell(f"{{equipped}} {limits.brief(equipped)}: give 'mixed' or a list of aircraft "
-                                f"numbers 0..{n - 1} such as 0,2", spelling))
+        raise OptionError(f"{{equipped}} {limits.brief(equipped)}: give 'mixed' or a list of aircraft "
+                                f"numbers 0..{n - 1} such as 0,2")
     if not equipped:
-        raise OptionError(spell("{equipped}: the list is empty (name at least one aircraft, or leave the option out "
-                                "for the implicit resolver)", spelling))
+        raise OptionError("{equipped}: the list is empty (name at least one aircraft, or leave the option out "
+                                "for the implicit resolver)")
     seen: list[int] = []
     for k in equipped:
         i = _as_int(k)
         if i is None or not 0 <= i < n:
-            raise OptionError(spell(f"{{equipped}} {limits.brief(k)}: not an aircraft of N={n} (aircraft are "
-                                    f"numbered 0..{n - 1})", spelling))
+            raise OptionError(f"{{equipped}} {limits.brief(k)}: not an aircraft of N={n} (aircraft are "
+                                    f"numbered 0..{n - 1})")
         if i in seen:
-            raise OptionError(spell(f"{{equipped}}: aircraft {i} is listed twice", spelling))
+            raise OptionError(f"{{equipped}}: aircraft {i} is listed twice")
         seen.append(i)
     return tuple(sorted(seen))
 
 
-def _check_equipage(o: SafetyOptions, spelling: Mapping[str, str] | None) -> None:
-    """The options of SPEC §13 (``equipped``, ``lost_messages``) with the rest; one line each."""
+def _check_equipage(o: SafetyOptions) -> tuple[int, ...] | str:
+    """The options of SPEC §13 (``equipped``, ``lost_messages``) with the rest, one line each; the
+    equipped aircraft (sorted indices, or ``"mixed"``; everyone with the collaborative resolver)."""
     def fail(reason: str) -> NoReturn:
-        raise OptionError(spell(reason, spelling))
+        raise OptionError(reason)
 
+    equipage: tuple[int, ...] | str = tuple(range(o.n))  # lost rounds alone: the collaborative fleet
     if o.equipped is not None:
-        equipped_list(o.equipped, o.n, spelling=spelling)
+        equipage = equipped_list(o.equipped, o.n)
         if o.equipped == "mixed" and o.n < 2:
             fail("{equipped} mixed tries every non-empty proper subset of the aircraft: N=1 has none (give N >= 2)")
         if o.resolver not in EQUIPAGE_RESOLVERS:
@@ -315,7 +326,7 @@ def _check_equipage(o: SafetyOptions, spelling: Mapping[str, str] | None) -> Non
         if budget is None or budget < 1:
             fail(f"{{lost_messages}} {limits.brief(o.lost_messages)}: K must be an integer >= 1 (at most K lost "
                  "rounds per schedule)")
-        limits.check_delays(budget, n=o.n, fuel=o.fuel, name="lost_messages", spelling=spelling)
+        limits.check_delays(budget, n=o.n, fuel=o.fuel, name="lost_messages")
         if o.equipped is None and o.resolver != "collaborative":
             fail("{lost_messages} loses coordination messages, which only equipped aircraft send: give "
                  "{resolver} collaborative or {equipped} LIST")
@@ -331,21 +342,22 @@ def _check_equipage(o: SafetyOptions, spelling: Mapping[str, str] | None) -> Non
     if o.smc and _worst_case_13(o):
         fail("{smc} samples configurations of one fleet in a perfect world or under delays: it takes no "
              "{lost_messages} or {equipped} mixed")
+    return equipage
 
 
-def _disturbance(o: SafetyOptions, spelling: Mapping[str, str] | None = None) -> Disturbance | None:
+def _disturbance(o: SafetyOptions) -> Disturbance | None:
     """The request's disturbance of every option (SPEC §10 and §13)."""
-    return disturbance_from(o.delays, o.noncompliant, o.n, spelling=spelling, lost_messages=o.lost_messages,
+    return disturbance_from(o.delays, o.noncompliant, o.n, lost_messages=o.lost_messages,
                             equipped=o.equipped)
 
 
-def disturbance_from(delays: Any, noncompliant: Any, n: int, *, spelling: Mapping[str, str] | None = None,
+def disturbance_from(delays: Any, noncompliant: Any, n: int, *,
                      lost_messages: Any = None, equipped: Any = None) -> Disturbance | None:
     """The disturbance of the options ``delays`` (K, an ``int`` >= 1) and ``noncompliant``
     (``"any"`` or an aircraft number, an ``int``), ``None`` for neither.
 
-    :class:`~models.errors.OptionError` (one line, options named as ``spelling`` spells
-    them, see :func:`checkers.engines.base.spell`) for K < 1, K not an integer
+    :class:`~models.errors.OptionError` (one line, options named in braces: by their names here,
+    by their flags in a command, see :func:`models.errors.name_options`) for K < 1, K not an integer
     (text such as ``"1"`` included: the command parses its text first), an aircraft that
     is not one of the ``n``, or both options.  K's upper bound (N·F) is
     :func:`checkers.limits.check_delays`'.
@@ -353,7 +365,7 @@ def disturbance_from(delays: Any, noncompliant: Any, n: int, *, spelling: Mappin
     from models.disturbance import Delays, LostRounds, MixedEquipage, NonCompliance
 
     def fail(reason: str) -> NoReturn:
-        raise OptionError(spell(reason, spelling))
+        raise OptionError(reason)
 
     if lost_messages is not None:  # SPEC §13; its combinations are _check_equipage's
         return LostRounds(lost_messages)
@@ -395,15 +407,28 @@ def _as_int(value: Any) -> int | None:
 class _Run:
     """What a :class:`SafetyReport` needs to recompute records and traces (not part of its value)."""
 
-    options: SafetyOptions
-    space: Any
-    resolver: Any
-    indices: Any
-    choice: Any
+    resolved: SafetyRequest
+    indices: Any  # the configurations checked (an smc run: the samples drawn)
     report: Any  # the engine's Report; None when the engine kept nothing of an interrupted run
     summary: dict[str, Any]
     results_path: Path | None
     oracle_errors: tuple[str, ...] = ()
+
+    @property
+    def options(self) -> SafetyOptions:
+        return self.resolved.options
+
+    @property
+    def space(self) -> Any:
+        return self.resolved.space
+
+    @property
+    def resolver(self) -> Any:
+        return self.resolved.resolver
+
+    @property
+    def choice(self) -> Any:
+        return self.resolved.choice
 
 
 @dataclass(frozen=True)
@@ -458,6 +483,24 @@ class SafetyReport:
     def choice(self) -> Any:
         """The :class:`~checkers.engines.base.EngineChoice` (reasons unspelled)."""
         return self._r.choice
+
+    def engine_lines(self) -> list[str]:
+        """The engine's own figures as text lines (kernel, explorer, SMT, SPIN), as ``check-safety``
+        prints them: :meth:`~checkers.engines.base.Engine.stats_lines` of the engine that ran."""
+        r = self._r
+        if r.report is None or r.resolved.engine is None:
+            return []
+        lines: list[str] = r.choice.engine.stats_lines(r.resolved.engine, r.report)
+        return lines
+
+    def engine_headline(self) -> str | None:
+        """The engine's own verdict line (a model checker's: bounded, exhaustive, cut short), or
+        ``None``: :meth:`~checkers.engines.base.Engine.headline` of the engine that ran."""
+        r = self._r
+        if r.report is None or r.resolved.engine is None:
+            return None
+        line: str | None = r.choice.engine.headline(r.resolved.engine, r.report)
+        return line
 
     def to_dict(self) -> dict[str, Any]:
         """The ``check-safety --json`` summary (a copy).
@@ -584,10 +627,10 @@ def _recompute_records(r: _Run) -> Iterator[dict[str, Any]]:
     indices = r.indices
     if not r.summary.get("complete", True):  # an interrupted run checked a prefix (engines go in order)
         indices = indices[: r.summary.get("configurations", 0)]
-    if o.delays is not None or o.noncompliant is not None or _worst_case_13(o):  # SPEC §10, §13: the witnesses too
+    if r.resolved.disturbance is not None:  # SPEC §10, §13: the witnesses too
         from checkers.robustness.engine import robust_stream
 
-        disturbance = _disturbance(o)
+        disturbance = r.resolved.disturbance
         confs = iter(r.space) if o.sample is None else (r.space.unrank(i) for i in r.indices)
         for result in robust_stream(lattice, r.resolver, confs, disturbance, fuel=o.fuel, n=o.n):
             yield record_json(result, lattice)
@@ -598,7 +641,7 @@ def _recompute_records(r: _Run) -> Iterator[dict[str, Any]]:
     exhaustive = o.sample is None and len(indices) == r.space.count
     confs = iter(r.space) if exhaustive else (r.space.unrank(i) for i in indices)
     results = engine(lattice=lattice, configurations=confs, resolver=r.resolver, fuel=o.fuel)
-    optima = _optima(o, r.space, indices) if o.oracle else None
+    optima = _optima(o, r.space, indices, r.resolver) if o.oracle else None
     for result in results:
         record = record_json(result, lattice, margins=bool(o.margins))
         if optima is not None:
@@ -637,7 +680,7 @@ def _plain_record(result: Any, conf: Any, lattice: Any, los_json: Callable[..., 
     }
 
 
-def _optima(o: SafetyOptions, space: Any, indices: Any) -> Any:
+def _optima(o: SafetyOptions, space: Any, indices: Any, resolver: Any) -> Any:
     """The oracle records of ``indices``, in order, on as many local processes as the campaign would use."""
     from checkers.campaigns.executors import INLINE_BELOW, local_cores
     from checkers.campaigns.oracle import may_hold, oracle_stream
@@ -645,7 +688,61 @@ def _optima(o: SafetyOptions, space: Any, indices: Any) -> Any:
     k = local_cores() if o.workers is None else o.workers
     workers = 1 if o.scheduler is None and (k <= 1 or len(indices) < INLINE_BELOW) else k
     return oracle_stream(space, indices, fuel=o.fuel, solver=_filled(o.solver), time_limit=o.time_limit,
-                         workers=max(1, workers), holds=may_hold(_resolver(o)))
+                         workers=max(1, workers), holds=may_hold(resolver))
+
+
+@dataclass(frozen=True)
+class SafetyHelp:
+    """What ``check-safety --help`` says of the toolkit: the names and thresholds it lists.
+
+    ``resolvers`` (the built-in names), ``recheck_one_in`` (a plug-in's re-asked states),
+    ``engines`` (``(name, description, automatic)`` in auto's order), ``kernel_from`` and
+    ``explorer_max`` (auto's thresholds in configurations), ``smc_max_samples`` and
+    ``smc_chunk`` (``--smc``'s default budget and chunk size).
+    """
+
+    resolvers: tuple[str, ...]
+    recheck_one_in: int
+    engines: tuple[tuple[str, str, bool], ...]
+    kernel_from: int
+    explorer_max: int
+    smc_max_samples: int
+    smc_chunk: int
+
+
+def safety_help() -> SafetyHelp:
+    """The facts ``check-safety --help`` lists (:class:`SafetyHelp`), from their one definition each.
+
+    Examples
+    --------
+    >>> "kernel" in [name for name, _, _ in safety_help().engines]
+    True
+    """
+    from resolvers.plugin import RECHECK_ONE_IN
+    from resolvers.registry import RESOLVERS
+
+    from checkers.engines.base import ENGINES, EXPLORER_MAX_CONFIGURATIONS, load_builtin
+    from checkers.engines.kernel import SMALL
+    from checkers.smc.run import DEFAULT_MAX_SAMPLES
+    from checkers.smc.sampler import CHUNK
+
+    load_builtin()
+    return SafetyHelp(resolvers=tuple(sorted(RESOLVERS)), recheck_one_in=RECHECK_ONE_IN,
+                      engines=tuple((name, e.description, e.automatic) for name, e in ENGINES.items()),
+                      kernel_from=SMALL, explorer_max=EXPLORER_MAX_CONFIGURATIONS,
+                      smc_max_samples=DEFAULT_MAX_SAMPLES, smc_chunk=CHUNK)
+
+
+def show_progress(asked: bool | None, *, json_output: bool = False) -> bool:
+    """Whether a progress bar shows (``progress=``): the one rule of :func:`checkers.progress.show_progress`.
+
+    ``asked`` (``--progress`` / ``--no-progress``) if given, else when stderr is a terminal,
+    unless a JSON summary goes to a pipe or file.
+    """
+    from checkers.progress import show_progress as rule
+
+    shown: bool = rule(asked, json_output=json_output)
+    return shown
 
 
 # -- check_safety ---------------------------------------------------------------------------
@@ -703,50 +800,233 @@ def _signature() -> Any:
 setattr(check_safety, "__signature__", _signature())
 
 
-def run_safety(options: SafetyOptions, *, spelling: Mapping[str, str] | None = None) -> SafetyReport:
-    """:func:`check_safety` of ``options``, messages spelled by ``spelling`` (the command's flags)."""
+# -- the options of --smc (docs/smc.md) --------------------------------------------------------
+def _fraction(value: Any, name: str, *, closed_high: bool = False) -> float:
+    """``value`` as a number strictly between 0 and 1 (1 allowed with ``closed_high``)."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise OptionError(f"{{{name}}} must be a number in (0, 1), not {value!r}") from None
+    if isinstance(value, bool) or not math.isfinite(x) or not (0 < x < 1 or closed_high and x == 1):
+        raise OptionError(f"{{{name}}} {value}: must be strictly between 0 and 1")
+    return x
+
+
+def _smc_options(o: SafetyOptions) -> Any:
+    """The :class:`~checkers.smc.run.SmcOptions` of the checked options ``o`` (``None`` without ``smc``).
+
+    Raises
+    ------
+    OptionError
+        One line: a mode option without ``smc``, ``smc`` with ``sample``, not exactly one mode,
+        a value out of range (``epsilon 0``, ``confidence 1``, ``max_p_los 2``, an
+        indifference region outside ``(0, 1)``), an Okamoto size beyond ``max_samples``, or an
+        option ``smc`` does not take.
+    """
+    from checkers.smc.run import DEFAULT_CONFIDENCE, DEFAULT_MAX_SAMPLES, MODES, SmcOptions
+
+    given = [m for m in MODES if getattr(o, m) is not None]
+    extras = [m for m in ("confidence", "indifference", "max_samples") if getattr(o, m) is not None]
+    if not o.smc:
+        if given or extras:
+            raise OptionError(f"{{{(given + extras)[0]}}} is an option of {{smc}}: give {{smc}} too")
+        return None
+    if o.sample is not None:
+        raise OptionError("{smc} draws its own independent samples: it takes no {sample} "
+                                "(use {seed} for the seed)")
+    for name in ("all_priorities", "oracle", "margins", "min_distance"):
+        if getattr(o, name):
+            raise OptionError(f"{{smc}} takes no {{{name}}}")
+    if o.store is not None and (o.results is not None or o.traces is not None):
+        raise OptionError("{smc} with {store} keeps chunk figures only: it takes no {results} or {traces}")
+    if len(given) != 1:
+        raise OptionError("{smc} needs exactly one of {epsilon}, {max_p_los}, {relative_error}"
+                                + (f" (got {', '.join('{' + g + '}' for g in given)})" if given else ""))
+    mode = given[0]
+    confidence = DEFAULT_CONFIDENCE if o.confidence is None else _fraction(o.confidence, "confidence")
+    max_samples = DEFAULT_MAX_SAMPLES if o.max_samples is None else o.max_samples
+    if isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < 1:
+        raise OptionError(f"{{max_samples}} must be a whole number of at least 1, not {max_samples!r}")
+    if o.indifference is not None and mode != "max_p_los":
+        raise OptionError("{indifference} is the half-width of {max_p_los}'s indifference region")
+    values: dict[str, Any] = {}
+    if mode == "epsilon":
+        values["epsilon"] = _fraction(o.epsilon, "epsilon")
+    elif mode == "relative_error":
+        values["relative_error"] = _fraction(o.relative_error, "relative_error")
+    else:
+        r = _fraction(o.max_p_los, "max_p_los")
+        d = r / 10 if o.indifference is None else _fraction(o.indifference, "indifference")
+        if not 0 < r - d and r + d < 1:
+            raise OptionError(f"{{max_p_los}} {r} with {{indifference}} {d}: the region [{r - d:g}, {r + d:g}] "
+                                    "must lie strictly inside (0, 1)")
+        values.update(max_p_los=r, indifference=d)
+    out = SmcOptions(mode=mode, confidence=confidence, max_samples=max_samples, **values)
+    if mode == "epsilon" and out.planned() > max_samples:
+        raise OptionError(f"{{epsilon}} {out.epsilon} at confidence {confidence} needs {out.planned():,} "
+                                f"samples, more than {{max_samples}} {max_samples:,}")
+    return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class SafetyRequest:
+    """A check's options resolved once (:func:`resolve_safety`): what the engines, the writers
+    and the report receive, so that nothing downstream reads or checks an option again.
+
+    ``options`` are the :class:`SafetyOptions` checked, with their defaults; ``lattice``,
+    ``space`` (N and the minimum plan length), ``rules`` (the loaded table, ``None`` for the
+    resolver's own), ``resolver``, ``disturbance`` (SPEC §10, §13; ``None`` for a perfect
+    world) and ``equipage`` (the equipped aircraft, ``"mixed"``, or ``None``) are built from
+    them; ``indices`` are the configurations asked for (the space or its sample).  ``smc``
+    holds the checked :class:`~checkers.smc.run.SmcOptions` of a statistical check (then
+    ``engine`` is ``None``), else ``engine`` is the engines'
+    :class:`~checkers.engines.base.Request`; ``choice`` says which engine runs it and why.
+    The outputs (``options.results``, ``options.traces``, ``options.store``) have been
+    refused or accepted, and none of them is opened yet.
+    """
+
+    options: SafetyOptions
+    lattice: Any
+    space: Any
+    rules: Any
+    resolver: Any
+    disturbance: Disturbance | None
+    equipage: tuple[int, ...] | str | None
+    indices: Any
+    smc: Any
+    engine: Any
+    choice: Any
+
+
+def resolve_safety(options: SafetyOptions) -> SafetyRequest:
+    """Every option of a check checked and built, once, before anything runs or is written.
+
+    Both :func:`check_safety` and ``check-safety`` go through here (by :func:`run_safety`).
+
+    Parameters
+    ----------
+    options : SafetyOptions
+        The options as given (``None``: the default).
+
+    Returns
+    -------
+    SafetyRequest
+        The resolved check: lattice, space, rules, resolver, disturbance, equipage, the
+        configurations, the engine that will run it (or the ``smc`` options).
+
+    Raises
+    ------
+    OptionError, ConfigurationError, LatticeError, RulesError, ResolverError
+        The first problem, one line, options named in braces (``{sample}``); no file is
+        created or changed.
+
+    Examples
+    --------
+    >>> resolved = resolve_safety(SafetyOptions(n=2, engine="summary"))
+    >>> resolved.space.count, resolved.choice.engine.name, resolved.disturbance is None
+    (1050, 'summary', True)
+    """
     from models.traffic import SAMPLE_RANGE_LIMIT, ConfigurationSpace
 
     from checkers.engines import Request, choose, engine_options
-
-    started = time.perf_counter()
-    o = safety_options(options, spelling=spelling)
-    from checkers.smc.run import smc_options
-
-    smc = smc_options(o, spelling=spelling)
-    _check_outputs(o, spelling)  # before any input is read at length, any file opened or created
+    o, disturbance, equipage = _checked(options)
+    smc = _smc_options(o)
+    _check_outputs(o)  # before any input is read at length, any file opened or created
     lattice = _lattice(o.lattice)
     space = ConfigurationSpace(lattice, o.n, min_len=o.min_len)
-    resolver = _resolver(o)
+    rules = _rules(o)
+    resolver = _resolver(o, rules, equipage)
+    common = dict(options=o, lattice=lattice, space=space, rules=rules, resolver=resolver, disturbance=disturbance,
+                  equipage=equipage)
     if smc is not None:
-        return _run_smc(o, smc, space, resolver, started, spelling)
+        from checkers.engines.base import EngineChoice, engine_named
+        from checkers.smc.run import smc_engine
+
+        name = smc_engine(o, resolver=resolver, lattice=lattice, disturbance=disturbance)
+        return SafetyRequest(**common, indices=None, smc=smc, engine=None,
+                             choice=EngineChoice(engine_named(name), automatic=o.engine == "auto"))
     if space.count >= SAMPLE_RANGE_LIMIT and (o.store is not None or o.scheduler is not None):
         which = "{store}" if o.store is not None else "{scheduler}"
-        raise OptionError(spell(f"{which}: the campaign layer keeps 64-bit indices, and this space has "
-                                f"{space.count:,} configurations (2**63 or more); use {{smc}}, whose chunks are "
-                                "numbered, with {store} or {scheduler}", spelling))
+        raise OptionError(f"{which}: the campaign layer keeps 64-bit indices, and this space has "
+                          f"{space.count:,} configurations (2**63 or more); use {{smc}}, whose chunks are "
+                          "numbered, with {store} or {scheduler}")
     indices = range(space.count) if o.sample is None else space.sample_indices(o.sample, _filled(o.seed))
     engine_opts = {k: v for k in engine_options() if (v := getattr(o, k, None)) is not None and v is not False}
     request = Request(space=space, resolver=resolver, fuel=o.fuel, indices=indices,
                       records=o.results is not None or o.oracle, store=o.store, scheduler=o.scheduler,
-                      workers=o.workers, progress=bool(o.progress), max_violations=_filled(o.max_traces), options=engine_opts,
-                      margins=bool(o.margins), min_distance=o.min_distance,
-                      disturbance=_disturbance(o, spelling))
-    choice = choose(request, o.engine, spelling=spelling)  # refuses before any file is opened or created
-    return _execute(o, request, choice, started, spelling)
+                      workers=o.workers, progress=bool(o.progress), max_violations=_filled(o.max_traces),
+                      options=engine_opts, margins=bool(o.margins), min_distance=o.min_distance,
+                      disturbance=disturbance)
+    choice = choose(request, o.engine)  # refuses before any file is opened or created
+    return SafetyRequest(**common, indices=indices, smc=None, engine=request, choice=choice)
 
 
-def _execute(o: SafetyOptions, request: Any, choice: Any, started: float,
-             spelling: Mapping[str, str] | None) -> SafetyReport:
+def run_safety(options: SafetyOptions) -> SafetyReport:
+    """:func:`check_safety` of ``options``: :func:`resolve_safety`, then the run and its report."""
+    started = time.perf_counter()
+    return _run(resolve_safety(options), started)
+
+
+def run_safety_series(options: SafetyOptions, ns: Any) -> tuple[SafetyReport, ...]:
+    """One check per N of ``ns`` (``check-safety --n 2-12``), each N's traces in ``traces/nN``.
+
+    Every N is resolved (:func:`resolve_safety`) before the first runs, so a bad option at
+    the last N changes nothing; the series stops after a check that was interrupted.
+
+    Parameters
+    ----------
+    options : SafetyOptions
+        The options of every check (``n`` is replaced by each of ``ns``).
+    ns : sequence of int
+        The numbers of aircraft, in order.
+
+    Returns
+    -------
+    tuple of SafetyReport
+        One report per N run, in order.
+
+    Raises
+    ------
+    OptionError, ConfigurationError
+        ``results``, ``store``, ``oracle`` or ``all_priorities`` (one N at a time), or the
+        first N's problem (a ``ConfigurationError`` names its N).
+    """
+    from models.errors import ConfigurationError
+
+    for option in ("results", "store", "oracle", "all_priorities"):
+        if getattr(options, option):
+            raise OptionError(f"{{{option}}} takes one N at a time, not a list of N")
+    resolved = []
+    for n in ns:  # every N is valid before anything runs
+        traces = None if options.traces is None else str(Path(options.traces) / f"n{n}")
+        try:
+            resolved.append(resolve_safety(replace(options, n=n, traces=traces)))
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"N={n}: {exc.args[0]}") from None
+    reports: list[SafetyReport] = []
+    for one in resolved:
+        reports.append(_run(one, time.perf_counter()))
+        if not reports[-1].complete:
+            break
+    return tuple(reports)
+
+
+def _run(resolved: SafetyRequest, started: float) -> SafetyReport:
+    return _run_smc(resolved, started) if resolved.smc is not None else _execute(resolved, started)
+
+
+def _execute(resolved: SafetyRequest, started: float) -> SafetyReport:
+    """Run the engine of ``resolved`` with the writers it asks for (records, traces, store, oracle)."""
     from checkers.atomic import AtomicText
     from checkers.campaigns.oracle import OracleTally, gap_fields
     from checkers.traces.writer import TraceWriter, traces_folder
 
-    space, resolver, lattice = request.space, request.resolver, request.lattice
+    o, request, choice = resolved.options, resolved.engine, resolved.choice
+    space, resolver, lattice = resolved.space, resolved.resolver, resolved.lattice
     store = _open_store(o.store)
     try:
-        results_file = AtomicText(o.results, option=spell("{results}", spelling)) if o.results is not None else None
-        traces = TraceWriter(traces_folder(o.traces, option=spell("{traces}", spelling)), lattice=lattice,
+        results_file = AtomicText(o.results, option="{results}") if o.results is not None else None
+        traces = TraceWriter(traces_folder(o.traces, option="{traces}"), lattice=lattice,
                              resolver=resolver, resolver_name=resolver.name, fuel=o.fuel, min_len=o.min_len,
                              max_per_kind=_filled(o.max_traces), min_distance=o.min_distance)
     except BaseException:
@@ -756,7 +1036,7 @@ def _execute(o: SafetyOptions, request: Any, choice: Any, started: float,
     oracle = OracleTally() if o.oracle else None
     on_result = None
     if request.records:
-        optima = _optima(o, space, request.indices) if oracle is not None else None
+        optima = _optima(o, space, request.indices, resolver) if oracle is not None else None
 
         def on_result(result: Any) -> None:
             record = None
@@ -772,7 +1052,7 @@ def _execute(o: SafetyOptions, request: Any, choice: Any, started: float,
     failed = True
     report = None
     try:
-        report = choice.engine.run(replace(request, store=store), on_result=on_result)
+        report = choice.engine.run(request if store is None else replace(request, store=store), on_result=on_result)
         failed = False
     except KeyboardInterrupt:  # an engine that keeps no partial figures (ours return them)
         failed = False  # the records written so far are kept, as for any interrupted run
@@ -782,45 +1062,43 @@ def _execute(o: SafetyOptions, request: Any, choice: Any, started: float,
         if store is not None:
             store.close()
     results_path = None if results_file is None or results_file.broken else Path(o.results)
-    context = dict(options=o, space=space, resolver=resolver, indices=request.indices, choice=choice,
-                   results_path=results_path)
+    context = dict(resolved=resolved, indices=request.indices, results_path=results_path)
     if report is None:
         summary = {"engine": choice.engine.name, "verdict": INTERRUPTED, "configurations": 0, "complete": False}
-        return SafetyReport(INTERRUPTED, {}, 0, None, choice.engine.name, choice.as_dict(spelling),
+        return SafetyReport(INTERRUPTED, {}, 0, None, choice.engine.name, choice.as_dict(),
                             _run=_Run(report=None, summary=summary, **context))
     if o.all_priorities:  # a summary of its own (failing orders, not outcomes)
         summary = _all_priorities_summary(o, report, traces, space, resolver, started)
         return SafetyReport(report.verdict, {}, summary["configurations"], report.first_violation, choice.engine.name,
-                            choice.as_dict(spelling), _run=_Run(report=report, summary=summary, **context))
+                            choice.as_dict(), _run=_Run(report=report, summary=summary, **context))
     else:
         traces.add_report(report, space)
         traces.add_robust(report.witnesses, space)
-        summary = _summary(o, lattice, space, resolver, choice, report, traces, oracle, started, spelling)
+        summary = _summary(o, lattice, space, resolver, choice, report, traces, oracle, started)
         if report.complete:  # a verdict engine that does not count them covered the request
             summary.setdefault("configurations", len(request.indices))
         elif report.verdict != VIOLATION:  # never a "holds" for a run that did not finish
             summary["verdict"] = INTERRUPTED
     errors = tuple(oracle.errors) if oracle is not None else ()
     return SafetyReport(summary["verdict"], dict(summary.get("outcomes", {})), summary.get("configurations", 0),
-                        summary.get("first_violation"), choice.engine.name, choice.as_dict(spelling),
+                        summary.get("first_violation"), choice.engine.name, choice.as_dict(),
                         oracle_errors=errors, _run=_Run(report=report, summary=summary, oracle_errors=errors, **context))
 
 
-def _run_smc(o: SafetyOptions, smc: Any, space: Any, resolver: Any, started: float, spelling: Mapping[str, str] | None) -> SafetyReport:
+def _run_smc(resolved: SafetyRequest, started: float) -> SafetyReport:
     """``smc``: :func:`checkers.smc.run.run_smc`, its records and traces written as for any check."""
     from checkers.atomic import AtomicText
-    from checkers.engines.base import EngineChoice, engine_named
     from checkers.smc.run import run_smc
     from checkers.traces.writer import TraceWriter, traces_folder
 
-    disturbance = _disturbance(o, spelling)
-    results_file = AtomicText(o.results, option=spell("{results}", spelling)) if o.results is not None else None
-    traces = TraceWriter(traces_folder(o.traces, option=spell("{traces}", spelling)), lattice=space.lattice,
+    o, space, resolver = resolved.options, resolved.space, resolved.resolver
+    results_file = AtomicText(o.results, option="{results}") if o.results is not None else None
+    traces = TraceWriter(traces_folder(o.traces, option="{traces}"), lattice=space.lattice,
                          resolver=resolver, resolver_name=resolver.name, fuel=o.fuel, min_len=o.min_len,
                          max_per_kind=_filled(o.max_traces))
     try:
-        got = run_smc(options=o, smc=smc, space=space, resolver=resolver, disturbance=disturbance, spelling=spelling,
-                      started=started, traces=traces,
+        got = run_smc(options=o, smc=resolved.smc, engine=resolved.choice.engine.name, space=space,
+                      resolver=resolver, disturbance=resolved.disturbance, started=started, traces=traces,
                       on_record=None if results_file is None else
                       lambda r: results_file.write(json.dumps(record_json(r, space.lattice)) + "\n"))
     except BaseException:
@@ -833,15 +1111,14 @@ def _run_smc(o: SafetyOptions, smc: Any, space: Any, resolver: Any, started: flo
     summary.update(fuel_note(space.lattice, o.fuel))
     summary.update(traces=traces.written, traces_dir=None if traces.folder is None else str(traces.folder),
                    engine_choice={"engine": summary["engine"], "auto": o.engine == "auto", "skipped": []})
-    choice = EngineChoice(engine_named(summary["engine"]), automatic=o.engine == "auto")
-    run = _Run(options=o, space=space, resolver=resolver, indices=range(summary["configurations"]), choice=choice,
-               report=None, summary=summary, results_path=None if o.results is None else Path(o.results))
+    run = _Run(resolved=resolved, indices=range(summary["configurations"]), report=None, summary=summary,
+               results_path=None if o.results is None else Path(o.results))
     return SafetyReport(summary["verdict"], dict(summary.get("outcomes", {})), summary["configurations"],
                         summary["first_violation"], summary["engine"], summary["engine_choice"], _run=run)
 
 
 def _summary(o: SafetyOptions, lattice: Any, space: Any, resolver: Any, choice: Any, report: Any, traces: Any, oracle: Any,
-             started: float, spelling: Mapping[str, str] | None) -> dict[str, Any]:
+             started: float) -> dict[str, Any]:
     """The ``--json`` summary: the run's parameters, the engine's figures, what was written."""
     rules_doc = resolver.describe()
     return {
@@ -855,7 +1132,7 @@ def _summary(o: SafetyOptions, lattice: Any, space: Any, resolver: Any, choice: 
         "elapsed_seconds": time.perf_counter() - started,
         "vertices": lattice.size,
         "engine": choice.engine.name,
-        "engine_choice": choice.as_dict(spelling),
+        "engine_choice": choice.as_dict(),
         "verdict": report.verdict,
         "rules": rules_doc.get("name") if isinstance(rules_doc, dict) else None,
         "space": space.count,
@@ -886,7 +1163,7 @@ def fuel_note(lattice: Any, fuel: int) -> dict[str, Any]:
     if diameter <= fuel:
         return {}
     return {"fuel_note": f"fuel {fuel} is below the diameter {diameter} of {lattice.spec}: plans longer than {fuel} "
-                         "edges cannot land even alone (a fuel emergency by construction); raise --fuel"}
+                         "edges cannot land even alone (a fuel emergency by construction); raise the fuel"}
 
 
 def _metrics(tally: Any, *, margins: bool) -> dict[str, Any]:

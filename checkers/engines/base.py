@@ -3,8 +3,10 @@
 An :class:`Engine` takes a :class:`Request` (what to check and what the caller needs back)
 and returns a :class:`Report` (the tally, the first violations, its own statistics).  It
 may also stream one :class:`~checkers.results.ConfigResult` per configuration to
-``on_result`` — only when the request asks for records.  Engines never print verdicts,
-never choose exit codes and never parse arguments: the command-line modules do.
+``on_result`` — only when the request asks for records.  Engines never print, never
+choose exit codes and never parse arguments: the command-line modules do.  An engine
+renders its own figures as text lines (:meth:`Engine.stats_lines`, :meth:`Engine.headline`),
+which the command prints without knowing them.
 
 The registry (:data:`ENGINES`, in order of preference) is what ``--engine auto`` walks:
 the first engine that is installed (:meth:`Engine.unavailable` is ``None``), accepts
@@ -87,10 +89,11 @@ class Request:
     lengths along the segments is a loss of separation (kind ``"distance"``).  An engine
     that cannot honour either refuses the request (:func:`margin_refusal`).
 
-    Raises :class:`~models.errors.OptionError` (``fuel < 1``, ``max_violations < 0``,
-    ``workers < 1``) or :class:`~models.errors.ConfigurationError` (an index outside the
-    space) at construction.  Validation is :math:`O(1)` for a ``range`` of indices,
-    :math:`O(K)` for a list of ``K``.
+    Its values are taken as given: the options of a check are checked once, before a
+    request is built (:func:`checkers.api.resolve_safety`).  Only its indices are checked
+    against its space at construction (:class:`~models.errors.ConfigurationError`, an index
+    outside it; :math:`O(1)` for a ``range`` of indices, :math:`O(K)` for a list of ``K``),
+    as they are what an engine unranks.
     """
 
     space: ConfigurationSpace
@@ -112,21 +115,11 @@ class Request:
     disturbance: Any = None
 
     def __post_init__(self) -> None:
-        from models.errors import ConfigurationError, OptionError
-        from models.geometry import parse_min_distance
-
-        if self.min_distance is not None:
-            parse_min_distance(self.min_distance, name="min_distance")  # OptionError outside (0, 1]
+        from models.errors import ConfigurationError
 
         size = self.space.count
         if self.indices is None:
             object.__setattr__(self, "indices", range(size))
-        if not isinstance(self.fuel, int) or self.fuel < 1:
-            raise OptionError(f"fuel must be a whole number of at least 1, not {self.fuel!r}")
-        if not isinstance(self.max_violations, int) or self.max_violations < 0:
-            raise OptionError(f"max_violations must be a whole number of at least 0, not {self.max_violations!r}")
-        if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
-            raise OptionError(f"workers must be a whole number of at least 1, not {self.workers!r}")
         indices = self.indices
         if isinstance(indices, range):
             low, high = (indices[0], indices[-1]) if len(indices) else (0, -1)
@@ -204,7 +197,7 @@ class ReadyTrace:
 
 @dataclass
 class Report:
-    """What an engine found: numbers, never text (the commands format them).
+    """What an engine found: numbers, never text (its engine's :meth:`Engine.stats_lines` renders them).
 
     ``tally`` is ``None`` for an engine that answers only whether a violation exists (a
     model checker searching the whole space at once); ``verdict`` is then the answer:
@@ -328,6 +321,20 @@ class Engine(ABC):
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
         """Check ``request``; stream records to ``on_result`` when ``request.records``."""
 
+    def stats_lines(self, request: Request, report: Report) -> list[str]:
+        """The readable lines of this engine's own figures (``report.stats``), ``[]`` for none.
+
+        ``check-safety`` prints them under its tally, whatever the engine (it knows none of
+        their keys): a new engine's output is part of its module.  Lines start with two spaces
+        and align their numbers at column 23, as the tally's do.
+        """
+        return []
+
+    def headline(self, request: Request, report: Report) -> str | None:
+        """The verdict line of a report whose verdict says more than a tally's (a model checker's:
+        bounded, exhaustive, cut short), or ``None`` for the command's own line."""
+        return None
+
 
 #: name -> engine, in order of preference for ``--engine auto``.
 ENGINES: dict[str, Engine] = {}
@@ -357,15 +364,21 @@ class EngineChoice:
     passed_over: tuple[tuple[str, str], ...] = ()
     automatic: bool = False
 
-    def explain(self, spelling: Mapping[str, str] | None = None) -> str:
-        """One line: ``auto: chose X (skipped Y: reason; Z: reason)``, options spelled by ``spelling``."""
-        skipped = "; ".join(f"{name}: {spell(why, spelling)}" for name, why in self.passed_over)
+    def explain(self) -> str:
+        """One line: ``auto: chose X (skipped Y: reason; Z: reason)``.
+
+        The reasons name options in braces (``{store}``), as every message does: whoever
+        prints the line spells them (:func:`spell`; ``check-safety`` prints ``--store``).
+        """
+        skipped = "; ".join(f"{name}: {why}" for name, why in self.passed_over)
         return f"auto: chose {self.engine.name}" + (f" (skipped {skipped})" if skipped else "")
 
-    def as_dict(self, spelling: Mapping[str, str] | None = None) -> dict:
-        """The ``engine_choice`` key of a summary (reasons' options spelled by ``spelling``)."""
+    def as_dict(self) -> dict:
+        """The ``engine_choice`` key of a summary, the reasons' options read by their names
+        (``store``; :func:`spell` without a spelling).  A command that spells them as its flags
+        does so from :attr:`passed_over`."""
         return {"engine": self.engine.name, "auto": self.automatic,
-                "skipped": [{"engine": name, "reason": spell(why, spelling)} for name, why in self.passed_over]}
+                "skipped": [{"engine": name, "reason": spell(why)} for name, why in self.passed_over]}
 
 
 #: An option named in a reason: ``{records}``, or ``{sample:K}`` with a placeholder value.
@@ -391,12 +404,12 @@ def engine_named(name: str) -> Engine:
         raise OptionError(f"unknown engine {name!r} (available: auto, {', '.join(ENGINES)})") from None
 
 
-def choose(request: Request, name: str = "auto", *, spelling: Mapping[str, str] | None = None) -> EngineChoice:
+def choose(request: Request, name: str = "auto") -> EngineChoice:
     """The engine that runs ``request``: ``name``, or with ``"auto"`` the first that can.
 
     A named engine that is not installed or cannot honour the request raises
-    :class:`~models.errors.OptionError` with the reason (one line, exit 2), its options
-    spelled by ``spelling`` (:func:`spell`).  The choice keeps the reasons unspelled.
+    :class:`~models.errors.OptionError` with the reason (one line, exit 2), its options in
+    braces (the error's reader spells them).  The choice keeps the reasons unspelled.
     """
     from models.errors import OptionError
 
@@ -405,11 +418,11 @@ def choose(request: Request, name: str = "auto", *, spelling: Mapping[str, str] 
         engine = engine_named(name)
         why = engine.unavailable() or engine.refusal(request)
         if why:
-            raise OptionError(spell(f"{{engine}} {name}: {why}", spelling))
+            raise OptionError(f"{{engine}} {name}: {why}")
         return EngineChoice(engine)
     for key in request.options:  # an option only engines asked for by name read: say which
         if not any(e.automatic and key in e.options for e in ENGINES.values()):
-            raise OptionError(spell(_option_owner(key), spelling))
+            raise OptionError(_option_owner(key))
     passed: list[tuple[str, str]] = []
     for engine in ENGINES.values():
         if not engine.automatic:
@@ -421,7 +434,7 @@ def choose(request: Request, name: str = "auto", *, spelling: Mapping[str, str] 
             return EngineChoice(engine, tuple(passed), automatic=True)
         passed.append((engine.name, why))
     raise OptionError("no engine can run this check: "
-                      + "; ".join(f"{n}: {spell(w, spelling)}" for n, w in passed))
+                      + "; ".join(f"{n}: {w}" for n, w in passed))
 
 
 #: The engines that ship with the toolkit, in order of preference for ``--engine auto``.
