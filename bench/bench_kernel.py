@@ -109,7 +109,7 @@ def process(args) -> None:
 
 
 def profile(args) -> None:
-    from checkers.explore.kernel import _compiled
+    from checkers.explore.kernel import nominal
 
     lattice = parse_lattice(args.lattice)
     kernel.ensure_compiled()
@@ -120,15 +120,15 @@ def profile(args) -> None:
         tables = kernel.resolver_tables(space, IMPLICIT)
         m = min(args.sample, len(space))
         idx = np.sort(rng.choice(len(space), m, replace=False)).astype(np.int64)
-        b = kernel._Block.empty(m, n)
+        b = kernel.Block.empty(m, n)
         margins = kernel.Margins().args(lattice)
         cpu = time.process_time()
-        _compiled.unrank_block(idx, n, tables.ways, tables.gstart, tables.glen, b.plans)
+        nominal.unrank_block(idx, n, tables.ways, tables.gstart, tables.glen, b.plans)
         unrank = time.process_time() - cpu
         best = float("inf")
         for _ in range(3):  # the best of three: the machine is shared
             cpu = time.process_time()
-            _compiled.fly_rows(b.plans, tables.plan_o, tables.plan_d, *tables.rules_args(20), b.code, b.flown, b.los,
+            nominal.fly_rows(b.plans, tables.plan_o, tables.plan_d, *tables.rules_args(20), b.code, b.flown, b.los,
                                *margins, b.mind)
             best = min(best, time.process_time() - cpu)
         steps = np.where(b.code == 1, b.los[:, 0], b.flown.max(axis=1))
@@ -262,7 +262,6 @@ def priorities(args) -> None:
 
     import numpy as np
 
-    from checkers.explore.kernel import _Block, _fly
     from checkers.explore.kernel.tables import build_tables
 
     lattice = parse_lattice(args.lattice)
@@ -275,8 +274,8 @@ def priorities(args) -> None:
     print(f"# every priority order: {len(orders)} orders x {len(space):,} configurations of N={args.n} on {lattice.spec}")
     for order in orders:
         tables = build_tables(space, IMPLICIT.rules, priorities=order)
-        block = _Block.empty(len(space), args.n)
-        _fly(tables, np.arange(len(space), dtype=np.int64), 20, block)
+        block = kernel.Block.empty(len(space), args.n)
+        kernel.fly_block(tables, np.arange(len(space), dtype=np.int64), 20, block, kernel.Margins().args(lattice))
         bad = block.code != 0
         unsafe_any |= bad
         unsafe_all &= bad

@@ -87,8 +87,7 @@ def in_process(n: int, sample: int, seed: int) -> dict:
     from resolvers.registry import make_resolver
 
     from checkers.explore.kernel import ensure_compiled
-    from checkers.probability import _compiled
-    from checkers.probability.chain import _rules_tuple, branch_weights, compiled_chain, kernel_arguments
+    from checkers.probability.chain import branch_weights, compiled_chain, kernel_arguments, solve_block
     from checkers.probability.storm import check_chain
 
     ensure_compiled(announce=False)
@@ -96,15 +95,13 @@ def in_process(n: int, sample: int, seed: int) -> dict:
     space = ConfigurationSpace(lattice, n, min_len=4)
     resolver = make_resolver("implicit")
     args = kernel_arguments(space, resolver, 20)
-    tb = args["tables"]
     idx = np.asarray(space.sample_indices(sample, seed), dtype=np.int64)
     k = len(idx)
     out = [np.empty((k, 1)), np.empty((k, 1)), np.empty(k, np.int64), np.empty(k, np.int64)]
     w = branch_weights([0.05], n)
-    _compiled.block(idx[:1], n, tb.ways, tb.gstart, tb.glen, tb.plan_o, tb.plan_d, *_rules_tuple(args), w,
-                    *[o[:1] for o in out])  # compiled or loaded from the cache before timing
+    solve_block(idx[:1], args, w, *[o[:1] for o in out])  # compiled or loaded from the cache before timing
     cpu = time.process_time()
-    _compiled.block(idx, n, tb.ways, tb.gstart, tb.glen, tb.plan_o, tb.plan_d, *_rules_tuple(args), w, *out)
+    solve_block(idx, args, w, *out)
     ours = (time.process_time() - cpu) / k
     chain_cpu = storm_cpu = 0.0
     for i in idx.tolist():

@@ -26,16 +26,14 @@ from checkers.explore import kernel
 
 def histogram(space, resolver, *, fuel: int) -> tuple[Counter, int, int]:
     """``(Counter of squared min_distance over safe runs, safe count, all count)``, chunk by chunk."""
-    from checkers.explore.kernel import Margins, _Block, _chunks, _fly, _tables
-
-    tables = _tables(space, resolver)
-    block = _Block.empty(kernel.CHUNK, space.n)
-    args = Margins(measure=True).args(space.lattice)
+    tables = kernel.resolver_tables(space, resolver)
+    block = kernel.Block.empty(kernel.CHUNK, space.n)
+    args = kernel.Margins(measure=True).args(space.lattice)
     counts: Counter = Counter()
     safe = 0
-    for idx in _chunks(None, len(space), kernel.CHUNK):
+    for idx in kernel.index_chunks(None, len(space), kernel.CHUNK):
         b = block.view(len(idx))
-        _fly(tables, idx, fuel, b, args)
+        kernel.fly_block(tables, idx, fuel, b, args)
         if (b.code == 4).any():
             raise SystemExit("a run overflowed the kernel's history: not counted here")
         ok = b.code == 0

@@ -234,7 +234,7 @@ def test_the_layout_parser_reads_a_tree():
                                      "checkers.explore.kernel", "checkers.engines", "checkers.cli"]
     order = checkers_order(lines)
     assert _entry("checkers.explore.engines.smt", order) == "checkers.explore"  # one layer per direct subfolder
-    assert _entry("checkers.explore.kernel._compiled", order) == "checkers.explore"
+    assert _entry("checkers.explore.kernel.nominal", order) == "checkers.explore"
     assert _entry("checkers.explore.chunks", order) == "checkers.explore" and _entry("checkers.api", order) is None
 
 

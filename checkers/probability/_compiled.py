@@ -3,8 +3,8 @@
 :func:`explore` builds the chain of :func:`models.disturbance.successors` in native code:
 states merged on ``(t, state)``, layer by layer (layer ``t`` holds the distinct states at
 time ``t``, sorted by packed key), each state's moves decided once with the kernel's
-compiled decisions (:func:`checkers.explore.kernel._compiled._decide` and
-``_decide_collaborative``, the ones ``tests/test_kernel.py`` pins to the Python
+compiled decisions (:func:`checkers.explore.kernel.decision.decide` and
+``decide_collaborative``, the ones ``tests/test_kernel.py`` pins to the Python
 resolvers), and its ``2^m`` branches listed in :func:`models.disturbance.delay_sets`
 order (bit ``b`` of the mask: the ``b``-th airborne aircraft is late).  A branch ends in
 one of three absorbing outcomes (:data:`LOS`, :data:`SAFE`, :data:`FUEL`) or leads to a
@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from checkers.explore.kernel._compiled import HOLD, _decide, _decide_collaborative, _unrank
+from checkers.explore.kernel.decision import HOLD, decide, decide_collaborative, unrank
 
 #: Absorbing children of a branch (a state of the chain is an index >= 0).
 LOS, SAFE, FUEL = -1, -2, -3
@@ -111,13 +111,13 @@ def explore_graph(n, orig, dest, mode, prio, by_rank, V, nbrs, nav, init, gw, tu
             for k in range(n):
                 if air[k]:
                     owner[pos[k]] = k
-            _decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv,
+            decide(n, pos, head, dest, air, prio, V, nbrs, nav, gw, turn, rech, fb, nom, tgt, give, m1t, mv,
                     owner, thead, tnext, 0, nom2, tgt2)
             for k in range(n):
                 if air[k]:
                     owner[pos[k]] = -1
         else:
-            _decide_collaborative(n, pos, head, dest, air, by_rank, V, nbrs, nav, copt, ccnt, mode == 1,
+            decide_collaborative(n, pos, head, dest, air, by_rank, V, nbrs, nav, copt, ccnt, mode == 1,
                                   order, base, claimed, rank, next_r, mv)
         for k in range(n):
             moves[s, k] = mv[k] if air[k] else -1
@@ -414,7 +414,7 @@ def block(indices, n, ways, gstart, glen, plan_o, plan_d, fuel, mode, prio, by_r
     for c in range(indices.shape[0]):
         if stop is not None and stop[0]:
             return
-        _unrank(indices[c], n, ways, gstart, glen, plan)
+        unrank(indices[c], n, ways, gstart, glen, plan)
         for k in range(n):
             orig[k] = plan_o[plan[k]]
             dst[k] = plan_d[plan[k]]
@@ -649,7 +649,7 @@ def graph_of(index, n, ways, gstart, glen, plan_o, plan_d, mode, prio, by_rank, 
     plan = np.empty(n, np.int64)
     orig = np.empty(n, np.int64)
     dst = np.empty(n, np.int64)
-    _unrank(index, n, ways, gstart, glen, plan)
+    unrank(index, n, ways, gstart, glen, plan)
     for k in range(n):
         orig[k] = plan_o[plan[k]]
         dst[k] = plan_d[plan[k]]

@@ -31,7 +31,7 @@ from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE
 from models.state import Scenario, State, initial_state
 
 __all__ = ["Chain", "LOS", "SAFE_END", "FUEL", "reference_chain", "request_policy", "compiled_chain", "compiled_refusal",
-           "ensure_probability_compiled", "exact_sweep", "key_bits", "pack", "solve_floats", "solve_exact", "branch_weights"]
+           "ensure_probability_compiled", "solve_block", "exact_sweep", "key_bits", "pack", "solve_floats", "solve_exact", "branch_weights"]
 
 #: Absorbing children of a branch; a state of the chain is an index >= 0.
 LOS, SAFE_END, FUEL = -1, -2, -3
@@ -198,6 +198,38 @@ def _rules_tuple(a: dict) -> tuple:
     tb = a["tables"]
     return (a["fuel"], tb.mode, tb.prio, a["by_rank"], tb.V, tb.nbrs, tb.nav, tb.init, tb.gw, tb.turn, tb.rech,
             tb.fb, tb.copt, tb.ccnt, a["bits"])
+
+
+def solve_block(indices: np.ndarray, arguments: dict, weights: np.ndarray, los: np.ndarray, fe: np.ndarray,
+                states: np.ndarray, branches: np.ndarray, stop: np.ndarray | None = None) -> None:
+    """The probabilities of the configurations ``indices`` (canonical, int64), in native code.
+
+    Parameters
+    ----------
+    indices
+        Canonical indices into the space of ``arguments`` (:func:`kernel_arguments`).
+    arguments
+        The compiled rules of one space, resolver and fuel (:func:`kernel_arguments`).
+    weights
+        :func:`branch_weights` of the delay probabilities.
+    los, fe
+        ``(len(indices), P)`` float outputs: P(loss of separation), P(fuel emergency) per probability.
+    states, branches
+        ``len(indices)`` int64 outputs: the size of each configuration's state graph.
+    stop
+        A one-element ``uint8`` array another thread sets on Ctrl-C: the block returns early
+        (its outputs incomplete), so the caller checks ``stop[0]``.
+
+    Returns
+    -------
+    None
+        The outputs are written in place (the GIL is released meanwhile).
+    """
+    from checkers.probability import _compiled
+
+    tb = arguments["tables"]
+    _compiled.block(indices, tb.n, tb.ways, tb.gstart, tb.glen, tb.plan_o, tb.plan_d, *_rules_tuple(arguments),
+                    weights, los, fe, states, branches, stop)
 
 
 def compiled_chain(scenario: Scenario, resolver, *, fuel: int, arguments: dict | None = None) -> Chain:

@@ -2,7 +2,7 @@
 
 For the resolvers the numba kernel decides (implicit with lookahead 1, collaborative)
 the chain is built and solved in native code, a block of configurations per call, with
-no Python object per state (:func:`checkers.probability._compiled.block`); blocks run on
+no Python object per state (:func:`checkers.probability.chain.solve_block`); blocks run on
 ``workers`` threads (the compiled code releases the GIL).  Any other resolver goes
 through the plain transition function (:func:`~checkers.probability.chain.reference_chain`),
 one configuration at a time.  Floats by default; with ``request.exact`` each chain is
@@ -21,7 +21,6 @@ from models.state import Scenario
 from checkers.interrupts import on_stop_signal
 from checkers.probability.base import ConfigProbability, ProbabilityEngine, ProbabilityRequest, register
 from checkers.probability.chain import (
-    _rules_tuple,
     branch_weights,
     compiled_chain,
     compiled_refusal,
@@ -29,6 +28,7 @@ from checkers.probability.chain import (
     kernel_arguments,
     reference_chain,
     request_policy,
+    solve_block,
     solve_exact,
     solve_floats,
 )
@@ -76,12 +76,8 @@ class ExactEngine(ProbabilityEngine):
 
     # -- compiled, floats: blocks of configurations in native code --------------------
     def _compiled_blocks(self, request: ProbabilityRequest) -> Iterator[ConfigProbability]:
-        from checkers.probability import _compiled
-
         ensure_probability_compiled()
         args = kernel_arguments(request.space, request.resolver, request.fuel)
-        tb = args["tables"]
-        rules = _rules_tuple(args)
         weights = branch_weights([float(p) for p in request.p_delay], request.n)
         P = len(request.p_delay)
         indices = np.asarray(list(request.indices), dtype=np.int64)
@@ -93,8 +89,7 @@ class ExactEngine(ProbabilityEngine):
             fe = np.empty((len(chunk), P))
             states = np.empty(len(chunk), np.int64)
             branches = np.empty(len(chunk), np.int64)
-            _compiled.block(chunk, request.n, tb.ways, tb.gstart, tb.glen, tb.plan_o, tb.plan_d, *rules, weights,
-                            los, fe, states, branches, stop)
+            solve_block(chunk, args, weights, los, fe, states, branches, stop)
             if stop[0]:  # the block returned early: its figures are incomplete
                 raise KeyboardInterrupt("interrupted")
             return los, fe, states, branches

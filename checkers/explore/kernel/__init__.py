@@ -70,6 +70,8 @@ __all__ = [
     "MAX_AIRCRAFT",
     "MAX_FUEL",
     "worker_pool",
+    "Block",
+    "fly_block",
 ]
 
 #: Configurations per chunk: the unit of memory (about 40 bytes + 4·N per configuration)
@@ -186,7 +188,7 @@ _ready = False
 def _cache_present(names: Sequence[str], module=None) -> bool:
     """Whether numba's cache holds machine code of every compiled function in ``names``."""
     if module is None:
-        from checkers.explore.kernel import _compiled as module
+        from checkers.explore.kernel import nominal as module
     try:
         from pathlib import Path
 
@@ -217,6 +219,47 @@ def _drop_cache(module) -> int:
     return dropped
 
 
+def _inlined_sources(module) -> set[str]:
+    """The source files of the compiled functions ``module`` calls from other modules, transitively.
+
+    ``inline="always"`` copies a callee into its caller's machine code (the nominal flight holds
+    :func:`.decision.decide`), and numba's cache checks only the caller's own file.
+    """
+    from numba.core.registry import CPUDispatcher
+
+    files: set[str] = set()
+    seen: set[str] = {module.__name__}
+    todo = [vars(module)]
+    while todo:
+        for value in list(todo.pop().values()):
+            if not isinstance(value, CPUDispatcher):
+                continue
+            owner = sys.modules.get(value.py_func.__module__)
+            if owner is None or owner.__name__ in seen:
+                continue
+            seen.add(owner.__name__)
+            files.add(owner.__file__)
+            todo.append(vars(owner))
+    return files
+
+
+def _drop_stale(module) -> int:
+    """Drop ``module``'s numba cache if a module it inlines from is newer than it; files dropped."""
+    from pathlib import Path
+
+    try:
+        path = next(Path(getattr(module, name)._cache.cache_path) for name in dir(module)
+                    if getattr(getattr(module, name), "_cache", None) is not None)
+        indices = list(path.glob(f"{Path(module.__file__).stem}.*.nbi"))
+        if not indices:
+            return 0
+        built = min(f.stat().st_mtime for f in indices)
+        newest = max((Path(f).stat().st_mtime for f in _inlined_sources(module)), default=0.0)
+    except (StopIteration, OSError, AttributeError, ImportError):  # pragma: no cover - no cache to judge
+        return 0
+    return _drop_cache(module) if newest > built else 0
+
+
 def _cache_misses(names: Sequence[str], module) -> int:
     """Compiles of ``names`` that found no usable cache, so far in this process."""
     try:
@@ -228,7 +271,11 @@ def _cache_misses(names: Sequence[str], module) -> int:
 def compile_announced(what: str, names: Sequence[str], warm: Callable[[], None], *, announce: bool,
                       module=None) -> float:
     """Run ``warm()`` (the first calls of the compiled functions ``names`` of ``module``,
-    by default the kernel's ``_compiled``); seconds spent.
+    by default the nominal flight's, :mod:`.nominal`); seconds spent.
+
+    A cache older than a module whose compiled functions ``module`` inlines (:mod:`.decision`,
+    :mod:`._margins`) is dropped first: numba would load it, since it checks only
+    ``module``'s own source file.
 
     A compilation (no cache yet: first run after install or after the kernel changed) is
     announced on stderr before it starts, since it takes about ten seconds, and its time
@@ -244,8 +291,9 @@ def compile_announced(what: str, names: Sequence[str], warm: Callable[[], None],
     from checkers.interrupts import deferred_interrupts
 
     if module is None:
-        from checkers.explore.kernel import _compiled as module
+        from checkers.explore.kernel import nominal as module
     with deferred_interrupts():  # from before the announcement: a signal after it is held too
+        _drop_stale(module)  # e.g. decision.py changed since nominal.py's cache was written
         cached = _cache_present(names, module)
         if announce and not cached:
             print(f"aam-verify: compiling the {what} (first run only, 10 s to 2 min; numba caches it)...",
@@ -276,7 +324,7 @@ def ensure_compiled(*, announce: bool = True) -> float:
         from models.lattice import hex_lattice
         from resolvers.rules import DEFAULT_RULES
 
-        from checkers.explore.kernel import _compiled
+        from checkers.explore.kernel import nominal
         from checkers.explore.kernel.tables import build_tables
 
         def warm() -> None:
@@ -284,7 +332,7 @@ def ensure_compiled(*, announce: bool = True) -> float:
             tables = build_tables(space, DEFAULT_RULES)
             block = _Block.empty(1, 1)
             _fly(tables, np.zeros(1, dtype=np.int64), 1, block, Margins().args(space.lattice))
-            _compiled.tally_block(block.code, block.flown, block.plans, tables.plan_len, np.zeros(5, np.int64),
+            nominal.tally_block(block.code, block.flown, block.plans, tables.plan_len, np.zeros(5, np.int64),
                                   np.zeros(8, np.int64))
 
         seconds = compile_announced("native kernel", ("fly_rows", "unrank_block", "tally_block"), warm,
@@ -307,7 +355,7 @@ class _Block:
 
     @classmethod
     def empty(cls, size: int, n: int) -> "_Block":
-        from checkers.explore.kernel._compiled import LOS_FIELDS
+        from checkers.explore.kernel.nominal import LOS_FIELDS
 
         return cls(np.zeros(size, np.int8), np.zeros((size, n), np.int16), np.zeros((size, LOS_FIELDS), np.int32),
                    np.zeros((size, n), np.int32), np.full(size, np.inf))
@@ -344,7 +392,7 @@ def unrank_rows(tables, indices: np.ndarray, plans: np.ndarray) -> None:
     In native code for int64 ``indices``; an object array (a space of :data:`MAX_SPACE` or
     more configurations, :func:`index_chunks`) is unranked in Python with exact integers.
     """
-    from checkers.explore.kernel._compiled import unrank_block
+    from checkers.explore.kernel.nominal import unrank_block
 
     if indices.dtype == object:
         unrank = tables.plan_ids()
@@ -355,7 +403,7 @@ def unrank_rows(tables, indices: np.ndarray, plans: np.ndarray) -> None:
 
 def _fly(tables, indices: np.ndarray, fuel: int, block: _Block, margins: tuple) -> None:
     """Unrank ``indices`` into ``block.plans`` and fly them (native code, GIL released)."""
-    from checkers.explore.kernel._compiled import fly_rows
+    from checkers.explore.kernel.nominal import fly_rows
 
     unrank_rows(tables, indices, block.plans)
     fly_rows(block.plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), block.code, block.flown, block.los,
@@ -476,6 +524,12 @@ thread_count = _threads
 resolver_tables = _tables
 #: ``indices`` (``None``: the whole space) as int64 arrays of at most ``size`` indices.
 index_chunks = _chunks
+#: One chunk's per-configuration outputs (``code``, ``flown``, ``los``, ``plans``, ``mind``):
+#: ``Block.empty(size, n)``, reused from chunk to chunk (bench scripts, notebooks).
+Block = _Block
+#: ``fly_block(tables, indices, fuel, block, margins)``: unrank ``indices`` into ``block.plans`` and
+#: fly them on this thread (``margins``: :meth:`Margins.args`).
+fly_block = _fly
 
 
 def summarise(
@@ -501,7 +555,7 @@ def summarise(
     :class:`Tally` exactly.  ``on_finished(k)``: ``k`` more configurations are decided.
     A ``KeyboardInterrupt`` ends the run after the chunk in flight (``complete = False``).
     """
-    from checkers.explore.kernel import _compiled
+    from checkers.explore.kernel import nominal
 
     compile_seconds = ensure_compiled()
     start = time.perf_counter()
@@ -526,7 +580,7 @@ def summarise(
     def count(idx: np.ndarray, b: _Block, futures: list) -> None:
         for f in futures:
             f.result()
-        _compiled.tally_block(b.code, b.flown, b.plans, tables.plan_len, counts, flown_by_dist)
+        nominal.tally_block(b.code, b.flown, b.plans, tables.plan_len, counts, flown_by_dist)
         if margins.measure:
             closest.add_closest(**_closest_of_safe(b))
         for code, kind in kinds:
@@ -711,7 +765,7 @@ def fly_configurations(
 
     All must have the same ``N``.  Memory :math:`O(\\text{chunk}·N)`.
     """
-    from checkers.explore.kernel._compiled import fly_rows
+    from checkers.explore.kernel.nominal import fly_rows
 
     it = iter(configurations)
     first = next(it, None)

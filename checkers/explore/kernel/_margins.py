@@ -2,7 +2,7 @@
 
 Compiled from :func:`models.geometry.min_sq_parts` itself (numba compiles the plain
 Python function), so the kernel's squared distances are the reference's ``num / den``
-bit for bit.  :func:`fly_rows <checkers.explore.kernel._compiled.fly_rows>` calls
+bit for bit.  :func:`fly_rows <checkers.explore.kernel.nominal.fly_rows>` calls
 :func:`step_closest` once per step when ``--margins`` (or a min-distance rule) asks for
 it; nothing else of the kernel knows any geometry.
 """

@@ -10,7 +10,7 @@ without backtracking) under any rule table; decisions under a disturbance are ma
 the state as in a perfect world, by the same compiled code as the undisturbed kernel.
 
 The run before a delay is shared: the walk over schedules (see
-:mod:`checkers.explore.kernel._compiled`) keeps the states of each run and flies only
+:mod:`checkers.explore.kernel.disturbed`) keeps the states of each run and flies only
 the steps after the last delay.  Configurations are unranked and flown in native code,
 chunk by chunk, on ``workers`` threads (the kernel releases the GIL), so memory does not
 grow with the space.  ``tests/test_kernel_disturbance.py`` pins every figure to the
@@ -45,7 +45,7 @@ __all__ = [
     "MAX_BUDGET",
 ]
 
-#: Outcome strings of the compiled codes (``_compiled.R_SAFE`` ..).
+#: Outcome strings of the compiled codes (:data:`.disturbed.R_SAFE` ..).
 OUTCOMES = (SAFE, LOSS_OF_SEPARATION, FUEL_EMERGENCY)
 #: The largest delay budget the kernel takes: the walk is exponential in K (about
 #: ``(T·N)^K / K!`` schedules per configuration); past this a run would not finish.
@@ -91,8 +91,10 @@ def ensure_disturbance_compiled(*, announce: bool = True) -> float:
             for d in (Delays(1), NonCompliance(None)):
                 _fly(tables, np.zeros(1, dtype=np.int64), 1, d, _Block.empty(1, 1, 1))
 
+        from checkers.explore.kernel import disturbed
+
         seconds += compile_announced("disturbance kernel", ("witness_rows", "noncompliant_rows"), warm,
-                                     announce=announce)
+                                     announce=announce, module=disturbed)
         _ready = True
         return seconds
 
@@ -125,7 +127,7 @@ class _Block:
 def _fly(tables, indices: np.ndarray, fuel: int, disturbance: Disturbance, block: _Block) -> None:
     """Unrank ``indices`` into ``block.plans`` and answer ``disturbance`` for each (GIL released)."""
     from checkers.explore.kernel import unrank_rows
-    from checkers.explore.kernel._compiled import noncompliant_rows, witness_rows
+    from checkers.explore.kernel.disturbed import noncompliant_rows, witness_rows
 
     unrank_rows(tables, indices, block.plans)
     common = (block.plans, tables.plan_o, tables.plan_d, tables.n, tables.prio, fuel, tables.V, tables.nbrs,

@@ -1,6 +1,6 @@
 """Mixed equipage and lost rounds (SPEC §13) on the compiled kernel.
 
-The kernel's mode 3 (:func:`checkers.explore.kernel._compiled.fly_rows`) flies a mixed
+The kernel's mode 3 (:func:`checkers.explore.kernel.nominal.fly_rows`) flies a mixed
 fleet: the implicit step for the unequipped, the collaborative round with their nominal
 moves as fixed options for the equipped, and optionally one lost round per row.  Here:
 
@@ -49,7 +49,7 @@ def refuses_mixed(disturbance) -> str | None:
 def _codes(space, resolver, indices: np.ndarray, fuel: int, *, lost_t=None, lost_i=None, plans=None):
     """Kernel outcome codes (0 safe, 1 LoS, 2 FE), ``flown`` and overflow flags of ``indices``."""
     from checkers.explore import kernel
-    from checkers.explore.kernel._compiled import LATE, LIVELOCK, LOS_FIELDS, OVERFLOW, fly_rows
+    from checkers.explore.kernel.nominal import LATE, LIVELOCK, LOS_FIELDS, OVERFLOW, fly_rows
 
     tables = kernel.resolver_tables(space, resolver)
     C, n = len(indices), space.n

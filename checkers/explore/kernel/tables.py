@@ -35,7 +35,7 @@ MAX_STEPS = 4096
 
 @dataclass(frozen=True, eq=False)
 class KernelTables:
-    """Everything :func:`~checkers.explore.kernel._compiled.fly_block` reads, as arrays."""
+    """Everything :func:`~checkers.explore.kernel.nominal.fly_rows` reads, as arrays."""
 
     n: int
     V: int
