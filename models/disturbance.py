@@ -25,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, ClassVar, Iterable, Iterator, Sequence
 
-from .dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE, LossOfSeparation, Policy, StepResult, step
+from .dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE, LossOfSeparation, Policy, RunRecorder, StepResult, step
 from .errors import TraceError
 from .navigation import nominal_direction
 from .state import Moves, Scenario, State, initial_state
@@ -315,14 +315,11 @@ def fly(
     for t, i in lost_sched if coordinated is not None else sched:
         by_t.setdefault(t, set()).add(i)
     state = initial_state(scenario)
-    states, arrivals, headings = [state], [state.positions], [state.headings]
+    run = RunRecorder.start(state)
     delayed_steps: list[frozenset[int]] = []
-    landed_at: list[int | None] = [None] * scenario.n
     progress = [0] * scenario.n
-    los: LossOfSeparation | None = None
-    losses: tuple[LossOfSeparation, ...] = ()
-    t = 0
-    while t < fuel and not state.all_landed:
+    while run.t < fuel and not state.all_landed:
+        t = run.t
         late = frozenset(by_t.pop(t, ()))
         if strict:
             for i in sorted(late):
@@ -340,31 +337,17 @@ def fly(
         for k in state.airborne:
             progress[k] += k not in late
         delayed_steps.append(late)
-        t += 1
-        states.append(result.state)
-        arrivals.append(result.arrived)
-        headings.append(result.headings)
-        if result.losses:
-            losses = result.losses
-            los = losses[0]
+        if run.record(result):
             break
-        for k in result.landed:
-            landed_at[k] = t
         state = result.state
     if strict and by_t:
         t0, i0 = min((tt, i) for tt, s in by_t.items() for i in s)
-        raise TraceError(f"{what} [{t0}, {i0}] comes after the run ended at t = {t}")
-    if los is not None:
-        outcome = LOSS_OF_SEPARATION
-        flown = tuple(x if x is not None else los.t for x in landed_at)
-    else:
-        outcome = SAFE if all(x is not None for x in landed_at) else FUEL_EMERGENCY
-        flown = tuple(x if x is not None else fuel for x in landed_at)
+        raise TraceError(f"{what} [{t0}, {i0}] comes after the run ended at t = {run.t}")
+    # Fuel counts steps (the run stopped at t = F): no cycle, so no livelock/late split.
+    outcome, _, flown = run.classify(fuel=fuel)
     return DisturbedRun(
-        scenario=scenario, fuel=fuel, schedule=sched, noncompliant=noncompliant, outcome=outcome, los=los,
-        losses=losses, flown=flown, landed_at=tuple(landed_at), states=tuple(states), arrivals=tuple(arrivals),
-        arrival_headings=tuple(headings), delayed=tuple(delayed_steps), end_t=t, lost=lost_sched,
-        coordinated=coordinated is not None,
+        scenario=scenario, fuel=fuel, schedule=sched, noncompliant=noncompliant, outcome=outcome, flown=flown,
+        delayed=tuple(delayed_steps), lost=lost_sched, coordinated=coordinated is not None, **run.trajectory(),
     )
 
 

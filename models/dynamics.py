@@ -7,9 +7,9 @@ as the ground truth.  Nothing here knows a resolver; a resolver is reached only 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Callable
+from typing import Callable, TypedDict
 
 from .errors import InvalidMoveError
 from .geometry import closer_than, distance, pair_min_sq, step_min_sq
@@ -26,6 +26,8 @@ __all__ = [
     "pair_conflict",
     "simulate",
     "classify",
+    "RunRecorder",
+    "Trajectory",
     "SAFE",
     "LOSS_OF_SEPARATION",
     "FUEL_EMERGENCY",
@@ -252,6 +254,67 @@ def classify(
     return outcome, subkind, flown
 
 
+class Trajectory(TypedDict):
+    """What a recorded run shares with every run type (:meth:`RunRecorder.trajectory`)."""
+
+    landed_at: tuple[int | None, ...]
+    los: LossOfSeparation | None
+    losses: tuple[LossOfSeparation, ...]
+    states: tuple[State, ...]
+    arrivals: tuple[tuple[int | None, ...], ...]
+    arrival_headings: tuple[tuple[int | None, ...], ...]
+    end_t: int
+
+
+@dataclass
+class RunRecorder:
+    """The bookkeeping every reference run shares (:func:`simulate`, :func:`models.disturbance.fly`).
+
+    It keeps the trajectory (``states``, ``arrivals``, ``arrival_headings``: time 0 first),
+    the landing times, the first loss of separation and the time reached; the runs keep
+    only what is theirs (the fuel-free cycle check of :func:`simulate`, the delays of
+    :func:`~models.disturbance.fly`).  Mutable, unlike the runs it builds: it is filled
+    step by step and read once.  Aircraft already landed in the first state count as
+    landed at time 0.
+    """
+
+    states: list[State]
+    arrivals: list[tuple[int | None, ...]] = field(default_factory=list)
+    arrival_headings: list[tuple[int | None, ...]] = field(default_factory=list)
+    landed_at: list[int | None] = field(default_factory=list)
+    los: LossOfSeparation | None = None
+    losses: tuple[LossOfSeparation, ...] = ()
+    t: int = 0
+
+    @classmethod
+    def start(cls, state: State) -> "RunRecorder":
+        """A run at time 0 in ``state``."""
+        return cls([state], [state.positions], [state.headings], [None if p is not None else 0 for p in state.positions])
+
+    def record(self, result: StepResult) -> bool:
+        """Record the step ``t → t+1``; whether it lost separation (the run then ends)."""
+        self.t += 1
+        self.states.append(result.state)
+        self.arrivals.append(result.arrived)
+        self.arrival_headings.append(result.headings)
+        if result.losses:
+            self.losses = result.losses
+            self.los = result.losses[0]
+            return True
+        for k in result.landed:
+            self.landed_at[k] = self.t
+        return False
+
+    def classify(self, *, fuel: int, cycle_start: int | None = None) -> tuple[str, str | None, tuple[int, ...]]:
+        """:func:`classify` of the run recorded so far."""
+        return classify(landed_at=self.landed_at, los=self.los, cycle_start=cycle_start, fuel=fuel)
+
+    def trajectory(self) -> Trajectory:
+        """The fields :class:`Run` and :class:`~models.disturbance.DisturbedRun` share, as tuples."""
+        return Trajectory(landed_at=tuple(self.landed_at), los=self.los, losses=self.losses, states=tuple(self.states),
+                          arrivals=tuple(self.arrivals), arrival_headings=tuple(self.arrival_headings), end_t=self.t)
+
+
 def simulate(
     scenario: Scenario, policy: Policy, *, fuel: int, start: State | None = None, min_distance: float | None = None,
     margins: bool = True,
@@ -270,55 +333,26 @@ def simulate(
     at N = 4; the hot callers ask for it only under ``--margins``).
     """
     state = initial_state(scenario) if start is None else start
-    states = [state]
-    arrivals = [state.positions]
-    arrival_headings = [state.headings]
+    run = RunRecorder.start(state)
     seen = {state: 0}
-    landed_at: list[int | None] = [None if p is not None else 0 for p in state.positions]
-    t = 0
-    los = None
-    losses: tuple[LossOfSeparation, ...] = ()
     cycle_start = None
     coords = scenario.lattice.coords
     min_sq = None
     while not state.all_landed:
-        result = step(scenario, state, policy(state), t, min_distance=min_distance)
-        if margins and t < fuel:
+        result = step(scenario, state, policy(state), run.t, min_distance=min_distance)
+        if margins and run.t < fuel:
             closest = step_min_sq(coords, state.positions, result.arrived)
             if closest is not None and (min_sq is None or closest[0] < min_sq):
                 min_sq = closest[0]
-        t += 1
-        states.append(result.state)
-        arrivals.append(result.arrived)
-        arrival_headings.append(result.headings)
-        if result.losses:
-            losses = result.losses
-            los = losses[0]
+        if run.record(result):
             break
-        for k in result.landed:
-            landed_at[k] = t
         state = result.state
         if state.all_landed:
             break
         if state in seen:
             cycle_start = seen[state]
             break
-        seen[state] = t
-    outcome, subkind, flown = classify(landed_at=landed_at, los=los, cycle_start=cycle_start, fuel=fuel)
-    return Run(
-        scenario=scenario,
-        fuel=fuel,
-        outcome=outcome,
-        subkind=subkind,
-        flown=flown,
-        landed_at=tuple(landed_at),
-        los=los,
-        losses=losses,
-        states=tuple(states),
-        arrivals=tuple(arrivals),
-        arrival_headings=tuple(arrival_headings),
-        cycle_start=cycle_start,
-        end_t=t,
-        min_sq=min_sq,
-        min_distance_rule=min_distance,
-    )
+        seen[state] = run.t
+    outcome, subkind, flown = run.classify(fuel=fuel, cycle_start=cycle_start)
+    return Run(scenario=scenario, fuel=fuel, outcome=outcome, subkind=subkind, flown=flown, cycle_start=cycle_start,
+               min_sq=min_sq, min_distance_rule=min_distance, **run.trajectory())

@@ -28,6 +28,7 @@ __all__ = [
     "nav_table",
     "initial_table",
     "is_initial_tie",
+    "nominal_path",
 ]
 
 # (a_d, b_d) with 2·u_d = (a_d, b_d·√3).
@@ -135,3 +136,49 @@ def initial_table(lattice: Lattice) -> tuple[int, ...]:
             for dest in range(V)
         )
     return cached
+
+
+def nominal_path(lattice: Lattice, origin: int, destination: int) -> tuple[int, ...]:
+    """Where an aircraft from ``origin`` to ``destination`` is at t = 0, 1, ... flying alone.
+
+    Its nominal moves (SPEC §4: the initial heading, then ``nav``), the destination last
+    (at its landing time).  The one definition of a free flight: the hypothesis kit's
+    conflict bias and the SMC pair sampler read it.
+
+    Parameters
+    ----------
+    lattice
+        The lattice flown.
+    origin, destination
+        Vertex ids, different.
+
+    Returns
+    -------
+    tuple of int
+        The vertices at t = 0 (``origin``) to the landing time (``destination``).
+
+    Raises
+    ------
+    ValueError
+        If ``origin == destination`` (no flight).
+
+    Examples
+    --------
+    >>> from models.lattice import hex_lattice
+    >>> lat = hex_lattice(1)
+    >>> path = nominal_path(lat, 0, 3)
+    >>> path[0], path[-1], len(path) - 1 == lat.dist(0, 3)
+    (0, 3, True)
+    """
+    if origin == destination:
+        raise ValueError(f"a flight needs a destination other than its origin {lattice.coords[origin]}")
+    V = lattice.size
+    nav = nav_table(lattice)
+    nbrs = lattice.neighbours
+    p, h = origin, initial_table(lattice)[origin * V + destination]
+    path = [p]
+    while p != destination and len(path) <= 4 * V:  # navigation reaches it; the bound only guards a bug
+        h = nav[(p * 6 + h) * V + destination]
+        p = nbrs[p * 6 + h]
+        path.append(p)
+    return tuple(path)

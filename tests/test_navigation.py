@@ -112,3 +112,33 @@ def test_free_flight_is_a_straight_line_with_at_most_one_turn():
                 p, h, steps = HEX2.neighbour(p, d), d, steps + 1
             assert steps == HEX2.dist(o, dest)
             assert turns <= 1
+
+
+def test_nominal_path_is_the_run_of_an_aircraft_flying_alone():
+    """The one free flight (models.navigation.nominal_path) is the reference simulator's run of
+    one aircraft, for every plan of hex:2, and the SMC sampler's and the hypothesis kit's paths."""
+    import pytest
+
+    from models.dynamics import simulate
+    from models.navigation import nominal_path
+    from models.state import Scenario
+    from models.traffic import Configuration, FlightPlan
+    from resolvers.implicit import ImplicitResolver
+
+    from checkers.smc.conflicts import nominal_paths
+    from checkers.testing import strategies
+
+    lat = parse_lattice("hex:2")
+    plans = [FlightPlan(o, d) for o in range(lat.size) for d in range(lat.size) if o != d]
+    rows = nominal_paths(lat, plans)
+    resolver = ImplicitResolver()
+    for plan, row in zip(plans, rows.tolist()):
+        path = nominal_path(lat, plan.origin, plan.destination)
+        sc = Scenario.of(lat, Configuration((plan,)))
+        run = simulate(sc, resolver.policy(sc), fuel=20)
+        assert path == tuple(a[0] for a in run.arrivals)
+        assert len(path) == lat.dist(plan.origin, plan.destination) + 1
+        assert tuple(v for v in row if v >= 0) == path == strategies.nominal_path(lat, plan)
+    assert len(plans) == 19 * 18
+    with pytest.raises(ValueError, match="destination other than its origin"):
+        nominal_path(lat, 3, 3)

@@ -12,7 +12,7 @@ import pytest
 from models.disturbance import PlanFollowing, canonical_witnesses, decide, fly
 from models.dynamics import LOSS_OF_SEPARATION, SAFE
 from models.lattice import parse_lattice
-from models.navigation import nominal_direction
+from models.navigation import nominal_path
 from models.state import Scenario, initial_state
 from models.traffic import ConfigurationSpace
 from resolvers.registry import make_resolver
@@ -89,13 +89,7 @@ def test_noncompliant_aircraft_flies_nominal_the_others_their_plans():
     # (3,4,5,6,11) meets aircraft 0, which follows its plan (0,1,2,6,11), at 6 at t = 3.
     sc, resolver, plan = _strategic(8)
     assert plan.paths == ((0, 1, 2, 6, 11), (3, 4, 5, 10, 15, 11))
-    p, h, dest = sc.origins[1], initial_state(sc).headings[1], sc.destinations[1]
-    nominal_path = [p]
-    while p != dest:  # nav() from the origin with the first heading (SPEC §4)
-        h = nominal_direction(LATTICE, p, h, dest)
-        p = LATTICE.neighbours[p * 6 + h]
-        nominal_path.append(p)
-    assert nominal_path == [3, 4, 5, 6, 11]
+    assert nominal_path(LATTICE, sc.origins[1], sc.destinations[1]) == (3, 4, 5, 6, 11)
     run = fly(sc, resolver.disturbed_policy(sc), fuel=20, noncompliant=1)
     assert run.outcome == LOSS_OF_SEPARATION
     assert (run.los.t, run.los.aircraft, run.los.vertex) == (3, (0, 1), 6)

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.navigation import initial_table, nav_table
+from models.navigation import nominal_path
 from models.traffic import ConfigurationSpace
 
 __all__ = ["PairSampler", "pair_sampler", "nominal_paths", "pair_conflict", "MAX_PAIRS", "refusal", "Kinds",
@@ -43,18 +43,7 @@ MAX_PAIRS = 30_000_000
 
 def nominal_paths(lattice, plans) -> np.ndarray:
     """``(P, T+1)`` vertices of each plan's free flight (SPEC §4), ``-1`` after it lands."""
-    V = lattice.size
-    nav, init, nbrs = nav_table(lattice), initial_table(lattice), lattice.neighbours
-    rows = []
-    for p in plans:
-        pos, dest = p.origin, p.destination
-        h = init[pos * V + dest]
-        path = [pos]
-        while pos != dest:
-            d = h if len(path) == 1 else nav[(pos * 6 + h) * V + dest]
-            pos, h = nbrs[pos * 6 + d], d
-            path.append(pos)
-        rows.append(path)
+    rows = [nominal_path(lattice, p.origin, p.destination) for p in plans]
     T = max(len(r) for r in rows)
     out = np.full((len(rows), T + 2), -1, dtype=np.int64)  # two more columns: second moves past the end
     for k, r in enumerate(rows):

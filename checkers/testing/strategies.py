@@ -489,18 +489,10 @@ def conflicts() -> SearchStrategy[Conflict]:
 # -- biased towards conflicts -----------------------------------------------------------
 def nominal_path(lattice: Lattice, plan: FlightPlan) -> tuple[int, ...]:
     """Where the aircraft of ``plan`` is at t = 0, 1, ... flying alone (its nominal moves),
-    its destination last (at its landing time).  SPEC §4 navigation, :math:`O(L)`."""
-    from models.navigation import initial_table, nav_table
+    its destination last (at its landing time): :func:`models.navigation.nominal_path`."""
+    from models.navigation import nominal_path as free_flight
 
-    V = lattice.size
-    nav = nav_table(lattice)
-    p, h, dest = plan.origin, initial_table(lattice)[plan.origin * V + plan.destination], plan.destination
-    path = [p]
-    while p != dest and len(path) <= 4 * V:  # navigation reaches dest; the bound only guards a bug
-        h = nav[(p * 6 + h) * V + dest]
-        p = lattice.neighbour(p, h)
-        path.append(p)
-    return tuple(path)
+    return free_flight(lattice, plan.origin, plan.destination)
 
 
 def _paths_meet(a: tuple[int, ...], b: tuple[int, ...], slack: int) -> bool:
