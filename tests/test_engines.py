@@ -391,6 +391,28 @@ def test_the_explicit_engine_runs_its_own_explorer_never_another_engine(monkeypa
     assert s["explorer"]["path"] == "vectorised" and s["explorer"]["states_generated"] > 1_050
 
 
+def test_the_explicit_engine_without_records_tallies_its_explorer_arrays(monkeypatch, capsys, stand_on, tmp_path):
+    """No record asked for: no ConfigResult is built per configuration, and the figures (tally,
+    first violations, the explorer's counters) are those of the streamed records, at N = 3
+    under rules that lose separation often."""
+    from checkers.explore import scenarios
+
+    code, streamed, _ = _run(capsys, "--n", "3", "--rules", str(stand_on), "--engine", "explicit",
+                              "--results", str(tmp_path / "r.jsonl"))
+    assert code == 1 and streamed["outcomes"]["loss_of_separation"] > 1000
+
+    def no(*_a, **_k):
+        raise AssertionError("records were built although none was asked for")
+
+    monkeypatch.setattr(scenarios, "explicit_engine", no)
+    code, tallied, _ = _run(capsys, "--n", "3", "--rules", str(stand_on), "--engine", "explicit")
+    assert code == 1 and tallied["engine"] == "explicit"
+    keys = ("configurations", "outcomes", "inefficiency", "first_violation", "verdict")
+    assert {k: tallied[k] for k in keys} == {k: streamed[k] for k in keys}
+    counters = ("states_generated", "distinct_states", "path")
+    assert {k: tallied["explorer"][k] for k in counters} == {k: streamed["explorer"][k] for k in counters}
+
+
 def test_help_reads_autos_thresholds_from_the_engines(monkeypatch):
     from checkers.cli.check_safety import build_parser
     from checkers.engines import kernel

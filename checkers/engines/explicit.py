@@ -2,8 +2,9 @@
 
 In this process, all configurations share one visited set (:mod:`checkers.explore.scenarios`:
 the vectorised path when the resolver has a batch decision, else the generic explorer).
-Asked for by name without records it runs the vectorised summary when it can (as it
-always has); with ``--store`` or ``--scheduler`` it runs as campaign chunks.
+Asked for by name without records it runs its vectorised explorer and tallies the
+explorer's arrays (:func:`checkers.engines.summary.explorer_tally`, no record built per
+configuration); with ``--store`` or ``--scheduler`` it runs as campaign chunks.
 ``--engine auto`` takes it for local runs with records, a vectorised step and a space
 that fits in memory.
 """
@@ -12,7 +13,7 @@ from __future__ import annotations
 
 from checkers.engines._campaign import exclusive_options, run_as_campaign
 from checkers.engines.base import HOLDS, VIOLATION, Engine, OnResult, Recorder, Report, Request, register
-from checkers.engines.summary import too_big
+from checkers.engines.summary import explorer_tally, too_big
 from checkers.progress import progress_bar
 
 __all__ = ["ExplicitEngine"]
@@ -63,6 +64,10 @@ class ExplicitEngine(Engine):
             return self._all_priorities(request)
         if not request.local:  # store, scheduler or workers: honoured by the campaign layer
             return run_as_campaign(request, "explicit", on_result)
+        if not request.records:  # its own explorer, tallied from its arrays: no record to stream
+            report = explorer_tally(request)
+            if report is not None:
+                return report
         return self._stream(request, on_result)
 
     def _all_priorities(self, request: Request) -> Report:

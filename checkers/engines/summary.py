@@ -13,7 +13,7 @@ from checkers.engines.base import Engine, OnResult, Report, Request, register
 from checkers.progress import progress_bar
 from checkers.results import Tally
 
-__all__ = ["SummaryEngine", "too_big"]
+__all__ = ["SummaryEngine", "too_big", "explorer_tally"]
 
 
 def too_big(request: Request) -> str | None:
@@ -49,27 +49,45 @@ class SummaryEngine(Engine):
         return too_big(request)
 
     def run(self, request: Request, *, on_result: OnResult | None = None) -> Report:
-        from checkers.explore.explorer import Stats
-        from checkers.explore.vector_summary import summarise
+        report = explorer_tally(request)
+        # None: no fast path, which refuses() has ruled out
+        return report if report is not None else Report(Tally(request.lattice), complete=False)
 
-        stats = Stats()
-        bar = progress_bar(total=request.total, enabled=request.progress,
-                           desc=f"N={request.n} {request.resolver_name} explorer")
-        try:
-            fast = summarise(request.space, request.resolver, fuel=request.fuel,
-                             indices=None if request.exhaustive else request.indices, stats=stats,
-                             on_finished=bar.update, min_distance=request.min_distance,
-                             margins=request.margins)
-        except KeyboardInterrupt:
-            fast = None
-        finally:
-            bar.close()
-        figures = stats.as_dict()
-        if fast is None:  # interrupted (refuses() has ruled out "no fast path")
-            return Report(Tally(request.lattice), stats={"explorer": figures}, complete=False)
-        violations = {kind: [int(i) for i in idx[: request.max_violations]] for kind, idx in fast.violations.items()
-                      if idx.size}
-        return Report(fast.tally, fast.first_violation, violations, stats={"explorer": figures})
+
+def explorer_tally(request: Request) -> Report | None:
+    """The vectorised explorer's run of ``request`` tallied from its arrays (no record per configuration).
+
+    What the summary engine runs, and the explicit engine when no record is asked for:
+    building a :class:`~checkers.results.ConfigResult` per configuration only to tally it
+    made more than half of the explicit engine's time at N = 4 (whole process 3.75 s of CPU
+    before, 1.60 s without; docs/explorer.md).  ``None`` if the resolver has no
+    vectorised step (:func:`checkers.explore.scenarios.fast_batch`).  Ctrl-C ends it with
+    ``complete = False`` and an empty tally.
+    """
+    from checkers.explore.explorer import Stats
+    from checkers.explore.scenarios import fast_batch
+    from checkers.explore.vector_summary import summarise
+
+    if fast_batch(request.lattice, request.resolver, request.n) is None:
+        return None
+    stats = Stats()
+    bar = progress_bar(total=request.total, enabled=request.progress,
+                       desc=f"N={request.n} {request.resolver_name} explorer")
+    try:
+        fast = summarise(request.space, request.resolver, fuel=request.fuel,
+                         indices=None if request.exhaustive else request.indices, stats=stats,
+                         on_finished=bar.update, min_distance=request.min_distance,
+                         margins=request.margins)
+    except KeyboardInterrupt:
+        fast = None
+    finally:
+        bar.close()
+    figures = stats.as_dict()
+    if fast is None:  # interrupted (the fast path was checked above)
+        return Report(Tally(request.lattice), stats={"explorer": figures}, complete=False)
+    violations = {kind: [int(i) for i in idx[: request.max_violations]] for kind, idx in fast.violations.items()
+                  if idx.size}
+    return Report(fast.tally, fast.first_violation, violations, stats={"explorer": figures})
 
 
 register(SummaryEngine())

@@ -17,7 +17,7 @@ from typing import Callable, Iterable, Iterator, Sequence
 
 import numpy as np
 
-from models.dynamics import classify
+from models.dynamics import FUEL_EMERGENCY, LATE, LIVELOCK, LOSS_OF_SEPARATION, SAFE, classify
 from models.geometry import distance
 from models.lattice import Lattice
 from models.state import Scenario
@@ -25,7 +25,7 @@ from models.system import system_for
 from models.traffic import Configuration
 
 from checkers.explore.explorer import Explorer, Stats
-from checkers.explore.vector_explorer import explore_arrays, key_layout
+from checkers.explore.vector_explorer import classify_arrays, explore_arrays, key_layout
 from checkers.results import ConfigResult
 
 __all__ = ["explicit_engine", "explore_scenarios", "all_priority_orders", "fast_batch"]
@@ -107,13 +107,51 @@ def explicit_engine(
     path; without ``margins`` results carry ``None``, as the reference's do).
     """
     confs = list(configurations)
+    if not confs:
+        return
     start = time.perf_counter()
-    results = explore_scenarios(lattice, [Scenario.of(lattice, c) for c in confs], resolver, fuel=fuel, stats=stats,
-                                on_finished=on_finished, min_distance=min_distance, margins=margins)
+    batch = fast_batch(lattice, resolver, confs[0].n)
+    if batch is None:
+        results = explore_scenarios(lattice, [Scenario.of(lattice, c) for c in confs], resolver, fuel=fuel,
+                                    stats=stats, on_finished=on_finished, min_distance=min_distance, margins=margins)
+    else:
+        results = _explore_canonical(lattice, confs, batch, fuel=fuel, stats=stats, on_finished=on_finished,
+                                     min_distance=min_distance, margins=margins)
     # The explorer's time spread evenly: shared states make per-configuration time moot.
-    each = (time.perf_counter() - start) / len(confs) if confs else 0.0
+    each = (time.perf_counter() - start) / len(confs)
     for conf, (outcome, subkind, flown, los, closest) in zip(confs, results):
         yield ConfigResult(conf, outcome, subkind, flown, los, each, min_distance=closest if margins else None)
+
+
+def _explore_canonical(
+    lattice: Lattice, confs: Sequence[Configuration], batch, *, fuel: int, stats: Stats | None,
+    on_finished: Callable[[int], None] | None, min_distance: float | None, margins: bool,
+) -> Iterator[tuple[str, str | None, tuple[int, ...], object, float | None]]:
+    """:func:`explore_scenarios`' vectorised path for configurations with their canonical priorities.
+
+    The same explorer and the same classification (:func:`classify_arrays` is
+    :func:`models.dynamics.classify` over arrays, pinned to it by a test), without a
+    :class:`~models.state.Scenario` or a ``classify`` call per configuration: the
+    configurations go in as two arrays and the outcomes come out as whole columns: the
+    streamed engine's whole process at N = 4 went from 3.75 s of CPU to 2.71 s (docs/explorer.md).
+    """
+    n = confs[0].n
+    plans = [p for c in confs for p in c.plans]
+    origins = np.fromiter((p.origin for p in plans), np.int64, len(plans)).reshape(len(confs), n)
+    dests = np.fromiter((p.destination for p in plans), np.int64, len(plans)).reshape(len(confs), n)
+    slots = np.broadcast_to(np.arange(n, dtype=np.int64), origins.shape)
+    res = explore_arrays(lattice, batch, origins, dests, slots, on_finished=on_finished, fuel=fuel,
+                         min_distance=min_distance, margins=margins)
+    if stats is not None:
+        stats.absorb(res.stats, path="vectorised")
+    loss, safe, livelock, flown = classify_arrays(res.landed_at, res.los_t, res.cycle_start, fuel=fuel)
+    # 0 safe, 1 loss, 2 livelock, 3 late: the (outcome, subkind) pairs of classify
+    kind = np.where(safe, 0, np.where(loss, 1, np.where(livelock, 2, 3))).tolist()
+    pairs = ((SAFE, None), (LOSS_OF_SEPARATION, None), (FUEL_EMERGENCY, LIVELOCK), (FUEL_EMERGENCY, LATE))
+    closest = [None if math.isinf(x) else distance(x) for x in res.min_sq.tolist()]
+    for k, row, los, d in zip(kind, flown.tolist(), res.los, closest):
+        outcome, subkind = pairs[k]
+        yield outcome, subkind, tuple(row), los, d
 
 
 def all_priority_orders(n: int) -> list[tuple[int, ...]]:

@@ -32,7 +32,7 @@ from models.navigation import initial_table
 
 from checkers.explore.explorer import Stats
 
-__all__ = ["FastResult", "explore_arrays", "key_layout"]
+__all__ = ["FastResult", "explore_arrays", "key_layout", "classify_arrays"]
 
 #: States expanded per batch.
 CHUNK = 1 << 15
@@ -246,6 +246,28 @@ def explore_arrays(
             los[c] = _first_loss(lattice, nbrs, N, rows_p[r], moves[r], rows_sm[r], int(los_t[c]), min_distance)
     stats.seconds = time.perf_counter() - start
     return FastResult(landed_at, los_t, los, cycle_start, end_t, stats, min_sq)
+
+
+def classify_arrays(
+    landed_at: np.ndarray, los_t: np.ndarray, cycle_start: np.ndarray, *, fuel: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`models.dynamics.classify` over arrays.
+
+    ``landed_at`` is ``(C, N)`` with -1 for never landed; ``los_t`` and ``cycle_start``
+    are ``(C,)`` with -1 for none.  Returns boolean ``(loss, safe, livelock)`` masks (the
+    rest are late fuel emergencies) and the ``(C, N)`` ``flown`` array.
+    """
+    landed = landed_at >= 0
+    loss = (los_t >= 0) & (los_t <= fuel)
+    in_time = (landed & (landed_at <= fuel)).all(axis=1)
+    safe = ~loss & (los_t < 0) & (cycle_start < 0) & in_time
+    livelock = ~loss & ~safe & (cycle_start >= 0)
+    flown = np.where(
+        loss[:, None],
+        np.where(landed, landed_at, los_t[:, None]),
+        np.where(landed & (landed_at <= fuel), landed_at, fuel),
+    )
+    return loss, safe, livelock, flown
 
 
 def separation_lost(P: np.ndarray, arrived: np.ndarray, alive: np.ndarray) -> np.ndarray:

@@ -22,7 +22,7 @@ from models.traffic import ConfigurationSpace
 
 from checkers.explore.explorer import Stats
 from checkers.explore.scenarios import fast_batch
-from checkers.explore.vector_explorer import explore_arrays
+from checkers.explore.vector_explorer import classify_arrays, explore_arrays
 from checkers.results import Tally, closest_of_safe
 
 __all__ = ["FastSummary", "classify_arrays", "summarise"]
@@ -39,28 +39,6 @@ class FastSummary:
     def first_violation(self) -> int | None:
         firsts = [int(v[0]) for v in self.violations.values() if v.size]
         return min(firsts) if firsts else None
-
-
-def classify_arrays(
-    landed_at: np.ndarray, los_t: np.ndarray, cycle_start: np.ndarray, *, fuel: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`models.dynamics.classify` over arrays.
-
-    ``landed_at`` is ``(C, N)`` with -1 for never landed; ``los_t`` and ``cycle_start``
-    are ``(C,)`` with -1 for none.  Returns boolean ``(loss, safe, livelock)`` masks (the
-    rest are late fuel emergencies) and the ``(C, N)`` ``flown`` array.
-    """
-    landed = landed_at >= 0
-    loss = (los_t >= 0) & (los_t <= fuel)
-    in_time = (landed & (landed_at <= fuel)).all(axis=1)
-    safe = ~loss & (los_t < 0) & (cycle_start < 0) & in_time
-    livelock = ~loss & ~safe & (cycle_start >= 0)
-    flown = np.where(
-        loss[:, None],
-        np.where(landed, landed_at, los_t[:, None]),
-        np.where(landed & (landed_at <= fuel), landed_at, fuel),
-    )
-    return loss, safe, livelock, flown
 
 
 def summarise(
