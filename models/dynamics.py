@@ -288,11 +288,34 @@ class RunRecorder:
 
     @classmethod
     def start(cls, state: State) -> "RunRecorder":
-        """A run at time 0 in ``state``."""
+        """A run at time 0 in ``state``.
+
+        Parameters
+        ----------
+        state
+            The collective state at time 0 (the initial state, or a test's start).
+
+        Returns
+        -------
+        RunRecorder
+            Its trajectory holds ``state`` only; nobody has landed unless already in ``state``.
+        """
         return cls([state], [state.positions], [state.headings], [None if p is not None else 0 for p in state.positions])
 
     def record(self, result: StepResult) -> bool:
-        """Record the step ``t → t+1``; whether it lost separation (the run then ends)."""
+        """Record the step ``t → t+1`` (:func:`step`'s result) and advance ``t``.
+
+        Parameters
+        ----------
+        result
+            The step from the last state recorded.
+
+        Returns
+        -------
+        bool
+            Whether the step lost separation (``los`` is then its first loss and the run
+            ends); otherwise the aircraft that landed get ``t + 1`` as landing time.
+        """
         self.t += 1
         self.states.append(result.state)
         self.arrivals.append(result.arrived)
@@ -306,11 +329,31 @@ class RunRecorder:
         return False
 
     def classify(self, *, fuel: int, cycle_start: int | None = None) -> tuple[str, str | None, tuple[int, ...]]:
-        """:func:`classify` of the run recorded so far."""
+        """:func:`classify` of the run recorded so far.
+
+        Parameters
+        ----------
+        fuel
+            SPEC §8's fuel.
+        cycle_start
+            The earlier time of a repeated state, if the run ended in a cycle
+            (:func:`simulate`; a run under disturbances, which stops at the fuel, has none).
+
+        Returns
+        -------
+        tuple
+            ``(outcome, subkind, flown)``.
+        """
         return classify(landed_at=self.landed_at, los=self.los, cycle_start=cycle_start, fuel=fuel)
 
     def trajectory(self) -> Trajectory:
-        """The fields :class:`Run` and :class:`~models.disturbance.DisturbedRun` share, as tuples."""
+        """The fields :class:`Run` and :class:`~models.disturbance.DisturbedRun` share, as tuples.
+
+        Returns
+        -------
+        Trajectory
+            Keyword arguments of either run type.
+        """
         return Trajectory(landed_at=tuple(self.landed_at), los=self.los, losses=self.losses, states=tuple(self.states),
                           arrivals=tuple(self.arrivals), arrival_headings=tuple(self.arrival_headings), end_t=self.t)
 
