@@ -104,7 +104,11 @@ def test_kernel_refuses_collaborative_holds():
     from checkers.explore import kernel
 
     why = kernel.refuses(resolver=CollaborativeResolver(holds=True), lattice=HEX2, n=3)
-    assert why is not None and "--holds" in why
+    assert why is not None and "{holds}" in why  # an option in braces: a command prints its flag
+    from checkers.cli import FLAGS
+    from checkers.vocabulary import spell
+
+    assert "with --holds (SPEC §11) is not compiled" in spell(why, FLAGS)
     assert kernel.refuses(resolver=CollaborativeResolver(), lattice=HEX2, n=3) is None
 
 
