@@ -24,6 +24,79 @@ def pytest_configure(config: pytest.Config) -> None:
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
+#: The kernels, in the order they compile: the native kernel first (the other two call
+#: ``ensure_compiled`` before their own), then the disturbance and probability kernels,
+#: which are independent of each other and compile side by side.
+KERNELS = {
+    "native": ("checkers.explore.kernel", "ensure_compiled"),
+    "disturbance": ("checkers.explore.kernel.disturbance", "ensure_disturbance_compiled"),
+    "probability": ("checkers.probability.chain", "ensure_probability_compiled"),
+}
+
+
+def lock_numba_cache_writes() -> None:
+    """Make numba's cache writes safe between the suite's processes (xdist workers, compile children).
+
+    numba writes each file atomically, but a new entry is a read-modify-write of the
+    function's index: two processes caching two signatures of one function at once both
+    read the same index, both name their code ``…1.nbc``, and the last index written may
+    name the other process's code, which a later load would then run for the wrong
+    types.  Here the read, the data and the index (data first, so an index never names
+    code not yet written) happen under one lock file per cache directory.  Reads need no
+    lock.  Applied in every process of the suite that compiles; a numba without these
+    internals keeps its own ``save``.
+    """
+    try:
+        import fcntl
+        import itertools
+
+        from numba.core import caching
+    except ImportError:
+        return
+    cls = caching.IndexDataCacheFile
+    needed = ("_load_index", "_save_index", "_save_data", "_data_name", "_cache_path")
+    if getattr(cls, "_aam_locked", False) or not all(hasattr(cls, a) for a in needed[:4]):
+        return
+
+    def save(self, key, data):
+        os.makedirs(self._cache_path, exist_ok=True)
+        with open(os.path.join(self._cache_path, "aam-tests.lock"), "a") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            overloads = self._load_index()
+            name = overloads.get(key)
+            if name is None:
+                taken = set(overloads.values())
+                name = next(n for n in map(self._data_name, itertools.count(1)) if n not in taken)
+            self._save_data(name, data)
+            overloads[key] = name
+            self._save_index(overloads)
+
+    cls.save = save
+    cls._aam_locked = True
+
+
+def compile_kernel(name: str) -> None:
+    """Compile (or load) one of :data:`KERNELS` in this process, announcing a compile."""
+    import importlib
+
+    lock_numba_cache_writes()
+    module, function = KERNELS[name]
+    getattr(importlib.import_module(module), function)(announce=True)
+
+
+def _compile_side_by_side(names: list[str], root: str) -> None:
+    """Compile ``names`` in one child process each, at the same time (2 cores: about the
+    time of the longest instead of the sum).  A child that fails leaves its kernel to the
+    caller's own compile, as before."""
+    import subprocess
+    import sys
+
+    code = "import sys; from tests.conftest import compile_kernel; compile_kernel(sys.argv[1])"
+    children = [subprocess.Popen([sys.executable, "-c", code, name], cwd=root) for name in names]
+    for child in children:
+        child.wait()
+
+
 def pytest_sessionstart(session: pytest.Session) -> None:
     """Every numba kernel compiled (or loaded from its cache) once, before any test runs.
 
@@ -31,19 +104,27 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     tests, it fell inside whichever test came first: inside a subprocess's time limit, or
     inside an in-process time budget (issue 27).  Children inherit the cache (numba's
     ``__pycache__`` beside the sources, or ``NUMBA_CACHE_DIR``), so they load it.
+
+    With pytest-xdist (``addopts``), this runs in the controller before the workers start
+    (xdist starts them in a later ``pytest_sessionstart``): it compiles, and each worker
+    then only loads the cache.  The controller runs no test, so it keeps no kernel itself.
     """
+    lock_numba_cache_writes()
     try:
-        from checkers.explore.kernel import ensure_compiled, unavailable
+        from checkers.explore.kernel import unavailable
     except ImportError:  # a branch without the kernel
         return
     if unavailable() is not None:  # no numba: the kernel's tests skip
         return
-    from checkers.explore.kernel.disturbance import ensure_disturbance_compiled
-    from checkers.probability.chain import ensure_probability_compiled
-
-    ensure_compiled(announce=True)
-    ensure_disturbance_compiled(announce=True)
-    ensure_probability_compiled(announce=True)
+    worker = os.environ.get("PYTEST_XDIST_WORKER") is not None
+    controller = not worker and getattr(session.config.option, "numprocesses", None) not in (None, 0)
+    if not worker:
+        root = str(session.config.rootpath)
+        _compile_side_by_side(["native"], root)
+        _compile_side_by_side(["disturbance", "probability"], root)
+    if not controller:
+        for name in KERNELS:
+            compile_kernel(name)
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
