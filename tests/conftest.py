@@ -107,7 +107,7 @@ def pytest_sessionstart(session: pytest.Session) -> None:
 
     With pytest-xdist (``addopts``), this runs in the controller before the workers start
     (xdist starts them in a later ``pytest_sessionstart``): it compiles, and each worker
-    then only loads the cache.  The controller runs no test, so it keeps no kernel itself.
+    then only loads the cache.
     """
     lock_numba_cache_writes()
     try:
@@ -119,9 +119,8 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     worker = os.environ.get("PYTEST_XDIST_WORKER") is not None
     controller = not worker and getattr(session.config.option, "numprocesses", None) not in (None, 0)
     if not worker:
-        root = str(session.config.rootpath)
-        _compile_side_by_side(["native"], root)
-        _compile_side_by_side(["disturbance", "probability"], root)
+        compile_kernel("native")
+        _compile_side_by_side(["disturbance", "probability"], str(session.config.rootpath))
     if not controller:
         for name in KERNELS:
             compile_kernel(name)

@@ -148,7 +148,7 @@ def test_the_command_spells_the_same_refusals_as_flags(capsys):
     assert capsys.readouterr().err == "check-safety: error: --seed is the seed of --sample: give --sample K too\n"
 
 
-def test_an_input_error_is_exactly_one_stderr_line_even_after_auto_chose(tmp_path, capfd):
+def test_an_input_error_is_exactly_one_stderr_line_even_after_auto_chose(tmp_path, capfd, monkeypatch):
     # The store is created by the run: a scheduler that cannot be reached fails after auto
     # chose an engine; the choice is reported with the result, so the error stands alone.
     # In-process (issue 32: three interpreters cost ~20 s); capfd reads file descriptors 1
@@ -158,6 +158,9 @@ def test_an_input_error_is_exactly_one_stderr_line_even_after_auto_chose(tmp_pat
         ["--n", "3", "--resolver", "warp"],
         ["--n", "2", "--scheduler", "tcp://127.0.0.1:9", "--store", str(tmp_path / "s.sqlite")],
     ]
+    import checkers.campaigns.executors as executors
+
+    monkeypatch.setattr(executors, "CONNECT_SECONDS", 1)  # nobody listens on port 9: not 10 s of retries
     seen = 0
     for argv in cases:
         code = check_safety_main(["--no-progress", *argv])

@@ -51,6 +51,10 @@ __all__ = [
 #: Below this many configurations a pool costs more than it saves: run in-process.
 INLINE_BELOW = 3000
 
+#: How long to wait for a Dask scheduler to answer before "cannot connect" (distributed
+#: retries a refused connection until then).
+CONNECT_SECONDS = 10
+
 
 # -- executors ----------------------------------------------------------------------
 Task = tuple[int, Sequence[int]]  # (chunk number, indices)
@@ -206,7 +210,7 @@ class DaskExecutor:
         except ImportError:  # pragma: no cover - dask is a declared dependency
             raise OptionError("--scheduler needs the Python package 'distributed' (pip install 'dask[distributed]')") from None
         try:
-            self._client = Client(address, timeout=10)
+            self._client = Client(address, timeout=CONNECT_SECONDS)
         except (OSError, TimeoutError, ValueError, TypeError) as exc:
             text = " ".join(str(exc).split()) or type(exc).__name__
             raise OptionError(f"cannot connect to Dask scheduler {address}: {text}") from None
