@@ -34,6 +34,23 @@ KERNELS = {
 }
 
 
+#: Commands whose first run compiles more than the kernels' warm-ups do (other signatures of
+#: ``fly_rows``: mixed equipage, a lost round; the parametric probability functions and the
+#: collaborative round's chain), run
+#: once in the compile children: left to the tests, each of them compiled in whichever test
+#: came first (18 s of a 0.2 s test), in every worker that got there before the cache had it.
+WARM_RUNS = {
+    "mixed": [
+        ("checkers.cli.check_safety", ["--n", "2", "--equipped", "mixed"]),
+        ("checkers.cli.check_safety", ["--n", "2", "--resolver", "collaborative", "--lost-messages", "1"]),
+    ],
+    "probability": [
+        ("checkers.cli.check_probability", ["--n", "2", "--sample", "2", "--seed", "1", "--parametric"]),
+        ("checkers.cli.check_probability", ["--n", "2", "--sample", "2", "--seed", "1", "--resolver", "collaborative"]),
+    ],
+}
+
+
 def lock_numba_cache_writes() -> None:
     """Make numba's cache writes safe between the suite's processes (xdist workers, compile children).
 
@@ -75,13 +92,21 @@ def lock_numba_cache_writes() -> None:
     cls._aam_locked = True
 
 
-def compile_kernel(name: str) -> None:
-    """Compile (or load) one of :data:`KERNELS` in this process, announcing a compile."""
+def compile_kernel(name: str, *, warm_runs: bool = False) -> None:
+    """Compile (or load) one of :data:`KERNELS` in this process, announcing a compile; with
+    ``warm_runs``, then run the commands of :data:`WARM_RUNS` (``name`` may name only those),
+    their output dropped."""
+    import contextlib
     import importlib
+    import io
 
     lock_numba_cache_writes()
-    module, function = KERNELS[name]
-    getattr(importlib.import_module(module), function)(announce=True)
+    if name in KERNELS:
+        module, function = KERNELS[name]
+        getattr(importlib.import_module(module), function)(announce=True)
+    for module, argv in WARM_RUNS.get(name, []) if warm_runs else []:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            importlib.import_module(module).main([*argv, "--no-progress"])
 
 
 def _compile_side_by_side(names: list[str], root: str) -> None:
@@ -91,7 +116,7 @@ def _compile_side_by_side(names: list[str], root: str) -> None:
     import subprocess
     import sys
 
-    code = "import sys; from tests.conftest import compile_kernel; compile_kernel(sys.argv[1])"
+    code = "import sys; from tests.conftest import compile_kernel; compile_kernel(sys.argv[1], warm_runs=True)"
     children = [subprocess.Popen([sys.executable, "-c", code, name], cwd=root) for name in names]
     for child in children:
         child.wait()
@@ -120,7 +145,7 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     controller = not worker and getattr(session.config.option, "numprocesses", None) not in (None, 0)
     if not worker:
         compile_kernel("native")
-        _compile_side_by_side(["disturbance", "probability"], str(session.config.rootpath))
+        _compile_side_by_side(["disturbance", "probability", "mixed"], str(session.config.rootpath))
     if not controller:
         for name in KERNELS:
             compile_kernel(name)
