@@ -99,14 +99,18 @@ def compile_kernel(name: str, *, warm_runs: bool = False) -> None:
     import contextlib
     import importlib
     import io
+    import sys
 
     lock_numba_cache_writes()
     if name in KERNELS:
         module, function = KERNELS[name]
         getattr(importlib.import_module(module), function)(announce=True)
     for module, argv in WARM_RUNS.get(name, []) if warm_runs else []:
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            importlib.import_module(module).main([*argv, "--no-progress"])
+        try:  # only a head start: a command that fails here fails in its own tests
+            with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+                importlib.import_module(module).main([*argv, "--no-progress"])
+        except (Exception, SystemExit) as exc:
+            print(f"conftest: warm-up run {module} {' '.join(argv)} failed: {exc!r}", file=sys.stderr)
 
 
 def _compile_side_by_side(names: list[str], root: str) -> None:
