@@ -90,6 +90,11 @@ def comparison_status(runs: Sequence[Any], *, undecided: dict[int, int], fuel: i
     tuple of (str, list of str)
         The verdict (``holds``, ``violation`` or ``unknown``) and one reason per line.
 
+    Raises
+    ------
+    KeyError
+        A run without ``metrics["outcomes"]`` (not a campaign's summary).
+
     Examples
     --------
     >>> comparison_status([], undecided={3: 0}, fuel=20)

@@ -844,6 +844,12 @@ def probability_polynomials(n: int = 2, *, lattice: Any = "hex:2", resolver: str
     OptionError
         An engine that cannot take the request (``simulate``; ``storm`` without its
         parametric builder), as the command refuses it.
+
+    Examples
+    --------
+    >>> report = probability_polynomials(2, sample=5, seed=1)
+    >>> len(report.per_configuration), report.complete
+    (5, True)
     """
     from checkers.probability.base import run_probabilities
 

@@ -125,6 +125,11 @@ def check_proof_outputs(*, timeout: Any, trace_out: Any, smt2: Any, rules: Any, 
     rules, lattice : Any
         The inputs (paths are compared with the outputs; tables and lattices are not files).
 
+    Returns
+    -------
+    None
+        Nothing: the outputs may be written.
+
     Raises
     ------
     OptionError
@@ -168,6 +173,11 @@ def write_smt2(directory: Any, obligations: Any) -> list[str]:
     ------
     OptionError
         The directory cannot be written.
+
+    Examples
+    --------
+    >>> write_smt2(None, [])
+    []
     """
     from proofs.smtlib import write_obligations
 

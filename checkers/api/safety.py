@@ -121,6 +121,26 @@ def safety_options(options: SafetyOptions) -> SafetyOptions:
     The checks of :func:`resolve_safety` without building anything: an option this run
     cannot honour is an error (one line), never silently ignored.  Engine-specific options
     (``depth``, ``smt_search``) are the engine registry's to refuse.
+
+    Parameters
+    ----------
+    options : SafetyOptions
+        The options as given (``None`` for "the default").
+
+    Returns
+    -------
+    SafetyOptions
+        The same options with every default filled in.
+
+    Raises
+    ------
+    OptionError, ConfigurationError
+        The first option out of range or inconsistent with another, naming it in braces.
+
+    Examples
+    --------
+    >>> safety_options(SafetyOptions(n=3)).fuel
+    20
     """
     return _checked(options)[0]
 
@@ -361,6 +381,34 @@ def disturbance_from(delays: Any, noncompliant: Any, n: int, *,
     (text such as ``"1"`` included: the command parses its text first), an aircraft that
     is not one of the ``n``, or both options.  K's upper bound (N·F) is
     :func:`checkers.limits.check_delays`'.
+
+    Parameters
+    ----------
+    delays : int or None
+        K, the most delays an adversary may impose (SPEC §10).
+    noncompliant : int, "any" or None
+        The aircraft that ignores its resolver, or every one in turn.
+    n : int
+        The number of aircraft (the aircraft a schedule may name).
+    lost_messages, equipped : optional
+        K lost coordination rounds, and the equipped aircraft (SPEC §13).
+
+    Returns
+    -------
+    models.disturbance.Disturbance or None
+        The disturbance the engines explore, ``None`` for a nominal check.
+
+    Raises
+    ------
+    OptionError
+        As above: a bad K, an aircraft that is not one of the ``n``, two disturbances.
+
+    Examples
+    --------
+    >>> disturbance_from(None, None, 3) is None
+    True
+    >>> disturbance_from(1, None, 3).as_dict()["kind"]
+    'delay'
     """
     from models.disturbance import Delays, LostRounds, MixedEquipage, NonCompliance
 
@@ -655,6 +703,37 @@ def record_json(result: Any, lattice: Any, *, margins: bool = False) -> dict[str
     ``margins``: with the run's ``min_distance`` (``--margins``).  Under a disturbance
     (``result.robust`` set) it adds ``"witness"`` (delays) or ``"noncompliant"`` (one outcome
     per aircraft): :func:`checkers.robustness.engine.robust_record`.
+
+    Parameters
+    ----------
+    result : checkers.results.ConfigResult
+        One configuration's outcome.
+    lattice : models.lattice.Lattice
+        The lattice it flew on (vertices are written as coordinates).
+    margins : bool, default False
+        Add the closest approach (``check-safety --margins``).
+
+    Returns
+    -------
+    dict
+        The record, ready for ``json.dumps``.
+
+    Raises
+    ------
+    KeyError
+        A result whose vertices are not the lattice's (a record of another lattice).
+
+    Examples
+    --------
+    >>> from checkers.results import run_configuration
+    >>> from models.lattice import hex_lattice
+    >>> from models.traffic import ConfigurationSpace
+    >>> from resolvers.registry import make_resolver
+    >>> lattice = hex_lattice(2)
+    >>> result = run_configuration(lattice, ConfigurationSpace(lattice, 2).unrank(0), make_resolver("implicit"), fuel=20)
+    >>> record = record_json(result, lattice)
+    >>> record["index"], record["outcome"]
+    (0, 'safe')
     """
     from checkers.robustness.engine import robust_record
     from checkers.traces.format import los_json
@@ -765,13 +844,31 @@ def check_safety(n: int = 3, **options: Any) -> SafetyReport:
     (:attr:`SafetyReport.robustness`), records carry ``witness`` / ``noncompliant`` and
     :meth:`SafetyReport.traces` gives the witness traces.
 
-    Returns a :class:`SafetyReport`; a Ctrl-C during the run returns the partial report
-    (``verdict == "interrupted"`` unless a violation was already found).
+    Parameters
+    ----------
+    n : int
+        The number of aircraft (2 or more); every configuration of ``n`` aircraft on the
+        lattice is checked, or a seeded ``sample`` of them.
+    **options
+        The fields of :class:`SafetyOptions`, keyword-only, as listed above.
+
+    Returns
+    -------
+    SafetyReport
+        The verdict, the outcome counts, the first violation and the records and traces;
+        ``to_dict()`` is ``check-safety --json``.  A Ctrl-C during the run returns the
+        partial report (``verdict == "interrupted"`` unless a violation was already found).
 
     Raises
     ------
     OptionError, ConfigurationError, LatticeError, RulesError, ResolverError
         For bad input, as the command refuses it (before any file is written).
+
+    Examples
+    --------
+    >>> report = check_safety(n=2)
+    >>> report.verdict, report.configurations
+    ('holds', 1050)
     """
     known = {f.name for f in fields(SafetyOptions)} - {"n"}
     unknown = sorted(set(options) - known)
@@ -962,7 +1059,28 @@ def resolve_safety(options: SafetyOptions) -> SafetyRequest:
 
 
 def run_safety(options: SafetyOptions) -> SafetyReport:
-    """:func:`check_safety` of ``options``: :func:`resolve_safety`, then the run and its report."""
+    """:func:`check_safety` of ``options``: :func:`resolve_safety`, then the run and its report.
+
+    Parameters
+    ----------
+    options : SafetyOptions
+        The check's options (what ``check-safety`` parses into).
+
+    Returns
+    -------
+    SafetyReport
+        As :func:`check_safety` returns it.
+
+    Raises
+    ------
+    OptionError, ConfigurationError, LatticeError, RulesError, ResolverError
+        For bad input, before anything runs or is written.
+
+    Examples
+    --------
+    >>> run_safety(SafetyOptions(n=2)).outcomes["safe"]
+    1050
+    """
     started = time.perf_counter()
     return _run(resolve_safety(options), started)
 
@@ -984,6 +1102,11 @@ def run_safety_series(options: SafetyOptions, ns: Any) -> tuple[SafetyReport, ..
     -------
     tuple of SafetyReport
         One report per N run, in order.
+
+    Examples
+    --------
+    >>> [r.verdict for r in run_safety_series(SafetyOptions(n=2), [2, 3])]
+    ['holds', 'holds']
 
     Raises
     ------

@@ -46,6 +46,27 @@ def check_trace(trace: Any) -> TraceCheck:
     Raises :class:`~models.errors.TraceError` when it does not parse (exit 2 of the command);
     a trace that parses but does not replay is a :class:`TraceCheck` with ``valid=False``.
     Cost: one simulation, :math:`O(\\text{steps}·N^2)`.
+
+    Parameters
+    ----------
+    trace : str, Path or dict
+        A trace file, or a trace document.
+
+    Returns
+    -------
+    TraceCheck
+        ``valid``, the ``verdict`` (``reproduces`` or why not), the steps flown and the violation.
+
+    Raises
+    ------
+    TraceError
+        The file or document is not an ``aam-trace/1`` trace (exit 2 of ``check-trace``).
+
+    Examples
+    --------
+    >>> check = check_trace("docs/traces/loss_of_separation-n4-00007961.json")
+    >>> check.valid, check.verdict, check.violation["kind"]
+    (True, 'reproduces', 'loss_of_separation')
     """
     from models.errors import InvalidMoveError
 

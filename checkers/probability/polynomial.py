@@ -47,7 +47,31 @@ def scale(a: Sequence[Number], c: Number) -> Poly:
 
 
 def evaluate(poly: Sequence[Number], x: Number) -> Number:
-    """``poly(x)`` exactly (Horner); ``x`` an int or a Fraction (a float gives a float)."""
+    """``poly(x)`` exactly (Horner); ``x`` an int or a Fraction (a float gives a float).
+
+    Parameters
+    ----------
+    poly : sequence of int or Fraction
+        The coefficients of ``p^0, p^1, ...``.
+    x : int, Fraction or float
+        Where to evaluate.
+
+    Returns
+    -------
+    int, Fraction or float
+        ``poly(x)``, exact unless ``x`` is a float.  :math:`O(\\text{len(poly)})`.
+
+    Raises
+    ------
+    TypeError
+        A coefficient or ``x`` that is not a number.
+
+    Examples
+    --------
+    >>> from fractions import Fraction
+    >>> evaluate((0, 2, 1), Fraction(1, 2))
+    Fraction(5, 4)
+    """
     acc: Number = 0
     for c in reversed(poly):
         acc = acc * x + c
@@ -55,7 +79,28 @@ def evaluate(poly: Sequence[Number], x: Number) -> Number:
 
 
 def derivative(poly: Sequence[Number]) -> Poly:
-    """``d poly / dp``."""
+    """``d poly / dp``.
+
+    Parameters
+    ----------
+    poly : sequence of int or Fraction
+        The coefficients of ``p^0, p^1, ...``.
+
+    Returns
+    -------
+    tuple
+        The derivative's coefficients, trimmed (the zero polynomial is ``(0,)``).
+
+    Raises
+    ------
+    TypeError
+        A coefficient that is not a number.
+
+    Examples
+    --------
+    >>> derivative((1, 2, 3))
+    (2, 6)
+    """
     return trim([j * poly[j] for j in range(1, len(poly))]) if len(poly) > 1 else (0,)
 
 
@@ -66,10 +111,27 @@ def enclosure(poly: Sequence[Number], lo: Number, hi: Number) -> tuple[Fraction,
     interval is a convex combination of them.  Exact; tight at the end points (the first
     and last coefficients are ``poly(lo)`` and ``poly(hi)``).  Complexity :math:`O(d^2)`.
 
+    Parameters
+    ----------
+    poly : sequence of int or Fraction
+        The coefficients of ``p^0, p^1, ...``.
+    lo, hi : int or Fraction
+        The interval.
+
+    Returns
+    -------
+    tuple of (Fraction, Fraction)
+        Certified bounds: ``lower ≤ poly(p) ≤ upper`` for every ``p`` in ``[lo, hi]``.
+
     Raises
     ------
     ValueError
         If ``lo >= hi``.
+
+    Examples
+    --------
+    >>> enclosure((0, 1), 0, 1)
+    (Fraction(0, 1), Fraction(1, 1))
     """
     lo, hi = Fraction(lo), Fraction(hi)
     if lo >= hi:
@@ -245,6 +307,31 @@ def p_star(poly: Sequence[Number], target: Number, *, rel: Fraction = Fraction(1
     above ``p*``).  Method: ``Q = poly - target``; its odd part ``f`` (:func:`odd_part`)
     changes sign where ``Q`` does; the first root of ``f`` in ``(0, 1]`` is isolated
     with Sturm counts and refined by bisection on dyadic rationals, signs evaluated exactly.
+
+    Parameters
+    ----------
+    poly : sequence of int or Fraction
+        P(p), the coefficients of ``p^0, p^1, ...``.
+    target : int or Fraction
+        R, the tolerable probability.
+    rel : Fraction, default 1e-6
+        The relative width of the enclosure of ``p*``.
+
+    Returns
+    -------
+    PStar
+        ``value``, ``upper``, whether ``p*`` is 1, a reason and the certificate's figures.
+
+    Raises
+    ------
+    TypeError
+        A coefficient that is not a number.
+
+    Examples
+    --------
+    >>> star = p_star((0, 1), "1/2")
+    >>> star.value <= 0.5 <= star.upper
+    True
     """
     target = Fraction(target)
     q = trim([Fraction(c) - (target if j == 0 else 0) for j, c in enumerate(poly)])
