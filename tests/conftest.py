@@ -24,6 +24,21 @@ def pytest_configure(config: pytest.Config) -> None:
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
+def _no_hypothesis_deadline() -> None:
+    # Hypothesis fails an example that takes over 200 ms by default: a test would then depend
+    # on the machine's load (two xdist workers, a first call that loads a compiled kernel), not
+    # on what the spec guarantees.  Tests that set their own settings keep them.
+    try:
+        from hypothesis import settings
+    except ImportError:  # the kit's extra is not installed: nothing to configure
+        return
+    settings.register_profile("aam-verify", deadline=None)
+    settings.load_profile("aam-verify")
+
+
+_no_hypothesis_deadline()
+
+
 #: The kernels, in the order they compile: the native kernel first (the other two call
 #: ``ensure_compiled`` before their own), then the disturbance and probability kernels,
 #: which are independent of each other and compile side by side.
