@@ -38,9 +38,11 @@ def _refusing_unknown_options(func: _F) -> _F:
     return cast(_F, checked)
 
 
-def _whole(value: Any, name: str, minimum: int) -> None:
-    """An ``int`` (never text or a bool) ``≥ minimum`` and within its bound (:mod:`checkers.limits`)."""
-    limits.whole(value, name=name, minimum=minimum)
+def _whole(value: Any, name: str, minimum: int) -> int:
+    """``value`` if it is an ``int`` (never text or a bool) ``≥ minimum`` within its bound
+    (:mod:`checkers.limits`); refused naming ``{name}`` in braces, so that the API reads the
+    parameter and a command its flag."""
+    return limits.whole(value, name=name, minimum=minimum)
 
 
 def _lattice(spec: Any) -> Lattice:
@@ -81,12 +83,6 @@ class CommandReport:
         rows: list[tuple[str, object]] = [(k, v) for k, v in self.to_dict().items()
                                           if v is None or isinstance(v, (str, int, float, bool))]
         return _html_table(rows, caption=type(self).__name__)
-
-
-def _braced_whole(value: Any, name: str, minimum: int) -> int:
-    """``value`` if it is an ``int`` ``≥ minimum`` within its bound (:mod:`checkers.limits`); refused
-    naming ``{name}`` in braces, so that the API reads the parameter and a command its flag."""
-    return limits.whole(value, name=name, minimum=minimum)
 
 
 def _rules(value: Any) -> Any:

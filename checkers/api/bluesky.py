@@ -14,7 +14,7 @@ from typing import Any
 
 from models.errors import OptionError
 
-from checkers.api._common import CommandReport, _braced_whole, _html_table, _refusing_unknown_options
+from checkers.api._common import CommandReport, _html_table, _refusing_unknown_options, _whole
 
 __all__ = ["ScenarioReport", "ReplayReport", "export_scenario", "replay_bluesky"]
 
@@ -106,10 +106,10 @@ def _scenario_input(trace: Any, *, spacing: Any, step_seconds: Any, pz: Any, **g
     from checkers.traces.writer import counterexample_document
 
     o = {k: _CONFIGURATION_DEFAULTS[k] if given.get(k) is None else given[k] for k in _CONFIGURATION_DEFAULTS}
-    n = _braced_whole(o["n"], "n", 1)
-    index = _braced_whole(o["index"], "index", 0)
-    fuel = _braced_whole(o["fuel"], "fuel", 1)
-    min_len = _braced_whole(o["min_len"], "min_len", 1)
+    n = _whole(o["n"], "n", 1)
+    index = _whole(o["index"], "index", 0)
+    fuel = _whole(o["fuel"], "fuel", 1)
+    min_len = _whole(o["min_len"], "min_len", 1)
     lattice = _lattice(o["lattice"])
     space = ConfigurationSpace(lattice, n, min_len=min_len)
     if not index < len(space):

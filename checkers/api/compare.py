@@ -10,8 +10,9 @@ from typing import Any, Sequence
 
 from models.errors import OptionError
 
-from checkers.api._common import CommandReport, _lattice, _refusing_unknown_options
-from checkers.api.design import _count, _flag, _path_input, _sample
+from checkers import limits
+from checkers.api._common import CommandReport, _lattice, _refusing_unknown_options, _whole
+from checkers.api.design import _path_input, _sample
 from checkers.vocabulary import HOLDS, UNKNOWN, VIOLATION
 
 __all__ = ["ComparisonReport", "compare_resolvers", "comparison_status"]
@@ -117,7 +118,7 @@ def _ns(value: Any, name: str, *, empty: bool) -> list[int]:
     values = [value] if isinstance(value, int) and not isinstance(value, bool) else list(value)
     if not values and not empty:
         raise OptionError(f"{{{name}}} needs at least one number of aircraft")
-    return sorted({_count(v, name, 1) for v in values})
+    return sorted({_whole(v, name, 1) for v in values})
 
 
 def _call_text(options: dict[str, Any]) -> str:
@@ -223,18 +224,18 @@ def compare_resolvers(*, n: int | Sequence[int] = (3,), output: str | Path | Non
         raise OptionError("{output:DIR} is required (the directory of the report)")
     for name, value in (("oracle", oracle), ("variants", variants), ("fuel_curve", fuel_curve),
                         ("robustness", robustness), ("mixed", mixed), ("holds", holds)):
-        _flag(value, name)
+        limits.flag(value, name=name)
     lat = _lattice(lattice)
     ns, large = _ns(n, "n", empty=False), _ns(large_n, "large_n", empty=True)
-    _count(fuel, "fuel", 1)
-    _count(min_len, "min_len", 1)
+    _whole(fuel, "fuel", 1)
+    _whole(min_len, "min_len", 1)
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise OptionError(f"{{seed}} must be a whole number, not {seed!r}")
     samples = {name: _sample(value, name) for name, value in (
         ("slow_sample", slow_sample), ("large_sample", large_sample), ("fuel_sample", fuel_sample),
         ("p_sample", p_sample), ("robustness_sample", robustness_sample), ("holds_sample", holds_sample))}
     if workers is not None:
-        _count(workers, "workers", 1)
+        _whole(workers, "workers", 1)
     spaces = {k: ConfigurationSpace(lat, k, min_len=min_len) for k in ns + large}  # fail early, one line
     fuels = fuel_loads(spaces[ns[0]], fuel=fuel) if fuel_curve else ()
     if isinstance(mip_sample, bool) or not isinstance(mip_sample, int) or mip_sample < 0:

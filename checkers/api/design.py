@@ -10,33 +10,23 @@ from typing import Any, Sequence
 from models.errors import OptionError
 
 from checkers import limits
-from checkers.api._common import CommandReport, _lattice, _refusing_unknown_options
+from checkers.api._common import CommandReport, _lattice, _refusing_unknown_options, _whole
 from checkers.vocabulary import HOLDS, VIOLATION
 
 __all__ = ["DesignReport", "DiffReport", "design_rules", "diff_rules"]
 
 
 # -- the checks both functions share ------------------------------------------------------------
-def _count(value: Any, name: str, minimum: int) -> int:
-    """``value`` if it is a whole number ``≥ minimum`` within its bound; else an OptionError naming
-    ``{name}`` (so the command prints its flag, the API its parameter)."""
-    return limits.whole(value, name=name, minimum=minimum)
-
-
-def _flag(value: Any, name: str) -> bool:
-    return limits.flag(value, name=name)
-
-
 def _sample(value: Any, name: str) -> int | None:
     """A sample size: ``None`` (every configuration) or a whole number ≥ 1."""
-    return None if value is None else _count(value, name, 1)
+    return None if value is None else _whole(value, name, 1)
 
 
 def _progress(progress: Any) -> bool:
     """``progress=None``: progress bars when stderr is a terminal (the commands' default)."""
     if progress is None:
         return sys.stderr.isatty()
-    return _flag(progress, "progress")
+    return limits.flag(progress, name="progress")
 
 
 def _path_input(value: Any) -> Any:
@@ -171,7 +161,7 @@ def diff_rules(a: Any, b: Any, *, n: int, lattice: Any = "hex:2", fuel: int = 20
         rules_a, rules_b = rules_a.with_(name=f"A:{rules_a.name}"), rules_b.with_(name=f"B:{rules_b.name}")
     for name, value, minimum in (("n", n, 1), ("fuel", fuel, 1), ("min_len", min_len, 1), ("examples", examples, 0),
                                  ("max_traces", max_traces, 1)):
-        _count(value, name, minimum)
+        _whole(value, name, minimum)
     show = _progress(progress)
     lat = _lattice(lattice)
     traces_dir = None
@@ -392,7 +382,7 @@ def design_rules(*, n: int | Sequence[int] = (3, 4), out: str | Path | None = No
     from checkers.design.space import LimitedSpace
 
     rule_space = _space(space)
-    if _flag(show_space, "show_space"):
+    if limits.flag(show_space, name="show_space"):
         return DesignReport(space=rule_space.name, space_sizes=rule_space.size_by_block(),
                             distinct=len(rule_space.candidates()))
     if out is None or str(out) == "":
@@ -403,17 +393,17 @@ def design_rules(*, n: int | Sequence[int] = (3, 4), out: str | Path | None = No
         if not values:
             raise OptionError(f"{{{name}}} needs at least one value")
         for value in values:
-            _count(value, name, minimum)
+            _whole(value, name, minimum)
     for name, value, minimum in (("fuel", fuel, 1), ("min_len", min_len, 1), ("proof_timeout", proof_timeout, 1),
                                  ("generic_max_n", generic_max_n, 1)):
-        _count(value, name, minimum)
+        _whole(value, name, minimum)
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise OptionError(f"{{seed}} must be a whole number, not {limits.brief(seed)}")
     robustness_sample = _sample(robustness_sample, "robustness_sample")
     if limit is not None:
-        _count(limit, "limit", 0)
+        _whole(limit, "limit", 0)
     for name, flag in (("robustness", robustness), ("mixing", mixing), ("quiet", quiet)):
-        _flag(flag, name)
+        limits.flag(flag, name=name)
     show = _progress(progress) and not quiet
     # Refused now, not after half an hour of search: /proc/x, a file, a folder that takes no files.
     out_dir = Path(out)

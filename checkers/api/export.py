@@ -9,7 +9,7 @@ from typing import Any
 
 from models.errors import OptionError
 
-from checkers.api._common import CommandReport, _braced_whole, _html_table, _lattice, _refusing_unknown_options
+from checkers.api._common import CommandReport, _html_table, _lattice, _refusing_unknown_options, _whole
 from checkers.explore.spin.promela import LIVELOCK_MACRO
 
 __all__ = ["FORMATS", "LIVELOCK_MACRO", "ExportReport", "export_model"]
@@ -171,9 +171,9 @@ def export_model(*, format: str, n: int, lattice: Any = "hex:2", rules: Any = No
 
     if format not in FORMATS:
         raise OptionError(f"{{format}} {format!r}: give one of {', '.join(FORMATS)}")
-    n, fuel, min_len = _braced_whole(n, "n", 1), _braced_whole(fuel, "fuel", 1), _braced_whole(min_len, "min_len", 1)
+    n, fuel, min_len = _whole(n, "n", 1), _whole(fuel, "fuel", 1), _whole(min_len, "min_len", 1)
     if index is not None:
-        index = _braced_whole(index, "index", 0)
+        index = _whole(index, "index", 0)
     if output is not None:  # refused before the model is built, and never over an input
         check_output_file(output, option="{output}")
         check_distinct(outputs={"{output}": output},

@@ -9,7 +9,7 @@ from typing import Any
 
 from models.errors import OptionError
 
-from checkers.api._common import CommandReport, _braced_whole, _html_table, _refusing_unknown_options
+from checkers.api._common import CommandReport, _html_table, _refusing_unknown_options, _whole
 
 __all__ = ["TraceCheck", "check_trace", "ShowTraceReport", "show_trace"]
 
@@ -252,7 +252,7 @@ def show_trace(trace: Any = None, *, explain: bool = False, html: str | Path | N
         if html is None or trace is not None or explain or output or animate:
             raise OptionError("{results} goes with {html} OUT.html only (no trace file)")
         for value, name in ((fuel, "fuel"), (max, "max")):
-            _braced_whole(value, name, 1)
+            _whole(value, name, 1)
         page, count = _results_page(results, lattice=lattice, resolver=resolver, rules=rules, fuel=fuel, max=max)
         write_text(html, page, option="{html}")
         return ShowTraceReport(trace=None, table=None, explanation=None, html=str(html), output=None, animate=None,

@@ -8,7 +8,7 @@ from typing import Any
 from models.errors import OptionError
 
 from checkers.api import ProbabilityReport, check_probability
-from checkers.api.probability import engine_names, fleet_resolver, resolver_names
+from checkers.api.probability import engine_names, resolver_names
 from checkers.cli.common import (
     EXIT_HOLDS,
     EXIT_INCONCLUSIVE,
@@ -147,18 +147,12 @@ def _equipped(text: str | None) -> list[int] | str | None:
         return None
     import argparse
 
-    from checkers.cli.check_safety import equipped_value
+    from checkers.cli.common import equipped_value
 
     try:
         return equipped_value(text)
     except argparse.ArgumentTypeError as exc:
         raise OptionError(f"{{equipped}} {exc}") from None
-
-
-def _resolver(args: Any) -> Any:
-    """The resolver of ``--resolver``, ``--equipped`` and ``--p-lost`` (export-model --format prism reads them so)."""
-    return fleet_resolver(n=args.n, resolver=args.resolver, rules=args.rules, fuel=args.fuel,
-                          equipped=_equipped(args.equipped), lost=args.p_lost is not None)
 
 
 def _options(args: Any) -> dict[str, Any]:

@@ -17,6 +17,7 @@ from checkers.cli.common import (
     Parser,
     emit,
     entry_point,
+    equipped_value,
     fuel_value,
     nonnegative_int,
     positive_float,
@@ -280,20 +281,6 @@ def integer_or_text(text: str) -> int | str:
         return int(text)
     except ValueError:  # not an integer, or more digits than Python reads
         return text
-
-
-def equipped_value(text: str) -> list[int] | str:
-    """``--equipped``: ``mixed`` or a comma list of aircraft indices (``0,2``); the API checks
-    them against N (an empty list, a duplicate or an index >= N is its one-line error)."""
-    import argparse
-
-    if text.strip() == "mixed":
-        return "mixed"
-    parts = [p.strip() for p in text.split(",")] if text.strip() else []
-    try:
-        return [int(p) for p in parts]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: give 'mixed' or aircraft indices such as 0,2") from None
 
 
 def n_values(text: str) -> tuple[int, ...]:

@@ -41,9 +41,10 @@ from checkers.atomic import (
     check_output_file,
     write_text,
 )
+from checkers.cli import FLAGS
 from checkers.interrupts import guard_z3_interrupts, interrupted, run_interruptible
 from checkers.progress import show_progress  # noqa: F401 - the one progress rule, re-exported for the commands
-from checkers.vocabulary import check_seconds  # noqa: F401 - the one seconds check, re-exported for the commands
+from checkers.vocabulary import check_seconds, spell  # noqa: F401 - the one seconds check, re-exported for the commands
 
 __all__ = [
     "EXIT_HOLDS",
@@ -63,6 +64,7 @@ __all__ = [
     "nonnegative_int",
     "positive_float",
     "check_seconds",
+    "equipped_value",
     "check_output_file",
     "check_output_dir",
     "check_distinct",
@@ -96,9 +98,6 @@ class Parser(argparse.ArgumentParser):
                           help="print the toolkit's version and exit")
 
     def error(self, message: str):  # noqa: D401 - argparse API
-        from checkers.cli import FLAGS
-        from checkers.vocabulary import spell
-
         # the same words as an error of the library's (a value quoted by limits.brief has its braces doubled)
         self.exit(EXIT_USAGE, f"{self.prog}: error: {one_line(spell(message, FLAGS))}\n")
 
@@ -158,6 +157,18 @@ def sample_size(text: str) -> int | None:
     return None if text == "all" else positive_int(text)
 
 
+def equipped_value(text: str) -> list[int] | str:
+    """``--equipped`` (check-safety, check-probability, export-model): ``mixed`` or a comma list of
+    aircraft indices (``0,2``); the API checks them against N (an empty list, a duplicate or an index >= N is its one-line error)."""
+    if text.strip() == "mixed":
+        return "mixed"
+    parts = [p.strip() for p in text.split(",")] if text.strip() else []
+    try:
+        return [int(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give 'mixed' or aircraft indices such as 0,2") from None
+
+
 def positive_float(text: str) -> float:
     """An argparse ``type``: a finite number > 0 (seconds); ``nan``, ``inf`` and ``-1`` are refused."""
     try:
@@ -215,8 +226,6 @@ def entry_point(prog: str, main: Callable[[list[str] | None], int]) -> Callable[
                 print(f"{prog}: error: {one_line(exc.code)}", file=sys.stderr)
                 return EXIT_USAGE
             except AAMError as exc:  # the one place where the options a message names get their flags
-                from checkers.cli import FLAGS
-
                 print(f"{prog}: error: {one_line(exc.spelled(FLAGS))}", file=sys.stderr)
                 return EXIT_USAGE
             except KeyboardInterrupt:

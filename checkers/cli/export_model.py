@@ -56,7 +56,7 @@ exit status: 0 written, 2 usage or input error (nothing written).
 def build_parser() -> Parser:
     import argparse
 
-    from checkers.cli.check_safety import equipped_value
+    from checkers.cli.common import equipped_value
 
     p = Parser(prog="export-model", description=DESCRIPTION, epilog=EPILOG,
                formatter_class=argparse.RawDescriptionHelpFormatter)
