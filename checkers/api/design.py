@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
@@ -23,10 +22,11 @@ def _sample(value: Any, name: str) -> int | None:
 
 
 def _progress(progress: Any) -> bool:
-    """``progress=None``: progress bars when stderr is a terminal (the commands' default)."""
-    if progress is None:
-        return sys.stderr.isatty()
-    return limits.flag(progress, name="progress")
+    """``progress=None``: progress bars when stderr is a terminal (the commands' default, the one
+    rule of :func:`checkers.progress.show_progress`)."""
+    from checkers.progress import show_progress
+
+    return show_progress(None if progress is None else limits.flag(progress, name="progress"))
 
 
 def _path_input(value: Any) -> Any:
