@@ -35,7 +35,11 @@ class _SlowCommandImport:
     def find_spec(self, name, path=None, target=None):
         if name == os.environ["AAM_SLOW_IMPORT"]:
             open(os.environ["AAM_SLOW_MARK"], "w").close()
-            time.sleep(60)
+            # Short sleeps, not one long one: numpy's BLAS threads exist by now, and a SIGINT
+            # the kernel hands to one of them does not wake a main thread blocked in one
+            # sleep(60); the handler runs at the next bytecode, as in a real import's work.
+            for _ in range(6000):
+                time.sleep(0.01)
         return None
 
 sys.meta_path.insert(0, _SlowCommandImport())
