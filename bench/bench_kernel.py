@@ -129,7 +129,7 @@ def profile(args) -> None:
         for _ in range(3):  # the best of three: the machine is shared
             cpu = time.process_time()
             nominal.fly_rows(b.plans, tables.plan_o, tables.plan_d, *tables.rules_args(20), b.code, b.flown, b.los,
-                               *margins, b.mind)
+                               *margins, b.mind, tables.emask, nominal.NO_LOST, nominal.NO_LOST)
             best = min(best, time.process_time() - cpu)
         steps = np.where(b.code == 1, b.los[:, 0], b.flown.max(axis=1))
         los = b.code == 1

@@ -39,9 +39,10 @@ def _no_hypothesis_deadline() -> None:
 _no_hypothesis_deadline()
 
 
-#: The kernels, in the order they compile: the native kernel first (the other two call
-#: ``ensure_compiled`` before their own), then the disturbance and probability kernels,
-#: which are independent of each other and compile side by side.
+#: The kernels.  The probability kernel shares only the (inlined) decision with the others,
+#: so it compiles beside the native kernel from the start; the disturbance kernel calls
+#: ``ensure_compiled`` before its own, and the mixed-fleet warm-up runs fly the native
+#: kernel, so those two start once it is cached.
 KERNELS = {
     "native": ("checkers.explore.kernel", "ensure_compiled"),
     "disturbance": ("checkers.explore.kernel.disturbance", "ensure_disturbance_compiled"),
@@ -128,15 +129,23 @@ def compile_kernel(name: str, *, warm_runs: bool = False) -> None:
             print(f"conftest: warm-up run {module} {' '.join(argv)} failed: {exc!r}", file=sys.stderr)
 
 
-def _compile_side_by_side(names: list[str], root: str) -> None:
-    """Compile ``names`` in one child process each, at the same time (2 cores: about the
-    time of the longest instead of the sum).  A child that fails leaves its kernel to the
-    caller's own compile, as before."""
+def _compile_child(name: str, root: str):
+    """Start compiling ``name`` (with its warm-up runs) in a child process.  A child that
+    fails leaves its kernel to the caller's own compile, as before."""
     import subprocess
     import sys
 
     code = "import sys; from tests.conftest import compile_kernel; compile_kernel(sys.argv[1], warm_runs=True)"
-    children = [subprocess.Popen([sys.executable, "-c", code, name], cwd=root) for name in names]
+    return subprocess.Popen([sys.executable, "-c", code, name], cwd=root)
+
+
+def _compile_everything(root: str) -> None:
+    """Every kernel compiled side by side (2 cores: about 35 s on a new machine, not the
+    sum): the probability kernel in a child from the start, the native kernel here, then
+    the two that need the native kernel's cache in children of their own."""
+    children = [_compile_child("probability", root)]
+    compile_kernel("native")
+    children += [_compile_child(name, root) for name in ("disturbance", "mixed")]
     for child in children:
         child.wait()
 
@@ -163,8 +172,7 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     worker = os.environ.get("PYTEST_XDIST_WORKER") is not None
     controller = not worker and getattr(session.config.option, "numprocesses", None) not in (None, 0)
     if not worker:
-        compile_kernel("native")
-        _compile_side_by_side(["disturbance", "probability", "mixed"], str(session.config.rootpath))
+        _compile_everything(str(session.config.rootpath))
     if not controller:
         for name in KERNELS:
             compile_kernel(name)

@@ -346,10 +346,12 @@ def ensure_probability_compiled(*, announce: bool = True) -> float:
         from models.traffic import ConfigurationSpace
         from resolvers.registry import make_resolver
 
-        from checkers.explore.kernel import compile_announced, ensure_compiled
+        from checkers.explore.kernel import compile_announced
         from checkers.probability import _compiled
 
-        seconds = ensure_compiled(announce=announce)
+        # Not the nominal kernel's ensure_compiled: the chain shares only the decision
+        # (inlined) with it, and a first check-probability would compile the whole nominal
+        # flight for nothing (17 s on 2 cores).
 
         def warm() -> None:  # the calls compiled_chain, solve_floats and ExactEngine make
             space = ConfigurationSpace(hex_lattice(1), 2, min_len=1)
@@ -364,7 +366,7 @@ def ensure_probability_compiled(*, announce: bool = True) -> float:
             _compiled.block(np.zeros(1, np.int64), 2, tb.ways, tb.gstart, tb.glen, tb.plan_o, tb.plan_d, *rules,
                             weights, *out)
 
-        seconds += compile_announced("probability kernel", ("explore", "solve", "block"), warm, announce=announce,
+        seconds = compile_announced("probability kernel", ("explore", "solve", "block"), warm, announce=announce,
                                      module=_compiled)
         _ready = True
         return seconds

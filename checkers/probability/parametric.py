@@ -178,10 +178,9 @@ def parametric_results(request: ProbabilityRequest) -> Iterator[ConfigProbabilit
             los, fe = chain_polynomials(chain)
             yield _record(index, los, fe, chain.states, chain.branches)
         return
-    from checkers.explore.kernel import ensure_compiled
-    from checkers.probability.chain import _rules_tuple
+    from checkers.probability.chain import _rules_tuple, ensure_probability_compiled
 
-    ensure_compiled()
+    ensure_probability_compiled()  # the chain's kernel (and its stale-cache check), not the nominal flight
     args = kernel_arguments(request.space, request.resolver, request.fuel)
     rules = _rules_tuple(args)
 

@@ -403,11 +403,11 @@ def unrank_rows(tables, indices: np.ndarray, plans: np.ndarray) -> None:
 
 def _fly(tables, indices: np.ndarray, fuel: int, block: _Block, margins: tuple) -> None:
     """Unrank ``indices`` into ``block.plans`` and fly them (native code, GIL released)."""
-    from checkers.explore.kernel.nominal import fly_rows
+    from checkers.explore.kernel.nominal import NO_LOST, fly_rows
 
     unrank_rows(tables, indices, block.plans)
     fly_rows(block.plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), block.code, block.flown, block.los,
-             *margins, block.mind, tables.emask)
+             *margins, block.mind, tables.emask, NO_LOST, NO_LOST)
 
 
 def _fly_submit(pool, tables, indices: np.ndarray, fuel: int, block: _Block, workers: int, margins: tuple) -> list:
@@ -765,7 +765,7 @@ def fly_configurations(
 
     All must have the same ``N``.  Memory :math:`O(\\text{chunk}·N)`.
     """
-    from checkers.explore.kernel.nominal import fly_rows
+    from checkers.explore.kernel.nominal import NO_LOST, fly_rows
 
     it = iter(configurations)
     first = next(it, None)
@@ -786,7 +786,7 @@ def fly_configurations(
         b.plans[:] = [[p.origin * V + p.destination for p in conf.plans] for conf in pending]
         start = time.perf_counter()
         fly_rows(b.plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), b.code, b.flown, b.los,
-                 *margin_args, b.mind, tables.emask)
+                 *margin_args, b.mind, tables.emask, NO_LOST, NO_LOST)
         each = (time.perf_counter() - start) / len(pending)
         yield from _to_results(lattice, resolver, fuel, pending, b, each, margins)
         pending = [conf for conf in itertools.islice(it, 1)]  # the next chunk's first, if any

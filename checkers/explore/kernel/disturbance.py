@@ -116,7 +116,7 @@ class _Block:
     @classmethod
     def empty(cls, size: int, n: int, budget: int) -> "_Block":
         k = max(budget, 1)
-        return cls(np.zeros((size, n), np.int64), np.zeros(size, np.int8), np.zeros(size, np.int8),
+        return cls(np.zeros((size, n), np.int32), np.zeros(size, np.int8), np.zeros(size, np.int8),
                    np.zeros((size, k, 2), np.int32), np.zeros(size, np.int8), np.zeros((size, k, 2), np.int32),
                    np.full((size, n), -1, np.int8), np.zeros((size, 2), np.int64))
 

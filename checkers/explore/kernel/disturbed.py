@@ -35,6 +35,9 @@ __all__ = ["R_SAFE", "R_LOSS", "R_FUEL", "witness_rows", "noncompliant_rows"]
 R_SAFE, R_LOSS, R_FUEL = 0, 1, 2
 
 
+# Callers pass np.int64(0), not 0: numba types a literal argument as its own type
+# (Literal[int](0)) and compiles the function once per distinct literal, each copy of this
+# flight seconds of a first run's compile.  One signature per function is the invariant.
 @njit(cache=True, nogil=True, _nrt=False)  # no reference counting per step: see nominal._fly_rows_core
 def _fly_level(P, H, lv, t0, mask, nc, fuel, n, dest, prio, by_rank, V, nbrs, nav, gw, turn, rech, fb, mode,
                copt, ccnt, look, S):
@@ -156,8 +159,8 @@ def witness_rows(plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, t
             P[0, 0, k] = o
             H[0, 0, k] = init[o * V + plan_d[p]]
             M[0, k] = 0
-        code, e = _fly_level(P, H, 0, 0, M[0], -1, fuel, n, dest, prio, by_rank, V, nbrs, nav, gw, turn, rech, fb,
-                             mode, copt, ccnt, look, S)
+        code, e = _fly_level(P, H, np.int64(0), np.int64(0), M[0], np.int64(-1), fuel, n, dest, prio, by_rank, V,
+                             nbrs, nav, gw, turn, rech, fb, mode, copt, ccnt, look, S)
         code0[c] = code
         ends[0] = e
         ones = 0
@@ -170,7 +173,7 @@ def witness_rows(plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, t
         best_l = 0 if code == R_LOSS else K + 1
         best_f = 0 if code == R_FUEL else K + 1
         depth = 1
-        cur_t[1], cur_i[1] = _next_delay(P, 0, 0, -1, e, n)
+        cur_t[1], cur_i[1] = _next_delay(P, np.int64(0), np.int64(0), np.int64(-1), e, n)
         while depth >= 1:
             if cur_t[depth] < 0 or not (depth < best_l or depth < best_f):
                 depth -= 1  # no more schedules of this size under the parent, or none needed
@@ -187,8 +190,10 @@ def witness_rows(plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, t
                 P[depth, t, k] = P[par, t, k]
                 H[depth, t, k] = H[par, t, k]
             M[depth, i] = 1
-            code, e = _fly_level(P, H, depth, t, M[depth], -1, fuel, n, dest, prio, by_rank, V, nbrs, nav, gw, turn,
-                                 rech, fb, mode, copt, ccnt, look, S)
+            # np.int64(depth): type inference first sees depth as the literal 1 and would compile
+            # a copy of _fly_level for it before depth widens to int64
+            code, e = _fly_level(P, H, np.int64(depth), t, M[depth], np.int64(-1), fuel, n, dest, prio, by_rank, V,
+                                 nbrs, nav, gw, turn, rech, fb, mode, copt, ccnt, look, S)
             ends[depth] = e
             flown += 1
             if code == R_LOSS and depth < best_l:
@@ -233,6 +238,6 @@ def noncompliant_rows(plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, 
                 dest[k] = plan_d[p]
                 P[0, 0, k] = o
                 H[0, 0, k] = init[o * V + plan_d[p]]
-            code, _ = _fly_level(P, H, 0, 0, mask, nc, fuel, n, dest, prio, by_rank, V, nbrs, nav, gw, turn, rech,
-                                 fb, mode, copt, ccnt, look, S)
+            code, _ = _fly_level(P, H, np.int64(0), np.int64(0), mask, nc, fuel, n, dest, prio, by_rank, V, nbrs,
+                                 nav, gw, turn, rech, fb, mode, copt, ccnt, look, S)
             out[c, nc] = code

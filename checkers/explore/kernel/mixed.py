@@ -49,7 +49,7 @@ def refuses_mixed(disturbance) -> str | None:
 def _codes(space, resolver, indices: np.ndarray, fuel: int, *, lost_t=None, lost_i=None, plans=None):
     """Kernel outcome codes (0 safe, 1 LoS, 2 FE), ``flown`` and overflow flags of ``indices``."""
     from checkers.explore import kernel
-    from checkers.explore.kernel.nominal import LATE, LIVELOCK, LOS_FIELDS, OVERFLOW, fly_rows
+    from checkers.explore.kernel.nominal import LATE, LIVELOCK, LOS_FIELDS, NO_LOST, OVERFLOW, fly_rows
 
     tables = kernel.resolver_tables(space, resolver)
     C, n = len(indices), space.n
@@ -60,8 +60,9 @@ def _codes(space, resolver, indices: np.ndarray, fuel: int, *, lost_t=None, lost
         plans = np.zeros((C, n), np.int32)
         kernel.unrank_rows(tables, indices, plans)
     margins = kernel.Margins().args(space.lattice)
+    lost = [NO_LOST if a is None else np.ascontiguousarray(a, np.int64) for a in (lost_t, lost_i)]
     fly_rows(plans, tables.plan_o, tables.plan_d, *tables.rules_args(fuel), code, flown, los,
-             *margins, mind, tables.emask, lost_t, lost_i)
+             *margins, mind, tables.emask, *lost)
     over = code == OVERFLOW
     code[(code == LIVELOCK) | (code == LATE)] = 2
     return code, flown, plans, over

@@ -22,12 +22,15 @@ from numba import njit
 from checkers.explore.kernel._margins import pair_sq, step_closest
 from checkers.explore.kernel.decision import HOLD, decide, decide_collaborative, ix, scratch, unrank
 
-__all__ = ["SAFE", "LOSS", "LIVELOCK", "LATE", "OVERFLOW", "LOS_FIELDS", "unrank_block", "fly_rows", "tally_block"]
+__all__ = ["SAFE", "LOSS", "LIVELOCK", "LATE", "OVERFLOW", "LOS_FIELDS", "NO_LOST", "unrank_block", "fly_rows", "tally_block"]
 
 SAFE, LOSS, LIVELOCK, LATE, OVERFLOW = 0, 1, 2, 3, 4
 #: ``los`` row layout: t, i, j, kind (0 vertex, 1 edge, 2 distance), a, b, c, d (vertex: a; edge:
 #: i's and j's start; distance: the segments a → b of i and c → d of j)
 LOS_FIELDS = 8
+#: ``fly_rows``' ``lost_t``/``lost_i`` when no round is lost (an empty array, not ``None``: one
+#: native signature for every caller).
+NO_LOST = np.empty(0, np.int64)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -109,7 +112,7 @@ def _fly_rows_core(
                         owner, thead, tnext, look, nom2, tgt2)
             elif mode == 3:  # a mixed fleet (SPEC §13, resolvers.mixed.mixed_decision)
                 lost = -1
-                if lost_t is not None and t == lost_t[c]:
+                if lost_t.shape[0] > 0 and t == lost_t[c]:
                     lost = lost_i[c]  # its round is lost: unequipped for this step
                 plain = False
                 equipped = False
@@ -224,7 +227,7 @@ def _fly_rows_core(
                 break
             _key(n, pos, head, air, per_word, bits, hist, t)
             lo = epoch
-            if lost_t is not None and lost_t[c] + 1 > lo:
+            if lost_t.shape[0] > 0 and lost_t[c] + 1 > lo:
                 lo = lost_t[c] + 1  # before the lost round the run is another one: no repetition across it
             for s in range(lo, t):
                 same = True
@@ -269,15 +272,18 @@ def _fly_rows_core(
 def fly_rows(
     plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, turn, rech, fb,
     per_word, bits, words, max_steps, mode, copt, ccnt, look, code, flown, los,
-    margins, thr, cq, cr, mind, emask=0, lost_t=None, lost_i=None,
+    margins, thr, cq, cr, mind, emask, lost_t, lost_i,
 ):
     """Fly every configuration ``plans[c]`` (plan ids into ``plan_o`` / ``plan_d``).
 
     ``mode``: 0 the implicit rules (``gw``, ``turn``, ``rech``, ``fb``; ``look``: lookahead
     2), 1 the collaborative round with backtracking, 2 without (``copt``, ``ccnt``), 3 a
     mixed fleet (SPEC §13): aircraft ``k`` is equipped when bit ``k`` of ``emask`` is set;
-    with ``lost_t``/``lost_i``, row ``c``'s aircraft ``lost_i[c]`` loses its round in the
-    step ``lost_t[c] → lost_t[c]+1`` (-1: none), and no state before it counts for a repetition.
+    with ``lost_t``/``lost_i`` not empty, row ``c``'s aircraft ``lost_i[c]`` loses its round in
+    the step ``lost_t[c] → lost_t[c]+1`` (-1: none), and no state before it counts for a
+    repetition; :data:`NO_LOST` for none.  Every argument always has the same type (no
+    optional ``None``, no defaults): each other type would be another native compile of the
+    whole flight, 10 s or more on a first run.
     ``code[c]``: outcome code; ``flown[c, k]``: SPEC §8's flown; ``los[c]``: the first loss
     of separation (t = -1 if none; also kept for a loss after the fuel, which is late, as
     the simulator's run keeps it).  Margins (:mod:`._margins`): with ``margins``,
