@@ -65,3 +65,36 @@ def test_a_cache_older_than_an_inlined_module_is_dropped(tmp_path, monkeypatch):
     finally:
         for name in ("caller_mod", "callee_mod"):
             sys.modules.pop(name, None)
+
+
+def test_every_flight_function_has_one_native_signature(capsys):
+    # numba compiles a function once per argument type, a literal constant being its own
+    # type: fly_rows once had 3 signatures and the delay search's _fly_level 4, each a copy
+    # of the whole flight in a first run's compile.  Every mode of the kernel is flown here
+    # (the nominal rules, collaborative, a mixed fleet, a lost round, delays, non-compliance),
+    # then each compiled function of the two flights must have one signature in this process.
+    from numba.core.registry import CPUDispatcher
+
+    from checkers.cli import check_safety
+    from checkers.explore.kernel import disturbed, nominal
+
+    runs = [["--n", "2"], ["--n", "2", "--resolver", "collaborative"], ["--n", "2", "--equipped", "mixed"],
+            ["--n", "2", "--resolver", "collaborative", "--lost-messages", "1"], ["--n", "2", "--delays", "1"],
+            ["--n", "2", "--noncompliant", "1"]]
+    for argv in runs:
+        assert check_safety.main([*argv, "--engine", "kernel", "--no-progress"]) in (0, 1), argv
+    dispatchers = {f"{m.__name__.rpartition('.')[2]}.{name}": fn for m in (nominal, disturbed)
+                   for name, fn in vars(m).items() if isinstance(fn, CPUDispatcher)}
+    # the signatures numba's cache holds, whichever process compiled them (a caller loaded from
+    # the cache brings its callees' code along, so their own dispatchers show none here)
+    try:
+        cached = {name: {key[0] for key in fn._cache._cache_file._load_index()} for name, fn in dispatchers.items()}
+    except AttributeError:  # a numba whose cache internals differ
+        pytest.skip("numba's cache index is not readable in this numba version")
+    cached = {name: sigs for name, sigs in cached.items() if sigs}
+    assert {"nominal.fly_rows", "nominal._fly_rows_core", "nominal.unrank_block", "disturbed._fly_level",
+            "disturbed.witness_rows", "disturbed.noncompliant_rows", "disturbed._next_delay"} <= set(cached)
+    assert {name: len(sigs) for name, sigs in cached.items() if len(sigs) != 1} == {}
+    # and in this process, the entry points each ran with that one signature
+    for name in ("nominal.fly_rows", "disturbed.witness_rows", "disturbed.noncompliant_rows"):
+        assert len(dispatchers[name].signatures) == 1, name
