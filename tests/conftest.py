@@ -24,6 +24,21 @@ def pytest_configure(config: pytest.Config) -> None:
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
+def _children_import_this_checkout() -> None:
+    # Every process the suite starts (console scripts included) imports the checkout under
+    # test, as the suite itself does.  After a plain `pip install '.[test]'` the console
+    # scripts otherwise import site-packages' copy, whose numba cache is empty: one test then
+    # compiled every kernel again (about 60 s of CPU in the first run on a new machine,
+    # inside that test's time limit), and the scripts ran the installed code, not this tree.
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    if root not in paths:
+        os.environ["PYTHONPATH"] = os.pathsep.join([root, *paths])
+
+
+_children_import_this_checkout()
+
+
 def _no_hypothesis_deadline() -> None:
     # Hypothesis fails an example that takes over 200 ms by default: a test would then depend
     # on the machine's load (two xdist workers, a first call that loads a compiled kernel), not
