@@ -488,14 +488,22 @@ def test_ctrl_c_during_prove_pairwise_is_130_not_unknown():
     assert time.monotonic() - started < 15  # stopped, not run to the end
 
 
+# The pigeonhole principle for 16 pigeons in 15 holes, as clauses: unsatisfiable, and every
+# resolution proof of it (what a CDCL solver's run amounts to) has exponential size, so the
+# query runs for hours whatever Z3's heuristics (11 pigeons: 8 s, each more about 4x).  The
+# bit-vector factoring query used before was solved in 0.6 s by Z3 5.5.0 on a quiet machine,
+# before the signal came.
 _HARD_QUERY = """
-import sys, z3
+import itertools, sys, z3
 from checkers.cli.common import entry_point, guard_z3_interrupts
 guard_z3_interrupts()
 def hard_query(argv):
-    x, y, z = z3.BitVecs("x y z", 64)
+    pigeons, holes = 16, 15
+    p = [[z3.Bool(f"p{i}_{j}") for j in range(holes)] for i in range(pigeons)]
     solver = z3.Solver()
-    solver.add(x * y * z == 0x123456789ABCDEF1FF, x > 1, y > 1, z > 1, x * y != z * z + 3, x % 7 == 3)
+    solver.add([z3.Or(*row) for row in p])
+    solver.add([z3.Or(z3.Not(p[a][j]), z3.Not(p[b][j]))
+                for j in range(holes) for a, b in itertools.combinations(range(pigeons), 2)])
     print("querying", file=sys.stderr, flush=True)
     print(solver.check())
     return 0
