@@ -197,3 +197,16 @@ def test_compare_resolvers_refusals_name_the_parameter(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("compare-resolvers: error: --p-delay") and err.count("\n") == 1
     assert not out.exists()
+
+
+@pytest.mark.parametrize("call", ["design_rules", "diff_rules", "compare_resolvers"])
+def test_progress_must_be_a_bool_in_every_design_function(call, tmp_path):
+    # One input rule for the three (api/_common._progress): "yes" is no flag, and nothing is written.
+    import checkers
+
+    func = getattr(checkers, call)
+    args = {"design_rules": dict(n=2, limit=1, out=tmp_path / "o"), "diff_rules": dict(a="default", b=WEAK, n=2),
+            "compare_resolvers": dict(n=2, output=tmp_path / "o")}[call]
+    with pytest.raises(OptionError, match="progress"):
+        func(**args, progress="yes")
+    assert not (tmp_path / "o").exists()

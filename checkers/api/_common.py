@@ -45,6 +45,24 @@ def _whole(value: Any, name: str, minimum: int) -> int:
     return limits.whole(value, name=name, minimum=minimum)
 
 
+def _sample(value: Any, name: str) -> int | None:
+    """A sample size: ``None`` (every configuration) or a whole number ≥ 1."""
+    return None if value is None else _whole(value, name, 1)
+
+
+def _progress(progress: Any) -> bool:
+    """``progress=None``: progress bars when stderr is a terminal (the commands' default, the one
+    rule of :func:`checkers.progress.show_progress`)."""
+    from checkers.progress import show_progress
+
+    return show_progress(None if progress is None else limits.flag(progress, name="progress"))
+
+
+def _path_input(value: Any) -> Any:
+    """A path-like input for :func:`~checkers.atomic.check_distinct` (a Lattice object is no file)."""
+    return value if isinstance(value, (str, Path)) else None
+
+
 def _lattice(spec: Any) -> Lattice:
     from models.lattice import Lattice, parse_lattice
 

@@ -11,8 +11,7 @@ from typing import Any, Sequence
 from models.errors import OptionError
 
 from checkers import limits
-from checkers.api._common import CommandReport, _lattice, _refusing_unknown_options, _whole
-from checkers.api.design import _path_input, _sample
+from checkers.api._common import CommandReport, _lattice, _path_input, _progress, _refusing_unknown_options, _sample, _whole
 from checkers.vocabulary import HOLDS, UNKNOWN, VIOLATION
 
 __all__ = ["ComparisonReport", "compare_resolvers", "comparison_status"]
@@ -216,7 +215,6 @@ def compare_resolvers(*, n: int | Sequence[int] = (3,), output: str | Path | Non
     from checkers.atomic import check_distinct, check_output_dir
     from checkers.campaigns.executors import parse_scheduler_address
     from checkers.campaigns.store import check_store_path
-    from checkers.progress import show_progress
     from checkers.report.fuel import fuel_loads
 
     started = time.time()  # the files the call writes are those changed since
@@ -271,7 +269,7 @@ def compare_resolvers(*, n: int | Sequence[int] = (3,), output: str | Path | Non
     plan = _Plan(lattice=lat, ns=tuple(ns), large=tuple(large), fuel=fuel, min_len=min_len, seed=seed, samples=samples,
                  oracle=oracle, mip_sample=mip_sample, variants=variants, fuels=tuple(fuels), ps=ps, plugins=plugins,
                  robustness=robustness, mixed=mixed, holds_p=holds_prob, out=out, workers=workers,
-                 scheduler=scheduler, store=store, show=show_progress(progress),
+                 scheduler=scheduler, store=store, show=_progress(progress),
                  notes=(note,) if isinstance(note, str) else tuple(note),
                  command=command if command is not None else _call_text(
                      dict(n=n, output=output, lattice=lattice, fuel=fuel, min_len=min_len)))

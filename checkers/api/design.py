@@ -9,31 +9,21 @@ from typing import Any, Sequence
 from models.errors import OptionError
 
 from checkers import limits
-from checkers.api._common import CommandReport, _lattice, _refusing_unknown_options, _whole
+from checkers.api._common import (
+    CommandReport,
+    _lattice,
+    _path_input,
+    _progress,
+    _refusing_unknown_options,
+    _sample,
+    _whole,
+)
 from checkers.vocabulary import HOLDS, VIOLATION
 
 __all__ = ["DesignReport", "DiffReport", "design_rules", "diff_rules"]
 
 
 # -- the checks both functions share ------------------------------------------------------------
-def _sample(value: Any, name: str) -> int | None:
-    """A sample size: ``None`` (every configuration) or a whole number ≥ 1."""
-    return None if value is None else _whole(value, name, 1)
-
-
-def _progress(progress: Any) -> bool:
-    """``progress=None``: progress bars when stderr is a terminal (the commands' default, the one
-    rule of :func:`checkers.progress.show_progress`)."""
-    from checkers.progress import show_progress
-
-    return show_progress(None if progress is None else limits.flag(progress, name="progress"))
-
-
-def _path_input(value: Any) -> Any:
-    """A path-like input for :func:`~checkers.atomic.check_distinct` (a Lattice object is no file)."""
-    return value if isinstance(value, (str, Path)) else None
-
-
 # -- diff-rules ---------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class DiffReport(CommandReport):
