@@ -21,6 +21,7 @@ built once per (geometry, rules, N) and is :math:`O(N^2)` terms per step.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Iterable, NamedTuple, Sequence
 
@@ -70,7 +71,17 @@ class Pos(NamedTuple):
 
 def num(sort: z3.SortRef, value: int) -> z3.ExprRef:
     """The constant ``value`` in ``sort`` (integers, or signed bit-vectors)."""
-    return z3.BitVecVal(value, sort.size()) if isinstance(sort, z3.BitVecSortRef) else z3.IntVal(value)
+    if isinstance(sort, z3.BitVecSortRef):
+        return _constant(sort.size(), value, sort.ctx)
+    return _constant(None, value, sort.ctx)
+
+
+@functools.lru_cache(maxsize=1 << 14)
+def _constant(size: int | None, value: int, ctx: z3.Context) -> z3.ExprRef:
+    # Z3 shares equal terms anyway (hash-consing): a cached constant is the same term, built
+    # once.  The encodings ask for the same few small constants hundreds of thousands of
+    # times, a third of the time of building a step.
+    return z3.IntVal(value, ctx) if size is None else z3.BitVecVal(value, size, ctx)
 
 
 def var(sort: z3.SortRef, name: str) -> z3.ExprRef:
@@ -95,7 +106,7 @@ def select(index: z3.ExprRef, values: Sequence) -> z3.ExprRef:
 
     out = term(values[-1])
     for i in range(len(values) - 2, -1, -1):
-        out = z3.If(index == i, term(values[i]), out)
+        out = z3.If(index == num(sort, i), term(values[i]), out)
     return out
 
 
@@ -200,6 +211,9 @@ class LatticeGeometry(Geometry):
                     lo = q
                 prev = q
             self._runs.append((r, lo, prev))
+        #: inside(p) per point already asked (term ids -> (point, formula)): an encoding asks
+        #: about the same neighbour points many times
+        self._inside: dict[tuple[int, int], tuple[Pos, z3.BoolRef]] = {}
         V = lattice.size
         self.convex = all(
             lattice.distances[u * V + v] == _hex_int(lattice.coords[u], lattice.coords[v])
@@ -208,7 +222,14 @@ class LatticeGeometry(Geometry):
         )
 
     def inside(self, p: Pos) -> z3.BoolRef:
-        return z3.Or([z3.And(p.r == r, p.q >= lo, p.q <= hi) for r, lo, hi in self._runs])
+        key = (p.q.get_id(), p.r.get_id())
+        hit = self._inside.get(key)
+        if hit is None:
+            c = functools.partial(num, self.sort)
+            # the point is kept with its term: an id is unique only while its term lives
+            hit = self._inside[key] = (p, z3.Or([z3.And(p.r == c(r), p.q >= c(lo), p.q <= c(hi))
+                                                 for r, lo, hi in self._runs]))
+        return hit[1]
 
     def dist(self, a: Pos, b: Pos) -> z3.ArithRef:
         if self.convex:
