@@ -64,7 +64,7 @@ def path(argv: list[str]) -> list[tuple[str, list[str]]]:
     sys.setprofile(profile)
     try:
         with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            check_safety._main(["--no-progress", *argv])
+            check_safety.main(["--no-progress", *argv])
     finally:
         sys.setprofile(None)
     visits: list[tuple[str, list[str]]] = []

@@ -20,28 +20,33 @@ import argparse
 import time
 from pathlib import Path
 
-from resolvers.plugin import load_plugin
+from resolvers.plugin import load_plugin, wrap_plugin
 
 from checkers import check_safety
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "plugins" / "aam_hover" / "__init__.py"
 
 
-def _timed_plugin(spec: str):
-    """The plug-in resolver, its ``decide`` wrapped in a clock (the seconds it spends)."""
-    resolver = load_plugin(spec)
-    inner = resolver._decide
-    spent = [0.0]
+class _Timed:
+    """A plug-in with a clock around its ``decide`` (``spent``: the seconds it took)."""
 
-    def decide(view):
+    def __init__(self, plugin) -> None:
+        self.plugin = plugin
+        self.spent = 0.0
+
+    def decide(self, view):
         start = time.perf_counter()
         try:
-            return inner(view)
+            return self.plugin.decide(view)
         finally:
-            spent[0] += time.perf_counter() - start
+            self.spent += time.perf_counter() - start
 
-    resolver._decide = decide
-    return resolver, spent
+
+def _timed_plugin(spec: str):
+    """The plug-in ``spec`` names, clocked, as the resolver the API wraps it in (public names
+    only: load_plugin's instance, wrap_plugin)."""
+    timed = _Timed(load_plugin(spec).plugin)
+    return wrap_plugin(timed), timed
 
 
 def main() -> None:
@@ -52,7 +57,7 @@ def main() -> None:
     args = p.parse_args()
     common = dict(n=args.n, engine="explicit", sample=args.sample, seed=0 if args.sample else None)
 
-    resolver, spent = _timed_plugin(args.plugin)
+    resolver, timed = _timed_plugin(args.plugin)
     start = time.perf_counter()
     plug = check_safety(resolver=resolver, **common)
     plug_s = time.perf_counter() - start
@@ -76,11 +81,11 @@ def main() -> None:
     print(f"  plug-in  {plug_s:8.2f} s  {plug_s * us:8.1f} µs / configuration   "
           f"outcomes {plug.outcomes['safe']:,} safe, {plug.outcomes['loss_of_separation']:,} LoS, "
           f"{plug.outcomes['fuel_emergency']:,} fuel emergency")
-    print(f"    of which decide  {spent[0]:8.2f} s  {spent[0] * us:8.1f} µs / configuration; toolkit "
-          f"{(plug_s - spent[0]) * us:8.1f} µs / configuration")
+    print(f"    of which decide  {timed.spent:8.2f} s  {timed.spent * us:8.1f} µs / configuration; toolkit "
+          f"{(plug_s - timed.spent) * us:8.1f} µs / configuration")
     print(f"    decide called {resolver.asked:,} times: {resolver.asked - resolver.rechecked:,} distinct views, "
           f"{resolver.rechecked:,} asked twice (1 in 8); {states:,} states flown: toolkit "
-          f"{1e6 * (plug_s - spent[0]) / states:.1f} µs / state")
+          f"{1e6 * (plug_s - timed.spent) / states:.1f} µs / state")
     print(f"  implicit {implicit_s:8.2f} s  {implicit_s * us:8.1f} µs / configuration   ({path} path)   "
           f"outcomes {implicit.outcomes['safe']:,} safe, {implicit.outcomes['loss_of_separation']:,} LoS")
     print(f"  collaborative {collaborative_s:8.2f} s  {collaborative_s * us:8.1f} µs / configuration   "

@@ -53,3 +53,32 @@ def test_ruff_check_from_the_root_is_clean():
     listed = subprocess.run([ruff, "check", ".", "--show-files"], cwd=ROOT, capture_output=True, text=True, timeout=120).stdout
     for folder in ("tests/", "bench/", "examples/", "models/", "checkers/"):
         assert f"/{folder}" in listed, folder
+
+
+def _bench_breaches(source: str) -> list[str]:
+    """What a bench script does that the habit forbids: ``sys.path`` edits, a private name
+    imported from the project, an attribute ``x._name`` of anything but ``self``/``cls``."""
+    import ast
+
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] in PACKAGES:
+            found += [f"from {node.module} import {a.name}" for a in node.names if a.name.startswith("_")]
+        elif isinstance(node, ast.Attribute):
+            if node.attr == "path" and isinstance(node.value, ast.Name) and node.value.id == "sys":
+                found.append("sys.path")
+            elif (node.attr.startswith("_") and not node.attr.startswith("__")
+                  and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))):
+                found.append(ast.unparse(node))
+    return found
+
+
+def test_benches_import_the_installed_package_by_public_names():
+    # The rule of issue 32: a bench measures what a user can call, so it must run against an
+    # installed package without path tricks or private names.
+    assert sorted(_bench_breaches("import sys\nsys.path.insert(0, '.')\nfrom checkers.api.design import _sample\n"
+                                  "r = load()\nr._decide = f\nself._x = 1\n")) == [
+        "from checkers.api.design import _sample", "r._decide", "sys.path"]
+    scripts = sorted((ROOT / "bench").glob("*.py"))
+    assert len(scripts) >= 10
+    assert {p.name: b for p in scripts if (b := _bench_breaches(p.read_text()))} == {}
