@@ -171,28 +171,27 @@ def test_compiled_probability_chain_equals_the_reference_with_holds(hold):
     assert checked == 40 and (hold == "fallback" or holding > 5)
 
 
-
-from hypothesis import given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-
-from checkers.testing.strategies import configurations, lattices, rule_tables  # noqa: E402
+# Any lattice, any hold table, through the chunk engine: tests/test_kernel.py
+# (test_any_lattice_any_rules_agree_through_the_chunk_engine, holds=True).
 
 
-@settings(max_examples=40, deadline=None, derandomize=True, database=None)
-@given(data=st.data(), rules=rule_tables(holds=True), fuel=st.integers(2, 20), n=st.integers(1, 5))
-def test_any_lattice_any_hold_table_agrees_with_python(data, rules, fuel, n):
-    lat = data.draw(lattices(max_radius=2, max_side=5, max_obstacles=3, min_len=2, min_origins=n))
-    confs = data.draw(st.lists(configurations(lat, n, min_len=2), min_size=1, max_size=6))
-    resolver = ImplicitResolver(rules=rules)
-    got = list(kernel.kernel_engine(lattice=lat, configurations=confs, resolver=resolver, fuel=fuel))
-    assert len(got) == len(confs)
-    for g, c in zip(got, confs):
-        assert _key(g) == _key(run_configuration(lat, c, resolver, fuel=fuel))
+def test_the_kit_draws_every_hold_option_and_only_never_without_holds():
+    # What 200 draws show, not what Hypothesis's shrinker picks first (find() returned the
+    # minimal example, a heuristic of the library).
+    from hypothesis import given, settings
 
+    from checkers.testing.strategies import rule_tables
 
-def test_the_kit_draws_every_hold_option():
-    from hypothesis import find
+    def drawn(holds: bool) -> set[str]:
+        seen: set[str] = set()
 
-    for hold in OPTIONS:
-        assert find(rule_tables(holds=True), lambda r, h=hold: r.hold == h).hold == hold
-    assert find(rule_tables(), lambda r: True).hold == "never"
+        @settings(max_examples=200, database=None, derandomize=True)
+        @given(rules=rule_tables(holds=holds))
+        def draw(rules):
+            seen.add(rules.hold)
+
+        draw()
+        return seen
+
+    seen = {holds: drawn(holds) for holds in (True, False)}
+    assert set(OPTIONS) <= seen[True] <= {"never", *OPTIONS} and seen[False] == {"never"}, seen

@@ -112,9 +112,18 @@ def test_para_lattice_and_a_lattice_with_obstacles(tmp_path):
     assert compared["safe"] and compared["los-vertex"] + compared["los-edge"] and compared["late"], compared
 
 
-@settings(max_examples=60, deadline=None, derandomize=True, database=None)
-@given(data=st.data(), rules=rule_tables(), fuel=st.integers(2, 20), n=st.integers(1, 5))
-def test_any_lattice_any_rules_agree_through_the_chunk_engine(data, rules, fuel, n):
+@pytest.mark.parametrize("holds,examples", [(False, 60), (True, 40)])
+def test_any_lattice_any_rules_agree_through_the_chunk_engine(holds, examples):
+    # holds=True: tables with every hold option of SPEC §11 (never, fallback, give_way)
+    @settings(max_examples=examples, deadline=None, derandomize=True, database=None)
+    @given(data=st.data(), rules=rule_tables(holds=holds), fuel=st.integers(2, 20), n=st.integers(1, 5))
+    def agree(data, rules, fuel, n):
+        _agree_through_the_chunk_engine(data, rules, fuel, n)
+
+    agree()
+
+
+def _agree_through_the_chunk_engine(data, rules, fuel, n):
     lat = data.draw(lattices(max_radius=2, max_side=5, max_obstacles=3, min_len=2, min_origins=n))
     confs = data.draw(st.lists(configurations(lat, n, min_len=2), min_size=1, max_size=6))
     resolver = ImplicitResolver(rules=rules)
