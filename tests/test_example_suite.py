@@ -31,8 +31,10 @@ def suite_env(tmp_path: Path, rules: Path | None = None) -> dict[str, str]:
 
 def run_suite(tmp_path: Path, rules: Path | None) -> subprocess.CompletedProcess:
     # cwd=tmp_path: hypothesis writes its .hypothesis/patches there, not into the repo.
+    # -n 0: one process for its 8 tests; the project's addopts would start a worker per core
+    # (three interpreters importing everything, beside the suite's own workers).
     return subprocess.run(
-        [sys.executable, "-m", "pytest", str(SUITE), "-q", "-p", "no:cacheprovider", "--rootdir", str(ROOT)],
+        [sys.executable, "-m", "pytest", str(SUITE), "-q", "-p", "no:cacheprovider", "--rootdir", str(ROOT), "-n", "0"],
         cwd=tmp_path, env=suite_env(tmp_path, rules), capture_output=True, text=True, timeout=600,
     )
 
