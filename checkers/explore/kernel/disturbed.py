@@ -129,6 +129,18 @@ def _next_delay(P, par, t, i, end, n):
     return -1, -1
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _root(plans, c, plan_o, plan_d, init, V, n, P, H, dest):
+    """Level 0 at t = 0 of configuration ``plans[c]``: every aircraft at its origin with its
+    initial heading (``P[0, 0]``, ``H[0, 0]``), and its destination in ``dest``."""
+    for k in range(n):
+        p = plans[c, k]
+        o = plan_o[p]
+        dest[k] = plan_d[p]
+        P[0, 0, k] = o
+        H[0, 0, k] = init[o * V + plan_d[p]]
+
+
 @njit(cache=True, nogil=True)
 def witness_rows(plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, turn, rech, fb, mode, copt, ccnt,
                  look, budget, code0, lsize, lw, fsize, fw, work):
@@ -152,13 +164,8 @@ def witness_rows(plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, gw, t
     S = scratch(n, V)
     by_rank = _by_rank(prio, n)
     for c in range(plans.shape[0]):
-        for k in range(n):
-            p = plans[c, k]
-            o = plan_o[p]
-            dest[k] = plan_d[p]
-            P[0, 0, k] = o
-            H[0, 0, k] = init[o * V + plan_d[p]]
-            M[0, k] = 0
+        _root(plans, c, plan_o, plan_d, init, V, n, P, H, dest)
+        M[0, :] = 0
         code, e = _fly_level(P, H, np.int64(0), np.int64(0), M[0], np.int64(-1), fuel, n, dest, prio, by_rank, V,
                              nbrs, nav, gw, turn, rech, fb, mode, copt, ccnt, look, S)
         code0[c] = code
@@ -232,12 +239,7 @@ def noncompliant_rows(plans, plan_o, plan_d, n, prio, fuel, V, nbrs, nav, init, 
     by_rank = _by_rank(prio, n)
     for c in range(plans.shape[0]):
         for nc in range(first, last):
-            for k in range(n):
-                p = plans[c, k]
-                o = plan_o[p]
-                dest[k] = plan_d[p]
-                P[0, 0, k] = o
-                H[0, 0, k] = init[o * V + plan_d[p]]
+            _root(plans, c, plan_o, plan_d, init, V, n, P, H, dest)
             code, _ = _fly_level(P, H, np.int64(0), np.int64(0), mask, nc, fuel, n, dest, prio, by_rank, V, nbrs,
                                  nav, gw, turn, rech, fb, mode, copt, ccnt, look, S)
             out[c, nc] = code
