@@ -249,7 +249,7 @@ def test_ctrl_c_during_a_kernel_run_exits_130_with_the_records_counted(tmp_path)
 def test_the_notebook_example_checks_explains_and_plots(tmp_path):
     script = ROOT / "examples" / "notebook_n3_n4.py"
     assert script.read_text().count("# %%") >= 4  # notebook cells
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
+    env = {**os.environ, "MPLBACKEND": "Agg"}  # PYTHONPATH: conftest puts this checkout first
     p = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env, capture_output=True, text=True,
                        timeout=300)
     assert p.returncode == 0, p.stderr

@@ -36,8 +36,7 @@ print("second", second, flush=True)
 
 
 def _env(cache: Path) -> dict:
-    return {**os.environ, "NUMBA_CACHE_DIR": str(cache),
-            "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return {**os.environ, "NUMBA_CACHE_DIR": str(cache)}  # PYTHONPATH: conftest puts this checkout first
 
 
 @pytest.mark.slow  # two cold compiles of the kernels: about a minute on 2 cores

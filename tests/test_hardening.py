@@ -33,7 +33,7 @@ from checkers.cli.show_trace import main as show_trace
 ROOT = Path(__file__).resolve().parent.parent
 LOS = ROOT / "docs" / "traces" / "loss_of_separation-n4-00007961.json"
 WEAK = ROOT / "examples" / "weak-rules.toml"
-ENV = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+ENV = dict(os.environ)  # conftest has put this checkout first on PYTHONPATH
 
 
 def one_line_error(capsys, words: str = "") -> str:

@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Keys of a --json summary that differ from run to run (wall time, memory) or name the store's
 #: own bookkeeping (chunks resumed / computed): everything else must be equal.
 VOLATILE = {"elapsed_seconds", "compute_seconds_mean", "kernel", "store"}
-ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+ENV = dict(os.environ)  # conftest has put this checkout first on PYTHONPATH
 
 
 def _run(capsys, *argv) -> tuple[int, dict | None, str]:
