@@ -79,7 +79,7 @@ def num(sort: z3.SortRef, value: int) -> z3.ExprRef:
 @functools.lru_cache(maxsize=1 << 14)
 def _constant(size: int | None, value: int, ctx: z3.Context) -> z3.ExprRef:
     # Z3 shares equal terms anyway (hash-consing): a cached constant is the same term, built
-    # once.  The encodings ask for the same few small constants about a thousand times per
+    # once.  The encodings ask for the same few small constants over a thousand times per
     # concrete step; building them once took 14 % off building such a step.
     return z3.IntVal(value, ctx) if size is None else z3.BitVecVal(value, size, ctx)
 
