@@ -33,6 +33,8 @@ from models.navigation import initial_table, turn_key
 from models.state import HOLD
 from resolvers.rules import FOLLOW_GIVE_WAY, GIVE_WAY, HEAD_ON, RightOfWay
 
+from .terms import conj, disj, eq, ite, neg
+
 __all__ = [
     "Pos",
     "Geometry",
@@ -100,13 +102,14 @@ def select(index: z3.ExprRef, values: Sequence) -> z3.ExprRef:
     plain integers become constants of ``index``'s sort.
     """
     sort = index.sort()
+    size, ctx = (sort.size() if isinstance(sort, z3.BitVecSortRef) else None), sort.ctx
 
     def term(v):
-        return v if isinstance(v, z3.ExprRef) else num(sort, v)
+        return v if isinstance(v, z3.ExprRef) else _constant(size, v, ctx)
 
     out = term(values[-1])
     for i in range(len(values) - 2, -1, -1):
-        out = z3.If(index == num(sort, i), term(values[i]), out)
+        out = ite(eq(index, _constant(size, i, ctx)), term(values[i]), out)
     return out
 
 
@@ -128,22 +131,22 @@ def reach(p: Pos, d: z3.ArithRef) -> Pos:
     (:data:`models.state.HOLD`, SPEC §11).  Used only for rules with holds, so that the
     encodings of the others are unchanged."""
     n = neighbour(p, d)
-    held = d == num(d.sort(), HOLD)
-    return Pos(z3.If(held, p.q, n.q), z3.If(held, p.r, n.r))
+    held = eq(d, num(d.sort(), HOLD))
+    return Pos(ite(held, p.q, n.q), ite(held, p.r, n.r))
 
 
 def same(a: Pos, b: Pos) -> z3.BoolRef:
-    return z3.And(a.q == b.q, a.r == b.r)
+    return conj([eq(a.q, b.q), eq(a.r, b.r)])
 
 
 def _abs(x: z3.ArithRef) -> z3.ArithRef:
-    return z3.If(x >= 0, x, -x)
+    return ite(x >= 0, x, -x)
 
 
 def _max(*xs: z3.ArithRef) -> z3.ArithRef:
     out = xs[0]
     for x in xs[1:]:
-        out = z3.If(x > out, x, out)
+        out = ite(x > out, x, out)
     return out
 
 
@@ -227,8 +230,8 @@ class LatticeGeometry(Geometry):
         if hit is None:
             c = functools.partial(num, self.sort)
             # the point is kept with its term: an id is unique only while its term lives
-            hit = self._inside[key] = (p, z3.Or([z3.And(p.r == c(r), p.q >= c(lo), p.q <= c(hi))
-                                                 for r, lo, hi in self._runs]))
+            hit = self._inside[key] = (p, disj([conj([eq(p.r, c(r)), p.q >= c(lo), p.q <= c(hi)])
+                                                for r, lo, hi in self._runs]))
         return hit[1]
 
     def dist(self, a: Pos, b: Pos) -> z3.ArithRef:
@@ -242,8 +245,8 @@ class LatticeGeometry(Geometry):
         for u in range(V - 1, -1, -1):
             row = num(self.sort, 0)
             for v in range(V - 1, -1, -1):
-                row = z3.If(same(b, const_pos(lat.coords[v], self.sort)), num(self.sort, lat.distances[u * V + v]), row)
-            out = z3.If(same(a, const_pos(lat.coords[u], self.sort)), row, out)
+                row = ite(same(b, const_pos(lat.coords[v], self.sort)), num(self.sort, lat.distances[u * V + v]), row)
+            out = ite(same(a, const_pos(lat.coords[u], self.sort)), row, out)
         return out
 
 
@@ -272,12 +275,12 @@ def nav(geometry: Geometry, p: Pos, h: z3.ArithRef, dest: Pos) -> z3.ArithRef:
     closer = []
     for d in range(6):
         w = neighbour(p, d)
-        closer.append(z3.And(geometry.inside(w), geometry.dist(w, dest) == here - 1))
+        closer.append(conj([geometry.inside(w), eq(geometry.dist(w, dest), here - 1)]))
     per_heading = []
     for order in _PREFERENCE:
         out = num(h.sort(), order[-1])
         for d in reversed(order[:-1]):
-            out = z3.If(closer[d], d, out)
+            out = ite(closer[d], num(h.sort(), d), out)
         per_heading.append(out)
     return select(h, per_heading)
 
@@ -311,8 +314,9 @@ def initial_plan_constraint(
 class SymState:
     """A symbolic collective state: per aircraft airborne flag, position, heading.
 
-    ``dests`` are the destinations (fixed during a run).  ``airborne[k]`` may be a Python
-    ``True`` for models where everyone is airborne (the pairwise proof).
+    ``dests`` are the destinations (fixed during a run).  Every field holds Z3 terms:
+    ``airborne[k]`` is ``z3.BoolVal(True)``, not Python's ``True``, in models where
+    everyone is airborne (the pairwise proof), since :mod:`proofs.terms` takes terms only.
     """
 
     airborne: tuple[z3.BoolRef, ...]
@@ -380,17 +384,18 @@ def gives_way(rules: RightOfWay, a_own: z3.ArithRef, a_intruder: z3.ArithRef, h_
     cases = []
     for s in range(6):
         action = rules.action(s)
-        at_angle = a_intruder == rotate(a_own, s)
+        at_angle = eq(a_intruder, rotate(a_own, s))
         if action == GIVE_WAY:
             cases.append(at_angle)
         elif action == HEAD_ON:
-            cases.append(z3.And(at_angle, z3.Or([ref == d for d in sorted(rules.head_on_give_way)] or [z3.BoolVal(False)])))
-    return z3.Or(cases) if cases else z3.BoolVal(False)
+            head_on = [eq(ref, num(ref.sort(), d)) for d in sorted(rules.head_on_give_way)]
+            cases.append(conj([at_angle, disj(head_on or [z3.BoolVal(False)])]))
+    return disj(cases) if cases else z3.BoolVal(False)
 
 
 def _conflict(p_i: Pos, u_i: Pos, p_j: Pos, u_j: Pos) -> tuple[z3.BoolRef, z3.BoolRef]:
     """(vertex, swap) conflict of moves ``p_i → u_i`` and ``p_j → u_j`` (both in the lattice)."""
-    return same(u_i, u_j), z3.And(same(u_i, p_j), same(u_j, p_i))
+    return same(u_i, u_j), conj([same(u_i, p_j), same(u_j, p_i)])
 
 
 @dataclass(frozen=True)
@@ -458,10 +463,10 @@ def decide(
     for i in range(n):
         for j in range(i + 1, n):
             vertex, swap = _conflict(pos[i], target[i], pos[j], target[j])
-            c = z3.And(air[i], air[j], z3.Or(vertex, swap))
+            c = conj([air[i], air[j], disj([vertex, swap])])
             conflict[i, j] = c
-            gives[i, j] = z3.And(c, gives_way(rules, a[i], a[j], heads[i]))
-            gives[j, i] = z3.And(c, gives_way(rules, a[j], a[i], heads[j]))
+            gives[i, j] = conj([c, gives_way(rules, a[i], a[j], heads[i])])
+            gives[j, i] = conj([c, gives_way(rules, a[j], a[i], heads[j])])
     # No following (SPEC §5 option): the follower of a non-swapping pair gives way, and a
     # give-way candidate entering any airborne aircraft's vertex is blocked.
     no_follow = rules.following == FOLLOW_GIVE_WAY
@@ -471,20 +476,20 @@ def decide(
             for j in range(n):
                 if j != i:
                     _, swap = _conflict(pos[i], target[i], pos[j], target[j])
-                    follows.append((i, z3.And(air[i], air[j], same(target[i], pos[j]), z3.Not(swap))))
-    G = tuple(z3.Or([gives[i, j] for j in range(n) if j != i] + [f for k, f in follows if k == i] or [z3.BoolVal(False)])
+                    follows.append((i, conj([air[i], air[j], same(target[i], pos[j]), neg(swap)])))
+    G = tuple(disj([gives[i, j] for j in range(n) if j != i] + [f for k, f in follows if k == i] or [z3.BoolVal(False)])
               for i in range(n))
 
     def occupied(i: int, u: Pos) -> z3.BoolRef:
         if not no_follow:
             return z3.BoolVal(False)
-        return z3.Or([z3.And(air[j], same(u, pos[j])) for j in range(n) if j != i] or [z3.BoolVal(False)])
+        return disj([conj([air[j], same(u, pos[j])]) for j in range(n) if j != i] or [z3.BoolVal(False)])
 
     holds = rules.hold != "never"
     hold_v = [num(a[k].sort(), HOLD) for k in range(n)]
     # hold = "give_way" (SPEC §11): the first-order move of a give-way aircraft is a hold.
     turned = [hold_v[k] if rules.hold == "give_way" else rotate(a[k], rules.give_way_turn) for k in range(n)]
-    m1 = tuple(z3.If(G[k], turned[k], a[k]) for k in range(n))
+    m1 = tuple(ite(G[k], turned[k], a[k]) for k in range(n))
     m1_target = [reach(pos[k], m1[k]) if holds else neighbour(pos[k], m1[k]) for k in range(n)]
     m1_inside = [geometry.inside(m1_target[k]) for k in range(n)]
 
@@ -493,27 +498,27 @@ def decide(
         terms = []
         for j, counts in judges:
             vertex, swap = _conflict(pos[i], u, pos[j], m1_target[j])
-            terms.append(z3.And(counts, air[j], m1_inside[j], z3.Or(vertex, swap)))
-        return z3.Or(terms) if terms else z3.BoolVal(False)
+            terms.append(conj([counts, air[j], m1_inside[j], disj([vertex, swap])]))
+        return disj(terms) if terms else z3.BoolVal(False)
 
     moves = []
     for i in range(n):
         others = [(j, z3.BoolVal(True)) for j in range(n) if j != i]
-        binding = [(j, z3.Or(z3.Not(G[j]), z3.BoolVal(prio[j] < prio[i]))) for j in range(n) if j != i]
-        keep = z3.And(m1_inside[i], z3.Not(clashes(i, m1_target[i], binding)), z3.Not(occupied(i, m1_target[i])))
+        binding = [(j, disj([neg(G[j]), z3.BoolVal(prio[j] < prio[i])])) for j in range(n) if j != i]
+        keep = conj([m1_inside[i], neg(clashes(i, m1_target[i], binding)), neg(occupied(i, m1_target[i]))])
         # Built inside out: the fallback chain, then "m1 if in the lattice", then re-choices.
         chain: z3.ArithRef = m1[i]  # no fallback in the lattice: m1 (off-lattice, flagged invalid)
         for s in reversed(rules.fallback):
             d = rotate(a[i], s)
-            chain = z3.If(geometry.inside(neighbour(pos[i], d)), d, chain)
-        chain = z3.If(m1_inside[i], m1[i], chain)
+            chain = ite(geometry.inside(neighbour(pos[i], d)), d, chain)
+        chain = ite(m1_inside[i], m1[i], chain)
         if holds:  # SPEC §11: no free re-choice holds, neither m1 nor the fallback list
             chain = hold_v[i]
         for s in reversed(rules.rechoice):
             d = rotate(a[i], s)
             u = neighbour(pos[i], d)
-            chain = z3.If(z3.And(geometry.inside(u), z3.Not(clashes(i, u, others)), z3.Not(occupied(i, u))), d, chain)
-        moves.append(z3.If(z3.Not(G[i]), a[i], z3.If(keep, m1[i], chain)))
+            chain = ite(conj([geometry.inside(u), neg(clashes(i, u, others)), neg(occupied(i, u))]), d, chain)
+        moves.append(ite(neg(G[i]), a[i], ite(keep, m1[i], chain)))
     return SymDecision(a, conflict, gives, G, m1, tuple(moves))
 
 
@@ -579,21 +584,21 @@ def transition(
     n = state.n
     air, pos = state.airborne, state.positions
     if noncompliant is not None:
-        flown = tuple(z3.If(noncompliant[k], dec.nominal[k], dec.moves[k]) for k in range(n))
+        flown = tuple(ite(noncompliant[k], dec.nominal[k], dec.moves[k]) for k in range(n))
         dec = SymDecision(dec.nominal, dec.conflict, dec.gives, dec.give_way, dec.first_order, flown)
     holds = rules.hold != "never"
     arrived = tuple((reach if holds else neighbour)(pos[k], dec.moves[k]) for k in range(n))
-    invalid = tuple(z3.And(air[k], z3.Not(geometry.inside(arrived[k]))) for k in range(n))
+    invalid = tuple(conj([air[k], neg(geometry.inside(arrived[k]))]) for k in range(n))
     if delayed is not None:
-        arrived = tuple(Pos(z3.If(delayed[k], pos[k].q, arrived[k].q), z3.If(delayed[k], pos[k].r, arrived[k].r))
+        arrived = tuple(Pos(ite(delayed[k], pos[k].q, arrived[k].q), ite(delayed[k], pos[k].r, arrived[k].r))
                         for k in range(n))
-    landed = tuple(z3.And(air[k], same(arrived[k], state.dests[k])) for k in range(n))
+    landed = tuple(conj([air[k], same(arrived[k], state.dests[k])]) for k in range(n))
     vloss, eloss = {}, {}
     for i in range(n):
         for j in range(i + 1, n):
-            both = z3.And(air[i], air[j])
+            both = conj([air[i], air[j]])
             vertex, swap = _conflict(pos[i], arrived[i], pos[j], arrived[j])
-            vloss[i, j] = z3.And(both, vertex)
-            eloss[i, j] = z3.And(both, swap)
+            vloss[i, j] = conj([both, vertex])
+            eloss[i, j] = conj([both, swap])
     return SymStep(dec, arrived, landed, vloss, eloss, invalid, tuple(delayed) if delayed is not None else None,
                    holds=holds)
