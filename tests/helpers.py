@@ -10,7 +10,7 @@ from models.lattice import DIRECTION_NAMES, Lattice
 from models.state import Scenario, State
 from models.traffic import Configuration
 
-__all__ = ["scenario_at", "D", "Hits", "interrupt_exact_engine_after"]
+__all__ = ["scenario_at", "D", "Hits", "interrupt_exact_engine_after", "every_outcome"]
 
 #: Direction index by compass name, to keep hand-worked tests readable.
 D = {name: i for i, name in enumerate(DIRECTION_NAMES)}
@@ -76,3 +76,26 @@ def interrupt_exact_engine_after(monkeypatch, k: int) -> None:
             yield r
 
     monkeypatch.setattr(exact.ExactEngine, "results", interrupted)
+
+
+def every_outcome(space, resolver, *, fuel: int = 20, resample: int = 300, seed: int = 3) -> dict[str, int]:
+    """The outcome counts of every configuration of ``space``, from the compiled explorer
+    (what ``check-safety`` runs), with the plain simulator flying again its first
+    violations of each kind and a seeded sample of ``resample``: the same outcome each.
+
+    The compiled explorer equals the simulator on drawn rule tables, lattices and both
+    kernel resolvers (tests/test_kernel.py); the simulator over a whole N = 3 space costs
+    seconds of CPU per resolver, the explorer milliseconds.
+    """
+    from checkers.explore import kernel
+    from checkers.results import run_configuration
+
+    summary = kernel.summarise(space, resolver, fuel=fuel, workers=1)
+    tally = summary.tally
+    assert summary.complete and summary.overflow == 0 and tally.configurations == len(space)
+    again = sorted({*space.sample_indices(min(resample, len(space)), seed=seed),
+                    *(i for firsts in summary.violations.values() for i in firsts)})
+    compiled = [r.outcome for r in kernel.results(space, resolver, fuel=fuel, indices=again)]
+    simulated = [run_configuration(space.lattice, space.unrank(i), resolver, fuel=fuel).outcome for i in again]
+    assert compiled == simulated and len(again) >= min(resample, len(space))
+    return dict(tally.outcomes)

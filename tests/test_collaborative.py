@@ -8,7 +8,7 @@ import itertools
 import pytest
 from hypothesis import given, settings
 
-from models.dynamics import LOSS_OF_SEPARATION, SAFE, simulate
+from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE, simulate
 from models.lattice import NO_VERTEX, hex_lattice
 from models.navigation import nav_table
 from models.state import Scenario
@@ -23,6 +23,8 @@ from resolvers.registry import make_resolver
 
 from checkers.results import run_configuration
 from checkers.testing.strategies import lattices, states
+
+from .helpers import every_outcome
 
 HEX2 = hex_lattice(2)
 
@@ -152,12 +154,8 @@ def test_greedy_round_loses_separation_when_cornered():
 
 def test_registered_and_exhaustive_n3():
     for name in ("collaborative", "collaborative-greedy"):
-        resolver = make_resolver(name)
-        outcomes = {SAFE: 0, LOSS_OF_SEPARATION: 0}
-        for conf in ConfigurationSpace(HEX2, 3):
-            r = run_configuration(HEX2, conf, resolver, fuel=20)
-            outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
-        assert outcomes == {SAFE: 13_840, LOSS_OF_SEPARATION: 0}
+        outcomes = every_outcome(ConfigurationSpace(HEX2, 3), make_resolver(name))
+        assert outcomes[SAFE] == 13_840 and outcomes[LOSS_OF_SEPARATION] == outcomes[FUEL_EMERGENCY] == 0
 
 
 @pytest.mark.slow

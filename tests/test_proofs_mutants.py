@@ -15,8 +15,7 @@ from proofs.pairwise import COUNTEREXAMPLE, PROVED, counterexample_run, prove_pa
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import DEFAULT_RULES, GIVE_WAY, STAND_ON
 
-from checkers.explore import kernel
-from checkers.results import run_configuration
+from .helpers import every_outcome
 
 HEX2 = parse_lattice("hex:2")
 
@@ -66,24 +65,11 @@ def test_prove_pairwise_refutes_table_mutants(name, lattice):
 
 
 def _n3_losses(rules) -> int:
-    """How many of hex:2's 13,840 N = 3 configurations lose separation under ``rules``.
-
-    All of them are flown by the compiled explorer (what ``check-safety`` runs; it equals
-    the simulator on drawn rule tables, tests/test_kernel.py); the plain simulator flies
-    its first losses and a seeded sample of 300 again, with the same outcome each.
-    (The simulator over all of them cost 2 to 4 s of CPU per rule table, 5 tables.)
-    """
-    resolver = ImplicitResolver(rules=rules)
-    space = ConfigurationSpace(HEX2, 3)
-    summary = kernel.summarise(space, resolver, fuel=20, workers=1)
-    tally = summary.tally
-    assert summary.complete and summary.overflow == 0 and tally.configurations == len(space) == 13840
-    assert tally.outcomes[SAFE] + tally.outcomes[LOSS_OF_SEPARATION] == len(space)
-    again = sorted({*space.sample_indices(300, seed=3), *summary.violations.get(LOSS_OF_SEPARATION, [])})
-    compiled = [r.outcome for r in kernel.results(space, resolver, fuel=20, indices=again)]
-    assert compiled == [run_configuration(HEX2, space.unrank(i), resolver, fuel=20).outcome for i in again]
-    assert len(again) >= 300 and (LOSS_OF_SEPARATION in compiled) == (tally.outcomes[LOSS_OF_SEPARATION] > 0)
-    return tally.outcomes[LOSS_OF_SEPARATION]
+    """How many of hex:2's 13,840 N = 3 configurations lose separation under ``rules``
+    (the compiled explorer over all of them, the simulator again on a sample)."""
+    outcomes = every_outcome(ConfigurationSpace(HEX2, 3), ImplicitResolver(rules=rules))
+    assert outcomes[SAFE] + outcomes[LOSS_OF_SEPARATION] == 13840
+    return outcomes[LOSS_OF_SEPARATION]
 
 
 @pytest.mark.parametrize("name", sorted(EXPLORER_MUTANTS))
