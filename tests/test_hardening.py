@@ -963,14 +963,16 @@ def _warm(command: str, argv: list[str], capsys) -> None:
 
 def test_ctrl_c_reaches_the_compiled_probability_loop(capsys):
     """One configuration at the largest fuel and 60 probabilities runs about 4 minutes of native
-    code in one call; Ctrl-C 8 s after the progress bar appears (loading the cached kernel takes
-    2-4 s, so the signal lands in the loop) must end it at once (it was ignored for minutes)."""
+    code in one call; Ctrl-C 2 s after the progress bar appears must end it at once (it was
+    ignored for minutes).  The bar starts once the kernel is loaded (ExactEngine.prepare;
+    test_probability.py pins the order), so the signal lands in the loop: its tables take
+    milliseconds.  (Before, the bar came first and the test waited 8 s for the load.)"""
     _warm("check-probability", [*P, "--p-delay", "0.1", "--fuel", "3", "--sample", "1", "--no-progress"], capsys)
     ps = ",".join(f"{i}/100" for i in range(1, 61))
     argv = _command("checkers.cli.check_probability", "--n", "4", "--p-delay", ps, "--sample", "1", "--seed", "3",
                     "--fuel", "32767")
     started = time.monotonic()
-    code, out, err = _interrupt_once_running(argv, 8.0, bar=True, timeout=60)
+    code, out, err = _interrupt_once_running(argv, 2.0, bar=True, timeout=60)
     assert code == 130, (out, err)
     assert time.monotonic() - started < 40  # uninterrupted: minutes
     assert "interrupted after 0 of 1 configurations" in err and "Traceback" not in err

@@ -454,3 +454,28 @@ def test_lookahead_two_rules_go_through_the_reference_path():
         base = ImplicitResolver(rules=DEFAULT_RULES)
         differs += recursive_probabilities(sc, base.policy(sc), fuel=20, p=0.1)[0] != pytest.approx(a, abs=1e-13)
     assert differs > 0  # look-ahead 2 changes some probabilities: the check above could fail
+
+
+@pytest.mark.parametrize("resolver, loaded", [("implicit", True), ("strategic", False)])
+def test_the_kernel_is_loaded_before_the_progress_bar_starts(monkeypatch, resolver, loaded):
+    """A bar on the screen means the work has begun (its rate is the work's, and the Ctrl-C
+    test of the compiled loop relies on it); a resolver the kernel does not run loads nothing."""
+    import checkers.progress as progress
+    from checkers.probability import exact
+
+    events = []
+    real_bar = progress.progress_bar
+
+    def bar(**kwargs):
+        events.append("bar")
+        return real_bar(**kwargs)
+
+    def load(**kwargs):
+        events.append("kernel")
+        return 0.0
+
+    monkeypatch.setattr(progress, "progress_bar", bar)
+    monkeypatch.setattr(exact, "ensure_probability_compiled", load)
+    req = request(2, ["1/10"], indices=[0, 1], resolver=resolver)
+    report = run_probabilities(engine_named("exact", req), req)
+    assert report.complete and events[:2] == (["kernel", "bar"] if loaded else ["bar"])

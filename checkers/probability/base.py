@@ -302,6 +302,15 @@ class ProbabilityEngine(ABC):
         """The engine's own figures for the last run (merged into the ``--json`` summary)."""
         return {}
 
+    def prepare(self, request: ProbabilityRequest) -> None:
+        """Compile or load what a run of ``request`` needs, before its progress bar starts.
+
+        :func:`run_probabilities` calls it first, so that the bar's rate and remaining time
+        are the work's and not a kernel load's, and a bar on the screen means the work has
+        begun.  :meth:`results` must not rely on it (a caller may iterate it directly).
+        Default: nothing to prepare.
+        """
+
     @abstractmethod
     def results(self, request: ProbabilityRequest) -> Iterator[ConfigProbability]:
         """One record per index of ``request.indices``, in that order."""
@@ -344,9 +353,12 @@ def run_probabilities(engine: ProbabilityEngine, request: ProbabilityRequest, *,
     from checkers.progress import progress_bar
 
     report = ProbabilityReport(request.p_delay)
-    bar = progress_bar(total=len(request.indices), enabled=request.progress, desc=f"check-probability {engine.name}")
+    bar = None
     started = time.perf_counter()
     try:
+        engine.prepare(request)
+        bar = progress_bar(total=len(request.indices), enabled=request.progress,
+                           desc=f"check-probability {engine.name}")
         for r in engine.results(request):
             report.add(r)
             if on_result is not None:
@@ -355,7 +367,8 @@ def run_probabilities(engine: ProbabilityEngine, request: ProbabilityRequest, *,
     except KeyboardInterrupt:
         report.complete = False
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
         report.elapsed = time.perf_counter() - started
         report.stats = engine.stats()
     return report

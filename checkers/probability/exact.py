@@ -58,6 +58,11 @@ class ExactEngine(ProbabilityEngine):
     def stats(self) -> dict:
         return dict(self._stats)
 
+    def prepare(self, request: ProbabilityRequest) -> None:
+        self._stats = {}  # an interrupt here must not report the previous run's figures
+        if compiled_refusal(request.resolver, request.lattice, request.n) is None:
+            ensure_probability_compiled()  # what the compiled paths (floats, exact, parametric) run
+
     def results(self, request: ProbabilityRequest) -> Iterator[ConfigProbability]:
         why = compiled_refusal(request.resolver, request.lattice, request.n)
         self._stats = {"path": "compiled" if why is None else "reference",
