@@ -15,6 +15,7 @@ from resolvers.dynamic_priority import DynamicPriorityResolver, dynamic_prioriti
 from resolvers.registry import make_resolver
 
 from checkers.campaigns.executors import run_campaign
+from checkers.explore import kernel
 from checkers.campaigns.jobs import Job
 from checkers.report.equity import EquityTally, gini, gini_of_histogram
 from checkers.results import ConfigResult, Tally
@@ -112,11 +113,12 @@ def test_dynamic_priority_n3_exhaustive_safe_and_registered():
     assert tally.outcomes["safe"] == 13840
     # regression pin: 1.0637 and the equity figures below are this program's own measurements
     assert tally.inefficiency == pytest.approx(1.0637, abs=1e-4)  # fixed priorities: 1.0548
-    fixed = EquityTally(HEX2)
-    fixed_job = Job.of(lattice=HEX2, n=3, min_len=4, fuel=20, resolver_name="collaborative",
-                       resolver=make_resolver("collaborative"))
-    for r in run_campaign(fixed_job, range(13840)):
+    # Fixed priorities: the compiled explorer (it equals the simulator, flown distances
+    # included: tests/test_kernel.py), whose 13,840 runs took the simulator 3 to 5 s of CPU.
+    fixed, space = EquityTally(HEX2), ConfigurationSpace(HEX2, 3, min_len=4)
+    for r in kernel.results(space, make_resolver("collaborative"), fuel=20):
         fixed.add(r)
+    assert fixed.configurations == len(space) == 13840
     dyn, fix = equity.metrics(), fixed.metrics()
     # With fixed priorities the top aircraft never deviates; dynamic ones make it share.
     assert fix["by_rank"][0]["mean_extra"] == 0.0
