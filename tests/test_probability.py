@@ -446,14 +446,15 @@ def test_lookahead_two_rules_go_through_the_reference_path():
     engine = engine_named("exact", req)
     got = list(engine.results(req))
     assert engine.stats()["path"] == "reference" and len(got) == len(req.indices) >= 4
-    differs = 0
+    differs = False  # look-ahead 2 changes some probabilities: the check above could fail
+    base = ImplicitResolver(rules=DEFAULT_RULES)
     for rec in got:
         sc = Scenario.of(LATTICE, sp.unrank(rec.index))
         a, b = recursive_probabilities(sc, resolver.policy(sc), fuel=20, p=0.1)
         assert rec.p_los[0] == pytest.approx(a, abs=1e-13) and rec.p_fe[0] == pytest.approx(b, abs=1e-13)
-        base = ImplicitResolver(rules=DEFAULT_RULES)
-        differs += recursive_probabilities(sc, base.policy(sc), fuel=20, p=0.1)[0] != pytest.approx(a, abs=1e-13)
-    assert differs > 0  # look-ahead 2 changes some probabilities: the check above could fail
+        # one configuration where the tables differ is enough (each costs the recursion again)
+        differs = differs or recursive_probabilities(sc, base.policy(sc), fuel=20, p=0.1)[0] != pytest.approx(a, abs=1e-13)
+    assert differs
 
 
 @pytest.mark.parametrize("resolver, loaded", [("implicit", True), ("strategic", False)])
