@@ -15,8 +15,8 @@ from resolvers.dynamic_priority import DynamicPriorityResolver, dynamic_prioriti
 from resolvers.registry import make_resolver
 
 from checkers.campaigns.executors import run_campaign
-from checkers.explore import kernel
 from checkers.campaigns.jobs import Job
+from checkers.explore import kernel
 from checkers.report.equity import EquityTally, gini, gini_of_histogram
 from checkers.results import ConfigResult, Tally
 from checkers.testing.strategies import states
