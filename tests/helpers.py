@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import ast
 import functools
+from pathlib import Path
 
 from hypothesis import event
 
@@ -10,7 +12,12 @@ from models.lattice import DIRECTION_NAMES, Lattice
 from models.state import Scenario, State
 from models.traffic import Configuration
 
-__all__ = ["scenario_at", "D", "Hits", "interrupt_exact_engine_after", "every_outcome"]
+__all__ = ["scenario_at", "D", "Hits", "interrupt_exact_engine_after", "every_outcome", "package_trees", "ROOT"]
+
+#: The checkout's root (the folder of ``pyproject.toml``).
+ROOT = Path(__file__).resolve().parent.parent
+#: The four packages, in the order of their layers.
+PACKAGES = ("models", "resolvers", "proofs", "checkers")
 
 #: Direction index by compass name, to keep hand-worked tests readable.
 D = {name: i for i, name in enumerate(DIRECTION_NAMES)}
@@ -99,3 +106,15 @@ def every_outcome(space, resolver, *, fuel: int = 20, resample: int = 300, seed:
     simulated = [run_configuration(space.lattice, space.unrank(i), resolver, fuel=fuel).outcome for i in again]
     assert compiled == simulated and len(again) >= min(resample, len(space))
     return dict(tally.outcomes)
+
+
+@functools.cache
+def package_trees() -> dict[Path, ast.Module]:
+    """Every source file of the four packages (by path, in :data:`PACKAGES` order, sorted
+    within each), parsed once per process when a test first asks.
+
+    Not at import: every xdist worker imports every test module to collect it, and two
+    modules parsing the 165 files there cost each worker about 1 s of CPU.
+    """
+    return {path: ast.parse(path.read_text(), filename=str(path))
+            for package in PACKAGES for path in sorted((ROOT / package).rglob("*.py"))}

@@ -16,11 +16,14 @@ function, since a lazy import is still a dependency — becomes an edge of a net
 from __future__ import annotations
 
 import ast
+import functools
 import re
 from pathlib import Path
 
 import networkx as nx
 import pytest
+
+from .helpers import package_trees
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("models", "resolvers", "proofs", "checkers")
@@ -40,15 +43,10 @@ def _module_name(path: Path) -> str:
     return ".".join(parts)
 
 
-def _modules() -> dict[str, tuple[Path, ast.Module]]:
-    out = {}
-    for package in PACKAGES:
-        for path in sorted((ROOT / package).rglob("*.py")):
-            out[_module_name(path)] = (path, ast.parse(path.read_text(), filename=str(path)))
-    return out
-
-
-MODULES = _modules()
+@functools.cache
+def modules() -> dict[str, tuple[Path, ast.Module]]:
+    """Every module of the four packages by dotted name: its path and its tree."""
+    return {_module_name(path): (path, tree) for path, tree in package_trees().items()}
 
 
 def _imported(name: str, tree: ast.Module, is_package: bool) -> set[str]:
@@ -65,49 +63,47 @@ def _imported(name: str, tree: ast.Module, is_package: bool) -> set[str]:
                 module = ".".join(base + ([node.module] if node.module else []))
             else:
                 module = node.module or ""
-            targets = [f"{module}.{alias.name}" if f"{module}.{alias.name}" in MODULES else module
+            targets = [f"{module}.{alias.name}" if f"{module}.{alias.name}" in modules() else module
                        for alias in node.names]
         for target in targets:
             # `import a.b.c` depends on a.b.c (the deepest project module named)
-            while target and target not in MODULES:
+            while target and target not in modules():
                 target = target.rpartition(".")[0]
             if target and target != name:
                 found.add(target)
     return found
 
 
+@functools.cache
 def import_graph() -> nx.DiGraph:
     graph = nx.DiGraph()
-    for name, (path, tree) in MODULES.items():
+    for name, (path, tree) in modules().items():
         graph.add_node(name)
         for target in _imported(name, tree, path.name == "__init__.py"):
             graph.add_edge(name, target)
     return graph
 
 
-GRAPH = import_graph()
-
-
 def test_the_walk_saw_every_package_and_enough_modules():
     # A walk that finds nothing passes every other test here: count what it saw.
-    per_package = {p: sum(1 for m in MODULES if m.split(".")[0] == p) for p in PACKAGES}
-    assert len(MODULES) > 40, per_package
+    per_package = {p: sum(1 for m in modules() if m.split(".")[0] == p) for p in PACKAGES}
+    assert len(modules()) > 40, per_package
     assert all(k >= 3 for k in per_package.values()), per_package
-    assert GRAPH.number_of_edges() > 100
+    assert import_graph().number_of_edges() > 100
     # a few edges we know exist, so that the resolver of imports is not silently broken
     for edge in [("checkers.cli.check_safety", "checkers.api"),
                  ("resolvers.implicit", "resolvers.rules"), ("proofs.bmc", "models.dynamics"),
                  ("checkers.engines.smt", "proofs.bmc")]:
-        assert GRAPH.has_edge(*edge), edge
+        assert import_graph().has_edge(*edge), edge
 
 
 def test_no_import_cycle_between_modules():
     try:
-        cycle = nx.find_cycle(GRAPH)
+        cycle = nx.find_cycle(import_graph())
     except nx.NetworkXNoCycle:
         cycle = []
     assert cycle == [], "import cycle: " + " -> ".join(a for a, _ in cycle) + f" -> {cycle[0][0]}"
-    assert nx.is_directed_acyclic_graph(GRAPH)
+    assert nx.is_directed_acyclic_graph(import_graph())
 
 
 @pytest.mark.parametrize("pair", [("checkers.campaigns.jobs", "checkers.explore.scenarios"),
@@ -115,15 +111,15 @@ def test_no_import_cycle_between_modules():
 def test_the_old_cycles_are_gone(pair):
     # campaign <-> explicit and campaigns <-> store imported each other before the layout change
     a, b = pair
-    assert a in GRAPH and b in GRAPH
-    assert not (nx.has_path(GRAPH, a, b) and nx.has_path(GRAPH, b, a))
+    assert a in import_graph() and b in import_graph()
+    assert not (nx.has_path(import_graph(), a, b) and nx.has_path(import_graph(), b, a))
 
 
 def test_packages_depend_downwards_only():
-    wrong = sorted((a, b) for a, b in GRAPH.edges if b.split(".")[0] not in ALLOWED[a.split(".")[0]])
+    wrong = sorted((a, b) for a, b in import_graph().edges if b.split(".")[0] not in ALLOWED[a.split(".")[0]])
     assert wrong == []
     # and checkers does use what it may (so the rule above is not vacuous)
-    assert {b.split(".")[0] for a, b in GRAPH.edges if a.startswith("checkers.")} == set(PACKAGES)
+    assert {b.split(".")[0] for a, b in import_graph().edges if a.startswith("checkers.")} == set(PACKAGES)
 
 
 def _uses_argparse_or_exit(tree: ast.Module) -> list[str]:
@@ -140,13 +136,13 @@ def _uses_argparse_or_exit(tree: ast.Module) -> list[str]:
 
 
 def test_only_the_command_line_modules_know_argparse_and_exit_codes():
-    offenders = {name: found for name, (_, tree) in MODULES.items()
+    offenders = {name: found for name, (_, tree) in modules().items()
                  if not (name == "checkers.cli" or name.startswith("checkers.cli."))
                  and (found := _uses_argparse_or_exit(tree))}
     assert offenders == {}
     # the detector does see the command-line modules' own uses
-    assert _uses_argparse_or_exit(MODULES["checkers.cli.common"][1])
-    assert any("sys.exit" in f for f in _uses_argparse_or_exit(MODULES["checkers.cli.check_safety"][1]))
+    assert _uses_argparse_or_exit(modules()["checkers.cli.common"][1])
+    assert any("sys.exit" in f for f in _uses_argparse_or_exit(modules()["checkers.cli.check_safety"][1]))
 
 
 #: What a command module may import besides the API (issue 32: parse -> one API call -> print):
@@ -158,12 +154,12 @@ CLI_MAY_IMPORT = ("checkers.api", "checkers.cli", "checkers.vocabulary", "checke
 
 
 def test_no_command_module_imports_past_the_api():
-    past = sorted(f"{a} -> {b}" for a, b in GRAPH.edges
+    past = sorted(f"{a} -> {b}" for a, b in import_graph().edges
                   if (a == "checkers.cli" or a.startswith("checkers.cli."))
                   and not any(b == ok or b.startswith(ok + ".") for ok in CLI_MAY_IMPORT))
     assert past == [], "a command module computes instead of calling checkers.api"
-    commands = [m for m in MODULES if m.startswith("checkers.cli.")
-                and any(b == "checkers.api" or b.startswith("checkers.api.") for b in GRAPH.successors(m))]
+    commands = [m for m in modules() if m.startswith("checkers.cli.")
+                and any(b == "checkers.api" or b.startswith("checkers.api.") for b in import_graph().successors(m))]
     assert len(commands) >= 14, commands  # the console scripts' modules were seen, and they call the API
 
 
@@ -172,10 +168,10 @@ def test_every_module_imports():
     # (a re-export of something removed fails here, not in a user's suite).
     import importlib
 
-    names = [m for m in MODULES if not m.endswith("__main__")]
+    names = [m for m in modules() if not m.endswith("__main__")]
     for name in names:
         importlib.import_module(name)
-    assert len(names) == len(MODULES) - 1
+    assert len(names) == len(modules()) - 1
 
 
 # -- the order inside checkers that the README states ---------------------------------------
@@ -261,14 +257,14 @@ ORDER = checkers_order(LAYOUT_LINES)
 
 
 def test_the_layout_block_lists_every_package_of_checkers_once():
-    packages = {name for name, (path, _) in MODULES.items() if path.name == "__init__.py" and name.startswith("checkers.")}
+    packages = {name for name, (path, _) in modules().items() if path.name == "__init__.py" and name.startswith("checkers.")}
     listed = [e for e in ORDER if e in packages]
     assert len(listed) == len(set(listed)) and set(listed) == packages, (
         f"{LAYOUT_FILE.name}: list every package of checkers in the layout block; missing "
-        f"{sorted(packages - set(listed))}, unknown {sorted(set(ORDER) - set(MODULES))}")
-    assert set(ORDER) <= set(MODULES), sorted(set(ORDER) - set(MODULES))
+        f"{sorted(packages - set(listed))}, unknown {sorted(set(ORDER) - set(modules()))}")
+    assert set(ORDER) <= set(modules()), sorted(set(ORDER) - set(modules()))
     # every top-level module is listed or a facade
-    top = {name for name in MODULES if name.startswith("checkers.") and name.count(".") == 1 and name not in packages}
+    top = {name for name in modules() if name.startswith("checkers.") and name.count(".") == 1 and name not in packages}
     assert top - FACADES - LEAVES <= set(ORDER), sorted(top - FACADES - LEAVES - set(ORDER))
     assert len(ORDER) >= 12
 
@@ -276,7 +272,7 @@ def test_the_layout_block_lists_every_package_of_checkers_once():
 def test_checkers_depends_down_the_order_the_layout_block_states():
     upward = []
     checked = 0
-    for a, b in GRAPH.edges:
+    for a, b in import_graph().edges:
         if not (a.startswith("checkers") and b.startswith("checkers")):
             continue
         ea, eb = _entry(a, ORDER), _entry(b, ORDER)

@@ -8,6 +8,7 @@ and count what they saw, so that a walk over nothing cannot pass.
 from __future__ import annotations
 
 import ast
+import functools
 import importlib
 import os
 import tomllib
@@ -21,20 +22,17 @@ import checkers
 from checkers import atomic
 from checkers._version import __version__
 
+from .helpers import package_trees
+
 ROOT = Path(__file__).resolve().parent.parent
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 SCRIPTS = PYPROJECT["project"]["scripts"]
 
 
-def _trees(*packages: str) -> dict[str, ast.Module]:
-    out = {}
-    for package in packages:
-        for path in sorted((ROOT / package).rglob("*.py")):
-            out[str(path.relative_to(ROOT))] = ast.parse(path.read_text(), filename=str(path))
-    return out
-
-
-TREES = _trees("models", "resolvers", "proofs", "checkers")
+@functools.cache
+def trees() -> dict[str, ast.Module]:
+    """Every source file of the four packages by path from the root (``checkers/atomic.py``)."""
+    return {str(path.relative_to(ROOT)): tree for path, tree in package_trees().items()}
 
 
 # -- the version ------------------------------------------------------------------------------
@@ -43,7 +41,7 @@ def test_the_version_is_defined_once_and_read_by_pyproject():
     assert "version" not in PYPROJECT["project"] and PYPROJECT["project"]["dynamic"] == ["version"]
     assert PYPROJECT["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "checkers._version.__version__"}
     # no other module spells a version
-    spelled = [name for name, tree in TREES.items() for node in ast.walk(tree)
+    spelled = [name for name, tree in trees().items() for node in ast.walk(tree)
                if isinstance(node, ast.Constant) and node.value in ("0.1.0", "0.2.0")]
     assert spelled == ["checkers/_version.py"]
 
@@ -82,16 +80,16 @@ def _calls(tree: ast.Module, names: set[str]) -> list[int]:
 
 def test_only_checkers_atomic_stages_and_renames_files():
     # os.replace / os.rename / mkstemp / NamedTemporaryFile: the makings of an atomic write
-    writers = {name: lines for name, tree in TREES.items()
+    writers = {name: lines for name, tree in trees().items()
                if (lines := _calls(tree, {"replace", "rename", "mkstemp", "NamedTemporaryFile"}))
                and name != "checkers/atomic.py"}
     # str.replace is a call named "replace" too: keep only the os-module ones
     writers = {name: lines for name, lines in writers.items()
                if any(isinstance(n, ast.Call) and isinstance(n.func, ast.Attribute)
                       and isinstance(n.func.value, ast.Name) and n.func.value.id in ("os", "tempfile")
-                      and n.lineno in lines for n in ast.walk(TREES[name]))}
+                      and n.lineno in lines for n in ast.walk(trees()[name]))}
     assert writers == {}
-    assert len(_calls(TREES["checkers/atomic.py"], {"mkstemp"})) >= 2  # the detector sees the one writer
+    assert len(_calls(trees()["checkers/atomic.py"], {"mkstemp"})) >= 2  # the detector sees the one writer
 
 
 def test_write_text_is_whole_or_not_at_all(tmp_path, monkeypatch):
@@ -153,13 +151,13 @@ def _verdict_literals(tree: ast.Module) -> list[tuple[int, str]]:
 
 
 def test_proof_verdicts_are_spelled_only_in_proofs_verdicts():
-    scanned = {name: tree for name, tree in TREES.items()
+    scanned = {name: tree for name, tree in trees().items()
                if name.startswith("proofs/") or Path(name).name.startswith("prove_") or name.endswith("proofs_common.py")}
     assert len(scanned) >= 14
     spelled = {name: found for name, tree in scanned.items()
                if (found := _verdict_literals(tree)) and name != "proofs/verdicts.py"}
     assert spelled == {}
-    assert len(_verdict_literals(TREES["proofs/verdicts.py"])) >= 8  # the detector sees the definitions
+    assert len(_verdict_literals(trees()["proofs/verdicts.py"])) >= 8  # the detector sees the definitions
 
 
 def test_every_proofs_module_reexports_the_same_objects():
@@ -176,7 +174,7 @@ def test_every_proofs_module_reexports_the_same_objects():
 
 # -- one name for exit 3 ------------------------------------------------------------------------
 def test_exit_statuses_have_one_name_each_in_checkers_cli_common():
-    cli = {name: tree for name, tree in TREES.items() if name.startswith("checkers/cli/")}
+    cli = {name: tree for name, tree in trees().items() if name.startswith("checkers/cli/")}
     assert len(cli) >= 12
     named, literal = {}, {}
     for name, tree in cli.items():
@@ -202,7 +200,7 @@ def test_the_interrupt_machinery_lives_in_checkers_interrupts_and_says_why():
     for reason in ("Z3 swallowed Ctrl-C", "__del__", "ctypes.ArgumentError", "import hook", "SIGTERM"):
         assert reason in doc, reason
     assert common.guard_z3_interrupts is interrupts.guard_z3_interrupts
-    signals = {name: lines for name, tree in TREES.items()
+    signals = {name: lines for name, tree in trees().items()
                if (lines := _calls(tree, {"set_wakeup_fd", "getsignal"})) or
                any(isinstance(n, ast.Attribute) and n.attr == "meta_path" for n in ast.walk(tree))}
     assert sorted(signals) == ["checkers/interrupts.py"]
