@@ -82,7 +82,7 @@ class State:
 
     @property
     def all_landed(self) -> bool:
-        return all(p is None for p in self.positions)
+        return self.positions.count(None) == len(self.positions)  # all(...) on a generator: 2x slower
 
 
 def initial_state(scenario: Scenario) -> State:

@@ -57,11 +57,13 @@ class Configuration:
     def n(self) -> int:
         return len(self.plans)
 
-    @property
+    # Cached: the simulator reads the destinations at every step of every run (they were
+    # 7 % of simulating hex:2 at N = 3).  Not fields, so equality and hashing ignore them.
+    @cached_property
     def origins(self) -> tuple[int, ...]:
         return tuple(p.origin for p in self.plans)
 
-    @property
+    @cached_property
     def destinations(self) -> tuple[int, ...]:
         return tuple(p.destination for p in self.plans)
 
