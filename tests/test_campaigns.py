@@ -57,23 +57,26 @@ def test_process_pool_gives_the_same_results_in_the_same_order():
 
 
 def test_store_resume_computes_only_what_is_missing(tmp_path):
+    # 6,000 of the 13,840 N = 3 configurations: the resume logic is the same for all of them,
+    # and each pass over the whole space took the simulator about 1.5 s of CPU.
+    total = 6000
     j = job(3)
-    ref = key(run_campaign(j, range(13840)))
+    ref = key(run_campaign(j, range(total)))
     with ResultStore(tmp_path / "s.sqlite") as store:
         # A first session that stops after 3 chunks (as a killed run would).
-        it = run_campaign(j, range(13840), store=store, chunk_size=1000)
+        it = run_campaign(j, range(total), store=store, chunk_size=1000)
         for _ in range(2500):
             next(it)
         it.close()
         partial = len(store.rows(j))
         assert partial == 3000  # the third chunk was committed when it arrived, before being consumed
-        resumed = list(run_campaign(j, range(13840), store=store, chunk_size=640))
+        resumed = list(run_campaign(j, range(total), store=store, chunk_size=640))
         assert key(resumed) == ref
         sessions = store.sessions(j)
-        assert [s["computed"] for s in sessions] == [3000, 13840 - 3000]
+        assert [s["computed"] for s in sessions] == [3000, total - 3000]
         assert sessions[1]["already"] == 3000
         # A third run reads everything back and computes nothing.
-        again = list(run_campaign(j, range(13840), store=store))
+        again = list(run_campaign(j, range(total), store=store))
         assert key(again) == ref and store.sessions(j)[2]["computed"] == 0
 
 

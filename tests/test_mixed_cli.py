@@ -67,8 +67,8 @@ def test_one_lost_round_n2_reference_figure(capsys, tmp_path):
     records = [json.loads(line) for line in results.read_text().splitlines()]
     witnesses = [r["witness"]["loss_of_separation"] for r in records if r["witness"]["loss_of_separation"] is not None]
     assert len(witnesses) == 234 and all(len(w) == 1 for w in witnesses)  # none fails undisturbed
-    # --equipped 0,1 is the same fleet
-    code, s2, _ = run_json(capsys, "--n", "2", "--equipped", "0,1", "--lost-messages", "1", "--engine", "explicit")
+    # --equipped 0,1 is the same fleet (in the compiled kernel: the explicit search above took 2.5 s)
+    code, s2, _ = run_json(capsys, "--n", "2", "--equipped", "0,1", "--lost-messages", "1", "--engine", "kernel")
     assert s2["robustness"] == s["robustness"]
 
 
