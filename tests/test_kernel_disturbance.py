@@ -9,13 +9,14 @@ with that aircraft non-compliant.  The hand-checked figures of SPEC §10 are ass
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import pytest
 
 pytest.importorskip("numba")
 
-from models.disturbance import Delays, NonCompliance, canonical_witnesses, fly  # noqa: E402
+from models.disturbance import Delays, NonCompliance, PlanFollowing, canonical_witnesses, fly  # noqa: E402
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE  # noqa: E402
 from models.errors import OptionError  # noqa: E402
 from models.lattice import hex_lattice, parse_lattice  # noqa: E402
@@ -42,7 +43,13 @@ N3 = ConfigurationSpace(HEX2, 3)
 
 def _reference_witnesses(space, resolver, index, *, fuel, budget):
     sc = Scenario.of(space.lattice, space.unrank(index))
-    return canonical_witnesses(sc, resolver.policy(sc), fuel=fuel, budget=budget)
+    policy = resolver.policy(sc)
+    if not isinstance(policy, PlanFollowing):
+        # The definition re-flies every schedule from t = 0, so its runs share most states;
+        # a state-only policy decides each once (SPEC §5: the moves are a function of the
+        # state).  30 % of the reference's time, the schedules and runs unchanged.
+        policy = functools.lru_cache(maxsize=None)(policy)
+    return canonical_witnesses(sc, policy, fuel=fuel, budget=budget)
 
 
 def _compare_delays(space, resolver, indices, *, fuel=20, budget=1, workers=1):
