@@ -12,7 +12,8 @@ from models.lattice import DIRECTION_NAMES, Lattice
 from models.state import Scenario, State
 from models.traffic import Configuration
 
-__all__ = ["scenario_at", "D", "Hits", "interrupt_exact_engine_after", "every_outcome", "package_trees", "ROOT"]
+__all__ = ["scenario_at", "D", "Hits", "interrupt_exact_engine_after", "every_outcome", "package_trees", "ROOT",
+           "reference_witnesses"]
 
 #: The checkout's root (the folder of ``pyproject.toml``).
 ROOT = Path(__file__).resolve().parent.parent
@@ -118,3 +119,21 @@ def package_trees() -> dict[Path, ast.Module]:
     """
     return {path: ast.parse(path.read_text(), filename=str(path))
             for package in PACKAGES for path in sorted((ROOT / package).rglob("*.py"))}
+
+
+def reference_witnesses(scenario, policy, *, fuel: int, budget: int):
+    """:func:`models.disturbance.canonical_witnesses`, the definition, with a state-only
+    ``policy`` deciding each state once.
+
+    The definition re-flies every schedule from ``t = 0``, so its runs pass through the same
+    states again and again.  For the implicit and collaborative resolvers the moves are a
+    function of the state (SPEC §5), so a cache of them changes no schedule and no run (30 %
+    of the reference's time at N = 2, K = 2).  Only for such policies: one that keeps a
+    history (dynamic priorities) must go to ``canonical_witnesses`` itself.  A
+    :class:`~models.disturbance.PlanFollowing` policy (which also reads progress) is left as is.
+    """
+    from models.disturbance import PlanFollowing, canonical_witnesses
+
+    if not isinstance(policy, PlanFollowing):
+        policy = functools.lru_cache(maxsize=None)(policy)
+    return canonical_witnesses(scenario, policy, fuel=fuel, budget=budget)

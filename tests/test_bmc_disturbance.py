@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from models.disturbance import NonCompliance, canonical_witnesses, fly
+from models.disturbance import NonCompliance, fly
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION
 from models.lattice import parse_lattice
 from models.state import Scenario
@@ -18,6 +18,8 @@ from models.traffic import ConfigurationSpace
 from proofs.bmc import DisturbedBmc
 from resolvers.implicit import ImplicitResolver
 from resolvers.rules import DEFAULT_RULES
+
+from .helpers import reference_witnesses
 
 HEX2 = parse_lattice("hex:2")
 SPACE2 = ConfigurationSpace(HEX2, 2, min_len=4)
@@ -32,7 +34,7 @@ def bmc():
 
 def _reference(index: int, *, fuel: int = 20, budget: int = 1):
     sc = Scenario.of(HEX2, SPACE2.unrank(index))
-    return sc, canonical_witnesses(sc, ImplicitResolver().policy(sc), fuel=fuel, budget=budget)
+    return sc, reference_witnesses(sc, ImplicitResolver().policy(sc), fuel=fuel, budget=budget)
 
 
 def test_bmc_finds_a_one_delay_loss_exactly_where_the_reference_does(bmc):

@@ -9,14 +9,13 @@ with that aircraft non-compliant.  The hand-checked figures of SPEC §10 are ass
 
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 
 import pytest
 
 pytest.importorskip("numba")
 
-from models.disturbance import Delays, NonCompliance, PlanFollowing, canonical_witnesses, fly  # noqa: E402
+from models.disturbance import Delays, NonCompliance, fly  # noqa: E402
 from models.dynamics import FUEL_EMERGENCY, LOSS_OF_SEPARATION, SAFE  # noqa: E402
 from models.errors import OptionError  # noqa: E402
 from models.lattice import hex_lattice, parse_lattice  # noqa: E402
@@ -34,6 +33,8 @@ from checkers.explore.kernel.disturbance import (  # noqa: E402
     robust_summary,
 )
 
+from .helpers import reference_witnesses  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 ALL_GIVE_WAY = load_rules(ROOT / "docs" / "traces" / "rules-all-give-way.toml")
 HEX2 = hex_lattice(2)
@@ -43,13 +44,7 @@ N3 = ConfigurationSpace(HEX2, 3)
 
 def _reference_witnesses(space, resolver, index, *, fuel, budget):
     sc = Scenario.of(space.lattice, space.unrank(index))
-    policy = resolver.policy(sc)
-    if not isinstance(policy, PlanFollowing):
-        # The definition re-flies every schedule from t = 0, so its runs share most states;
-        # a state-only policy decides each once (SPEC §5: the moves are a function of the
-        # state).  30 % of the reference's time, the schedules and runs unchanged.
-        policy = functools.lru_cache(maxsize=None)(policy)
-    return canonical_witnesses(sc, policy, fuel=fuel, budget=budget)
+    return reference_witnesses(sc, resolver.policy(sc), fuel=fuel, budget=budget)
 
 
 def _compare_delays(space, resolver, indices, *, fuel=20, budget=1, workers=1):

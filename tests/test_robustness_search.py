@@ -18,6 +18,8 @@ from resolvers.registry import make_resolver
 
 from checkers.robustness.search import RobustSearch, SearchStats, refuses_resolver, robust_results
 
+from .helpers import reference_witnesses
+
 LATTICE = parse_lattice("hex:2")
 
 
@@ -28,7 +30,7 @@ def _agree(n: int, budget: int, indices, resolver_name: str = "implicit") -> dic
     counts = {"checked": 0, "los": 0, "fe": 0, "two_delays": 0}
     for index in indices:
         sc = Scenario.of(LATTICE, space.unrank(index))
-        ref = canonical_witnesses(sc, resolver.policy(sc), fuel=20, budget=budget)
+        ref = reference_witnesses(sc, resolver.policy(sc), fuel=20, budget=budget)
         assert search.witnesses(sc, budget) == ref, index
         counts["checked"] += 1
         counts["los"] += ref.loss_of_separation is not None
@@ -95,7 +97,7 @@ def test_short_fuel_gives_fuel_emergency_witnesses():
     fe = 0
     for index in range(0, 1050, 11):
         sc = Scenario.of(LATTICE, space.unrank(index))
-        ref = canonical_witnesses(sc, resolver.policy(sc), fuel=4, budget=1)
+        ref = reference_witnesses(sc, resolver.policy(sc), fuel=4, budget=1)
         assert search.witnesses(sc, 1) == ref
         fe += ref.fuel_emergency is not None
     assert fe > 0
@@ -131,6 +133,7 @@ def test_resolvers_without_canonical_states_are_searched_per_configuration(name)
         sc = Scenario.of(LATTICE, space.unrank(index))
         policy = resolver.disturbed_policy(sc)
         for budget in (1, 2):
+            # the plain definition: these policies need not be functions of the state alone
             ref = canonical_witnesses(sc, policy, fuel=20, budget=budget)
             assert search.witnesses(sc, budget) == ref, (index, budget)
             counts["checked"] += 1

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from models.disturbance import Delays, NonCompliance, canonical_witnesses
+from models.disturbance import Delays, NonCompliance
 from models.lattice import parse_lattice
 from models.state import Scenario
 from models.traffic import ConfigurationSpace
@@ -16,6 +16,8 @@ from resolvers.registry import make_resolver
 
 from checkers.robustness.search import RobustSearch
 from checkers.robustness.vector import VectorSearch, vector_batch
+
+from .helpers import reference_witnesses
 
 LATTICE = parse_lattice("hex:2")
 IMPLICIT = make_resolver("implicit")
@@ -50,7 +52,7 @@ def test_vectorised_witnesses_equal_the_reference_on_a_sample():
     checked = 0
     for conf, r in zip(confs, fast):
         sc = Scenario.of(LATTICE, conf)
-        assert r.witnesses == canonical_witnesses(sc, IMPLICIT.policy(sc), fuel=20, budget=2)
+        assert r.witnesses == reference_witnesses(sc, IMPLICIT.policy(sc), fuel=20, budget=2)
         checked += 1
     assert checked == 7
 
@@ -76,7 +78,7 @@ def test_both_searches_equal_the_reference_on_other_lattices(spec, n, min_len, b
     kinds = set()
     for conf, r in zip(confs, fast):
         sc = Scenario.of(lattice, conf)
-        ref = canonical_witnesses(sc, IMPLICIT.policy(sc), fuel=fuel, budget=budget)
+        ref = reference_witnesses(sc, IMPLICIT.policy(sc), fuel=fuel, budget=budget)
         assert r.witnesses == ref == plain.witnesses(sc, budget), conf.index
         kinds |= {k for k, w in (("los", ref.loss_of_separation), ("fe", ref.fuel_emergency)) if w}
     assert len(confs) > 100 and kinds == {"los", "fe"}

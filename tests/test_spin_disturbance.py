@@ -12,7 +12,7 @@ import dataclasses
 
 import pytest
 
-from models.disturbance import Delays, NonCompliance, canonical_witnesses, fly
+from models.disturbance import Delays, NonCompliance, fly
 from models.dynamics import LOSS_OF_SEPARATION
 from models.errors import OptionError
 from models.lattice import parse_lattice
@@ -32,6 +32,8 @@ from checkers.explore.spin.trail import (
     parse_trail,
 )
 
+from .helpers import reference_witnesses
+
 HEX2 = parse_lattice("hex:2")
 SPACE2 = ConfigurationSpace(HEX2, 2, min_len=4)
 NO_FOLLOWING = DEFAULT_RULES.with_(following="give_way", name="no-following")
@@ -48,7 +50,7 @@ def _reference_delays(rules, budget: int = 1) -> tuple[set, set, int]:
     resolver = ImplicitResolver(rules=rules)
     for conf in SPACE2:
         sc = Scenario.of(HEX2, conf)
-        w = canonical_witnesses(sc, resolver.policy(sc), fuel=20, budget=budget)
+        w = reference_witnesses(sc, resolver.policy(sc), fuel=20, budget=budget)
         if w.loss_of_separation is not None:
             los.add(_plans(conf))
         if w.fuel_emergency is not None:
@@ -179,6 +181,6 @@ def test_spin_n3_one_delay_equals_the_reference(tmp_path):
     want = set()
     for conf in space:
         sc = Scenario.of(HEX2, conf)
-        if canonical_witnesses(sc, resolver.policy(sc), fuel=20, budget=1).loss_of_separation is not None:
+        if reference_witnesses(sc, resolver.policy(sc), fuel=20, budget=1).loss_of_separation is not None:
             want.add(_plans(conf))
     assert found["loss_of_separation"] == want and len(want) == 12_189 and found["fuel_emergency"] == set()
