@@ -6,6 +6,11 @@ each obligation by every installed solver (z3, cvc5).  Prints numbers; asserts n
     python3 bench/bench_proofs.py [--bmc-sample K] [--symbolic-depth D] [--all-n3]
     python3 bench/bench_proofs.py --only issue13 [--recheck-timeout S]
     python3 bench/bench_proofs.py --only issue31 [--pdr-timeout S] [--quick]
+    python3 bench/bench_proofs.py --only terms [--states K]
+
+``--only terms`` times building the SMT step of ``K`` concrete states (2 to 4 aircraft on
+hex:2, from runs of the simulator) with :mod:`proofs.terms` and with Z3's public, coercing
+constructors (``z3.If``, ``z3.And``, ...) put in their place, and checks the terms are the same.
 
 ``--only issue31`` prints the benchmark table of docs/proofs.md (obligation × method:
 k-induction, PDR, BMC to the fuel horizon; verdict, time, invariant size) as Markdown.
@@ -28,16 +33,75 @@ from proofs.step import prove_step
 from resolvers.rules import DEFAULT_RULES
 
 
+def _concrete_states(k: int):
+    """``k`` (scenario, state) pairs with 2 to 4 aircraft airborne, from simulator runs on hex:2."""
+    from models.dynamics import simulate
+    from models.state import Scenario
+    from resolvers.implicit import ImplicitResolver
+
+    hex2, out = parse_lattice("hex:2"), []
+    for n in (2, 3, 4):
+        space = ConfigurationSpace(hex2, n)
+        for index in space.sample_indices(k, n):
+            scenario = Scenario.of(hex2, space.unrank(index))
+            run = simulate(scenario, ImplicitResolver().policy(scenario), fuel=20)
+            out += [(scenario, s) for s in run.states[:2] if len(s.airborne) >= 2]
+    return out[:: max(1, len(out) // k)][:k]
+
+
+def terms_figures(k: int) -> None:
+    """CPU seconds to build the step of ``k`` concrete states, fast builders against z3's own."""
+    import z3
+
+    from proofs import encoding
+    from proofs.concrete import concrete_state
+    from proofs.encoding import LatticeGeometry, transition
+
+    cases = _concrete_states(k)
+    public = {"ite": z3.If, "eq": lambda a, b: a == b, "conj": lambda ps: z3.And(list(ps)),
+              "disj": lambda ps: z3.Or(list(ps)), "neg": z3.Not}
+    fast = {name: getattr(encoding, name) for name in public}
+
+    def build(builders):
+        for name, f in builders.items():
+            setattr(encoding, name, f)
+        start = time.process_time()
+        steps = [transition(LatticeGeometry(sc.lattice), DEFAULT_RULES, concrete_state(sc, st)) for sc, st in cases]
+        return time.process_time() - start, steps
+
+    def ids(steps):
+        return [m.get_id() for step in steps for m in step.decision.moves]
+
+    cpus = []
+    try:
+        build(fast)  # warm: imports, tables
+        for _ in range(3):
+            (f_cpu, f_steps), (p_cpu, p_steps) = build(fast), build(public)
+            # both alive: equal ids are one term (an id is reused only once its term is freed)
+            assert ids(f_steps) == ids(p_steps), "the builders made different terms"
+            cpus.append((f_cpu, p_cpu))
+    finally:
+        for name, f in fast.items():
+            setattr(encoding, name, f)
+    f_cpu, p_cpu = (sorted(c[i] for c in cpus)[1] for i in (0, 1))
+    print(f"the SMT step of {len(cases)} concrete states (2-4 aircraft, hex:2): proofs.terms {f_cpu:.2f} s CPU, "
+          f"z3's coercing constructors {p_cpu:.2f} s (medians of 3); {p_cpu / f_cpu:.1f}x; same terms")
+
+
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--bmc-sample", type=int, default=1000)
     p.add_argument("--symbolic-depth", type=int, default=3)
     p.add_argument("--all-n3", action="store_true", help="per-configuration BMC of all 13,840 N=3 configurations")
-    p.add_argument("--only", choices=("all", "issue13", "issue31"), default="all")
+    p.add_argument("--only", choices=("all", "issue13", "issue31", "terms"), default="all")
+    p.add_argument("--states", type=int, default=60, help="terms: concrete states to build (default 60)")
     p.add_argument("--recheck-timeout", type=float, default=300.0)
     p.add_argument("--pdr-timeout", type=float, default=120.0, help="issue31: Spacer's time per case (default 120 s)")
     p.add_argument("--quick", action="store_true", help="issue31: leave out the cases that take minutes")
     args = p.parse_args()
+    if args.only == "terms":
+        terms_figures(args.states)
+        return
     if args.only == "issue31":
         issue31(args.pdr_timeout, quick=args.quick)
         return
