@@ -13,7 +13,7 @@ from models.state import Scenario, State
 from models.traffic import Configuration
 
 __all__ = ["scenario_at", "D", "Hits", "interrupt_exact_engine_after", "every_outcome", "package_trees", "ROOT",
-           "reference_witnesses"]
+           "PACKAGES", "reference_witnesses"]
 
 #: The checkout's root (the folder of ``pyproject.toml``).
 ROOT = Path(__file__).resolve().parent.parent

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+from .helpers import PACKAGES, ROOT
+
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
-PACKAGES = ("models", "resolvers", "proofs", "checkers")
 
 
 def test_every_package_is_typed_and_ships_its_marker():

@@ -23,10 +23,8 @@ from pathlib import Path
 import networkx as nx
 import pytest
 
-from .helpers import package_trees
+from .helpers import PACKAGES, ROOT, package_trees
 
-ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("models", "resolvers", "proofs", "checkers")
 #: What each package may import, of the four.
 ALLOWED = {
     "models": {"models"},

@@ -22,9 +22,8 @@ import checkers
 from checkers import atomic
 from checkers._version import __version__
 
-from .helpers import package_trees
+from .helpers import ROOT, package_trees
 
-ROOT = Path(__file__).resolve().parent.parent
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 SCRIPTS = PYPROJECT["project"]["scripts"]
 
