@@ -51,15 +51,12 @@ def _concrete_states(k: int):
 
 def terms_figures(k: int) -> None:
     """CPU seconds to build the step of ``k`` concrete states, fast builders against z3's own."""
-    import z3
-
     from proofs import encoding
     from proofs.concrete import concrete_state
     from proofs.encoding import LatticeGeometry, transition
+    from proofs.terms import PUBLIC as public
 
     cases = _concrete_states(k)
-    public = {"ite": z3.If, "eq": lambda a, b: a == b, "conj": lambda ps: z3.And(list(ps)),
-              "disj": lambda ps: z3.Or(list(ps)), "neg": z3.Not}
     fast = {name: getattr(encoding, name) for name in public}
 
     def build(builders):

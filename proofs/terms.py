@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 import z3
 
-__all__ = ["ite", "eq", "conj", "disj", "neg"]
+__all__ = ["ite", "eq", "conj", "disj", "neg", "PUBLIC"]
 
 
 #: A constant's class -> the class of other terms of its sort (an ``If`` of two numbers is
@@ -72,3 +72,9 @@ def neg(a: z3.BoolRef) -> z3.BoolRef:
     """``z3.Not(a)``."""
     ctx = a.ctx
     return z3.BoolRef(z3.Z3_mk_not(ctx.ref(), a.as_ast()), ctx)
+
+
+#: Each builder's name -> the public, coercing constructor it stands for, same signature: what
+#: the test and the bench put in the encoding's place to compare the terms and the time.
+PUBLIC = {"ite": z3.If, "eq": lambda a, b: a == b, "conj": lambda parts: z3.And(list(parts)),
+          "disj": lambda parts: z3.Or(list(parts)), "neg": z3.Not}

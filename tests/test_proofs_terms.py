@@ -61,11 +61,9 @@ def test_a_sort_mismatch_is_refused_not_coerced():
 
 def _public(monkeypatch) -> None:
     """Make the encoding build with Z3's public, coercing constructors."""
-    monkeypatch.setattr(encoding, "ite", z3.If)
-    monkeypatch.setattr(encoding, "eq", lambda a, b: a == b)
-    monkeypatch.setattr(encoding, "conj", lambda parts: z3.And(list(parts)))
-    monkeypatch.setattr(encoding, "disj", lambda parts: z3.Or(list(parts)))
-    monkeypatch.setattr(encoding, "neg", z3.Not)
+    assert set(terms.PUBLIC) == set(terms.__all__) - {"PUBLIC"}  # every builder has its stand-in
+    for name, constructor in terms.PUBLIC.items():
+        monkeypatch.setattr(encoding, name, constructor)
 
 
 def _step_terms(geometry, rules, n: int) -> list[z3.ExprRef]:
