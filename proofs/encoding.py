@@ -277,10 +277,11 @@ def nav(geometry: Geometry, p: Pos, h: z3.ArithRef, dest: Pos) -> z3.ArithRef:
         w = neighbour(p, d)
         closer.append(conj([geometry.inside(w), eq(geometry.dist(w, dest), here - 1)]))
     per_heading = []
+    sort = h.sort()
     for order in _PREFERENCE:
-        out = num(h.sort(), order[-1])
+        out = num(sort, order[-1])
         for d in reversed(order[:-1]):
-            out = ite(closer[d], num(h.sort(), d), out)
+            out = ite(closer[d], num(sort, d), out)
         per_heading.append(out)
     return select(h, per_heading)
 
